@@ -1,0 +1,40 @@
+# Two commands set everything up on a fresh machine with python3 and make:
+#   make demo   -- virtual environment, volkit installed, default lecture demo rendered into out/
+#   make test   -- the same environment plus test extras, whole test suite
+PY ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+OUT ?= out
+JOBS ?= 2
+
+.PHONY: demo test install install-test lessons exercises bench clean
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -q -e '.[lessons]'
+	touch $@
+
+$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -q -e '.[test]'
+	touch $@ $(VENV)/.installed
+
+install: $(VENV)/.installed
+install-test: $(VENV)/.installed-test
+
+demo: $(VENV)/.installed
+	$(BIN)/volkit demo --out $(OUT)
+
+test: $(VENV)/.installed-test
+	$(BIN)/python -m pytest -n $(JOBS) -q tests
+
+lessons: $(VENV)/.installed
+	$(BIN)/volkit lesson all --quick --out $(OUT)
+
+bench: $(VENV)/.installed-test
+	$(BIN)/python -m volkit.bench --out $(OUT)/bench
+
+clean:
+	rm -rf $(VENV) $(OUT) *.egg-info

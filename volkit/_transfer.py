@@ -1,0 +1,231 @@
+"""Classification: transfer functions from data values to optical properties."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ._errors import VolkitError
+
+__all__ = ["TransferFunction", "PRESETS"]
+
+
+def _control_array(x, name: str, n: int, width: int | None) -> np.ndarray:
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise VolkitError(f"transfer function {name} must be numeric") from None
+    if width is None:
+        if arr.shape != (n,):
+            raise VolkitError(f"transfer function {name} must have one entry per control point ({n}), got shape {arr.shape}")
+    else:
+        if arr.ndim == 1 and arr.shape == (n,):
+            arr = np.repeat(arr[:, None], width, axis=1)
+        if arr.shape != (n, width):
+            raise VolkitError(
+                f"transfer function {name} must have shape ({n}, {width}) (one RGB triple per control point), got {arr.shape}"
+            )
+    if not np.all(np.isfinite(arr)):
+        raise VolkitError(f"transfer function {name} contains NaN or inf")
+    if np.any(arr < 0):
+        raise VolkitError(f"transfer function {name} must be >= 0, got a minimum of {arr.min():.6g}")
+    return arr
+
+
+class TransferFunction:
+    """Maps data values to optical properties: extinction and emitted radiance.
+
+    ``transfer(values)`` returns ``(sigma_t, emission)``:
+
+    * ``sigma_t`` (shape ``values.shape``): the extinction coefficient in
+      **1 / world unit** (not per sample, so the image does not change when
+      the step size does);
+    * ``emission`` (shape ``values.shape + (3,)``): the volume radiance ``Lv``
+      of the slides (RGB), the radiance a homogeneous slab of this material
+      tends to when it becomes optically thick.
+
+    A transfer function is built either from control points, interpolated
+    piecewise linearly between them (:meth:`from_points`, the "discrete
+    representation" of slide 22), or from an analytic callable
+    (``TransferFunction(func)``). Values outside the control points clamp to
+    the first or last point.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(values) -> (sigma_t, emission)`` with the shapes above.
+    domain : (float, float)
+        The value range the function is meant for; used to tabulate it for
+        the GPU and to draw it.
+    name : str
+    albedo : callable, optional
+        ``albedo(values) -> (..., 3)`` single-scattering albedo for lit
+        scenes. None (default) means a purely emissive-absorbing medium, so
+        no scattering work is done.
+    """
+
+    def __init__(self, func: Callable, domain=(0.0, 1.0), name: str = "custom", albedo: Callable | None = None):
+        if not callable(func):
+            raise VolkitError("TransferFunction(func): func must be callable values -> (sigma_t, emission)")
+        lo, hi = (float(d) for d in domain)
+        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+            raise VolkitError(f"transfer function domain must be two finite numbers lo < hi, got {domain!r}")
+        self._func = func
+        self.domain = (lo, hi)
+        self.name = name
+        self._albedo = albedo
+        self.points = None  # control points (values, sigma_t, emission) when built from points
+
+    @classmethod
+    def from_points(cls, values, sigma_t, emission, name: str = "points", albedo=None) -> "TransferFunction":
+        """Piecewise-linear transfer function through control points.
+
+        Parameters
+        ----------
+        values : (n,) strictly increasing data values, n >= 2
+        sigma_t : (n,) extinction (1/world unit) at each control point, >= 0
+        emission : (n, 3) or (n,) radiance at each control point, >= 0
+        albedo : (n, 3) or (n,), optional, in [0, 1]
+
+        Examples
+        --------
+        >>> tf = TransferFunction.from_points([0, 1], sigma_t=[0, 2], emission=[[0, 0, 0], [1, 0.5, 0]])
+        >>> s, e = tf(np.array([0.5]))
+        >>> float(s[0]), e[0].tolist()
+        (1.0, [0.5, 0.25, 0.0])
+        """
+        try:
+            v = np.asarray(values, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise VolkitError("transfer function values must be numeric") from None
+        if v.ndim != 1 or v.size < 2:
+            raise VolkitError(f"transfer function needs at least 2 control values in a 1-D list, got shape {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise VolkitError("transfer function control values contain NaN or inf")
+        if np.any(np.diff(v) <= 0):
+            k = int(np.argmax(np.diff(v) <= 0))
+            raise VolkitError(
+                f"transfer function control values must be strictly increasing; value[{k}]={v[k]:g} "
+                f">= value[{k + 1}]={v[k + 1]:g}: sort them (and merge duplicates)"
+            )
+        n = v.size
+        s = _control_array(sigma_t, "sigma_t", n, None)
+        e = _control_array(emission, "emission", n, 3)
+        a = None
+        if albedo is not None:
+            a = _control_array(albedo, "albedo", n, 3)
+            if np.any(a > 1):
+                raise VolkitError("transfer function albedo must lie in [0, 1] (a scattering probability)")
+
+        def func(x):
+            x = np.asarray(x, dtype=np.float64)
+            sig = np.interp(x, v, s)
+            emi = np.stack([np.interp(x, v, e[:, c]) for c in range(3)], axis=-1)
+            return sig, emi
+
+        alb = None if a is None else (lambda x: np.stack([np.interp(np.asarray(x, float), v, a[:, c]) for c in range(3)], -1))
+        tf = cls(func, domain=(v[0], v[-1]), name=name, albedo=alb)
+        tf.points = (v, s, e)
+        return tf
+
+    @classmethod
+    def preset(cls, name: str, domain=(0.0, 1.0), density: float = 1.0) -> "TransferFunction":
+        """A named transfer function, rescaled to ``domain`` with ``sigma_t`` multiplied by ``density``.
+
+        Valid names are the keys of :data:`PRESETS`; an unknown name raises an
+        error that lists them.
+        """
+        try:
+            pts = PRESETS[name]
+        except KeyError:
+            raise VolkitError(f"unknown transfer-function preset {name!r}; valid presets: {', '.join(sorted(PRESETS))}") from None
+        lo, hi = (float(d) for d in domain)
+        if not hi > lo:
+            raise VolkitError(f"preset domain must satisfy lo < hi, got {domain!r}")
+        density = float(density)
+        if not (np.isfinite(density) and density >= 0):
+            raise VolkitError(f"preset density must be a finite number >= 0, got {density!r}")
+        v = lo + (hi - lo) * np.asarray(pts["x"], dtype=float)
+        return cls.from_points(v, density * np.asarray(pts["sigma_t"], float), pts["emission"], name=name)
+
+    def __call__(self, values):
+        sig, emi = self._func(np.asarray(values, dtype=np.float64))
+        return np.asarray(sig, dtype=np.float64), np.asarray(emi, dtype=np.float64)
+
+    @property
+    def scatters(self) -> bool:
+        """True when the medium has a (possibly) non-zero albedo, i.e. lighting must be computed."""
+        return self._albedo is not None
+
+    def albedo(self, values) -> np.ndarray:
+        values = np.asarray(values, dtype=np.float64)
+        if self._albedo is None:
+            return np.zeros(values.shape + (3,))
+        return np.asarray(self._albedo(values), dtype=np.float64)
+
+    @property
+    def is_linear(self) -> bool:
+        """True when sigma_t and emission are affine in the value over the domain (two control points)."""
+        return self.points is not None and self.points[0].size == 2
+
+    def table(self, n: int = 256) -> np.ndarray:
+        """Sample the function at ``n`` evenly spaced values over ``domain``.
+
+        Returns an ``(n, 4)`` float64 array of ``(sigma_t, r, g, b)``: the 1-D
+        texture the GPU renderer uploads. Sampling it with linear filtering
+        at texel centres reproduces :meth:`tabulate` ``(n)`` exactly.
+        """
+        if int(n) < 2:
+            raise VolkitError(f"table size must be >= 2, got {n}")
+        x = np.linspace(self.domain[0], self.domain[1], int(n))
+        s, e = self(x)
+        return np.column_stack([s, e])
+
+    def tabulate(self, n: int = 256) -> "TransferFunction":
+        """The piecewise-linear function through ``n`` evenly spaced samples of this one.
+
+        This is what a GPU lookup table computes; use it on the CPU to compare
+        the two renderers sample for sample.
+        """
+        t = self.table(n)
+        return TransferFunction.from_points(
+            np.linspace(self.domain[0], self.domain[1], int(n)), t[:, 0], t[:, 1:], name=f"{self.name}[{int(n)}]"
+        )
+
+    def __repr__(self) -> str:
+        return f"TransferFunction(name={self.name!r}, domain={self.domain})"
+
+
+# Presets on the normalised domain [0, 1]; ``preset`` rescales them.
+PRESETS = {
+    # Linear ramp: density and grey radiance proportional to the value.
+    "ramp": {"x": [0.0, 1.0], "sigma_t": [0.0, 1.0], "emission": [[0, 0, 0], [1, 1, 1]]},
+    # Constant grey medium wherever the value is non-zero would be a step; this is
+    # the "uniform" medium used by closed-form tests: the same everywhere.
+    "uniform": {"x": [0.0, 1.0], "sigma_t": [1.0, 1.0], "emission": [[1, 1, 1], [1, 1, 1]]},
+    # Hot smoke: dark red at low values to bright yellow-white at high values.
+    "fire": {
+        "x": [0.0, 0.15, 0.4, 0.7, 1.0],
+        "sigma_t": [0.0, 0.3, 1.0, 2.0, 3.0],
+        "emission": [[0, 0, 0], [0.4, 0.02, 0.0], [1.0, 0.3, 0.02], [1.0, 0.75, 0.2], [1.0, 1.0, 0.85]],
+    },
+    # CT-like: transparent air and soft tissue, faint reddish tissue, opaque white bone.
+    "ct_bone": {
+        "x": [0.0, 0.3, 0.45, 0.6, 0.75, 1.0],
+        "sigma_t": [0.0, 0.0, 0.15, 0.05, 4.0, 8.0],
+        "emission": [[0, 0, 0], [0, 0, 0], [0.9, 0.45, 0.35], [0.9, 0.5, 0.4], [1.0, 0.97, 0.9], [1, 1, 1]],
+    },
+    # A thin shell around the middle value: an "iso-surface like" band.
+    "band": {
+        "x": [0.0, 0.45, 0.5, 0.55, 1.0],
+        "sigma_t": [0.0, 0.0, 6.0, 0.0, 0.0],
+        "emission": [[0, 0, 0], [0.2, 0.5, 1.0], [0.3, 0.7, 1.0], [0.2, 0.5, 1.0], [0, 0, 0]],
+    },
+    # Cool-to-warm colour ramp with density growing with the value.
+    "coolwarm": {
+        "x": [0.0, 0.5, 1.0],
+        "sigma_t": [0.0, 0.5, 2.0],
+        "emission": [[0.23, 0.3, 0.75], [0.87, 0.87, 0.87], [0.7, 0.02, 0.15]],
+    },
+}

@@ -1,0 +1,142 @@
+"""The volume data model: a rectilinear grid of node-centred samples."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._errors import VolkitError, check_finite
+
+__all__ = ["Volume"]
+
+
+def _as_triple(value, name: str, *, positive: bool) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(3, float(arr))
+    if arr.shape != (3,):
+        raise VolkitError(f"{name} must be a number or a sequence of 3 numbers (x, y, z), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise VolkitError(f"{name} must be finite, got {arr.tolist()}")
+    if positive and np.any(arr <= 0):
+        raise VolkitError(f"{name} must be positive on every axis, got {arr.tolist()}; pass the distance between neighbouring samples")
+    return arr
+
+
+class Volume:
+    """A scalar (or multi-channel) field sampled on a rectilinear grid.
+
+    ``data[i, j, k]`` is the sample at the world point
+    ``origin + (i, j, k) * spacing``: axis 0 is x, axis 1 is y, axis 2 is z.
+    Samples are *node-centred*: the world bounds of the volume run from
+    ``origin`` to ``origin + (shape - 1) * spacing``. Each axis may have its
+    own spacing (lecture slide 17: rectilinear grids "may have different
+    spacings").
+
+    Parameters
+    ----------
+    data : array_like, shape (nx, ny, nz) or (nx, ny, nz, C)
+        Sample values. A trailing channel axis holds several quantities per
+        node (pre-classified optical properties, for example). Every axis
+        needs at least two samples, so each cell has two nodes.
+    spacing : float or (3,) sequence, default 1
+        Distance between neighbouring samples along x, y and z, in world units.
+    origin : (3,) sequence, default (0, 0, 0)
+        World position of sample ``data[0, 0, 0]``.
+    name : str, optional
+        A label used in figures and error messages.
+
+    Notes
+    -----
+    The data array is copied to float64 and made read-only, so a volume can
+    safely be cached by the stages that pre-process it (pre-classification,
+    gradients).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from volkit import Volume
+    >>> v = Volume(np.zeros((4, 5, 6)), spacing=(1.0, 0.5, 2.0))
+    >>> v.shape, v.upper.tolist()
+    ((4, 5, 6), [3.0, 2.0, 10.0])
+    """
+
+    def __init__(self, data, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name: str = "volume"):
+        try:
+            arr = np.array(data, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise VolkitError(f"Volume data must be a numeric array, got {type(data).__name__}: {exc}") from None
+        if arr.ndim not in (3, 4):
+            raise VolkitError(
+                f"Volume data must have shape (nx, ny, nz) or (nx, ny, nz, channels), got {arr.ndim} axes {arr.shape}"
+            )
+        if min(arr.shape[:3]) < 2:
+            raise VolkitError(
+                f"Volume data needs at least 2 samples along every axis, got shape {arr.shape[:3]}; "
+                "pad a flat axis (np.repeat(data, 2, axis=...)) to make a slab"
+            )
+        check_finite(arr, "Volume data")
+        arr.setflags(write=False)
+        self.data = arr
+        self.spacing = _as_triple(spacing, "spacing", positive=True)
+        self.origin = _as_triple(origin, "origin", positive=False)
+        self.name = str(name)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Number of samples along x, y, z."""
+        return tuple(int(n) for n in self.data.shape[:3])
+
+    @property
+    def channels(self) -> int:
+        """Number of values per sample (1 for a scalar volume)."""
+        return 1 if self.data.ndim == 3 else int(self.data.shape[3])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """World position of the last sample, ``origin + (shape - 1) * spacing``."""
+        return self.origin + (np.asarray(self.shape) - 1) * self.spacing
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` corners of the world-space bounding box."""
+        return self.origin.copy(), self.upper
+
+    @property
+    def center(self) -> np.ndarray:
+        return 0.5 * (self.origin + self.upper)
+
+    @property
+    def extent(self) -> np.ndarray:
+        """Size of the bounding box along x, y, z."""
+        return self.upper - self.origin
+
+    def world_to_index(self, points) -> np.ndarray:
+        """Continuous grid coordinates ``(p - origin) / spacing`` of world points ``(..., 3)``."""
+        points = np.asarray(points, dtype=np.float64)
+        return (points - self.origin) / self.spacing
+
+    def index_to_world(self, index) -> np.ndarray:
+        return self.origin + np.asarray(index, dtype=np.float64) * self.spacing
+
+    def grid_points(self) -> np.ndarray:
+        """World positions of all samples, shape ``(nx, ny, nz, 3)``."""
+        axes = [self.origin[a] + np.arange(n) * self.spacing[a] for a, n in enumerate(self.shape)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    def with_data(self, data, name: str | None = None) -> "Volume":
+        """A volume on the same grid with other sample values (same spacing and origin)."""
+        data = np.asarray(data)
+        if data.shape[:3] != self.shape:
+            raise VolkitError(f"with_data: data shape {data.shape[:3]} differs from the grid {self.shape}")
+        return Volume(data, self.spacing, self.origin, name or self.name)
+
+    @property
+    def range(self) -> tuple[float, float]:
+        return float(self.data.min()), float(self.data.max())
+
+    def __repr__(self) -> str:
+        ch = "" if self.channels == 1 else f", channels={self.channels}"
+        return (
+            f"Volume(name={self.name!r}, shape={self.shape}{ch}, spacing={self.spacing.tolist()}, "
+            f"origin={self.origin.tolist()}, range=({self.range[0]:.4g}, {self.range[1]:.4g}))"
+        )

@@ -1,0 +1,145 @@
+"""Procedural volumes: analytic fields sampled on a grid (slide 16).
+
+Each generator evaluates a mathematical description on the nodes of a
+rectilinear grid spanning ``bounds`` and returns a :class:`volkit.Volume`.
+The analytic function itself is available as ``<generator>.field(points,
+...)`` so accuracy tests can compare a reconstruction with the truth.
+Values are dimensionless unless stated; world units are arbitrary but
+consistent (a transfer function's sigma_t is per world unit).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._errors import VolkitError
+from .._volume import Volume
+
+__all__ = ["grid", "constant", "linear_ramp", "gaussian_blobs", "exponential_fog", "marschner_lobb", "GENERATORS", "generate"]
+
+DEFAULT_BOUNDS = ((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
+
+
+def grid(shape=(64, 64, 64), bounds=DEFAULT_BOUNDS):
+    """``(points (nx, ny, nz, 3), spacing, origin)`` of a grid whose first and last nodes lie on ``bounds``."""
+    try:
+        shape = tuple(int(s) for s in shape)
+    except TypeError:
+        shape = (int(shape),) * 3
+    if len(shape) != 3 or min(shape) < 2:
+        raise VolkitError(f"shape must be 3 integers >= 2, got {shape}")
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+    if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
+        raise VolkitError(f"bounds must be ((x0, y0, z0), (x1, y1, z1)) with x1 > x0 etc., got {bounds!r}")
+    spacing = (hi - lo) / (np.asarray(shape) - 1)
+    axes = [lo[a] + np.arange(shape[a]) * spacing[a] for a in range(3)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    return pts, spacing, lo
+
+
+def _sampled(fn, shape, bounds, name, **params):
+    pts, spacing, origin = grid(shape, bounds)
+    return Volume(fn(pts, **params), spacing=spacing, origin=origin, name=name)
+
+
+def _constant_field(points, value=1.0):
+    return np.full(np.asarray(points).shape[:-1], float(value))
+
+
+def constant(shape=(8, 8, 8), bounds=DEFAULT_BOUNDS, value=1.0):
+    """The same value everywhere: the homogeneous medium of Beer's law (slide 30)."""
+    return _sampled(_constant_field, shape, bounds, "constant", value=value)
+
+
+def _ramp_field(points, gradient=(1.0, 0.0, 0.0), offset=0.0):
+    return np.asarray(points) @ np.asarray(gradient, dtype=np.float64) + float(offset)
+
+
+def linear_ramp(shape=(16, 16, 16), bounds=DEFAULT_BOUNDS, gradient=(1.0, 0.0, 0.0), offset=0.0):
+    """``offset + gradient . p``: a linear field, reproduced exactly by trilinear interpolation."""
+    return _sampled(_ramp_field, shape, bounds, "linear_ramp", gradient=gradient, offset=offset)
+
+
+def _blobs_field(points, centers=((0.0, 0.0, 0.0),), sigmas=(0.35,), amplitudes=(1.0,)):
+    points = np.asarray(points, dtype=np.float64)
+    centers = np.atleast_2d(np.asarray(centers, dtype=np.float64))
+    k = len(centers)
+    sigmas = np.broadcast_to(np.asarray(sigmas, dtype=np.float64), (k,))
+    amplitudes = np.broadcast_to(np.asarray(amplitudes, dtype=np.float64), (k,))
+    if centers.shape[1] != 3:
+        raise VolkitError(f"gaussian_blobs centers must be (k, 3), got {centers.shape}")
+    if np.any(sigmas <= 0):
+        raise VolkitError("gaussian_blobs sigmas must be > 0")
+    out = np.zeros(points.shape[:-1])
+    for c, s, a in zip(centers, sigmas, amplitudes):
+        out += a * np.exp(-np.sum((points - c) ** 2, axis=-1) / (2 * s * s))
+    return out
+
+
+def gaussian_blobs(shape=(64, 64, 64), bounds=DEFAULT_BOUNDS, centers=((0.0, 0.0, 0.0),), sigmas=(0.35,), amplitudes=(1.0,)):
+    """A sum of isotropic Gaussians ``sum_i a_i exp(-|p - c_i|^2 / (2 s_i^2))`` (slide 16).
+
+    Along a ray through a single blob the optical depth has a closed form in
+    terms of the error function, which the accuracy tests use.
+    """
+    return _sampled(_blobs_field, shape, bounds, "gaussian_blobs", centers=centers, sigmas=sigmas, amplitudes=amplitudes)
+
+
+def _fog_field(points, density=1.0, height_scale=0.5, axis=2, base=-1.0):
+    z = np.asarray(points, dtype=np.float64)[..., int(axis)]
+    return float(density) * np.exp(-(z - float(base)) / float(height_scale))
+
+
+def exponential_fog(shape=(32, 32, 32), bounds=DEFAULT_BOUNDS, density=1.0, height_scale=0.5, axis=2, base=-1.0):
+    """Height fog ``density * exp(-(z - base) / height_scale)``: smooth, so it shows a marcher's true order."""
+    if height_scale <= 0:
+        raise VolkitError("exponential_fog height_scale must be > 0")
+    return _sampled(_fog_field, shape, bounds, "exponential_fog", density=density, height_scale=height_scale, axis=axis, base=base)
+
+
+def _ml_field(points, f_m=6.0, alpha=0.25):
+    p = np.asarray(points, dtype=np.float64)
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    r = np.sqrt(x * x + y * y)
+    rho = np.cos(2 * np.pi * f_m * np.cos(np.pi * r / 2))
+    return (1 - np.sin(np.pi * z / 2) + alpha * (1 + rho)) / (2 * (1 + alpha))
+
+
+def marschner_lobb(shape=(41, 41, 41), bounds=DEFAULT_BOUNDS, f_m=6.0, alpha=0.25):
+    """The Marschner-Lobb test signal on [-1, 1]^3, values in [0, 1].
+
+    Reference: S. Marschner, R. Lobb, "An evaluation of reconstruction
+    filters for volume rendering", IEEE Visualization 1994. Near the Nyquist
+    limit at the classic 41^3 resolution, so filter differences are obvious.
+    """
+    return _sampled(_ml_field, shape, bounds, "marschner_lobb", f_m=f_m, alpha=alpha)
+
+
+constant.field = _constant_field
+linear_ramp.field = _ramp_field
+gaussian_blobs.field = _blobs_field
+exponential_fog.field = _fog_field
+marschner_lobb.field = _ml_field
+
+GENERATORS = {
+    "constant": constant,
+    "linear_ramp": linear_ramp,
+    "gaussian_blobs": gaussian_blobs,
+    "exponential_fog": exponential_fog,
+    "marschner_lobb": marschner_lobb,
+}
+
+
+def generate(name: str, **params) -> Volume:
+    """Call a generator by name; an unknown name or parameter gets an error listing the valid ones."""
+    try:
+        fn = GENERATORS[name]
+    except KeyError:
+        raise VolkitError(f"unknown volume generator {name!r}; valid generators: {', '.join(sorted(GENERATORS))}") from None
+    import inspect
+
+    valid = set(inspect.signature(fn).parameters)
+    unknown = set(params) - valid
+    if unknown:
+        raise VolkitError(f"generator {name!r} has no parameter(s) {sorted(unknown)}; valid: {sorted(valid)}")
+    return fn(**params)

@@ -1,0 +1,81 @@
+"""Classification stage: from the volume to optical properties at sample points.
+
+A classification function has the signature::
+
+    classify(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)
+
+with ``value`` and ``sigma_t`` of shape ``points.shape[:-1]`` and ``emission``
+of shape ``points.shape[:-1] + (3,)``. Two references (slide 25):
+
+``post``
+    Post-classification: reconstruct the data value at the point, then
+    apply the transfer function to it.
+``pre``
+    Pre-classification: apply the transfer function to every voxel, then
+    reconstruct the optical properties (sigma_t and the RGB radiance,
+    interpolated separately) at the point.
+
+The two agree exactly when the transfer function is affine in the value and
+the reconstruction filter is linear in the samples (trilinear, nearest). For
+a transfer function with a narrow feature (the ``band`` preset) pre-classification
+blurs or misses it, because the feature lives between the voxel values.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from ._transfer import TransferFunction
+from ._volume import Volume
+
+__all__ = ["pre", "post", "classified_volume", "CLASSIFIERS", "get_classifier"]
+
+
+def post(volume: Volume, transfer: TransferFunction, points, reconstruct):
+    """Post-classification: interpolate the value, then classify it."""
+    value = reconstruct(volume, points)
+    sigma_t, emission = transfer(value)
+    return value, sigma_t, emission
+
+
+_CLASSIFIED: "weakref.WeakKeyDictionary[Volume, dict]" = weakref.WeakKeyDictionary()
+
+
+def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
+    """The transfer function applied to every voxel: a 4-channel volume ``(sigma_t, r, g, b)``.
+
+    Cached per (volume, transfer function) pair, so a render classifies the
+    voxels once, not once per chunk of rays.
+    """
+    per_volume = _CLASSIFIED.setdefault(volume, {})
+    key = id(transfer)
+    hit = per_volume.get(key)
+    if hit is not None and hit[0]() is transfer:
+        return hit[1]
+    sigma_t, emission = transfer(volume.data)
+    optical = volume.with_data(np.concatenate([sigma_t[..., None], emission], axis=-1), name=f"classified({volume.name})")
+    per_volume[key] = (weakref.ref(transfer), optical)
+    return optical
+
+
+def pre(volume: Volume, transfer: TransferFunction, points, reconstruct):
+    """Pre-classification: classify the voxels, then interpolate optical properties."""
+    optical = reconstruct(classified_volume(volume, transfer), points)
+    value = reconstruct(volume, points)
+    return value, optical[..., 0], optical[..., 1:4]
+
+
+CLASSIFIERS = {"post": post, "pre": pre}
+
+
+def get_classifier(name_or_func):
+    if callable(name_or_func):
+        return name_or_func
+    try:
+        return CLASSIFIERS[name_or_func]
+    except KeyError:
+        from ._errors import VolkitError
+
+        raise VolkitError(f"unknown classification {name_or_func!r}; choose 'pre' or 'post' or pass a function") from None

@@ -1,0 +1,237 @@
+"""The ``volkit`` command line.
+
+Sub-commands: ``render``, ``trace``, ``demo``, ``scenes``; other parts of
+volkit register theirs (``explore``, ``lesson``, ``grade``, ``release``, ...)
+through a ``register(subparsers)`` function in the modules listed in
+``_PLUGINS``. Errors print one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import VolkitError
+
+_PLUGINS = ["volkit.gpu.cli", "volkit.course.cli"]
+
+
+def parse_size(text: str):
+    try:
+        w, h = text.lower().split("x")
+        w, h = int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 256x256, got {text!r}") from None
+    if w < 1 or h < 1:
+        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+    return w, h
+
+
+def parse_pixel(text: str):
+    try:
+        x, y = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"pixel must look like X,Y (column,row), got {text!r}") from None
+    return x, y
+
+
+def _stage_args(p, backend=True):
+    p.add_argument("--step", type=float, default=None, help="sample distance in world units (default: scene's, else half a voxel)")
+    p.add_argument("--reconstruct", default=None, choices=["nearest", "trilinear", "catmull_rom"], help="reconstruction filter")
+    p.add_argument("--classify", default=None, choices=["pre", "post"], help="pre- or post-classification")
+    p.add_argument("--march", default=None, choices=["front_to_back", "left_riemann", "trapezoid", "closed_form"], help="integrator")
+    p.add_argument("--threshold", type=float, default=None, help="early-termination threshold on T (0 = off, default 1e-3)")
+    p.add_argument("--seed", type=int, default=None, help="jitter the sample grid per pixel with this seed")
+    if backend:
+        p.add_argument("--backend", default="cpu", choices=["cpu", "gpu"], help="numpy reference or moderngl shader")
+
+
+def _stage_kwargs(args, scene):
+    opts = dict(scene.options)
+    kw = {}
+    for key in ("step", "reconstruct", "classify", "march", "threshold", "seed"):
+        val = getattr(args, key, None)
+        if val is None:
+            val = opts.get(key)
+        if val is not None:
+            kw[key] = val
+    return kw
+
+
+def _size(args, scene, default=(256, 256)):
+    if getattr(args, "size", None):
+        return args.size
+    return int(scene.options.get("width", default[0])), int(scene.options.get("height", default[1]))
+
+
+def save_image(image, path) -> list[Path]:
+    """Write an image: ``.png`` (post-processed), ``.npy`` (linear radiance), ``.npz`` (all buffers). Atomic."""
+    from ._io_util import atomic_path
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".png":
+        import matplotlib.image as mpimg
+
+        with atomic_path(path) as tmp:
+            mpimg.imsave(tmp, image.to_uint8(), format="png")
+    elif suffix == ".npy":
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as f:
+                np.save(f, image.radiance)
+    elif suffix == ".npz":
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as f:
+                np.savez(f, radiance=image.radiance, transmittance=image.transmittance, samples=image.samples, depth=image.depth)
+    else:
+        raise VolkitError(f"output {str(path)!r}: unknown format {suffix or '(none)'}; use .png, .npy or .npz")
+    return [path]
+
+
+def cmd_render(args):
+    from . import load_scene, render
+
+    scene = load_scene(args.scene)
+    w, h = _size(args, scene)
+    kw = _stage_kwargs(args, scene)
+    image = render(scene, w, h, backend=args.backend, progress=True if not args.quiet else False, **kw)
+    for p in save_image(image, args.out):
+        print(f"wrote {p}  ({w}x{h}, {image.info.get('samples', 0):,} samples, {image.info.get('seconds', 0):.2f} s, {args.backend})")
+    return 0
+
+
+def write_trace(scene, image, pixel, out, stages, label="render", pixel_value=None):
+    """Trace ``pixel``, write the per-ray figure to ``out`` plus ``.csv`` and ``.json`` beside it."""
+    from . import trace_pixel
+    from ._io_util import atomic_write_text
+    from .figures import ray_figure
+
+    x, y = pixel
+    h, w = image.radiance.shape[:2]
+    if not (0 <= x < w and 0 <= y < h):
+        raise VolkitError(f"--pixel {x},{y} is outside the {w}x{h} image")
+    record = trace_pixel(scene, x, y, w, h, **stages)
+    out = Path(out)
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise VolkitError(f"trace output {str(out)!r} must end in .png, .pdf or .svg")
+    fig = ray_figure(image, record, (x, y), title=scene.name, label=label, pixel_value=pixel_value)
+    from ._io_util import atomic_path
+
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=110, format=out.suffix[1:])
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    csv, js = out.with_suffix(".csv"), out.with_suffix(".json")
+    atomic_write_text(csv, record.to_csv())
+    data = record.to_json()
+    data["pixel"] = [x, y]
+    data["pixel_radiance"] = np.asarray(image.radiance[y, x] if pixel_value is None else pixel_value).tolist()
+    atomic_write_text(js, json.dumps(data, indent=1))
+    return record, [out, csv, js]
+
+
+def cmd_trace(args):
+    from . import load_scene, render
+
+    scene = load_scene(args.scene)
+    w, h = _size(args, scene)
+    kw = _stage_kwargs(args, scene)
+    pixel = args.pixel or tuple(scene.options.get("pixel", (w // 2, h // 2)))
+    trace_kw = {k: v for k, v in kw.items()}
+    image = render(scene, w, h, progress=not args.quiet, **kw)
+    record, paths = write_trace(scene, image, pixel, args.out, trace_kw)
+    for p in paths:
+        print(f"wrote {p}")
+    print(f"pixel {pixel}: {len(record)} samples, L = {np.array2string(record.L, precision=6)}, T = {record.T:.6f}")
+    return 0
+
+
+def cmd_demo(args):
+    """Default lecture demo; the GPU module replaces the render with its shader when a context is available."""
+    from . import demo
+
+    for p in demo.run(args.out, scene=args.scene, size=args.size, backend=args.backend):
+        print(f"wrote {p}")
+    return 0
+
+
+def cmd_scenes(args):
+    from . import load_scene, scene_names
+
+    for name in scene_names():
+        s = load_scene(name)
+        print(f"{name:16s} {s.volume.shape}  transfer={s.transfer.name}")
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="volkit", description="volkit: an interactive course toolkit for volume rendering")
+    parser.add_argument("--version", action="version", version="volkit 0.1.0")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("render", help="render a scene to PNG / .npy / .npz", description="Render SCENE (a TOML file or preset name).")
+    p.add_argument("scene", help="TOML scene file or preset name (see `volkit scenes`)")
+    p.add_argument("--size", type=parse_size, default=None, help="WxH, e.g. 256x256 (default: the scene's)")
+    p.add_argument("--out", required=True, help="output file: .png (display), .npy (linear radiance) or .npz (all buffers)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _stage_args(p)
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("trace", help="per-sample record of one pixel's ray: figure + CSV + JSON",
+                       description="Render SCENE on the CPU, trace one pixel's ray and plot sigma_t, T, contributions and L.")
+    p.add_argument("scene")
+    p.add_argument("--pixel", type=parse_pixel, default=None, help="X,Y column and row from the top (default: scene's or centre)")
+    p.add_argument("--size", type=parse_size, default=None)
+    p.add_argument("--out", required=True, help="figure path (.png/.pdf/.svg); .csv and .json are written beside it")
+    p.add_argument("--quiet", action="store_true")
+    _stage_args(p, backend=False)
+    p.set_defaults(func=cmd_trace)
+
+    p = sub.add_parser("demo", help="the default lecture demo (render + per-ray figure) into a folder")
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    p.add_argument("--scene", default="blobs")
+    p.add_argument("--size", type=parse_size, default=None)
+    p.add_argument("--backend", default="auto", choices=["auto", "cpu", "gpu"], help="auto: GPU if an OpenGL context can be made")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("scenes", help="list the scene presets")
+    p.set_defaults(func=cmd_scenes)
+
+    for mod in _PLUGINS:
+        try:
+            m = importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name and (exc.name == mod or mod.startswith(exc.name + ".")):
+                continue
+            raise
+        m.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except VolkitError as exc:
+        print(f"volkit: error: {exc}", file=sys.stderr)
+        return 2
+    except (OSError, MemoryError) as exc:
+        print(f"volkit: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("volkit: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

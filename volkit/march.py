@@ -1,0 +1,303 @@
+"""Ray marching stage: integrate emission and absorption along rays.
+
+A marcher has the signature::
+
+    march(field, origins, directions, t_enter, t_exit, step, background,
+          *, threshold=1e-3, jitter=None, record=False) -> MarchResult
+
+* ``field(points) -> (value, sigma_t, emission)`` evaluates the classified
+  volume at world points ``(M, 3)`` (the reconstruction and classification
+  stages composed; see :func:`volkit.render`);
+* ``origins``, ``directions``: ``(N, 3)`` rays, unit directions;
+* ``t_enter``, ``t_exit``: ``(N,)`` ray parameters where each ray enters and
+  leaves the volume (:func:`intersect_box`); rays with ``t_exit <= t_enter``
+  miss and return the background;
+* ``step``: the sample distance in world units;
+* ``background``: RGB radiance behind the volume;
+* ``threshold``: early ray termination, see below (0 disables it);
+* ``jitter``: ``(N,)`` offsets ``u`` in ``[0, 1)`` that shift each ray's
+  sample grid (see :func:`interval_edges`), or None.
+
+Sample positions (shared by every marcher, the per-ray trace and the GPU
+shader): the interval edges along a ray are ``e_0 = t_enter`` and
+``e_k = min(t_enter + (k - u) * step, t_exit)`` for ``k >= 1``; with no
+jitter (``u = 0``) that is the loop of slide 36, ``t += t_step`` with the
+last interval shortened to the exit. The number of intervals is
+``n = ceil((t_exit - t_enter) / step + u)``; a remainder below ``1e-9`` of a
+step is absorbed into the last interval so rounding does not create a
+sliver interval.
+
+Reference marchers:
+
+``front_to_back``
+    Slide 36 exactly: midpoint sample of each interval, ``b = exp(-sigma dt)``,
+    ``L += T (1 - b) Lv``, ``T *= b``, then ``L += T * background``.
+    Second-order accurate in the step for smooth media.
+``left_riemann``
+    As above but sampled at the start of each interval: first order.
+``trapezoid``
+    Optical depth and radiance of each interval averaged from its two
+    ends: second order, samples at the interval edges.
+``closed_form``
+    One interval over the whole chord: exact for a homogeneous medium
+    (Beer's law, slides 30-31), wrong otherwise.
+
+Early ray termination (slide 42): after ``T *= b``, if ``T < threshold`` the
+ray stops and returns ``L`` as it is, *without* the remaining volume and the
+background. This is biased: the dropped radiance is at most ``threshold``
+times the largest radiance behind that point (``max(Lv, background)``), so
+with the default ``1e-3`` an image in ``[0, 1]`` is off by at most ``1e-3``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field as dc_field
+
+import numpy as np
+
+from ._errors import VolkitError, check_positive
+
+__all__ = [
+    "intersect_box",
+    "interval_count",
+    "interval_edges",
+    "front_to_back",
+    "left_riemann",
+    "trapezoid",
+    "closed_form",
+    "MarchResult",
+    "MARCHERS",
+    "get_marcher",
+    "DEFAULT_THRESHOLD",
+]
+
+DEFAULT_THRESHOLD = 1e-3
+_SLIVER = 1e-9  # remainders below this fraction of a step join the last interval
+_BLOCK = 32  # steps evaluated together per vectorized block
+
+
+def intersect_box(origins, directions, lower, upper):
+    """Slab-method ray/box intersection, robust to zero direction components.
+
+    Parameters
+    ----------
+    origins, directions : (..., 3)
+    lower, upper : (3,) box corners
+
+    Returns
+    -------
+    t_enter, t_exit : (...)
+        Ray parameters of the entry and exit; ``t_enter`` is clamped to 0 so
+        a camera inside the box starts marching at the eye. A ray misses when
+        ``t_exit <= t_enter`` (both are then meaningless).
+
+    Notes
+    -----
+    A direction component of exactly zero would give ``0 * inf = NaN`` in the
+    textbook formula; here such an axis places no constraint if the origin
+    lies within that slab and rejects the ray otherwise.
+    """
+    o = np.asarray(origins, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64)
+    lo = np.asarray(lower, dtype=np.float64)
+    hi = np.asarray(upper, dtype=np.float64)
+    zero = d == 0.0
+    safe = np.where(zero, 1.0, d)
+    t0 = (lo - o) / safe
+    t1 = (hi - o) / safe
+    in_slab = (o >= lo) & (o <= hi)
+    near = np.where(zero, np.where(in_slab, -np.inf, np.inf), np.minimum(t0, t1))
+    far = np.where(zero, np.where(in_slab, np.inf, -np.inf), np.maximum(t0, t1))
+    t_enter = np.maximum(near.max(axis=-1), 0.0)
+    t_exit = far.min(axis=-1)
+    return t_enter, t_exit
+
+
+def interval_count(t_enter, t_exit, step, jitter=None):
+    """Number of sample intervals of each ray (0 for a miss); see the module notes."""
+    t_enter = np.asarray(t_enter, dtype=np.float64)
+    length = np.asarray(t_exit, dtype=np.float64) - t_enter
+    u = 0.0 if jitter is None else np.asarray(jitter, dtype=np.float64)
+    n = np.ceil(length / step + u - _SLIVER)
+    return np.where(length > 0, np.maximum(n, 1), 0).astype(np.int64)
+
+
+def interval_edges(t_enter, t_exit, step, jitter=0.0):
+    """All interval edges ``e_0 .. e_n`` of one ray (a 1-D array of length n + 1)."""
+    n = int(interval_count(t_enter, t_exit, step, jitter))
+    if n == 0:
+        return np.array([float(t_enter)])
+    k = np.arange(n + 1, dtype=np.float64)
+    edges = np.minimum(t_enter + np.maximum(k - jitter, 0.0) * step, t_exit)
+    edges[-1] = t_exit
+    return edges
+
+
+@dataclass
+class MarchResult:
+    """What a marcher returns for ``N`` rays."""
+
+    radiance: np.ndarray  # (N, 3) radiance reaching the origin, background included
+    transmittance: np.ndarray  # (N,) transmittance of the marched part of the ray
+    samples: np.ndarray  # (N,) number of samples taken (diagnostics)
+    terminated: np.ndarray  # (N,) True where early termination stopped the ray
+    depth: np.ndarray  # (N,) ray parameter where marching stopped (t_exit, or the termination point)
+    record: dict | None = dc_field(default=None)  # per-sample arrays (single-ray traces only)
+
+
+def _check_common(origins, directions, t_enter, t_exit, step, background, threshold, jitter):
+    o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    te = np.asarray(t_enter, dtype=np.float64).reshape(-1)
+    tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
+    if not (len(o) == len(d) == len(te) == len(tx)):
+        raise VolkitError(f"march: origins, directions, t_enter, t_exit must describe the same rays ({len(o)}, {len(d)}, {len(te)}, {len(tx)})")
+    step = check_positive(step, "step", "the sample distance along the ray, in world units (e.g. half the voxel spacing)")
+    bg = np.broadcast_to(np.asarray(background, dtype=np.float64), (3,))
+    threshold = float(threshold)
+    if not (0.0 <= threshold < 1.0):
+        raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")
+    u = np.zeros(len(o)) if jitter is None else np.broadcast_to(np.asarray(jitter, dtype=np.float64), (len(o),))
+    if np.any((u < 0) | (u >= 1)):
+        raise VolkitError("jitter offsets must lie in [0, 1)")
+    return o, d, te, tx, step, bg, threshold, u
+
+
+def _march(rule, field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record):
+    """Vectorized front-to-back compositing shared by the reference marchers.
+
+    Rays are processed together, ``_BLOCK`` intervals at a time; rays that
+    finished or terminated drop out of the next block, so an opaque volume
+    costs little. Within a block the sequential recurrence ``T *= b`` is a
+    cumulative product, which gives the same numbers as the loop of slide 36.
+    """
+    o, d, te, tx, step, bg, threshold, u = _check_common(origins, directions, t_enter, t_exit, step, background, threshold, jitter)
+    if record and len(o) != 1:
+        raise VolkitError("record=True traces a single ray; pass one origin and direction")
+    n_rays = len(o)
+    n = interval_count(te, tx, step, u)
+    if rule == "single":
+        n = np.minimum(n, 1)
+    L = np.zeros((n_rays, 3))
+    T = np.ones(n_rays)
+    taken = np.zeros(n_rays, dtype=np.int64)
+    terminated = np.zeros(n_rays, dtype=bool)
+    depth = np.where(n > 0, tx, te)
+    rec = {key: [] for key in ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution")} if record else None
+
+    active = np.flatnonzero(n > 0)
+    k0 = 0
+    block = _BLOCK if rule != "single" else 1
+    while active.size:
+        k = k0 + np.arange(block, dtype=np.float64)[None, :]
+        ta, xa, ua = te[active, None], tx[active, None], u[active, None]
+        start = np.minimum(ta + np.maximum(k - ua, 0.0) * step, xa)
+        end = np.minimum(ta + (k + 1.0 - ua) * step, xa)
+        last = (k + 1.0) == n[active, None]
+        if rule == "single":
+            start, end = ta, xa
+        end = np.where(last, xa, end)
+        valid = k < n[active, None]
+        dt = np.where(valid, end - start, 0.0)
+
+        sig = np.zeros(dt.shape)
+        emi = np.zeros(dt.shape + (3,))
+        val = np.zeros(dt.shape)
+        oa, da = o[active, None, :], d[active, None, :]
+        if rule in ("midpoint", "single", "left"):
+            ts = start + 0.5 * dt if rule != "left" else start
+            pts = oa + ts[..., None] * da
+            v_, s_, e_ = field(pts[valid])
+            val[valid], sig[valid], emi[valid] = v_, s_, e_
+            tau = sig * dt
+        else:  # trapezoid: average the interval's two ends
+            ts = start + 0.5 * dt
+            pts_a = (oa + start[..., None] * da)[valid]
+            pts_b = (oa + end[..., None] * da)[valid]
+            v_, s_, e_ = field(np.concatenate([pts_a, pts_b]))
+            m = len(pts_a)
+            val[valid] = 0.5 * (v_[:m] + v_[m:])
+            sig[valid] = 0.5 * (s_[:m] + s_[m:])
+            emi[valid] = 0.5 * (e_[:m] + e_[m:])
+            pts = oa + ts[..., None] * da
+            tau = sig * dt
+        b = np.exp(-tau)
+        t_after = T[active, None] * np.cumprod(b, axis=1)
+        t_before = np.concatenate([T[active, None], t_after[:, :-1]], axis=1)
+        include = valid
+        stop = np.zeros(len(active), dtype=bool)
+        if threshold > 0.0:
+            below = (t_after < threshold) & valid
+            earlier = (np.cumsum(below, axis=1) - below) > 0
+            include = valid & ~earlier
+            stop = below.any(axis=1)
+        contrib = np.where(include, t_before * (1.0 - b), 0.0)[..., None] * emi
+        L[active] += contrib.sum(axis=1)
+        taken[active] += include.sum(axis=1)
+        first = np.argmax(below, axis=1) if threshold > 0.0 else np.zeros(len(active), dtype=np.int64)
+        rows = np.arange(len(active))
+        T[active] = np.where(stop, t_after[rows, first], t_after[:, -1])
+        if stop.any():
+            terminated[active[stop]] = True
+            depth[active[stop]] = end[rows, first][stop]
+        if record:
+            sel = include[0]
+            rec["t"].append(ts[0][sel])
+            rec["dt"].append(dt[0][sel])
+            rec["position"].append(pts[0][sel])
+            rec["value"].append(val[0][sel])
+            rec["sigma_t"].append(sig[0][sel])
+            rec["emission"].append(emi[0][sel])
+            rec["transmittance"].append(t_after[0][sel])
+            rec["contribution"].append(contrib[0][sel])
+        k0 += block
+        keep = ~stop & (k0 < n[active])
+        active = active[keep]
+
+    L += np.where(terminated, 0.0, T)[:, None] * bg
+    result = MarchResult(L, T, taken, terminated, depth)
+    if record:
+        r = {key: np.concatenate(parts) if parts else np.zeros((0,)) for key, parts in rec.items()}
+        for key, width in (("position", 3), ("emission", 3), ("contribution", 3)):
+            r[key] = r[key].reshape(-1, width)
+        r["radiance"] = np.cumsum(r["contribution"], axis=0)
+        result.record = r
+    return result
+
+
+def front_to_back(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
+    """Front-to-back emission-absorption with midpoint samples (slide 36). See the module notes."""
+    return _march("midpoint", field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record)
+
+
+def left_riemann(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
+    """Front-to-back compositing sampled at the start of each interval (first-order accurate)."""
+    return _march("left", field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record)
+
+
+def trapezoid(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
+    """Front-to-back compositing with trapezoid-averaged intervals (two field evaluations per interval)."""
+    return _march("trapezoid", field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record)
+
+
+def closed_form(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
+    """Beer's law over the whole chord, evaluated once at its midpoint.
+
+    ``L = Lv (1 - exp(-sigma l)) + exp(-sigma l) L_bg`` with ``l = t_exit - t_enter``:
+    exact for a homogeneous medium (slide 31), one field evaluation per ray.
+    ``step``, ``threshold`` and ``jitter`` are accepted for a uniform signature
+    and ignored (``step`` must still be positive).
+    """
+    return _march("single", field, origins, directions, t_enter, t_exit, step, background, 0.0, None, record)
+
+
+MARCHERS = {"front_to_back": front_to_back, "left_riemann": left_riemann, "trapezoid": trapezoid, "closed_form": closed_form}
+
+
+def get_marcher(name_or_func):
+    if callable(name_or_func):
+        return name_or_func
+    try:
+        return MARCHERS[name_or_func]
+    except KeyError:
+        raise VolkitError(f"unknown marcher {name_or_func!r}; choose one of {sorted(MARCHERS)} or pass a function") from None

@@ -1,0 +1,223 @@
+"""Reconstruction stage: evaluate a sampled volume at arbitrary world points.
+
+Every reconstruction filter has the signature ``filter(volume, points)``:
+
+* ``volume`` is a :class:`volkit.Volume` (scalar, or with a trailing channel axis),
+* ``points`` are world positions of shape ``(..., 3)``,
+* the result has shape ``(...)`` for a scalar volume, ``(..., C)`` otherwise,
+* points outside the bounds ``[origin, origin + (shape - 1) * spacing]``
+  reconstruct to zero.
+
+Any function with this signature can be passed to :func:`volkit.render`
+(``reconstruct=...``), which is how a student's trilinear interpolation
+drops into the real renderer.
+
+Filters (lecture slides 18-20):
+
+``nearest``
+    Cell-centred: every sample fills the box of half a spacing around its node.
+``trilinear``
+    Node-centred: successive linear interpolations along x, then y, then z.
+``catmull_rom``
+    Tricubic Catmull-Rom spline, 4 x 4 x 4 taps; interpolating and C1, exact
+    for quadratic fields.
+``gradient``
+    Central-difference gradient on the grid, reconstructed with a filter
+    (trilinear by default); used for shading and isosurface normals.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from ._errors import check_points
+from ._volume import Volume
+
+__all__ = ["nearest", "trilinear", "catmull_rom", "gradient", "lerp", "FILTERS", "get_filter"]
+
+# Points this close to a face (in voxel units) count as inside; it absorbs
+# the rounding of ``origin + t * direction`` at the ray's entry and exit.
+_INSIDE_EPS = 1e-9
+
+
+def lerp(a, b, w):
+    """Linear interpolation ``(1 - w) a + w b`` (the building block of slide 20)."""
+    return (1.0 - w) * a + w * b
+
+
+def _grid_coordinates(volume: Volume, points: np.ndarray):
+    """Continuous grid coordinates, clipped to the grid, and the inside mask."""
+    g = volume.world_to_index(points)
+    n = np.asarray(volume.shape, dtype=np.float64)
+    inside = np.all((g >= -_INSIDE_EPS) & (g <= n - 1 + _INSIDE_EPS), axis=-1)
+    return np.clip(g, 0.0, n - 1), inside
+
+
+def _flat(volume: Volume):
+    """Samples as a flat ``(N, C)`` table plus the flat strides of x and y."""
+    nx, ny, nz = volume.shape
+    return volume.data.reshape(nx * ny * nz, -1), ny * nz, nz
+
+
+def _finish(volume: Volume, values: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    values = np.where(inside[..., None], values, 0.0)
+    return values[..., 0] if volume.data.ndim == 3 else values
+
+
+def nearest(volume: Volume, points) -> np.ndarray:
+    """Nearest-neighbour reconstruction (cell-centred sample values, slide 18).
+
+    The value at a point is the sample of the closest grid node, so each node
+    owns the box ``node +- spacing / 2``, clipped to the volume bounds. A point
+    exactly halfway between two nodes takes the upper one.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from volkit import Volume
+    >>> from volkit.reconstruct import nearest
+    >>> v = Volume(np.arange(8.0).reshape(2, 2, 2))
+    >>> float(nearest(v, [0.4, 0.0, 0.6]))
+    1.0
+    """
+    points = check_points(points)
+    g, inside = _grid_coordinates(volume, points)
+    table, sx, sy = _flat(volume)
+    n = np.asarray(volume.shape) - 1
+    i = np.minimum(np.floor(g + 0.5).astype(np.int64), n)
+    return _finish(volume, table[i[..., 0] * sx + i[..., 1] * sy + i[..., 2]], inside)
+
+
+def trilinear(volume: Volume, points) -> np.ndarray:
+    """Trilinear interpolation of node-centred samples (slides 19-20).
+
+    With ``(x0, y0, z0)`` the lower corner of the cell containing the point
+    and ``w = (p - p0) / spacing`` the fractional position in it, the value is
+    computed as successive linear interpolations::
+
+        c00 = lerp(c000, c100, wx)    c01 = lerp(c001, c101, wx)
+        c10 = lerp(c010, c110, wx)    c11 = lerp(c011, c111, wx)
+        c0  = lerp(c00, c10, wy)      c1  = lerp(c01, c11, wy)
+        c   = lerp(c0, c1, wz)
+
+    It reproduces any field linear in x, y and z exactly, and its eight
+    weights are non-negative and sum to one.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from volkit import Volume
+    >>> from volkit.reconstruct import trilinear
+    >>> v = Volume(np.arange(8.0).reshape(2, 2, 2))
+    >>> float(trilinear(v, [0.5, 0.5, 0.5]))
+    3.5
+    """
+    points = check_points(points)
+    g, inside = _grid_coordinates(volume, points)
+    table, sx, sy = _flat(volume)
+    # Lower cell corner; the last node belongs to the last cell.
+    i0 = np.minimum(np.floor(g).astype(np.int64), np.asarray(volume.shape) - 2)
+    w = (g - i0)[..., None]  # (..., 3, 1): broadcasts over channels
+    wx, wy, wz = w[..., 0, :], w[..., 1, :], w[..., 2, :]
+    base = i0[..., 0] * sx + i0[..., 1] * sy + i0[..., 2]
+
+    def c(dx, dy, dz):
+        return table[base + dx * sx + dy * sy + dz]
+
+    c00 = lerp(c(0, 0, 0), c(1, 0, 0), wx)  # along x
+    c01 = lerp(c(0, 0, 1), c(1, 0, 1), wx)
+    c10 = lerp(c(0, 1, 0), c(1, 1, 0), wx)
+    c11 = lerp(c(0, 1, 1), c(1, 1, 1), wx)
+    c0 = lerp(c00, c10, wy)  # along y
+    c1 = lerp(c01, c11, wy)
+    return _finish(volume, lerp(c0, c1, wz), inside)  # along z
+
+
+def catmull_rom_weights(t):
+    """The four Catmull-Rom weights for taps at -1, 0, 1, 2 and fraction ``t``.
+
+    They sum to one and reproduce polynomials up to degree two.
+    Reference: E. Catmull, R. Rom, "A class of local interpolating splines", 1974.
+    """
+    t2, t3 = t * t, t * t * t
+    return (
+        0.5 * (-t3 + 2 * t2 - t),
+        0.5 * (3 * t3 - 5 * t2 + 2),
+        0.5 * (-3 * t3 + 4 * t2 + t),
+        0.5 * (t3 - t2),
+    )
+
+
+def catmull_rom(volume: Volume, points) -> np.ndarray:
+    """Tricubic Catmull-Rom interpolation (4 x 4 x 4 samples per point).
+
+    Higher order than trilinear: the reconstruction error on a smooth field
+    falls like ``h**3`` instead of ``h**2``. At the border, samples beyond the
+    grid are replaced by the nearest edge sample (clamp-to-edge), which
+    lowers the order in the outermost cell. Unlike trilinear, the result can
+    overshoot the range of the samples (negative lobes).
+    """
+    points = check_points(points)
+    g, inside = _grid_coordinates(volume, points)
+    table, sx, sy = _flat(volume)
+    n = np.asarray(volume.shape)
+    i0 = np.minimum(np.floor(g).astype(np.int64), n - 2)
+    t = g - i0
+    weights = [catmull_rom_weights(t[..., a]) for a in range(3)]
+    out = 0.0
+    for a in range(4):
+        ix = np.clip(i0[..., 0] + a - 1, 0, n[0] - 1)
+        for b in range(4):
+            iy = np.clip(i0[..., 1] + b - 1, 0, n[1] - 1)
+            for c in range(4):
+                iz = np.clip(i0[..., 2] + c - 1, 0, n[2] - 1)
+                w = (weights[0][a] * weights[1][b] * weights[2][c])[..., None]
+                out = out + w * table[ix * sx + iy * sy + iz]
+    return _finish(volume, out, inside)
+
+
+_GRADIENT_CACHE: "weakref.WeakKeyDictionary[Volume, Volume]" = weakref.WeakKeyDictionary()
+
+
+def gradient_volume(volume: Volume) -> Volume:
+    """Central-difference gradient at every node, as a 3-channel volume.
+
+    Interior nodes use ``(f[i+1] - f[i-1]) / (2 h)`` (second order); the
+    boundary nodes use one-sided differences (first order). Cached per volume.
+    """
+    if volume.data.ndim != 3:
+        raise ValueError("gradient needs a scalar volume (no channel axis)")
+    cached = _GRADIENT_CACHE.get(volume)
+    if cached is None:
+        grads = np.gradient(volume.data, *volume.spacing, edge_order=1)
+        cached = Volume(np.stack(grads, axis=-1), volume.spacing, volume.origin, name=f"grad({volume.name})")
+        _GRADIENT_CACHE[volume] = cached
+    return cached
+
+
+def gradient(volume: Volume, points, reconstruct=trilinear) -> np.ndarray:
+    """Gradient of the field at world points, shape ``(..., 3)``.
+
+    Central differences on the grid (:func:`gradient_volume`), reconstructed
+    at the points with ``reconstruct``. Exact for linear fields.
+    """
+    return reconstruct(gradient_volume(volume), points)
+
+
+FILTERS = {"nearest": nearest, "trilinear": trilinear, "catmull_rom": catmull_rom}
+
+
+def get_filter(name_or_func):
+    """Look a reconstruction filter up by name, or pass a callable through."""
+    if callable(name_or_func):
+        return name_or_func
+    try:
+        return FILTERS[name_or_func]
+    except KeyError:
+        from ._errors import VolkitError
+
+        raise VolkitError(
+            f"unknown reconstruction filter {name_or_func!r}; choose one of {sorted(FILTERS)} or pass a function"
+        ) from None

@@ -1,0 +1,228 @@
+"""Scene files (TOML) and the presets shipped with volkit.
+
+A scene file has four tables::
+
+    name = "blobs"
+    background = [0.0, 0.0, 0.0]
+
+    [volume]                 # either a generator ...
+    generator = "gaussian_blobs"
+    shape = [64, 64, 64]
+    [volume.params]          # ... with its keyword arguments
+    sigmas = [0.3, 0.2]
+    # or a data file: file = "head.nii.gz" (relative to the scene file), spacing = [1, 1, 2]
+
+    [transfer]               # either a preset ...
+    preset = "fire"
+    domain = [0.0, 1.0]      # optional; default: the volume's value range
+    density = 4.0            # multiplies sigma_t
+    # ... or control points: values = [...], sigma_t = [...], emission = [[r, g, b], ...]
+
+    [camera]
+    eye = [3, 2, 1.5]
+    target = [0, 0, 0]
+    up = [0, 0, 1]
+    fov = 35
+    projection = "perspective"
+
+    [render]                 # optional defaults for the CLI and lessons
+    width = 256
+    height = 256
+    step = 0.02
+
+A key with the wrong type, an unknown key or a missing required key raises
+:class:`volkit.VolkitError` naming the key and what was expected.
+"""
+
+from __future__ import annotations
+
+import sys
+from importlib import resources
+from pathlib import Path
+
+from .._camera import Camera
+from .._errors import VolkitError
+from .._transfer import TransferFunction
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["load_scene", "scene_names", "parse_scene", "scene_path"]
+
+_TOP = {"name", "background", "volume", "transfer", "camera", "render", "description"}
+_VOLUME = {"generator", "shape", "bounds", "params", "file", "spacing", "origin", "options"}
+_TRANSFER = {"preset", "domain", "density", "values", "sigma_t", "emission", "albedo"}
+_CAMERA = {"eye", "target", "up", "fov", "projection", "ortho_height", "orbit"}
+_RENDER = {"width", "height", "step", "threshold", "reconstruct", "classify", "march", "post", "seed", "pixel"}
+
+
+def scene_names() -> list[str]:
+    """Names of the scene presets shipped with volkit."""
+    return sorted(p.name[:-5] for p in resources.files(__name__).iterdir() if p.name.endswith(".toml"))
+
+
+def scene_path(name_or_path) -> Path:
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise VolkitError(f"scene file {str(p)!r} does not exist")
+        return p
+    names = scene_names()
+    if str(name_or_path) not in names:
+        raise VolkitError(f"unknown scene {str(name_or_path)!r}: not a file and not a preset; presets: {', '.join(names)}")
+    return Path(str(resources.files(__name__).joinpath(f"{name_or_path}.toml")))
+
+
+def load_scene(name_or_path):
+    """Load a :class:`volkit.Scene` from a TOML file or a preset name (see :func:`scene_names`)."""
+    path = scene_path(name_or_path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise VolkitError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise VolkitError(f"scene file {str(path)!r} is not valid TOML: {exc}") from None
+    return parse_scene(doc, base=path.parent, source=str(path))
+
+
+def _check_keys(table, allowed, where, source):
+    if not isinstance(table, dict):
+        raise VolkitError(f"{source}: [{where}] must be a table")
+    unknown = set(table) - allowed
+    if unknown:
+        raise VolkitError(f"{source}: unknown key(s) {sorted(unknown)} in [{where}]; allowed: {sorted(allowed)}")
+
+
+def _num_list(value, key, n, source):
+    if not isinstance(value, (list, tuple)) or len(value) != n or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise VolkitError(f"{source}: {key} must be a list of {n} numbers, got {value!r}")
+    return [float(v) for v in value]
+
+
+def _number(value, key, source):
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise VolkitError(f"{source}: {key} must be a number, got {value!r}")
+    return float(value)
+
+
+def _volume(table, base, source):
+    from .. import acquire
+    from .._volume import Volume
+
+    _check_keys(table, _VOLUME, "volume", source)
+    if ("generator" in table) == ("file" in table):
+        raise VolkitError(f"{source}: [volume] needs exactly one of 'generator' (a procedural volume) or 'file' (a data file)")
+    if "generator" in table:
+        params = dict(table.get("params", {}))
+        if not isinstance(params, dict):
+            raise VolkitError(f"{source}: volume.params must be a table of generator arguments")
+        if "shape" in table:
+            params["shape"] = tuple(int(v) for v in _num_list(table["shape"], "volume.shape", 3, source))
+        if "bounds" in table:
+            b = table["bounds"]
+            if not (isinstance(b, list) and len(b) == 2):
+                raise VolkitError(f"{source}: volume.bounds must be [[x0, y0, z0], [x1, y1, z1]]")
+            params["bounds"] = tuple(tuple(_num_list(c, "volume.bounds corner", 3, source)) for c in b)
+        try:
+            return acquire.generate(str(table["generator"]), **params)
+        except VolkitError as exc:
+            raise VolkitError(f"{source}: [volume] {exc}") from None
+        except TypeError as exc:
+            raise VolkitError(f"{source}: [volume] bad generator parameters: {exc}") from None
+    path = Path(table["file"])
+    if not path.is_absolute():
+        path = base / path
+    try:
+        from ..io import load  # provided by the loaders module
+    except ImportError:  # pragma: no cover
+        raise VolkitError(f"{source}: loading data files needs volkit.io, which is not available") from None
+    kwargs = dict(table.get("options", {}))
+    for key in ("spacing", "origin"):
+        if key in table:
+            kwargs[key] = _num_list(table[key], f"volume.{key}", 3, source)
+    vol = load(path, **kwargs)
+    if not isinstance(vol, Volume):
+        raise VolkitError(f"{source}: volume.file did not load as a Volume")
+    return vol
+
+
+def _transfer(table, volume, source):
+    _check_keys(table, _TRANSFER, "transfer", source)
+    domain = table.get("domain")
+    if domain is None:
+        lo, hi = volume.range
+        domain = (lo, hi if hi > lo else lo + 1.0)
+    else:
+        domain = _num_list(domain, "transfer.domain", 2, source)
+    if "preset" in table:
+        extra = set(table) & {"values", "sigma_t", "emission"}
+        if extra:
+            raise VolkitError(f"{source}: [transfer] has both 'preset' and control points {sorted(extra)}; use one")
+        density = _number(table.get("density", 1.0), "transfer.density", source)
+        try:
+            return TransferFunction.preset(str(table["preset"]), domain=domain, density=density)
+        except VolkitError as exc:
+            raise VolkitError(f"{source}: [transfer] {exc}") from None
+    missing = {"values", "sigma_t", "emission"} - set(table)
+    if missing:
+        raise VolkitError(f"{source}: [transfer] needs 'preset' or all of values, sigma_t, emission (missing {sorted(missing)})")
+    try:
+        tf = TransferFunction.from_points(table["values"], table["sigma_t"], table["emission"], albedo=table.get("albedo"))
+        if "density" in table:
+            d = _number(table["density"], "transfer.density", source)
+            v, s, e = tf.points
+            tf = TransferFunction.from_points(v, s * d, e, albedo=table.get("albedo"))
+        return tf
+    except VolkitError as exc:
+        raise VolkitError(f"{source}: [transfer] {exc}") from None
+
+
+def _camera(table, volume, source):
+    _check_keys(table, _CAMERA, "camera", source)
+    kwargs = {}
+    for key in ("eye", "target", "up"):
+        if key in table:
+            kwargs[key] = _num_list(table[key], f"camera.{key}", 3, source)
+    for key in ("fov", "ortho_height"):
+        if key in table:
+            kwargs[key] = _number(table[key], f"camera.{key}", source)
+    if "projection" in table:
+        kwargs["projection"] = str(table["projection"])
+    kwargs.setdefault("target", volume.center.tolist())
+    try:
+        if "orbit" in table:
+            orbit = table["orbit"]
+            if not isinstance(orbit, dict):
+                raise VolkitError("camera.orbit must be a table with distance, azimuth, elevation")
+            kwargs.pop("eye", None)
+            return Camera.orbit(**{k: float(v) for k, v in orbit.items()}, **kwargs)
+        return Camera(**kwargs)
+    except VolkitError as exc:
+        raise VolkitError(f"{source}: [camera] {exc}") from None
+    except TypeError as exc:
+        raise VolkitError(f"{source}: [camera] {exc}") from None
+
+
+def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
+    """Build a :class:`volkit.Scene` from a parsed TOML document."""
+    from .._render import Scene
+
+    _check_keys(doc, _TOP, "top level", source)
+    for key in ("volume", "transfer", "camera"):
+        if key not in doc:
+            raise VolkitError(f"{source}: missing table [{key}]")
+    volume = _volume(doc["volume"], base, source)
+    transfer = _transfer(doc["transfer"], volume, source)
+    camera = _camera(doc["camera"], volume, source)
+    options = dict(doc.get("render", {}))
+    _check_keys(options, _RENDER, "render", source)
+    bg = doc.get("background", [0.0, 0.0, 0.0])
+    bg = _num_list(bg, "background", 3, source)
+    try:
+        return Scene(volume, transfer, camera, background=tuple(bg), name=str(doc.get("name", Path(source).stem)), options=options)
+    except VolkitError as exc:
+        raise VolkitError(f"{source}: {exc}") from None
