@@ -1,0 +1,56 @@
+"""Shared test configuration: which exercise implementation is under test.
+
+``pytest --impl solutions|exercises|PATH`` (or ``VOLKIT_IMPL``) picks the
+folder the ``load_impl`` fixture loads exercise modules from; the default
+run tests ``solutions/``. ``--sandbox`` (used by ``volkit grade``) runs the
+implementation in a separate resource-limited process. Exercise tests carry
+``@pytest.mark.points(n)``.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+
+def pytest_addoption(parser):
+    group = parser.getgroup("volkit course")
+    group.addoption("--impl", default=None,
+                    help="exercise implementation under test: solutions (default), exercises, or a folder path; env VOLKIT_IMPL")
+    group.addoption("--sandbox", action="store_true", default=os.environ.get("VOLKIT_SANDBOX") == "1",
+                    help="run the implementation in a separate process with time and memory limits (env VOLKIT_SANDBOX=1)")
+    group.addoption("--time-limit", type=float, default=float(os.environ.get("VOLKIT_TIME_LIMIT", "30")),
+                    help="sandbox: seconds of wall time per call into the implementation")
+    group.addoption("--memory-limit", type=int, default=int(os.environ.get("VOLKIT_MEMORY_LIMIT", str(2048))),
+                    help="sandbox: address-space limit of the worker process in MiB")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "points(n): points this test is worth in the autograder (default 1)")
+
+
+@pytest.fixture(scope="session")
+def _sandbox_pool(request):
+    if not request.config.getoption("--sandbox"):
+        yield None
+        return
+    from volkit.course.sandbox import SandboxPool
+
+    pool = SandboxPool(time_limit=request.config.getoption("--time-limit"),
+                       memory_mb=request.config.getoption("--memory-limit"))
+    yield pool
+    pool.close()
+
+
+@pytest.fixture
+def load_impl(request, _sandbox_pool):
+    """``load_impl("ex01_trilinear")`` -> the implementation under test (attribute access gives its functions)."""
+    from volkit.course.impl import load
+
+    impl = request.config.getoption("--impl")
+
+    def _load(name: str):
+        return load(name, impl, sandbox=_sandbox_pool)
+
+    return _load
