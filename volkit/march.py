@@ -88,8 +88,8 @@ def intersect_box(origins, directions, lower, upper):
     -------
     t_enter, t_exit : (...)
         Ray parameters of the entry and exit; ``t_enter`` is clamped to 0 so
-        a camera inside the box starts marching at the eye. A ray misses when
-        ``t_exit <= t_enter`` (both are then meaningless).
+        a camera inside the box starts marching at the eye. A ray that misses
+        (or only touches an edge) gets ``t_enter = t_exit = 0``.
 
     Notes
     -----
@@ -110,7 +110,8 @@ def intersect_box(origins, directions, lower, upper):
     far = np.where(zero, np.where(in_slab, np.inf, -np.inf), np.maximum(t0, t1))
     t_enter = np.maximum(near.max(axis=-1), 0.0)
     t_exit = far.min(axis=-1)
-    return t_enter, t_exit
+    miss = ~(t_exit > t_enter)
+    return np.where(miss, 0.0, t_enter), np.where(miss, 0.0, t_exit)
 
 
 def interval_count(t_enter, t_exit, step, jitter=None):
@@ -198,29 +199,25 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             start, end = ta, xa
         end = np.where(last, xa, end)
         valid = k < n[active, None]
+        # Entries past a ray's last interval get zero length (start = end = t_exit):
+        # b = 1, no contribution, T unchanged. Evaluating them anyway keeps every
+        # array rectangular, which is faster than compacting with a mask.
         dt = np.where(valid, end - start, 0.0)
-
-        sig = np.zeros(dt.shape)
-        emi = np.zeros(dt.shape + (3,))
-        val = np.zeros(dt.shape)
         oa, da = o[active, None, :], d[active, None, :]
-        if rule in ("midpoint", "single", "left"):
-            ts = start + 0.5 * dt if rule != "left" else start
-            pts = oa + ts[..., None] * da
-            v_, s_, e_ = field(pts[valid])
-            val[valid], sig[valid], emi[valid] = v_, s_, e_
-            tau = sig * dt
-        else:  # trapezoid: average the interval's two ends
-            ts = start + 0.5 * dt
-            pts_a = (oa + start[..., None] * da)[valid]
-            pts_b = (oa + end[..., None] * da)[valid]
-            v_, s_, e_ = field(np.concatenate([pts_a, pts_b]))
-            m = len(pts_a)
-            val[valid] = 0.5 * (v_[:m] + v_[m:])
-            sig[valid] = 0.5 * (s_[:m] + s_[m:])
-            emi[valid] = 0.5 * (e_[:m] + e_[m:])
-            pts = oa + ts[..., None] * da
-            tau = sig * dt
+        m, kb = dt.shape
+        ts = start if rule == "left" else start + 0.5 * dt
+        pts = oa + ts[..., None] * da
+        if rule == "trapezoid":  # average the interval's two ends
+            edges = np.concatenate([start, end], axis=1)
+            v_, s_, e_ = field((oa + edges[..., None] * da).reshape(-1, 3))
+            v_, s_, e_ = v_.reshape(m, 2 * kb), s_.reshape(m, 2 * kb), e_.reshape(m, 2 * kb, 3)
+            val = 0.5 * (v_[:, :kb] + v_[:, kb:])
+            sig = 0.5 * (s_[:, :kb] + s_[:, kb:])
+            emi = 0.5 * (e_[:, :kb] + e_[:, kb:])
+        else:
+            v_, s_, e_ = field(pts.reshape(-1, 3))
+            val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
+        tau = sig * dt
         b = np.exp(-tau)
         t_after = T[active, None] * np.cumprod(b, axis=1)
         t_before = np.concatenate([T[active, None], t_after[:, :-1]], axis=1)
@@ -231,8 +228,8 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             earlier = (np.cumsum(below, axis=1) - below) > 0
             include = valid & ~earlier
             stop = below.any(axis=1)
-        contrib = np.where(include, t_before * (1.0 - b), 0.0)[..., None] * emi
-        L[active] += contrib.sum(axis=1)
+        weight = np.where(include, t_before * (1.0 - b), 0.0)  # T (1 - b) of each sample
+        L[active] += np.matmul(weight[:, None, :], emi)[:, 0, :]  # sum_k weight_k Lv_k, per channel
         taken[active] += include.sum(axis=1)
         first = np.argmax(below, axis=1) if threshold > 0.0 else np.zeros(len(active), dtype=np.int64)
         rows = np.arange(len(active))
@@ -249,7 +246,7 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             rec["sigma_t"].append(sig[0][sel])
             rec["emission"].append(emi[0][sel])
             rec["transmittance"].append(t_after[0][sel])
-            rec["contribution"].append(contrib[0][sel])
+            rec["contribution"].append(weight[0][sel, None] * emi[0][sel])
         k0 += block
         keep = ~stop & (k0 < n[active])
         active = active[keep]

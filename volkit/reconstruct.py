@@ -43,27 +43,41 @@ _INSIDE_EPS = 1e-9
 
 
 def lerp(a, b, w):
-    """Linear interpolation ``(1 - w) a + w b`` (the building block of slide 20)."""
-    return (1.0 - w) * a + w * b
+    """Linear interpolation ``(1 - w) a + w b`` (the building block of slide 20).
+
+    Computed as ``a + w (b - a)``, the same value with one multiplication fewer.
+    """
+    return a + w * (b - a)
 
 
 def _grid_coordinates(volume: Volume, points: np.ndarray):
     """Continuous grid coordinates, clipped to the grid, and the inside mask."""
     g = volume.world_to_index(points)
-    n = np.asarray(volume.shape, dtype=np.float64)
-    inside = np.all((g >= -_INSIDE_EPS) & (g <= n - 1 + _INSIDE_EPS), axis=-1)
-    return np.clip(g, 0.0, n - 1), inside
+    inside = np.ones(g.shape[:-1], dtype=bool)
+    for a, n in enumerate(volume.shape):  # per axis: faster than a reduction over the short last axis
+        inside &= (g[..., a] >= -_INSIDE_EPS) & (g[..., a] <= n - 1 + _INSIDE_EPS)
+    return np.clip(g, 0.0, np.asarray(volume.shape, dtype=np.float64) - 1), inside
 
 
 def _flat(volume: Volume):
-    """Samples as a flat ``(N, C)`` table plus the flat strides of x and y."""
+    """Samples as a flat table (``(N,)`` scalar or ``(N, C)``) plus the flat strides of x and y."""
     nx, ny, nz = volume.shape
-    return volume.data.reshape(nx * ny * nz, -1), ny * nz, nz
+    shape = (nx * ny * nz,) if volume.data.ndim == 3 else (nx * ny * nz, volume.channels)
+    return volume.data.reshape(shape), ny * nz, nz
+
+
+def _gather(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``table[index]`` along the first axis (np.take is several times faster than fancy indexing)."""
+    return np.take(table, index, axis=0)
+
+
+def _channels(volume: Volume, w: np.ndarray) -> np.ndarray:
+    """Weights shaped to broadcast over a trailing channel axis, if the volume has one."""
+    return w if volume.data.ndim == 3 else w[..., None]
 
 
 def _finish(volume: Volume, values: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    values = np.where(inside[..., None], values, 0.0)
-    return values[..., 0] if volume.data.ndim == 3 else values
+    return np.where(_channels(volume, inside), values, 0.0)
 
 
 def nearest(volume: Volume, points) -> np.ndarray:
@@ -87,7 +101,7 @@ def nearest(volume: Volume, points) -> np.ndarray:
     table, sx, sy = _flat(volume)
     n = np.asarray(volume.shape) - 1
     i = np.minimum(np.floor(g + 0.5).astype(np.int64), n)
-    return _finish(volume, table[i[..., 0] * sx + i[..., 1] * sy + i[..., 2]], inside)
+    return _finish(volume, _gather(table, i[..., 0] * sx + i[..., 1] * sy + i[..., 2]), inside)
 
 
 def trilinear(volume: Volume, points) -> np.ndarray:
@@ -119,12 +133,12 @@ def trilinear(volume: Volume, points) -> np.ndarray:
     table, sx, sy = _flat(volume)
     # Lower cell corner; the last node belongs to the last cell.
     i0 = np.minimum(np.floor(g).astype(np.int64), np.asarray(volume.shape) - 2)
-    w = (g - i0)[..., None]  # (..., 3, 1): broadcasts over channels
-    wx, wy, wz = w[..., 0, :], w[..., 1, :], w[..., 2, :]
+    f = g - i0  # fractional position in the cell, in [0, 1]
+    wx, wy, wz = (_channels(volume, f[..., a]) for a in range(3))
     base = i0[..., 0] * sx + i0[..., 1] * sy + i0[..., 2]
 
-    def c(dx, dy, dz):
-        return table[base + dx * sx + dy * sy + dz]
+    def c(dx, dy, dz):  # the sample at corner (x0 + dx, y0 + dy, z0 + dz)
+        return _gather(table, base + (dx * sx + dy * sy + dz))
 
     c00 = lerp(c(0, 0, 0), c(1, 0, 0), wx)  # along x
     c01 = lerp(c(0, 0, 1), c(1, 0, 1), wx)
@@ -173,8 +187,8 @@ def catmull_rom(volume: Volume, points) -> np.ndarray:
             iy = np.clip(i0[..., 1] + b - 1, 0, n[1] - 1)
             for c in range(4):
                 iz = np.clip(i0[..., 2] + c - 1, 0, n[2] - 1)
-                w = (weights[0][a] * weights[1][b] * weights[2][c])[..., None]
-                out = out + w * table[ix * sx + iy * sy + iz]
+                w = _channels(volume, weights[0][a] * weights[1][b] * weights[2][c])
+                out = out + w * _gather(table, ix * sx + iy * sy + iz)
     return _finish(volume, out, inside)
 
 
