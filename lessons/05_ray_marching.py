@@ -1,0 +1,174 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 5: Ray marching the emission-absorption model
+#
+# **Beer's law** (slides 30-31): through a segment of constant extinction
+# sigma the transmittance is T = exp(-sigma (x1 - x0)), and a medium of constant
+# volume radiance Lv adds (1 - T) Lv:
+#
+#     L(x0) = (1 - T) Lv + T L(x1)
+#
+# For a heterogeneous medium we cut the ray into intervals, assume each is
+# homogeneous and substitute recursively (slide 35). Front to back, that is the
+# loop of slide 36:
+#
+#     L = 0; T = 1; t = t_enter
+#     while t < t_exit:
+#         dt = min(t_step, t_exit - t)
+#         P  = origin + (t + dt/2) * direction
+#         b  = exp(-sigma(P) * dt)
+#         L += T * (1 - b) * Lv(P)
+#         T *= b
+#         t += t_step
+#     L += T * background
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+import volkit
+from volkit import march as M
+from volkit.figures import ray_figure
+from volkit.lesson import setup
+
+lesson = setup("05_ray_marching")
+scene = volkit.load_scene(lesson.scene or "blobs")
+size = lesson.size(256, 96)
+
+# %% [markdown]
+# ## One ray, sample by sample
+#
+# `volkit.trace` records every sample of one pixel's ray with exactly the
+# positions the image renderer uses, so the traced L equals the pixel.
+
+# %%
+image = volkit.render(scene, size, size)
+px = (size // 2, size // 2)
+record = volkit.trace_pixel(scene, *px, size, size)
+fig = ray_figure(image, record, px, title="front-to-back marching, one ray")
+lesson.save(fig, "ray")
+print("pixel:", image.radiance[px[1], px[0]], " traced L:", record.L)
+
+# %% [markdown]
+# ## A homogeneous medium: the closed form is exact
+#
+# The `constant` scene is a uniform box. The closed-form integrator takes one
+# sample per ray; the marcher takes many and agrees to rounding, because the
+# product of exp(-sigma dt) is exp(-sigma l).
+
+# %%
+box = volkit.load_scene("constant")
+s = lesson.size(128, 48)
+cf = volkit.render(box, s, s, march="closed_form")
+fb = volkit.render(box, s, s, march="front_to_back", threshold=0)
+print(f"closed form vs marcher: max |diff| = {np.abs(cf.radiance - fb.radiance).max():.2e}, "
+      f"samples {cf.info['samples']} vs {fb.info['samples']}")
+
+# %% [markdown]
+# ## Step size and convergence: midpoint versus left Riemann
+#
+# The slides sample each interval at its **midpoint**; sampling at its start
+# (left Riemann sum) is first-order accurate only. On the exponential fog,
+# whose optical depth along a line has a closed form, halving the step divides
+# the midpoint error by 4 and the left-Riemann error by 2.
+
+# %%
+k, H, base = 1.5, 0.5, -1.0
+
+
+def fog(p):
+    v = k * np.exp(-(p[:, 2] - base) / H)
+    return v, v, np.ones((len(p), 3))
+
+
+o = np.array([[-2.0, -0.3, -1.5]])
+d = np.array([[1.0, 0.2, 0.9]]) / np.linalg.norm([1.0, 0.2, 0.9])
+te, tx = M.intersect_box(o, d, (-1, -1, -1), (1, 1, 1))
+za, zb = o[0, 2] + te[0] * d[0, 2], o[0, 2] + tx[0] * d[0, 2]
+T_exact = np.exp(-k * H / d[0, 2] * (np.exp(-(za - base) / H) - np.exp(-(zb - base) / H)))
+ns = 2 ** np.arange(2, 10)
+steps = (tx[0] - te[0]) / ns
+fig, ax = plt.subplots(figsize=(6, 4.5))
+for name in ("front_to_back", "left_riemann", "trapezoid"):
+    err = [abs(M.MARCHERS[name](fog, o, d, te, tx, h, np.zeros(3), threshold=0).transmittance[0] - T_exact) for h in steps]
+    slope = np.polyfit(np.log(steps[2:]), np.log(err[2:]), 1)[0]
+    ax.loglog(steps, err, "o-", label=f"{name}: order {slope:.2f}")
+ax.set_xlabel("step [world units]")
+ax.set_ylabel("|T - T_exact|")
+ax.grid(alpha=0.3, which="both")
+ax.legend()
+ax.set_title("convergence on exponential fog")
+lesson.save(fig, "convergence")
+
+# %% [markdown]
+# ## Images: too large a step
+#
+# Coarse steps show *wood-grain* banding (slices of constant t); jittering the
+# start of each ray's sample grid by a hashed offset per pixel trades the
+# banding for noise, which averages out over frames.
+
+# %%
+s = lesson.size(192, 96)
+ml = volkit.load_scene("marschner_lobb")
+coarse = 0.12
+ref = volkit.render(ml, s, s, step=0.005)
+fig, axes = plt.subplots(1, 4, figsize=(15, 4))
+for ax, (title, kw) in zip(axes, [("step 0.005 (reference)", dict(step=0.005)), (f"step {coarse}", dict(step=coarse)),
+                                   (f"step {coarse}, jittered", dict(step=coarse, seed=1)),
+                                   (f"step {coarse}, mean of 8 seeds", None)]):
+    if kw is None:
+        rad = np.mean([volkit.render(ml, s, s, step=coarse, seed=i).radiance for i in range(8)], axis=0)
+    else:
+        rad = volkit.render(ml, s, s, **kw).radiance
+    ax.imshow(volkit.post.srgb(rad))
+    ax.set_title(f"{title}\nRMSE {np.sqrt(np.mean((rad - ref.radiance) ** 2)):.4f}")
+    ax.set_axis_off()
+lesson.save(fig, "jitter")
+
+# %% [markdown]
+# ## Early ray termination (slide 42)
+#
+# Once T < epsilon the rest of the ray can add at most epsilon times the
+# brightest radiance behind it: stop there. That is a *bias* bounded by
+# epsilon * max(Lv, L_bg) -- and a large saving in dense volumes.
+
+# %%
+dense = volkit.Scene(scene.volume, volkit.TransferFunction.preset("fire", density=20.0), scene.camera, scene.background)
+s = lesson.size(160, 64)
+full = volkit.render(dense, s, s, threshold=0.0)
+rows = []
+for eps in (1e-4, 1e-3, 1e-2, 5e-2):
+    cut = volkit.render(dense, s, s, threshold=eps)
+    rows.append((eps, cut.info["samples"] / full.info["samples"], np.abs(cut.radiance - full.radiance).max()))
+    print(f"epsilon {eps:7.0e}: {100 * rows[-1][1]:5.1f}% of the samples, max error {rows[-1][2]:.2e} (bound {eps:.0e})")
+fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+im = axes[0].imshow(volkit.render(dense, s, s, threshold=1e-3).samples, cmap="viridis")
+axes[0].set_title("samples per pixel, epsilon = 1e-3")
+fig.colorbar(im, ax=axes[0])
+axes[0].set_axis_off()
+e = np.array(rows)
+axes[1].loglog(e[:, 0], e[:, 2], "o-", label="max error")
+axes[1].loglog(e[:, 0], e[:, 0], "k--", label="bound epsilon")
+axes[1].set_xlabel("epsilon")
+axes[1].legend()
+axes[1].set_title("termination bias")
+lesson.save(fig, "early_termination")
+
+# %% [markdown]
+# ## Exercises
+#
+# * **Exercise 3** (`exercises/ex03_raybox.py`): the ray-box intersection, robust to
+#   zero direction components and to a camera inside the volume.
+# * **Exercise 4** (`exercises/ex04_march.py`): the loop above, for one ray.
+# * **Exercise 5** (`exercises/ex05_early_termination.py`): add early termination.

@@ -1,0 +1,198 @@
+"""CPU reference benchmarks: throughput, memory, and time against error.
+
+Run ``python -m volkit.bench --out out/bench`` (or ``make bench``). It prints
+tables and writes ``cpu_speed_accuracy.png`` and ``cpu_bench.json``:
+
+1. Throughput of the reference renderer for a 128^3 volume at 256x256 with
+   256 steps per ray, side by side with a naive per-step fancy-indexing
+   marcher in the same run (the ratio is what to compare across machines).
+2. Peak memory of a 1024x1024 render (measured in a child process).
+3. Time against error: each marcher and reconstruction filter over a series
+   of step sizes, the error measured against a fine-step reference.
+
+Speed targets are checked here, never in unit tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import Camera, Scene, TransferFunction, load_scene, render
+from .acquire import gaussian_blobs
+
+
+def throughput_scene(n=128):
+    vol = gaussian_blobs(shape=(n, n, n), centers=[[-0.3, 0.0, 0.0], [0.35, 0.2, 0.1]], sigmas=[0.3, 0.25])
+    tf = TransferFunction.preset("fire", density=1.0)
+    cam = Camera(eye=(0, 0, 3.0), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=2.0)
+    return Scene(vol, tf, cam, name=f"blobs{n}")
+
+
+def naive_render(scene, width, height, step):
+    """A straightforward marcher: one numpy pass per step, trilinear by 3-index fancy indexing.
+
+    Same sample positions and result as the reference (no early termination);
+    kept only as the speed baseline.
+    """
+    vol, tf = scene.volume, scene.transfer
+    from .march import intersect_box, interval_count
+
+    o, d = scene.camera.rays(width, height)
+    o, d = o.reshape(-1, 3), d.reshape(-1, 3)
+    te, tx = intersect_box(o, d, *vol.bounds)
+    n = interval_count(te, tx, step)
+    L = np.zeros((len(o), 3))
+    T = np.ones(len(o))
+    data = vol.data
+    shape = np.array(vol.shape)
+    for k in range(int(n.max())):
+        start = te + k * step
+        end = np.where(k + 1 == n, tx, np.minimum(start + step, tx))
+        dt = np.where(k < n, end - start, 0.0)
+        p = o + (start + dt / 2)[:, None] * d
+        g = np.clip((p - vol.origin) / vol.spacing, 0, shape - 1)
+        i = np.minimum(g.astype(int), shape - 2)
+        w = g - i
+        x, y, z = i[:, 0], i[:, 1], i[:, 2]
+        wx, wy, wz = w[:, 0], w[:, 1], w[:, 2]
+        c00 = data[x, y, z] * (1 - wx) + data[x + 1, y, z] * wx
+        c10 = data[x, y + 1, z] * (1 - wx) + data[x + 1, y + 1, z] * wx
+        c01 = data[x, y, z + 1] * (1 - wx) + data[x + 1, y, z + 1] * wx
+        c11 = data[x, y + 1, z + 1] * (1 - wx) + data[x + 1, y + 1, z + 1] * wx
+        v = (c00 * (1 - wy) + c10 * wy) * (1 - wz) + (c01 * (1 - wy) + c11 * wy) * wz
+        s, e = tf(v)
+        b = np.exp(-s * dt)
+        L += (T * (1 - b))[:, None] * e
+        T *= b
+    return L, T, int(n.sum())
+
+
+def _time(fn, repeat=3):
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def bench_throughput(size=256, n=128, steps=256, repeat=3):
+    scene = throughput_scene(n)
+    step = 2.0 / steps
+    render(scene, 16, 16, step=step)  # warm caches
+    t_ref, img = _time(lambda: render(scene, size, size, step=step, threshold=0.0), repeat)
+    samples = img.info["samples"]
+    t_naive, (L, _, s_naive) = _time(lambda: naive_render(scene, size, size, step), max(1, repeat - 1))
+    diff = float(np.abs(L.reshape(img.radiance.shape) - img.radiance).max())
+    t_et, img_et = _time(lambda: render(scene, size, size, step=step), repeat)
+    return {
+        "volume": f"{n}^3", "image": f"{size}x{size}", "steps_per_ray": steps,
+        "reference_s": t_ref, "reference_Msamples_s": samples / t_ref / 1e6,
+        "naive_s": t_naive, "naive_Msamples_s": s_naive / t_naive / 1e6,
+        "speedup_vs_naive": t_naive / t_ref, "max_abs_diff_vs_naive": diff,
+        "early_termination_s": t_et, "early_termination_samples": img_et.info["samples"],
+        "samples": samples,
+    }
+
+
+_MEM_CHILD = r"""
+import resource, sys, numpy as np
+from volkit.bench import throughput_scene
+from volkit import render
+scene = throughput_scene(128)
+render(scene, 8, 8)
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+render(scene, {size}, {size}, step=2.0 / 256, threshold=0.0)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(base, peak)
+"""
+
+
+def bench_memory(size=1024):
+    """Peak resident memory (MiB) of a render in a fresh process, and the increase over the loaded scene."""
+    r = subprocess.run([sys.executable, "-c", _MEM_CHILD.format(size=size)], capture_output=True, text=True, check=True)
+    base, peak = (int(v) / 1024 for v in r.stdout.split())
+    return {"image": f"{size}x{size}", "peak_rss_MiB": peak, "render_increase_MiB": peak - base}
+
+
+def bench_accuracy(size=48, quick=False):
+    """Time against error for each marcher and filter on the blobs scene."""
+    scene = load_scene("blobs")
+    ref = render(scene, size, size, step=0.002, march="trapezoid", threshold=0.0).radiance
+    steps = [0.2, 0.1, 0.05, 0.025, 0.0125] if not quick else [0.2, 0.05, 0.0125]
+    rows = []
+    configs = [("front_to_back", "trilinear"), ("left_riemann", "trilinear"), ("trapezoid", "trilinear"),
+               ("front_to_back", "nearest"), ("front_to_back", "catmull_rom")]
+    for march, filt in configs:
+        for h in steps:
+            t, img = _time(lambda: render(scene, size, size, step=h, march=march, reconstruct=filt, threshold=0.0), 2)
+            rows.append({"march": march, "reconstruct": filt, "step": h, "seconds": t,
+                         "rmse": float(np.sqrt(np.mean((img.radiance - ref) ** 2)))})
+    return rows
+
+
+def chart(acc, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ._io_util import atomic_path
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for key in sorted({(r["march"], r["reconstruct"]) for r in acc}):
+        rs = [r for r in acc if (r["march"], r["reconstruct"]) == key]
+        ax.loglog([r["seconds"] for r in rs], [r["rmse"] for r in rs], "o-", label=f"{key[0]} / {key[1]}")
+    ax.set_xlabel("render time [s] (48x48 blobs)")
+    ax.set_ylabel("RMSE vs fine-step reference")
+    ax.set_title("CPU reference: time against error (each point one step size)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="out/bench")
+    p.add_argument("--quick", action="store_true", help="smaller sizes (CI smoke run)")
+    p.add_argument("--no-memory", action="store_true")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    size = 64 if args.quick else 256
+    thr = bench_throughput(size=size, n=64 if args.quick else 128, steps=256, repeat=1 if args.quick else 3)
+    print("\n== throughput (threshold 0: every ray takes all 256 steps) ==")
+    print(f"{'renderer':28s} {'time [s]':>9s} {'M samples/s':>12s}")
+    print(f"{'volkit reference':28s} {thr['reference_s']:9.3f} {thr['reference_Msamples_s']:12.2f}")
+    print(f"{'naive per-step fancy index':28s} {thr['naive_s']:9.3f} {thr['naive_Msamples_s']:12.2f}")
+    print(f"speed-up over naive, same run: {thr['speedup_vs_naive']:.2f}x   (max |diff| {thr['max_abs_diff_vs_naive']:.2e})")
+    print(f"with early termination (1e-3): {thr['early_termination_s']:.3f} s, {thr['early_termination_samples']:,} samples")
+    mem = None
+    if not args.no_memory:
+        mem = bench_memory(256 if args.quick else 1024)
+        print(f"\n== memory ==\n{mem['image']} render: peak RSS {mem['peak_rss_MiB']:.0f} MiB "
+              f"(+{mem['render_increase_MiB']:.0f} MiB over the loaded scene)")
+    acc = bench_accuracy(quick=args.quick)
+    print("\n== time against error (48x48 blobs, RMSE vs trapezoid at step 0.002) ==")
+    print(f"{'march':14s} {'filter':12s} {'step':>7s} {'time [s]':>9s} {'RMSE':>10s}")
+    for r in acc:
+        print(f"{r['march']:14s} {r['reconstruct']:12s} {r['step']:7.4f} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+    chart(acc, out / "cpu_speed_accuracy.png")
+    from ._io_util import atomic_write_text
+
+    atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "memory": mem, "accuracy": acc}, indent=1))
+    print(f"\nwrote {out / 'cpu_speed_accuracy.png'}\nwrote {out / 'cpu_bench.json'}")
+
+
+if __name__ == "__main__":
+    main()
