@@ -100,3 +100,17 @@ def test_classified_volume_cache_follows_the_transfer_function():
     assert ca is C.classified_volume(vol, a)
     assert not np.array_equal(ca.data, cb.data)
     assert ca.channels == 4
+
+
+@pytest.mark.parametrize(
+    "func, match",
+    [
+        (lambda v: (-v, np.stack([v, v, v], -1)), "negative"),
+        (lambda v: (v * np.nan, np.stack([v, v, v], -1)), "NaN"),
+        (lambda v: (v, v), "shapes"),
+    ],
+)
+def test_analytic_transfer_function_output_is_checked(func, match):
+    tf = TransferFunction(func, name="mine")
+    with pytest.raises(VolkitError, match=match):
+        tf(np.array([0.5, 1.0]))

@@ -150,8 +150,26 @@ class TransferFunction:
         return cls.from_points(v, density * np.asarray(pts["sigma_t"], float), pts["emission"], name=name)
 
     def __call__(self, values):
-        sig, emi = self._func(np.asarray(values, dtype=np.float64))
-        return np.asarray(sig, dtype=np.float64), np.asarray(emi, dtype=np.float64)
+        values = np.asarray(values, dtype=np.float64)
+        sig, emi = self._func(values)
+        sig, emi = np.asarray(sig, dtype=np.float64), np.asarray(emi, dtype=np.float64)
+        if self.points is None:  # an analytic function: check what it returned
+            self._check_output(values, sig, emi)
+        return sig, emi
+
+    def _check_output(self, values, sig, emi):
+        if sig.shape != values.shape or emi.shape != values.shape + (3,):
+            raise VolkitError(
+                f"transfer function {self.name!r} returned shapes sigma_t {sig.shape}, emission {emi.shape} for values "
+                f"of shape {values.shape}; expected {values.shape} and {values.shape + (3,)}"
+            )
+        if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(emi))):
+            raise VolkitError(f"transfer function {self.name!r} returned NaN or inf; it must be finite for every value")
+        if sig.size and (sig.min() < 0 or emi.min() < 0):
+            raise VolkitError(
+                f"transfer function {self.name!r} returned negative sigma_t or emission (min {min(sig.min(), emi.min()):.3g}); "
+                "extinction and radiance are >= 0: clip them (np.maximum(x, 0))"
+            )
 
     @property
     def scatters(self) -> bool:
