@@ -1,10 +1,53 @@
 """Acquisition stage: where volume data comes from (slides 9, 14, 16).
 
-Procedural volumes live in :mod:`volkit.acquire.procedural`; every generator
-returns a :class:`volkit.Volume`, takes a ``seed`` where it is random and
-documents its units.
+* :mod:`volkit.acquire.procedural` -- analytic fields and seeded fractal fog;
+* :mod:`volkit.acquire.noise` -- Perlin gradient noise and fBm;
+* :mod:`volkit.acquire.ct` -- head phantom, Radon transform, photon noise, filtered back-projection;
+* :mod:`volkit.acquire.mri` -- tissue phantom, k-space, undersampling, Rician noise;
+* :mod:`volkit.acquire.microscopy` -- confocal point-spread function and Poisson noise;
+* :mod:`volkit.acquire.simulation` -- a buoyant smoke plume (soot and temperature).
+
+Every generator returns a :class:`volkit.Volume`, takes a ``seed`` where it is
+random and documents its units. :data:`GENERATORS` maps the names a scene
+file uses (``[volume] generator = "shepp_logan"``) to the functions.
 """
 
-from .procedural import GENERATORS, constant, exponential_fog, gaussian_blobs, generate, linear_ramp, marschner_lobb
+from . import ct, microscopy, mri, noise, simulation
+from .procedural import (
+    GENERATORS,
+    _register_scanners,
+    constant,
+    exponential_fog,
+    gaussian_blobs,
+    generate,
+    linear_ramp,
+    marschner_lobb,
+    perlin_fog,
+)
 
-__all__ = ["GENERATORS", "generate", "constant", "linear_ramp", "gaussian_blobs", "exponential_fog", "marschner_lobb"]
+_register_scanners()
+
+from .ct import shepp_logan  # noqa: E402
+from .microscopy import confocal_beads  # noqa: E402
+from .mri import mri_spin_echo  # noqa: E402
+from .simulation import smoke_plume  # noqa: E402
+
+__all__ = [
+    "GENERATORS",
+    "generate",
+    "constant",
+    "linear_ramp",
+    "gaussian_blobs",
+    "exponential_fog",
+    "marschner_lobb",
+    "perlin_fog",
+    "shepp_logan",
+    "mri_spin_echo",
+    "confocal_beads",
+    "smoke_plume",
+    "ct",
+    "mri",
+    "microscopy",
+    "simulation",
+    "noise",
+]

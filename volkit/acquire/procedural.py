@@ -15,7 +15,17 @@ import numpy as np
 from .._errors import VolkitError
 from .._volume import Volume
 
-__all__ = ["grid", "constant", "linear_ramp", "gaussian_blobs", "exponential_fog", "marschner_lobb", "GENERATORS", "generate"]
+__all__ = [
+    "grid",
+    "constant",
+    "linear_ramp",
+    "gaussian_blobs",
+    "exponential_fog",
+    "marschner_lobb",
+    "perlin_fog",
+    "GENERATORS",
+    "generate",
+]
 
 DEFAULT_BOUNDS = ((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
 
@@ -115,11 +125,41 @@ def marschner_lobb(shape=(41, 41, 41), bounds=DEFAULT_BOUNDS, f_m=6.0, alpha=0.2
     return _sampled(_ml_field, shape, bounds, "marschner_lobb", f_m=f_m, alpha=alpha)
 
 
+def _perlin_fog_field(points, density=1.0, contrast=0.8, frequency=2.0, octaves=4, persistence=0.5, seed=0):
+    from .noise import PERLIN_BOUND, fbm
+
+    n = fbm(points, frequency=frequency, octaves=octaves, persistence=persistence, seed=seed) / PERLIN_BOUND
+    return float(density) * np.maximum(0.0, 1.0 + float(contrast) * n)
+
+
+def perlin_fog(shape=(48, 48, 48), bounds=DEFAULT_BOUNDS, density=1.0, contrast=0.8, frequency=2.0, octaves=4,
+               persistence=0.5, seed=0):
+    """Non-homogeneous fog: ``density * max(0, 1 + contrast * fbm(p) / (sqrt(3)/2))`` (slide 16).
+
+    Parameters
+    ----------
+    density : float
+        Mean density (the value where the noise is zero), per world unit once a transfer function maps it.
+    contrast : float
+        Relative amplitude of the fluctuations; with ``contrast <= 1`` the fog is never clipped.
+    frequency, octaves, persistence : float, int, float
+        Fractal noise parameters (:func:`volkit.acquire.noise.fbm`): base lattice frequency in nodes
+        per world unit, number of octaves, amplitude ratio between octaves.
+    seed : int
+        Seed of the noise tables; the same seed gives the same fog.
+    """
+    if density < 0 or contrast < 0:
+        raise VolkitError(f"perlin_fog density and contrast must be >= 0, got {density}, {contrast}")
+    return _sampled(_perlin_fog_field, shape, bounds, "perlin_fog", density=density, contrast=contrast,
+                    frequency=frequency, octaves=octaves, persistence=persistence, seed=seed)
+
+
 constant.field = _constant_field
 linear_ramp.field = _ramp_field
 gaussian_blobs.field = _blobs_field
 exponential_fog.field = _fog_field
 marschner_lobb.field = _ml_field
+perlin_fog.field = _perlin_fog_field
 
 GENERATORS = {
     "constant": constant,
@@ -127,7 +167,20 @@ GENERATORS = {
     "gaussian_blobs": gaussian_blobs,
     "exponential_fog": exponential_fog,
     "marschner_lobb": marschner_lobb,
+    "perlin_fog": perlin_fog,
 }
+
+
+def _register_scanners():
+    """Simulated acquisitions (CT, MRI, microscopy, simulation) join the table under short names."""
+    from .ct import shepp_logan
+    from .microscopy import confocal_beads
+    from .mri import mri_spin_echo
+    from .simulation import smoke_plume
+
+    GENERATORS.update(
+        shepp_logan=shepp_logan, mri_spin_echo=mri_spin_echo, confocal_beads=confocal_beads, smoke_plume=smoke_plume
+    )
 
 
 def generate(name: str, **params) -> Volume:

@@ -1,0 +1,112 @@
+"""Confocal fluorescence microscopy: anisotropic blur and photon (Poisson) noise (slide 9).
+
+A confocal microscope records the specimen's fluorophore density convolved
+with its point-spread function, which is about three times longer along the
+optical axis (z) than across it, and counts photons, so the noise is Poisson.
+The PSF is modelled as an anisotropic Gaussian with the widths of an ideal
+confocal microscope.
+
+References
+----------
+B. Zhang, J. Zerubia, J.-C. Olivo-Marin, "Gaussian approximations of fluorescence microscope
+point-spread function models", Applied Optics 46(10), 2007 (confocal PSF widths below).
+J. B. Pawley (ed.), "Handbook of Biological Confocal Microscopy", 3rd ed., Springer 2006.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._errors import VolkitError, check_positive
+from .._volume import Volume
+from .procedural import grid
+
+__all__ = ["confocal_psf_sigma", "blur_psf", "confocal", "fluorescent_beads"]
+
+MICRO_BOUNDS = ((-5.0, -5.0, -5.0), (5.0, 5.0, 5.0))
+
+
+def confocal_psf_sigma(wavelength=0.52, na=1.4, refractive_index=1.518):
+    """Gaussian widths ``(sigma_xy, sigma_z)`` in micrometres of a confocal PSF (Zhang et al. 2007, table 1).
+
+    ``sigma_xy = 0.21 lambda / NA`` and ``sigma_z = 0.66 lambda n / NA^2`` for a
+    small pinhole and emission wavelength ``lambda`` in micrometres; about
+    0.08 um and 0.27 um for green light through an oil objective.
+    """
+    lam = check_positive(wavelength, "wavelength", "micrometres")
+    na = check_positive(na, "na")
+    n = check_positive(refractive_index, "refractive_index")
+    if na >= n:
+        raise VolkitError(f"numerical aperture {na} must be smaller than the refractive index {n}")
+    return 0.21 * lam / na, 0.66 * lam * n / na**2
+
+
+def blur_psf(volume: Volume, sigma) -> Volume:
+    """Convolve with a Gaussian PSF of world-unit standard deviations ``sigma`` (number or (sx, sy, sz)).
+
+    The kernel is normalised (brightness preserved) and the border is zero
+    outside the volume (light from outside the field of view is not seen).
+    """
+    from scipy.ndimage import gaussian_filter
+
+    sig = np.broadcast_to(np.asarray(sigma, dtype=np.float64), (3,))
+    if np.any(sig < 0) or not np.all(np.isfinite(sig)):
+        raise VolkitError(f"PSF sigma must be >= 0 world units per axis, got {sig.tolist()}")
+    out = gaussian_filter(volume.data, sigma=tuple(sig / volume.spacing), mode="constant", cval=0.0, truncate=4.0)
+    return volume.with_data(out, name=f"psf({volume.name})")
+
+
+def confocal(volume: Volume, sigma=None, photons=100.0, background=1.0, seed=0) -> Volume:
+    """Simulated confocal image: ``N ~ Poisson(photons * (psf * f) + background)``.
+
+    Parameters
+    ----------
+    volume : Volume
+        Fluorophore density, scaled so 1 is the brightest structure; world units micrometres.
+    sigma : float or (sx, sy, sz), optional
+        PSF standard deviations in micrometres (default :func:`confocal_psf_sigma` for green
+        light; z is the optical axis).
+    photons : float
+        Expected photon count per voxel at density 1 (the signal-to-noise ratio grows as its square root).
+    background : float
+        Expected background counts per voxel (dark counts, out-of-focus light).
+    seed : int
+        Seed of the Poisson draws.
+
+    Returns
+    -------
+    Volume
+        Photon counts per voxel (non-negative integers stored as float).
+    """
+    if sigma is None:
+        sxy, sz = confocal_psf_sigma()
+        sigma = (sxy, sxy, sz)
+    photons = check_positive(photons, "photons", "expected counts per voxel at density 1")
+    if background < 0:
+        raise VolkitError(f"background must be >= 0 counts, got {background}")
+    if np.any(volume.data < 0):
+        raise VolkitError("confocal needs a non-negative fluorophore density")
+    expected = photons * blur_psf(volume, sigma).data + float(background)
+    counts = np.random.default_rng(seed).poisson(expected).astype(np.float64)
+    return volume.with_data(counts, name=f"confocal({volume.name})")
+
+
+def fluorescent_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, seed=0) -> Volume:
+    """A specimen of ``n`` uniform spheres (beads) of ``radius`` um at seeded random positions, density 1 inside."""
+    rng = np.random.default_rng(seed)
+    pts, spacing, origin = grid(shape, bounds)
+    lo, hi = (np.asarray(b, float) for b in bounds)
+    centers = rng.uniform(lo + radius, hi - radius, size=(int(n), 3))
+    d = np.zeros(pts.shape[:-1])
+    for c in centers:
+        d = np.maximum(d, (np.sum((pts - c) ** 2, axis=-1) <= radius**2).astype(float))
+    return Volume(d, spacing=spacing, origin=origin, name="fluorescent_beads")
+
+
+def confocal_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, photons=100.0, background=1.0,
+                   sigma_xy=0.08, sigma_z=0.27, seed=0) -> Volume:
+    """Generator: :func:`fluorescent_beads` imaged by :func:`confocal` (photon counts; micrometres)."""
+    beads = fluorescent_beads(shape, bounds, n, radius, seed)
+    out = confocal(beads, (sigma_xy, sigma_xy, sigma_z), photons, background, seed=seed + 1)
+    out.name = "confocal_beads"
+    return out

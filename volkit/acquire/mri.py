@@ -1,0 +1,228 @@
+"""Magnetic resonance imaging: tissue parameters, k-space, undersampling, Rician noise (slides 9, 13).
+
+An MR scanner samples the Fourier transform of the transverse magnetisation
+(k-space). This module simulates that chain on a Cartesian grid:
+
+1. :func:`mri_phantom` -- proton density and T1/T2 relaxation times per voxel
+   (the Shepp-Logan geometry filled with brain tissues).
+2. :func:`spin_echo` -- the magnitude a spin-echo sequence measures,
+   ``S = PD (1 - exp(-TR / T1)) exp(-TE / T2)``.
+3. :func:`kspace` -- the orthonormal, centred 3D discrete Fourier transform.
+4. :func:`undersampling_mask` -- which phase-encoding lines are acquired.
+5. :func:`add_complex_noise` -- thermal noise, complex Gaussian in k-space; its
+   magnitude image is Rician (Rayleigh where there is no signal).
+6. :func:`zero_filled` -- the inverse FFT with missing lines set to zero, magnitude.
+
+Skipping every R-th line leaves a k-space spacing R times larger, so the field
+of view shrinks by R and the object wraps around: R ghost copies displaced by
+``FOV / R`` along the phase-encoding axis.
+
+References
+----------
+D. G. Nishimura, "Principles of Magnetic Resonance Imaging", Stanford 2010 (ch. 5-6, k-space and sampling).
+H. Gudbjartsson, S. Patz, "The Rician distribution of noisy MRI data", Magn. Reson. Med. 34, 1995.
+G. J. Stanisz et al., "T1, T2 relaxation and magnetization transfer in tissue at 3T", MRM 54, 2005 (tissue values).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .._errors import VolkitError, check_positive
+from .._volume import Volume
+from .ct import HEAD_BOUNDS, _ellipsoid_masks
+from .procedural import grid
+
+__all__ = ["TISSUES", "MRIPhantom", "mri_phantom", "spin_echo", "KSpace", "kspace", "undersampling_mask",
+           "add_complex_noise", "zero_filled", "mri_spin_echo"]
+
+#: Tissue parameters: proton density (relative to water), T1 and T2 in milliseconds (about 1.5 T).
+TISSUES = {
+    "air": (0.0, 1.0, 1.0),
+    "scalp_fat": (0.9, 250.0, 70.0),  # the skull ellipsoid shell: fat and bone marrow dominate the signal
+    "white_matter": (0.7, 600.0, 80.0),
+    "grey_matter": (0.8, 950.0, 100.0),
+    "csf": (1.0, 4000.0, 2000.0),
+    "lesion": (0.85, 1100.0, 150.0),
+}
+
+# Tissue of each Shepp-Logan ellipsoid (same order as ct._ELLIPSOIDS); later ones paint over earlier ones.
+_LABELS = ["scalp_fat", "white_matter", "csf", "csf", "grey_matter", "lesion", "lesion", "lesion", "lesion", "lesion"]
+
+
+@dataclasses.dataclass
+class MRIPhantom:
+    """Per-voxel tissue parameters on one grid: ``pd`` (relative), ``t1`` and ``t2`` (ms)."""
+
+    pd: Volume
+    t1: Volume
+    t2: Volume
+
+
+def mri_phantom(shape=(64, 64, 64), bounds=HEAD_BOUNDS, scale=10.0, seed=0, texture=0.0) -> MRIPhantom:
+    """A Shepp-Logan head whose ellipsoids hold brain tissues (:data:`TISSUES`).
+
+    Parameters
+    ----------
+    shape, bounds, scale :
+        As :func:`volkit.acquire.ct.shepp_logan` (world units cm).
+    texture : float
+        Relative amplitude of a smooth fractal variation of the proton density (0: none).
+    seed : int
+        Seed of that texture.
+
+    Returns
+    -------
+    MRIPhantom
+        ``pd`` in [0, 1] (water = 1), ``t1`` and ``t2`` in milliseconds.
+    """
+    pts, spacing, origin = grid(shape, bounds)
+    p = pts / float(scale)
+    label = np.zeros(pts.shape[:-1], dtype=np.int64)
+    names = list(TISSUES)
+    for (inside, _), tissue in zip(_ellipsoid_masks(pts, scale), _LABELS):
+        label[inside] = names.index(tissue)
+    table = np.array([TISSUES[n] for n in names])
+    pd, t1, t2 = (table[label, i] for i in range(3))
+    if texture:
+        from .noise import PERLIN_BOUND, fbm
+
+        pd = pd * np.clip(1.0 + float(texture) * fbm(p, frequency=8.0, octaves=3, seed=seed) / PERLIN_BOUND, 0.0, None)
+    mk = lambda d, n: Volume(d, spacing=spacing, origin=origin, name=n)  # noqa: E731
+    return MRIPhantom(mk(pd, "proton_density"), mk(t1, "T1_ms"), mk(t2, "T2_ms"))
+
+
+def spin_echo(phantom: MRIPhantom, tr=500.0, te=15.0) -> Volume:
+    """Spin-echo signal ``PD (1 - exp(-TR / T1)) exp(-TE / T2)`` (relative units).
+
+    Short TR and TE weight by T1 (fat bright, CSF dark); long TR and TE by T2 (CSF bright).
+    ``tr`` and ``te`` are in milliseconds.
+    """
+    tr = check_positive(tr, "tr", "repetition time in ms")
+    te = check_positive(te, "te", "echo time in ms")
+    s = phantom.pd.data * (1 - np.exp(-tr / phantom.t1.data)) * np.exp(-te / phantom.t2.data)
+    return phantom.pd.with_data(s, name=f"spin_echo(TR={tr:g}, TE={te:g})")
+
+
+@dataclasses.dataclass
+class KSpace:
+    """Centred k-space samples of a volume: ``data[kx, ky, kz]`` with k = 0 at index ``n // 2``.
+
+    ``spacing`` and ``origin`` are those of the image grid, so the inverse
+    transform returns a volume in the right place. ``mask`` marks acquired samples.
+    """
+
+    data: np.ndarray
+    spacing: np.ndarray
+    origin: np.ndarray
+    mask: np.ndarray | None = None
+
+    @property
+    def frequencies(self):
+        """Spatial frequency of every index along x, y, z, in cycles per world unit."""
+        return [np.fft.fftshift(np.fft.fftfreq(n, d)) for n, d in zip(self.data.shape, self.spacing)]
+
+
+def kspace(image: Volume) -> KSpace:
+    """Centred, orthonormal 3D DFT of a scalar volume: ``fftshift(fftn(ifftshift(f), norm="ortho"))``.
+
+    Orthonormal scaling keeps noise levels equal in image and k-space (Parseval).
+    """
+    if image.channels != 1:
+        raise VolkitError("kspace needs a scalar volume")
+    k = np.fft.fftshift(np.fft.fftn(np.fft.ifftshift(image.data), norm="ortho"))
+    return KSpace(k, image.spacing.copy(), image.origin.copy())
+
+
+def undersampling_mask(shape, pattern="regular", factor=2, center_fraction=0.0, axis=1, seed=0) -> np.ndarray:
+    """Boolean mask of acquired k-space samples; whole lines are kept or skipped along ``axis``.
+
+    Parameters
+    ----------
+    shape : 3 ints
+        k-space shape.
+    pattern : {"full", "regular", "random"}
+        ``regular`` keeps every ``factor``-th line (aliasing: ``factor`` ghost copies);
+        ``random`` keeps each line with probability ``1 / factor`` (incoherent, noise-like artifacts).
+    factor : int or float
+        Acceleration R: about one line in R is acquired.
+    center_fraction : float
+        Fraction of lines around k = 0 always kept (auto-calibration region), 0 to 1.
+    axis : int
+        The phase-encoding axis whose lines are skipped (default y).
+    seed : int
+        Seed of the ``random`` pattern.
+    """
+    shape = tuple(int(s) for s in shape)
+    if len(shape) != 3:
+        raise VolkitError(f"undersampling_mask shape must have 3 axes, got {shape}")
+    n = shape[axis]
+    idx = np.arange(n) - n // 2  # k index, 0 at the centre
+    if pattern == "full":
+        keep = np.ones(n, bool)
+    elif pattern == "regular":
+        r = int(factor)
+        if r < 1:
+            raise VolkitError(f"undersampling factor must be >= 1, got {factor}")
+        keep = idx % r == 0
+    elif pattern == "random":
+        r = check_positive(factor, "factor")
+        keep = np.random.default_rng(seed).random(n) < 1.0 / r
+    else:
+        raise VolkitError(f"unknown undersampling pattern {pattern!r}; choose 'full', 'regular' or 'random'")
+    if not 0 <= center_fraction <= 1:
+        raise VolkitError(f"center_fraction must be in [0, 1], got {center_fraction}")
+    half = int(round(center_fraction * n / 2))
+    keep |= np.abs(idx) < half if half else False
+    shp = [1, 1, 1]
+    shp[axis] = n
+    return np.broadcast_to(keep.reshape(shp), shape).copy()
+
+
+def add_complex_noise(k: KSpace, sigma, seed=0) -> KSpace:
+    """Add complex white Gaussian noise of standard deviation ``sigma`` per real and imaginary part.
+
+    With the orthonormal transform the image-domain noise has the same
+    ``sigma``; the magnitude image is then Rician: Rayleigh with mean
+    ``sigma sqrt(pi / 2)`` where the signal is zero, about Gaussian with
+    standard deviation ``sigma`` where the signal is much larger than ``sigma``.
+    ``sigma`` is in the units of the image (relative signal).
+    """
+    sigma = float(sigma)
+    if not np.isfinite(sigma) or sigma < 0:
+        raise VolkitError(f"sigma must be >= 0, got {sigma!r}")
+    rng = np.random.default_rng(seed)
+    noise = sigma * (rng.standard_normal(k.data.shape) + 1j * rng.standard_normal(k.data.shape))
+    return dataclasses.replace(k, data=k.data + noise)
+
+
+def zero_filled(k: KSpace, mask=None) -> Volume:
+    """Magnitude of the inverse FFT with unacquired samples set to zero (no parallel imaging, no prior)."""
+    data = k.data
+    mask = k.mask if mask is None else mask
+    if mask is not None:
+        mask = np.asarray(mask, bool)
+        if mask.shape != data.shape:
+            raise VolkitError(f"mask shape {mask.shape} differs from k-space {data.shape}")
+        data = np.where(mask, data, 0.0)
+    img = np.fft.fftshift(np.fft.ifftn(np.fft.ifftshift(data), norm="ortho"))
+    return Volume(np.abs(img), spacing=k.spacing, origin=k.origin, name="zero_filled")
+
+
+def mri_spin_echo(shape=(64, 64, 64), bounds=HEAD_BOUNDS, tr=500.0, te=15.0, pattern="full", factor=2,
+                  center_fraction=0.0, sigma=0.0, seed=0) -> Volume:
+    """Generator: a simulated spin-echo magnitude image of :func:`mri_phantom` (relative signal, cm).
+
+    Combines the stages above: phantom, spin echo, k-space, mask, noise (``sigma``
+    per component, seeded) and zero-filled reconstruction.
+    """
+    img = spin_echo(mri_phantom(shape, bounds, seed=seed), tr, te)
+    k = kspace(img)
+    if sigma:
+        k = add_complex_noise(k, sigma, seed=seed)
+    mask = undersampling_mask(k.data.shape, pattern, factor, center_fraction, seed=seed)
+    out = zero_filled(k, mask)
+    out.name = "mri_spin_echo"
+    return out
