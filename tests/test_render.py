@@ -163,3 +163,15 @@ def test_scene_validation():
         Scene(np.zeros((4, 4, 4)), tf, Camera())
     with pytest.raises(VolkitError, match="direction"):
         trace(Scene(vol, tf, Camera()), (0, 0, 3), (0, 0, 0))
+
+
+def test_auto_march_uses_the_closed_form_only_where_it_is_exact(blobs):
+    # "Model no more than a scene needs": a homogeneous box takes one sample per ray.
+    box = volkit.load_scene("constant")
+    auto = render(box, 16, 16)
+    marched = render(box, 16, 16, march="front_to_back", threshold=0)
+    assert auto.info["march"] == "closed_form" and auto.samples.max() == 1
+    np.testing.assert_allclose(auto.radiance, marched.radiance, atol=1e-12)
+    assert render(blobs, 8, 8).info["march"] == "front_to_back"
+    # a custom stage might not preserve constants: no shortcut then
+    assert render(box, 4, 4, reconstruct=R.trilinear).info["march"] == "front_to_back"

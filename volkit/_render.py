@@ -177,7 +177,29 @@ def default_step(volume: Volume) -> float:
     return 0.5 * float(volume.spacing.min())
 
 
+def is_homogeneous(scene: Scene) -> bool:
+    """True when every voxel has the same optical properties, so Beer's law holds in closed form."""
+    d = scene.volume.data
+    if d.ndim != 3 or d.min() != d.max():
+        return False
+    return True
+
+
+def resolve_march(scene: Scene, march, reconstruct, classify):
+    """``march="auto"``: the closed form where it is exact, front-to-back otherwise.
+
+    The closed form is chosen only when the volume is constant and the
+    reconstruction and classification are library references (any of them
+    reproduces a constant), so the shortcut cannot change the image.
+    """
+    if march != "auto":
+        return march
+    refs = isinstance(reconstruct, str) and isinstance(classify, str)
+    return "closed_form" if refs and is_homogeneous(scene) else "front_to_back"
+
+
 def _stages(scene, step, reconstruct, classify, march):
+    march = resolve_march(scene, march, reconstruct, classify)
     reconstruct = _reconstruct.get_filter(reconstruct)
     classify = _classify.get_classifier(classify)
     march = _march.get_marcher(march)
@@ -223,7 +245,7 @@ def render(
     step: float | None = None,
     reconstruct="trilinear",
     classify="post",
-    march="front_to_back",
+    march="auto",
     post=None,
     threshold: float = _march.DEFAULT_THRESHOLD,
     seed: int | None = None,
@@ -246,7 +268,9 @@ def render(
     classify : name or callable ``(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)``
         ``"post"`` (default) or ``"pre"``.
     march : name or callable, see :mod:`volkit.march`
-        ``"front_to_back"`` (default), ``"left_riemann"``, ``"trapezoid"``, ``"closed_form"``.
+        ``"front_to_back"``, ``"left_riemann"``, ``"trapezoid"``, ``"closed_form"``, or ``"auto"``
+        (default): the closed form for a homogeneous volume, where it is exact and
+        takes one sample per ray, front-to-back otherwise.
     post : name or callable ``(radiance) -> display``, default sRGB encoding.
     threshold : float
         Early-termination threshold on transmittance (0 disables it).
@@ -264,6 +288,8 @@ def render(
     -------
     Image
     """
+    if isinstance(scene, Scene):
+        march = resolve_march(scene, march, reconstruct, classify)
     if backend == "gpu":
         from . import gpu
 
@@ -318,7 +344,7 @@ def trace(
     step: float | None = None,
     reconstruct="trilinear",
     classify="post",
-    march="front_to_back",
+    march="auto",
     threshold: float = _march.DEFAULT_THRESHOLD,
     jitter: float = 0.0,
 ) -> RayRecord:

@@ -44,7 +44,8 @@ def _stage_args(p, backend=True):
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default: scene's, else half a voxel)")
     p.add_argument("--reconstruct", default=None, choices=["nearest", "trilinear", "catmull_rom"], help="reconstruction filter")
     p.add_argument("--classify", default=None, choices=["pre", "post"], help="pre- or post-classification")
-    p.add_argument("--march", default=None, choices=["front_to_back", "left_riemann", "trapezoid", "closed_form"], help="integrator")
+    p.add_argument("--march", default=None, choices=["auto", "front_to_back", "left_riemann", "trapezoid", "closed_form"],
+                   help="integrator (default auto: closed form for a homogeneous volume, else front_to_back)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold on T (0 = off, default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter the sample grid per pixel with this seed")
     if backend:
