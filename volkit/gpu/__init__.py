@@ -1,0 +1,207 @@
+"""The GPU twin of the pipeline: a moderngl fragment-shader ray marcher.
+
+One fragment per pixel marches the pixel's ray through a 3-D texture with
+exactly the sample positions of the numpy reference (:mod:`volkit.march`):
+same camera rays (pixel centres, row 0 at the top), same slab intersection
+(``t_enter`` clamped to 0), same interval edges
+``e_k = min(t_enter + (k - u) * step, t_exit)``, same count
+``n = ceil(len / step + u)``, midpoint samples, and the same per-pixel
+jitter ``u`` (:func:`volkit._render.jitter_offsets`, the PCG hash in
+32-bit integer arithmetic). It renders into float32 targets: radiance and
+transmittance, plus diagnostics (samples taken per pixel, the depth where
+marching stopped).
+
+>>> import volkit
+>>> ok, why = volkit.gpu.available()   # never raises
+>>> img = volkit.render(scene, 256, 256, backend="gpu")          # doctest: +SKIP
+>>> img = volkit.gpu.render(scene, 256, 256, reconstruct="nearest", classify="pre", seed=3)  # doctest: +SKIP
+
+Context
+    A headless OpenGL 3.3+ context through EGL (Mesa llvmpipe on a CPU-only
+    machine, or an NVIDIA driver), created on first use and shared. When none
+    can be made, :class:`GPUError` says what is missing; the CPU renderer is
+    unaffected. ``VOLKIT_GL_BACKEND=default`` tries the windowing system.
+
+Textures
+    The scalar volume is a 3-D texture with texel ``(i, j, k)`` = node
+    ``(i, j, k)`` (node ``i`` at texture coordinate ``(i + 0.5) / n``).
+    ``volume_format="float32"`` (default) stores the values; ``"uint16"`` and
+    ``"uint8"`` store normalised integers with the value scale
+    ``value = lo + (hi - lo) * texel``, ``(lo, hi)`` the volume's range
+    (:func:`quantize` gives the volume the GPU then sees, for CPU
+    comparisons). The transfer function is ``transfer.table(256)`` in an
+    ``256 x 1`` float32 texture (moderngl has no 1-D textures; a one-row 2-D
+    texture is sampled the same way); looking it up by linear interpolation
+    at texel centres is exactly ``transfer.tabulate(256)`` on the CPU.
+    Pre-classification uploads the 4-channel ``(sigma_t, r, g, b)`` volume
+    of :func:`volkit.classify.classified_volume` with the tabulated function.
+
+Shader slots
+    The fragment shader is ``glsl/raymarch.glsl``, a template whose
+    ``//@slot NAME`` lines receive one snippet each (``glsl/*.glsl``, the
+    contract in each file's header). ``render(..., slots={"NAME": source})``
+    replaces one with your own GLSL (source text or a path to a ``.glsl``
+    file); a compiler error names the slot and line.
+
+    ``jitter``       ``float jitter_offset(uint pixel_index, uint seed)``:
+                     the start offset ``u`` in [0, 1); ``pixel_index = y * W + x``,
+                     ``y`` from the top. Default: the PCG hash, 24 bits.
+    ``reconstruct``  ``vec4 reconstruct(sampler3D tex, vec3 g)``: the texel value
+                     at the continuous grid coordinate ``g = (p - origin) / spacing``
+                     (node ``i`` at ``g = i``), 0 outside ``[0, n - 1]``
+                     (``inside_grid(g)``). Shipped: ``nearest`` (cell-centred,
+                     ``floor(g + 0.5)``), ``trilinear`` (manual: eight
+                     ``texelFetch`` and lerps along x, y, z, no hardware weights),
+                     ``hardware`` (one ``texture()`` call, GL_LINEAR), ``catmull_rom``
+                     (64 fetches, clamp-to-edge).
+    ``transfer``     ``vec4 transfer(float value)``: ``(sigma_t, r, g, b)`` of a data
+                     value. Shipped: ``table`` (manual lerp of two ``texelFetch``),
+                     ``hardware`` (linear texture filter).
+    ``classify``     ``void classify(vec3 g, out float value, out float sigma_t, out vec3 Lv)``.
+                     Shipped: ``post`` (reconstruct the value, then ``transfer``),
+                     ``pre`` (reconstruct the classified 4-channel volume).
+    ``composite``    ``void composite(inout vec3 L, inout float T, float sigma_t, vec3 Lv, float dt)``:
+                     ``float b = exp(-sigma_t * dt); L += T * (1.0 - b) * Lv; T *= b;``
+                     (slide 36). Nothing else: the template then asks ``terminate``.
+    ``terminate``    ``bool terminate(float T)``: ``T < u_threshold`` by default; true
+                     stops the ray with ``L`` as it is, no background added (the CPU
+                     semantics of early ray termination).
+
+    Uniforms every snippet may read are declared at the top of
+    ``raymarch.glsl`` (``u_shape``, ``u_step``, ``u_threshold``, ``u_domain``, ...).
+
+Marchers
+    ``march="front_to_back"`` (midpoints), ``"left_riemann"``, ``"trapezoid"``
+    (the two ends of each interval averaged) and ``"closed_form"`` (one
+    interval over the chord) are compile-time variants of the same loop.
+    Python callables cannot run on the GPU: passing one raises an error
+    that points to the slot mechanism.
+
+Accuracy
+    The manual paths compute in float32 what the CPU computes in float64.
+    Trilinear and Catmull-Rom are continuous, so the rounding of sample
+    positions (about 1e-6 relative) changes the image by far less than 1e-4.
+    Nearest is discontinuous: a sample within 1e-3 voxel of a cell boundary
+    is re-derived in double precision with the CPU's operations (GLSL 4.00
+    ``double``), so the voxel chosen is the CPU's. ``hardware_filter=True``
+    uses the texture unit's interpolation instead (fast, not exact: NVIDIA
+    uses 8-bit fixed-point weights); lesson 06 and ``benchmarks/bench_gpu.py``
+    measure its error.
+
+References
+----------
+M. Jarzynski, M. Olano, "Hash Functions for GPU Rendering", JCGT 9(3), 2020.
+J. Krueger, R. Westermann, "Acceleration Techniques for GPU-based Volume Rendering", IEEE Visualization 2003.
+K. Engel et al., "Real-Time Volume Graphics", A K Peters, 2006, chapters 5 (ray casting on the GPU) and 9.
+"""
+
+from ._context import GPUError, available, get_context
+from ._renderer import TABLE_SIZE, VOLUME_FORMATS, Renderer, default_renderer, quantize
+from ._renderer import release as _release_renderer
+from ._shaders import MARCH_RULES, SLOT_CHOICES, SLOTS, assemble, glsl, glsl_files, slot_source
+
+__all__ = [
+    "render",
+    "available",
+    "GPUError",
+    "Renderer",
+    "close",
+    "quantize",
+    "shader_source",
+    "glsl",
+    "glsl_files",
+    "slot_source",
+    "SLOTS",
+    "SLOT_CHOICES",
+    "MARCH_RULES",
+    "VOLUME_FORMATS",
+    "TABLE_SIZE",
+    "cpu_twin",
+]
+
+
+def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear", classify="post",
+           march="front_to_back", post=None, threshold: float = 1e-3, seed=None, slots=None,
+           hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True, **ignored):
+    """Render ``scene`` with the fragment-shader ray marcher; the GPU twin of :func:`volkit.render`.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    width, height : int
+    step : float, optional
+        Sample distance in world units (default half the smallest voxel spacing).
+    reconstruct : "nearest", "trilinear" (default) or "catmull_rom"
+    classify : "post" (default) or "pre"
+    march : "front_to_back" (default), "left_riemann", "trapezoid" or "closed_form"
+    post : post-processing name or callable (applied on the CPU to ``Image.display``)
+    threshold : float
+        Early-termination threshold on T (0 disables it).
+    seed : int, optional
+        Jitter each pixel's sample grid exactly as the CPU does.
+    slots : dict, optional
+        Slot name -> GLSL source (or ``.glsl`` path) replacing a shipped snippet;
+        see the module notes for each slot's contract.
+    hardware_filter : bool
+        Use the texture unit's linear filtering for the volume (trilinear) and
+        the transfer table instead of the exact manual interpolation.
+    volume_format : "float32", "uint16" or "uint8"
+        Texture format of the volume; see :func:`quantize` for the value scale.
+    diagnostics : bool
+        Also render the per-pixel sample count and termination depth (default True).
+    **ignored
+        ``chunk`` and ``progress`` of the CPU renderer are accepted and ignored.
+
+    Returns
+    -------
+    volkit.Image
+        ``radiance`` (H, W, 3) and ``transmittance`` from the float32 target,
+        ``samples``, ``depth``; ``info["backend"] == "gpu"`` with timings
+        (``seconds`` in total, ``draw_seconds`` for the shader alone).
+
+    Raises
+    ------
+    GPUError
+        No OpenGL context, a slot that does not compile, a volume larger than the texture limit.
+    """
+    unknown = set(ignored) - {"chunk", "progress"}
+    if unknown:
+        raise TypeError(f"render() got unexpected keyword argument(s) {sorted(unknown)}")
+    return default_renderer().render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify,
+                                     march=march, post=post, threshold=threshold, seed=seed, slots=slots,
+                                     hardware_filter=hardware_filter, volume_format=volume_format,
+                                     diagnostics=diagnostics)
+
+
+def shader_source(reconstruct="trilinear", classify="post", march="front_to_back", hardware_filter=False, slots=None) -> str:
+    """The complete fragment shader a render with these choices compiles (for reading and lessons)."""
+    from ._renderer import _stage_name
+
+    march = _stage_name(march, "march")
+    if march not in MARCH_RULES:
+        from .._errors import VolkitError
+
+        raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
+    snippets = Renderer.snippets(None, reconstruct, classify, hardware_filter, slots)
+    return assemble(snippets, MARCH_RULES[march])[0]
+
+
+def cpu_twin(scene, volume_format: str = "float32"):
+    """The scene the CPU must render to match the GPU sample for sample.
+
+    Its transfer function is ``scene.transfer.tabulate(TABLE_SIZE)`` (what the
+    lookup table computes) and its volume is :func:`quantize` d for 8/16-bit
+    formats; everything else is shared.
+    """
+    from .._render import Scene
+
+    return Scene(quantize(scene.volume, volume_format), scene.transfer.tabulate(TABLE_SIZE), scene.camera,
+                 scene.background, name=scene.name, options=dict(scene.options))
+
+
+def close():
+    """Release every GL object and the context (a later render creates them again)."""
+    from ._context import release_context
+
+    _release_renderer()
+    release_context()

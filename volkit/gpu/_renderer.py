@@ -1,0 +1,369 @@
+"""The moderngl renderer: textures, programs and framebuffers cached between renders."""
+
+from __future__ import annotations
+
+import re
+import time
+import weakref
+from collections import OrderedDict
+
+import numpy as np
+
+from .. import post as _post
+from .._camera import check_image_size
+from .._errors import VolkitError, check_positive
+from .._render import Image, Scene, default_step
+from .._volume import Volume
+from ..classify import classified_volume
+from ._context import GPUError, get_context
+from ._shaders import MARCH_RULES, SLOT_CHOICES, SLOTS, assemble, slot_source, user_snippets
+
+__all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "release"]
+
+#: Texture formats for the scalar volume: name -> (moderngl dtype, bits of a normalised integer or None).
+VOLUME_FORMATS = {"float32": ("f4", None), "uint16": ("nu2", 16), "uint8": ("nu1", 8)}
+
+TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
+
+
+def _value_scale(volume: Volume):
+    lo, hi = volume.range
+    return lo, (hi - lo) if hi > lo else 1.0
+
+
+def quantize(volume: Volume, volume_format: str = "uint16") -> Volume:
+    """The volume the GPU sees when it stores ``volume`` as a normalised ``uint8``/``uint16`` texture.
+
+    Value scale (documented in :mod:`volkit.gpu`): texel ``q`` in
+    ``0 .. 2**bits - 1`` is ``round((value - lo) / (hi - lo) * (2**bits - 1))``
+    with ``(lo, hi)`` the volume's range; the shader reads ``q / (2**bits - 1)``
+    and maps it back with ``value = lo + (hi - lo) * texel``. Render the
+    returned volume on the CPU to compare with the GPU sample for sample.
+    """
+    q, (lo, scale) = _quantized(volume, volume_format)
+    if q is None:
+        return volume
+    bits = VOLUME_FORMATS[volume_format][1]
+    return volume.with_data(lo + scale * (q.astype(np.float64) / (2**bits - 1)), name=f"{volume.name}[{volume_format}]")
+
+
+def _quantized(volume: Volume, volume_format: str):
+    if volume_format not in VOLUME_FORMATS:
+        raise VolkitError(f"unknown volume_format {volume_format!r}; choose one of {sorted(VOLUME_FORMATS)}")
+    if volume.channels != 1:
+        raise VolkitError(f"the GPU renderer needs a scalar volume, got {volume.channels} channels")
+    bits = VOLUME_FORMATS[volume_format][1]
+    if bits is None:
+        return None, (0.0, 1.0)
+    lo, scale = _value_scale(volume)
+    top = 2**bits - 1
+    q = np.clip(np.floor((volume.data - lo) / scale * top + 0.5), 0, top).astype(np.uint16 if bits == 16 else np.uint8)
+    return q, (lo, scale)
+
+
+class _Cache:
+    """A small LRU of GPU objects keyed by Python objects that may die (held by weak reference)."""
+
+    def __init__(self, size):
+        self.size, self.items = size, OrderedDict()
+
+    def get(self, key, owners=()):
+        hit = self.items.get(key)
+        if hit is None:
+            return None
+        refs, obj = hit
+        if any(r() is None or r() is not o for r, o in zip(refs, owners)):
+            self.drop(key)
+            return None
+        self.items.move_to_end(key)
+        return obj
+
+    def put(self, key, obj, owners=()):
+        self.drop(key)
+        self.items[key] = (tuple(weakref.ref(o) for o in owners), obj)
+        while len(self.items) > self.size:
+            self.drop(next(iter(self.items)))
+        return obj
+
+    def drop(self, key):
+        hit = self.items.pop(key, None)
+        if hit is not None:
+            _release(hit[1])
+
+    def clear(self):
+        for key in list(self.items):
+            self.drop(key)
+
+
+def _release(obj):
+    for o in obj if isinstance(obj, tuple) else (obj,):
+        if hasattr(o, "release"):
+            try:
+                o.release()
+            except Exception:  # pragma: no cover - already gone with its context
+                pass
+
+
+def _stage_name(value, slot):
+    if callable(value):
+        raise VolkitError(
+            f"{slot}={getattr(value, '__name__', value)!r}: the GPU backend runs GLSL, not Python functions. "
+            f"Pass a name ({', '.join(sorted(SLOT_CHOICES.get(slot, MARCH_RULES)))}) or replace the shader's "
+            f"{slot!r} slot with your own GLSL: volkit.gpu.render(..., slots={{{slot!r}: source}}) (see volkit.gpu)"
+        )
+    return value
+
+
+class Renderer:
+    """The GPU twin of :func:`volkit.render`, holding its GL objects between renders.
+
+    A re-render with another step, threshold, seed, camera or image of a size
+    seen before only sets uniforms and draws; another filter or
+    classification reuses a compiled program after its first use; textures
+    are uploaded once per volume (and transfer function).
+    """
+
+    def __init__(self, ctx=None):
+        self.ctx = ctx or get_context()
+        self.version = 400 if self.ctx.version_code >= 400 else 330
+        self.programs = _Cache(24)
+        self.volumes = _Cache(3)
+        self.classified = _Cache(3)
+        self.tables = _Cache(8)
+        self.targets = _Cache(4)
+        self._tabulated = _Cache(8)
+        self.vao_cache = {}
+
+    # ---- GL objects --------------------------------------------------------------------------------------------
+    def program(self, snippets: dict, rule: int):
+        key = (rule, tuple(sorted(snippets.items())))
+        prog = self.programs.get(key)
+        if prog is not None:
+            return prog
+        frag, origins = assemble(snippets, rule, self.version)
+        if self.version < 400 and "VOLKIT_SNAP_NEAREST" in frag:
+            frag = frag.replace("#define VOLKIT_SNAP_NEAREST 1", "")  # no doubles before GLSL 4.00
+        from ._shaders import glsl
+
+        vert = f"#version {self.version} core\n" + glsl("fullscreen_vert.glsl")
+        try:
+            prog = self.ctx.program(vertex_shader=vert, fragment_shader=frag)
+        except Exception as exc:
+            raise GPUError("the ray-marching shader does not compile:\n" + _explain(str(exc), origins)) from None
+        vao = self.ctx.vertex_array(prog, [])
+        return self.programs.put(key, (prog, vao))
+
+    def volume_texture(self, volume: Volume, volume_format: str):
+        key = (id(volume), volume_format)
+        hit = self.volumes.get(key, (volume,))
+        if hit is not None:
+            return hit
+        dtype, _ = VOLUME_FORMATS[volume_format]
+        q, (lo, scale) = _quantized(volume, volume_format)
+        data = volume.data.astype(np.float32) if q is None else q
+        tex = self._texture3d(np.ascontiguousarray(data.transpose(2, 1, 0)), 1, dtype)
+        return self.volumes.put(key, (tex, lo, scale), (volume,))
+
+    def classified_texture(self, volume: Volume, transfer, volume_format: str):
+        key = (id(volume), id(transfer), volume_format)
+        hit = self.classified.get(key, (volume, transfer))
+        if hit is not None:
+            return hit
+        source = quantize(volume, volume_format)
+        optical = classified_volume(source, transfer).data.astype(np.float32)  # (nx, ny, nz, 4)
+        tex = self._texture3d(np.ascontiguousarray(optical.transpose(2, 1, 0, 3)), 4, "f4")
+        return self.classified.put(key, tex, (volume, transfer))
+
+    def tabulated(self, transfer, n=TABLE_SIZE):
+        """``transfer.tabulate(n)``, cached: the CPU twin of the GPU's lookup table."""
+        key = (id(transfer), n)
+        hit = self._tabulated.get(key, (transfer,))
+        if hit is None:
+            hit = self._tabulated.put(key, transfer.tabulate(n), (transfer,))
+        return hit
+
+    def table_texture(self, transfer, n=TABLE_SIZE):
+        key = (id(transfer), n)
+        hit = self.tables.get(key, (transfer,))
+        if hit is not None:
+            return hit
+        table = transfer.table(n).astype(np.float32)
+        tex = self.ctx.texture((n, 1), 4, np.ascontiguousarray(table).tobytes(), dtype="f4")
+        tex.repeat_x = tex.repeat_y = False
+        import moderngl
+
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        return self.tables.put(key, tex, (transfer,))
+
+    def _texture3d(self, data, components, dtype):
+        import moderngl
+
+        nz, ny, nx = data.shape[:3]
+        limit = self.ctx.info.get("GL_MAX_3D_TEXTURE_SIZE", 2048)
+        if max(nx, ny, nz) > limit:
+            raise GPUError(f"volume {nx}x{ny}x{nz} exceeds this GPU's 3-D texture limit {limit}; downsample it")
+        tex = self.ctx.texture3d((nx, ny, nz), components, data.tobytes(), dtype=dtype)
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        tex.repeat_x = tex.repeat_y = tex.repeat_z = False
+        return tex
+
+    def target(self, width, height, diagnostics):
+        key = (width, height, diagnostics)
+        hit = self.targets.get(key)
+        if hit is not None:
+            return hit
+        color = self.ctx.renderbuffer((width, height), 4, dtype="f4")
+        attachments = [color]
+        if diagnostics:
+            attachments.append(self.ctx.renderbuffer((width, height), 4, dtype="f4"))
+        fbo = self.ctx.framebuffer(color_attachments=attachments)
+        return self.targets.put(key, (fbo, *attachments))
+
+    def release(self):
+        """Release every cached GL object (the context stays; see :func:`volkit.gpu.close`)."""
+        for cache in (self.programs, self.volumes, self.classified, self.tables, self.targets, self._tabulated):
+            cache.clear()
+
+    # ---- rendering ---------------------------------------------------------------------------------------------
+    def snippets(self, reconstruct="trilinear", classify="post", hardware_filter=False, slots=None) -> dict:
+        """The slot sources a render with these stage choices uses (``slots`` override them)."""
+        reconstruct = _stage_name(reconstruct, "reconstruct")
+        classify = _stage_name(classify, "classify")
+        if reconstruct not in ("nearest", "trilinear", "catmull_rom"):
+            raise VolkitError(f"unknown reconstruction filter {reconstruct!r} for the GPU; choose 'nearest', 'trilinear' or 'catmull_rom'")
+        if classify not in SLOT_CHOICES["classify"]:
+            raise VolkitError(f"unknown classification {classify!r}; choose 'pre' or 'post'")
+        hw = bool(hardware_filter) and reconstruct == "trilinear"
+        chosen = {
+            "jitter": slot_source("jitter", "pcg"),
+            "reconstruct": slot_source("reconstruct", "hardware" if hw else reconstruct),
+            "transfer": slot_source("transfer", "hardware" if hardware_filter else "table"),
+            "classify": slot_source("classify", classify),
+            "composite": slot_source("composite", "front_to_back"),
+            "terminate": slot_source("terminate", "threshold"),
+        }
+        chosen.update(user_snippets(slots))
+        return chosen
+
+    def render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
+               classify="post", march="front_to_back", post=None, threshold=1e-3, seed=None, slots=None,
+               hardware_filter=False, volume_format="float32", diagnostics=True) -> Image:
+        if not isinstance(scene, Scene):
+            raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
+        width, height = check_image_size(width, height)
+        march = _stage_name(march, "march")
+        if march not in MARCH_RULES:
+            raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
+        snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
+        step = default_step(scene.volume) if step is None else check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
+        threshold = float(threshold)
+        if not (0.0 <= threshold < 1.0):
+            raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")
+        if seed is not None:
+            if int(seed) != seed or int(seed) < 0:
+                raise VolkitError(f"seed must be a non-negative integer, got {seed!r}")
+            seed = int(seed)
+        if volume_format not in VOLUME_FORMATS:
+            raise VolkitError(f"unknown volume_format {volume_format!r}; choose one of {sorted(VOLUME_FORMATS)}")
+        post_fn = _post.get_post(post)
+        volume, camera, transfer = scene.volume, scene.camera, scene.transfer
+        if volume.channels != 1:
+            raise VolkitError(f"the GPU renderer needs a scalar volume, got {volume.channels} channels")
+
+        t0 = time.perf_counter()
+        prog, vao = self.program(snippets, MARCH_RULES[march])
+        vol_tex, lo, scale = self.volume_texture(volume, volume_format)
+        table = self.table_texture(transfer)
+        textures = {"u_volume": vol_tex, "u_transfer": table}
+        if "u_classified" in prog:
+            textures["u_classified"] = self.classified_texture(volume, self.tabulated(transfer), volume_format)
+        fbo = self.target(width, height, bool(diagnostics))
+        t_setup = time.perf_counter()
+
+        lower, upper = volume.bounds
+        hy = float(camera.half_extent)
+        hx = hy * (width / height)
+        values = {
+            "u_shape": tuple(int(n) for n in volume.shape),
+            "u_origin": tuple(volume.origin), "u_inv_spacing": tuple(1.0 / volume.spacing),
+            "u_lower": tuple(lower), "u_upper": tuple(upper),
+            "u_value_offset": lo, "u_value_scale": scale,
+            "u_domain": tuple(transfer.domain), "u_table_size": TABLE_SIZE,
+            "u_eye": tuple(camera.eye), "u_forward": tuple(camera.forward), "u_right": tuple(camera.right),
+            "u_up": tuple(camera.true_up), "u_half": (hx, hy), "u_ortho": int(camera.projection == "orthographic"),
+            "u_size": (width, height), "u_step": step, "u_threshold": threshold,
+            "u_background": tuple(scene.background), "u_use_jitter": int(seed is not None),
+            "u_seed": 0 if seed is None else seed % 2**32,
+            # double-precision twins for the exact nearest-neighbour decision
+            "u_eye_d": tuple(camera.eye), "u_forward_d": tuple(camera.forward), "u_right_d": tuple(camera.right),
+            "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
+            "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
+        }
+        for name, value in values.items():
+            if name in prog:
+                prog[name].value = value
+        for unit, (name, tex) in enumerate(textures.items()):
+            if name in prog:
+                tex.use(location=unit)
+                prog[name].value = unit
+        fbo[0].use()
+        fbo[0].viewport = (0, 0, width, height)
+        import moderngl
+
+        vao.render(mode=moderngl.TRIANGLES, vertices=3)
+        self.ctx.finish()
+        t_draw = time.perf_counter()
+        rad = np.frombuffer(fbo[0].read(components=4, attachment=0, dtype="f4"), dtype=np.float32).reshape(height, width, 4)[::-1]
+        if diagnostics:
+            diag = np.frombuffer(fbo[0].read(components=4, attachment=1, dtype="f4"), dtype=np.float32).reshape(height, width, 4)[::-1]
+        t_read = time.perf_counter()
+        L = rad[..., :3].astype(np.float64)
+        T = rad[..., 3].astype(np.float64)
+        if not (np.all(np.isfinite(L)) and np.all(np.isfinite(T))):
+            bad = int(np.count_nonzero(~np.isfinite(L).all(axis=-1) | ~np.isfinite(T)))
+            raise VolkitError(f"GPU render produced {bad} non-finite pixel(s); a shader slot returned NaN or inf")
+        if diagnostics:
+            samples = diag[..., 0].astype(np.int64)
+            depth = diag[..., 1].astype(np.float64)
+            terminated = diag[..., 2] > 0.5
+        else:
+            samples = np.zeros((height, width), dtype=np.int64)
+            depth = np.zeros((height, width))
+            terminated = np.zeros((height, width), dtype=bool)
+        name = lambda v: getattr(v, "__name__", v)
+        info = dict(step=step, seconds=t_read - t0, draw_seconds=t_draw - t_setup, setup_seconds=t_setup - t0,
+                    read_seconds=t_read - t_draw, samples=int(samples.sum()), backend="gpu", threshold=threshold,
+                    seed=seed, reconstruct=name(reconstruct), classify=name(classify), march=march,
+                    hardware_filter=bool(hardware_filter), volume_format=volume_format,
+                    table_size=TABLE_SIZE, diagnostics=bool(diagnostics), terminated=terminated,
+                    renderer=self.ctx.info.get("GL_RENDERER", "?"), slots=sorted(user_snippets(slots)))
+        return Image(np.ascontiguousarray(L), np.ascontiguousarray(T), np.ascontiguousarray(samples),
+                     np.ascontiguousarray(depth), post=post_fn, info=info)
+
+
+def _explain(log: str, origins: dict, max_lines: int = 12) -> str:
+    """Rewrite compiler positions ``0:LINE(COL)`` as ``[slot NAME] line L`` (see :func:`assemble`); keep the first lines."""
+    def name(m):
+        line = int(m.group(2))
+        return f"[{origins.get(line // 1000, '?')}] line {line % 1000}"
+
+    lines = [ln for ln in re.sub(r"\b(\d+):(\d+)\(\d+\)", name, log).splitlines() if "error" in ln or "warning" in ln]
+    more = len(lines) - max_lines
+    return "\n".join(lines[:max_lines] + ([f"... ({more} more lines)"] if more > 0 else []))
+
+
+_default = {"renderer": None}
+
+
+def default_renderer() -> Renderer:
+    """The process-wide renderer used by :func:`volkit.gpu.render` (created on first use)."""
+    if _default["renderer"] is None:
+        _default["renderer"] = Renderer()
+    return _default["renderer"]
+
+
+def release():
+    """Release the default renderer's GL objects (textures, programs, framebuffers)."""
+    r, _default["renderer"] = _default["renderer"], None
+    if r is not None:
+        r.release()

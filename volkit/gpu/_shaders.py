@@ -1,0 +1,130 @@
+"""Shader sources: ``.glsl`` files looked up by name and pasted into the template's slots."""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+from .._errors import VolkitError
+
+__all__ = ["SLOTS", "SLOT_CHOICES", "MARCH_RULES", "glsl", "slot_source", "assemble", "glsl_files"]
+
+#: The template's slots, in the order they are pasted, with the function each snippet must define.
+SLOTS = {
+    "jitter": "float jitter_offset(uint pixel_index, uint seed)",
+    "reconstruct": "vec4 reconstruct(sampler3D tex, vec3 g)",
+    "transfer": "vec4 transfer(float value)",
+    "classify": "void classify(vec3 g, out float value, out float sigma_t, out vec3 Lv)",
+    "composite": "void composite(inout vec3 L, inout float T, float sigma_t, vec3 Lv, float dt)",
+    "terminate": "bool terminate(float T)",
+}
+
+#: The snippets shipped with volkit, by slot and stage name (the file names in ``volkit/gpu/glsl``).
+SLOT_CHOICES = {
+    "jitter": {"pcg": "jitter_pcg.glsl"},
+    "reconstruct": {
+        "nearest": "reconstruct_nearest.glsl",
+        "trilinear": "reconstruct_trilinear.glsl",
+        "hardware": "reconstruct_hardware.glsl",
+        "catmull_rom": "reconstruct_catmull_rom.glsl",
+    },
+    "transfer": {"table": "transfer_table.glsl", "hardware": "transfer_hardware.glsl"},
+    "classify": {"post": "classify_post.glsl", "pre": "classify_pre.glsl"},
+    "composite": {"front_to_back": "composite_front_to_back.glsl"},
+    "terminate": {"threshold": "terminate_threshold.glsl"},
+}
+
+#: ``march=`` names and the template's VOLKIT_MARCH rule.
+MARCH_RULES = {"front_to_back": 0, "left_riemann": 1, "trapezoid": 2, "closed_form": 3}
+
+_SLOT_LINE = re.compile(r"^//@slot (\w+)\s*$", re.M)
+
+
+def glsl_files() -> list[str]:
+    """Names of the shader files shipped in ``volkit/gpu/glsl``."""
+    return sorted(p.name for p in resources.files("volkit.gpu").joinpath("glsl").iterdir() if p.name.endswith(".glsl"))
+
+
+@lru_cache(maxsize=None)
+def glsl(name: str) -> str:
+    """The text of a shipped shader file, e.g. ``glsl("composite_front_to_back.glsl")``."""
+    path = resources.files("volkit.gpu").joinpath("glsl", name)
+    if not path.is_file():
+        raise VolkitError(f"no shader file {name!r} in volkit/gpu/glsl; shipped: {', '.join(glsl_files())}")
+    return path.read_text()
+
+
+def slot_source(slot: str, choice: str) -> str:
+    """The shipped snippet for ``slot`` (e.g. ``"reconstruct"``) and stage ``choice`` (e.g. ``"nearest"``)."""
+    if slot not in SLOT_CHOICES:
+        raise VolkitError(f"unknown shader slot {slot!r}; slots: {', '.join(SLOTS)}")
+    try:
+        return glsl(SLOT_CHOICES[slot][choice])
+    except KeyError:
+        raise VolkitError(f"no shipped {slot!r} snippet named {choice!r}; choose one of {sorted(SLOT_CHOICES[slot])}") from None
+
+
+def _user_snippet(slot: str, source) -> str:
+    if isinstance(source, Path) or (isinstance(source, str) and source.endswith(".glsl") and "\n" not in source):
+        try:
+            return Path(source).read_text()
+        except OSError as exc:
+            raise VolkitError(f"slots[{slot!r}]: cannot read {str(source)!r}: {exc.strerror}") from None
+    if not isinstance(source, str):
+        raise VolkitError(f"slots[{slot!r}] must be GLSL source text or a path to a .glsl file, got {type(source).__name__}")
+    return source
+
+
+def assemble(snippets: dict, march_rule: int, version: int = 400) -> tuple[str, dict]:
+    """The full fragment shader: the template with every slot filled.
+
+    Parameters
+    ----------
+    snippets : dict slot -> GLSL source (every slot of :data:`SLOTS`)
+    march_rule : the VOLKIT_MARCH value (:data:`MARCH_RULES`)
+    version : GLSL version for the ``#version`` line
+
+    Returns
+    -------
+    source : str
+    origins : dict
+        Block number -> what it is (``"raymarch.glsl (template)"`` or ``"slot NAME"``).
+        A ``#line`` directive numbers the lines of the ``k``-th pasted snippet from
+        ``1000 k + 1`` (compilers ignore ``#line``'s source-string number in their
+        logs), so a message at line ``3012`` is line 12 of the third slot.
+    """
+    template = glsl("raymarch.glsl")
+    origins = {0: "raymarch.glsl (template)"}
+    out = []
+    pos = 0
+    template_line = 1
+    for number, m in enumerate(_SLOT_LINE.finditer(template), start=1):
+        name = m.group(1)
+        if name not in snippets:
+            raise VolkitError(f"internal: no snippet for slot {name!r}")
+        chunk = template[pos:m.start()]
+        out.append(chunk)
+        template_line += chunk.count("\n")
+        origins[number] = f"slot {name!r}"
+        out.append(f"// ---- slot {name}: {SLOTS[name]}\n#line {1000 * number + 1}\n")
+        out.append(snippets[name].rstrip("\n") + "\n")
+        template_line += 1  # the //@slot line itself
+        out.append(f"#line {template_line}\n")
+        pos = m.end() + 1
+    out.append(template[pos:])
+    header = f"#version {version} core\n#define VOLKIT_MARCH {int(march_rule)}\n#line 1\n"
+    return header + "".join(out), origins
+
+
+def user_snippets(slots) -> dict:
+    """Validate ``slots=`` of :func:`volkit.gpu.render`: slot name -> source text."""
+    if slots is None:
+        return {}
+    if not isinstance(slots, dict):
+        raise VolkitError("slots must be a dict mapping a slot name to GLSL source, e.g. {'composite': src}")
+    unknown = set(slots) - set(SLOTS)
+    if unknown:
+        raise VolkitError(f"unknown shader slot(s) {sorted(unknown)}; slots: {', '.join(SLOTS)}")
+    return {k: _user_snippet(k, v) for k, v in slots.items()}

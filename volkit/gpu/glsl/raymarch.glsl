@@ -1,0 +1,246 @@
+// raymarch.glsl: the volkit ray-marching fragment shader, a template with slots.
+//
+// One fragment = one pixel = one ray; the CPU twin is volkit.render with
+// volkit.march.front_to_back (and its variants). Each line "//@slot NAME"
+// below is replaced by a snippet, one small .glsl file per stage, picked
+// by name from Python or replaced with your own through
+// volkit.gpu.render(..., slots={"NAME": source}). Every snippet documents
+// its contract in its header; you can fill one slot without reading the
+// rest of this file. Slots, in the order they are pasted:
+//
+//   jitter       float jitter_offset(uint pixel_index, uint seed)     jitter_pcg.glsl
+//   reconstruct  vec4  reconstruct(sampler3D tex, vec3 g)              reconstruct_*.glsl
+//   transfer     vec4  transfer(float value)                           transfer_*.glsl
+//   classify     void  classify(vec3 g, out float value, out float sigma_t, out vec3 Lv)
+//                                                                      classify_post/pre.glsl
+//   composite    void  composite(inout vec3 L, inout float T, float sigma_t, vec3 Lv, float dt)
+//                                                                      composite_front_to_back.glsl
+//   terminate    bool  terminate(float T)                              terminate_threshold.glsl
+//
+// The loop of main() is the pseudo-code of slide 36 with the sample
+// positions of volkit.march: interval edges e_0 = t_enter,
+// e_k = min(t_enter + (k - u) * step, t_exit), n = ceil(len / step + u)
+// intervals, one sample at each interval's midpoint.
+//
+// Python prepends "#version ..." and the VOLKIT_MARCH define
+// (0 midpoint, 1 left Riemann, 2 trapezoid, 3 closed form).
+
+#define MARCH_MIDPOINT 0
+#define MARCH_LEFT 1
+#define MARCH_TRAPEZOID 2
+#define MARCH_CLOSED_FORM 3
+
+uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
+uniform sampler3D u_classified;  // pre-classified (sigma_t, r, g, b) per node (classify = "pre")
+uniform sampler2D u_transfer;    // transfer.table(n) as an n x 1 texture: (sigma_t, r, g, b)
+uniform ivec3 u_shape;           // nodes along x, y, z
+uniform vec3 u_origin;           // world position of node (0, 0, 0)
+uniform vec3 u_inv_spacing;      // 1 / spacing: g = (p - origin) * inv_spacing
+uniform vec3 u_lower, u_upper;   // world bounds of the volume
+uniform float u_value_offset;    // data value = offset + scale * texel (texel in [0, 1] for
+uniform float u_value_scale;     //   8/16-bit normalised textures; offset 0, scale 1 for float32)
+uniform vec2 u_domain;           // transfer-function domain (lo, hi)
+uniform int u_table_size;        // n texels in u_transfer
+uniform vec3 u_eye, u_forward, u_right, u_up;  // the Camera's frame (true_up)
+uniform vec2 u_half;             // (half width, half height) of the image plane (Camera.half_extent)
+uniform int u_ortho;             // 1: orthographic, 0: perspective
+uniform ivec2 u_size;            // image width, height
+uniform float u_step;            // sample distance (world units)
+uniform float u_threshold;       // early termination: stop when T < threshold (0 = off)
+uniform vec3 u_background;       // radiance behind the volume
+uniform int u_use_jitter;        // 1 when the render has a seed
+uniform uint u_seed;
+
+layout(location = 0) out vec4 out_radiance;  // (L.r, L.g, L.b, T)
+layout(location = 1) out vec4 out_diag;      // (samples taken, depth, terminated, intervals)
+
+// Points this close outside the node-centred bounds (in voxels) count as
+// inside: the float32 twin of the CPU's 1e-9, it absorbs the rounding of
+// o + t * d at the ray's entry and exit.
+const float INSIDE_EPS = 1e-4;
+
+bool inside_grid(vec3 g) {
+    return all(greaterThanEqual(g, vec3(-INSIDE_EPS))) && all(lessThanEqual(g, vec3(u_shape - 1) + INSIDE_EPS));
+}
+
+//@slot jitter
+
+//@slot reconstruct
+
+//@slot transfer
+
+//@slot classify
+
+//@slot composite
+
+//@slot terminate
+
+#ifdef VOLKIT_SNAP_NEAREST
+// ---- exact sample positions for discontinuous filters (nearest) --------
+// A float32 g within SNAP_BAND voxels of a cell boundary (or a face) is
+// re-derived in double precision with the very operations numpy performs
+// (camera ray, slab intersection, interval edges, o + t d, (p - origin) /
+// spacing), so the voxel chosen is the CPU's. float32 g is off by at most
+// a few 1e-5 voxels for grids up to 2048, far inside the band.
+const float SNAP_BAND = 1e-3;
+uniform dvec3 u_eye_d, u_forward_d, u_right_d, u_up_d, u_lower_d, u_upper_d, u_origin_d, u_spacing_d;
+uniform dvec2 u_half_d;
+uniform double u_step_d;
+dvec3 od, dd;
+double ted, txd, ud;
+int nd;
+
+void setup_exact(int px, int py, float uj) {
+    precise double u = 2.0LF * (double(px) + 0.5LF) / double(u_size.x) - 1.0LF;
+    precise double v = 1.0LF - 2.0LF * (double(py) + 0.5LF) / double(u_size.y);
+    precise dvec3 off = (u * u_half_d.x) * u_right_d + (v * u_half_d.y) * u_up_d;
+    if (u_ortho == 0) {
+        precise dvec3 dir = u_forward_d + off;
+        precise double len = sqrt((dir.x * dir.x + dir.y * dir.y) + dir.z * dir.z);
+        dd = dir / len;
+        od = u_eye_d;
+    } else {
+        od = u_eye_d + off;
+        dd = u_forward_d;
+    }
+    precise double near = -1.0e300LF, far = 1.0e300LF;
+    for (int a = 0; a < 3; ++a) {
+        if (dd[a] == 0.0LF) {
+            if (od[a] < u_lower_d[a] || od[a] > u_upper_d[a]) { near = 1.0e300LF; far = -1.0e300LF; }
+        } else {
+            precise double t0 = (u_lower_d[a] - od[a]) / dd[a];
+            precise double t1 = (u_upper_d[a] - od[a]) / dd[a];
+            near = max(near, min(t0, t1));
+            far = min(far, max(t0, t1));
+        }
+    }
+    ted = max(near, 0.0LF);
+    txd = far;
+    ud = double(uj);  // a 24-bit value: exact in float and double
+    precise double chord = txd - ted;
+    nd = chord > 0.0LF ? max(int(ceil(chord / u_step_d + ud - 1e-9LF)), 1) : 0;
+}
+
+// which: 0 the midpoint of interval k, 1 its start, 2 its end.
+vec3 snap_nearest(vec3 g, int k, int which) {
+    vec3 f = fract(g + 0.5);
+    bool near_cell = any(lessThan(min(f, 1.0 - f), vec3(SNAP_BAND)));
+    bool near_face = any(lessThan(g, vec3(SNAP_BAND))) || any(greaterThan(g, vec3(u_shape - 1) - SNAP_BAND));
+    if (!(near_cell || near_face)) return g;
+    precise double fk = double(k);
+    precise double s = min(ted + max(fk - ud, 0.0LF) * u_step_d, txd);
+    precise double e = (k + 1 == nd) ? txd : min(ted + (fk + 1.0LF - ud) * u_step_d, txd);
+#if VOLKIT_MARCH == MARCH_CLOSED_FORM
+    s = ted;
+    e = txd;
+#endif
+    precise double t = which == 0 ? s + 0.5LF * (e - s) : (which == 1 ? s : e);
+    precise dvec3 gd = (od + t * dd - u_origin_d) / u_spacing_d;
+    dvec3 hi = dvec3(u_shape - 1);
+    if (any(lessThan(gd, dvec3(-1e-9LF))) || any(greaterThan(gd, hi + 1e-9LF))) return vec3(-1.0e4);
+    dvec3 gc = clamp(gd, dvec3(0.0LF), hi);
+    return vec3(min(ivec3(floor(gc + 0.5LF)), u_shape - 1));  // the CPU's node, as an exact float
+}
+#endif
+
+// The classified volume at ray parameter t (the k-th interval's point "which").
+void sample_at(vec3 o, vec3 d, float t, int k, int which, out float sigma_t, out vec3 Lv) {
+    vec3 g = (o + t * d - u_origin) * u_inv_spacing;
+#ifdef VOLKIT_SNAP_NEAREST
+    g = snap_nearest(g, k, which);
+#endif
+    float value;
+    classify(g, value, sigma_t, Lv);
+}
+
+// Slab-method ray/box intersection (volkit.march.intersect_box): t_enter
+// clamped to 0, a zero direction component constrains nothing inside its slab.
+void intersect_box(vec3 o, vec3 d, out float t_enter, out float t_exit) {
+    float near = -3.0e38, far = 3.0e38;
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0.0) {
+            if (o[a] < u_lower[a] || o[a] > u_upper[a]) { near = 3.0e38; far = -3.0e38; }
+        } else {
+            float t0 = (u_lower[a] - o[a]) / d[a];
+            float t1 = (u_upper[a] - o[a]) / d[a];
+            near = max(near, min(t0, t1));
+            far = min(far, max(t0, t1));
+        }
+    }
+    t_enter = max(near, 0.0);
+    t_exit = far;
+}
+
+void main() {
+    // Pixel (px, py), row py counted from the top (framebuffer rows count from the bottom).
+    int px = int(gl_FragCoord.x);
+    int py = u_size.y - 1 - int(gl_FragCoord.y);
+    // The Camera's ray through the pixel centre (volkit.Camera conventions).
+    float u = 2.0 * (float(px) + 0.5) / float(u_size.x) - 1.0;
+    float v = 1.0 - 2.0 * (float(py) + 0.5) / float(u_size.y);
+    vec3 offset = (u * u_half.x) * u_right + (v * u_half.y) * u_up;
+    vec3 o = u_eye, d = u_forward;
+    if (u_ortho == 0) d = normalize(u_forward + offset);
+    else o = u_eye + offset;
+
+    float t_enter, t_exit;
+    intersect_box(o, d, t_enter, t_exit);
+    float uj = 0.0;
+#if VOLKIT_MARCH != MARCH_CLOSED_FORM
+    if (u_use_jitter != 0) uj = jitter_offset(uint(py * u_size.x + px), u_seed);
+#endif
+    float chord = t_exit - t_enter;
+    int n = chord > 0.0 ? max(int(ceil(chord / u_step + uj - 1e-9)), 1) : 0;
+#if VOLKIT_MARCH == MARCH_CLOSED_FORM
+    n = min(n, 1);  // one interval over the whole chord
+#endif
+#ifdef VOLKIT_SNAP_NEAREST
+    setup_exact(px, py, uj);
+#endif
+
+    vec3 L = vec3(0.0);
+    float T = 1.0;
+    int taken = 0;
+    bool stopped = false;
+    float depth = n > 0 ? t_exit : t_enter;
+#if VOLKIT_MARCH == MARCH_TRAPEZOID
+    float sigma_a; vec3 Lv_a;
+    if (n > 0) sample_at(o, d, t_enter, 0, 1, sigma_a, Lv_a);
+#endif
+    for (int k = 0; k < n; ++k) {
+        // The interval [s, e] of sample k.
+        float s = min(t_enter + max(float(k) - uj, 0.0) * u_step, t_exit);
+        float e = (k + 1 == n) ? t_exit : min(t_enter + (float(k) + 1.0 - uj) * u_step, t_exit);
+#if VOLKIT_MARCH == MARCH_CLOSED_FORM
+        s = t_enter;
+        e = t_exit;
+#endif
+        float dt = e - s;
+        float sigma_t;
+        vec3 Lv;
+#if VOLKIT_MARCH == MARCH_MIDPOINT || VOLKIT_MARCH == MARCH_CLOSED_FORM
+        sample_at(o, d, s + 0.5 * dt, k, 0, sigma_t, Lv);
+#elif VOLKIT_MARCH == MARCH_LEFT
+        sample_at(o, d, s, k, 1, sigma_t, Lv);
+#else
+        float sigma_b; vec3 Lv_b;
+        sample_at(o, d, e, k, 2, sigma_b, Lv_b);  // the end point is the next interval's start
+        sigma_t = 0.5 * (sigma_a + sigma_b);
+        Lv = 0.5 * (Lv_a + Lv_b);
+        sigma_a = sigma_b;
+        Lv_a = Lv_b;
+#endif
+        composite(L, T, sigma_t, Lv, dt);
+        taken += 1;
+#if VOLKIT_MARCH != MARCH_CLOSED_FORM
+        if (terminate(T)) {  // stop: no more volume, no background
+            stopped = true;
+            depth = e;
+            break;
+        }
+#endif
+    }
+    if (!stopped) L += T * u_background;
+    out_radiance = vec4(L, T);
+    out_diag = vec4(float(taken), depth, stopped ? 1.0 : 0.0, float(n));
+}
