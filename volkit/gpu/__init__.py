@@ -121,7 +121,7 @@ __all__ = [
 
 
 def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear", classify="post",
-           march="front_to_back", post=None, threshold: float = 1e-3, seed=None, slots=None,
+           march="auto", post=None, threshold: float = 1e-3, seed=None, slots=None,
            hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True, **ignored):
     """Render ``scene`` with the fragment-shader ray marcher; the GPU twin of :func:`volkit.render`.
 
@@ -133,7 +133,9 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
         Sample distance in world units (default half the smallest voxel spacing).
     reconstruct : "nearest", "trilinear" (default) or "catmull_rom"
     classify : "post" (default) or "pre"
-    march : "front_to_back" (default), "left_riemann", "trapezoid" or "closed_form"
+    march : "auto" (default), "front_to_back", "left_riemann", "trapezoid" or "closed_form"
+        ``"auto"`` resolves as on the CPU: the closed form for a constant volume,
+        front-to-back otherwise.
     post : post-processing name or callable (applied on the CPU to ``Image.display``)
     threshold : float
         Early-termination threshold on T (0 disables it).

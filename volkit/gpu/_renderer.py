@@ -246,12 +246,17 @@ class Renderer:
         return chosen
 
     def render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
-               classify="post", march="front_to_back", post=None, threshold=1e-3, seed=None, slots=None,
+               classify="post", march="auto", post=None, threshold=1e-3, seed=None, slots=None,
                hardware_filter=False, volume_format="float32", diagnostics=True) -> Image:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
         march = _stage_name(march, "march")
+        if march == "auto":  # the CPU's rule: closed form where it is exact (a constant volume)
+            from .. import _render
+
+            resolve = getattr(_render, "resolve_march", None)
+            march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
         if march not in MARCH_RULES:
             raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)

@@ -1,0 +1,122 @@
+"""The interactive explorer, driven headlessly with synthetic matplotlib events (Agg backend)."""
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pytest
+from matplotlib.backend_bases import KeyEvent, MouseEvent
+
+import volkit
+from volkit import gpu
+
+pytestmark = pytest.mark.gpu
+
+W, H = 48, 40
+
+
+@pytest.fixture(scope="module")
+def explorer():
+    ok, reason = gpu.available()
+    if not ok:
+        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
+            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
+        pytest.fail(f"no OpenGL context, the explorer tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
+    from volkit.gpu.explore import Explorer
+
+    ex = Explorer(volkit.load_scene("blobs"), W, H, hardware_filter=False, seed=3)
+    yield ex
+    ex.close()
+
+
+def click(ex, x, y, button=1):
+    """A mouse press at the centre of image pixel (x, y), in display coordinates, through the canvas."""
+    ex.fig.canvas.draw()
+    dx, dy = ex.ax_img.transData.transform((x, y))
+    event = MouseEvent("button_press_event", ex.fig.canvas, dx, dy, button=button)
+    ex.fig.canvas.callbacks.process("button_press_event", event)
+
+
+def key(ex, name):
+    ex.fig.canvas.callbacks.process("key_press_event", KeyEvent("key_press_event", ex.fig.canvas, name))
+
+
+def plotted_sigma(ex):
+    line = ex.axes[0].lines[0]
+    return np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+
+
+def test_click_shows_that_rays_samples(explorer):
+    ex = explorer
+    click(ex, 20, 17)
+    assert ex.pixel == (20, 17)
+    expected = volkit.trace_pixel(gpu.cpu_twin(ex.scene), 20, 17, W, H, seed=3, **ex.stages)
+    t, sigma = plotted_sigma(ex)
+    assert np.array_equal(t, expected.t) and np.array_equal(sigma, expected.sigma_t)
+    # The accumulated-radiance plot ends at the traced L, which is the GPU pixel (parity tolerance, test_gpu.py).
+    red = ex.axes[3].lines[0].get_ydata()
+    assert red[-1] == pytest.approx(expected.radiance[-1, 0])
+    assert np.abs(expected.L - ex.image.radiance[17, 20]).max() <= 2e-3
+    assert f"({20}, {17})" in ex.hint.get_text()
+    # A click outside the image changes nothing.
+    event = MouseEvent("button_press_event", ex.fig.canvas, 1, 1, button=1)
+    ex.fig.canvas.callbacks.process("button_press_event", event)
+    assert ex.pixel == (20, 17)
+
+
+def test_step_control_walks_the_march(explorer):
+    ex = explorer
+    click(ex, 24, 20)
+    assert ex.sample == 0
+    key(ex, "right")
+    key(ex, "right")
+    assert ex.sample == 2
+    vline = ex.axes[1].lines[-1]  # the highlight drawn last by plot_ray
+    assert np.allclose(vline.get_xdata(), ex.record.t[2])
+    assert f"sample 3/{len(ex.record)}" in ex.text.get_text()
+    # The sample's position projects onto the clicked pixel (it lies on that pixel's ray).
+    mx, my = ex.marker_sample.get_data()
+    assert abs(mx[0] - 24) < 1e-6 and abs(my[0] - 20) < 1e-6
+    ex.step_sample(-5)
+    assert ex.sample == 0
+    key(ex, "end")
+    assert ex.sample == len(ex.record) - 1
+    ex.step_sample(+1)
+    assert ex.sample == len(ex.record) - 1
+
+
+def test_controls_rerender_and_retrace(explorer):
+    ex = explorer
+    click(ex, 24, 20)
+    before = ex.renders
+    n_before = len(ex.record)
+    ex.w_step.set_val(1.0)  # one voxel: about half the samples
+    assert ex.renders == before + 1 and ex.step == pytest.approx(ex.voxel)
+    assert len(ex.record) < n_before
+    ex.w_filter.set_active(0)  # nearest
+    assert ex.reconstruct == "nearest" and ex.image.info["reconstruct"] == "nearest"
+    ex.w_classify.set_active(1)  # pre
+    assert ex.classify == "pre" and ex.image.info["classify"] == "pre"
+    labels = [t.get_text() for t in ex.w_preset.labels]
+    ex.w_preset.set_active(labels.index("coolwarm"))
+    assert ex.preset == "coolwarm" and ex.render_scene.transfer.name == "coolwarm"
+    ex.w_hw.set_active(0)
+    assert ex.hardware_filter is True
+    assert ex.renders == before + 5
+    # The plots follow the new settings: the traced ray is re-traced with them.
+    expected = volkit.trace_pixel(gpu.cpu_twin(ex.render_scene), 24, 20, W, H, seed=3, **ex.stages)
+    t, sigma = plotted_sigma(ex)
+    assert np.array_equal(t, expected.t) and np.array_equal(sigma, expected.sigma_t)
+    assert np.abs(expected.L - ex.image.radiance[20, 24]).max() <= 2e-3
+
+
+def test_cli_snapshot(tmp_path, explorer):
+    from volkit.cli import main
+
+    out = tmp_path / "explore.png"
+    assert main(["explore", "constant", "--size", "24x24", "--pixel", "12,12", "--sample", "3", "--save", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    assert main(["explore", "constant", "--size", "24x24", "--pixel", "40,12", "--save", str(out)]) == 2

@@ -1,0 +1,70 @@
+"""``volkit explore``: the interactive explorer on the command line (registered by :mod:`volkit.cli`)."""
+
+from __future__ import annotations
+
+import sys
+
+__all__ = ["register", "cmd_explore"]
+
+
+def cmd_explore(args):
+    import matplotlib
+
+    from .. import load_scene
+    from .._errors import VolkitError
+
+    if args.save:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ._context import get_context
+    from .explore import Explorer
+
+    get_context()  # a clear GPUError before any window opens
+    scene = load_scene(args.scene)
+    w, h = args.size or (384, 384)
+    ex = Explorer(scene, w, h, step=args.step, reconstruct=args.reconstruct or "trilinear",
+                  classify=args.classify or "post", hardware_filter=not args.exact, seed=args.seed,
+                  threshold=1e-3 if args.threshold is None else args.threshold)
+    if args.pixel:
+        x, y = args.pixel
+        if not (0 <= x < w and 0 <= y < h):
+            raise VolkitError(f"--pixel {x},{y} is outside the {w}x{h} image")
+        ex.select_pixel(x, y)
+        if args.sample is not None:
+            ex.set_sample(args.sample)
+    if args.save:
+        from .._io_util import atomic_path
+
+        with atomic_path(args.save) as tmp:
+            ex.fig.savefig(tmp, dpi=100, format=str(args.save).rsplit(".", 1)[-1])
+        print(f"wrote {args.save}")
+        return 0
+    if matplotlib.get_backend().lower() in ("agg", "pdf", "svg", "ps", "cairo", "template"):
+        print("volkit explore: no interactive matplotlib backend (is DISPLAY set?); use --save FILE.png for a snapshot",
+              file=sys.stderr)
+        return 2
+    plt.show()
+    return 0
+
+
+def register(subparsers):
+    from ..cli import parse_pixel, parse_size
+
+    p = subparsers.add_parser(
+        "explore", help="interactive explorer: GPU render, click a pixel to see its ray sample by sample",
+        description="Open a matplotlib window with the GPU render of SCENE; click a pixel for its per-sample plots, "
+                    "step through the march with the arrow keys, change step, filter, classification and preset.")
+    p.add_argument("scene", help="TOML scene file or preset name (see `volkit scenes`)")
+    p.add_argument("--size", type=parse_size, default=None, help="WxH (default 384x384)")
+    p.add_argument("--step", type=float, default=None, help="sample distance in world units (default half a voxel)")
+    p.add_argument("--reconstruct", default=None, choices=["nearest", "trilinear", "catmull_rom"])
+    p.add_argument("--classify", default=None, choices=["pre", "post"])
+    p.add_argument("--threshold", type=float, default=None, help="early-termination threshold (default 1e-3)")
+    p.add_argument("--seed", type=int, default=None, help="jitter seed (shared by render and traces)")
+    p.add_argument("--exact", action="store_true", help="start with the manual (exact) filtering instead of the hardware filter")
+    p.add_argument("--pixel", type=parse_pixel, default=None, help="X,Y: select this pixel at start")
+    p.add_argument("--sample", type=int, default=None, help="with --pixel: highlight this sample index")
+    p.add_argument("--save", default=None, help="write a snapshot of the window to this file (.png/.pdf/.svg) and exit")
+    p.set_defaults(func=cmd_explore)
+    return p

@@ -1,0 +1,303 @@
+"""The interactive explorer of the lectures: a GPU render and the ray behind any pixel.
+
+``volkit explore SCENE`` (or :func:`explore` in a notebook with an
+interactive matplotlib backend such as ``%matplotlib widget``) opens a
+window with the fragment-shader render on the left and, once a pixel is
+clicked, the per-sample plots of that pixel's ray on the right (extinction,
+transmittance, contributions, accumulated radiance; :func:`volkit.figures.plot_ray`).
+
+Controls
+    * click a pixel: trace its ray (the CPU reference with the GPU's
+      tabulated transfer function and the same jitter, so the traced ``L``
+      is the GPU pixel; both are printed in the title);
+    * ``step`` slider: sample distance in voxels; radio buttons: the
+      reconstruction filter, pre/post classification, the transfer-function
+      preset; check box: hardware texture filtering. Each change re-renders;
+    * ``<`` / ``>`` buttons or the left/right arrow keys: advance the march one
+      sample at a time; the current sample is highlighted in the plots and
+      marked in the image, and its numbers are shown below the image.
+
+Every control is a plain method (:meth:`Explorer.select_pixel`,
+:meth:`Explorer.set_step`, :meth:`Explorer.step_sample`, ...) so tests and
+lessons can drive it without a window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import TransferFunction, trace_pixel
+from .._errors import VolkitError
+from .._render import Scene, default_step
+from .._transfer import PRESETS
+
+__all__ = ["Explorer", "explore", "FILTERS"]
+
+FILTERS = ("nearest", "trilinear", "catmull_rom")
+
+
+def _project(camera, point, width, height):
+    """Pixel coordinates (column, row from the top) of a world point; None behind the camera."""
+    q = np.asarray(point, dtype=np.float64) - camera.eye
+    z = float(q @ camera.forward)
+    hy = camera.half_extent
+    hx = hy * width / height
+    if camera.projection == "perspective":
+        if z <= 0:
+            return None
+        u, v = (q @ camera.right) / (z * hx), (q @ camera.true_up) / (z * hy)
+    else:
+        u, v = (q @ camera.right) / hx, (q @ camera.true_up) / hy
+    return (u + 1.0) * 0.5 * width - 0.5, (1.0 - v) * 0.5 * height - 0.5
+
+
+class Explorer:
+    """The explorer's state and callbacks around one matplotlib figure.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    width, height : int
+        Render size (default 384 x 384).
+    step : float, optional
+        Sample distance in world units (default half a voxel).
+    reconstruct, classify : stage names, as for :func:`volkit.gpu.render`
+    hardware_filter : bool
+        Start with the texture unit's filtering (fast) instead of the manual one (exact).
+    seed : int, optional
+        Jitter, shared by the render and the traced rays.
+    threshold : float
+        Early-termination threshold.
+    density : float
+        ``sigma_t`` multiplier of the transfer-function presets picked in the window.
+    fig : matplotlib Figure, optional
+        Draw into this figure (default: a new ``pyplot`` figure).
+    """
+
+    def __init__(self, scene: Scene, width: int = 384, height: int = 384, *, step=None, reconstruct="trilinear",
+                 classify="post", hardware_filter=True, seed=None, threshold=1e-3, density=4.0, fig=None):
+        from . import available, render  # noqa: F401  (fail early with the GPU's own message)
+
+        if not isinstance(scene, Scene):
+            raise VolkitError(f"explore expects a volkit.Scene, got {type(scene).__name__}")
+        if reconstruct not in FILTERS:
+            raise VolkitError(f"unknown reconstruction filter {reconstruct!r}; choose one of {list(FILTERS)}")
+        if classify not in ("pre", "post"):
+            raise VolkitError(f"unknown classification {classify!r}; choose 'pre' or 'post'")
+        self.scene, self.base_transfer = scene, scene.transfer
+        self.width, self.height = int(width), int(height)
+        self.voxel = default_step(scene.volume) * 2.0  # the smallest spacing
+        self.step = float(step) if step is not None else default_step(scene.volume)
+        self.reconstruct, self.classify, self.hardware_filter = reconstruct, classify, bool(hardware_filter)
+        self.seed, self.threshold, self.density = seed, float(threshold), float(density)
+        self.preset = "scene"
+        self.pixel = None
+        self.record = None
+        self.sample = 0
+        self.image = None
+        self.renders = 0
+        self._build(fig)
+        self.rerender()
+
+    # ---- figure ------------------------------------------------------------------------------------------------
+    def _build(self, fig):
+        import matplotlib.pyplot as plt
+        from matplotlib.widgets import Button, CheckButtons, RadioButtons, Slider
+
+        self.fig = fig if fig is not None else plt.figure(figsize=(13, 7.4))
+        f = self.fig
+        self.ax_img = f.add_axes([0.02, 0.27, 0.44, 0.66])
+        self.ax_img.set_axis_off()
+        self.axes = [f.add_axes([0.53, 0.70 - 0.145 * i, 0.45, 0.135]) for i in range(4)]
+        for ax in self.axes:
+            ax.set_visible(False)
+        self.im = self.ax_img.imshow(np.zeros((self.height, self.width, 3)), interpolation="nearest")
+        self.marker_pixel = self.ax_img.plot([], [], "+", ms=14, mew=2, color="cyan")[0]
+        self.marker_sample = self.ax_img.plot([], [], "o", ms=8, mfc="none", mew=1.8, color="orange")[0]
+        self.text = f.text(0.02, 0.225, "click a pixel to trace its ray", fontsize=9, family="monospace", va="top")
+        self.title = f.suptitle("")
+        self.hint = f.text(0.53, 0.85, "", fontsize=9, va="bottom")
+
+        ax = f.add_axes([0.08, 0.12, 0.33, 0.03])
+        self.w_step = Slider(ax, "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel)
+        self.w_step.on_changed(lambda v: self.set_step(v * self.voxel))
+        ax = f.add_axes([0.02, 0.01, 0.10, 0.09])
+        self.w_filter = RadioButtons(ax, FILTERS, active=FILTERS.index(self.reconstruct))
+        self.w_filter.on_clicked(self.set_reconstruct)
+        ax = f.add_axes([0.13, 0.01, 0.06, 0.09])
+        self.w_classify = RadioButtons(ax, ("post", "pre"), active=("post", "pre").index(self.classify))
+        self.w_classify.on_clicked(self.set_classify)
+        presets = ("scene",) + tuple(sorted(PRESETS))
+        ax = f.add_axes([0.53, 0.005, 0.13, 0.175])
+        self.w_preset = RadioButtons(ax, presets, active=0)
+        self.w_preset.on_clicked(self.set_preset)
+        ax = f.add_axes([0.20, 0.01, 0.12, 0.05])
+        self.w_hw = CheckButtons(ax, ["hardware filter"], [self.hardware_filter])
+        self.w_hw.on_clicked(lambda label: self.set_hardware_filter(not self.hardware_filter))
+        ax = f.add_axes([0.34, 0.02, 0.04, 0.05])
+        self.w_prev = Button(ax, "<")
+        self.w_prev.on_clicked(lambda event: self.step_sample(-1))
+        ax = f.add_axes([0.39, 0.02, 0.04, 0.05])
+        self.w_next = Button(ax, ">")
+        self.w_next.on_clicked(lambda event: self.step_sample(+1))
+        self.cids = [f.canvas.mpl_connect("button_press_event", self.on_click),
+                     f.canvas.mpl_connect("key_press_event", self.on_key)]
+
+    # ---- events ------------------------------------------------------------------------------------------------
+    def on_click(self, event):
+        """A mouse click: select the pixel under it when it is in the image."""
+        if event.inaxes is not self.ax_img or event.xdata is None:
+            return
+        x, y = int(np.floor(event.xdata + 0.5)), int(np.floor(event.ydata + 0.5))
+        if 0 <= x < self.width and 0 <= y < self.height:
+            self.select_pixel(x, y)
+
+    def on_key(self, event):
+        """Left/right arrows (or ``,`` / ``.``) step through the samples; home/end jump."""
+        key = event.key
+        if key in ("right", "."):
+            self.step_sample(+1)
+        elif key in ("left", ","):
+            self.step_sample(-1)
+        elif key == "home":
+            self.set_sample(0)
+        elif key == "end" and self.record is not None:
+            self.set_sample(len(self.record) - 1)
+
+    # ---- state changes -----------------------------------------------------------------------------------------
+    @property
+    def stages(self) -> dict:
+        return dict(step=self.step, reconstruct=self.reconstruct, classify=self.classify, march="front_to_back",
+                    threshold=self.threshold)
+
+    @property
+    def render_scene(self) -> Scene:
+        """The scene with the transfer function picked in the window."""
+        if self.preset == "scene":
+            tf = self.base_transfer
+        else:
+            tf = self._preset_tf
+        return Scene(self.scene.volume, tf, self.scene.camera, self.scene.background, name=self.scene.name,
+                     options=self.scene.options)
+
+    def rerender(self):
+        """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel."""
+        from . import cpu_twin, render
+
+        scene = self.render_scene
+        self.image = render(scene, self.width, self.height, hardware_filter=self.hardware_filter, seed=self.seed,
+                            diagnostics=False, **self.stages)
+        self._twin = cpu_twin(scene)
+        self.renders += 1
+        self.im.set_data(self.image.display)
+        info = self.image.info
+        self.title.set_text(f"{scene.name}: GPU {self.width}x{self.height}, {self.reconstruct}, {self.classify}-classification, "
+                            f"step {self.step:.4g}{' (hardware filter)' if self.hardware_filter else ''}, "
+                            f"{1e3 * info['seconds']:.0f} ms")
+        if self.pixel is not None:
+            self._trace()
+        self._draw()
+        return self.image
+
+    def select_pixel(self, x: int, y: int):
+        """Trace the ray of pixel ``(x, y)`` (column, row from the top) and plot its samples."""
+        if not (0 <= x < self.width and 0 <= y < self.height):
+            raise VolkitError(f"pixel ({x}, {y}) is outside the {self.width}x{self.height} image")
+        self.pixel = (int(x), int(y))
+        self.sample = 0
+        self._trace()
+        self._draw()
+        return self.record
+
+    def _trace(self):
+        x, y = self.pixel
+        self.record = trace_pixel(self._twin, x, y, self.width, self.height, seed=self.seed, **self.stages)
+        self.sample = int(np.clip(self.sample, 0, max(len(self.record) - 1, 0)))
+
+    def set_sample(self, i: int):
+        """Highlight sample ``i`` of the traced ray."""
+        if self.record is None:
+            return
+        self.sample = int(np.clip(i, 0, max(len(self.record) - 1, 0)))
+        self._draw()
+
+    def step_sample(self, delta: int = 1):
+        """Advance the march by ``delta`` samples (negative: back)."""
+        self.set_sample(self.sample + int(delta))
+
+    def set_step(self, step: float):
+        if not (np.isfinite(step) and step > 0):
+            raise VolkitError(f"step must be a positive number of world units, got {step!r}")
+        self.step = float(step)
+        return self.rerender()
+
+    def set_reconstruct(self, name: str):
+        if name not in FILTERS:
+            raise VolkitError(f"unknown reconstruction filter {name!r}; choose one of {list(FILTERS)}")
+        self.reconstruct = name
+        return self.rerender()
+
+    def set_classify(self, name: str):
+        if name not in ("pre", "post"):
+            raise VolkitError(f"unknown classification {name!r}; choose 'pre' or 'post'")
+        self.classify = name
+        return self.rerender()
+
+    def set_preset(self, name: str):
+        """``"scene"`` (the scene's own transfer function) or a preset of :data:`volkit.TRANSFER_PRESETS`."""
+        if name != "scene":
+            self._preset_tf = TransferFunction.preset(name, domain=self.base_transfer.domain, density=self.density)
+        self.preset = name
+        return self.rerender()
+
+    def set_hardware_filter(self, on: bool):
+        self.hardware_filter = bool(on)
+        return self.rerender()
+
+    # ---- drawing -----------------------------------------------------------------------------------------------
+    def _draw(self):
+        from ..figures import plot_ray
+
+        rec = self.record
+        if rec is None or self.pixel is None:
+            self.fig.canvas.draw_idle()
+            return
+        x, y = self.pixel
+        for ax in self.axes:
+            ax.set_visible(True)
+        plot_ray(self.axes, rec, highlight=self.sample if len(rec) else None)
+        self.marker_pixel.set_data([x], [y])
+        pv = self.image.radiance[y, x]
+        fmt = lambda v: "(" + ", ".join(f"{c:.5f}" for c in v) + ")"
+        self.hint.set_text(f"pixel ({x}, {y}): {len(rec)} samples" + (" (early termination)" if rec.terminated else "")
+                           + f"\ntraced L = {fmt(rec.L)}   GPU pixel = {fmt(pv)}")
+        if len(rec):
+            i = self.sample
+            p = rec.position[i]
+            xy = _project(self.scene.camera, p, self.width, self.height)
+            self.marker_sample.set_data(*(([xy[0]], [xy[1]]) if xy else ([], [])))
+            self.text.set_text(
+                f"sample {i + 1}/{len(rec)}  t = {rec.t[i]:.4f}  dt = {rec.dt[i]:.4f}  "
+                f"p = ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f})\n"
+                f"value = {rec.value[i]:.4f}  sigma_t = {rec.sigma_t[i]:.4f}  Lv = {fmt(rec.emission[i])}\n"
+                f"T after = {rec.transmittance[i]:.5f}  L so far = {fmt(rec.radiance[i])}")
+        else:
+            self.marker_sample.set_data([], [])
+            self.text.set_text(f"pixel ({x}, {y}): the ray misses the volume")
+        self.fig.canvas.draw_idle()
+
+    def close(self):
+        import matplotlib.pyplot as plt
+
+        for cid in self.cids:
+            self.fig.canvas.mpl_disconnect(cid)
+        plt.close(self.fig)
+
+
+def explore(scene, width: int = 384, height: int = 384, **kwargs) -> Explorer:
+    """Open the explorer on ``scene`` (a :class:`volkit.Scene`, a preset name or a TOML path)."""
+    if not isinstance(scene, Scene):
+        from .. import load_scene
+
+        scene = load_scene(scene)
+    return Explorer(scene, width, height, **kwargs)
