@@ -11,9 +11,9 @@ exercise name::
 Which folder the module comes from is chosen by ``pytest --impl`` or the
 environment variable ``VOLKIT_IMPL``:
 
-``solutions`` (default)
+``solutions`` (default where it exists)
     the instructor's reference solutions (``solutions/`` at the repository root);
-``exercises``
+``exercises`` (default in the student pack, which has no ``solutions/``)
     the generated student stubs (every test must then fail with the stub's message);
 any other value
     a path to a folder holding ``exNN_<topic>.py`` files (a student's submission).
@@ -60,7 +60,9 @@ def repo_root() -> Path:
 
 def resolve_root(impl: str | None) -> Path:
     """The folder of the implementation named by ``--impl`` / ``VOLKIT_IMPL`` (default ``solutions``)."""
-    impl = impl or os.environ.get("VOLKIT_IMPL") or "solutions"
+    impl = impl or os.environ.get("VOLKIT_IMPL")
+    if not impl:  # the repository tests solutions/; the student pack (no solutions/) tests exercises/
+        impl = "solutions" if (repo_root() / "solutions").is_dir() else "exercises"
     if impl in ("solutions", "exercises"):
         return repo_root() / impl
     return Path(impl).expanduser().resolve()
@@ -102,6 +104,21 @@ class Impl:
         if m:
             raise NotImplementedError(m.group(1).strip())
         return src
+
+    def gpu_render(self, scene, width, height, slot="composite", **kwargs):
+        """Render ``scene`` on the GPU with this GLSL exercise in shader slot ``slot``.
+
+        Returns a dict of ``radiance``, ``transmittance``, ``samples`` and
+        ``depth`` arrays. Sandboxed, the shader is compiled and run in the
+        worker process, so a shader that hangs or crashes the driver only
+        takes the worker down.
+        """
+        if self._proxy is not None:
+            return self._proxy.attribute("gpu_render")(scene, width, height, slot, kwargs)
+        from .. import gpu
+
+        img = gpu.render(scene, width, height, slots={slot: self.glsl}, **kwargs)
+        return {"radiance": img.radiance, "transmittance": img.transmittance, "samples": img.samples, "depth": img.depth}
 
     def __getattr__(self, attr):
         if attr.startswith("_"):
@@ -153,10 +170,10 @@ def load(name: str, impl: str | None = None, sandbox=None) -> Impl:
     key = (str(path), id(sandbox))
     if key in _CACHE:
         return _CACHE[key]
-    if path.suffix == ".glsl":
-        result = Impl(name, path)
-    elif sandbox is not None:
+    if sandbox is not None:
         result = Impl(name, path, proxy=sandbox.proxy(name, path))
+    elif path.suffix == ".glsl":
+        result = Impl(name, path)
     else:
         result = Impl(name, path, module=import_file(path, name))
     _CACHE[key] = result

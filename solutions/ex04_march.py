@@ -1,0 +1,82 @@
+"""Exercise 04: front-to-back ray marching of one ray
+
+Write the loop of slide 36 for one ray: split the ray's chord through the
+volume into intervals of length ``step`` (the last one shorter), sample the
+medium at each interval's midpoint, and composite front to back::
+
+    b = exp(-sigma_t(P) * dt);   L += T * (1 - b) * Lv(P);   T *= b
+
+then add the background seen through what is left, ``L += T * background``.
+
+``front_to_back`` below (given, not part of the exercise) runs your
+``march_ray`` for every ray, with the signature of
+:func:`volkit.march.front_to_back`, so it drops into the renderer::
+
+    volkit.render(scene, 24, 24, march=front_to_back, threshold=0)
+
+Early ray termination is exercise 05; here ``threshold`` is ignored.
+"""
+
+import numpy as np
+
+from volkit.course.stages import march_rays
+
+LESSON = "lessons/05_ray_marching.py"
+
+
+def march_ray(field, origin, direction, t_enter, t_exit, step, background, samples):
+    """March one ray front to back (slide 36) and return its radiance and transmittance.
+
+    Parameters
+    ----------
+    field : callable
+        ``field(points) -> (value, sigma_t, emission)`` for points of shape
+        ``(M, 3)``: arrays of shape ``(M,)``, ``(M,)`` and ``(M, 3)``. Pass one
+        point as ``field(P[None, :])`` and take element ``[0]`` of each result.
+    origin, direction : (3,) the ray (unit direction)
+    t_enter, t_exit : float
+        Ray parameters of the entry and exit (the ray misses when ``t_exit <= t_enter``).
+    step : float
+        Interval length; the last interval ends at ``t_exit``. Stop when less than
+        ``1e-9 * step`` of the chord is left (floating-point rounding of ``t += step``).
+    background : (3,) radiance behind the volume.
+    samples : list
+        Append one tuple ``(t, dt, T, contribution)`` per sample: ``t`` the ray
+        parameter of the sample point, ``dt`` the interval length, ``T`` the
+        transmittance *after* the sample and ``contribution`` the RGB radiance
+        ``T_before * (1 - b) * Lv`` it added. The grader uses it to show you the
+        first sample where your march differs from the reference.
+
+    Returns
+    -------
+    L : (3,) radiance reaching the origin, background included
+    T : float, transmittance of the whole chord
+    """
+    # BEGIN SOLUTION
+    L = np.zeros(3)
+    T = 1.0
+    t = t_enter
+    while t_exit - t > 1e-9 * step:  # while (t < t_exit), ignoring rounding slivers
+        dt = min(step, t_exit - t)
+        P = origin + (t + 0.5 * dt) * direction
+        _, sigma_t, Lv = field(P[None, :])
+        b = np.exp(-sigma_t[0] * dt)
+        contribution = T * (1.0 - b) * Lv[0]
+        L = L + contribution
+        T = T * b
+        samples.append((t + 0.5 * dt, dt, T, contribution))
+        t += step
+    L = L + T * np.asarray(background, dtype=np.float64)
+    return L, T
+    # END SOLUTION
+
+
+def front_to_back(field, origins, directions, t_enter, t_exit, step, background, *, threshold=0.0, jitter=None, record=False):
+    """The N-ray marcher of :mod:`volkit.march` built on :func:`march_ray` (given code, see :mod:`volkit.course.stages`).
+
+    ``threshold`` is ignored (no early termination in this exercise);
+    ``jitter`` must be None or zero; ``record=True`` (one ray) returns the
+    per-sample record that :func:`volkit.trace` shows.
+    """
+    return march_rays(march_ray, field, origins, directions, t_enter, t_exit, step, background, threshold=None,
+                      jitter=jitter, record=record)

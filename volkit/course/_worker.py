@@ -1,0 +1,205 @@
+"""The sandboxed worker: imports one student file and runs its functions on request.
+
+Started by :class:`volkit.course.sandbox.SandboxPool` as
+``python -m volkit.course._worker RFD WFD PATH`` with resource limits set.
+Everything it sends back is plain data (see :mod:`volkit.course._codec`).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+
+
+def glsl_module(path):
+    """A GLSL exercise: the worker compiles and runs the student's shader slot (a hang or crash stays here)."""
+    import types
+
+    source = path.read_text()
+
+    def gpu_render(scene, width, height, slot, kwargs):
+        from volkit import gpu
+        from volkit.course.impl import GLSL_STUB
+
+        m = GLSL_STUB.search(source)
+        if m:
+            raise NotImplementedError(m.group(1).strip())
+        img = gpu.render(scene, width, height, slots={slot: source}, **kwargs)
+        return {"radiance": img.radiance, "transmittance": img.transmittance, "samples": img.samples, "depth": img.depth}
+
+    return types.SimpleNamespace(gpu_render=gpu_render)
+
+
+def main(argv):
+    rfd, wfd, path = int(argv[0]), int(argv[1]), argv[2]
+    import numpy as np
+
+    from volkit.course import _codec
+    from volkit.course.impl import ImplementationError, import_file
+    from pathlib import Path
+
+    callbacks_pending = {}
+
+    def send(msg):
+        _codec.send(wfd, msg)
+
+    def recv():
+        return _codec.recv(rfd, safe=False)
+
+    volumes = {}
+
+    def callback(handle):
+        def call(*args, **kwargs):
+            send(("callback", handle, enc(args), enc(kwargs)))
+            kind, payload = recv()
+            if kind == "cb_error":
+                raise RuntimeError(payload)
+            return dec(payload)
+
+        call.__name__ = f"callback{handle}"
+        return call
+
+    module = None
+
+    def dec(x):
+        if isinstance(x, dict) and "k" in x:
+            k = x["k"]
+            if k == "tuple":
+                return tuple(dec(v) for v in x["v"])
+            if k == "list":
+                return [dec(v) for v in x["v"]]
+            if k == "dict":
+                return {dec(a): dec(b) for a, b in x["v"]}
+            if k == "volume":
+                from volkit import Volume
+
+                if x["data"] is not None:
+                    volumes[x["id"]] = Volume(x["data"], x["spacing"], x["origin"], x["name"])
+                    while len(volumes) > 8:  # keep the memory bounded: forget the oldest volumes
+                        volumes.pop(next(iter(volumes)))
+                return volumes[x["id"]]
+            if k == "scene":
+                from volkit import Camera, Scene
+
+                return Scene(dec(x["volume"]), dec(x["transfer"]), Camera(**dec(x["camera"])), background=dec(x["background"]),
+                             name=x["name"])
+            if k == "tf_points":
+                from volkit import TransferFunction
+
+                return TransferFunction.from_points(x["values"], x["sigma_t"], x["emission"], name=x["name"])
+            if k == "tf_callback":
+                from volkit import TransferFunction
+
+                return TransferFunction(callback(x["handle"]), domain=x["domain"], name=x["name"])
+            if k == "ref":
+                import importlib
+
+                obj = importlib.import_module(x["module"])
+                for part in x["name"].split("."):
+                    obj = getattr(obj, part)
+                return obj
+            if k == "own":
+                return getattr(module, x["name"])
+            if k == "callback":
+                return callback(x["handle"])
+            if k == "field":
+                volume, transfer, reconstruct, classify = (dec(x[n]) for n in ("volume", "transfer", "reconstruct", "classify"))
+
+                def field(points):
+                    return classify(volume, transfer, points, reconstruct)
+
+                return field
+            raise ValueError(f"unknown tag {k}")
+        return x
+
+    def enc(x, depth=0):
+        from volkit.march import MarchResult
+
+        if depth > 20:
+            raise TypeError("a value nested too deeply")
+        if isinstance(x, tuple):
+            return {"k": "tuple", "v": [enc(v, depth + 1) for v in x]}
+        if isinstance(x, list):
+            return {"k": "list", "v": [enc(v, depth + 1) for v in x]}
+        if isinstance(x, dict):
+            return {"k": "dict", "v": [(enc(a, depth + 1), enc(b, depth + 1)) for a, b in x.items()]}
+        from volkit import Volume
+
+        if isinstance(x, Volume):
+            return {"k": "volume_data", "data": np.asarray(x.data), "spacing": x.spacing, "origin": x.origin, "name": x.name}
+        if isinstance(x, MarchResult):
+            return {"k": "marchresult", "v": {f: enc(getattr(x, f), depth + 1) for f in
+                                              ("radiance", "transmittance", "samples", "terminated", "depth", "record")}}
+        if isinstance(x, np.ndarray) and x.dtype.hasobject:
+            try:
+                x = x.astype(np.float64)
+            except (TypeError, ValueError):
+                raise TypeError("a numpy array of Python objects (dtype=object)") from None
+        _codec.check_plain(x)
+        return x
+
+    def describe(exc):
+        if isinstance(exc, SystemExit):
+            return "SystemExit", f"your code called sys.exit({exc.code!r}); return a value instead"
+        return type(exc).__name__, str(exc)
+
+    try:
+        if path.endswith(".glsl"):
+            module = glsl_module(Path(path))
+        else:
+            module = import_file(Path(path), Path(path).stem)
+    except ImplementationError as exc:
+        send(("import_error", str(exc)))
+        return 0
+    except BaseException as exc:  # noqa: BLE001 - anything the student's import does
+        name, msg = describe(exc)
+        tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)[-3:])
+        send(("import_error", f"importing {Path(path).name} raised {name}: {msg}\n{tb}"))
+        return 0
+    send(("ready", None))
+    while True:
+        try:
+            msg = recv()
+        except EOFError:
+            return 0
+        kind = msg[0]
+        if kind == "attr":
+            name = msg[1]
+            if not hasattr(module, name):
+                names = sorted(n for n, v in vars(module).items() if callable(v) and not n.startswith("_"))
+                send(("attr_missing", names))
+            else:
+                value = getattr(module, name)
+                if callable(value):
+                    send(("attr_callable", None))
+                else:
+                    try:
+                        send(("attr_value", enc(value)))
+                    except TypeError as exc:
+                        send(("attr_missing_value", str(exc)))
+        elif kind == "call":
+            _, name, args, kwargs = msg
+            try:
+                fn = getattr(module, name)
+                result = fn(*dec(args), **dec(kwargs))
+            except BaseException as exc:  # noqa: BLE001
+                ename, emsg = describe(exc)
+                tb = traceback.extract_tb(exc.__traceback__)
+                own = [f for f in tb if f.filename == str(Path(path))]
+                where = f" (line {own[-1].lineno} of {Path(path).name}: {own[-1].line})" if own else ""
+                send(("raise", ename, emsg[:4000], where, "".join(traceback.format_list(tb[-4:]))[-3000:]))
+                continue
+            try:
+                payload = enc(result)
+            except TypeError as exc:
+                send(("raise", "TypeError", f"{name}() returned a value the grader cannot use ({exc}); "
+                      "return numbers, tuples and numpy arrays of numbers", "", ""))
+                continue
+            send(("return", payload))
+        elif kind == "exit":
+            return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
