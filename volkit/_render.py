@@ -40,6 +40,8 @@ class Scene:
     background: tuple = (0.0, 0.0, 0.0)
     name: str = "scene"
     options: dict = field(default_factory=dict)  # render defaults from a scene file (width, height, step, ...)
+    lights: tuple = ()  # volkit.light sources; none means emission-absorption only
+    phase: Callable | None = None  # phase function of lit scenes (default isotropic)
 
     def __post_init__(self):
         if not isinstance(self.volume, Volume):
@@ -54,6 +56,17 @@ class Scene:
         if bg.shape != (3,) or not np.all(np.isfinite(bg)) or np.any(bg < 0):
             raise VolkitError(f"Scene.background must be an RGB triple of finite values >= 0, got {self.background!r}")
         self.background = tuple(float(c) for c in bg)
+        from . import light as _light
+
+        self.lights = tuple(self.lights)
+        for lt in self.lights:
+            if not isinstance(lt, (_light.PointLight, _light.DirectionalLight, _light.AmbientLight)):
+                raise VolkitError(f"Scene.lights must hold volkit.light lights, got {type(lt).__name__}")
+
+    @property
+    def lit(self) -> bool:
+        """True when lighting has work to do: there are lights and the medium can scatter."""
+        return bool(self.lights) and self.transfer.scatters
 
 
 @dataclass
@@ -195,11 +208,13 @@ def resolve_march(scene: Scene, march, reconstruct, classify):
     if march != "auto":
         return march
     refs = isinstance(reconstruct, str) and isinstance(classify, str)
-    return "closed_form" if refs and is_homogeneous(scene) else "front_to_back"
+    # A lit medium has a varying volume radiance (shadowing), even when homogeneous.
+    return "closed_form" if refs and is_homogeneous(scene) and not scene.lit else "front_to_back"
 
 
-def _stages(scene, step, reconstruct, classify, march):
+def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0):
     march = resolve_march(scene, march, reconstruct, classify)
+    homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
     reconstruct = _reconstruct.get_filter(reconstruct)
     classify = _classify.get_classifier(classify)
     march = _march.get_marcher(march)
@@ -209,6 +224,13 @@ def _stages(scene, step, reconstruct, classify, march):
     def field(points):
         return classify(volume, transfer, points, reconstruct)
 
+    if scene.lit:  # only then: no shadow rays without lights, no scattering without albedo
+        from . import light as _light
+
+        shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
+        field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,
+                                 shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
+                                 threshold=threshold, homogeneous=homogeneous and shadow is None)
     return field, march, step
 
 
@@ -252,6 +274,8 @@ def render(
     chunk: int = 8192,
     progress=None,
     backend: str = "cpu",
+    shadow=None,
+    shadow_step: float | None = None,
 ) -> Image:
     """Render a scene with the chosen pipeline stages.
 
@@ -283,6 +307,10 @@ def render(
         (default: only when stderr is a terminal).
     backend : "cpu" or "gpu"
         ``"gpu"`` renders with the moderngl fragment-shader twin (:mod:`volkit.gpu`).
+    shadow : callable, optional
+        Shadow-ray stage of lit scenes (:func:`volkit.light.shadow_transmittance`).
+    shadow_step : float, optional
+        Sample distance of shadow rays (default: ``step``).
 
     Returns
     -------
@@ -293,6 +321,8 @@ def render(
     if backend == "gpu":
         from . import gpu
 
+        if isinstance(scene, Scene) and scene.lit:
+            raise VolkitError("the GPU renderer has no lighting stage yet; render lit scenes with backend='cpu'")
         return gpu.render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
                           post=post, threshold=threshold, seed=seed)
     if backend != "cpu":
@@ -300,7 +330,7 @@ def render(
     if not isinstance(scene, Scene):
         raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
     width, height = check_image_size(width, height)
-    field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march)
+    field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold)
     post_fn = _post.get_post(post)
     chunk = int(chunk)
     if chunk < 1:
@@ -347,6 +377,8 @@ def trace(
     march="auto",
     threshold: float = _march.DEFAULT_THRESHOLD,
     jitter: float = 0.0,
+    shadow=None,
+    shadow_step: float | None = None,
 ) -> RayRecord:
     """March one ray and record every sample (the per-ray view of the lessons).
 
@@ -363,7 +395,7 @@ def trace(
         raise VolkitError("trace: direction must be a finite non-zero vector")
     if abs(norm - 1.0) > 1e-12:
         d = d / norm
-    field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march)
+    field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold)
     te, tx = _march.intersect_box(o[None], d[None], *scene.volume.bounds)
     res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background, threshold=threshold,
                    jitter=np.array([jitter], dtype=np.float64), record=True)

@@ -130,11 +130,12 @@ class TransferFunction:
         return tf
 
     @classmethod
-    def preset(cls, name: str, domain=(0.0, 1.0), density: float = 1.0) -> "TransferFunction":
+    def preset(cls, name: str, domain=(0.0, 1.0), density: float = 1.0, albedo=None) -> "TransferFunction":
         """A named transfer function, rescaled to ``domain`` with ``sigma_t`` multiplied by ``density``.
 
         Valid names are the keys of :data:`PRESETS`; an unknown name raises an
-        error that lists them.
+        error that lists them. ``albedo`` (a number or RGB triple in [0, 1])
+        makes the medium scatter light with that constant albedo.
         """
         try:
             pts = PRESETS[name]
@@ -147,7 +148,11 @@ class TransferFunction:
         if not (np.isfinite(density) and density >= 0):
             raise VolkitError(f"preset density must be a finite number >= 0, got {density!r}")
         v = lo + (hi - lo) * np.asarray(pts["x"], dtype=float)
-        return cls.from_points(v, density * np.asarray(pts["sigma_t"], float), pts["emission"], name=name)
+        alb = None
+        if albedo is not None:
+            a = np.broadcast_to(np.asarray(albedo, dtype=float), (3,))
+            alb = np.repeat(a[None], len(v), axis=0)
+        return cls.from_points(v, density * np.asarray(pts["sigma_t"], float), pts["emission"], name=name, albedo=alb)
 
     def __call__(self, values):
         values = np.asarray(values, dtype=np.float64)

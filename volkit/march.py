@@ -7,7 +7,9 @@ A marcher has the signature::
 
 * ``field(points) -> (value, sigma_t, emission)`` evaluates the classified
   volume at world points ``(M, 3)`` (the reconstruction and classification
-  stages composed; see :func:`volkit.render`);
+  stages composed; see :func:`volkit.render`). A field flagged
+  ``field.needs_direction = True`` (a lit field, :mod:`volkit.light`) is
+  called as ``field(points, directions)`` with each sample's ray direction;
 * ``origins``, ``directions``: ``(N, 3)`` rays, unit directions;
 * ``t_enter``, ``t_exit``: ``(N,)`` ray parameters where each ray enters and
   leaves the volume (:func:`intersect_box`); rays with ``t_exit <= t_enter``
@@ -186,6 +188,13 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
     depth = np.where(n > 0, tx, te)
     rec = {key: [] for key in ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution")} if record else None
 
+    if getattr(field, "needs_direction", False):  # lit fields: the phase function needs the ray direction
+        def evaluate(points, dirs, per_ray):
+            return field(points, np.repeat(dirs, per_ray, axis=1).reshape(-1, 3))
+    else:
+        def evaluate(points, dirs, per_ray):
+            return field(points)
+
     active = np.flatnonzero(n > 0)
     k0 = 0
     block = _BLOCK if rule != "single" else 1
@@ -209,13 +218,13 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
         pts = oa + ts[..., None] * da
         if rule == "trapezoid":  # average the interval's two ends
             edges = np.concatenate([start, end], axis=1)
-            v_, s_, e_ = field((oa + edges[..., None] * da).reshape(-1, 3))
+            v_, s_, e_ = evaluate((oa + edges[..., None] * da).reshape(-1, 3), da, 2 * kb)
             v_, s_, e_ = v_.reshape(m, 2 * kb), s_.reshape(m, 2 * kb), e_.reshape(m, 2 * kb, 3)
             val = 0.5 * (v_[:, :kb] + v_[:, kb:])
             sig = 0.5 * (s_[:, :kb] + s_[:, kb:])
             emi = 0.5 * (e_[:, :kb] + e_[:, kb:])
         else:
-            v_, s_, e_ = field(pts.reshape(-1, 3))
+            v_, s_, e_ = evaluate(pts.reshape(-1, 3), da, kb)
             val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
         tau = sig * dt
         b = np.exp(-tau)

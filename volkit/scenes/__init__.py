@@ -16,6 +16,7 @@ A scene file has four tables::
     preset = "fire"
     domain = [0.0, 1.0]      # optional; default: the volume's value range
     density = 4.0            # multiplies sigma_t
+    albedo = 0.8             # optional: scattering albedo (number or RGB), needed for lights
     # ... or control points: values = [...], sigma_t = [...], emission = [[r, g, b], ...]
 
     [camera]
@@ -24,6 +25,12 @@ A scene file has four tables::
     up = [0, 0, 1]
     fov = 35
     projection = "perspective"
+
+    phase_g = 0.3            # optional Henyey-Greenstein phase function (default isotropic)
+    [[lights]]               # optional light sources (the medium needs an albedo)
+    type = "point"           # or "directional" (direction, irradiance) or "ambient" (radiance)
+    position = [2, 0, 2]
+    intensity = [4, 4, 4]
 
     [render]                 # optional defaults for the CLI and lessons
     width = 256
@@ -51,7 +58,7 @@ else:  # pragma: no cover
 
 __all__ = ["load_scene", "scene_names", "parse_scene", "scene_path"]
 
-_TOP = {"name", "background", "volume", "transfer", "camera", "render", "description"}
+_TOP = {"name", "background", "volume", "transfer", "camera", "render", "description", "lights", "phase_g"}
 _VOLUME = {"generator", "shape", "bounds", "params", "file", "spacing", "origin", "options"}
 _TRANSFER = {"preset", "domain", "density", "values", "sigma_t", "emission", "albedo"}
 _CAMERA = {"eye", "target", "up", "fov", "projection", "ortho_height", "orbit"}
@@ -163,8 +170,11 @@ def _transfer(table, volume, source):
         if extra:
             raise VolkitError(f"{source}: [transfer] has both 'preset' and control points {sorted(extra)}; use one")
         density = _number(table.get("density", 1.0), "transfer.density", source)
+        albedo = table.get("albedo")
+        if albedo is not None and not isinstance(albedo, (int, float)):
+            albedo = _num_list(albedo, "transfer.albedo", 3, source)
         try:
-            return TransferFunction.preset(str(table["preset"]), domain=domain, density=density)
+            return TransferFunction.preset(str(table["preset"]), domain=domain, density=density, albedo=albedo)
         except VolkitError as exc:
             raise VolkitError(f"{source}: [transfer] {exc}") from None
     missing = {"values", "sigma_t", "emission"} - set(table)
@@ -222,7 +232,27 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
     _check_keys(options, _RENDER, "render", source)
     bg = doc.get("background", [0.0, 0.0, 0.0])
     bg = _num_list(bg, "background", 3, source)
+    from .. import light as _light
+
+    lights_doc = doc.get("lights", [])
+    if not isinstance(lights_doc, list):
+        raise VolkitError(f"{source}: lights must be an array of tables ([[lights]])")
+    lights = []
+    for i, table in enumerate(lights_doc):
+        if not isinstance(table, dict):
+            raise VolkitError(f"{source}: lights[{i}] must be a table")
+        try:
+            lights.append(_light.parse_light(table, where=f"lights[{i}]"))
+        except VolkitError as exc:
+            raise VolkitError(f"{source}: {exc}") from None
+    phase = None
+    if "phase_g" in doc:
+        try:
+            phase = _light.henyey_greenstein(_number(doc["phase_g"], "phase_g", source))
+        except VolkitError as exc:
+            raise VolkitError(f"{source}: phase_g: {exc}") from None
     try:
-        return Scene(volume, transfer, camera, background=tuple(bg), name=str(doc.get("name", Path(source).stem)), options=options)
+        return Scene(volume, transfer, camera, background=tuple(bg), name=str(doc.get("name", Path(source).stem)),
+                     options=options, lights=tuple(lights), phase=phase)
     except VolkitError as exc:
         raise VolkitError(f"{source}: {exc}") from None
