@@ -1,0 +1,597 @@
+"""Loaders: volume files to :class:`volkit.Volume`, with correct spacing and orientation.
+
+``load(path)`` reads NIfTI (``.nii``, ``.nii.gz``), a DICOM series (a folder of
+slices), NRRD (``.nrrd``, ``.nhdr``), VTK image data (``.vti``, legacy
+``.vtk``), raw binary (``.raw``, ``.bin``, ``.img`` with explicit ``shape``,
+``dtype`` and ``spacing``) and numpy (``.npy``, ``.npz``), using each field's
+own library (nibabel, pydicom, pynrrd, pyvista: the ``volkit[io]`` and
+``volkit[vtk]`` extras, imported only when a file of their kind is read).
+
+Orientation
+-----------
+A ``Volume`` is axis-aligned: ``data[i, j, k]`` sits at ``origin + (i, j, k) *
+spacing`` in world coordinates. Files store an index-to-world affine instead
+(possibly with flipped or permuted axes). The loader reorders and flips the
+array axes so that axis 0 runs along +x, axis 1 along +y and axis 2 along +z
+of the file's world space, which is kept as it is: RAS (right, anterior,
+superior) for NIfTI, LPS for DICOM, the ``space`` field for NRRD, plain
+x, y, z for the others. :class:`LoadInfo` (``return_info=True``) records the
+space, the original affine and what was flipped. An oblique affine (rotated
+away from the axes) is snapped to the nearest axes with a warning.
+
+Bad input gets a :class:`volkit.VolkitError` naming the file and the fix:
+unknown format, missing, truncated or corrupt file, a 4D file without
+``frame=``, an inconsistent DICOM series, non-finite values (``nonfinite=``),
+a volume too large for memory. Missing spacing falls back to 1 with a
+warning. Loading never writes anything next to the input.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import VolkitError
+from ._io_util import atomic_path
+from ._volume import Volume
+
+__all__ = ["load", "save", "LoadInfo", "FORMATS", "available_memory"]
+
+FORMATS = {
+    ".nii": "nifti",
+    ".nii.gz": "nifti",
+    ".nrrd": "nrrd",
+    ".nhdr": "nrrd",
+    ".vti": "vti",
+    ".vtk": "vtk",
+    ".raw": "raw",
+    ".bin": "raw",
+    ".img": "raw",
+    ".npy": "npy",
+    ".npz": "npz",
+    ".dcm": "dicom",
+}
+_EXTRA = {"nifti": ("nibabel", "io"), "dicom": ("pydicom", "io"), "nrrd": ("nrrd", "io"), "vti": ("pyvista", "vtk"),
+          "vtk": ("pyvista", "vtk")}
+
+
+@dataclasses.dataclass
+class LoadInfo:
+    """How a file was read: format, world space, the file's index-to-world affine, axis changes, notes."""
+
+    path: str
+    format: str
+    space: str = "xyz"
+    affine: np.ndarray | None = None
+    flipped: tuple = ()
+    permutation: tuple = (0, 1, 2)
+    frames: int = 1
+    nonfinite: int = 0
+    notes: list = dataclasses.field(default_factory=list)
+
+
+def _require(module, fmt, path):
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        extra = _EXTRA[fmt][1]
+        raise VolkitError(
+            f"{path}: reading {fmt} files needs the Python package {module!r}; install it with "
+            f"pip install 'volkit[{extra}]'") from None
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (``MemAvailable``; a fallback of 4 GiB if unknown)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return 4 * 2**30
+
+
+def _check_memory(path, shape, itemsize, max_bytes):
+    n = int(np.prod([int(s) for s in shape], dtype=np.float64))
+    need = n * (8 + int(itemsize))  # the file's samples plus the float64 copy a Volume holds
+    limit = max_bytes if max_bytes is not None else int(0.8 * available_memory())
+    if need > limit:
+        raise VolkitError(
+            f"{path}: a volume of shape {tuple(int(s) for s in shape)} needs about {need / 2**30:.2f} GiB "
+            f"({n} samples as float64 plus the file's {itemsize}-byte samples), more than the "
+            f"{limit / 2**30:.2f} GiB allowed; crop or downsample it first (e.g. read a sub-block with the format's "
+            "own library) or pass max_bytes=... if you know it fits")
+
+
+def _format_of(path: Path, fmt):
+    if fmt is not None:
+        if fmt not in set(FORMATS.values()):
+            raise VolkitError(f"unknown format {fmt!r} for {path}; valid formats: {', '.join(sorted(set(FORMATS.values())))}")
+        return fmt
+    if path.is_dir():
+        return "dicom"
+    name = path.name.lower()
+    for ext in sorted(FORMATS, key=len, reverse=True):
+        if name.endswith(ext):
+            return FORMATS[ext]
+    raise VolkitError(
+        f"{path}: unknown volume format {path.suffix or '(no extension)'!r}; volkit.load reads "
+        f"{', '.join(sorted(FORMATS))} files and DICOM folders; pass format=... if the extension is unusual")
+
+
+def _canonical(data, affine, path, info, spacing_known=True):
+    """Flip and permute array axes so they run along +x, +y, +z; returns (data, spacing, origin)."""
+    affine = np.asarray(affine, dtype=np.float64)
+    info.affine = affine.copy()
+    m = affine[:3, :3].copy()
+    t = affine[:3, 3].copy()
+    spacing = np.linalg.norm(m, axis=0)
+    if not np.all(np.isfinite(m)) or np.any(spacing <= 0):
+        if spacing_known:
+            warnings.warn(f"{path}: the file has no valid voxel spacing ({spacing.tolist()}); using 1 on every axis. "
+                          "Pass spacing=(sx, sy, sz) to load() to set it.", stacklevel=3)
+            info.notes.append("missing spacing: 1 assumed")
+        m, spacing = np.eye(3), np.ones(3)
+    dirs = m / spacing
+    perm = np.argmax(np.abs(dirs), axis=0)  # the world axis each array axis runs along
+    if sorted(perm.tolist()) != [0, 1, 2]:
+        raise VolkitError(f"{path}: the orientation matrix {dirs.round(3).tolist()} maps two array axes onto one world axis; "
+                          "the file's affine is degenerate")
+    cosines = np.abs(dirs[perm, np.arange(3)])
+    if np.any(cosines < 1 - 1e-6):
+        angle = float(np.degrees(np.arccos(np.clip(cosines.min(), -1, 1))))
+        warnings.warn(f"{path}: the grid is oblique ({angle:.2f} degrees off the world axes); volkit volumes are "
+                      "axis-aligned, so it is snapped to the nearest axes (world positions shift slightly)", stacklevel=3)
+        info.notes.append(f"oblique by {angle:.2f} degrees, snapped to axes")
+    flipped = []
+    for a in range(3):
+        if dirs[perm[a], a] < 0:
+            t = t + m[:, a] * (data.shape[a] - 1)
+            data = np.flip(data, axis=a)
+            flipped.append(a)
+    order = np.argsort(perm)  # array axis that runs along world x, y, z
+    data = np.transpose(data, tuple(order) + tuple(range(3, data.ndim)))
+    info.flipped, info.permutation = tuple(flipped), tuple(int(o) for o in order)
+    return data, spacing[order], t  # t: world position of the (new) first node
+
+
+def _pick_frame(data, frame, path, info, axis=3):
+    if data.ndim == 3:
+        return data
+    if data.ndim != 4:
+        raise VolkitError(f"{path}: expected a 3D volume, got {data.ndim} axes {data.shape}")
+    n = data.shape[axis]
+    info.frames = n
+    if frame == "channels":
+        return np.moveaxis(data, axis, 3)
+    if frame is None:
+        if n == 1:
+            return np.take(data, 0, axis=axis)
+        raise VolkitError(f"{path}: this is a 4D file with {n} frames (shape {data.shape}); pass frame=k with "
+                          f"0 <= k < {n} to load one, or frame='channels' to keep them all as channels")
+    k = int(frame)
+    if not 0 <= k < n:
+        raise VolkitError(f"{path}: frame={frame} is out of range; the file has frames 0 to {n - 1}")
+    return np.take(data, k, axis=axis)
+
+
+# ----------------------------------------------------------------- readers
+
+
+def _read_nifti(path, opts, info):
+    nib = _require("nibabel", "nifti", path)
+    try:
+        img = nib.load(str(path))
+    except Exception as exc:  # nibabel raises many types for corrupt headers
+        raise VolkitError(f"{path}: not a readable NIfTI file ({type(exc).__name__}: {exc}); is it truncated or another format?") from None
+    info.space = "RAS"
+    shape = img.shape
+    if len(shape) < 3:
+        shape = tuple(shape) + (1,) * (3 - len(shape))
+    _check_memory(path, shape[:3], img.get_data_dtype().itemsize, opts["max_bytes"])
+    if len(shape) > 4 and int(np.prod(shape[4:])) > 1:
+        raise VolkitError(f"{path}: a {len(shape)}D NIfTI file {shape}; volkit loads 3D volumes and 4D series (frame=k)")
+    if not str(path).lower().endswith(".gz"):
+        need = int(hdr_offset(img)) + int(np.prod(shape)) * img.get_data_dtype().itemsize
+        size = path.stat().st_size
+        if size < need:
+            raise VolkitError(f"{path}: the file has {size} bytes but its header describes {need}; it is truncated")
+    try:
+        # the whole array, even for one frame: a truncated file fails here rather than silently
+        data = np.asarray(img.dataobj, dtype=np.float64)
+    except Exception as exc:
+        raise VolkitError(f"{path}: the NIfTI data could not be read ({type(exc).__name__}: {exc}); the file is probably truncated") from None
+    data = data.reshape(tuple(shape[:3]) + tuple(data.shape[3:4]))
+    data = _pick_frame(data, opts["frame"], path, info)
+    hdr = img.header
+    try:  # nibabel silently turns zero voxel sizes into 1 on load; read the header as stored
+        from nibabel.openers import ImageOpener
+
+        with ImageOpener(str(path)) as fh:
+            stored = type(hdr).from_fileobj(fh, check=False)
+        zooms = np.asarray(stored["pixdim"][1:4], dtype=np.float64)
+    except Exception:
+        zooms = np.asarray(hdr.get_zooms()[:3], dtype=np.float64)
+    known = zooms.size == 3 and np.all(zooms > 0)
+    if int(hdr["qform_code"]) == 0 and int(hdr["sform_code"]) == 0:
+        info.notes.append("no qform/sform: orientation from pixdim only")
+    return _canonical(data, img.affine, path, info, spacing_known=True) if known else _canonical(
+        data, np.diag([0.0, 0.0, 0.0, 1.0]), path, info)
+
+
+def hdr_offset(img):
+    """Byte offset of a NIfTI image's data (``vox_offset``; 352 for single files when unset)."""
+    off = float(img.header.get("vox_offset", 0) or 0)
+    return max(off, 352.0)
+
+
+def _read_nrrd(path, opts, info):
+    nrrd = _require("nrrd", "nrrd", path)
+    try:
+        header = nrrd.read_header(str(path))
+    except Exception as exc:
+        raise VolkitError(f"{path}: not a readable NRRD header ({type(exc).__name__}: {exc})") from None
+    sizes = [int(s) for s in header.get("sizes", [])]
+    if not sizes:
+        raise VolkitError(f"{path}: the NRRD header has no 'sizes' field")
+    _check_memory(path, sizes, 8, opts["max_bytes"])  # 8: an upper bound of the file's sample size
+    try:
+        data, header = nrrd.read(str(path), index_order="F")
+    except Exception as exc:
+        raise VolkitError(f"{path}: the NRRD data could not be read ({type(exc).__name__}: {exc}); the file is probably truncated or corrupt") from None
+    data = np.asarray(data, dtype=np.float64)
+    space = str(header.get("space", "")).lower()
+    info.space = {"left-posterior-superior": "LPS", "right-anterior-superior": "RAS", "lps": "LPS", "ras": "RAS"}.get(space, space or "xyz")
+    dirs = header.get("space directions")
+    spatial = list(range(data.ndim))
+    if dirs is not None:
+        dirs = np.asarray(dirs, dtype=np.float64)
+        spatial = [a for a in range(data.ndim) if np.all(np.isfinite(dirs[a]))]
+        if len(spatial) != 3:
+            raise VolkitError(f"{path}: NRRD with {len(spatial)} spatial axes; volkit loads 3D volumes")
+        m = dirs[spatial].T
+    elif "spacings" in header:
+        sp = np.asarray(header["spacings"], dtype=np.float64)
+        spatial = [a for a in range(data.ndim) if np.isfinite(sp[a])][:3]
+        m = np.diag(sp[spatial])
+    else:
+        spatial = list(range(min(3, data.ndim)))
+        m = np.full((3, 3), np.nan)
+    other = [a for a in range(data.ndim) if a not in spatial]
+    if len(other) > 1:
+        raise VolkitError(f"{path}: NRRD with {data.ndim} axes {data.shape}; volkit loads 3D volumes and 4D series")
+    data = np.transpose(data, spatial + other)
+    data = _pick_frame(data, opts["frame"], path, info)
+    origin = np.asarray(header.get("space origin", np.zeros(3)), dtype=np.float64)
+    if not np.all(np.isfinite(origin)):
+        origin = np.zeros(3)
+    affine = np.eye(4)
+    affine[:3, :3], affine[:3, 3] = m, origin
+    return _canonical(data, affine, path, info)
+
+
+def _read_vtk(path, opts, info):
+    pv = _require("pyvista", "vti", path)
+    try:
+        with pv.vtk_verbosity("off"):
+            ds = pv.read(str(path))
+    except Exception as exc:
+        raise VolkitError(f"{path}: not a readable VTK file ({type(exc).__name__}: {exc})") from None
+    if not isinstance(ds, pv.ImageData):
+        raise VolkitError(f"{path}: holds a {type(ds).__name__}, not image data; read it with pyvista.read and convert "
+                          "it with volkit.grids.from_pyvista, then resample it to a Volume")
+    if ds.n_points == 0 or (len(ds.point_data) == 0 and len(ds.cell_data) == 0):
+        raise VolkitError(f"{path}: the VTK file has no points or no data arrays; it is truncated, corrupt or empty")
+    name = opts.get("array")
+    if name is None:
+        name = ds.point_data.active_scalars_name or (ds.point_data.keys()[0] if len(ds.point_data) else None)
+    if name is None or name not in ds.point_data:
+        raise VolkitError(f"{path}: no point-data array {name!r}; point arrays: {list(ds.point_data.keys())}, "
+                          f"cell arrays: {list(ds.cell_data.keys())} (pass array=NAME; cell data: convert with "
+                          "ds.cell_data_to_point_data() first)")
+    dims = tuple(int(d) for d in ds.dimensions)
+    _check_memory(path, dims, 8, opts["max_bytes"])
+    arr = np.asarray(ds.point_data[name], dtype=np.float64)
+    data = arr.reshape(dims + arr.shape[1:], order="F") if arr.ndim == 1 else arr.reshape(dims + (arr.shape[1],), order="F")
+    if arr.ndim > 1:
+        data = _pick_frame(data, opts["frame"] if opts["frame"] is not None else "channels", path, info)
+    affine = np.eye(4)
+    affine[:3, :3] = np.asarray(ds.direction_matrix) @ np.diag(ds.spacing)
+    affine[:3, 3] = ds.origin
+    return _canonical(data, affine, path, info)
+
+
+def _read_raw(path, opts, info):
+    shape, dtype = opts.get("shape"), opts.get("dtype")
+    if shape is None or dtype is None:
+        raise VolkitError(f"{path}: a raw file has no header; pass shape=(nx, ny, nz), dtype (e.g. 'uint8', '<u2', "
+                          "'>f4') and spacing=(sx, sy, sz) to load()")
+    shape = tuple(int(s) for s in shape)
+    try:
+        dtype = np.dtype(dtype)
+    except TypeError:
+        raise VolkitError(f"{path}: dtype {dtype!r} is not a numpy dtype (e.g. 'uint8', '<i2', '>f4')") from None
+    offset = int(opts.get("offset") or 0)
+    need = offset + int(np.prod(shape)) * dtype.itemsize
+    size = path.stat().st_size
+    if size < need:
+        raise VolkitError(f"{path}: the file has {size} bytes but shape {shape} of {dtype} after an offset of {offset} "
+                          f"needs {need}; the file is truncated or shape/dtype are wrong")
+    if size > need:
+        raise VolkitError(f"{path}: the file has {size - need} bytes more than shape {shape} of {dtype} needs; "
+                          f"if it has a header pass offset={size - need + offset}, otherwise check shape and dtype")
+    _check_memory(path, shape, dtype.itemsize, opts["max_bytes"])
+    order = opts.get("order") or "F"
+    if order not in ("C", "F"):
+        raise VolkitError(f"order must be 'F' (x varies fastest, usual for .raw volumes) or 'C' (z fastest), got {order!r}")
+    data = np.fromfile(path, dtype=dtype, offset=offset).reshape(shape, order=order).astype(np.float64)
+    data = _pick_frame(data, opts["frame"], path, info)
+    return data, None, np.zeros(3)
+
+
+def _read_npy(path, opts, info):
+    try:
+        arr = np.load(path, mmap_mode="r", allow_pickle=False)
+    except Exception as exc:
+        raise VolkitError(f"{path}: not a readable .npy file ({type(exc).__name__}: {exc}); is it truncated?") from None
+    _check_memory(path, arr.shape, arr.dtype.itemsize, opts["max_bytes"])
+    data = _pick_frame(np.array(arr, dtype=np.float64), opts["frame"], path, info)
+    return data, None, np.zeros(3)
+
+
+def _read_npz(path, opts, info):
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            keys = list(z.keys())
+            key = opts.get("key")
+            if key is None:
+                key = "data" if "data" in keys else (keys[0] if len(keys) == 1 else None)
+            if key is None or key not in keys:
+                raise VolkitError(f"{path}: pick the array with key=...; the archive holds {keys}")
+            arr = z[key]
+            spacing = np.asarray(z["spacing"], dtype=np.float64) if "spacing" in keys and key == "data" else None
+            origin = np.asarray(z["origin"], dtype=np.float64) if "origin" in keys and key == "data" else np.zeros(3)
+    except VolkitError:
+        raise
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise VolkitError(f"{path}: not a readable .npz archive ({type(exc).__name__}: {exc}); is it truncated?") from None
+    _check_memory(path, arr.shape, arr.dtype.itemsize, opts["max_bytes"])
+    data = _pick_frame(np.asarray(arr, dtype=np.float64), opts["frame"], path, info)
+    return data, spacing, origin
+
+
+def _read_dicom(path, opts, info):
+    pydicom = _require("pydicom", "dicom", path)
+    from pydicom.errors import InvalidDicomError
+
+    folder = path if path.is_dir() else path.parent
+    files = sorted(p for p in folder.iterdir() if p.is_file() and not p.name.startswith(".") and p.name.upper() != "DICOMDIR")
+    headers = []
+    skipped = []
+    for f in files:
+        try:
+            ds = pydicom.dcmread(str(f), stop_before_pixels=True)
+        except InvalidDicomError as exc:
+            with open(f, "rb") as fh:
+                magic = fh.read(132)[128:132]
+            if magic == b"DICM":  # it claims to be DICOM: corrupt, not foreign
+                raise VolkitError(f"{f}: a corrupt or truncated DICOM file ({exc}); remove it from {folder} or replace it") from None
+            skipped.append(f.name)
+            continue
+        except Exception as exc:
+            raise VolkitError(f"{f}: a corrupt DICOM file ({type(exc).__name__}: {exc}); remove it from {folder} or replace it") from None
+        if "Rows" in ds:
+            headers.append((f, ds))
+        elif len(ds) == 0:  # file meta but no data set: cut off after the header
+            raise VolkitError(f"{f}: a truncated DICOM file (it ends after the file meta header); remove it from {folder} or replace it")
+        else:
+            skipped.append(f.name)  # a DICOM object that is not an image (report, DICOMDIR, ...)
+    if skipped:
+        info.notes.append(f"skipped {len(skipped)} non-DICOM file(s)")
+    if not headers:
+        raise VolkitError(f"{folder}: no DICOM image files found" + (f" ({len(skipped)} other files)" if skipped else ""))
+    series = {str(getattr(ds, "SeriesInstanceUID", "")) for _, ds in headers}
+    want = opts.get("series")
+    if want is not None:
+        headers = [(f, ds) for f, ds in headers if str(getattr(ds, "SeriesInstanceUID", "")) == str(want)]
+        if not headers:
+            raise VolkitError(f"{folder}: no slices of series {want!r}; series present: {sorted(series)}")
+    elif len(series) > 1:
+        raise VolkitError(f"{folder}: the folder mixes {len(series)} DICOM series {sorted(series)}; pass series=UID to pick one")
+    if len(headers) < 2:
+        raise VolkitError(f"{folder}: only one DICOM slice; a volume needs at least 2 slices along z")
+    info.space = "LPS"
+
+    def tag(ds, name, f):
+        if name not in ds:
+            raise VolkitError(f"{f}: missing DICOM attribute {name}; cannot place the slice in space")
+        return np.asarray([float(v) for v in ds[name].value], dtype=np.float64)
+
+    f0, d0 = headers[0]
+    iop0 = tag(d0, "ImageOrientationPatient", f0)
+    rows, cols = int(d0.Rows), int(d0.Columns)
+    if "PixelSpacing" in d0:
+        ps0 = tag(d0, "PixelSpacing", f0)
+    else:
+        warnings.warn(f"{folder}: DICOM slices have no PixelSpacing; using 1 mm. Pass spacing=(sx, sy, sz) to load() to set it.", stacklevel=3)
+        info.notes.append("missing PixelSpacing: 1 mm assumed")
+        ps0 = np.ones(2)
+    for f, ds in headers[1:]:
+        iop = tag(ds, "ImageOrientationPatient", f)
+        if np.abs(iop - iop0).max() > 1e-4:
+            raise VolkitError(f"{folder}: inconsistent slice orientation: {f0.name} has {iop0.round(4).tolist()}, "
+                              f"{f.name} has {iop.round(4).tolist()}; the folder must hold one series with one orientation")
+        if (int(ds.Rows), int(ds.Columns)) != (rows, cols):
+            raise VolkitError(f"{folder}: slices differ in size: {f0.name} is {rows}x{cols}, {f.name} is {ds.Rows}x{ds.Columns}")
+        ps = tag(ds, "PixelSpacing", f) if "PixelSpacing" in ds else ps0
+        if np.abs(ps - ps0).max() > 1e-4 * ps0.max():
+            raise VolkitError(f"{folder}: inconsistent pixel spacing: {f0.name} has {ps0.tolist()}, {f.name} has {ps.tolist()}")
+    _check_memory(folder, (cols, rows, len(headers)), 2, opts["max_bytes"])
+    row_dir, col_dir = iop0[:3], iop0[3:]  # direction of increasing column index, of increasing row index
+    normal = np.cross(row_dir, col_dir)
+    pos = np.array([tag(ds, "ImagePositionPatient", f) for f, ds in headers])
+    d = pos @ normal
+    order = np.argsort(d)
+    d, pos = d[order], pos[order]
+    headers = [headers[i] for i in order]
+    gaps = np.diff(d)
+    if np.any(gaps < 1e-6 * max(1.0, abs(gaps).max())):
+        i = int(np.argmin(gaps))
+        raise VolkitError(f"{folder}: slices {headers[i][0].name} and {headers[i + 1][0].name} are at the same position "
+                          f"{d[i]:.4g} mm; duplicate slices or two series in one folder")
+    if gaps.max() - gaps.min() > 1e-3 * gaps.mean() + 1e-4:
+        raise VolkitError(f"{folder}: inconsistent slice spacing: gaps from {gaps.min():.4g} to {gaps.max():.4g} mm "
+                          f"(largest after {headers[int(np.argmax(gaps))][0].name}); a slice is missing or the folder mixes "
+                          "acquisitions; volkit needs uniformly spaced slices")
+    slices = []
+    for f, _ in headers:
+        try:
+            ds = pydicom.dcmread(str(f))
+            px = ds.pixel_array.astype(np.float64)
+        except Exception as exc:
+            raise VolkitError(f"{f}: the DICOM pixel data could not be read ({type(exc).__name__}: {exc}); "
+                              "the file is truncated or uses a compression pydicom cannot decode") from None
+        slope = float(getattr(ds, "RescaleSlope", 1.0))
+        intercept = float(getattr(ds, "RescaleIntercept", 0.0))
+        slices.append((px * slope + intercept).T)  # [row, col] -> [col, row]: axis 0 follows the columns
+    data = np.stack(slices, axis=2)
+    affine = np.eye(4)
+    affine[:3, 0] = row_dir * ps0[1]  # PixelSpacing = (between rows, between columns)
+    affine[:3, 1] = col_dir * ps0[0]
+    affine[:3, 2] = (pos[-1] - pos[0]) / (len(pos) - 1)
+    affine[:3, 3] = pos[0]
+    return _canonical(data, affine, folder, info)
+
+
+_READERS = {"nifti": _read_nifti, "nrrd": _read_nrrd, "vti": _read_vtk, "vtk": _read_vtk, "raw": _read_raw,
+            "npy": _read_npy, "npz": _read_npz, "dicom": _read_dicom}
+
+
+def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite="error", shape=None, dtype=None,
+         order="F", offset=0, key=None, array=None, series=None, max_bytes=None, name=None, return_info=False):
+    """Read a volume file into a :class:`volkit.Volume`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file, or a folder holding one DICOM series.
+    format : str, optional
+        Override the format guessed from the extension: one of ``nifti``, ``dicom``, ``nrrd``,
+        ``vti``, ``vtk``, ``raw``, ``npy``, ``npz``.
+    spacing, origin : (3,) floats, optional
+        Replace the file's spacing / origin (required for raw files, whose spacing is otherwise 1 with a warning).
+    frame : int or "channels", optional
+        For 4D files: the frame to load, or ``"channels"`` to keep all frames as channels.
+    nonfinite : {"error", "zero", "nearest", "mean", "clip"}
+        What to do with NaN or infinite samples: raise (default) or replace them with
+        :func:`volkit.filters.clean_nonfinite` and warn with the count.
+    shape, dtype, order, offset :
+        Raw files only: array shape (nx, ny, nz), numpy dtype (byte order included, e.g. '>u2'),
+        ``"F"`` if x varies fastest (default) or ``"C"``, and header bytes to skip.
+    key : str, optional
+        ``.npz`` only: the array to read (default ``data`` or the only array).
+    array : str, optional
+        VTK only: the point-data array to read (default the active scalars).
+    series : str, optional
+        DICOM only: the SeriesInstanceUID to read when a folder holds several.
+    max_bytes : int, optional
+        Refuse volumes needing more memory than this (default 80 % of the available memory).
+    name : str, optional
+        The volume's name (default the file name).
+    return_info : bool
+        Also return a :class:`LoadInfo`.
+
+    Returns
+    -------
+    Volume, or (Volume, LoadInfo)
+    """
+    path = Path(path)
+    if not path.exists():
+        raise VolkitError(f"{path}: no such file or folder")
+    fmt = _format_of(path, format)
+    if fmt == "dicom" and not path.is_dir():
+        path = path.parent
+    info = LoadInfo(path=str(path), format=fmt)
+    opts = dict(frame=frame, shape=shape, dtype=dtype, order=order, offset=offset, key=key, array=array,
+                series=series, max_bytes=max_bytes)
+    data, file_spacing, file_origin = _READERS[fmt](path, opts, info)
+    if data.ndim < 3 or min(data.shape[:3]) < 2:
+        raise VolkitError(f"{path}: shape {data.shape} is not a 3D volume with at least 2 samples per axis")
+    bad = ~np.isfinite(data)
+    if bad.any():
+        count = int(bad.sum())
+        info.nonfinite = count
+        if nonfinite == "error":
+            raise VolkitError(
+                f"{path}: {count} of {data.size} samples are NaN or infinite; load(path, nonfinite='zero') (or 'nearest', "
+                "'mean', 'clip') replaces them and reports how many, or clean the array with volkit.filters.clean_nonfinite")
+        from .filters import clean_nonfinite
+
+        data, rep = clean_nonfinite(data, method=nonfinite)
+        warnings.warn(f"{path}: replaced {count} non-finite samples ({rep.details['nan']} NaN, {rep.details['+inf']} +inf, "
+                      f"{rep.details['-inf']} -inf) by method {nonfinite!r}", stacklevel=2)
+        info.notes.append(str(rep))
+    if spacing is None:
+        if file_spacing is None:
+            warnings.warn(f"{path}: the {fmt} file stores no spacing; using 1 on every axis. Pass spacing=(sx, sy, sz) "
+                          "to load() to set it.", stacklevel=2)
+            info.notes.append("missing spacing: 1 assumed")
+            file_spacing = np.ones(3)
+        spacing = file_spacing
+    vol = Volume(data, spacing=spacing, origin=file_origin if origin is None else origin,
+                 name=name or path.name)
+    return (vol, info) if return_info else vol
+
+
+def save(volume: Volume, path, format=None) -> Path:
+    """Write a volume atomically as ``.npz`` (data, spacing, origin, name), NIfTI, NRRD or ``.vti``.
+
+    NIfTI gets the affine ``diag(spacing)`` + ``origin`` (world = RAS); NRRD the
+    matching ``space directions`` and ``space origin``.
+    """
+    path = Path(path)
+    fmt = _format_of(path, format)
+    with atomic_path(path) as tmp:
+        if fmt == "npz":
+            with open(tmp, "wb") as fh:
+                np.savez(fh, data=volume.data, spacing=volume.spacing, origin=volume.origin, name=np.array(volume.name))
+        elif fmt == "npy":
+            with open(tmp, "wb") as fh:
+                np.save(fh, volume.data)
+        elif fmt == "nifti":
+            nib = _require("nibabel", "nifti", path)
+            affine = np.eye(4)
+            affine[:3, :3], affine[:3, 3] = np.diag(volume.spacing), volume.origin
+            img = nib.Nifti1Image(np.asarray(volume.data, dtype=np.float32), affine)
+            img.set_qform(affine, code=1)
+            img.set_sform(affine, code=1)
+            raw = img.to_bytes()
+            if path.name.lower().endswith(".gz"):
+                import gzip
+
+                raw = gzip.compress(raw, mtime=0)
+            Path(tmp).write_bytes(raw)
+        elif fmt == "nrrd":
+            nrrd = _require("nrrd", "nrrd", path)
+            header = {"space": "right-anterior-superior", "space directions": np.diag(volume.spacing),
+                      "space origin": volume.origin}
+            nrrd.write(tmp, np.ascontiguousarray(volume.data), header, index_order="F")
+        elif fmt == "vti":
+            from .grids import to_pyvista
+
+            to_pyvista(volume).save(tmp)
+        else:
+            raise VolkitError(f"save writes npz, npy, nifti, nrrd or vti, not {fmt!r} ({path})")
+    return path
