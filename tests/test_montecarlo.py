@@ -1,0 +1,139 @@
+"""Monte Carlo estimators, checked statistically (chi-square, t-tests) against closed forms and the marcher."""
+
+import numpy as np
+import pytest
+from scipy import stats
+from scipy.special import erf
+
+import volkit
+from volkit import Camera, Scene, TransferFunction, VolkitError
+from volkit import light as Lt
+from volkit import montecarlo as MC
+from volkit.acquire import gaussian_blobs
+
+ALPHA = 1e-3  # significance of each statistical test: a correct estimator fails one run in a thousand
+
+
+def _blob(k=3.0, a=1.0, s=0.3):
+    def field(p):
+        v = a * np.exp(-np.sum(p**2, axis=1) / (2 * s * s))
+        return v, k * v, np.zeros((len(p), 3))
+
+    def tau(o, d, ta, tb):  # optical depth between ray parameters ta and tb (erf closed form)
+        t0 = -np.dot(o, d)
+        r2 = np.sum((o + t0 * d) ** 2)
+        return k * a * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
+            erf((tb - t0) / (np.sqrt(2) * s)) - erf((ta - t0) / (np.sqrt(2) * s)))
+
+    return field, tau, k * a
+
+
+def _one_ray(n):
+    o = np.array([-2.0, 0.1, -0.05])
+    d = np.array([1.0, 0.0, 0.0])
+    te, tx = volkit.march.intersect_box(o, d, -np.ones(3), np.ones(3))
+    return np.tile(o, (n, 1)), np.tile(d, (n, 1)), np.full(n, te), np.full(n, tx), o, d, float(te), float(tx)
+
+
+def test_free_flight_distribution_chi_square():
+    # The first real collision has CDF P(t_c <= t) = 1 - exp(-tau(t_enter, t)), and
+    # escapes have probability T(t_enter, t_exit). Bin the samples and chi-square them.
+    field, tau, smax = _blob()
+    n = 40000
+    O, D, TE, TX, o, d, te, tx = _one_ray(n)
+    hit, t, *_ = MC.free_flight(field, O, D, TE, TX, smax, np.random.default_rng(1))
+    edges = np.linspace(te, tx, 21)
+    cdf = 1 - np.exp(-np.array([tau(o, d, te, e) for e in edges]))
+    probs = np.append(np.diff(cdf), 1 - cdf[-1])  # 20 bins + escape
+    counts = np.append(np.histogram(t[hit], bins=edges)[0], np.count_nonzero(~hit))
+    assert stats.chisquare(counts, probs * n).pvalue > ALPHA
+
+
+def test_transmittance_estimators_are_unbiased_and_ratio_tracking_has_less_variance():
+    field, tau, smax = _blob()
+    n = 20000
+    O, D, TE, TX, o, d, te, tx = _one_ray(n)
+    T = np.exp(-tau(o, d, te, tx))
+    dt = MC.delta_tracking_transmittance(field, O, D, TE, TX, smax, np.random.default_rng(2))
+    rt = MC.ratio_tracking_transmittance(field, O, D, TE, TX, smax, np.random.default_rng(3))
+    for est in (dt, rt):  # one-sample t-test of the mean against the closed form
+        assert stats.ttest_1samp(est, T).pvalue > ALPHA
+    assert set(np.unique(dt)) <= {0.0, 1.0}
+    assert rt.var() < 0.5 * dt.var()  # delta: T(1-T); ratio tracking is far lower here
+
+
+def test_a_too_small_majorant_is_refused():
+    field, _, smax = _blob()
+    O, D, TE, TX, *_ = _one_ray(100)
+    with pytest.raises(VolkitError, match="exceeds the majorant"):
+        MC.free_flight(field, O, D, TE, TX, 0.5 * smax, np.random.default_rng(0))
+    with pytest.raises(VolkitError, match="seeded"):
+        MC.free_flight(field, O, D, TE, TX, smax, None)
+
+
+@pytest.mark.parametrize("g", [0.0, 0.6, -0.4])
+def test_henyey_greenstein_sampling_chi_square(g):
+    rng = np.random.default_rng(4)
+    d = np.tile([0.0, 0.0, 1.0], (30000, 1))
+    w = MC.sample_henyey_greenstein(d, g, rng)
+    np.testing.assert_allclose(np.linalg.norm(w, axis=1), 1.0, atol=1e-12)
+    cos = w[:, 2]
+    edges = np.linspace(-1, 1, 21)
+    p = Lt.henyey_greenstein(g)
+    from scipy.integrate import quad
+
+    probs = np.array([quad(lambda c: 2 * np.pi * p(c), a, b)[0] for a, b in zip(edges[:-1], edges[1:])])
+    assert stats.chisquare(np.histogram(cos, bins=edges)[0], probs * len(cos) / probs.sum()).pvalue > ALPHA
+    # azimuth uniform: the x-y direction is isotropic
+    phi = np.arctan2(w[:, 1], w[:, 0])
+    assert stats.chisquare(np.histogram(phi, bins=12, range=(-np.pi, np.pi))[0]).pvalue > ALPHA
+
+
+def _small_scene(lit):
+    vol = gaussian_blobs(shape=(16, 16, 16), sigmas=(0.4,))
+    if lit:
+        tf = TransferFunction.from_points([0, 1], [0, 4.0], [[0.05, 0.02, 0.0], [0.3, 0.15, 0.05]], albedo=[[0.8] * 3] * 2)
+        lights = (Lt.PointLight(position=(1.5, 1.0, 2.0), intensity=(6, 6, 6)), Lt.AmbientLight(radiance=(0.1, 0.1, 0.1)))
+    else:
+        tf = TransferFunction.preset("fire", density=4.0)
+        lights = ()
+    cam = Camera(eye=(0, -3.5, 0.3), target=(0, 0, 0), up=(0, 0, 1), fov=35)
+    return Scene(vol, tf, cam, background=(0.2, 0.3, 0.4), lights=lights, phase=Lt.henyey_greenstein(0.3) if lit else None)
+
+
+@pytest.mark.parametrize("lit", [False, True])
+def test_path_tracer_agrees_with_the_ray_marcher(lit):
+    # With one bounce, the path tracer estimates exactly what the lit marcher
+    # integrates. The marcher at a fine step (threshold 0) has a bias far below
+    # the Monte Carlo standard error, so per-pixel z = (mean - marched) / stderr
+    # is ~N(0, 1): sum z^2 must pass a chi-square test with 3 * pixels dof.
+    scene = _small_scene(lit)
+    w = h = 6
+    mc = MC.path_trace(scene, w, h, spp=600, max_bounces=1, seed=5)
+    ref = volkit.render(scene, w, h, step=0.005, threshold=0.0, shadow_step=0.005)
+    se = mc.info["stderr"]
+    ok = se > 1e-9  # pixels that only see the background have zero variance
+    np.testing.assert_allclose(mc.radiance[~ok], ref.radiance[~ok], atol=1e-12)
+    z = (mc.radiance[ok] - ref.radiance[ok]) / se[ok]
+    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA, np.abs(z).max()
+
+
+def test_multiple_scattering_adds_light_and_is_deterministic():
+    scene = _small_scene(True)
+    one = MC.path_trace(scene, 4, 4, spp=200, max_bounces=1, seed=7)
+    many = MC.path_trace(scene, 4, 4, spp=200, max_bounces=8, seed=7)
+    again = MC.path_trace(scene, 4, 4, spp=200, max_bounces=8, seed=7)
+    np.testing.assert_array_equal(many.radiance, again.radiance)
+    # more bounces can only add (non-negative) light: compare the image means with their errors
+    diff = many.radiance.mean() - one.radiance.mean()
+    assert diff > 3 * np.sqrt(np.mean(many.info["stderr"] ** 2) / many.radiance.size)
+
+
+def test_majorant_bounds_the_field():
+    scene = volkit.load_scene("blobs")
+    smax = MC.majorant(scene)
+    pts = np.random.default_rng(0).uniform(-1, 1, (20000, 3))
+    _, s, _ = volkit.classify.post(scene.volume, scene.transfer, pts, volkit.reconstruct.trilinear)
+    assert s.max() <= smax
+    with pytest.raises(VolkitError, match="overshoot|voxel range"):
+        MC.majorant(scene, reconstruct="catmull_rom")

@@ -1,0 +1,289 @@
+"""Monte Carlo volume rendering: delta tracking, ratio tracking, volumetric path tracing (slides 42-44).
+
+Ray marching is deterministic and biased (a step size, early termination).
+Monte Carlo estimators are unbiased and noisy; their error falls like
+``1 / sqrt(samples)`` whatever the medium, and they extend to multiple
+scattering, the "full volumetric light simulation" of slides 43-44.
+
+**Delta tracking** (Woodcock tracking; Woodcock et al. 1965, see also Novak
+et al., "Monte Carlo methods for volumetric light transport simulation",
+Computer Graphics Forum 2018). Pad the medium with fictitious "null"
+particles up to a constant majorant ``sigma_max >= sigma_t`` everywhere.
+Tentative collisions are then exponentially distributed with rate
+``sigma_max``; each is real with probability ``sigma_t(x) / sigma_max``. The
+first real collision is distributed exactly with density
+``sigma_t(t) T(t)``, the free-flight distribution of the true medium.
+
+* :func:`free_flight` samples collision distances (used by the path tracer);
+* :func:`delta_tracking_transmittance` estimates T by whether a ray escapes (0 or 1);
+* :func:`ratio_tracking_transmittance` multiplies ``1 - sigma_t / sigma_max`` over
+  the tentative collisions instead: the same mean, a lower variance.
+
+**Path tracing** (:func:`path_trace`): from the camera, sample a collision;
+score the emission there and the light arriving directly from the lights
+(next-event estimation with ratio-tracked shadow rays, exactly the single
+scattering of :mod:`volkit.light`); continue the path in a direction sampled
+from the phase function with probability equal to the albedo (Russian
+roulette); repeat. With ``max_bounces=1`` it estimates the very quantity the
+lit ray marcher integrates, which the tests use to check both. The
+background is a backdrop seen by camera rays, not a light source for the
+medium (as in the marcher).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from . import classify as _classify
+from . import light as _light
+from . import march as _march
+from . import reconstruct as _reconstruct
+from ._camera import check_image_size
+from ._errors import VolkitError
+
+__all__ = [
+    "majorant",
+    "free_flight",
+    "delta_tracking_transmittance",
+    "ratio_tracking_transmittance",
+    "sample_henyey_greenstein",
+    "path_trace",
+]
+
+_MAX_ITER = 100000  # safety net against a zero majorant loop; never reached for valid input
+
+
+def majorant(scene, classify="post", reconstruct="trilinear") -> float:
+    """A constant ``sigma_max >= sigma_t(x)`` for every x in the volume.
+
+    Trilinear and nearest reconstruction stay within the range of the voxel
+    values, so for post-classification the maximum of the transfer function
+    over ``[min, max]`` of the data is a bound (evaluated at the data range
+    ends, the control points inside it and a dense table); for
+    pre-classification it is the largest classified voxel. Catmull-Rom can
+    overshoot the voxel range, so no bound is available: an error says so.
+    """
+    if reconstruct not in ("trilinear", "nearest") and reconstruct not in (_reconstruct.trilinear, _reconstruct.nearest):
+        raise VolkitError("majorant: only trilinear or nearest reconstruction stay within the voxel range; "
+                          "pass sigma_max=... yourself for other filters")
+    tf, vol = scene.transfer, scene.volume
+    if classify in ("pre", _classify.pre):
+        return float(_classify.classified_volume(vol, tf).data[..., 0].max())
+    lo, hi = vol.range
+    xs = [np.linspace(lo, hi, 4097)]
+    if tf.points is not None:
+        v = tf.points[0]
+        xs.append(v[(v >= lo) & (v <= hi)])
+    return float(tf(np.concatenate(xs))[0].max())
+
+
+def _check_rng(rng):
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None:
+        raise VolkitError("pass a seeded numpy Generator (np.random.default_rng(seed)) or an integer seed: results must be reproducible")
+    return np.random.default_rng(int(rng))
+
+
+def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
+    """Tentative collisions at rate sigma_max for all rays at once; see the module notes."""
+    o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    t = np.asarray(t_enter, dtype=np.float64).reshape(-1).copy()
+    tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
+    sigma_max = float(sigma_max)
+    if not (np.isfinite(sigma_max) and sigma_max > 0):
+        raise VolkitError(f"sigma_max must be a positive finite majorant, got {sigma_max!r}")
+    n = len(o)
+    weight = np.ones(n)  # ratio tracking: running product of null-collision probabilities
+    collided = np.zeros(n, dtype=bool)
+    value = np.zeros(n)
+    sigma = np.zeros(n)
+    emission = np.zeros((n, 3))
+    active = np.flatnonzero(tx > t)
+    iters = 0
+    while active.size:
+        iters += 1
+        if iters > _MAX_ITER:
+            raise VolkitError("tracking did not finish; is sigma_max far too small for the chord length?")
+        t[active] += rng.exponential(1.0 / sigma_max, size=active.size)
+        inside = t[active] < tx[active]
+        active = active[inside]
+        if not active.size:
+            break
+        v, s, e = field(o[active] + t[active, None] * d[active])
+        if np.any(s > sigma_max * (1 + 1e-9)):
+            raise VolkitError(f"sigma_t = {s.max():.4g} exceeds the majorant sigma_max = {sigma_max:.4g}; "
+                              "delta tracking is biased then: pass a larger sigma_max (see volkit.montecarlo.majorant)")
+        if mode == "ratio":
+            weight[active] *= 1.0 - s / sigma_max
+            continue
+        real = rng.random(active.size) < s / sigma_max
+        hit = active[real]
+        collided[hit] = True
+        value[hit], sigma[hit], emission[hit] = v[real], s[real], e[real]
+        active = active[~real]
+    return collided, np.where(collided, t, tx), value, sigma, emission, weight
+
+
+def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
+    """Sample each ray's first real collision by delta tracking.
+
+    Returns
+    -------
+    collided : (N,) bool, False where the ray left the segment first
+    t : (N,) collision distance (``t_exit`` for escaped rays)
+    value, sigma_t, emission : the field at the collision (zeros where escaped)
+    """
+    rng = _check_rng(rng)
+    c, t, v, s, e, _ = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "delta")
+    return c, t, v, s, e
+
+
+def delta_tracking_transmittance(field, origins, directions, t_enter, t_exit, sigma_max, rng):
+    """Unbiased binary estimates of T: 1 where the ray escapes without a real collision, else 0."""
+    rng = _check_rng(rng)
+    c, *_ = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "delta")
+    return (~c).astype(np.float64)
+
+
+def ratio_tracking_transmittance(field, origins, directions, t_enter, t_exit, sigma_max, rng):
+    """Ratio tracking (Cramer 1978; Novak et al. 2014): ``prod (1 - sigma_t / sigma_max)`` over tentative collisions."""
+    rng = _check_rng(rng)
+    *_, w = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "ratio")
+    return w
+
+
+def _orthonormal(w):
+    """Two unit vectors completing ``w`` (unit, (N, 3)) to an orthonormal frame (Duff et al. 2017)."""
+    sign = np.where(w[:, 2] >= 0, 1.0, -1.0)
+    a = -1.0 / (sign + w[:, 2])
+    b = w[:, 0] * w[:, 1] * a
+    u = np.stack([1.0 + sign * w[:, 0] ** 2 * a, sign * b, -sign * w[:, 0]], axis=1)
+    v = np.stack([b, sign + w[:, 1] ** 2 * a, -w[:, 1]], axis=1)
+    return u, v
+
+
+def sample_henyey_greenstein(directions, g: float, rng):
+    """New propagation directions whose cosine with ``directions`` follows Henyey-Greenstein(g).
+
+    Inverse-CDF sampling: ``cos = (1 + g^2 - ((1 - g^2) / (1 - g + 2 g xi))^2) / (2 g)``,
+    uniform in [-1, 1] for g = 0 (isotropic).
+    """
+    d = np.asarray(directions, dtype=np.float64)
+    n = len(d)
+    xi = rng.random(n)
+    if abs(g) < 1e-6:
+        cos = 1.0 - 2.0 * xi
+    else:
+        sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * xi)
+        cos = (1.0 + g * g - sq * sq) / (2.0 * g)
+    cos = np.clip(cos, -1.0, 1.0)
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos))
+    phi = 2.0 * np.pi * rng.random(n)
+    u, v = _orthonormal(d)
+    return (sin * np.cos(phi))[:, None] * u + (sin * np.sin(phi))[:, None] * v + cos[:, None] * d
+
+
+def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
+               classify="post", sigma_max=None, batch=65536, progress=None):
+    """Render a scene by volumetric path tracing (see the module notes).
+
+    Parameters
+    ----------
+    scene : volkit.Scene (lights and an albedo make the medium scatter)
+    spp : samples (paths) per pixel
+    max_bounces : collisions per path; 1 = emission plus single scattering
+    seed : every random number comes from ``np.random.default_rng(seed)``
+    sigma_max : majorant; default :func:`majorant`
+
+    Returns
+    -------
+    volkit.Image
+        ``radiance`` is the per-pixel mean; ``info["stderr"]`` (H, W, 3) the
+        standard error of that mean (sample standard deviation / sqrt(spp)).
+    """
+    from ._render import Image, Scene, _Progress
+    from . import post as _post
+
+    if not isinstance(scene, Scene):
+        raise VolkitError(f"path_trace expects a volkit.Scene, got {type(scene).__name__}")
+    width, height = check_image_size(width, height)
+    spp, max_bounces = int(spp), int(max_bounces)
+    if spp < 1 or max_bounces < 1:
+        raise VolkitError("spp and max_bounces must be >= 1")
+    rng = np.random.default_rng(int(seed))
+    recon = _reconstruct.get_filter(reconstruct)
+    cls = _classify.get_classifier(classify)
+    vol, tf = scene.volume, scene.transfer
+    if sigma_max is None:
+        sigma_max = majorant(scene, classify, reconstruct)
+    if sigma_max <= 0:  # an empty medium: only the background
+        sigma_max = 1e-12
+
+    def field(p):
+        return cls(vol, tf, p, recon)
+
+    lower, upper = vol.bounds
+    phase = scene.phase or _light.isotropic
+    g = float(getattr(phase, "g", 0.0))
+    sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)] if scene.lit else []
+    ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3)) if scene.lit else np.zeros(3)
+    bg = np.asarray(scene.background)
+    o_all, d_all = scene.camera.rays(width, height)
+    o_all, d_all = o_all.reshape(-1, 3), d_all.reshape(-1, 3)
+    npix = width * height
+    total = npix * spp
+    acc = np.zeros((npix, 3))
+    acc2 = np.zeros((npix, 3))
+    bar = _Progress(total, sys.stderr.isatty() if progress is None else progress)
+    t0 = time.perf_counter()
+    for s in range(0, total, batch):
+        ids = np.arange(s, min(s + batch, total)) % npix  # path -> pixel
+        o, d = o_all[ids].copy(), d_all[ids].copy()
+        L = np.zeros((len(ids), 3))
+        beta = np.ones((len(ids), 3))  # path throughput
+        alive = np.arange(len(ids))
+        for bounce in range(max_bounces):
+            te, tx = _march.intersect_box(o[alive], d[alive], lower, upper)
+            hit, t, v, sig, emi = free_flight(field, o[alive], d[alive], te, tx, sigma_max, rng)
+            if bounce == 0:  # the backdrop, seen directly
+                esc = alive[~hit]
+                L[esc] += beta[esc] * bg
+            alive, t, v, emi = alive[hit], t[hit], v[hit], emi[hit]
+            if not alive.size:
+                break
+            x = o[alive] + t[:, None] * d[alive]
+            L[alive] += beta[alive] * emi
+            if not scene.lit:
+                break
+            albedo = tf.albedo(v)
+            direct = np.broadcast_to(ambient, (len(alive), 3)).copy()
+            for lt in sources:
+                to_light, dist, E = lt.incident(x)
+                te2, tx2 = _march.intersect_box(x, to_light, lower, upper)
+                T = ratio_tracking_transmittance(field, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
+                direct += (phase(np.sum(to_light * d[alive], axis=1)) * T)[:, None] * E
+            L[alive] += beta[alive] * albedo * direct
+            if bounce + 1 == max_bounces:
+                break
+            q = albedo.mean(axis=1)  # Russian roulette: continue with probability of the mean albedo
+            cont = rng.random(len(alive)) < q
+            keep = alive[cont]
+            beta[keep] *= albedo[cont] / q[cont, None]
+            o[keep] = x[cont]
+            d[keep] = sample_henyey_greenstein(d[keep], g, rng)
+            alive = keep
+        np.add.at(acc, ids, L)
+        np.add.at(acc2, ids, L * L)
+        bar.update(min(s + batch, total))
+    bar.close()
+    mean = acc / spp
+    var = np.maximum(acc2 / spp - mean * mean, 0.0) * spp / max(spp - 1, 1)
+    info = dict(spp=spp, max_bounces=max_bounces, seed=seed, sigma_max=sigma_max, seconds=time.perf_counter() - t0,
+                backend="cpu-montecarlo", stderr=np.sqrt(var / spp).reshape(height, width, 3))
+    zeros = np.zeros((height, width))
+    return Image(mean.reshape(height, width, 3), zeros, zeros.astype(np.int64), zeros, post=_post.default, info=info)
