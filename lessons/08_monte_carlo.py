@@ -1,0 +1,157 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 8: Monte Carlo volume rendering and multiple scattering
+#
+# The ray marcher of lesson 5 is deterministic but biased: a step size, a
+# termination threshold, single scattering only. **Full volumetric light
+# simulation** (slides 43-44) follows light through many scattering events;
+# the practical way is Monte Carlo: random paths whose *average* is the
+# exact answer, with an error that falls like 1/sqrt(N).
+#
+# The key tool is **delta tracking**: pad the medium with fictitious particles
+# up to a constant majorant sigma_max, step with exponentially distributed
+# distances of rate sigma_max, and accept each tentative collision as real with
+# probability sigma_t(x) / sigma_max.
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.special import erf
+
+import volkit
+from volkit import montecarlo as MC
+from volkit.lesson import setup
+
+lesson = setup("08_monte_carlo")
+
+# %% [markdown]
+# ## Free-flight distances through a Gaussian blob
+#
+# The first real collision has density sigma_t(t) T(t): delta tracking samples
+# it exactly, although it only ever evaluates sigma_t at points.
+
+# %%
+k, s = 3.0, 0.3
+
+
+def blob(p):
+    v = np.exp(-np.sum(p**2, axis=1) / (2 * s * s))
+    return v, k * v, np.zeros((len(p), 3))
+
+
+def tau(o, d, ta, tb):
+    t0 = -np.dot(o, d)
+    r2 = np.sum((o + t0 * d) ** 2)
+    return k * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
+        erf((tb - t0) / (np.sqrt(2) * s)) - erf((ta - t0) / (np.sqrt(2) * s)))
+
+
+n = lesson.size(200000, 20000)
+o, d = np.array([-2.0, 0.1, -0.05]), np.array([1.0, 0.0, 0.0])
+te, tx = (float(v) for v in volkit.march.intersect_box(o, d, -np.ones(3), np.ones(3)))
+O, D = np.tile(o, (n, 1)), np.tile(d, (n, 1))
+hit, t, *_ = MC.free_flight(blob, O, D, np.full(n, te), np.full(n, tx), k, np.random.default_rng(0))
+ts = np.linspace(te, tx, 400)
+sigma_t = k * np.exp(-np.sum((o + ts[:, None] * d) ** 2, axis=1) / (2 * s * s))
+density = sigma_t * np.exp(-np.array([tau(o, d, te, x) for x in ts]))
+fig, ax = plt.subplots(figsize=(7, 4))
+ax.hist(t[hit], bins=60, density=False, weights=np.full(hit.sum(), 60 / (tx - te) / n), alpha=0.6, label="delta tracking")
+ax.plot(ts, density, "k", label=r"$\sigma_t(t)\,T(t)$ (exact)")
+ax.set_xlabel("collision distance t")
+ax.set_title(f"free flight: {100 * (~hit).mean():.2f}% escape, exact T = {100 * np.exp(-tau(o, d, te, tx)):.2f}%")
+ax.legend()
+lesson.save(fig, "free_flight")
+
+# %% [markdown]
+# ## Two transmittance estimators: speed against error
+#
+# Delta tracking estimates T with 0 or 1 (escaped or not); ratio tracking
+# multiplies the null-collision probabilities 1 - sigma_t / sigma_max instead.
+# Both are unbiased; ratio tracking has a much lower variance at the same cost.
+# A looser majorant costs more steps for ratio tracking but stays unbiased.
+
+# %%
+T_exact = np.exp(-tau(o, d, te, tx))
+rows = []
+for name, fn in (("delta tracking", MC.delta_tracking_transmittance), ("ratio tracking", MC.ratio_tracking_transmittance)):
+    for smax in (k, 2 * k):
+        errs, times = [], []
+        for m in (100, 1000, lesson.size(30000, 5000)):
+            t0 = time.perf_counter()
+            est = fn(blob, O[:m], D[:m], np.full(m, te), np.full(m, tx), smax, np.random.default_rng(m))
+            times.append(time.perf_counter() - t0)
+            errs.append(np.std(est) / np.sqrt(m))  # standard error of the mean
+        rows.append((f"{name}, sigma_max = {smax:g}", times, errs))
+fig, ax = plt.subplots(figsize=(6.5, 4.5))
+for label, times, errs in rows:
+    ax.loglog(times, errs, "o-", label=label)
+ax.set_xlabel("time [s]")
+ax.set_ylabel("standard error of T")
+ax.grid(alpha=0.3, which="both")
+ax.legend(fontsize=8)
+ax.set_title(f"estimating T = {T_exact:.4f}")
+lesson.save(fig, "estimators")
+
+# %% [markdown]
+# ## Path tracing the lit smoke: single versus multiple scattering
+#
+# With one bounce, the path tracer estimates exactly what the lit ray marcher of
+# lesson 7 integrates (the tests check this with a chi-square test). More
+# bounces add the light scattered several times: the smoke gets brighter and
+# softer, and the shadows fill in.
+
+# %%
+scene = volkit.load_scene("smoke_lit")
+size, spp = lesson.size(96, 24), lesson.size(64, 8)
+marched = volkit.render(scene, size, size, step=0.03)
+single = MC.path_trace(scene, size, size, spp=spp, max_bounces=1, seed=1)
+multi = MC.path_trace(scene, size, size, spp=spp, max_bounces=16, seed=1)
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.7))
+for ax, (title, img) in zip(axes, [("ray marcher, single scattering", marched),
+                                   (f"path tracer, 1 bounce, {spp} spp", single),
+                                   (f"path tracer, 16 bounces, {spp} spp", multi)]):
+    ax.imshow(volkit.post.srgb(img.radiance))
+    extra = f", {img.info['seconds']:.1f} s"
+    ax.set_title(title + extra)
+    ax.set_axis_off()
+lesson.save(fig, "smoke_paths")
+print(f"mean radiance: marcher {marched.radiance.mean():.4f}, 1 bounce {single.radiance.mean():.4f}, "
+      f"16 bounces {multi.radiance.mean():.4f}")
+
+# %% [markdown]
+# ## Noise falls like 1 / sqrt(samples)
+
+# %%
+s2 = lesson.size(32, 12)
+ref = volkit.render(scene, s2, s2, step=0.01, threshold=0.0, shadow_step=0.01).radiance
+spps = [4, 16, 64] if lesson.quick else [4, 16, 64, 256]
+rmse = [np.sqrt(np.mean((MC.path_trace(scene, s2, s2, spp=n_, max_bounces=1, seed=n_).radiance - ref) ** 2)) for n_ in spps]
+fig, ax = plt.subplots(figsize=(6, 4))
+ax.loglog(spps, rmse, "o-", label="path tracer vs converged marcher")
+ax.loglog(spps, rmse[0] * np.sqrt(spps[0] / np.array(spps)), "k--", label=r"$\propto 1/\sqrt{N}$")
+ax.set_xlabel("samples per pixel")
+ax.set_ylabel("RMSE")
+ax.legend()
+lesson.save(fig, "convergence")
+
+# %% [markdown]
+# ## Exercise
+#
+# **Exercise 11** (`exercises/ex11_delta_tracking.py`): write `free_flight`, the
+# delta-tracking sampler. It is graded with a chi-square test of your collision
+# distances against the exact distribution and a t-test of your escape fraction
+# against the transmittance: a correct sampler fails such a test one time in a
+# thousand, and passing is evidence, not proof.
