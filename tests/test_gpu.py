@@ -125,23 +125,24 @@ def test_rays_match_the_camera_and_rows_start_at_the_top(gpu_ok):
 def test_jitter_offsets_are_bit_exact(gpu_ok):
     """The GLSL PCG hash reproduces volkit._render.jitter_offsets bit for bit (24-bit values are exact floats)."""
     ctx = gpu.get_context()
-    frag = ("#version 330 core\nuniform uint u_seed; uniform ivec2 u_size; out vec4 c;\n" + gpu.glsl("jitter_pcg.glsl")
-            + "\nvoid main() { int x = int(gl_FragCoord.x), y = u_size.y - 1 - int(gl_FragCoord.y);"
-              " c = vec4(jitter_offset(uint(y * u_size.x + x), u_seed)); }\n")
-    prog = ctx.program(vertex_shader="#version 330 core\n" + gpu.glsl("fullscreen_vert.glsl"), fragment_shader=frag)
-    w, h = 37, 21
-    fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4, dtype="f4")])
-    vao = ctx.vertex_array(prog, [])
-    try:
-        for seed in (0, 1, 12345, 2**32 - 1):
-            prog["u_seed"].value, prog["u_size"].value = seed, (w, h)
-            fbo.use()
-            vao.render(vertices=3)
-            got = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32).reshape(h, w, 4)[::-1, :, 0]
-            assert np.array_equal(got.astype(np.float64), volkit._render.jitter_offsets(w, h, seed)), seed
-    finally:
-        for obj in (vao, fbo, prog):
-            obj.release()
+    with ctx:  # make it current: renders restore whatever was current before them
+        frag = ("#version 330 core\nuniform uint u_seed; uniform ivec2 u_size; out vec4 c;\n" + gpu.glsl("jitter_pcg.glsl")
+                + "\nvoid main() { int x = int(gl_FragCoord.x), y = u_size.y - 1 - int(gl_FragCoord.y);"
+                  " c = vec4(jitter_offset(uint(y * u_size.x + x), u_seed)); }\n")
+        prog = ctx.program(vertex_shader="#version 330 core\n" + gpu.glsl("fullscreen_vert.glsl"), fragment_shader=frag)
+        w, h = 37, 21
+        fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4, dtype="f4")])
+        vao = ctx.vertex_array(prog, [])
+        try:
+            for seed in (0, 1, 12345, 2**32 - 1):
+                prog["u_seed"].value, prog["u_size"].value = seed, (w, h)
+                fbo.use()
+                vao.render(vertices=3)
+                got = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32).reshape(h, w, 4)[::-1, :, 0]
+                assert np.array_equal(got.astype(np.float64), volkit._render.jitter_offsets(w, h, seed)), seed
+        finally:
+            for obj in (vao, fbo, prog):
+                obj.release()
 
 
 def test_traced_pixel_equals_gpu_pixel(gpu_ok, scene):
@@ -289,3 +290,36 @@ def test_no_context_gives_a_clear_error_and_cpu_still_works():
     env = dict(os.environ, VOLKIT_GL_BACKEND="no-such-backend")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
+
+
+@pytest.mark.parametrize("reconstruct,classify", [("trilinear", "post"), ("nearest", "pre")])
+def test_empty_space_skipping_is_exact(gpu_ok, scene, reconstruct, classify):
+    """Skipping bricks whose voxels classify to sigma_t = 0 changes the work, not the image.
+
+    Such samples add T (1 - exp(-0 * dt)) Lv = 0 exactly and multiply T by exp(0) = 1, so the
+    images with and without skipping must agree bit for bit, and with the CPU as before.
+    """
+    sc = volkit.Scene(scene.volume, volkit.TransferFunction.preset("ct_bone", density=6.0), scene.camera, scene.background)
+    kw = dict(reconstruct=reconstruct, classify=classify, seed=6)
+    on = gpu.render(sc, W, H, skip_empty=True, **kw)
+    off = gpu.render(sc, W, H, skip_empty=False, **kw)
+    assert on.info["skip_empty"] and not off.info["skip_empty"]
+    assert np.array_equal(on.radiance, off.radiance) and np.array_equal(on.transmittance, off.transmittance)
+    assert np.array_equal(on.samples, off.samples)
+    assert on.info["evaluated"] < 0.8 * off.info["evaluated"]  # most of these bricks are air
+    ref = volkit.render(gpu.cpu_twin(sc), W, H, **kw)
+    d = np.abs(on.radiance - ref.radiance)
+    assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, report(on, ref)
+
+
+def test_brick_ranges_cover_the_filter_footprint():
+    """Each brick's range includes every voxel trilinear reads within one voxel of the brick."""
+    from volkit.gpu._renderer import brick_ranges
+
+    rng = np.random.default_rng(0)
+    data = rng.random((19, 17, 9))
+    mn, mx = brick_ranges(data, 4)
+    assert mn.shape == (5, 4, 2)
+    b = (2, 1, 1)
+    sl = tuple(slice(max(4 * i - 1, 0), min(4 * (i + 1) + 3, n)) for i, n in zip(b, data.shape))
+    assert mn[b] == data[sl].min() and mx[b] == data[sl].max()

@@ -70,6 +70,16 @@ Shader slots
     Uniforms every snippet may read are declared at the top of
     ``raymarch.glsl`` (``u_shape``, ``u_step``, ``u_threshold``, ``u_domain``, ...).
 
+Empty-space skipping
+    With the shipped stages and the midpoint rule, an 8^3-brick occupancy
+    texture (1 where some voxel the filter can reach classifies to
+    ``sigma_t > 0``) lets the loop jump over empty bricks, when at least
+    20% of them are empty (``skip_empty=None``, the default). It is exact: an
+    empty sample contributes ``T (1 - exp(0)) Lv = 0`` and leaves ``T``
+    unchanged, and the skipped samples still count as taken, so the
+    diagnostics equal the CPU's. ``skip_empty=False`` turns it off; a custom
+    reconstruct, transfer, classify or composite slot turns it off too.
+
 Marchers
     ``march="front_to_back"`` (midpoints), ``"left_riemann"``, ``"trapezoid"``
     (the two ends of each interval averaged) and ``"closed_form"`` (one
@@ -122,7 +132,8 @@ __all__ = [
 
 def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear", classify="post",
            march="auto", post=None, threshold: float = 1e-3, seed=None, slots=None,
-           hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True, **ignored):
+           hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True,
+           skip_empty=None, **ignored):
     """Render ``scene`` with the fragment-shader ray marcher; the GPU twin of :func:`volkit.render`.
 
     Parameters
@@ -151,6 +162,13 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
         Texture format of the volume; see :func:`quantize` for the value scale.
     diagnostics : bool
         Also render the per-pixel sample count and termination depth (default True).
+    skip_empty : bool or None
+        Jump over bricks of 8^3 cells whose voxels all classify to ``sigma_t = 0``.
+        Exact: such samples add nothing and leave T alone, and they still count in
+        ``samples``; ``info["evaluated"]`` counts the samples computed. None
+        (default): only when at least 20% of the bricks are empty (the occupancy
+        lookup costs every sample a texture read); True: always; False: never.
+        Only with the shipped stages, the midpoint rule, nearest and trilinear.
     **ignored
         ``chunk`` and ``progress`` of the CPU renderer are accepted and ignored.
 
@@ -172,7 +190,7 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     return default_renderer().render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify,
                                      march=march, post=post, threshold=threshold, seed=seed, slots=slots,
                                      hardware_filter=hardware_filter, volume_format=volume_format,
-                                     diagnostics=diagnostics)
+                                     diagnostics=diagnostics, skip_empty=skip_empty)
 
 
 def shader_source(reconstruct="trilinear", classify="post", march="front_to_back", hardware_filter=False, slots=None) -> str:

@@ -24,6 +24,31 @@ __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "releas
 VOLUME_FORMATS = {"float32": ("f4", None), "uint16": ("nu2", 16), "uint8": ("nu1", 8)}
 
 TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
+BRICK = 8  # cells per brick edge of the empty-space occupancy grid
+SKIP_MIN_EMPTY = 0.2  # skip_empty=None skips when at least this fraction of the bricks is empty
+_SKIP_SLOTS = ("reconstruct", "transfer", "classify", "composite")  # a custom one turns skipping off
+
+
+def brick_ranges(data: np.ndarray, brick: int = BRICK):
+    """Per-brick minimum and maximum of ``data`` over every voxel a filter can reach from inside the brick.
+
+    Brick ``b`` covers cells ``b * brick .. (b + 1) * brick`` on each axis; trilinear
+    interpolation anywhere within one voxel of it (the apron absorbs float32 rounding
+    at brick faces) reads voxels ``b * brick - 1 .. (b + 1) * brick + 2``, nearest a
+    subset of those. Returns two arrays of shape ``ceil((shape - 1) / brick)``.
+    """
+    mn = mx = np.asarray(data, dtype=np.float64)
+    for axis in range(3):
+        n = data.shape[axis]
+        nb = max(-(-(n - 1) // brick), 1)
+        lo_parts, hi_parts = [], []
+        for b in range(nb):
+            sl = [slice(None)] * mn.ndim
+            sl[axis] = slice(max(b * brick - 1, 0), min((b + 1) * brick + 3, n))
+            lo_parts.append(mn[tuple(sl)].min(axis=axis, keepdims=True))
+            hi_parts.append(mx[tuple(sl)].max(axis=axis, keepdims=True))
+        mn, mx = np.concatenate(lo_parts, axis=axis), np.concatenate(hi_parts, axis=axis)
+    return mn, mx
 
 
 def _value_scale(volume: Volume):
@@ -132,15 +157,17 @@ class Renderer:
         self.tables = _Cache(8)
         self.targets = _Cache(4)
         self._tabulated = _Cache(8)
+        self.occupancy = _Cache(6)
+        self._ranges = _Cache(3)
         self.vao_cache = {}
 
     # ---- GL objects --------------------------------------------------------------------------------------------
-    def program(self, snippets: dict, rule: int):
-        key = (rule, tuple(sorted(snippets.items())))
+    def program(self, snippets: dict, rule: int, defines=()):
+        key = (rule, tuple(sorted(snippets.items())), tuple(defines))
         prog = self.programs.get(key)
         if prog is not None:
             return prog
-        frag, origins = assemble(snippets, rule, self.version)
+        frag, origins = assemble(snippets, rule, self.version, defines)
         if self.version < 400 and "VOLKIT_SNAP_NEAREST" in frag:
             frag = frag.replace("#define VOLKIT_SNAP_NEAREST 1", "")  # no doubles before GLSL 4.00
         from ._shaders import glsl
@@ -173,6 +200,35 @@ class Renderer:
         optical = classified_volume(source, transfer).data.astype(np.float32)  # (nx, ny, nz, 4)
         tex = self._texture3d(np.ascontiguousarray(optical.transpose(2, 1, 0, 3)), 4, "f4")
         return self.classified.put(key, tex, (volume, transfer))
+
+    def occupancy_texture(self, volume: Volume, transfer, classify: str, volume_format: str):
+        """The brick occupancy grid for empty-space skipping: 1 where sigma_t may be > 0."""
+        key = (id(volume), id(transfer), classify, volume_format)
+        hit = self.occupancy.get(key, (volume, transfer))
+        if hit is not None:
+            return hit
+        table = transfer.table(TABLE_SIZE)
+        if classify == "pre":
+            optical = classified_volume(quantize(volume, volume_format), self.tabulated(transfer))
+            occupied = brick_ranges(optical.data[..., 0])[1] > 0
+        else:
+            rkey = (id(volume), volume_format)
+            ranges = self._ranges.get(rkey, (volume,))
+            if ranges is None:
+                ranges = self._ranges.put(rkey, brick_ranges(quantize(volume, volume_format).data), (volume,))
+            lo, hi = transfer.domain
+            f = lambda v: np.clip((v - lo) / (hi - lo) * (TABLE_SIZE - 1), 0, TABLE_SIZE - 1)
+            # texels j0 - 1 .. j1 + 1 around the value range (one texel of slack for float32 rounding)
+            j0 = np.clip(np.floor(f(ranges[0])).astype(np.int64) - 1, 0, TABLE_SIZE - 1)
+            j1 = np.clip(np.ceil(f(ranges[1])).astype(np.int64) + 1, 0, TABLE_SIZE - 1)
+            nonzero = np.concatenate([[0], np.cumsum(table[:, 0] > 0)])
+            occupied = nonzero[j1 + 1] - nonzero[j0] > 0
+        data = np.ascontiguousarray((occupied * 255).astype(np.uint8).transpose(2, 1, 0))
+        tex = self._texture3d(data, 1, "nu1")
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.occupancy.put(key, (tex, occupied.shape, 1.0 - float(occupied.mean())), (volume, transfer))
 
     def tabulated(self, transfer, n=TABLE_SIZE):
         """``transfer.tabulate(n)``, cached: the CPU twin of the GPU's lookup table."""
@@ -221,7 +277,12 @@ class Renderer:
 
     def release(self):
         """Release every cached GL object (the context stays; see :func:`volkit.gpu.close`)."""
-        for cache in (self.programs, self.volumes, self.classified, self.tables, self.targets, self._tabulated):
+        with self.ctx:
+            self._release_all()
+
+    def _release_all(self):
+        for cache in (self.programs, self.volumes, self.classified, self.tables, self.targets, self._tabulated,
+                      self.occupancy, self._ranges):
             cache.clear()
 
     # ---- rendering ---------------------------------------------------------------------------------------------
@@ -245,9 +306,15 @@ class Renderer:
         chosen.update(user_snippets(slots))
         return chosen
 
-    def render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
-               classify="post", march="auto", post=None, threshold=1e-3, seed=None, slots=None,
-               hardware_filter=False, volume_format="float32", diagnostics=True) -> Image:
+    def render(self, scene: Scene, width: int = 256, height: int = 256, **kwargs) -> Image:
+        """Render like :func:`volkit.gpu.render` (which documents the arguments) with this renderer's objects."""
+        # Make our context current for the call (another library, VTK for one, may have made its own current).
+        with self.ctx:
+            return self._render(scene, width, height, **kwargs)
+
+    def _render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
+                classify="post", march="auto", post=None, threshold=1e-3, seed=None, slots=None,
+                hardware_filter=False, volume_format="float32", diagnostics=True, skip_empty=None) -> Image:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
@@ -275,11 +342,20 @@ class Renderer:
         if volume.channels != 1:
             raise VolkitError(f"the GPU renderer needs a scalar volume, got {volume.channels} channels")
 
+        custom = set(user_snippets(slots))
+        skip = (skip_empty is not False and march == "front_to_back" and reconstruct in ("nearest", "trilinear")
+                and not custom & set(_SKIP_SLOTS))
+        if skip:
+            occ, bricks, empty = self.occupancy_texture(volume, transfer, classify, volume_format)
+            # "auto" (None): skip only where it pays; the occupancy fetch costs each sample a texture read
+            skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
-        prog, vao = self.program(snippets, MARCH_RULES[march])
+        prog, vao = self.program(snippets, MARCH_RULES[march], ("VOLKIT_SKIP_EMPTY",) if skip else ())
         vol_tex, lo, scale = self.volume_texture(volume, volume_format)
         table = self.table_texture(transfer)
         textures = {"u_volume": vol_tex, "u_transfer": table}
+        if skip:
+            textures["u_occupancy"] = occ
         if "u_classified" in prog:
             textures["u_classified"] = self.classified_texture(volume, self.tabulated(transfer), volume_format)
         fbo = self.target(width, height, bool(diagnostics))
@@ -294,10 +370,13 @@ class Renderer:
             "u_lower": tuple(lower), "u_upper": tuple(upper),
             "u_value_offset": lo, "u_value_scale": scale,
             "u_domain": tuple(transfer.domain), "u_table_size": TABLE_SIZE,
+            "u_table_scale": (TABLE_SIZE - 1) / (transfer.domain[1] - transfer.domain[0]),
+            "u_inv_shape": tuple(1.0 / np.asarray(volume.shape, dtype=np.float64)),
             "u_eye": tuple(camera.eye), "u_forward": tuple(camera.forward), "u_right": tuple(camera.right),
             "u_up": tuple(camera.true_up), "u_half": (hx, hy), "u_ortho": int(camera.projection == "orthographic"),
             "u_size": (width, height), "u_step": step, "u_threshold": threshold,
-            "u_background": tuple(scene.background), "u_use_jitter": int(seed is not None),
+            "u_background": tuple(scene.background), "u_brick": BRICK,
+            "u_bricks": tuple(int(b) for b in bricks) if skip else (1, 1, 1), "u_use_jitter": int(seed is not None),
             "u_seed": 0 if seed is None else seed % 2**32,
             # double-precision twins for the exact nearest-neighbour decision
             "u_eye_d": tuple(camera.eye), "u_forward_d": tuple(camera.forward), "u_right_d": tuple(camera.right),
@@ -329,15 +408,17 @@ class Renderer:
             raise VolkitError(f"GPU render produced {bad} non-finite pixel(s); a shader slot returned NaN or inf")
         if diagnostics:
             samples = diag[..., 0].astype(np.int64)
+            evaluated = int(diag[..., 3].astype(np.int64).sum())
             depth = diag[..., 1].astype(np.float64)
             terminated = diag[..., 2] > 0.5
         else:
             samples = np.zeros((height, width), dtype=np.int64)
             depth = np.zeros((height, width))
             terminated = np.zeros((height, width), dtype=bool)
+            evaluated = 0
         name = lambda v: getattr(v, "__name__", v)
         info = dict(step=step, seconds=t_read - t0, draw_seconds=t_draw - t_setup, setup_seconds=t_setup - t0,
-                    read_seconds=t_read - t_draw, samples=int(samples.sum()), backend="gpu", threshold=threshold,
+                    read_seconds=t_read - t_draw, samples=int(samples.sum()), evaluated=evaluated, skip_empty=skip, backend="gpu", threshold=threshold,
                     seed=seed, reconstruct=name(reconstruct), classify=name(classify), march=march,
                     hardware_filter=bool(hardware_filter), volume_format=volume_format,
                     table_size=TABLE_SIZE, diagnostics=bool(diagnostics), terminated=terminated,

@@ -77,7 +77,7 @@ def _user_snippet(slot: str, source) -> str:
     return source
 
 
-def assemble(snippets: dict, march_rule: int, version: int = 400) -> tuple[str, dict]:
+def assemble(snippets: dict, march_rule: int, version: int = 400, defines=()) -> tuple[str, dict]:
     """The full fragment shader: the template with every slot filled.
 
     Parameters
@@ -85,6 +85,7 @@ def assemble(snippets: dict, march_rule: int, version: int = 400) -> tuple[str, 
     snippets : dict slot -> GLSL source (every slot of :data:`SLOTS`)
     march_rule : the VOLKIT_MARCH value (:data:`MARCH_RULES`)
     version : GLSL version for the ``#version`` line
+    defines : names to ``#define`` (``"VOLKIT_SKIP_EMPTY"``)
 
     Returns
     -------
@@ -114,7 +115,8 @@ def assemble(snippets: dict, march_rule: int, version: int = 400) -> tuple[str, 
         out.append(f"#line {template_line}\n")
         pos = m.end() + 1
     out.append(template[pos:])
-    header = f"#version {version} core\n#define VOLKIT_MARCH {int(march_rule)}\n#line 1\n"
+    extra = "".join(f"#define {name} 1\n" for name in defines)
+    header = f"#version {version} core\n#define VOLKIT_MARCH {int(march_rule)}\n{extra}#line 1\n"
     return header + "".join(out), origins
 
 

@@ -22,8 +22,9 @@
 // e_k = min(t_enter + (k - u) * step, t_exit), n = ceil(len / step + u)
 // intervals, one sample at each interval's midpoint.
 //
-// Python prepends "#version ..." and the VOLKIT_MARCH define
-// (0 midpoint, 1 left Riemann, 2 trapezoid, 3 closed form).
+// Python prepends "#version ...", the VOLKIT_MARCH define (0 midpoint,
+// 1 left Riemann, 2 trapezoid, 3 closed form) and VOLKIT_SKIP_EMPTY when
+// empty-space skipping is on (shipped stages, midpoint rule).
 
 #define MARCH_MIDPOINT 0
 #define MARCH_LEFT 1
@@ -41,6 +42,8 @@ uniform float u_value_offset;    // data value = offset + scale * texel (texel i
 uniform float u_value_scale;     //   8/16-bit normalised textures; offset 0, scale 1 for float32)
 uniform vec2 u_domain;           // transfer-function domain (lo, hi)
 uniform int u_table_size;        // n texels in u_transfer
+uniform float u_table_scale;     // (n - 1) / (hi - lo): value -> texel coordinate, no division per sample
+uniform vec3 u_inv_shape;        // 1 / u_shape (texture coordinate of node i: (i + 0.5) * u_inv_shape)
 uniform vec3 u_eye, u_forward, u_right, u_up;  // the Camera's frame (true_up)
 uniform vec2 u_half;             // (half width, half height) of the image plane (Camera.half_extent)
 uniform int u_ortho;             // 1: orthographic, 0: perspective
@@ -52,7 +55,7 @@ uniform int u_use_jitter;        // 1 when the render has a seed
 uniform uint u_seed;
 
 layout(location = 0) out vec4 out_radiance;  // (L.r, L.g, L.b, T)
-layout(location = 1) out vec4 out_diag;      // (samples taken, depth, terminated, intervals)
+layout(location = 1) out vec4 out_diag;      // (samples taken, depth, terminated, samples evaluated)
 
 // Points this close outside the node-centred bounds (in voxels) count as
 // inside: the float32 twin of the CPU's 1e-9, it absorbs the rounding of
@@ -143,15 +146,42 @@ vec3 snap_nearest(vec3 g, int k, int which) {
 }
 #endif
 
-// The classified volume at ray parameter t (the k-th interval's point "which").
-void sample_at(vec3 o, vec3 d, float t, int k, int which, out float sigma_t, out vec3 Lv) {
-    vec3 g = (o + t * d - u_origin) * u_inv_spacing;
+// The classified volume at grid point g, the k-th interval's point "which".
+void sample_at(vec3 g, int k, int which, out float sigma_t, out vec3 Lv) {
 #ifdef VOLKIT_SNAP_NEAREST
     g = snap_nearest(g, k, which);
 #endif
     float value;
     classify(g, value, sigma_t, Lv);
 }
+
+#ifdef VOLKIT_SKIP_EMPTY
+// ---- empty-space skipping (exact) ---------------------------------------
+// u_occupancy has one texel per brick of u_brick^3 cells: 0 where every
+// voxel the filter can touch from inside the brick (the brick plus a
+// one-voxel apron) classifies to sigma_t = 0. A sample there adds
+// T (1 - exp(0)) Lv = 0 and leaves T alone, so jumping over such samples
+// changes nothing but the work: they still count as samples taken.
+uniform sampler3D u_occupancy;
+uniform ivec3 u_bricks;
+uniform int u_brick;
+
+// The first interval after k whose midpoint may lie outside the empty brick around g,
+// or k itself when the brick is occupied.
+int skip_empty(vec3 g, vec3 g_enter, vec3 dg, int k, int n, float uj) {
+    ivec3 b = clamp(ivec3(floor(g / float(u_brick))), ivec3(0), u_bricks - 1);
+    if (texelFetch(u_occupancy, b, 0).r != 0.0) return k;
+    vec3 lo = vec3(b * u_brick), hi = lo + float(u_brick);
+    vec3 face = mix(lo, hi, greaterThan(dg, vec3(0.0)));
+    vec3 tb = vec3(3.0e38);
+    for (int a = 0; a < 3; ++a)
+        if (dg[a] != 0.0) tb[a] = (face[a] - g_enter[a]) / dg[a];
+    float t_out = min(min(tb.x, tb.y), tb.z);  // offset from t_enter where the ray leaves the brick
+    // interval j > 0 has its midpoint at offset (j - u + 0.5) step (the last one earlier)
+    float j = ceil(t_out / u_step + uj - 0.5);
+    return int(clamp(j, float(k + 1), float(n)));
+}
+#endif
 
 // Slab-method ray/box intersection (volkit.march.intersect_box): t_enter
 // clamped to 0, a zero direction component constrains nothing inside its slab.
@@ -200,47 +230,63 @@ void main() {
 
     vec3 L = vec3(0.0);
     float T = 1.0;
-    int taken = 0;
+    int taken = 0;      // samples of the CPU's loop, skipped ones included
+    int evaluated = 0;  // samples actually evaluated (empty-space skipping leaves some out)
     bool stopped = false;
     float depth = n > 0 ? t_exit : t_enter;
+    // Sample points are taken relative to the entry point: g = g_enter + (t - t_enter) dg keeps
+    // float32 rounding at the size of the grid, not of the camera distance.
+    vec3 dg = d * u_inv_spacing;
+    vec3 g_enter = (o + t_enter * d - u_origin) * u_inv_spacing;
 #if VOLKIT_MARCH == MARCH_TRAPEZOID
     float sigma_a; vec3 Lv_a;
-    if (n > 0) sample_at(o, d, t_enter, 0, 1, sigma_a, Lv_a);
+    if (n > 0) sample_at(g_enter, 0, 1, sigma_a, Lv_a);
 #endif
     for (int k = 0; k < n; ++k) {
-        // The interval [s, e] of sample k.
-        float s = min(t_enter + max(float(k) - uj, 0.0) * u_step, t_exit);
-        float e = (k + 1 == n) ? t_exit : min(t_enter + (float(k) + 1.0 - uj) * u_step, t_exit);
+        // The interval [s, e] of sample k, as offsets from t_enter:
+        // e_0 = 0, e_k = min((k - u) step, chord), the last edge at the chord's end.
+        float s = min(max(float(k) - uj, 0.0) * u_step, chord);
+        float e = (k + 1 == n) ? chord : min((float(k) + 1.0 - uj) * u_step, chord);
 #if VOLKIT_MARCH == MARCH_CLOSED_FORM
-        s = t_enter;
-        e = t_exit;
+        s = 0.0;
+        e = chord;
 #endif
         float dt = e - s;
         float sigma_t;
         vec3 Lv;
 #if VOLKIT_MARCH == MARCH_MIDPOINT || VOLKIT_MARCH == MARCH_CLOSED_FORM
-        sample_at(o, d, s + 0.5 * dt, k, 0, sigma_t, Lv);
+        vec3 g = g_enter + (s + 0.5 * dt) * dg;
+#ifdef VOLKIT_SKIP_EMPTY
+        int next = skip_empty(g, g_enter, dg, k, n, uj);
+        if (next > k) {
+            taken += next - k;
+            k = next - 1;
+            continue;
+        }
+#endif
+        sample_at(g, k, 0, sigma_t, Lv);
 #elif VOLKIT_MARCH == MARCH_LEFT
-        sample_at(o, d, s, k, 1, sigma_t, Lv);
+        sample_at(g_enter + s * dg, k, 1, sigma_t, Lv);
 #else
         float sigma_b; vec3 Lv_b;
-        sample_at(o, d, e, k, 2, sigma_b, Lv_b);  // the end point is the next interval's start
+        sample_at(g_enter + e * dg, k, 2, sigma_b, Lv_b);  // the end point is the next interval's start
         sigma_t = 0.5 * (sigma_a + sigma_b);
         Lv = 0.5 * (Lv_a + Lv_b);
         sigma_a = sigma_b;
         Lv_a = Lv_b;
 #endif
+        evaluated += 1;
         composite(L, T, sigma_t, Lv, dt);
         taken += 1;
 #if VOLKIT_MARCH != MARCH_CLOSED_FORM
         if (terminate(T)) {  // stop: no more volume, no background
             stopped = true;
-            depth = e;
+            depth = t_enter + e;
             break;
         }
 #endif
     }
     if (!stopped) L += T * u_background;
     out_radiance = vec4(L, T);
-    out_diag = vec4(float(taken), depth, stopped ? 1.0 : 0.0, float(n));
+    out_diag = vec4(float(taken), depth, stopped ? 1.0 : 0.0, float(evaluated));
 }

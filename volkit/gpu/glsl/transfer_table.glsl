@@ -9,10 +9,11 @@
 //
 // Default (manual): the piecewise-linear interpolation between the two
 // neighbouring texels computed in float32 from texelFetch, clamped to the
-// end texels outside the domain: exactly what np.interp does on the CPU
+// end texels outside the domain (u_table_scale = (n - 1) / (hi - lo)):
+// exactly what np.interp does on the CPU
 // with transfer.tabulate(n) (no hardware filtering weights involved).
 vec4 transfer(float value) {
-    float f = clamp((value - u_domain.x) / (u_domain.y - u_domain.x), 0.0, 1.0) * float(u_table_size - 1);
+    float f = clamp((value - u_domain.x) * u_table_scale, 0.0, float(u_table_size - 1));
     int j = min(int(floor(f)), u_table_size - 2);
     float w = f - float(j);
     vec4 a = texelFetch(u_transfer, ivec2(j, 0), 0);
