@@ -41,7 +41,12 @@ def run(out="out", scene="blobs", size=None, backend="auto"):
     image = render(sc, w, h, backend="gpu" if use_gpu else "cpu", progress=True)
     label = "GPU fragment shader" if use_gpu else "CPU reference"
     paths = save_image(image, out / "demo_render.png")
-    record, more = write_trace(sc, image, (x, y), out / "demo_ray.png", {}, label=label)
+    traced = sc
+    if use_gpu:  # trace what the shader computes: the transfer function as its 256-texel lookup table
+        from .gpu import cpu_twin
+
+        traced = cpu_twin(sc)
+    record, more = write_trace(traced, image, (x, y), out / "demo_ray.png", {}, label=label)
     paths += more
     print(f"pixel ({x}, {y}): {label} = {image.radiance[y, x].round(6).tolist()}, traced L = {record.L.round(6).tolist()}",
           file=sys.stderr)

@@ -76,8 +76,8 @@ def ray_figure(image, record, pixel, title: str | None = None, pixel_value=None,
     pv = image.radiance[y, x] if pixel_value is None else np.asarray(pixel_value)
     fmt = lambda v: "(" + ", ".join(f"{c:.5f}" for c in v) + ")"
     axes[0].set_title(
-        f"{len(record)} samples, step {record.step:.4g}" + (" (early termination)" if record.terminated else "")
-        + f"\ntraced L = {fmt(record.L)}   pixel = {fmt(pv)}   T = {record.T:.4f}",
+        f"{len(record)} samples, step {record.step:.4g}, T = {record.T:.4f}" + (" (early termination)" if record.terminated else "")
+        + f"\ntraced L = {fmt(record.L)}   pixel = {fmt(pv)}",
         fontsize=9,
     )
     if title:
