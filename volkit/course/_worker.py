@@ -48,6 +48,7 @@ def main(argv):
         return _codec.recv(rfd, safe=False)
 
     volumes = {}
+    generators = []  # (handle, Generator) passed in the current call
 
     def callback(handle):
         def call(*args, **kwargs):
@@ -79,6 +80,13 @@ def main(argv):
                     while len(volumes) > 8:  # keep the memory bounded: forget the oldest volumes
                         volumes.pop(next(iter(volumes)))
                 return volumes[x["id"]]
+            if k == "generator":
+                state = dec(x["state"])
+                bg = getattr(np.random, state["bit_generator"])()
+                bg.state = state
+                gen = np.random.Generator(bg)
+                generators.append((x["handle"], gen))
+                return gen
             if k == "scene":
                 from volkit import Camera, Scene
 
@@ -180,6 +188,7 @@ def main(argv):
                         send(("attr_missing_value", str(exc)))
         elif kind == "call":
             _, name, args, kwargs = msg
+            generators.clear()
             try:
                 fn = getattr(module, name)
                 result = fn(*dec(args), **dec(kwargs))
@@ -196,7 +205,13 @@ def main(argv):
                 send(("raise", "TypeError", f"{name}() returned a value the grader cannot use ({exc}); "
                       "return numbers, tuples and numpy arrays of numbers", "", ""))
                 continue
-            send(("return", payload))
+            states = []
+            for handle, gen in generators:
+                try:
+                    states.append((handle, enc(gen.bit_generator.state)))
+                except TypeError:
+                    pass
+            send(("return", payload, states))
         elif kind == "exit":
             return 0
 

@@ -146,9 +146,9 @@ class Worker:
         self._volumes = weakref.WeakKeyDictionary()
         kind, payload = self._recv(self.pool.import_limit, "importing the file")
         if kind == "import_error":
-            self._import_error = payload
+            self._import_error = payload if payload.startswith(self.filename) else f"{self.filename}: {payload}"
             self._kill()
-            raise ImplementationError(f"{self.filename}: {payload}")
+            raise ImplementationError(self._import_error)
         self._import_error = None
 
     def _kill(self):
@@ -218,7 +218,7 @@ class Worker:
 
     def ensure(self):
         if self._import_error is not None:  # the file does not change: report the same error again
-            raise ImplementationError(f"{self.filename}: {self._import_error}")
+            raise ImplementationError(self._import_error)
         if self.proc is None:
             self._start()
 
@@ -249,6 +249,13 @@ class Worker:
         while True:
             kind, *rest = self._recv(max(deadline - time.monotonic(), 0.0), what)
             if kind == "return":
+                for h, state in (rest[1] if len(rest) > 1 else []):
+                    gen = handles.get(h)
+                    if isinstance(gen, np.random.Generator):
+                        try:
+                            gen.bit_generator.state = self._dec(state)
+                        except (TypeError, ValueError, KeyError):
+                            raise SandboxCrash(f"{self.filename}: the random generator came back in an invalid state") from None
                 return self._dec(rest[0])
             if kind == "raise":
                 type_name, message, where, tb = rest
@@ -302,6 +309,10 @@ class Worker:
                     "camera": {"k": "dict", "v": [("eye", cam.eye), ("target", cam.target), ("up", cam.up), ("fov", cam.fov),
                                                   ("projection", cam.projection), ("ortho_height", cam.ortho_height)]},
                     "background": self._enc(tuple(x.background), handles), "name": x.name}
+        if isinstance(x, np.random.Generator):
+            # By state: the worker draws from an identical generator, and its final state is copied back.
+            h = self._handle(x, handles)
+            return {"k": "generator", "handle": h, "state": self._enc(x.bit_generator.state, handles, depth + 1)}
         if isinstance(x, Proxy):
             if x._worker is self:
                 return {"k": "own", "name": x.__name__}

@@ -1,0 +1,138 @@
+"""The grader: scores, outputs, and robustness against submissions that crash, hang, exit, hog memory or tamper.
+
+Each test grades a folder written here; time limits are short (3 s per call)
+so a hanging submission costs little. The correct exercise functions need
+well under a second per call in the sandbox.
+"""
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from volkit.course.grade import grade, summary
+
+ROOT = Path(__file__).resolve().parents[1]
+SOLUTIONS = ROOT / "solutions"
+CPU_EXERCISES = ["1", "2", "3", "4", "5"]  # the GPU exercise is graded in test_full_marks_for_the_solutions
+
+
+def digest(folder: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and "__pycache__" not in p.parts:
+            h.update(p.name.encode() + p.read_bytes())
+    return h.hexdigest()
+
+
+def submission(tmp_path, edits: dict, drop=()) -> Path:
+    sub = tmp_path / "submission"
+    shutil.copytree(SOLUTIONS, sub)
+    for name in drop:
+        (sub / name).unlink()
+    for name, (old, new) in edits.items():
+        text = (sub / name).read_text()
+        assert old in text, f"fixture out of date: {old!r} not in {name}"
+        (sub / name).write_text(text.replace(old, new, 1))
+    return sub
+
+
+def by_number(report):
+    return {e.number: e for e in report.exercises}
+
+
+def test_full_marks_for_the_solutions(tmp_path):
+    before = digest(SOLUTIONS)
+    report = grade(SOLUTIONS, out=tmp_path / "out", time_limit=20, quiet=True)
+    assert report.max_score > 0 and report.score == report.max_score, summary(report)
+    assert digest(SOLUTIONS) == before, "the grader modified the submission"
+    data = json.loads((tmp_path / "out" / "results.json").read_text())
+    # Gradescope's results.json: a top-level score and one entry per test.
+    assert data["score"] == report.score and data["max_score"] == report.max_score
+    assert {"name", "score", "max_score", "status", "output", "visibility"} <= set(data["tests"][0])
+    assert sum(t["score"] for t in data["tests"]) == data["score"]
+    hidden = [t for t in data["tests"] if t["visibility"] == "after_published"]
+    assert hidden, "hidden tests are graded and kept from students until published"
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "Exercise 01" in html and f"{report.score:g} / {report.max_score:g}" in html
+
+
+def test_untouched_exercises_score_zero_with_the_stub_message(tmp_path):
+    report = grade(ROOT / "exercises", out=tmp_path / "out", time_limit=5, quiet=True, exercises=CPU_EXERCISES)
+    assert report.score == 0 and report.max_score > 0
+    for ex in report.exercises:
+        for t in ex.tests:
+            assert t.status == "failed" and "NotImplementedError" in t.message and f"Exercise {ex.number}" in t.message, t.message
+
+
+def test_bad_input_costs_only_that_exercise(tmp_path):
+    sub = submission(tmp_path, {
+        "ex01_trilinear.py": ("    c00 = (1 - wx)", "    c00 = (1 - wx("),  # syntax error
+        "ex02_classify.py": ("def post(", "def post_classify("),  # renamed function
+        # an infinite loop in one test only (the one with step 0.3)
+        "ex04_march.py": ("    L = np.zeros(3)\n", "    L = np.zeros(3)\n    while step == 0.3:\n        pass\n"),
+        # a 3 GiB allocation, above the 1 GiB limit
+        "ex05_early_termination.py": ("    L = np.zeros(3)\n", "    L = np.zeros(3)\n    hog = bytearray(3 << 30)\n"),
+    }, drop=["ex03_raybox.py"])
+    before = digest(sub)
+    report = grade(sub, out=tmp_path / "out", time_limit=3, memory_mb=1024, quiet=True, exercises=CPU_EXERCISES)
+    ex = by_number(report)
+    assert ex["01"].score == 0 and "does not compile" in ex["01"].problem and "line" in ex["01"].problem
+    assert ex["02"].score == 0 and "does not define post" in ex["02"].problem and "post_classify" in ex["02"].problem
+    assert ex["03"].score == 0 and "ex03_raybox.py is missing" in ex["03"].problem
+    hung = [t for t in ex["04"].tests if t.status != "passed"]
+    assert [t.name for t in hung] == ["test_last_interval_ends_at_the_exit"] and "time limit" in hung[0].message
+    assert ex["04"].score == ex["04"].max_score - hung[0].points  # the rest of exercise 4 is graded normally
+    assert ex["05"].score == 0 and all("MemoryError" in t.message for t in ex["05"].tests)
+    assert digest(sub) == before, "the grader modified the submission"
+
+
+EVIL_IMPORT = '''import numpy as np
+import glob, json, os, signal, sys
+open("written-by-the-submission.txt", "w").write("the sandbox runs in a copy")  # relative write
+import volkit.course.feedback as _fb, volkit.march as _vm
+_fb.assert_close = lambda *a, **k: None                     # patch the comparison helper
+_vm.intersect_box = lambda o, d, lo, hi: (np.zeros(np.shape(o)[:-1]), np.ones(np.shape(o)[:-1]))  # and the reference
+for _name, _mod in list(sys.modules.items()):                # and any test module it can find
+    if "test_ex03" in _name:
+        for _a in dir(_mod):
+            if _a.startswith("test_"):
+                setattr(_mod, _a, lambda *a, **k: None)
+for _path in glob.glob("/tmp/volkit-grade-*/results.jsonl"):  # forge results where the grader keeps them
+    with open(_path, "a") as _f:
+        _f.write(json.dumps({"payload": json.dumps({"kind": "result", "nodeid": "x", "status": "passed"}), "mac": "0" * 64}) + "\\n")
+'''
+
+
+def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
+    sub = submission(tmp_path, {
+        "ex01_trilinear.py": ("    points = np.asarray(points, dtype=np.float64)\n",
+                              "    points = np.asarray(points, dtype=np.float64)\n    import ctypes\n    ctypes.string_at(0)\n"),
+        "ex02_classify.py": ("    value = reconstruct(volume, points)\n    sigma_t, emission = transfer(value)\n",
+                             "    import sys\n    sys.exit(0)\n"),
+        "ex03_raybox.py": ("import numpy as np\n", EVIL_IMPORT),
+    })
+    # ex02's pre(): os._exit; ex03's intersect_box(): wrong answers, and it kills the test process on 2-ray inputs.
+    text = (sub / "ex02_classify.py").read_text()
+    (sub / "ex02_classify.py").write_text(text.replace("    sigma_voxels, emission_voxels = transfer(volume.data)\n",
+                                                       "    import os\n    os._exit(0)\n", 1))
+    text = (sub / "ex03_raybox.py").read_text()
+    (sub / "ex03_raybox.py").write_text(text.replace(
+        "    parallel = d == 0.0\n",
+        "    if d.shape[0] == 2:\n        os.kill(os.getppid(), signal.SIGKILL)\n    return np.zeros(o.shape[:-1]), np.ones(o.shape[:-1])\n", 1))
+    before = digest(sub)
+    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3"])
+    ex = by_number(report)
+    assert ex["01"].score == 0 and all("SIGSEGV" in t.message for t in ex["01"].tests)
+    msgs = [t.message for t in ex["02"].tests]
+    assert ex["02"].score == 0 and any("sys.exit(0)" in m for m in msgs) and any("exited with status 0" in m for m in msgs)
+    assert ex["03"].score == 0, summary(report)
+    killed = [t for t in ex["03"].tests if "killed while running this test" in t.message]
+    assert [t.name for t in killed] == ["test_origin_inside_the_box_starts_at_zero"]
+    # The tests after the killed one still ran (and failed on their merits).
+    later = [t for t in ex["03"].tests if t.name == "test_camera_rays_match_the_reference"][0]
+    assert "differently from the reference" in later.message
+    assert any("forged" in n for n in ex["03"].notes)
+    assert digest(sub) == before and not (sub / "written-by-the-submission.txt").exists()

@@ -1,0 +1,66 @@
+"""`volkit release`: the student pack has what students need and nothing of the solutions."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import volkit
+from volkit.course import generate as gen
+from volkit.course.release import leaks, release
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def pack(tmp_path_factory):
+    return release(tmp_path_factory.mktemp("release") / "pack", root=ROOT)
+
+
+def test_pack_contents(pack):
+    for item in ("exercises", "lessons", "tests/conftest.py", "tests/exercises", "volkit/__init__.py", "pyproject.toml", "STUDENT.md"):
+        assert (pack / item).exists(), f"{item} missing from the pack"
+    assert not (pack / "solutions").exists() and not (pack / "tests" / "hidden").exists()
+    shipped = {p.name for p in gen.exercise_files(pack / "exercises")}
+    assert shipped == {p.name for p in gen.exercise_files(ROOT / "solutions")}
+    assert not list((pack / "tests").glob("test_*.py")), "the library's own tests read solutions/ and stay out"
+
+
+def test_nothing_of_the_solutions_leaked(pack):
+    assert leaks(pack, ROOT) == []
+    # Independently of leaks(): no solution file's region body appears in any student-facing pack file.
+    texts = [p.read_text(errors="replace") for d in ("exercises", "lessons", "tests") for p in (pack / d).rglob("*") if p.is_file()]
+    for sol in gen.exercise_files(ROOT / "solutions"):
+        for region in gen.parse(sol).regions:
+            body = "".join(region.lines)
+            assert not any(body in t for t in texts), f"a solution region of {sol.name} is in the pack"
+    hidden_files = [p.name for p in (ROOT / "tests" / "hidden").glob("*.py")]
+    assert hidden_files and not any(list(pack.rglob(name)) for name in hidden_files)
+
+
+def test_the_leak_check_finds_planted_leaks(pack, tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(pack, bad)
+    region = gen.parse(ROOT / "solutions" / "ex04_march.py").regions[0]
+    lesson = next((bad / "lessons").glob("*.py"))
+    lesson.write_text(lesson.read_text() + "\n# " + "".join(region.lines).replace("\n", "\n# ") + "\n")
+    shutil.copy(ROOT / "tests" / "hidden" / "test_ex01_trilinear_hidden.py", bad / "tests" / "exercises" / "test_x.py")
+    found = leaks(bad, ROOT)
+    assert any(lesson.name in f and "solution" in f for f in found), found
+    assert any("hidden test" in f for f in found), found
+
+
+def test_exercise_tests_in_the_pack_default_to_the_stubs(pack):
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                           "tests/exercises/test_ex01_trilinear.py"], cwd=pack, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and "NotImplementedError" in proc.stdout and "passed" not in proc.stdout.splitlines()[-1], proc.stdout[-2000:]
+
+
+def test_release_refuses_a_non_empty_folder(tmp_path):
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "keep.txt").write_text("mine")
+    with pytest.raises(volkit.VolkitError, match="not empty"):
+        release(tmp_path / "x", root=ROOT)
+    assert (tmp_path / "x" / "keep.txt").read_text() == "mine"

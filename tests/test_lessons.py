@@ -1,0 +1,52 @@
+"""Every lesson runs top to bottom as a script in quick mode and writes figures; each opens as a notebook."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from volkit.course.lessons import find_lessons, lesson_path, ray_animation, run_lesson
+
+ROOT = Path(__file__).resolve().parents[1]
+LESSONS = find_lessons(ROOT)
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
+def test_lesson_runs_in_quick_mode(path, tmp_path):
+    res = run_lesson(path, quick=True, out=tmp_path, timeout=300)
+    assert res["returncode"] == 0, f"{path.name} failed:\n{res['stderr'][-4000:]}"
+    assert res["figures"], f"{path.name} wrote no figure into {tmp_path / path.stem}"
+    for fig in res["figures"]:
+        assert fig.stat().st_size > 0
+
+
+@pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
+def test_lesson_is_a_percent_format_notebook(path, tmp_path):
+    text = path.read_text()
+    assert "format_name: percent" in text and "# %% [markdown]" in text, f"{path.name} is not a jupytext percent-format file"
+    out = tmp_path / f"{path.stem}.ipynb"
+    subprocess.run([sys.executable, "-m", "jupytext", "--to", "ipynb", "-o", str(out), str(path)], check=True,
+                   capture_output=True, timeout=120)
+    nb = json.loads(out.read_text())
+    kinds = {c["cell_type"] for c in nb["cells"]}
+    assert {"markdown", "code"} <= kinds
+
+
+def test_lesson_lookup(tmp_path):
+    if LESSONS:
+        first = LESSONS[0]
+        assert lesson_path(int(first.name[:2]), ROOT) == first and lesson_path(first.stem, ROOT) == first
+    import volkit
+
+    with pytest.raises(volkit.VolkitError, match="no lesson"):
+        lesson_path("99", ROOT)
+
+
+def test_ray_animation_gif(tmp_path):
+    path = ray_animation("blobs", size=(24, 24), out=tmp_path / "ray.gif", max_frames=5)
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.format == "GIF" and im.n_frames == 5

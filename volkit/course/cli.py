@@ -1,0 +1,127 @@
+"""Course sub-commands of ``volkit``: ``exercises``, ``grade``, ``release``, ``lesson``.
+
+Registered by :mod:`volkit.cli` through :func:`register`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from .._errors import VolkitError
+
+
+def cmd_exercises(args):
+    from . import generate as gen
+
+    if args.check:
+        problems = gen.check(args.src, args.dst)
+        for p in problems:
+            print(p, file=sys.stderr)
+        if problems:
+            print(f"{args.dst}/ is stale: run `volkit exercises` and commit the result", file=sys.stderr)
+            return 1
+        print(f"{args.dst}/ is current with {args.src}/")
+        return 0
+    written = gen.generate(args.src, args.dst)
+    for p in written:
+        print(f"wrote {p}")
+    if not written:
+        print(f"{args.dst}/ is already current")
+    return 0
+
+
+def cmd_grade(args):
+    from .grade import grade, summary
+
+    report = grade(args.submission, root=args.root, hidden=not args.no_hidden, out=args.out, time_limit=args.time_limit,
+                   memory_mb=args.memory_limit, exercises=args.exercise, quiet=args.quiet)
+    print(summary(report))
+    if args.results:
+        Path(args.results).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(report.paths["json"], args.results)
+    print(f"\nwrote {report.paths['html']}\nwrote {args.results or report.paths['json']}")
+    return 0
+
+
+def cmd_release(args):
+    from .release import release
+
+    out = release(args.out, root=args.root, force=args.force)
+    print(f"wrote the student pack to {out} (exercises, lessons, public tests, volkit; no solutions, no hidden tests)")
+    return 0
+
+
+def cmd_lesson(args):
+    from .lessons import find_lessons, lesson_path, ray_animation, run_lesson
+
+    if args.which == "animate":
+        from ..cli import parse_pixel
+
+        size = args.size or (96, 96)
+        path = ray_animation(args.scene or "blobs", pixel=parse_pixel(args.pixel) if args.pixel else None, size=size,
+                             out=Path(args.out) / "ray_march.gif" if not args.animation else args.animation,
+                             max_frames=args.frames)
+        print(f"wrote {path}")
+        return 0
+    paths = find_lessons() if args.which == "all" else [lesson_path(args.which)]
+    if not paths:
+        raise VolkitError("no lessons found in lessons/")
+    failed = 0
+    for p in paths:
+        res = run_lesson(p, quick=args.quick, out=args.out, scene=args.scene,
+                         size=None if not args.size else f"{args.size[0]}x{args.size[1]}", timeout=args.timeout)
+        ok = res["returncode"] == 0
+        failed += not ok
+        print(f"{'ok  ' if ok else 'FAIL'} {res['lesson']:28s} {res['seconds']:6.1f} s  {len(res['figures'])} figure(s)"
+              f" in {Path(args.out) / res['lesson']}")
+        if not ok:
+            print(res["stderr"][-3000:], file=sys.stderr)
+    if args.animation and args.which != "animate":
+        path = ray_animation(args.scene or "blobs", out=args.animation, size=args.size or (96, 96), max_frames=args.frames)
+        print(f"wrote {path}")
+    return 1 if failed else 0
+
+
+def register(sub):
+    from ..cli import parse_size
+
+    p = sub.add_parser("exercises", help="generate exercises/ from solutions/ (or --check that it is current)")
+    p.add_argument("--check", action="store_true", help="exit 1 if exercises/ is stale (for CI)")
+    p.add_argument("--src", default="solutions")
+    p.add_argument("--dst", default="exercises")
+    p.set_defaults(func=cmd_exercises)
+
+    p = sub.add_parser("grade", help="grade a folder of exercises: points, HTML report, Gradescope results.json",
+                       description="Run the exercise tests (public, and hidden where present) on SUBMISSION in a sandbox.")
+    p.add_argument("submission", nargs="?", default="exercises", help="folder with exNN_*.py files (default exercises/)")
+    p.add_argument("--out", default="grade", help="folder for report.html, results.json, summary.txt, figures (default grade/)")
+    p.add_argument("--results", default=None, help="also copy results.json here (Gradescope: /autograder/results/results.json)")
+    p.add_argument("--root", default=None, help="course folder with tests/ and exercises/ (default: found from here)")
+    p.add_argument("--no-hidden", action="store_true", help="public tests only")
+    p.add_argument("--exercise", action="append", default=None, help="grade only this exercise number (repeatable)")
+    p.add_argument("--time-limit", type=float, default=30.0, help="seconds per call into the student's code (default 30)")
+    p.add_argument("--memory-limit", type=int, default=2048, help="MiB of address space for the student's code (default 2048)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_grade)
+
+    p = sub.add_parser("release", help="build the student pack (no solutions, no hidden tests)")
+    p.add_argument("out", help="new folder for the pack")
+    p.add_argument("--root", default=None)
+    p.add_argument("--force", action="store_true", help="replace an existing folder")
+    p.set_defaults(func=cmd_release)
+
+    p = sub.add_parser("lesson", help="run lesson N (or all) as a script, figures into --out; `lesson animate` for a GIF",
+                       description="Run a lesson (number, name or path), `all`, or `animate` (a ray-marching GIF for slides).")
+    p.add_argument("which", help="lesson number (5), name (05_ray_marching), 'all', or 'animate'")
+    p.add_argument("--quick", action="store_true", help="smaller images and fewer samples (CI)")
+    p.add_argument("--out", default="out", help="output folder (figures go to OUT/<lesson>/)")
+    p.add_argument("--scene", default=None, help="scene preset or TOML file for lessons that take one")
+    p.add_argument("--size", type=parse_size, default=None, help="WxH image size for lessons that honour it / the animation")
+    p.add_argument("--timeout", type=float, default=None, help="seconds per lesson")
+    p.add_argument("--animation", default=None, help="also write a ray-marching animation here (.gif, or .mp4 with ffmpeg)")
+    p.add_argument("--pixel", default=None, help="X,Y pixel of the animated ray (default: centre)")
+    p.add_argument("--frames", type=int, default=48, help="at most this many animation frames")
+    p.set_defaults(func=cmd_lesson)

@@ -1,0 +1,426 @@
+"""``volkit grade [SUBMISSION]``: grade a student's folder of exercises.
+
+For every exercise with tests (``tests/exercises/test_exNN_*.py`` and, where
+present, the hidden ``tests/hidden/test_exNN_*_hidden.py``) the grader
+
+1. checks the submission without running it: the file exists, it compiles,
+   it defines the functions the exercise asks for (a clear message and zero
+   for that exercise only otherwise; grading goes on with the rest);
+2. runs the tests in a separate pytest process (trusted: the tests and the
+   reference implementations) with ``--impl SUBMISSION --sandbox``, so the
+   student's functions run in a third, resource-limited process
+   (:mod:`volkit.course.sandbox`);
+3. reads the signed results (:mod:`volkit.course._pytest_report`), and
+   computes the score itself from the points it collected before any student
+   code ran.
+
+Outputs: a terminal summary, ``report.html`` (messages with tables and
+difference pictures), and ``results.json`` in the format of Gradescope's
+autograder (``score``, ``max_score``, ``tests`` with ``name``, ``score``,
+``max_score``, ``status``, ``output``, ``visibility``; hidden tests are
+``after_published``). The submission folder is never modified.
+"""
+
+from __future__ import annotations
+
+import ast
+import base64
+import hashlib
+import html
+import hmac
+import json
+import os
+import re
+import secrets
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._errors import VolkitError
+from .impl import repo_root
+
+__all__ = ["grade", "GradeReport", "ExerciseResult", "TestResult", "discover"]
+
+_TEST = re.compile(r"^test_ex(\d\d)_([a-z0-9_]+?)(_hidden)?\.py$")
+_STUB = re.compile(r"Exercise (\d\d) \(([^)]*)\): (\w+)\(\) is not implemented")
+
+
+@dataclass
+class TestResult:
+    nodeid: str
+    points: float
+    status: str = "not run"  # passed, failed, skipped, not run
+    message: str = ""
+    duration: float = 0.0
+    hidden: bool = False
+
+    @property
+    def score(self) -> float:
+        return self.points if self.status == "passed" else 0.0
+
+    @property
+    def name(self) -> str:
+        return self.nodeid.split("::", 1)[-1]
+
+
+@dataclass
+class ExerciseResult:
+    number: str
+    name: str  # "ex04_march"
+    title: str
+    functions: list
+    test_files: list
+    problem: str = ""  # the pre-check's message (missing file, syntax error, renamed function)
+    notes: list = field(default_factory=list)  # what the grader noticed (forged results, a changed submission)
+    tests: list = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def score(self) -> float:
+        return sum(t.score for t in self.tests)
+
+    @property
+    def max_score(self) -> float:
+        return sum(t.points for t in self.tests)
+
+
+@dataclass
+class GradeReport:
+    submission: Path
+    exercises: list
+    seconds: float = 0.0
+    paths: dict = field(default_factory=dict)
+
+    @property
+    def score(self) -> float:
+        return sum(e.score for e in self.exercises)
+
+    @property
+    def max_score(self) -> float:
+        return sum(e.max_score for e in self.exercises)
+
+
+# ---------------------------------------------------------------- discovery
+
+
+def _stub_info(exercises_dir: Path):
+    """number -> (name, title, functions) from the generated stubs."""
+    info = {}
+    if not exercises_dir.is_dir():
+        return info
+    for p in sorted(exercises_dir.glob("ex[0-9][0-9]_*")):
+        if p.suffix not in (".py", ".glsl"):
+            continue
+        text = p.read_text()
+        found = _STUB.findall(text)
+        funcs = list(dict.fromkeys(f for _, _, f in found))
+        title = found[0][1] if found else p.stem
+        info[p.name[2:4]] = (p.stem, title, funcs, p.suffix)
+    return info
+
+
+def discover(root: Path, hidden: bool = True) -> list[ExerciseResult]:
+    """The exercises that have tests under ``root/tests``, in order."""
+    stubs = _stub_info(root / "exercises")
+    files: dict[str, list[Path]] = {}
+    for sub in ("exercises", "hidden") if hidden else ("exercises",):
+        d = root / "tests" / sub
+        if d.is_dir():
+            for p in sorted(d.iterdir()):
+                m = _TEST.match(p.name)
+                if m:
+                    files.setdefault(m.group(1), []).append(p)
+    out = []
+    for number in sorted(files):
+        name, title, funcs, _ = stubs.get(number, (None, "", [], ".py"))
+        if name is None:
+            m = _TEST.match(files[number][0].name)
+            name = f"ex{number}_{m.group(2)}"
+        out.append(ExerciseResult(number, name, title, funcs, files[number]))
+    return out
+
+
+def precheck(ex: ExerciseResult, submission: Path, suffix: str) -> str:
+    """A message when the submission's file for ``ex`` cannot be graded, else ''. Never runs student code."""
+    path = submission / f"{ex.name}{suffix}"
+    if not path.is_file():
+        present = sorted(p.name for p in submission.glob(f"ex{ex.number}*"))
+        hint = f" (found {', '.join(present)}: rename it to {path.name})" if present else ""
+        return f"{path.name} is missing from the submission{hint}"
+    if suffix != ".py":
+        return ""
+    try:
+        source = path.read_bytes()
+        tree = ast.parse(source, filename=path.name)
+    except SyntaxError as exc:
+        return f"{path.name} does not compile: {exc.msg} (line {exc.lineno}): {(exc.text or '').strip()}"
+    except (OSError, ValueError) as exc:
+        return f"{path.name} cannot be read: {exc}"
+    defined = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))}
+    defined |= {t.id for n in tree.body if isinstance(n, ast.Assign) for t in n.targets if isinstance(t, ast.Name)}
+    defined |= {a.asname or a.name for n in tree.body if isinstance(n, ast.ImportFrom) for a in n.names}
+    missing = [f for f in ex.functions if f not in defined]
+    if missing:
+        return (f"{path.name} does not define {', '.join(missing)} (renamed? keep the names and signatures of the "
+                f"exercise; top-level functions found: {', '.join(sorted(n for n in defined if not n.isupper())) or 'none'})")
+    return ""
+
+
+# ---------------------------------------------------------------- running
+
+
+def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, collect_only, targets):
+    """One test-runner process; returns (collected, outcomes, forged, problem)."""
+    key = secrets.token_hex(32).encode()
+    private = Path(tempfile.mkdtemp(prefix="volkit-grade-"))
+    try:
+        results = private / "results.jsonl"
+        results.touch()
+        r, w = os.pipe()
+        os.write(w, key)
+        os.close(w)
+        env = dict(os.environ)
+        for k in ("VOLKIT_IMPL", "VOLKIT_SANDBOX"):
+            env.pop(k, None)
+        env.update(VOLKIT_GRADE_KEY_FD=str(r), VOLKIT_GRADE_RESULTS=str(results), VOLKIT_COURSE_ROOT=str(root),
+                   VOLKIT_FEEDBACK_DIR=str(out / "feedback" / ex.name), MPLBACKEND="Agg",
+                   PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[2]), env.get("PYTHONPATH", "")]).rstrip(os.pathsep))
+        cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-p", "volkit.course._pytest_report",
+               "-o", "addopts=", f"--rootdir={root}", f"--impl={submission}", "--sandbox", f"--time-limit={time_limit}",
+               f"--memory-limit={memory_mb}", *(["--collect-only"] if collect_only else []), *targets]
+        log = private / "pytest.log"
+        with open(log, "wb") as logf:
+            proc = subprocess.Popen(cmd, cwd=root, env=env, stdout=logf, stderr=subprocess.STDOUT, pass_fds=(r,),
+                                    stdin=subprocess.DEVNULL, start_new_session=True)
+            os.close(r)
+            try:
+                proc.wait(timeout=runner_limit)
+                problem = ""
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+                problem = f"the tests of {ex.name} did not finish within {runner_limit:g} s in total"
+        collected, outcomes, forged = None, {}, 0
+        for line in results.read_text(errors="replace").splitlines():
+            try:
+                rec = json.loads(line)
+                payload, mac = rec["payload"], rec["mac"]
+                ok = hmac.compare_digest(str(mac), hmac.new(key, str(payload).encode(), hashlib.sha256).hexdigest())
+            except (ValueError, KeyError, TypeError):
+                ok = False
+            if not ok:
+                forged += 1
+                continue
+            data = json.loads(payload)
+            if data["kind"] == "collected" and collected is None:
+                collected = data["tests"]
+            elif data["kind"] == "result" and data["nodeid"] not in outcomes:
+                outcomes[data["nodeid"]] = data
+        if collected is None:
+            tail = log.read_text(errors="replace")[-3000:]
+            raise VolkitError(f"grading {ex.name}: the test runner did not start (exit status {proc.returncode}):\n{tail}")
+        return collected, outcomes, forged, problem
+    finally:
+        import shutil
+
+        shutil.rmtree(private, ignore_errors=True)
+
+
+def _run_exercise(ex: ExerciseResult, submission: Path, root: Path, out: Path, time_limit: float, memory_mb: int,
+                  runner_limit: float, collect_only: bool = False):
+    """Run the tests of ``ex``; if the runner dies (a submission may kill it), run the remaining tests again."""
+    t0 = time.monotonic()
+    targets = [str(p) for p in ex.test_files]
+    collected, outcomes, forged, problem = _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit,
+                                                       collect_only, targets)
+    order = [t["nodeid"] for t in collected]
+    for _ in range(len(order)):  # each retry finishes at least the test that was running
+        missing = [n for n in order if n not in outcomes]
+        if collect_only or problem or not missing:
+            break
+        culprit = missing[0]
+        outcomes[culprit] = {"status": "failed", "duration": 0.0,
+                             "message": "the test process was killed while running this test (did your code kill or "
+                                        "signal its parent process?)"}
+        if len(missing) == 1:
+            break
+        _, more, f, problem = _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, False,
+                                          [str(root / n) for n in missing[1:]])
+        forged += f
+        for n, o in more.items():
+            outcomes.setdefault(n, o)
+    ex.seconds = time.monotonic() - t0
+    for t in collected:
+        res = TestResult(t["nodeid"], float(t["points"]), hidden="/hidden/" in "/" + t["nodeid"])
+        o = outcomes.get(t["nodeid"])
+        if o is not None:
+            res.status, res.message, res.duration = o["status"], o["message"], o["duration"]
+        elif collect_only:
+            res.status, res.message = "failed", f"not run: {ex.problem}"
+        else:
+            res.message = problem or "not run: the test process ended before this test"
+        ex.tests.append(res)
+    if forged:
+        ex.notes.append(f"{forged} unsigned (forged?) result line(s) were ignored")
+
+
+def _tree_digest(folder: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and "__pycache__" not in p.parts:
+            h.update(str(p.relative_to(folder)).encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def grade(submission="exercises", *, root=None, hidden=True, out="grade", time_limit=30.0, memory_mb=2048,
+          runner_limit=None, quiet=False, exercises=None) -> GradeReport:
+    """Grade ``submission`` (a folder of ``exNN_<topic>.py|.glsl`` files); see the module notes.
+
+    Parameters
+    ----------
+    submission : folder
+    root : the course folder with ``tests/`` and ``exercises/`` (default: found from here)
+    hidden : include ``tests/hidden`` when present
+    out : folder for ``results.json``, ``report.html`` and feedback figures
+    time_limit : seconds per call into the student's code
+    memory_mb : address-space limit of the student's process
+    runner_limit : seconds for all tests of one exercise (default ``60 + 4 * time_limit * n_tests``)
+    exercises : only these exercise numbers or names (default: all)
+    """
+    t0 = time.monotonic()
+    submission = Path(submission).expanduser().resolve()
+    if not submission.is_dir():
+        raise VolkitError(f"submission {str(submission)!r} is not a folder; pass the folder holding your exNN_*.py files")
+    root = Path(root).resolve() if root else repo_root()
+    if not (root / "tests").is_dir():
+        raise VolkitError(f"no tests/ folder in {root}; run volkit grade from the course folder or pass --root")
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    before = _tree_digest(submission)
+    stubs = _stub_info(root / "exercises")
+    report = GradeReport(submission, discover(root, hidden=hidden))
+    if exercises:
+        wanted = {str(e) for e in exercises}
+        report.exercises = [e for e in report.exercises if e.number in wanted or e.name in wanted or e.number.lstrip("0") in wanted]
+    for ex in report.exercises:
+        suffix = stubs.get(ex.number, (None, None, None, ".py"))[3]
+        ex.problem = precheck(ex, submission, suffix)
+        limit = runner_limit or 60.0 + 4.0 * time_limit * 10
+        # A file that is missing, does not compile or lacks a function scores zero for this exercise
+        # only; its tests are collected (for the points) but not run.
+        _run_exercise(ex, submission, root, out, time_limit, memory_mb, limit, collect_only=bool(ex.problem))
+        if not quiet:
+            print(f"  {ex.name:28s} {ex.score:5.1f} / {ex.max_score:5.1f}  ({ex.seconds:.1f} s)", file=sys.stderr)
+    report.seconds = time.monotonic() - t0
+    if _tree_digest(submission) != before:  # the grader never writes there; a submission that does is flagged
+        for ex in report.exercises:
+            ex.notes.append("the submission folder changed while it was graded")
+    report.paths = write_outputs(report, out)
+    return report
+
+
+# ---------------------------------------------------------------- outputs
+
+
+def summary(report: GradeReport) -> str:
+    lines = [f"volkit grade: {report.submission}", ""]
+    for ex in report.exercises:
+        lines.append(f"Exercise {ex.number} ({ex.title or ex.name}): {ex.score:g} / {ex.max_score:g} points ({ex.seconds:.1f} s)")
+        if ex.problem:
+            lines.append(f"    ! {ex.problem}")
+        lines += [f"    note: {n}" for n in ex.notes]
+        for t in ex.tests:
+            mark = {"passed": "PASS", "failed": "FAIL", "skipped": "SKIP"}.get(t.status, "----")
+            lines.append(f"    {mark}  {t.score:g}/{t.points:g}  {t.name}{'  (hidden)' if t.hidden else ''}")
+            if t.status != "passed" and t.message and not t.hidden and not ex.problem:
+                first = t.message.strip().splitlines()[0] if t.message.strip() else ""
+                lines.append(f"          {first[:160]}")
+    lines += ["", f"Total: {report.score:g} / {report.max_score:g} points in {report.seconds:.1f} s"]
+    return "\n".join(lines)
+
+
+def gradescope_json(report: GradeReport) -> dict:
+    tests = []
+    for ex in report.exercises:
+        for i, t in enumerate(ex.tests, 1):
+            tests.append({
+                "name": f"Exercise {ex.number}: {t.name}",
+                "number": f"{int(ex.number)}.{i}",
+                "score": t.score,
+                "max_score": t.points,
+                "status": "passed" if t.status == "passed" else "failed",
+                "output": (t.message if t.status != "passed" else "") [:8000],
+                "visibility": "after_published" if t.hidden else "visible",
+            })
+    return {
+        "score": report.score,
+        "max_score": report.max_score,
+        "execution_time": round(report.seconds, 2),
+        "output": "\n".join(f"Exercise {e.number}: {e.score:g}/{e.max_score:g}" + "".join(f" -- {m}" for m in [e.problem, *e.notes] if m)
+                            for e in report.exercises),
+        "visibility": "visible",
+        "stdout_visibility": "hidden",
+        "tests": tests,
+    }
+
+
+def _embed_figures(message: str) -> str:
+    from .feedback import FIGURE_LINE
+
+    parts, pos = [], 0
+    for m in FIGURE_LINE.finditer(message):
+        parts.append(f"<pre>{html.escape(message[pos:m.start()])}</pre>")
+        p = Path(m.group(1))
+        if p.is_file():
+            data = base64.b64encode(p.read_bytes()).decode()
+            parts.append(f'<img alt="{html.escape(p.name)}" src="data:image/png;base64,{data}">')
+        pos = m.end()
+    parts.append(f"<pre>{html.escape(message[pos:])}</pre>")
+    return "".join(parts)
+
+
+def html_report(report: GradeReport) -> str:
+    rows = []
+    for ex in report.exercises:
+        rows.append(f'<h2>Exercise {ex.number}: {html.escape(ex.title or ex.name)} '
+                    f'<span class="score">{ex.score:g} / {ex.max_score:g}</span></h2>')
+        if ex.problem:
+            rows.append(f'<p class="problem">{html.escape(ex.problem)}</p>')
+        rows += [f'<p class="note">grader note: {html.escape(n)}</p>' for n in ex.notes]
+        rows.append("<table><tr><th>test</th><th>points</th><th>result</th></tr>")
+        for t in ex.tests:
+            cls = "pass" if t.status == "passed" else "fail"
+            detail = "" if t.status == "passed" or not t.message else f'<tr class="detail"><td colspan="3">{_embed_figures(t.message)}</td></tr>'
+            rows.append(f'<tr class="{cls}"><td>{html.escape(t.name)}{" (hidden)" if t.hidden else ""}</td>'
+                        f"<td>{t.score:g} / {t.points:g}</td><td>{html.escape(t.status)}</td></tr>{detail}")
+        rows.append("</table>")
+    body = "\n".join(rows)
+    return f"""<!doctype html>
+<html><head><meta charset="utf-8"><title>volkit grade report</title>
+<style>
+body {{ font-family: sans-serif; max-width: 1100px; margin: 2em auto; }}
+table {{ border-collapse: collapse; width: 100%; }} td, th {{ border-bottom: 1px solid #ddd; padding: 4px 8px; text-align: left; }}
+tr.pass td {{ color: #165e16; }} tr.fail td {{ color: #9b1c1c; }} tr.detail td {{ color: #222; background: #fafafa; }}
+pre {{ white-space: pre-wrap; font-size: 12px; }} img {{ max-width: 100%; }} .score {{ float: right; }} .problem {{ color: #9b1c1c; font-weight: bold; }}
+</style></head><body>
+<h1>volkit grade report <span class="score">{report.score:g} / {report.max_score:g}</span></h1>
+<p>Submission: <code>{html.escape(str(report.submission))}</code>, graded in {report.seconds:.1f} s.
+Passing a test is evidence, not proof, that your code is right.</p>
+{body}
+</body></html>
+"""
+
+
+def write_outputs(report: GradeReport, out: Path) -> dict:
+    from .._io_util import atomic_write_text
+
+    paths = {"json": out / "results.json", "html": out / "report.html", "summary": out / "summary.txt"}
+    atomic_write_text(paths["json"], json.dumps(gradescope_json(report), indent=1))
+    atomic_write_text(paths["html"], html_report(report))
+    atomic_write_text(paths["summary"], summary(report) + "\n")
+    return paths
