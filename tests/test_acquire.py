@@ -16,6 +16,9 @@ from volkit import Volume, VolkitError, acquire
 from volkit.acquire import ct, microscopy, mri, noise, simulation
 from volkit.acquire.procedural import grid
 
+# two slices 1 cm apart through the middle of the head (ventricles, tumours), 20 cm field of view
+SLAB = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
+
 
 # ---------------------------------------------------------------- noise
 
@@ -103,7 +106,7 @@ def test_radon_agrees_with_scikit_image():
 def test_fbp_equals_scikit_image_iradon(name, skname):
     skt = pytest.importorskip("skimage.transform")
     # N = 61 makes both detectors 87 bins wide with the centre on a bin, so the geometries coincide.
-    v = ct.shepp_logan((61, 61, 2), supersample=2)
+    v = ct.shepp_logan((61, 61, 2), SLAB, supersample=2)
     s = ct.radon(v, 90)
     h = v.spacing[0]
     theta = -np.rad2deg(s.angles)
@@ -119,7 +122,7 @@ def test_fbp_equals_scikit_image_iradon(name, skname):
 @pytest.mark.parametrize("name,skname", [("hann", "hann"), ("hamming", "hamming")])
 def test_fbp_windows_close_to_scikit_image(name, skname):
     skt = pytest.importorskip("skimage.transform")
-    v = ct.shepp_logan((61, 61, 2), supersample=2)
+    v = ct.shepp_logan((61, 61, 2), SLAB, supersample=2)
     s = ct.radon(v, 90)
     theta = -np.rad2deg(s.angles)
     sk = skt.radon(v.data[:, :, 0].T, theta, circle=False)
@@ -132,7 +135,7 @@ def test_fbp_windows_close_to_scikit_image(name, skname):
 
 
 def test_fbp_error_falls_with_angles_and_dose():
-    v = ct.shepp_logan((48, 48, 2), supersample=2)
+    v = ct.shepp_logan((48, 48, 2), SLAB, supersample=2)
     head = v.data > 0.0
     rmse = lambda r: float(np.sqrt(np.mean((r.data - v.data)[head] ** 2)))  # noqa: E731
     by_angles = [rmse(ct.fbp(ct.radon(v, n))) for n in (6, 12, 24, 48, 96)]
@@ -146,7 +149,7 @@ def test_fbp_error_falls_with_angles_and_dose():
 
 
 def test_photon_noise_variance_scales_with_inverse_dose():
-    v = ct.shepp_logan((32, 32, 2))
+    v = ct.shepp_logan((32, 32, 2), SLAB)
     clean = ct.radon(v, 30)
     r0 = ct.fbp(clean).data
     var = []
@@ -160,7 +163,7 @@ def test_photon_noise_variance_scales_with_inverse_dose():
 
 
 def test_few_angles_cause_streaks_in_air():
-    v = ct.shepp_logan((48, 48, 2), supersample=2)
+    v = ct.shepp_logan((48, 48, 2), SLAB, supersample=2)
     pts = v.grid_points()
     r = np.hypot(pts[..., 0], pts[..., 1])
     air = (r > 9.5) & (r < 10.0)  # outside the skull (semi-axes 6.9, 9.2 cm) but inside the disc
@@ -185,7 +188,7 @@ def test_shepp_logan_physical_values_and_spacing():
 def test_ct_bad_input():
     with pytest.raises(VolkitError, match="units"):
         ct.shepp_logan((8, 8, 8), units="kelvin")
-    s = ct.radon(ct.shepp_logan((8, 8, 2)), 4)
+    s = ct.radon(ct.shepp_logan((8, 8, 2), SLAB), 4)
     with pytest.raises(VolkitError, match="FBP filter"):
         ct.fbp(s, "gauss")
     with pytest.raises(VolkitError, match="dose"):
@@ -193,7 +196,7 @@ def test_ct_bad_input():
 
 
 def test_photon_starvation_is_reported():
-    s = ct.radon(ct.shepp_logan((24, 24, 2)), 6)
+    s = ct.radon(ct.shepp_logan((24, 24, 2), SLAB), 6)
     with pytest.warns(UserWarning, match="no photons"):
         n = ct.add_photon_noise(s, 2.0, seed=0)
     assert n.photon_floor > 0
@@ -203,7 +206,7 @@ def test_photon_starvation_is_reported():
 
 
 def test_regular_undersampling_ghost_closed_form():
-    img = mri.spin_echo(mri.mri_phantom((32, 32, 8)))
+    img = mri.spin_echo(mri.mri_phantom((32, 32, 8)))  # the whole head: ghosts overlap the skull
     k = mri.kspace(img)
     np.testing.assert_allclose(mri.zero_filled(k).data, img.data, atol=1e-12)
     for r in (2, 4):

@@ -1,0 +1,258 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 1: Acquisition and representations
+#
+# Before anything is rendered, volume data has to come from somewhere (slides 8-17):
+#
+# * **Simulation and procedural models**: analytic fields, fractal noise, a fire plume.
+# * **Measurement**: CT measures line integrals of X-ray attenuation, MRI samples the
+#   Fourier transform of the magnetisation (k-space), a confocal microscope blurs and counts photons.
+# * **Representations**: the rectilinear grid (`volkit.Volume`), curvilinear grids, unstructured
+#   tetrahedral meshes and point clouds without topology; each can be resampled to a grid.
+#
+# Every generator here takes a seed and documents its units; every step is a plain function
+# you can swap for your own (exercise 7: the ramp filter, exercise 8: barycentric coordinates).
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+from volkit import grids
+from volkit.acquire import ct, microscopy, mri, noise, perlin_fog, simulation
+from volkit.lesson import setup
+
+lesson = setup("01_acquisition")
+N = lesson.size(128, 64)  # in-plane resolution of the CT and MRI slices
+SLAB = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))  # a 20 cm field of view, two slices 1 cm apart at mid-head
+
+
+def show(ax, vol, k=None, title="", **kw):
+    """Show the z slice ``k`` (default the middle) with x to the right and y up."""
+    k = vol.shape[2] // 2 if k is None else k
+    lo, hi = vol.bounds
+    im = ax.imshow(vol.data[:, :, k].T, origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), **kw)
+    ax.set_title(title, fontsize=9)
+    ax.set_xticks([]), ax.set_yticks([])
+    return im
+
+
+# %% [markdown]
+# ## Procedural volumes: fractal noise for non-homogeneous fog
+#
+# Perlin gradient noise (Perlin 1985, 2002) is zero on an integer lattice and blends random
+# gradients smoothly in between; a fractal sum of octaves (fBm) adds detail at every scale.
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+for ax, octaves in zip(axes, (1, 3, 6)):
+    fog = perlin_fog((lesson.size(96, 48),) * 2 + (3,), octaves=octaves, seed=1)
+    show(ax, fog, title=f"perlin_fog, {octaves} octave(s)", cmap="gray")
+lesson.save(fig, "perlin_fog")
+
+# %% [markdown]
+# ## CT step by step
+#
+# The phantom holds linear attenuation coefficients in 1/cm: air 0, brain 0.198 (40 HU),
+# bone 0.38 (+1000 HU) at about 70 keV. A parallel-beam scanner measures, for every angle
+# theta and detector position s, the **line integral** p(theta, s) = int mu dt: the Radon transform.
+
+# %%
+head = ct.shepp_logan((N, N, 2), bounds=SLAB, supersample=2)
+sino = ct.radon(head, lesson.size(180, 90))
+fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+show(axes[0], head, 0, "Shepp-Logan phantom, mu (1/cm)", cmap="gray")
+axes[1].imshow(sino.data[:, :, 0].T, aspect="auto", cmap="gray", origin="lower",
+               extent=(0, 180, sino.detector_positions[0], sino.detector_positions[-1]))
+axes[1].set_xlabel("angle (degrees)"), axes[1].set_ylabel("s (cm)"), axes[1].set_title("sinogram p(theta, s)", fontsize=9)
+lesson.save(fig, "ct_sinogram")
+
+# %% [markdown]
+# **Back-projection** smears each projection back along its rays. Unfiltered, the sum is
+# the object blurred by 1/r; the **ramp filter** |omega| (exercise 7, Kak & Slaney eq. 3.61)
+# undoes exactly that blur. Below: back-projections of 1, 4 and all angles, without and with the filter.
+
+# %%
+def partial(sinogram, n, filtered):
+    idx = np.linspace(0, sinogram.angles.size, n, endpoint=False).astype(int)
+    sub = sinogram.replace(data=sinogram.data[idx], angles=sinogram.angles[idx])
+    q = ct.ramp_filter(sub.data, sub.detector_spacing) if filtered else sub.data
+    return ct.backproject(q, sub.angles, sub.detector_spacing, sub.center, head.shape, head.spacing, head.origin)
+
+
+fig, axes = plt.subplots(2, 3, figsize=(9, 6))
+for row, filtered in enumerate((False, True)):
+    for ax, n in zip(axes[row], (1, 4, sino.angles.size)):
+        img = partial(sino, n, filtered)
+        ax.imshow(img[:, :, 0].T, origin="lower", cmap="gray")
+        ax.set_title(f"{'filtered' if filtered else 'plain'} back-projection, {n} angle(s)", fontsize=8)
+        ax.set_xticks([]), ax.set_yticks([])
+lesson.save(fig, "ct_backprojection")
+
+# %% [markdown]
+# ## Angles, dose and artifacts
+#
+# Photons are counted: N ~ Poisson(I0 exp(-p)) with I0 the **dose** (photons per detector bin).
+# Fewer photons, more noise; fewer angles, **streaks** (aliasing of the bright skull).
+# The RMSE is measured inside the head against the known phantom.
+
+# %%
+inside = head.data > 0
+rmse = lambda rec: float(np.sqrt(np.mean((rec.data - head.data)[inside] ** 2)))  # noqa: E731
+angles = [8, 16, 32, 64, 128] if lesson.quick else [8, 16, 32, 64, 128, 256]
+doses = [1e2, 1e3, 1e4, 1e5, None]
+table = {}
+import warnings  # noqa: E402
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")  # photon starvation at the lowest dose is expected here
+    for n in angles:
+        clean = ct.radon(head, n)
+        for d in doses:
+            s = clean if d is None else ct.add_photon_noise(clean, d, seed=0)
+            table[n, d] = rmse(ct.fbp(s, "ramp"))
+print("RMSE of mu (1/cm) inside the head; columns: dose (photons per bin)")
+print("angles " + " ".join(f"{('inf' if d is None else f'{d:.0e}'):>9}" for d in doses))
+for n in angles:
+    print(f"{n:6d} " + " ".join(f"{table[n, d]:9.4f}" for d in doses))
+fig, ax = plt.subplots(figsize=(5, 3.5))
+for d in doses:
+    ax.loglog(angles, [table[n, d] for n in angles], "o-", label="noise-free" if d is None else f"dose {d:.0e}")
+ax.set_xlabel("number of angles"), ax.set_ylabel("RMSE (1/cm)"), ax.legend(fontsize=7)
+lesson.save(fig, "ct_error_vs_angles_dose")
+
+# %%
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    noisy = ct.add_photon_noise(ct.radon(head, 90), 3e3, seed=1)
+fig, axes = plt.subplots(1, 4, figsize=(12, 3.2))
+show(axes[0], ct.fbp(ct.radon(head, 8)), 0, "8 angles: streaks", cmap="gray", vmin=0.15, vmax=0.25)
+from scipy.ndimage import binary_erosion  # noqa: E402
+
+brain = binary_erosion(np.abs(ct.mu_to_hu(head.data) - 40) < 1, np.ones((3, 3, 1)), iterations=2)  # uniform 40 HU
+for ax, f in zip(axes[1:], ("ramp", "shepp_logan", "hann")):
+    rec = ct.fbp(noisy, f)
+    show(ax, rec, 0, f"{f}\nRMSE {rmse(rec):.4f}, noise {rec.data[brain].std():.4f}", cmap="gray", vmin=0.15, vmax=0.25)
+lesson.save(fig, "ct_artifacts_filters")
+
+# %% [markdown]
+# The apodised filters (Shepp-Logan, Hann) damp the high frequencies where the noise lives:
+# the noise (standard deviation inside uniform brain tissue, at dose 3e3) falls, but the skull's
+# edge blurs, and on this small grid the edge dominates the RMSE. Which filter is "best" depends
+# on whether you look for small low-contrast lesions (less noise) or fine bone detail (sharpness).
+#
+# ## MRI: k-space
+#
+# The scanner samples the Fourier transform of the magnetisation. A spin echo weights
+# proton density by T1 and T2: S = PD (1 - exp(-TR/T1)) exp(-TE/T2). Skipping every other
+# phase-encoding line (R = 2) halves the field of view: the head **wraps around** (ghost
+# copies shifted by FOV/2). Random skipping gives noise-like artifacts instead.
+
+# %%
+ph = mri.mri_phantom((N, N, 2), bounds=SLAB)
+img = mri.spin_echo(ph, tr=500, te=15)
+k = mri.add_complex_noise(mri.kspace(img), 0.005, seed=2)
+masks = {
+    "full": mri.undersampling_mask(k.data.shape, "full"),
+    "regular R=2": mri.undersampling_mask(k.data.shape, "regular", 2),
+    "random R=3 + centre": mri.undersampling_mask(k.data.shape, "random", 3, center_fraction=0.1, seed=3),
+}
+fig, axes = plt.subplots(1, 4, figsize=(12, 3.2))
+axes[0].imshow(np.log10(np.abs(k.data[:, :, 1]).T + 1e-6), origin="lower", cmap="magma")
+axes[0].set_title("log10 |k-space|", fontsize=9), axes[0].set_xticks([]), axes[0].set_yticks([])
+for ax, (name, m) in zip(axes[1:], masks.items()):
+    show(ax, mri.zero_filled(k, m), 1, f"zero-filled, {name}", cmap="gray")
+lesson.save(fig, "mri_kspace")
+
+# %% [markdown]
+# ## Confocal microscopy
+#
+# The point-spread function of a confocal microscope is about three times longer along the
+# optical axis z than across it, and photons are counted (Poisson noise). Round beads
+# look like grains of rice in an x-z section.
+
+# %%
+beads = microscopy.fluorescent_beads((48, 48, 32) if lesson.quick else (80, 80, 48), n=10, radius=0.6, seed=4)
+image = microscopy.confocal(beads, sigma=(0.15, 0.15, 0.5), photons=30, background=1, seed=5)
+j = int(np.argmax(beads.data.sum(axis=(0, 2))))
+fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+for ax, v, t in ((axes[0], beads, "beads (x-z section)"), (axes[1], image, "confocal photon counts")):
+    lo, hi = v.bounds
+    ax.imshow(v.data[:, j, :].T, origin="lower", cmap="gray", extent=(lo[0], hi[0], lo[2], hi[2]))
+    ax.set_title(t, fontsize=9), ax.set_xlabel("x (um)"), ax.set_ylabel("z (um)")
+lesson.save(fig, "confocal")
+
+# %% [markdown]
+# ## A simulation field: a fire plume
+#
+# The Morton-Taylor-Turner plume widens linearly with height while its temperature excess
+# falls like z^(-5/3); soot is carried along with a conserved flux. Later lessons map soot to
+# extinction and temperature to blackbody emission.
+
+# %%
+plume = simulation.plume_fields(shape=(40, 40, 56) if lesson.quick else (64, 64, 96), seed=6)
+fig, axes = plt.subplots(1, 2, figsize=(7, 4))
+for ax, key, unit in ((axes[0], "soot", "kg/m^3"), (axes[1], "temperature", "K")):
+    v = plume[key]
+    lo, hi = v.bounds
+    im = ax.imshow(v.data[:, v.shape[1] // 2, :].T, origin="lower", cmap="inferno", extent=(lo[0], hi[0], lo[2], hi[2]))
+    ax.set_title(f"{key} ({unit}), x-z section", fontsize=9)
+    fig.colorbar(im, ax=ax, shrink=0.8)
+lesson.save(fig, "smoke_plume")
+
+# %% [markdown]
+# ## Representations and resampling (slides 16-17)
+#
+# The same smooth field f stored three ways and resampled to a Cartesian grid:
+#
+# * a **curvilinear grid** (warped box), split into tetrahedra;
+# * an **unstructured tetrahedral mesh** (Delaunay of scattered points): **barycentric
+#   interpolation** (exercise 8), exact for linear fields;
+# * a **point cloud** without topology: every grid node averages the samples within a radius,
+#   found on the fly with a k-d tree (Gaussian kernel, as VTK's `vtkGaussianKernel`).
+#
+# The errors are measured inside |x|, |y|, |z| < 0.8: along the edges of the box the scattered
+# samples are sparse (only the 8 corners lie on the edges), so the tetrahedra there are huge.
+
+# %%
+f = lambda p: np.sin(2 * p[..., 0]) * np.cos(p[..., 1]) + p[..., 2] ** 2  # noqa: E731
+shape = (lesson.size(48, 32),) * 3
+rng = np.random.default_rng(7)
+corners = np.array(np.meshgrid(*[[-1, 1]] * 3, indexing="ij")).reshape(3, -1).T
+scattered = np.vstack([corners, rng.uniform(-1, 1, (lesson.size(4000, 1500), 3))])
+reps = {
+    "curvilinear 12^3": grids.warped_grid(f, (12, 12, 12), amplitude=0.15),
+    "tetrahedra (Delaunay)": grids.tetrahedralize(scattered, f(scattered)),
+    "point cloud": grids.PointCloud(scattered, f(scattered)),
+}
+fig, axes = plt.subplots(1, 4, figsize=(12, 3.2))
+truth = None
+for ax, (name, rep) in zip(axes[1:], reps.items()):
+    vol = rep.resample(shape, bounds=((-1, -1, -1), (1, 1, 1)))
+    truth = f(vol.grid_points()) if truth is None else truth
+    inner = np.all(np.abs(vol.grid_points()) < 0.8, axis=-1)  # near the hull the scattered data is thin
+    err = np.sqrt(np.mean((vol.data - truth)[inner] ** 2))
+    show(ax, vol, title=f"{name}: RMSE {err:.4f}", cmap="viridis", vmin=-1, vmax=1)
+    print(f"{name:24s} RMSE {err:.5f}")
+axes[0].imshow(truth[:, :, shape[2] // 2].T, origin="lower", cmap="viridis", vmin=-1, vmax=1)
+axes[0].set_title("f on the grid (truth)", fontsize=9), axes[0].set_xticks([]), axes[0].set_yticks([])
+lesson.save(fig, "representations")
+
+# %% [markdown]
+# All four representations convert to pyvista (`volkit.grids.to_pyvista`: ImageData,
+# StructuredGrid, UnstructuredGrid, PolyData) and back (`from_pyvista`), so VTK filters work on
+# volkit data; the tests check volkit's resampling against pyvista's `sample` and `interpolate`.
+#
+# **Exercises.** 7: write `ramp_filter` (solutions/ex07_ramp_filter.py) and pass it to
+# `ct.fbp(sinogram, ramp=...)`. 8: write `barycentric` (ex08_barycentric.py) and pass it to
+# `grids.resample_tetrahedra(mesh, shape, barycentric=...)`.
