@@ -95,3 +95,19 @@ def test_glsl_stub_is_detected_by_the_loader(tmp_path):
     with pytest.raises(NotImplementedError, match="Exercise 06 .*composite\\(\\) is not implemented"):
         impl.glsl
     assert "exp(-sigma_t * dt)" in load("ex06_composite", str(SOLUTIONS)).glsl
+
+
+@pytest.mark.parametrize("path", SOLUTION_FILES, ids=lambda p: p.name)
+def test_lesson_named_by_the_exercise_exists_once_written(path):
+    """LESSON must name the lesson file itself; checked as soon as a lesson with that number exists."""
+    lesson = gen.parse(path).lesson
+    number = Path(lesson).name[:2]
+    present = sorted((ROOT / "lessons").glob(f"{number}_*.py"))
+    if present:
+        assert (ROOT / lesson) in present, f"{path.name} points to {lesson}, but lesson {number} is {present[0].relative_to(ROOT)}"
+
+
+def test_course_map_lists_every_exercise():
+    text = (ROOT / "docs" / "course_map.md").read_text()
+    for p in SOLUTION_FILES:
+        assert f"ex{p.name[2:4]} " in text, f"docs/course_map.md does not mention exercise {p.name[2:4]}"
