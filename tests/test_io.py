@@ -225,6 +225,11 @@ def test_dicom_inconsistent_series(ref, tmp_path):
     os.replace(tmp_path / "tmp" / "odd.dcm", mixed / "odd.dcm")
     with pytest.raises(VolkitError, match=r"inconsistent slice orientation.*odd\.dcm"):
         vio.load(mixed)
+    ps = _write_dicom_series(tmp_path / "ps", hu, SPACING, ORIGIN)
+    _write_dicom_series(tmp_path / "tmp2", hu[:, :, :1], SPACING * [1.2, 1, 1], ORIGIN + [0, 0, 8.75], names=["wide.dcm"])
+    os.replace(tmp_path / "tmp2" / "wide.dcm", ps / "wide.dcm")
+    with pytest.raises(VolkitError, match=r"inconsistent pixel spacing.*wide\.dcm"):
+        vio.load(ps)
     two = _write_dicom_series(tmp_path / "two", hu, SPACING, ORIGIN)
     _write_dicom_series(two, hu, SPACING, ORIGIN, series="1.2.3.4.5", names=[f"b{k}" for k in range(7)])
     with pytest.raises(VolkitError, match="series=UID"):
@@ -340,3 +345,23 @@ def test_scene_file_loads_through_io(ref, tmp_path):
     scene = load_scene(tmp_path / "s.toml")
     np.testing.assert_allclose(scene.volume.spacing, [1, 2, 3])
     np.testing.assert_array_equal(scene.volume.data, ref.data)
+
+
+def test_nifti_pair_and_missing_extra(ref, tmp_path, monkeypatch):
+    nib = pytest.importorskip("nibabel")
+    pair = nib.Nifti1Pair(ref.data.astype(np.float32), _affine())
+    nib.save(pair, tmp_path / "pair.img")
+    v = vio.load(tmp_path / "pair.img")
+    np.testing.assert_array_equal(v.data, ref.data)
+    np.testing.assert_allclose(v.spacing, SPACING)
+    monkeypatch.setitem(__import__("sys").modules, "nibabel", None)  # as if the extra were not installed
+    with pytest.raises(VolkitError, match=r"needs the Python package 'nibabel'.*volkit\[io\]"):
+        vio.load(tmp_path / "pair.img")
+
+
+def test_grids_without_pyvista(monkeypatch):
+    from volkit import grids
+
+    monkeypatch.setitem(__import__("sys").modules, "pyvista", None)
+    with pytest.raises(VolkitError, match=r"volkit\[vtk\]"):
+        grids.to_pyvista(Volume(np.zeros((2, 2, 2))))

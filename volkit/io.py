@@ -1,6 +1,6 @@
 """Loaders: volume files to :class:`volkit.Volume`, with correct spacing and orientation.
 
-``load(path)`` reads NIfTI (``.nii``, ``.nii.gz``), a DICOM series (a folder of
+``load(path)`` reads NIfTI (``.nii``, ``.nii.gz``, ``.hdr``/``.img`` pairs), a DICOM series (a folder of
 slices), NRRD (``.nrrd``, ``.nhdr``), VTK image data (``.vti``, legacy
 ``.vtk``), raw binary (``.raw``, ``.bin``, ``.img`` with explicit ``shape``,
 ``dtype`` and ``spacing``) and numpy (``.npy``, ``.npz``), using each field's
@@ -121,6 +121,8 @@ def _format_of(path: Path, fmt):
     if path.is_dir():
         return "dicom"
     name = path.name.lower()
+    if name.endswith(".hdr") or (name.endswith(".img") and path.with_suffix(".hdr").exists()):
+        return "nifti"  # an Analyze / NIfTI header-image pair
     for ext in sorted(FORMATS, key=len, reverse=True):
         if name.endswith(ext):
             return FORMATS[ext]
@@ -201,7 +203,7 @@ def _read_nifti(path, opts, info):
     _check_memory(path, shape[:3], img.get_data_dtype().itemsize, opts["max_bytes"])
     if len(shape) > 4 and int(np.prod(shape[4:])) > 1:
         raise VolkitError(f"{path}: a {len(shape)}D NIfTI file {shape}; volkit loads 3D volumes and 4D series (frame=k)")
-    if not str(path).lower().endswith(".gz"):
+    if str(path).lower().endswith(".nii"):  # a single uncompressed file: its size is known up front
         need = int(hdr_offset(img)) + int(np.prod(shape)) * img.get_data_dtype().itemsize
         size = path.stat().st_size
         if size < need:
