@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from volkit import grids
-from volkit.acquire import ct, microscopy, mri, noise, perlin_fog, simulation
+from volkit.acquire import ct, microscopy, mri, perlin_fog, simulation
 from volkit.lesson import setup
 
 lesson = setup("01_acquisition")

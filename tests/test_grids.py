@@ -56,6 +56,9 @@ def test_tetmesh_resampling_exact_for_linear_field():
     vol, rep = mesh.resample((17, 15, 13), return_report=True)
     assert rep.covered == rep.total == 17 * 15 * 13  # the hull of the corners is the whole box
     np.testing.assert_allclose(vol.data, linear(vol.grid_points()), atol=1e-12)
+    # the (cell, node) pairs are processed in batches; tiny batches must give the same volume
+    small = grids.resample_tetrahedra(mesh, (17, 15, 13), batch=50)
+    np.testing.assert_array_equal(small.data, vol.data)
     outside = mesh.resample((9, 9, 9), bounds=((-2, -2, -2), (2, 2, 2)), outside=-7.0)
     assert outside.data[0, 0, 0] == -7.0
 

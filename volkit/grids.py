@@ -167,9 +167,8 @@ def resample_tetrahedra(mesh: TetMesh, shape=(32, 32, 32), bounds=None, outside=
     while start < len(cells):
         stop = int(np.searchsorted(csum, (csum[start - 1] if start else 0) + batch, side="right"))
         stop = max(stop, start + 1)
-        sel = slice(start, stop)
-        c_ext, c_lo, c_cnt = ext[sel], lo[sel], counts[sel]
-        tid = np.repeat(np.arange(start, stop), c_cnt)
+        c_cnt = counts[start:stop]
+        tid = np.repeat(np.arange(start, stop), c_cnt)  # one entry per (cell, candidate node) pair
         if tid.size:
             offs = np.arange(tid.size) - np.repeat(np.cumsum(c_cnt) - c_cnt, c_cnt)
             e = ext[tid]
@@ -183,7 +182,6 @@ def resample_tetrahedra(mesh: TetMesh, shape=(32, 32, 32), bounds=None, outside=
             flat = (idx[:, 0] * n[1] + idx[:, 1]) * n[2] + idx[:, 2]
             vals = np.einsum("ij,ij->i", lam[hit], mesh.values[mesh.cells[cells[tid[hit]]]])
             out[flat[hit]] = vals
-        del c_ext, c_lo
         start = stop
     covered = int(np.count_nonzero(~np.isnan(out)))
     out = np.where(np.isnan(out), float(outside), out).reshape(tuple(n))
