@@ -1,5 +1,5 @@
 // Exercise 06: the GLSL compositing slot
-// LESSON = "lessons/06_gpu.py"
+// LESSON = "lessons/06_gpu_raymarcher.py"
 //
 // The GPU ray marcher (volkit.gpu) runs the loop of slide 36 in a fragment
 // shader; this slot is its body: composite one interval of length dt with

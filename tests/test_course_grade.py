@@ -136,3 +136,17 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
     assert "differently from the reference" in later.message
     assert any("forged" in n for n in ex["03"].notes)
     assert digest(sub) == before and not (sub / "written-by-the-submission.txt").exists()
+
+
+def test_report_shows_where_a_wrong_march_diverges(tmp_path):
+    # Sampling the start of each interval instead of its midpoint (a classic slip).
+    sub = submission(tmp_path, {"ex04_march.py": ("P = origin + (t + 0.5 * dt) * direction", "P = origin + t * direction")})
+    report = grade(sub, out=tmp_path / "out", time_limit=10, quiet=True, exercises=["4"], hidden=False)
+    ex = by_number(report)["04"]
+    msgs = {t.name: t.message for t in ex.tests}
+    assert ex.score < ex.max_score
+    assert "first sample that differs" in msgs["test_one_ray_through_the_blobs_sample_by_sample"]
+    assert "T exp" in msgs["test_one_ray_through_the_blobs_sample_by_sample"]
+    assert "figure:" in msgs["test_in_the_renderer"]
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "data:image/png;base64," in html and "first sample that differs" in html

@@ -50,3 +50,18 @@ def test_ray_animation_gif(tmp_path):
 
     with Image.open(path) as im:
         assert im.format == "GIF" and im.n_frames == 5
+
+
+def test_parameters_reach_the_lesson(tmp_path):
+    """Instructor mode: scene, size and quick/full travel to the lesson through volkit.lesson.setup."""
+    script = tmp_path / "lessons" / "42_probe.py"
+    script.parent.mkdir()
+    script.write_text(
+        "import os\nimport matplotlib.pyplot as plt\nfrom volkit.lesson import setup\n"
+        "lesson = setup('42_probe')\nfig = plt.figure()\n"
+        "fig.suptitle(f'{lesson.scene} {lesson.quick} {os.environ.get(\"VOLKIT_SIZE\")}')\n"
+        "print('PARAMS', lesson.scene, lesson.quick, os.environ.get('VOLKIT_SIZE'))\nlesson.save(fig, 'probe')\n")
+    res = run_lesson(script, quick=False, out=tmp_path / "out", scene="fog", size=(320, 240), timeout=120)
+    assert res["returncode"] == 0, res["stderr"]
+    assert "PARAMS fog False 320x240" in res["stdout"]
+    assert [p.name for p in res["figures"]] == ["probe.png"] and res["figures"][0].parent == tmp_path / "out" / "42_probe"
