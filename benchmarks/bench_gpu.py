@@ -244,6 +244,12 @@ def _img(image):
 
 
 def bench_explorer(args):
+    """Re-renders per second of the explorer at 384 x 384 on a 128^3 volume (step-slider changes).
+
+    ``callback``: what a control change computes (GPU render, image update, re-trace of the
+    selected pixel, its plots rebuilt); ``with redraw``: plus one full Agg redraw of the figure,
+    which an interactive backend does after the callback.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -252,20 +258,22 @@ def bench_explorer(args):
     sc = blobs_scene(128)
     ex = Explorer(sc, 384, 384)
     ex.select_pixel(192, 192)
+    ex.autodraw = False
     steps = [ex.voxel * f for f in (0.5, 0.45)]
     ex.fig.canvas.draw()
-    t_render, t_full = [], []
+    t_cb, t_full = [], []
     for i in range(args.repeats * 2):
         t0 = time.perf_counter()
-        ex.set_step(steps[i % 2])  # GPU render + image update + re-trace of the selected pixel
+        ex.set_step(steps[i % 2])
         t1 = time.perf_counter()
-        ex.fig.canvas.draw()  # what a window then redraws (Agg, the whole figure)
+        ex.fig.canvas.draw()
         t2 = time.perf_counter()
-        t_render.append(t1 - t0)
+        t_cb.append(t1 - t0)
         t_full.append(t2 - t0)
     ex.close()
-    return dict(rerender_per_s=1 / np.median(t_render), with_redraw_per_s=1 / np.median(t_full),
-                rerender_ms=1e3 * np.median(t_render), redraw_ms=1e3 * np.median(t_full))
+    return dict(rerender_per_s=1 / np.median(t_cb), with_redraw_per_s=1 / np.median(t_full),
+                rerender_ms=1e3 * np.median(t_cb), redraw_ms=1e3 * np.median(t_full),
+                samples=int(ex.image.info["samples"]) if ex.image.info["diagnostics"] else None)
 
 
 def hardware_error(args):
@@ -327,7 +335,8 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     renderer = gpu.default_renderer()
     minimal = MinimalShader(renderer)
-    print(f"device: {why}; {os.cpu_count()} CPU cores; LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', '(default)')}")
+    print(f"device: {why}; {os.cpu_count()} CPU cores; LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', '(default)')}; "
+          f"load average at start {os.getloadavg()[0]:.2f}")
     rows = []
     for n in args.sizes:
         print(f"volume {n}^3, {args.image}x{args.image}, step = half a voxel ...", file=sys.stderr)
@@ -352,10 +361,12 @@ def main(argv=None):
                     parts.append(f"{other} / {mine} = {get[other]['seconds'] / get[mine]['seconds']:.2f}")
             print(f"  {n}^3 {mine:<17} " + ", ".join(parts))
     print(f"\nexplorer 384x384, 128^3: {explorer['rerender_per_s']:.1f} re-renders/s ({explorer['rerender_ms']:.0f} ms: "
-          f"GPU render + image + re-trace), {explorer['with_redraw_per_s']:.1f}/s including the full Agg figure redraw")
+          f"GPU render + image + re-trace + plots), {explorer['with_redraw_per_s']:.1f}/s including a full Agg "
+          f"figure redraw ({explorer['redraw_ms']:.0f} ms)")
     print("hardware filter vs manual trilinear (256x256 radiance):")
     for fmt, e in hw.items():
         print(f"  {fmt:8s} max {e['max']:.2e}  mean {e['mean']:.2e}")
+    print(f"load average at the end {os.getloadavg()[0]:.2f} (other work on the machine slows every entry alike)")
     chart(rows, explorer, out / "bench_gpu.png")
     atomic_write_text(out / "bench_gpu.json", json.dumps(dict(device=why, rows=rows, explorer=explorer, hardware_error=hw), indent=1))
     print(f"\nwrote {out / 'bench_gpu.png'} and {out / 'bench_gpu.json'}")

@@ -96,6 +96,7 @@ class Explorer:
         self.sample = 0
         self.image = None
         self.renders = 0
+        self.autodraw = True  # ask the canvas to redraw after each change (the benchmark times drawing apart)
         self._build(fig)
         self.rerender()
 
@@ -219,7 +220,7 @@ class Explorer:
         if self.record is None:
             return
         self.sample = int(np.clip(i, 0, max(len(self.record) - 1, 0)))
-        self._draw()
+        self._draw(plots=False)
 
     def step_sample(self, delta: int = 1):
         """Advance the march by ``delta`` samples (negative: back)."""
@@ -255,17 +256,23 @@ class Explorer:
         return self.rerender()
 
     # ---- drawing -----------------------------------------------------------------------------------------------
-    def _draw(self):
+    def _draw(self, plots=True):
+        """Refresh the artists; ``plots=False`` (a sample step) only moves the highlight, fast."""
         from ..figures import plot_ray
 
         rec = self.record
         if rec is None or self.pixel is None:
-            self.fig.canvas.draw_idle()
+            self._redraw()
             return
         x, y = self.pixel
-        for ax in self.axes:
-            ax.set_visible(True)
-        plot_ray(self.axes, rec, highlight=self.sample if len(rec) else None)
+        if plots or not len(rec) or len(self.axes[0].lines) < 2:
+            for ax in self.axes:
+                ax.set_visible(True)
+            plot_ray(self.axes, rec, highlight=self.sample if len(rec) else None)
+        else:  # the highlight is the last line plot_ray added to each axes
+            t = rec.t[self.sample]
+            for ax in self.axes:
+                ax.lines[-1].set_xdata([t, t])
         self.marker_pixel.set_data([x], [y])
         pv = self.image.radiance[y, x]
         fmt = lambda v: "(" + ", ".join(f"{c:.5f}" for c in v) + ")"
@@ -284,7 +291,11 @@ class Explorer:
         else:
             self.marker_sample.set_data([], [])
             self.text.set_text(f"pixel ({x}, {y}): the ray misses the volume")
-        self.fig.canvas.draw_idle()
+        self._redraw()
+
+    def _redraw(self):
+        if self.autodraw:
+            self.fig.canvas.draw_idle()
 
     def close(self):
         import matplotlib.pyplot as plt
