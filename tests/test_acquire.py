@@ -310,7 +310,16 @@ def test_smoke_plume_generator_seeded():
         simulation.smoke_plume(quantity="pressure")
 
 
-@pytest.mark.parametrize("name", ["shepp_logan", "mri_spin_echo", "confocal_beads", "smoke_plume", "perlin_fog"])
+@pytest.mark.parametrize("name", ["shepp_logan", "ct_scan", "mri_spin_echo", "confocal_beads", "smoke_plume", "perlin_fog"])
 def test_new_generators_registered(name):
     v = acquire.generate(name, shape=(8, 8, 8))
     assert isinstance(v, Volume) and v.shape == (8, 8, 8)
+
+
+def test_ct_scan_generator_is_fbp_of_the_phantom():
+    v = acquire.generate("ct_scan", shape=(24, 24, 2), bounds=SLAB, angles=12, units="hu")
+    ref = ct.fbp(ct.radon(ct.shepp_logan((24, 24, 2), SLAB, supersample=2), 12))
+    np.testing.assert_allclose(v.data, ct.mu_to_hu(ref.data), atol=1e-9)
+    a = acquire.generate("ct_scan", shape=(16, 16, 2), bounds=SLAB, angles=8, dose=1e3, seed=3)
+    b = acquire.generate("ct_scan", shape=(16, 16, 2), bounds=SLAB, angles=8, dose=1e3, seed=3)
+    np.testing.assert_array_equal(a.data, b.data)

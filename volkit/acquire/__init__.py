@@ -27,7 +27,7 @@ from .procedural import (
 
 _register_scanners()
 
-from .ct import shepp_logan  # noqa: E402
+from .ct import ct_scan, shepp_logan  # noqa: E402
 from .microscopy import confocal_beads  # noqa: E402
 from .mri import mri_spin_echo  # noqa: E402
 from .simulation import smoke_plume  # noqa: E402
@@ -42,6 +42,7 @@ __all__ = [
     "marschner_lobb",
     "perlin_fog",
     "shepp_logan",
+    "ct_scan",
     "mri_spin_echo",
     "confocal_beads",
     "smoke_plume",

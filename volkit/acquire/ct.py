@@ -45,6 +45,7 @@ __all__ = [
     "backproject",
     "fbp",
     "scan",
+    "ct_scan",
     "WINDOWS",
 ]
 
@@ -450,3 +451,29 @@ def scan(volume: Volume, angles=180, dose=None, seed=0, filter="ramp") -> tuple[
     if dose is not None:
         sino = add_photon_noise(sino, dose, seed=seed)
     return sino, fbp(sino, filter=filter)
+
+
+def ct_scan(shape=(48, 48, 48), bounds=HEAD_BOUNDS, angles=90, dose=None, filter="ramp", units="mu", seed=0) -> Volume:
+    """Generator: a simulated CT reconstruction of :func:`shepp_logan` (scan, photon noise, FBP).
+
+    Parameters
+    ----------
+    shape, bounds :
+        Grid of the phantom and of the reconstruction (cm).
+    angles : int
+        Projection angles over 180 degrees; few angles give streaks.
+    dose : float, optional
+        Incident photons per detector bin (``None``: noise-free).
+    filter : str
+        FBP apodisation (``ramp``, ``shepp_logan``, ``cosine``, ``hamming``, ``hann``).
+    units : {"mu", "hu"}
+        Reconstructed attenuation in 1/cm, or Hounsfield units.
+    seed : int
+        Seed of the photon noise.
+    """
+    phantom = shepp_logan(shape, bounds, supersample=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # photon starvation is part of what a low-dose scene shows
+        _, rec = scan(phantom, angles, dose, seed, filter)
+    data = mu_to_hu(rec.data) if units == "hu" else rec.data
+    return rec.with_data(data, name="ct_scan")

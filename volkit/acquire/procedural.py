@@ -173,13 +173,13 @@ GENERATORS = {
 
 def _register_scanners():
     """Simulated acquisitions (CT, MRI, microscopy, simulation) join the table under short names."""
-    from .ct import shepp_logan
+    from .ct import ct_scan, shepp_logan
     from .microscopy import confocal_beads
     from .mri import mri_spin_echo
     from .simulation import smoke_plume
 
     GENERATORS.update(
-        shepp_logan=shepp_logan, mri_spin_echo=mri_spin_echo, confocal_beads=confocal_beads, smoke_plume=smoke_plume
+        shepp_logan=shepp_logan, ct_scan=ct_scan, mri_spin_echo=mri_spin_echo, confocal_beads=confocal_beads, smoke_plume=smoke_plume
     )
 
 
