@@ -1,0 +1,120 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 9: Indirect volume rendering -- isosurfaces
+#
+# Direct volume rendering shows the whole volume as a translucent medium.
+# **Indirect** volume rendering first maps the data to geometric primitives
+# (slide 11): the surface where the field crosses an *isovalue*. Two routes:
+#
+# * **object order, forward mapping**: extract a triangle mesh with *marching
+#   cubes* and rasterize it (here with pyrender, through EGL);
+# * **image order, backward mapping**: cast a ray per pixel, find the first
+#   sample pair that brackets the isovalue, refine the crossing by bisection
+#   and shade it with the gradient -- a marcher with the same signature as
+#   front-to-back compositing, so `volkit.render` takes it.
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import volkit
+from volkit import Camera, Scene, TransferFunction
+from volkit import iso
+from volkit.acquire import marschner_lobb
+from volkit.acquire.ct import shepp_logan
+from volkit.lesson import setup
+
+lesson = setup("09_isosurfaces")
+size = lesson.size(256, 80)
+
+# %% [markdown]
+# ## A CT phantom: direct rendering versus its bone isosurface
+#
+# The Shepp-Logan phantom in Hounsfield units: the skull is the surface at
+# about +500 HU.
+
+# %%
+n = lesson.size(96, 40)
+head = shepp_logan(shape=(n, n, n), units="hu", supersample=lesson.size(3, 2))  # partial-volume smoothing
+cam = Camera.orbit(target=head.center, distance=48.0, azimuth=-60, elevation=25, fov=30)
+dvr_scene = Scene(head, TransferFunction.preset("ct_bone", domain=(-1000, 1000), density=0.6), cam)
+level = 500.0
+t0 = time.perf_counter()
+dvr = volkit.render(dvr_scene, size, size)
+t_dvr = time.perf_counter() - t0
+t0 = time.perf_counter()
+cast = volkit.render(dvr_scene, size, size, march=iso.raycast_isosurface(level))
+t_cast = time.perf_counter() - t0
+t0 = time.perf_counter()
+mesh = iso.extract_isosurface(head, level)
+t_mc = time.perf_counter() - t0
+t0 = time.perf_counter()
+rgb, t_mesh = iso.render_mesh(mesh, cam, size, size)
+t_raster = time.perf_counter() - t0
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.8))
+axes[0].imshow(dvr.display)
+axes[0].set_title(f"direct (ct_bone): {t_dvr:.2f} s")
+axes[1].imshow(cast.display)
+axes[1].set_title(f"ray-cast isosurface {level:g} HU: {t_cast:.2f} s")
+axes[2].imshow(rgb)
+axes[2].set_title(f"marching cubes ({len(mesh.faces)} triangles, {t_mc:.2f} s)\n+ rasterization {t_raster:.2f} s")
+for ax in axes:
+    ax.set_axis_off()
+lesson.save(fig, "ct_direct_vs_indirect")
+
+# %% [markdown]
+# ## Do forward and backward mapping see the same surface?
+#
+# The depth along each pixel's ray from the rasterized mesh against the ray
+# caster's hit distance. They differ by the two approximations (linear
+# interpolation along cell edges versus the trilinear field along the ray),
+# most at silhouettes, where a sub-pixel shift changes the depth a lot.
+
+# %%
+both = np.isfinite(t_mesh) & (cast.transmittance == 0)
+diff = np.where(both, t_mesh - cast.depth, np.nan)
+fig, ax = plt.subplots(figsize=(5.5, 4.5))
+im = ax.imshow(diff, cmap="coolwarm", vmin=-0.5, vmax=0.5)
+fig.colorbar(im, ax=ax, label="mesh depth - ray-cast depth [cm]")
+ax.set_title(f"median |diff| {np.nanmedian(np.abs(diff)):.3f} cm (voxel {head.spacing[0]:.2f} cm)")
+ax.set_axis_off()
+lesson.save(fig, "depth_agreement")
+
+# %% [markdown]
+# ## Where ray casting breaks: the sampling limit
+#
+# The ray caster only sees a crossing if two consecutive samples straddle the
+# isovalue. A surface that the ray enters and leaves within one step is missed:
+# the thin ripples of the Marschner-Lobb signal vanish as the step grows.
+
+# %%
+ml = marschner_lobb(shape=(41, 41, 41))
+ml_cam = Camera.orbit(distance=4.5, azimuth=30, elevation=35, fov=35)
+ml_scene = Scene(ml, TransferFunction.preset("ramp"), ml_cam)
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.6))
+for ax, step in zip(axes, (0.01, 0.1, 0.4)):
+    img = volkit.render(ml_scene, lesson.size(200, 64), lesson.size(200, 64), step=step, march=iso.raycast_isosurface(0.5))
+    ax.imshow(img.display)
+    ax.set_title(f"isovalue 0.5, step {step} ({step / ml.spacing[0]:.1f} voxels)")
+    ax.set_axis_off()
+lesson.save(fig, "sampling_limit")
+
+# %% [markdown]
+# ## Exercise
+#
+# **Exercise 12** (`exercises/ex12_isosurface.py`): write `isosurface_hit`, the
+# first-crossing search with bisection refinement, and render with
+# `volkit.render(scene, w, h, march=iso.raycast_isosurface(level, hit=isosurface_hit))`.
