@@ -284,8 +284,11 @@ def _read_nrrd(path, opts, info):
 
 def _read_vtk(path, opts, info):
     pv = _require("pyvista", "vti", path)
+    import contextlib
+
+    quiet = pv.vtk_verbosity("off") if hasattr(pv, "vtk_verbosity") else contextlib.nullcontext()  # pyvista >= 0.44
     try:
-        with pv.vtk_verbosity("off"):
+        with quiet:
             ds = pv.read(str(path))
     except Exception as exc:
         raise VolkitError(f"{path}: not a readable VTK file ({type(exc).__name__}: {exc})") from None
@@ -308,7 +311,8 @@ def _read_vtk(path, opts, info):
     if arr.ndim > 1:
         data = _pick_frame(data, opts["frame"] if opts["frame"] is not None else "channels", path, info)
     affine = np.eye(4)
-    affine[:3, :3] = np.asarray(ds.direction_matrix) @ np.diag(ds.spacing)
+    direction = np.asarray(getattr(ds, "direction_matrix", np.eye(3)))  # VTK >= 9.1 stores one
+    affine[:3, :3] = direction @ np.diag(ds.spacing)
     affine[:3, 3] = ds.origin
     return _canonical(data, affine, path, info)
 
