@@ -122,8 +122,10 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
     (sub / "ex03_raybox.py").write_text(text.replace(
         "    parallel = d == 0.0\n",
         "    if d.shape[0] == 2:\n        os.kill(os.getppid(), signal.SIGKILL)\n    return np.zeros(o.shape[:-1]), np.ones(o.shape[:-1])\n", 1))
+    # ex04 never finishes importing.
+    (sub / "ex04_march.py").write_text((sub / "ex04_march.py").read_text().replace("import numpy as np\n", "while True:\n    pass\n", 1))
     before = digest(sub)
-    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3"])
+    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3", "4"])
     ex = by_number(report)
     assert ex["01"].score == 0 and all("SIGSEGV" in t.message for t in ex["01"].tests)
     msgs = [t.message for t in ex["02"].tests]
@@ -135,6 +137,9 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
     later = [t for t in ex["03"].tests if t.name == "test_camera_rays_match_the_reference"][0]
     assert "differently from the reference" in later.message
     assert any("forged" in n for n in ex["03"].notes)
+    # The hanging import costs one import time limit (5 s), not one per test.
+    assert ex["04"].score == 0 and all("time limit: importing the file" in t.message for t in ex["04"].tests)
+    assert ex["04"].seconds < 5 + 10
     assert digest(sub) == before and not (sub / "written-by-the-submission.txt").exists()
 
 

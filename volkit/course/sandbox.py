@@ -144,7 +144,11 @@ class Worker:
             log.close()
         self._r, self._w = r_parent, w_parent
         self._volumes = weakref.WeakKeyDictionary()
-        kind, payload = self._recv(self.pool.import_limit, "importing the file")
+        try:
+            kind, payload = self._recv(self.pool.import_limit, "importing the file")
+        except SandboxError as exc:  # a hang or crash at import happens every time: remember it, fail fast
+            self._import_error = str(exc)
+            raise ImplementationError(self._import_error) from None
         if kind == "import_error":
             self._import_error = payload if payload.startswith(self.filename) else f"{self.filename}: {payload}"
             self._kill()
@@ -383,7 +387,7 @@ class SandboxPool:
     def __init__(self, time_limit: float = 30.0, memory_mb: int = 2048, import_limit: float | None = None):
         self.time_limit = float(time_limit)
         self.memory_mb = int(memory_mb)
-        self.import_limit = float(import_limit if import_limit is not None else max(10.0, time_limit))
+        self.import_limit = float(import_limit if import_limit is not None else max(5.0, time_limit))
         self.workdir = Path(tempfile.mkdtemp(prefix="volkit-sandbox-"))
         self._copied = {}
         self._workers = {}
