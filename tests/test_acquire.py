@@ -51,10 +51,10 @@ def test_perlin_bound_and_mean():
     n = noise.perlin(p, seed=0)
     # sqrt(3)/2 is the supremum of 3D gradient noise with unit gradients
     assert np.abs(n).max() <= noise.PERLIN_BOUND + 1e-12
-    # zero mean: gradients are isotropic; points 40 cells apart in a 40^3 box are nearly independent
-    # beyond one cell, so the standard error is about std / sqrt(#cells ~ 64000 / 1) -> use 5 sigma of
-    # the i.i.d. estimate with 20000 samples (conservative since samples in a cell are correlated: x4).
-    assert abs(n.mean()) < 5 * 4 * n.std() / np.sqrt(n.size)
+    # Zero mean: the gradients are isotropic, so E[n] = 0. Noise at points more than a lattice cell
+    # apart is nearly uncorrelated, and 20000 points in 64000 cells rarely share one, so the standard
+    # error is about std / sqrt(n); 5 standard errors, doubled for the residual correlation.
+    assert abs(n.mean()) < 2 * 5 * n.std() / np.sqrt(n.size)
 
 
 def test_perlin_fog_registered_and_nonnegative():
