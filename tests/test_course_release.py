@@ -64,3 +64,25 @@ def test_release_refuses_a_non_empty_folder(tmp_path):
     with pytest.raises(volkit.VolkitError, match="not empty"):
         release(tmp_path / "x", root=ROOT)
     assert (tmp_path / "x" / "keep.txt").read_text() == "mine"
+
+
+def test_autograder_bundle_grades_and_holds_no_solutions(tmp_path):
+    from volkit.course.release import autograder
+
+    out = autograder(tmp_path / "ag", root=ROOT)
+    assert (out / "setup.sh").is_file() and (out / "run_autograder").stat().st_mode & 0o111
+    src = out / "source"
+    assert (src / "tests" / "hidden").is_dir() and (src / "tests" / "exercises").is_dir()
+    assert not (src / "solutions").exists()
+    assert "volkit.cli grade /autograder/submission" in (out / "run_autograder").read_text()
+    # The bundle grades a submission on its own (here: a student who uploaded the whole pack folder).
+    sub = tmp_path / "upload" / "exercises"
+    shutil.copytree(ROOT / "solutions", sub)
+    proc = subprocess.run([sys.executable, "-m", "volkit.cli", "grade", str(sub.parent), "--exercise", "3", "--quiet",
+                           "--out", str(tmp_path / "res")], cwd=src, capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    import json
+
+    data = json.loads((tmp_path / "res" / "results.json").read_text())
+    assert data["score"] == data["max_score"] > 0
+    assert any(t["visibility"] == "after_published" for t in data["tests"]), "hidden tests of exercise 3 ran"

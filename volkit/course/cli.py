@@ -47,8 +47,12 @@ def cmd_grade(args):
 
 
 def cmd_release(args):
-    from .release import release
+    from .release import autograder, release
 
+    if args.autograder:
+        out = autograder(args.out, root=args.root, force=args.force)
+        print(f"wrote the Gradescope autograder bundle to {out} (zip its contents: setup.sh, run_autograder, source/)")
+        return 0
     out = release(args.out, root=args.root, force=args.force)
     print(f"wrote the student pack to {out} (exercises, lessons, public tests, volkit; no solutions, no hidden tests)")
     return 0
@@ -111,6 +115,8 @@ def register(sub):
     p.add_argument("out", help="new folder for the pack")
     p.add_argument("--root", default=None)
     p.add_argument("--force", action="store_true", help="replace an existing folder")
+    p.add_argument("--autograder", action="store_true",
+                   help="build the Gradescope autograder bundle instead (tests incl. hidden, library; no solutions)")
     p.set_defaults(func=cmd_release)
 
     p = sub.add_parser("lesson", help="run lesson N (or all) as a script, figures into --out; `lesson animate` for a GIF",

@@ -296,6 +296,8 @@ def grade(submission="exercises", *, root=None, hidden=True, out="grade", time_l
     submission = Path(submission).expanduser().resolve()
     if not submission.is_dir():
         raise VolkitError(f"submission {str(submission)!r} is not a folder; pass the folder holding your exNN_*.py files")
+    if not any(submission.glob("ex[0-9][0-9]_*")) and any((submission / "exercises").glob("ex[0-9][0-9]_*")):
+        submission = submission / "exercises"  # a whole pack uploaded: grade its exercises/ folder
     root = Path(root).resolve() if root else repo_root()
     if not (root / "tests").is_dir():
         raise VolkitError(f"no tests/ folder in {root}; run volkit grade from the course folder or pass --root")

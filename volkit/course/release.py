@@ -32,10 +32,12 @@ from .._errors import VolkitError
 from . import generate as gen
 from .impl import repo_root
 
-__all__ = ["release", "leaks", "PACK_ITEMS"]
+__all__ = ["release", "autograder", "leaks", "PACK_ITEMS", "AUTOGRADER_ITEMS"]
 
 PACK_ITEMS = ["exercises", "lessons", "docs/course_map.md", "tests/conftest.py", "tests/exercises", "volkit",
               "pyproject.toml", "Makefile", "README.md"]
+# The Gradescope autograder bundle: the tests (public and hidden) and the library; still no solutions.
+AUTOGRADER_ITEMS = ["exercises", "tests/conftest.py", "tests/exercises", "tests/hidden", "volkit", "pyproject.toml", "README.md"]
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".pytest_cache", "*.egg-info", ".ipynb_checkpoints")
 _STUDENT_DIRS = ("exercises", "lessons", "tests", "docs")
 
@@ -137,16 +139,7 @@ def release(out, root=None, force: bool = False) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        for item in PACK_ITEMS:
-            src = root / item
-            if not src.exists():
-                continue
-            dst = tmp / item
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            if src.is_dir():
-                shutil.copytree(src, dst, ignore=_IGNORE)
-            else:
-                shutil.copy2(src, dst)
+        _copy_items(PACK_ITEMS, root, tmp)
         (tmp / "STUDENT.md").write_text(STUDENT_MD)
         found = leaks(tmp, root)
         if found:
@@ -157,4 +150,61 @@ def release(out, root=None, force: bool = False) -> Path:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    return out
+
+
+SETUP_SH = """#!/usr/bin/env bash
+# Gradescope runs this once when it builds the autograder image.
+set -euo pipefail
+apt-get update -qq && apt-get install -y -qq python3 python3-pip python3-venv libegl1 libgl1 libosmesa6 > /dev/null || true
+cd /autograder/source
+python3 -m pip install -q -e '.[test]'
+"""
+
+RUN_AUTOGRADER = """#!/usr/bin/env bash
+# Gradescope runs this for every submission; the score file is results/results.json.
+cd /autograder/source
+mkdir -p /autograder/results
+python3 -m volkit.cli grade /autograder/submission --out /autograder/results/volkit \\
+    --results /autograder/results/results.json --quiet
+"""
+
+
+def _copy_items(items, root: Path, dst: Path):
+    for item in items:
+        src = root / item
+        if not src.exists():
+            continue
+        target = dst / item
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if src.is_dir():
+            shutil.copytree(src, target, ignore=_IGNORE)
+        else:
+            shutil.copy2(src, target)
+
+
+def autograder(out, root=None, force: bool = False) -> Path:
+    """Build the Gradescope autograder bundle in ``out``: ``setup.sh``, ``run_autograder`` and the sources they use.
+
+    Zip the folder's contents and upload them as the assignment's autograder.
+    It holds the hidden tests (it never reaches students) but no solutions.
+    """
+    root = Path(root).resolve() if root else repo_root()
+    out = Path(out).resolve()
+    if out.exists() and any(out.iterdir()) and not force:
+        raise VolkitError(f"autograder: {out} exists and is not empty; choose a new folder or pass --force")
+    if out.exists():
+        shutil.rmtree(out)
+    src = out / "source"
+    _copy_items(AUTOGRADER_ITEMS, root, src)
+    marked = [p for p in src.rglob("*") if p.is_file() and p.suffix in (".py", ".glsl")
+              and re.search(r"^\s*(#|//) BEGIN SOLUTION\s*$", p.read_text(errors="replace"), re.MULTILINE)]
+    if marked:  # AUTOGRADER_ITEMS holds no solutions; this guards against a change to it
+        shutil.rmtree(out)
+        raise VolkitError(f"autograder: solution regions would be bundled: {', '.join(str(p) for p in marked[:5])}")
+    for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER)):
+        path = out / name
+        path.write_text(text)
+        path.chmod(0o755)
+    shutil.copy2(out / "run_autograder", src / "run_autograder")
     return out
