@@ -2,16 +2,25 @@
 
 The pipeline of the lecture, one swappable stage per module:
 
-* :mod:`volkit.acquire` -- where volumes come from (procedural, simulated scanners)
+* :mod:`volkit.acquire` -- where volumes come from (procedural, CT, MRI, microscopy, simulation)
+* :mod:`volkit.io` -- :func:`load` and :func:`save` for NIfTI, DICOM, NRRD, VTK, raw, npy/npz
+* :mod:`volkit.grids` -- curvilinear grids, tetrahedral meshes, point clouds, resampling, pyvista
+* :mod:`volkit.filters` -- denoising, window/level, cleaning, resampling, cropping
 * :mod:`volkit.reconstruct` -- nearest, trilinear, Catmull-Rom, gradients
 * :mod:`volkit.classify` -- pre- and post-classification with a :class:`TransferFunction`
 * :mod:`volkit.march` -- front-to-back ray marching and its variants
+* :mod:`volkit.light` -- lights, shadow rays, phase functions (single scattering)
+* :mod:`volkit.montecarlo` -- delta tracking, ratio tracking, volumetric path tracing
+* :mod:`volkit.accel` -- 3D DDA, empty-space skipping, adaptive marching
+* :mod:`volkit.iso` -- isosurfaces: marching cubes, ray casting
 * :mod:`volkit.post` -- exposure, tone mapping, sRGB
+* :mod:`volkit.gpu` -- the moderngl fragment-shader twin of the renderer
 
 :func:`render` runs the stages over an image, :func:`trace` over one ray.
 """
 
-from . import acquire, classify, march, post, reconstruct
+from . import acquire, classify, filters, grids, io, light, march, post, reconstruct
+from .io import load, save
 from ._camera import Camera
 from ._errors import VolkitError
 from ._render import Image, RayRecord, Scene, render, trace, trace_pixel
@@ -36,7 +45,13 @@ __all__ = [
     "load_scene",
     "scene_names",
     "VolkitError",
+    "load",
+    "save",
     "acquire",
+    "io",
+    "grids",
+    "filters",
+    "light",
     "reconstruct",
     "classify",
     "march",

@@ -146,6 +146,7 @@ class MarchResult:
     terminated: np.ndarray  # (N,) True where early termination stopped the ray
     depth: np.ndarray  # (N,) ray parameter where marching stopped (t_exit, or the termination point)
     record: dict | None = dc_field(default=None)  # per-sample arrays (single-ray traces only)
+    evaluated: int | None = None  # field evaluations, where a marcher skips some (volkit.accel)
 
 
 def _check_common(origins, directions, t_enter, t_exit, step, background, threshold, jitter):
@@ -166,13 +167,17 @@ def _check_common(origins, directions, t_enter, t_exit, step, background, thresh
     return o, d, te, tx, step, bg, threshold, u
 
 
-def _march(rule, field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record):
+def _march(rule, field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record, occupied=None):
     """Vectorized front-to-back compositing shared by the reference marchers.
 
     Rays are processed together, ``_BLOCK`` intervals at a time; rays that
     finished or terminated drop out of the next block, so an opaque volume
     costs little. Within a block the sequential recurrence ``T *= b`` is a
     cumulative product, which gives the same numbers as the loop of slide 36.
+
+    ``occupied(points) -> bool`` (optional, midpoint rule only) marks samples
+    that may have sigma_t > 0; the others are not evaluated and count as
+    empty (sigma_t = 0, value 0): empty-space skipping, see :mod:`volkit.accel`.
     """
     o, d, te, tx, step, bg, threshold, u = _check_common(origins, directions, t_enter, t_exit, step, background, threshold, jitter)
     if record and len(o) != 1:
@@ -196,6 +201,7 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             return field(points)
 
     active = np.flatnonzero(n > 0)
+    evaluated_samples = [0]
     k0 = 0
     block = _BLOCK if rule != "single" else 1
     while active.size:
@@ -223,6 +229,15 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             val = 0.5 * (v_[:, :kb] + v_[:, kb:])
             sig = 0.5 * (s_[:, :kb] + s_[:, kb:])
             emi = 0.5 * (e_[:, :kb] + e_[:, kb:])
+        elif occupied is not None:  # evaluate only samples in occupied space
+            flat = pts.reshape(-1, 3)
+            occ = occupied(flat) & valid.reshape(-1)
+            v_, s_, e_ = np.zeros(len(flat)), np.zeros(len(flat)), np.zeros((len(flat), 3))
+            if occ.any():
+                dirs = np.repeat(da, kb, axis=1).reshape(-1, 3)[occ]
+                v_[occ], s_[occ], e_[occ] = evaluate(flat[occ], dirs[:, None, :], 1)
+            val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
+            evaluated_samples[0] += int(occ.sum())
         else:
             v_, s_, e_ = evaluate(pts.reshape(-1, 3), da, kb)
             val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
@@ -262,6 +277,8 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
 
     L += np.where(terminated, 0.0, T)[:, None] * bg
     result = MarchResult(L, T, taken, terminated, depth)
+    if occupied is not None:
+        result.evaluated = evaluated_samples[0]
     if record:
         r = {key: np.concatenate(parts) if parts else np.zeros((0,)) for key, parts in rec.items()}
         for key, width in (("position", 3), ("emission", 3), ("contribution", 3)):

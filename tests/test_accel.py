@@ -1,0 +1,108 @@
+"""Acceleration (slide 42): 3D DDA, empty-space skipping, brick-wise bulk integration, adaptive steps."""
+
+import numpy as np
+import pytest
+
+import volkit
+from volkit import Camera, Scene, TransferFunction, render
+from volkit import accel as A
+from volkit import march as M
+from volkit.acquire import constant, gaussian_blobs
+
+
+@pytest.fixture(scope="module")
+def sparse():
+    # Blobs whose tails fall below 0.05, where the transfer function is exactly
+    # transparent: most bricks are empty and skippable.
+    vol = gaussian_blobs(shape=(48, 48, 48), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
+    tf = TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
+    return Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=20), background=(0.1, 0.1, 0.2))
+
+
+def test_dda_visits_the_cells_a_dense_search_finds():
+    # Independent check: sample the segment densely, map points to cells, and
+    # compare the ordered list of distinct cells (short clips at corners can be
+    # skipped by the dense search, so we compare only cells with chords > 1e-3).
+    rng = np.random.default_rng(0)
+    lower, cell, dims = np.array([-1.0, -1.0, -1.0]), np.array([0.25, 0.5, 0.4]), (8, 4, 5)
+    upper = lower + cell * dims
+    for _ in range(30):
+        o = rng.uniform(-3, 3, 3)
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        te, tx = M.intersect_box(o[None], d[None], lower, upper)
+        cells, t0, t1 = A.dda(o, d, lower, cell, dims, te[0], tx[0])
+        if tx[0] <= te[0]:
+            assert len(cells) == 0
+            continue
+        np.testing.assert_allclose(t0[1:], t1[:-1])  # contiguous
+        assert t0[0] == pytest.approx(te[0]) and t1[-1] == pytest.approx(tx[0])
+        ts = np.linspace(te[0], tx[0], 20001)[1:-1]
+        idx = np.clip(np.floor((o + ts[:, None] * d - lower) / cell).astype(int), 0, np.array(dims) - 1)
+        change = np.r_[True, np.any(idx[1:] != idx[:-1], axis=1)]
+        dense = idx[change]
+        long = (t1 - t0) > 1e-3
+        # every long DDA cell appears in the dense list, in the same order
+        pos = [int(np.flatnonzero(np.all(dense == c, axis=1))[0]) for c in cells[long]]
+        assert pos == sorted(pos)
+        # midpoint of each DDA interval lies in its cell
+        mid = o + (0.5 * (t0 + t1))[:, None] * d
+        np.testing.assert_array_equal(np.floor((mid - lower) / cell).astype(int), cells)
+
+
+def test_dda_axis_parallel_ray():
+    cells, t0, t1 = A.dda([-2.0, 0.1, 0.1], [1.0, 0.0, 0.0], [-1, -1, -1], [0.5, 0.5, 0.5], (4, 4, 4), 1.0, 3.0)
+    assert cells[:, 0].tolist() == [0, 1, 2, 3] and np.all(cells[:, 1:] == 2)
+    np.testing.assert_allclose(t0, [1.0, 1.5, 2.0, 2.5])
+
+
+def test_macro_grid_bounds_hold(sparse):
+    grid = A.MacroGrid(sparse, brick=6)
+    pts = np.random.default_rng(1).uniform(-1, 1, (50000, 3))
+    _, s, _ = volkit.classify.post(sparse.volume, sparse.transfer, pts, volkit.reconstruct.trilinear)
+    i = grid.brick_index(pts)
+    assert np.all(s <= grid.sigma_max[i[:, 0], i[:, 1], i[:, 2]] + 1e-12)
+    assert np.all(s >= grid.sigma_min[i[:, 0], i[:, 1], i[:, 2]] - 1e-12)
+    assert 0.3 < grid.empty_fraction < 1.0
+
+
+def test_empty_space_skipping_gives_the_same_image_with_less_work(sparse):
+    grid = A.MacroGrid(sparse, brick=6)
+    ref = render(sparse, 24, 24)
+    fast = render(sparse, 24, 24, march=A.skip_empty(grid))
+    # identical sample positions; skipped samples have sigma_t = 0 exactly
+    np.testing.assert_allclose(fast.radiance, ref.radiance, atol=1e-14)
+    o, d = sparse.camera.rays(24, 24)
+    o, d = o.reshape(-1, 3), d.reshape(-1, 3)
+    te, tx = M.intersect_box(o, d, *sparse.volume.bounds)
+    field = lambda p: volkit.classify.post(sparse.volume, sparse.transfer, p, volkit.reconstruct.trilinear)
+    res = A.skip_empty(grid)(field, o, d, te, tx, 0.02, np.zeros(3))
+    full = M.front_to_back(field, o, d, te, tx, 0.02, np.zeros(3))
+    assert res.evaluated < 0.6 * full.samples.sum()
+
+
+def test_brick_marching_matches_front_to_back_and_uses_closed_forms():
+    # In a homogeneous box every brick is homogeneous: one evaluation per brick, exact.
+    vol = constant(shape=(17, 17, 17), value=1.0)
+    tf = TransferFunction.from_points([0, 2], [1.2, 1.2], [[0.5, 0.4, 0.3]] * 2)
+    scene = Scene(vol, tf, Camera(eye=(0.3, 0.2, 4), up=(0, 1, 0)), background=(0.1, 0.1, 0.1))
+    o, d = np.array([0.3, 0.2, 4.0]), np.array([-0.1, -0.05, -1.0])
+    L, T, evals = A.march_bricks(scene, o, d, 0.01, grid=A.MacroGrid(scene, brick=4))
+    ref = volkit.trace(scene, o, d, step=0.01, threshold=0, march="front_to_back")
+    np.testing.assert_allclose(L, ref.L, atol=1e-12)
+    assert evals <= 12 < len(ref)
+
+
+def test_adaptive_step_error_is_bounded_and_it_saves_samples(sparse):
+    # Steps grow at most 4x, so the adaptive image is no worse than marching with
+    # 4x the step everywhere (midpoint error ~ h^2); and it is closer to the fine
+    # reference than that uniformly coarse image.
+    ref = render(sparse, 20, 20, step=0.005, threshold=0)
+    ada = render(sparse, 20, 20, step=0.02, march=A.adaptive(power=1.0, max_factor=4.0), threshold=0)
+    base = render(sparse, 20, 20, step=0.02, threshold=0)
+    coarse = render(sparse, 20, 20, step=0.08, threshold=0)
+    e_ada, e_coarse = np.abs(ada.radiance - ref.radiance).max(), np.abs(coarse.radiance - ref.radiance).max()
+    assert e_ada < e_coarse
+    assert ada.samples.sum() < base.samples.sum()
+    rec = volkit.trace_pixel(sparse, 10, 10, 20, 20, step=0.02, march=A.adaptive(power=1.0, max_factor=4.0), threshold=0)
+    np.testing.assert_allclose(rec.L, ada.radiance[10, 10], atol=1e-12)

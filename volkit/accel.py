@@ -1,0 +1,270 @@
+"""Acceleration: grid traversal, empty-space skipping, adaptive steps (slide 42).
+
+Early ray termination (the ``threshold`` of every marcher) stops work behind
+opaque material. The other accelerations of slide 42 avoid work *in front*:
+
+* **Grid traversal, 3D DDA** (:func:`dda`): the exact sequence of grid cells a
+  ray passes through, with entry and exit distances (Amanatides and Woo,
+  "A fast voxel traversal algorithm for ray tracing", Eurographics 1987).
+* **Empty-space skipping with a macro-cell grid** (:class:`MacroGrid`,
+  :func:`skip_empty`): precompute, per brick of voxels, an upper bound of
+  sigma_t; samples in bricks whose bound is 0 cannot contribute, so the
+  marcher does not reconstruct or classify them. The image is *identical* to
+  front-to-back marching; only the work changes.
+* **Bulk integration over homogeneous bricks** (:func:`march_bricks`): walk the
+  bricks with the DDA; skip empty ones, integrate homogeneous ones (bound
+  equals the lower bound) in closed form, ray-march the rest.
+* **Adaptive marching** (:func:`adaptive`): a step that grows as the
+  accumulated transmittance falls, ``step / T**power`` (capped), because
+  samples behind a dim veil matter less. Biased; the bias is measured in the
+  lesson and bounded by the growth cap in the tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import march as _march
+from ._errors import VolkitError, check_positive
+
+__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "adaptive"]
+
+
+class MacroGrid:
+    """Per-brick bounds of sigma_t for a scene's classified volume.
+
+    A brick covers ``brick`` cells per axis (``brick + 1`` nodes, shared with
+    its neighbours). For post-classification with a piecewise-linear transfer
+    function, sigma_t inside a brick lies between the transfer function's
+    minimum and maximum over the brick's value range, which are attained at the
+    range ends or at control points inside it: ``sigma_max`` and ``sigma_min``
+    are exact bounds for nearest and trilinear reconstruction (which never
+    leave the range of the surrounding nodes). For pre-classification the
+    bounds are the extreme classified node values. An analytic transfer
+    function is bounded by dense sampling (documented as approximate).
+    """
+
+    def __init__(self, scene, brick: int = 8, classify: str = "post"):
+        brick = int(brick)
+        if brick < 1:
+            raise VolkitError(f"brick must be >= 1 cells, got {brick}")
+        vol, tf = scene.volume, scene.transfer
+        self.brick, self.volume = brick, vol
+        self.spacing = vol.spacing * brick
+        self.origin = vol.origin
+        cells = np.asarray(vol.shape) - 1
+        self.dims = tuple(int(d) for d in np.ceil(cells / brick))
+        if classify == "pre":
+            from .classify import classified_volume
+
+            data = classified_volume(vol, tf).data[..., 0]
+            lo, hi = self._node_ranges(data)
+            self.sigma_min, self.sigma_max = lo, hi
+        elif classify == "post":
+            lo, hi = self._node_ranges(vol.data)
+            self.sigma_min, self.sigma_max = self._tf_bounds(tf, lo, hi)
+        else:
+            raise VolkitError("MacroGrid classify must be 'pre' or 'post'")
+        self.emission_constant = None
+
+    def _node_ranges(self, data):
+        b = self.brick
+        lo = np.empty(self.dims)
+        hi = np.empty(self.dims)
+        for i in range(self.dims[0]):
+            for j in range(self.dims[1]):
+                for k in range(self.dims[2]):
+                    block = data[i * b:(i + 1) * b + 1, j * b:(j + 1) * b + 1, k * b:(k + 1) * b + 1]
+                    lo[i, j, k], hi[i, j, k] = block.min(), block.max()
+        return lo, hi
+
+    @staticmethod
+    def _tf_bounds(tf, lo, hi):
+        if tf.points is not None:
+            knots, sig = tf.points[0], tf.points[1]
+        else:  # approximate: dense samples of the analytic function
+            knots = np.linspace(*tf.domain, 4097)
+            sig = tf(knots)[0]
+        s_lo, s_hi = tf(lo)[0], tf(hi)[0]
+        smin, smax = np.minimum(s_lo, s_hi), np.maximum(s_lo, s_hi)
+        for x, s in zip(knots, sig):
+            inside = (lo < x) & (x < hi)
+            smin = np.where(inside, np.minimum(smin, s), smin)
+            smax = np.where(inside, np.maximum(smax, s), smax)
+        return smin, smax
+
+    @property
+    def empty_fraction(self) -> float:
+        return float(np.mean(self.sigma_max == 0))
+
+    def brick_index(self, points):
+        g = (np.asarray(points, dtype=np.float64) - self.origin) / self.spacing
+        return np.clip(np.floor(g).astype(np.int64), 0, np.asarray(self.dims) - 1)
+
+    def occupied(self, points) -> np.ndarray:
+        """True where a point's brick may have sigma_t > 0."""
+        i = self.brick_index(points)
+        return self.sigma_max[i[..., 0], i[..., 1], i[..., 2]] > 0
+
+
+def skip_empty(grid: MacroGrid):
+    """Front-to-back marcher that skips samples in empty bricks; same image, less work.
+
+    Use as ``volkit.render(scene, w, h, march=skip_empty(MacroGrid(scene)))``.
+    ``MarchResult.evaluated`` counts the field evaluations actually made.
+    """
+
+    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
+              jitter=None, record=False):
+        return _march._march("midpoint", field, origins, directions, t_enter, t_exit, step, background, threshold,
+                             jitter, record, occupied=grid.occupied)
+
+    march.__name__ = f"skip_empty(brick={grid.brick})"
+    return march
+
+
+def dda(origin, direction, lower, cell, dims, t_enter, t_exit):
+    """Cells of a regular grid visited by one ray between ``t_enter`` and ``t_exit``, in order.
+
+    Parameters
+    ----------
+    origin, direction : (3,) the ray (direction need not be unit)
+    lower : (3,) corner of cell (0, 0, 0); cell : (3,) cell size; dims : 3 ints
+    t_enter, t_exit : the part of the ray to traverse (inside the grid)
+
+    Returns
+    -------
+    cells : (n, 3) int, t0 : (n,), t1 : (n,) -- each cell with the ray
+    parameters where the ray enters and leaves it.
+
+    Amanatides and Woo: per axis, ``t_max`` is the parameter of the next cell
+    boundary and ``t_delta`` the parameter distance between boundaries; step
+    along the axis with the smallest ``t_max``.
+    """
+    o = np.asarray(origin, dtype=np.float64)
+    d = np.asarray(direction, dtype=np.float64)
+    lower = np.asarray(lower, dtype=np.float64)
+    cell = np.asarray(cell, dtype=np.float64)
+    dims = np.asarray(dims, dtype=np.int64)
+    t = float(t_enter)
+    t_exit = float(t_exit)
+    cells, t0s, t1s = [], [], []
+    if not t_exit > t:
+        return np.zeros((0, 3), dtype=np.int64), np.zeros(0), np.zeros(0)
+    p = o + t * d
+    idx = np.clip(np.floor((p - lower) / cell).astype(np.int64), 0, dims - 1)
+    step = np.where(d > 0, 1, np.where(d < 0, -1, 0))
+    with np.errstate(divide="ignore"):
+        next_boundary = lower + (idx + (step > 0)) * cell
+        t_max = np.where(d != 0, (next_boundary - o) / np.where(d != 0, d, 1.0), np.inf)
+        t_delta = np.where(d != 0, cell / np.abs(np.where(d != 0, d, 1.0)), np.inf)
+    while True:
+        axis = int(np.argmin(t_max))
+        t_next = min(float(t_max[axis]), t_exit)
+        if t_next > t:
+            cells.append(idx.copy())
+            t0s.append(t)
+            t1s.append(t_next)
+        if t_next >= t_exit:
+            break
+        t = t_next
+        idx[axis] += step[axis]
+        t_max[axis] += t_delta[axis]
+        if idx[axis] < 0 or idx[axis] >= dims[axis]:
+            break
+    return np.array(cells, dtype=np.int64).reshape(-1, 3), np.array(t0s), np.array(t1s)
+
+
+def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = None, reconstruct="trilinear"):
+    """One ray, brick by brick (3D DDA): skip empty bricks, closed form in homogeneous ones, march the rest.
+
+    Returns ``(L, T, evaluations)``. Post-classification only. Educational:
+    a per-ray loop; the lesson compares its evaluation count with plain marching.
+    """
+    from . import classify as _classify
+    from . import reconstruct as _reconstruct
+
+    grid = grid or MacroGrid(scene)
+    step = check_positive(step, "step")
+    recon = _reconstruct.get_filter(reconstruct)
+    vol, tf = scene.volume, scene.transfer
+    o = np.asarray(origin, dtype=np.float64)
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    te, tx = _march.intersect_box(o[None], d[None], *vol.bounds)
+    cells, t0, t1 = dda(o, d, grid.origin, grid.spacing, grid.dims, te[0], tx[0])
+    L, T, evals = np.zeros(3), 1.0, 0
+
+    def field(p):
+        return _classify.post(vol, tf, p, recon)
+
+    for c, a, b in zip(cells, t0, t1):
+        smax, smin = grid.sigma_max[tuple(c)], grid.sigma_min[tuple(c)]
+        if smax == 0:
+            continue  # empty: nothing to integrate
+        if smax == smin:  # homogeneous extinction: Beer's law over the whole brick segment
+            res = _march.closed_form(field, o[None], d[None], [a], [b], step, np.zeros(3))
+            evals += 1
+        else:
+            res = _march.front_to_back(field, o[None], d[None], [a], [b], step, np.zeros(3), threshold=0.0)
+            evals += int(res.samples[0])
+        L = L + T * res.radiance[0]
+        T = T * float(res.transmittance[0])
+    return L + T * np.asarray(scene.background), T, evals
+
+
+def adaptive(power: float = 0.5, max_factor: float = 8.0):
+    """A marcher whose step grows as the transmittance falls: ``step * min(max_factor, T**-power)``.
+
+    Midpoint samples, ``b = exp(-sigma dt)`` as in front-to-back, but each
+    ray's next interval length depends on its own T. The error it adds is
+    that of marching with steps up to ``max_factor`` times larger, weighted by
+    a transmittance below ``max_factor**(-1/power)`` -- small where it matters.
+    """
+    power, max_factor = float(power), float(max_factor)
+    if power < 0 or max_factor < 1:
+        raise VolkitError("adaptive: power must be >= 0 and max_factor >= 1")
+
+    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
+              jitter=None, record=False):
+        o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+        d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+        t = np.asarray(t_enter, dtype=np.float64).reshape(-1).copy()
+        tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
+        step = check_positive(step, "step")
+        n = len(o)
+        L, T = np.zeros((n, 3)), np.ones(n)
+        taken = np.zeros(n, dtype=np.int64)
+        done = np.zeros(n, dtype=bool)
+        active = np.flatnonzero(tx > t)
+        rec = [] if record else None
+        while active.size:
+            h = step * np.minimum(max_factor, T[active] ** -power)
+            dt = np.minimum(h, tx[active] - t[active])
+            p = o[active] + (t[active] + 0.5 * dt)[:, None] * d[active]
+            v, s, e = field(p)
+            b = np.exp(-s * dt)
+            contrib = (T[active] * (1 - b))[:, None] * e
+            L[active] += contrib
+            if record:
+                rec.append((t[active][0] + 0.5 * dt[0], dt[0], p[0], v[0], s[0], e[0], T[active][0] * b[0], contrib[0]))
+            T[active] *= b
+            t[active] += dt
+            taken[active] += 1
+            stop = (T[active] < threshold) if threshold > 0 else np.zeros(active.size, dtype=bool)
+            done[active[stop]] = True
+            active = active[~stop & (t[active] < tx[active] - 1e-12 * step)]
+        L += np.where(done, 0.0, T)[:, None] * np.asarray(background, dtype=np.float64)
+        res = _march.MarchResult(L, T, taken, done, t)
+        if record:
+            keys = ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution")
+            cols = list(zip(*rec)) if rec else [[] for _ in keys]
+            r = {k: np.array(c, dtype=np.float64) for k, c in zip(keys, cols)}
+            for k in ("position", "emission", "contribution"):
+                r[k] = r[k].reshape(-1, 3)
+            r["radiance"] = np.cumsum(r["contribution"], axis=0)
+            res.record = r
+        return res
+
+    march.__name__ = f"adaptive(power={power:g}, max_factor={max_factor:g})"
+    return march
