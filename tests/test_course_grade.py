@@ -122,10 +122,13 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
     (sub / "ex03_raybox.py").write_text(text.replace(
         "    parallel = d == 0.0\n",
         "    if d.shape[0] == 2:\n        os.kill(os.getppid(), signal.SIGKILL)\n    return np.zeros(o.shape[:-1]), np.ones(o.shape[:-1])\n", 1))
+    # ex05 floods its output.
+    (sub / "ex05_early_termination.py").write_text((sub / "ex05_early_termination.py").read_text().replace(
+        "    L = np.zeros(3)\n", "    L = np.zeros(3)\n    while True:\n        print('x' * 1000000)\n", 1))
     # ex04 never finishes importing.
     (sub / "ex04_march.py").write_text((sub / "ex04_march.py").read_text().replace("import numpy as np\n", "while True:\n    pass\n", 1))
     before = digest(sub)
-    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3", "4"])
+    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3", "4", "5"])
     ex = by_number(report)
     assert ex["01"].score == 0 and all("SIGSEGV" in t.message for t in ex["01"].tests)
     msgs = [t.message for t in ex["02"].tests]
@@ -140,6 +143,7 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
     # The hanging import costs one import time limit (5 s), not one per test.
     assert ex["04"].score == 0 and all("time limit: importing the file" in t.message for t in ex["04"].tests)
     assert ex["04"].seconds < 5 + 10
+    assert ex["05"].score == 0 and all("wrote more than the 64 MiB" in t.message for t in ex["05"].tests)
     assert digest(sub) == before and not (sub / "written-by-the-submission.txt").exists()
 
 

@@ -148,6 +148,10 @@ def main(argv):
         return x
 
     def describe(exc):
+        import errno
+
+        if isinstance(exc, OSError) and exc.errno == errno.EFBIG:
+            return "OSError", "your code wrote more than the 64 MiB allowed (printed output or a file): File too large"
         if isinstance(exc, SystemExit):
             return "SystemExit", f"your code called sys.exit({exc.code!r}); return a value instead"
         return type(exc).__name__, str(exc)

@@ -15,6 +15,8 @@ What a submission cannot do to the grader:
   the worker's process group is killed and the test fails with "time limit";
 * allocate without bound: the worker's address space is capped
   (``RLIMIT_AS``), so huge allocations raise MemoryError there;
+* flood the disk: no file it writes, its printed output included, may
+  exceed 64 MiB (``RLIMIT_FSIZE``);
 * crash the grader: a segfault, ``os._exit`` or ``sys.exit`` ends or
   interrupts only the worker; the test fails with what happened and the
   worker is restarted for the next test;
@@ -46,6 +48,8 @@ import numpy as np
 
 from . import _codec
 from .impl import ImplementationError
+
+OUTPUT_LIMIT = 64 * 2**20  # bytes: the largest file the student's process may write (its printed output included)
 
 __all__ = ["SandboxPool", "SandboxError", "SandboxTimeout", "SandboxCrash", "StudentError"]
 
@@ -89,6 +93,7 @@ def _limits(memory_mb: int, cpu_s: int):
         resource.setrlimit(resource.RLIMIT_AS, (memory_mb * 2**20, memory_mb * 2**20))
         resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 5))
         resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+        resource.setrlimit(resource.RLIMIT_FSIZE, (OUTPUT_LIMIT, OUTPUT_LIMIT))  # no file (or output log) beyond this
         try:  # die with the test process (Linux prctl PR_SET_PDEATHSIG)
             import ctypes
 
@@ -207,6 +212,8 @@ class Worker:
                 how = f"was killed by signal {signal.Signals(-code).name}"
                 if -code == signal.SIGXCPU:
                     how += " (CPU time limit)"
+                elif -code == signal.SIGXFSZ:
+                    how += f" (it wrote more than {OUTPUT_LIMIT >> 20} MiB: output or a file)"
             else:
                 how = f"exited with status {code}"
             for fd in (self._r, self._w):
