@@ -323,3 +323,24 @@ def test_brick_ranges_cover_the_filter_footprint():
     b = (2, 1, 1)
     sl = tuple(slice(max(4 * i - 1, 0), min(4 * (i + 1) + 3, n)) for i, n in zip(b, data.shape))
     assert mn[b] == data[sl].min() and mx[b] == data[sl].max()
+
+
+def test_cli_renders_on_the_gpu(gpu_ok, tmp_path):
+    from volkit.cli import main
+
+    out = tmp_path / "gpu.npz"
+    assert main(["render", "blobs", "--size", "24x20", "--backend", "gpu", "--seed", "2", "--quiet", "--out", str(out)]) == 0
+    data = np.load(out)
+    assert data["radiance"].shape == (20, 24, 3) and data["samples"].sum() > 0
+    img = gpu.render(volkit.load_scene("blobs"), 24, 20, seed=2)
+    assert np.array_equal(data["radiance"], img.radiance)
+
+
+def test_quad_texture_gives_the_eight_fetch_result_bit_for_bit(gpu_ok, scene):
+    """The shipped trilinear reads the scalar volume through the 2-fetch "quad" texture; same lerps, same bits."""
+    src = gpu.glsl("reconstruct_trilinear.glsl")
+    generic = src[:src.index("#define VOLKIT_RECONSTRUCT_VOLUME")]
+    for fmt in ("float32", "uint8"):
+        quad = gpu.render(scene, 32, 32, seed=1, volume_format=fmt, skip_empty=False)
+        eight = gpu.render(scene, 32, 32, seed=1, volume_format=fmt, slots={"reconstruct": generic})
+        assert np.array_equal(quad.radiance, eight.radiance) and np.array_equal(quad.transmittance, eight.transmittance)

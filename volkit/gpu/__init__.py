@@ -49,15 +49,21 @@ Shader slots
     ``reconstruct``  ``vec4 reconstruct(sampler3D tex, vec3 g)``: the texel value
                      at the continuous grid coordinate ``g = (p - origin) / spacing``
                      (node ``i`` at ``g = i``), 0 outside ``[0, n - 1]``
-                     (``inside_grid(g)``). Shipped: ``nearest`` (cell-centred,
+                     (``inside_grid(g)``); optionally also
+                     ``float reconstruct_volume(vec3 g)`` for the scalar volume with
+                     ``#define VOLKIT_RECONSTRUCT_VOLUME`` (else the template defines it
+                     as ``reconstruct(u_volume, g).r``). Shipped: ``nearest`` (cell-centred,
                      ``floor(g + 0.5)``), ``trilinear`` (manual: eight
-                     ``texelFetch`` and lerps along x, y, z, no hardware weights),
+                     ``texelFetch`` and lerps along x, y, z, no hardware weights; the
+                     scalar volume through ``u_volume_quad``, whose texel holds a
+                     2 x 2 block of nodes, so two fetches give the same bits),
                      ``hardware`` (one ``texture()`` call, GL_LINEAR), ``catmull_rom``
                      (64 fetches, clamp-to-edge).
     ``transfer``     ``vec4 transfer(float value)``: ``(sigma_t, r, g, b)`` of a data
                      value. Shipped: ``table`` (manual lerp of two ``texelFetch``),
                      ``hardware`` (linear texture filter).
-    ``classify``     ``void classify(vec3 g, out float value, out float sigma_t, out vec3 Lv)``.
+    ``classify``     ``void classify(vec3 g, out float value, out float sigma_t, out vec3 Lv)``
+                     (the value from ``reconstruct_volume(g)``).
                      Shipped: ``post`` (reconstruct the value, then ``transfer``),
                      ``pre`` (reconstruct the classified 4-channel volume).
     ``composite``    ``void composite(inout vec3 L, inout float T, float sigma_t, vec3 Lv, float dt)``:

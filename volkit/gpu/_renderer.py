@@ -152,7 +152,7 @@ class Renderer:
         self.ctx = ctx or get_context()
         self.version = 400 if self.ctx.version_code >= 400 else 330
         self.programs = _Cache(24)
-        self.volumes = _Cache(3)
+        self.volumes = _Cache(4)
         self.classified = _Cache(3)
         self.tables = _Cache(8)
         self.targets = _Cache(4)
@@ -190,6 +190,28 @@ class Renderer:
         data = volume.data.astype(np.float32) if q is None else q
         tex = self._texture3d(np.ascontiguousarray(data.transpose(2, 1, 0)), 1, dtype)
         return self.volumes.put(key, (tex, lo, scale), (volume,))
+
+    def quad_texture(self, volume: Volume, volume_format: str):
+        """The 4-channel "quad" texture: texel (i, j, k) = nodes (i, j, k), (i+1, j, k), (i, j+1, k), (i+1, j+1, k).
+
+        Lets manual trilinear interpolation read a cell's eight nodes with two
+        texelFetch (edges clamped: the extra nodes are never weighted there).
+        """
+        key = (id(volume), volume_format, "quad")
+        hit = self.volumes.get(key, (volume,))
+        if hit is not None:
+            return hit
+        dtype, _ = VOLUME_FORMATS[volume_format]
+        q, _ = _quantized(volume, volume_format)
+        v = volume.data.astype(np.float32) if q is None else q
+
+        def up(a, axis):  # a[i + 1] along axis, the last node repeated
+            return np.concatenate([np.delete(a, 0, axis=axis), np.take(a, [-1], axis=axis)], axis=axis)
+
+        vx = up(v, 0)
+        packed = np.stack([v, vx, up(v, 1), up(vx, 1)], axis=-1)
+        tex = self._texture3d(np.ascontiguousarray(packed.transpose(2, 1, 0, 3)), 4, dtype)
+        return self.volumes.put(key, tex, (volume,))
 
     def classified_texture(self, volume: Volume, transfer, volume_format: str):
         key = (id(volume), id(transfer), volume_format)
@@ -268,6 +290,9 @@ class Renderer:
         hit = self.targets.get(key)
         if hit is not None:
             return hit
+        limit = int(self.ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", 16384))
+        if max(width, height) > limit:
+            raise GPUError(f"image {width}x{height} exceeds this GPU's render-target limit {limit}; render smaller tiles")
         color = self.ctx.renderbuffer((width, height), 4, dtype="f4")
         attachments = [color]
         if diagnostics:
@@ -351,9 +376,12 @@ class Renderer:
             skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
         prog, vao = self.program(snippets, MARCH_RULES[march], ("VOLKIT_SKIP_EMPTY",) if skip else ())
-        vol_tex, lo, scale = self.volume_texture(volume, volume_format)
-        table = self.table_texture(transfer)
-        textures = {"u_volume": vol_tex, "u_transfer": table}
+        lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
+        textures = {"u_transfer": self.table_texture(transfer)}
+        if "u_volume" in prog:  # not needed when the reconstruct slot reads only the quad texture
+            textures["u_volume"] = self.volume_texture(volume, volume_format)[0]
+        if "u_volume_quad" in prog:
+            textures["u_volume_quad"] = self.quad_texture(volume, volume_format)
         if skip:
             textures["u_occupancy"] = occ
         if "u_classified" in prog:

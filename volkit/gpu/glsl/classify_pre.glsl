@@ -6,7 +6,7 @@
 // function); the optical properties themselves are reconstructed.
 // CPU twin: volkit.classify.pre.
 void classify(vec3 g, out float value, out float sigma_t, out vec3 Lv) {
-    value = u_value_offset + u_value_scale * reconstruct(u_volume, g).r;
+    value = u_value_offset + u_value_scale * reconstruct_volume(g);
     vec4 o = reconstruct(u_classified, g);
     sigma_t = o.x;
     Lv = o.yzw;

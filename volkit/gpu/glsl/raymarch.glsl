@@ -10,6 +10,7 @@
 //
 //   jitter       float jitter_offset(uint pixel_index, uint seed)     jitter_pcg.glsl
 //   reconstruct  vec4  reconstruct(sampler3D tex, vec3 g)              reconstruct_*.glsl
+//                (optionally float reconstruct_volume(vec3 g), see reconstruct_trilinear.glsl)
 //   transfer     vec4  transfer(float value)                           transfer_*.glsl
 //   classify     void  classify(vec3 g, out float value, out float sigma_t, out vec3 Lv)
 //                                                                      classify_post/pre.glsl
@@ -32,6 +33,7 @@
 #define MARCH_CLOSED_FORM 3
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
+uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
 uniform sampler3D u_classified;  // pre-classified (sigma_t, r, g, b) per node (classify = "pre")
 uniform sampler2D u_transfer;    // transfer.table(n) as an n x 1 texture: (sigma_t, r, g, b)
 uniform ivec3 u_shape;           // nodes along x, y, z
@@ -69,6 +71,10 @@ bool inside_grid(vec3 g) {
 //@slot jitter
 
 //@slot reconstruct
+
+#ifndef VOLKIT_RECONSTRUCT_VOLUME
+float reconstruct_volume(vec3 g) { return reconstruct(u_volume, g).r; }
+#endif
 
 //@slot transfer
 
