@@ -339,7 +339,7 @@ def test_cli_renders_on_the_gpu(gpu_ok, tmp_path):
 def test_quad_texture_gives_the_eight_fetch_result_bit_for_bit(gpu_ok, scene):
     """The shipped trilinear reads the scalar volume through the 2-fetch "quad" texture; same lerps, same bits."""
     src = gpu.glsl("reconstruct_trilinear.glsl")
-    generic = src[:src.index("#define VOLKIT_RECONSTRUCT_VOLUME")]
+    generic = src[:src.index("\n#define VOLKIT_RECONSTRUCT_VOLUME")]
     for fmt in ("float32", "uint8"):
         quad = gpu.render(scene, 32, 32, seed=1, volume_format=fmt, skip_empty=False)
         eight = gpu.render(scene, 32, 32, seed=1, volume_format=fmt, slots={"reconstruct": generic})
