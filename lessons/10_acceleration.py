@@ -1,0 +1,135 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 10: Making ray casting fast (slide 42)
+#
+# * **Early ray termination**: stop when T < epsilon (lesson 5) -- skips work
+#   *behind* opaque material.
+# * **Grid traversal (3D DDA)**: walk exactly the cells a ray crosses.
+# * **Adaptive marching**: skip *empty* space with precomputed per-brick bounds
+#   (bulk integration over homogeneous regions), and let the step grow as the
+#   accumulated transmittance falls.
+#
+# Every speed-up here is charted against the error it costs: skipping empty
+# bricks costs none; a growing step costs some.
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import volkit
+from volkit import Camera, Scene, TransferFunction
+from volkit import accel as A
+from volkit.acquire import gaussian_blobs
+from volkit.lesson import setup
+
+lesson = setup("10_acceleration")
+
+# %% [markdown]
+# ## 3D DDA: the cells one ray visits
+#
+# Amanatides and Woo: per axis keep the ray parameter of the next cell
+# boundary (t_max) and the distance between boundaries (t_delta); always step
+# along the axis whose boundary comes first.
+
+# %%
+lower, cell, dims = np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.0]), (10, 7, 1)
+o, d = np.array([0.3, 0.8, 0.5]), np.array([0.9, 0.45, 0.0])
+d /= np.linalg.norm(d)
+te, tx = volkit.march.intersect_box(o[None], d[None], lower, lower + cell * dims)
+cells, t0, t1 = A.dda(o, d, lower, cell, dims, te[0], tx[0])
+fig, ax = plt.subplots(figsize=(7, 5))
+for c in cells:
+    ax.add_patch(plt.Rectangle(c[:2], 1, 1, color="tab:orange", alpha=0.4))
+for x in range(dims[0] + 1):
+    ax.axvline(x, color="grey", lw=0.5)
+for y in range(dims[1] + 1):
+    ax.axhline(y, color="grey", lw=0.5)
+ax.plot(*(o + np.outer([te[0], tx[0]], d))[:, :2].T, "k-")
+ax.plot(*(o + np.outer(t0, d))[:, :2].T, "k.", ms=6)
+ax.set_aspect("equal")
+ax.set_xlim(0, dims[0])
+ax.set_ylim(0, dims[1])
+ax.set_title(f"3D DDA: {len(cells)} cells, a dot at each boundary crossing")
+lesson.save(fig, "dda")
+
+# %% [markdown]
+# ## Empty-space skipping
+#
+# A sparse scene: two blobs, and a transfer function that makes values below
+# 0.05 exactly transparent. A macro-cell grid stores an upper bound of
+# sigma_t per brick of voxels; samples in bricks with bound 0 are never
+# reconstructed or classified. The image is identical.
+
+# %%
+n = lesson.size(96, 48)
+vol = gaussian_blobs(shape=(n, n, n), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
+tf = TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
+scene = Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=20), background=(0.05, 0.05, 0.1))
+size = lesson.size(192, 64)
+ref = volkit.render(scene, size, size, step=0.0025, threshold=0.0)
+rows = []
+
+
+def run(label, **kw):
+    t0 = time.perf_counter()
+    img = volkit.render(scene, size, size, **kw)
+    dt = time.perf_counter() - t0
+    err = float(np.sqrt(np.mean((img.radiance - ref.radiance) ** 2)))
+    rows.append((label, dt, err, int(img.samples.sum())))
+    return img
+
+
+for brick in (4, 8, 16):
+    grid = A.MacroGrid(scene, brick=brick)
+    print(f"brick {brick:2d}: {100 * grid.empty_fraction:4.1f}% of bricks empty")
+steps = (0.02, 0.01, 0.005)
+for h in steps:
+    run(f"front-to-back, step {h}", step=h, threshold=0.0)
+    run(f"skip empty (brick 8), step {h}", step=h, threshold=0.0, march=A.skip_empty(A.MacroGrid(scene, brick=8)))
+    run(f"adaptive T^-1 (max 4x), step {h}", step=h, threshold=0.0, march=A.adaptive(power=1.0, max_factor=4.0))
+    run(f"early termination 1e-2, step {h}", step=h, threshold=1e-2)
+print(f"{'method':38s} {'time [s]':>9s} {'RMSE':>10s} {'samples':>10s}")
+for label, dt, err, s in rows:
+    print(f"{label:38s} {dt:9.3f} {err:10.2e} {s:10d}")
+
+# %% [markdown]
+# ## Speed against error
+#
+# Each line is one method over the three step sizes. Skipping moves points
+# left (faster) at no cost in error; early termination costs a bounded error.
+# The adaptive step takes fewer samples (see the table) but, written as a
+# per-step numpy loop, its overhead exceeds the saving here: the sample count
+# is what a compiled or GPU marcher would save; the time is what this
+# reference pays. Measure, do not assume.
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 5))
+for method in ("front-to-back", "skip empty", "adaptive", "early termination"):
+    pts = [(dt, err) for label, dt, err, _ in rows if label.startswith(method)]
+    ax.loglog(*zip(*pts), "o-", label=method)
+ax.set_xlabel("render time [s]")
+ax.set_ylabel("RMSE vs step 0.0025")
+ax.grid(alpha=0.3, which="both")
+ax.legend()
+ax.set_title("acceleration: time against error")
+lesson.save(fig, "speed_vs_error")
+
+# %% [markdown]
+# ## Exercise
+#
+# **Exercise 13** (`exercises/ex13_dda.py`): write the 3D DDA, `dda(origin,
+# direction, lower, cell, dims, t_enter, t_exit)`, returning the visited cells
+# with their entry and exit distances.
