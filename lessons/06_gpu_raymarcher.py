@@ -186,8 +186,10 @@ print(f"traced L  = {record.L}\nGPU pixel = {img.radiance[px[1], px[0]]}\n|diff|
 # ## Hardware filtering is not exact
 #
 # `hardware_filter=True` lets the texture unit interpolate: one `texture()`
-# call instead of eight `texelFetch` and seven lerps. It is faster, but the
-# weights are the hardware's. NVIDIA GPUs compute them in fixed point with 8
+# call instead of our own seven lerps. (The exact path reads the eight nodes
+# with two `texelFetch` from a texture whose texels hold 2 x 2 blocks of
+# nodes, so it is about as fast here.) On a GPU the texture unit is faster
+# still, but its weights are the hardware's. NVIDIA GPUs compute them in fixed point with 8
 # fractional bits (the CUDA programming guide, appendix "Texture Fetching",
 # states 9-bit fixed point with 8 fractional bits); llvmpipe interpolates float
 # textures in float32 and 8-bit textures in 8-bit fixed point.

@@ -24,7 +24,7 @@ def cmd_explore(args):
     scene = load_scene(args.scene)
     w, h = args.size or (384, 384)
     ex = Explorer(scene, w, h, step=args.step, reconstruct=args.reconstruct or "trilinear",
-                  classify=args.classify or "post", hardware_filter=not args.exact, seed=args.seed,
+                  classify=args.classify or "post", hardware_filter=args.hardware_filter, seed=args.seed,
                   threshold=1e-3 if args.threshold is None else args.threshold)
     if args.pixel:
         x, y = args.pixel
@@ -62,7 +62,7 @@ def register(subparsers):
     p.add_argument("--classify", default=None, choices=["pre", "post"])
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold (default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter seed (shared by render and traces)")
-    p.add_argument("--exact", action="store_true", help="start with the manual (exact) filtering instead of the hardware filter")
+    p.add_argument("--hardware-filter", action="store_true", help="start with the texture unit's filtering instead of the exact manual one")
     p.add_argument("--pixel", type=parse_pixel, default=None, help="X,Y: select this pixel at start")
     p.add_argument("--sample", type=int, default=None, help="with --pixel: highlight this sample index")
     p.add_argument("--save", default=None, help="write a snapshot of the window to this file (.png/.pdf/.svg) and exit")

@@ -63,7 +63,7 @@ class Explorer:
         Sample distance in world units (default half a voxel).
     reconstruct, classify : stage names, as for :func:`volkit.gpu.render`
     hardware_filter : bool
-        Start with the texture unit's filtering (fast) instead of the manual one (exact).
+        Start with the texture unit's filtering instead of the manual, exact one (default).
     seed : int, optional
         Jitter, shared by the render and the traced rays.
     threshold : float
@@ -75,7 +75,7 @@ class Explorer:
     """
 
     def __init__(self, scene: Scene, width: int = 384, height: int = 384, *, step=None, reconstruct="trilinear",
-                 classify="post", hardware_filter=True, seed=None, threshold=1e-3, density=4.0, fig=None):
+                 classify="post", hardware_filter=False, seed=None, threshold=1e-3, density=4.0, fig=None):
         from . import available, render  # noqa: F401  (fail early with the GPU's own message)
 
         if not isinstance(scene, Scene):
