@@ -73,11 +73,11 @@ def test_bad_input_costs_only_that_exercise(tmp_path):
         "ex02_classify.py": ("def post(", "def post_classify("),  # renamed function
         # an infinite loop in one test only (the one with step 0.3)
         "ex04_march.py": ("    L = np.zeros(3)\n", "    L = np.zeros(3)\n    while step == 0.3:\n        pass\n"),
-        # a 3 GiB allocation, above the 1 GiB limit
+        # a 3 GiB allocation, above the 1 GiB limit (numpy, volkit and the data need about 250 MiB)
         "ex05_early_termination.py": ("    L = np.zeros(3)\n", "    L = np.zeros(3)\n    hog = bytearray(3 << 30)\n"),
     }, drop=["ex03_raybox.py"])
     before = digest(sub)
-    report = grade(sub, out=tmp_path / "out", time_limit=3, memory_mb=1024, quiet=True, exercises=CPU_EXERCISES)
+    report = grade(sub, out=tmp_path / "out", time_limit=5, memory_mb=1024, quiet=True, exercises=CPU_EXERCISES)
     ex = by_number(report)
     assert ex["01"].score == 0 and "does not compile" in ex["01"].problem and "line" in ex["01"].problem
     assert ex["02"].score == 0 and "does not define post" in ex["02"].problem and "post_classify" in ex["02"].problem

@@ -169,6 +169,8 @@ def assert_march_matches(expected, actual, *, atol=1e-9, rtol=1e-9, name="march"
     if i is not None:
         n_e, n_a = len(_rec(expected, "t")), len(_rec(actual, "t"))
         what = f"{n_a} samples, expected {n_e}; " if n_e != n_a else ""
+        if n_a == 0 and n_e > 0:
+            what += "(no samples were recorded: does your loop run, and does it record each sample?) "
         raise AssertionError(
             f"{name}: {what}the first sample that differs from the reference (atol={atol:g}, rtol={rtol:g}) is "
             f"sample {i} (marked <); T is the transmittance after the sample, L the radiance accumulated so far:\n"
