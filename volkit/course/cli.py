@@ -101,7 +101,7 @@ def register(sub):
     p = sub.add_parser("grade", help="grade a folder of exercises: points, HTML report, Gradescope results.json",
                        description="Run the exercise tests (public, and hidden where present) on SUBMISSION in a sandbox.")
     p.add_argument("submission", nargs="?", default="exercises", help="folder with exNN_*.py files (default exercises/)")
-    p.add_argument("--out", default="grade", help="folder for report.html, results.json, summary.txt, figures (default grade/)")
+    p.add_argument("--out", default="out/grade", help="folder for report.html, results.json, summary.txt, figures (default out/grade/)")
     p.add_argument("--results", default=None, help="also copy results.json here (Gradescope: /autograder/results/results.json)")
     p.add_argument("--root", default=None, help="course folder with tests/ and exercises/ (default: found from here)")
     p.add_argument("--no-hidden", action="store_true", help="public tests only")

@@ -277,7 +277,7 @@ def _tree_digest(folder: Path) -> str:
     return h.hexdigest()
 
 
-def grade(submission="exercises", *, root=None, hidden=True, out="grade", time_limit=30.0, memory_mb=2048,
+def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", time_limit=30.0, memory_mb=2048,
           runner_limit=None, quiet=False, exercises=None) -> GradeReport:
     """Grade ``submission`` (a folder of ``exNN_<topic>.py|.glsl`` files); see the module notes.
 

@@ -58,7 +58,7 @@ Check your work:
 
     python -m pytest tests/exercises            # all public tests, your exercises/
     python -m pytest tests/exercises/test_ex04_march.py -x
-    volkit grade exercises                      # points, report in grade/report.html
+    volkit grade exercises                      # points, report in out/grade/report.html
 
 The grade report shows where you are wrong: the inputs with expected and actual
 values, for ray marching the first sample where you diverge, for images a
