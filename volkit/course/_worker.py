@@ -167,7 +167,7 @@ def main(argv):
     except BaseException as exc:  # noqa: BLE001 - anything the student's import does
         name, msg = describe(exc)
         tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)[-3:])
-        send(("import_error", f"importing {Path(path).name} raised {name}: {msg}\n{tb}"))
+        send(("import_error", f"{Path(path).name} raised {name} while being imported: {msg}\n{tb}"))
         return 0
     send(("ready", None))
     while True:
