@@ -86,6 +86,12 @@ Empty-space skipping
     diagnostics equal the CPU's. ``skip_empty=False`` turns it off; a custom
     reconstruct, transfer, classify or composite slot turns it off too.
 
+Explorer
+    ``volkit explore SCENE`` or :func:`explorer` (module :mod:`volkit.gpu.explore`):
+    the GPU render in a matplotlib window; click a pixel for its ray's
+    per-sample plots, step through the march, change step, filter,
+    classification and transfer-function preset.
+
 Marchers
     ``march="front_to_back"`` (midpoints), ``"left_riemann"``, ``"trapezoid"``
     (the two ends of each interval averaged) and ``"closed_form"`` (one
@@ -133,6 +139,7 @@ __all__ = [
     "VOLUME_FORMATS",
     "TABLE_SIZE",
     "cpu_twin",
+    "explorer",
 ]
 
 
@@ -208,7 +215,7 @@ def shader_source(reconstruct="trilinear", classify="post", march="front_to_back
         from .._errors import VolkitError
 
         raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
-    snippets = Renderer.snippets(None, reconstruct, classify, hardware_filter, slots)
+    snippets = Renderer.snippets(reconstruct, classify, hardware_filter, slots)
     return assemble(snippets, MARCH_RULES[march])[0]
 
 
@@ -223,6 +230,16 @@ def cpu_twin(scene, volume_format: str = "float32"):
 
     return Scene(quantize(scene.volume, volume_format), scene.transfer.tabulate(TABLE_SIZE), scene.camera,
                  scene.background, name=scene.name, options=dict(scene.options))
+
+
+def explorer(scene, width: int = 384, height: int = 384, **kwargs):
+    """The interactive explorer (:class:`volkit.gpu.explore.Explorer`) on a scene, preset name or TOML path.
+
+    In a notebook, select an interactive matplotlib backend first (``%matplotlib widget``).
+    """
+    from .explore import explore as _explore
+
+    return _explore(scene, width, height, **kwargs)
 
 
 def close():

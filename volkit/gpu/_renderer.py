@@ -311,7 +311,8 @@ class Renderer:
             cache.clear()
 
     # ---- rendering ---------------------------------------------------------------------------------------------
-    def snippets(self, reconstruct="trilinear", classify="post", hardware_filter=False, slots=None) -> dict:
+    @staticmethod
+    def snippets(reconstruct="trilinear", classify="post", hardware_filter=False, slots=None) -> dict:
         """The slot sources a render with these stage choices uses (``slots`` override them)."""
         reconstruct = _stage_name(reconstruct, "reconstruct")
         classify = _stage_name(classify, "classify")
