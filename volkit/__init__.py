@@ -13,6 +13,7 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.montecarlo` -- delta tracking, ratio tracking, volumetric path tracing
 * :mod:`volkit.accel` -- 3D DDA, empty-space skipping, adaptive marching
 * :mod:`volkit.iso` -- isosurfaces: marching cubes, ray casting
+* :mod:`volkit.physical` -- physical mapping: soot optics, blackbody emission
 * :mod:`volkit.post` -- exposure, tone mapping, sRGB
 * :mod:`volkit.gpu` -- the moderngl fragment-shader twin of the renderer
 
