@@ -21,8 +21,9 @@ samples (``Image.samples``). It also measures the explorer's re-render rate
 at 384 x 384 (128^3) and the error of the hardware-filtered path against the
 manual one (float32, uint16 and uint8 textures).
 
-Prints a table and writes ``bench_gpu.png`` (chart) and ``bench_gpu.json``
-into ``--out``.
+Prints a table and writes ``bench_gpu.png`` (chart), ``bench_gpu_images.png``
+(the timed frames side by side: volkit's sRGB display, VTK's linear colours)
+and ``bench_gpu.json`` into ``--out``.
 """
 
 from __future__ import annotations
@@ -287,6 +288,23 @@ def hardware_error(args):
     return out
 
 
+def picture(images, n, path):
+    """The frames that were timed, side by side: the renderers draw the same scene."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(images), figsize=(4 * len(images), 4.3), squeeze=False)
+    for ax, (name, img) in zip(axes[0], images.items()):
+        ax.imshow(img)
+        ax.set_title(f"{name} ({n}^3)", fontsize=10)
+        ax.set_axis_off()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=90, format="png")
+    plt.close(fig)
+
+
 def chart(rows, explorer, path):
     import matplotlib
 
@@ -340,7 +358,8 @@ def main(argv=None):
     rows = []
     for n in args.sizes:
         print(f"volume {n}^3, {args.image}x{args.image}, step = half a voxel ...", file=sys.stderr)
-        bench_volume(n, args, rows, renderer, minimal)
+        images = bench_volume(n, args, rows, renderer, minimal)
+    picture(images, args.sizes[-1], out / "bench_gpu_images.png")
     minimal.release()
     explorer = bench_explorer(args)
     hw = hardware_error(args)

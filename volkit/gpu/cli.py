@@ -23,8 +23,9 @@ def cmd_explore(args):
     get_context()  # a clear GPUError before any window opens
     scene = load_scene(args.scene)
     w, h = args.size or (384, 384)
-    ex = Explorer(scene, w, h, step=args.step, reconstruct=args.reconstruct or "trilinear",
-                  classify=args.classify or "post", hardware_filter=args.hardware_filter, seed=args.seed,
+    step = args.step if args.step is not None else scene.options.get("step")
+    ex = Explorer(scene, w, h, step=step, reconstruct=args.reconstruct or scene.options.get("reconstruct", "trilinear"),
+                  classify=args.classify or scene.options.get("classify", "post"), hardware_filter=args.hardware_filter, seed=args.seed,
                   threshold=1e-3 if args.threshold is None else args.threshold)
     if args.pixel:
         x, y = args.pixel
