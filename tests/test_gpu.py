@@ -344,3 +344,18 @@ def test_quad_texture_gives_the_eight_fetch_result_bit_for_bit(gpu_ok, scene):
         quad = gpu.render(scene, 32, 32, seed=1, volume_format=fmt, skip_empty=False)
         eight = gpu.render(scene, 32, 32, seed=1, volume_format=fmt, slots={"reconstruct": generic})
         assert np.array_equal(quad.radiance, eight.radiance) and np.array_equal(quad.transmittance, eight.transmittance)
+
+
+@pytest.mark.parametrize("reconstruct", ["nearest", "trilinear"])
+def test_anisotropic_grid_and_camera_inside_the_volume(gpu_ok, reconstruct):
+    """Per-axis spacing, an offset origin, and an eye inside the box (t_enter clamped to 0)."""
+    rng = np.random.default_rng(3)
+    vol = volkit.Volume(rng.random((12, 20, 7)), spacing=(0.15, 0.08, 0.3), origin=(-1.0, 0.3, 2.0))
+    tf = volkit.TransferFunction.preset("coolwarm", density=3.0)
+    cam = volkit.Camera(eye=vol.center + np.array([0.1, -0.2, 0.05]), target=vol.center + np.array([1.0, 0.5, 0.3]),
+                        up=(0, 0, 1), fov=70)
+    sc = volkit.Scene(vol, tf, cam, background=(0.1, 0.0, 0.2))
+    for seed in (None, 8):
+        img, ref = cpu_gpu(sc, size=(40, 30), reconstruct=reconstruct, seed=seed)
+        d = np.abs(img.radiance - ref.radiance)
+        assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, report(img, ref)
