@@ -120,3 +120,4 @@ def test_cli_snapshot(tmp_path, explorer):
     assert main(["explore", "constant", "--size", "24x24", "--pixel", "12,12", "--sample", "3", "--save", str(out)]) == 0
     assert out.stat().st_size > 1000
     assert main(["explore", "constant", "--size", "24x24", "--pixel", "40,12", "--save", str(out)]) == 2
+    assert main(["explore", "constant", "--save", str(tmp_path / "x.txt")]) == 2

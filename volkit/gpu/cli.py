@@ -20,6 +20,8 @@ def cmd_explore(args):
     from ._context import get_context
     from .explore import Explorer
 
+    if args.save and not str(args.save).lower().endswith((".png", ".pdf", ".svg")):
+        raise VolkitError(f"--save {args.save!r} must end in .png, .pdf or .svg")
     get_context()  # a clear GPUError before any window opens
     scene = load_scene(args.scene)
     w, h = args.size or (384, 384)
