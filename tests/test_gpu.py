@@ -359,3 +359,11 @@ def test_anisotropic_grid_and_camera_inside_the_volume(gpu_ok, reconstruct):
         img, ref = cpu_gpu(sc, size=(40, 30), reconstruct=reconstruct, seed=seed)
         d = np.abs(img.radiance - ref.radiance)
         assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, report(img, ref)
+
+
+def test_close_releases_and_a_later_render_starts_again(gpu_ok, scene):
+    a = gpu.render(scene, 16, 16)
+    gpu.close()
+    b = gpu.render(scene, 16, 16)  # a fresh context, program and textures
+    assert np.array_equal(a.radiance, b.radiance)
+    assert gpu.available()[0]
