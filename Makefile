@@ -33,6 +33,9 @@ test: $(VENV)/.installed-test
 lessons: $(VENV)/.installed
 	$(BIN)/volkit lesson all --quick --out $(OUT)
 
+exercises: $(VENV)/.installed
+	$(BIN)/volkit exercises --check
+
 bench: $(VENV)/.installed-test
 	$(BIN)/python -m volkit.bench --out $(OUT)/bench
 

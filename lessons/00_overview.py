@@ -48,7 +48,7 @@ lesson = setup("00_overview")
 
 # %%
 names = volkit.scene_names()
-size = lesson.size(160, 48)
+size = lesson.image(160, 48)
 cols = 4
 rows = (len(names) + cols - 1) // cols
 fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 3.6 * rows))
@@ -70,7 +70,7 @@ lesson.save(fig, "gallery")
 
 # %%
 scene = volkit.load_scene("marschner_lobb")
-size = lesson.size(192, 64)
+size = lesson.image(192, 64)
 variants = [dict(), dict(reconstruct="nearest"), dict(classify="pre"), dict(march="left_riemann", step=0.1)]
 fig, axes = plt.subplots(1, 4, figsize=(15, 4))
 for ax, kw in zip(axes, variants):

@@ -119,7 +119,7 @@ for name, e in errors.items():
 
 # %%
 scene = volkit.load_scene("marschner_lobb")
-size = lesson.size(256, 72)
+size = lesson.image(256, 72)
 fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
 for ax, name in zip(axes, R.FILTERS):
     img = volkit.render(scene, size, size, reconstruct=name)

@@ -87,7 +87,7 @@ lesson.save(fig, "pre_post_cell")
 
 # %%
 scene = volkit.load_scene("marschner_lobb")
-size = lesson.size(256, 64)
+size = lesson.image(256, 64)
 post_img = volkit.render(scene, size, size, classify="post")
 pre_img = volkit.render(scene, size, size, classify="pre")
 fig, axes = plt.subplots(1, 3, figsize=(13, 4.4))

@@ -44,7 +44,7 @@ from volkit.lesson import setup
 
 lesson = setup("05_ray_marching")
 scene = volkit.load_scene(lesson.scene or "blobs")
-size = lesson.size(256, 96)
+size = lesson.image(256, 96)
 
 # %% [markdown]
 # ## One ray, sample by sample

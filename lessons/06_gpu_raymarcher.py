@@ -37,7 +37,7 @@ from volkit.lesson import setup
 
 lesson = setup("06_gpu_raymarcher")
 scene = volkit.load_scene(lesson.scene or "blobs")
-size = lesson.size(256, 96)
+size = lesson.image(256, 96)
 ok, device = gpu.available()
 print("GPU renderer:", device)
 if not ok:

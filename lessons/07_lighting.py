@@ -45,7 +45,7 @@ from volkit.figures import ray_figure
 from volkit.lesson import setup
 
 lesson = setup("07_lighting")
-size = lesson.size(200, 64)
+size = lesson.image(200, 64)
 
 # %% [markdown]
 # ## A fog bank with an occluder

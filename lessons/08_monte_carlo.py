@@ -115,7 +115,7 @@ lesson.save(fig, "estimators")
 
 # %%
 scene = volkit.load_scene("smoke_lit")
-size, spp = lesson.size(96, 24), lesson.size(64, 8)
+size, spp = lesson.image(96, 24), lesson.size(64, 8)
 marched = volkit.render(scene, size, size, step=0.03)
 single = MC.path_trace(scene, size, size, spp=spp, max_bounces=1, seed=1)
 multi = MC.path_trace(scene, size, size, spp=spp, max_bounces=16, seed=1)

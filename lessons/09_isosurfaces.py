@@ -38,7 +38,7 @@ from volkit.acquire.ct import shepp_logan
 from volkit.lesson import setup
 
 lesson = setup("09_isosurfaces")
-size = lesson.size(256, 80)
+size = lesson.image(256, 80)
 
 # %% [markdown]
 # ## A CT phantom: direct rendering versus its bone isosurface

@@ -78,7 +78,7 @@ n = lesson.size(96, 48)
 vol = gaussian_blobs(shape=(n, n, n), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
 tf = TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
 scene = Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=20), background=(0.05, 0.05, 0.1))
-size = lesson.size(192, 64)
+size = lesson.image(192, 64)
 ref = volkit.render(scene, size, size, step=0.0025, threshold=0.0)
 rows = []
 

@@ -76,7 +76,7 @@ temp = fields["temperature"]
 scale = 1.0 / P.blackbody_rgb(temp.range[1]).max()  # the hottest point emits radiance ~1
 print(f"temperature {temp.range[0]:.0f} - {temp.range[1]:.0f} K, soot up to {fields['soot'].range[1] * 1e3:.1f} g/m^3")
 cam = Camera(eye=(0.0, -3.2, 0.75), target=(0, 0, 0.75), up=(0, 0, 1), fov=38)
-size = lesson.size(200, 64)
+size = lesson.image(200, 64)
 empirical = Scene(temp, TransferFunction.preset("fire", domain=temp.range, density=3.0), cam)
 img_e = volkit.render(empirical, size, size)
 physical = Scene(P.smoke_volume(fields), P.SmokeMaterial(emission_scale=scale), cam)
