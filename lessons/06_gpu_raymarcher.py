@@ -135,7 +135,7 @@ for col, (rec, cls) in enumerate([(r, c) for r in ("nearest", "trilinear") for c
     axes[0, col].imshow(g_img.display)
     axes[0, col].set_title(f"GPU, {rec}, {cls}")
     im = axes[1, col].imshow(np.log10(d.max(axis=-1) + 1e-12), vmin=-9, vmax=-3, cmap="magma")
-    axes[1, col].set_title(f"log10 |GPU - CPU|: max {d.max():.1e}")
+    axes[1, col].set_title(f"|GPU - CPU| (log10), max {d.max():.1e}", fontsize=10)
 for ax in axes.ravel():
     ax.set_axis_off()
 fig.colorbar(im, ax=axes[1].tolist(), shrink=0.8)
