@@ -16,7 +16,10 @@ run so machine load affects all alike (best of ``--repeats``):
   transfer function converted to VTK's opacity per sample distance.
 
 Per-frame times include reading the image back (volkit: the float32 target
-into numpy; VTK: a screenshot). Samples per second count the CPU reference's
+into numpy; VTK: a screenshot). Besides wall time (best of the repeats) it
+reports CPU time per frame (``time.process_time`` of the rendering process:
+llvmpipe and VTK's fixed-point mapper both render in threads of their
+process), which other work on a shared machine disturbs far less. Samples per second count the CPU reference's
 samples (``Image.samples``). It also measures the explorer's re-render rate
 at 384 x 384 (128^3) and the error of the hardware-filtered path against the
 manual one (float32, uint16 and uint8 textures).
@@ -143,10 +146,10 @@ class _VTKScene:
         self.pl.show(auto_close=False)
 
     def render(self):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         self.pl.render()
         img = self.pl.screenshot(return_img=True)
-        return time.perf_counter() - t0, img
+        return time.perf_counter() - t0, time.process_time() - c0, img
 
 
 def _vtk_worker(conn, n, w, h, mapper):
@@ -160,8 +163,7 @@ def _vtk_worker(conn, n, w, h, mapper):
     while True:
         cmd = conn.recv()
         if cmd == "render":
-            seconds, img = scene.render()
-            conn.send((seconds, img))
+            conn.send(scene.render())
         else:
             scene.pl.close()
             return
@@ -184,21 +186,23 @@ class VTKRenderer:
 
     def render(self):
         self.conn.send("render")
-        seconds, img = self.conn.recv()
-        return dict(seconds=seconds, image=img)
+        seconds, cpu, img = self.conn.recv()
+        return dict(seconds=seconds, cpu=cpu, image=img)
 
     def close(self):
         self.conn.send("stop")
         self.proc.join(timeout=30)
 
 
-def best_of(fn, repeats):
-    out = None
-    for _ in range(repeats):
+def _cpu_timed(fn):
+    """Add the CPU seconds of this process (all its threads: llvmpipe renders in them) to fn's result."""
+    def run():
+        c0 = time.process_time()
         r = fn()
-        if out is None or r["seconds"] < out["seconds"]:
-            out = r
-    return out
+        r["cpu"] = time.process_time() - c0
+        return r
+
+    return run
 
 
 def bench_volume(n, args, rows, renderer, minimal):
@@ -206,9 +210,9 @@ def bench_volume(n, args, rows, renderer, minimal):
     step = volkit._render.default_step(sc.volume)
     w = h = args.image
     entries = {
-        "volkit exact": lambda: _img(gpu.render(sc, w, h, step=step)),
-        "volkit hw filter": lambda: _img(gpu.render(sc, w, h, step=step, hardware_filter=True)),
-        "minimal shader": lambda: minimal.render(sc, w, h, step),
+        "volkit exact": _cpu_timed(lambda: _img(gpu.render(sc, w, h, step=step))),
+        "volkit hw filter": _cpu_timed(lambda: _img(gpu.render(sc, w, h, step=step, hardware_filter=True))),
+        "minimal shader": _cpu_timed(lambda: minimal.render(sc, w, h, step)),
     }
     vtks = {}
     if not args.no_vtk:
@@ -221,9 +225,11 @@ def bench_volume(n, args, rows, renderer, minimal):
     for fn in entries.values():  # warm-up: compile, upload, first frame
         fn()
     best = {k: None for k in entries}
+    cpu = {k: float("inf") for k in entries}
     for _ in range(args.repeats):  # interleaved: load spikes hit every entry alike
         for k, fn in entries.items():
             r = fn()
+            cpu[k] = min(cpu[k], r["cpu"])
             if best[k] is None or r["seconds"] < best[k]["seconds"]:
                 best[k] = r
     samples = best["volkit exact"]["samples"]
@@ -233,8 +239,9 @@ def bench_volume(n, args, rows, renderer, minimal):
             images[k] = r["image"]
         elif k == "volkit exact":
             images[k] = r["image"].to_uint8()
-        rows.append(dict(volume=n, renderer=k, seconds=r["seconds"], draw=r.get("draw", r["seconds"]),
-                         samples=r.get("samples", samples), msps=r.get("samples", samples) / r["seconds"] / 1e6))
+        ns = r.get("samples", samples)
+        rows.append(dict(volume=n, renderer=k, seconds=r["seconds"], draw=r.get("draw", r["seconds"]), samples=ns,
+                         msps=ns / r["seconds"] / 1e6, cpu=cpu[k], msps_cpu=ns / cpu[k] / 1e6))
     for v in vtks.values():
         v.close()
     return images
@@ -364,20 +371,23 @@ def main(argv=None):
     explorer = bench_explorer(args)
     hw = hardware_error(args)
 
-    print(f"\n{'volume':>7} {'renderer':<18} {'ms/frame':>9} {'shader ms':>9} {'M samples':>9} {'M samp/s':>9} {'vs volkit exact':>15}")
+    print(f"\n{'volume':>7} {'renderer':<18} {'ms/frame':>9} {'shader ms':>9} {'CPU ms':>8} {'M samples':>9} "
+          f"{'M samp/s':>9} {'M samp/CPU-s':>12}")
     for n in args.sizes:
-        ref = next(r for r in rows if r["volume"] == n and r["renderer"] == "volkit exact")
         for r in (r for r in rows if r["volume"] == n):
             print(f"{str(n) + '^3':>7} {r['renderer']:<18} {1e3 * r['seconds']:9.1f} {1e3 * r['draw']:9.1f} "
-                  f"{r['samples'] / 1e6:9.1f} {r['msps']:9.1f} {r['seconds'] / ref['seconds']:14.2f}x")
-    print("\nratios (per frame, > 1 means volkit is faster):")
+                  f"{1e3 * r['cpu']:8.1f} {r['samples'] / 1e6:9.1f} {r['msps']:9.1f} {r['msps_cpu']:12.1f}")
+    print("\nratios, wall time per frame [CPU time per frame] (> 1: volkit is faster):")
     for n in args.sizes:
         get = {r["renderer"]: r for r in rows if r["volume"] == n}
         for mine in ("volkit exact", "volkit hw filter"):
-            parts = [f"samples/s vs minimal shader {get[mine]['msps'] / get['minimal shader']['msps']:.2f}"]
+            m = get[mine]
+            parts = [f"samples/s vs minimal shader {m['msps'] / get['minimal shader']['msps']:.2f} "
+                     f"[{m['msps_cpu'] / get['minimal shader']['msps_cpu']:.2f}]"]
             for other in ("VTK GPU ray cast", "VTK fixed point"):
                 if other in get:
-                    parts.append(f"{other} / {mine} = {get[other]['seconds'] / get[mine]['seconds']:.2f}")
+                    o = get[other]
+                    parts.append(f"{other} / {mine} = {o['seconds'] / m['seconds']:.2f} [{o['cpu'] / m['cpu']:.2f}]")
             print(f"  {n}^3 {mine:<17} " + ", ".join(parts))
     print(f"\nexplorer 384x384, 128^3: {explorer['rerender_per_s']:.1f} re-renders/s ({explorer['rerender_ms']:.0f} ms: "
           f"GPU render + image + re-trace + plots), {explorer['with_redraw_per_s']:.1f}/s including a full Agg "
