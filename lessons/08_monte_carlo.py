@@ -29,10 +29,10 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy.special import erf
 
 import volkit
 from volkit import montecarlo as MC
+from volkit.acquire.procedural import gaussian_optical_depth
 from volkit.lesson import setup
 
 lesson = setup("08_monte_carlo")
@@ -52,11 +52,8 @@ def blob(p):
     return v, k * v, np.zeros((len(p), 3))
 
 
-def tau(o, d, ta, tb):
-    t0 = -np.dot(o, d)
-    r2 = np.sum((o + t0 * d) ** 2)
-    return k * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
-        erf((tb - t0) / (np.sqrt(2) * s)) - erf((ta - t0) / (np.sqrt(2) * s)))
+def tau(o, d, ta, tb):  # the erf closed form of the optical depth
+    return gaussian_optical_depth(o, d, ta, tb, sigma=s, density=k)
 
 
 n = lesson.size(200000, 20000)

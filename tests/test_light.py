@@ -56,7 +56,7 @@ def test_point_light_samples_follow_the_inverse_square_law():
 def test_ray_marched_shadow_matches_erf_closed_form():
     # Shadow rays through a Gaussian blob: the optical depth has an erf closed
     # form (see test_march); midpoint error bound l h^2 k a / (24 s^2).
-    from scipy.special import erf
+    from volkit.acquire.procedural import gaussian_optical_depth
 
     k, a, s, c = 3.0, 1.0, 0.3, np.zeros(3)
 
@@ -71,11 +71,9 @@ def test_ray_marched_shadow_matches_erf_closed_form():
     h = 0.01
     T = Lt.shadow_transmittance(field, pts, w, np.full(50, np.inf), -np.ones(3), np.ones(3), h)
     te, tx = volkit.march.intersect_box(pts, w, -np.ones(3), np.ones(3))
+    taus = gaussian_optical_depth(pts, w, te, tx, center=c, sigma=s, amplitude=a, density=k)
     for i in range(50):
-        t0 = np.dot(c - pts[i], w[i])
-        r2 = np.sum((pts[i] + t0 * w[i] - c) ** 2)
-        tau = k * a * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
-            erf((tx[i] - t0) / (np.sqrt(2) * s)) - erf((te[i] - t0) / (np.sqrt(2) * s)))
+        tau = taus[i]
         assert abs(T[i] - np.exp(-tau)) <= (tx[i] - te[i]) * h * h * k * a / (24 * s * s) + 1e-13
 
 

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from scipy.special import erf
 
 from volkit import VolkitError
 from volkit import march as M
+from volkit.acquire.procedural import gaussian_optical_depth
 
 LOWER, UPPER = np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])
 
@@ -110,11 +110,8 @@ def _blob(k=4.0, a=1.0, s=0.3, c=np.array([0.1, -0.05, 0.0])):
         v = a * np.exp(-np.sum((p - c) ** 2, axis=1) / (2 * s * s))
         return v, k * v, np.ones((len(p), 3))
 
-    def tau(o, d, ta, tb):
-        t0 = np.dot(c - o, d)
-        r2 = np.sum((o + t0 * d - c) ** 2)
-        return k * a * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
-            erf((tb - t0) / (np.sqrt(2) * s)) - erf((ta - t0) / (np.sqrt(2) * s)))
+    def tau(o, d, ta, tb):  # the erf closed form
+        return gaussian_optical_depth(o, d, ta, tb, center=c, sigma=s, amplitude=a, density=k)
 
     return field, tau, k * a / s**2
 
@@ -232,3 +229,19 @@ def test_march_bad_input(kwargs, match):
     with pytest.raises(VolkitError, match=match):
         M.front_to_back(_field_const(1, np.ones(3)), o, d, [2.0], [4.0], args["step"], np.zeros(3),
                         threshold=args["threshold"], jitter=args["jitter"])
+
+
+def test_gaussian_optical_depth_closed_form_against_quadrature():
+    # The erf closed form the other tests rely on, checked by adaptive quadrature.
+    from scipy.integrate import quad
+
+    rng = np.random.default_rng(9)
+    c, s, a, k = np.array([0.1, -0.2, 0.3]), 0.27, 1.3, 2.5
+    for _ in range(5):
+        o = rng.uniform(-2, 2, 3)
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        ta, tb = sorted(rng.uniform(0, 4, 2))
+        f = lambda t: k * a * np.exp(-np.sum((o + t * d - c) ** 2) / (2 * s * s))
+        assert gaussian_optical_depth(o, d, ta, tb, center=c, sigma=s, amplitude=a, density=k) == pytest.approx(
+            quad(f, ta, tb, epsabs=1e-13, epsrel=1e-12)[0], rel=1e-9, abs=1e-13)

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 from scipy import stats
-from scipy.special import erf
 
 import volkit
 from volkit import Camera, Scene, TransferFunction, VolkitError
 from volkit import light as Lt
 from volkit import montecarlo as MC
 from volkit.acquire import gaussian_blobs
+from volkit.acquire.procedural import gaussian_optical_depth
 
 ALPHA = 1e-3  # significance of each statistical test: a correct estimator fails one run in a thousand
 
@@ -20,10 +20,7 @@ def _blob(k=3.0, a=1.0, s=0.3):
         return v, k * v, np.zeros((len(p), 3))
 
     def tau(o, d, ta, tb):  # optical depth between ray parameters ta and tb (erf closed form)
-        t0 = -np.dot(o, d)
-        r2 = np.sum((o + t0 * d) ** 2)
-        return k * a * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
-            erf((tb - t0) / (np.sqrt(2) * s)) - erf((ta - t0) / (np.sqrt(2) * s)))
+        return gaussian_optical_depth(o, d, ta, tb, sigma=s, amplitude=a, density=k)
 
     return field, tau, k * a
 

@@ -7,10 +7,10 @@ the reference renderer for the whole lit image.
 
 import numpy as np
 import pytest
-from scipy.special import erf
 
 import volkit
 from volkit import light as Lt
+from volkit.acquire.procedural import gaussian_optical_depth
 from volkit.course.feedback import assert_close
 
 EX = "ex10_shadow_ray"
@@ -65,10 +65,7 @@ def test_gaussian_blob_against_erf(load_impl):
     h = 0.01
     T = mod.shadow_transmittance(field, pts, w, np.full(40, np.inf), LO, HI, h)
     te, tx = volkit.march.intersect_box(pts, w, LO, HI)
-    t0 = -np.sum(pts * w, axis=1)
-    r2 = np.sum((pts + t0[:, None] * w) ** 2, axis=1)
-    tau = k * a * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
-        erf((tx - t0) / (np.sqrt(2) * s)) - erf((te - t0) / (np.sqrt(2) * s)))
+    tau = gaussian_optical_depth(pts, w, te, tx, sigma=s, amplitude=a, density=k)  # erf closed form
     # Midpoint rule: |error in tau| <= l h^2 max|sigma''| / 24 with max|sigma''| = k a / s^2,
     # and |exp(-x) - exp(-y)| <= |x - y|.
     bound = float(np.max(tx - te)) * h * h * k * a / (24 * s * s)

@@ -10,9 +10,9 @@ evidence, not proof, of correctness.
 import numpy as np
 import pytest
 from scipy import stats
-from scipy.special import erf
 
 import volkit
+from volkit.acquire.procedural import gaussian_optical_depth
 from volkit.course.feedback import assert_close
 
 EX = "ex11_delta_tracking"
@@ -24,11 +24,8 @@ def blob(k=3.0, s=0.3):
         v = np.exp(-np.sum(p**2, axis=1) / (2 * s * s))
         return v, k * v, np.stack([v, 0.5 * v, 0 * v], axis=1)
 
-    def tau(o, d, ta, tb):
-        t0 = -np.dot(o, d)
-        r2 = np.sum((o + t0 * d) ** 2)
-        return k * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
-            erf((tb - t0) / (np.sqrt(2) * s)) - erf((ta - t0) / (np.sqrt(2) * s)))
+    def tau(o, d, ta, tb):  # erf closed form
+        return gaussian_optical_depth(o, d, ta, tb, sigma=s, density=k)
 
     return field, tau, k
 

@@ -20,6 +20,7 @@ __all__ = [
     "constant",
     "linear_ramp",
     "gaussian_blobs",
+    "gaussian_optical_depth",
     "exponential_fog",
     "marschner_lobb",
     "perlin_fog",
@@ -84,6 +85,28 @@ def _blobs_field(points, centers=((0.0, 0.0, 0.0),), sigmas=(0.35,), amplitudes=
     for c, s, a in zip(centers, sigmas, amplitudes):
         out += a * np.exp(-np.sum((points - c) ** 2, axis=-1) / (2 * s * s))
     return out
+
+
+def gaussian_optical_depth(origins, directions, t0, t1, center=(0.0, 0.0, 0.0), sigma=0.35, amplitude=1.0, density=1.0):
+    """Closed-form optical depth of one Gaussian blob along rays.
+
+    ``tau = int_{t0}^{t1} density * amplitude * exp(-|o + t d - c|^2 / (2 sigma^2)) dt``
+    for unit directions ``d``: with ``t_c = (c - o) . d`` the closest approach
+    and ``r`` the distance of the line from ``c``,
+    ``tau = density a exp(-r^2 / (2 s^2)) s sqrt(pi / 2) [erf((t1 - t_c) / (s sqrt 2)) - erf((t0 - t_c) / (s sqrt 2))]``.
+    The reference the marching and Monte Carlo tests compare against.
+    """
+    from scipy.special import erf
+
+    o = np.asarray(origins, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64)
+    c = np.asarray(center, dtype=np.float64)
+    tc = np.sum((c - o) * d, axis=-1)
+    r2 = np.sum((o + tc[..., None] * d - c) ** 2, axis=-1)
+    s = float(sigma)
+    k = s * np.sqrt(2.0)
+    return float(density) * float(amplitude) * np.exp(-r2 / (2 * s * s)) * s * np.sqrt(np.pi / 2) * (
+        erf((np.asarray(t1) - tc) / k) - erf((np.asarray(t0) - tc) / k))
 
 
 def gaussian_blobs(shape=(64, 64, 64), bounds=DEFAULT_BOUNDS, centers=((0.0, 0.0, 0.0),), sigmas=(0.35,), amplitudes=(1.0,)):
