@@ -265,7 +265,9 @@ class Explorer:
             self._redraw()
             return
         x, y = self.pixel
-        if plots or not len(rec) or len(self.axes[0].lines) < 2:
+        if plots and len(rec) and self._update_plots(rec):
+            pass
+        elif plots or not len(rec) or len(self.axes[0].lines) < 2:
             for ax in self.axes:
                 ax.set_visible(True)
             plot_ray(self.axes, rec, highlight=self.sample if len(rec) else None)
@@ -296,6 +298,31 @@ class Explorer:
     def _redraw(self):
         if self.autodraw:
             self.fig.canvas.draw_idle()
+
+    def _update_plots(self, rec) -> bool:
+        """Give the lines :func:`volkit.figures.plot_ray` drew new data (much faster than re-plotting).
+
+        Returns False when the axes do not hold plot_ray's lines (then the caller re-plots).
+        """
+        ax_s, ax_t, ax_c, ax_l = self.axes
+        if [len(ax.lines) for ax in self.axes] != [2, 3, 4, 7] or not ax_s.get_visible():
+            return False
+        t = rec.t
+        ax_s.lines[0].set_data(t, rec.sigma_t)
+        ax_t.lines[0].set_data(np.concatenate([[rec.t_enter], t + 0.5 * rec.dt]), np.concatenate([[1.0], rec.transmittance]))
+        ax_t.lines[1].set_data(t, rec.transmittance)
+        for c in range(3):
+            ax_c.lines[c].set_data(t, rec.contribution[:, c])
+            ax_l.lines[2 * c].set_data(t, rec.radiance[:, c])
+            ax_l.lines[2 * c + 1].set_ydata([rec.L[c], rec.L[c]])
+        h = t[int(np.clip(self.sample, 0, len(t) - 1))]
+        for ax in self.axes:
+            ax.lines[-1].set_xdata([h, h])
+            ax.set_xlim(rec.t_enter, rec.t_exit if rec.t_exit > rec.t_enter else rec.t_enter + 1)
+        for ax in (ax_s, ax_c, ax_l):
+            ax.relim(visible_only=True)
+            ax.autoscale_view(scalex=False)
+        return True
 
     def close(self):
         import matplotlib.pyplot as plt
