@@ -279,9 +279,10 @@ def bench_explorer(args):
         t_cb.append(t1 - t0)
         t_full.append(t2 - t0)
     ex.close()
-    return dict(rerender_per_s=1 / np.median(t_cb), with_redraw_per_s=1 / np.median(t_full),
-                rerender_ms=1e3 * np.median(t_cb), redraw_ms=1e3 * np.median(t_full),
-                samples=int(ex.image.info["samples"]) if ex.image.info["diagnostics"] else None)
+    # best of the repeats, like the frame times above (other work on the machine only slows things down)
+    return dict(rerender_per_s=1 / min(t_cb), with_redraw_per_s=1 / min(t_full),
+                rerender_ms=1e3 * min(t_cb), redraw_ms=1e3 * min(t_full),
+                median_rerender_per_s=1 / np.median(t_cb), median_with_redraw_per_s=1 / np.median(t_full))
 
 
 def hardware_error(args):
@@ -391,7 +392,8 @@ def main(argv=None):
             print(f"  {n}^3 {mine:<17} " + ", ".join(parts))
     print(f"\nexplorer 384x384, 128^3: {explorer['rerender_per_s']:.1f} re-renders/s ({explorer['rerender_ms']:.0f} ms: "
           f"GPU render + image + re-trace + plots), {explorer['with_redraw_per_s']:.1f}/s including a full Agg "
-          f"figure redraw ({explorer['redraw_ms']:.0f} ms)")
+          f"figure redraw ({explorer['redraw_ms']:.0f} ms); medians {explorer['median_rerender_per_s']:.1f}/s and "
+          f"{explorer['median_with_redraw_per_s']:.1f}/s")
     print("hardware filter vs manual trilinear (256x256 radiance):")
     for fmt, e in hw.items():
         print(f"  {fmt:8s} max {e['max']:.2e}  mean {e['mean']:.2e}")
