@@ -125,6 +125,30 @@ ax.set_title("tabulated transfer function error")
 lesson.save(fig, "table_error")
 
 # %% [markdown]
+# ## Several volumes at once (slide 11)
+#
+# Two data sets on their own grids -- say a CT and a functional scan -- can be
+# rendered together: where they overlap, extinctions add and the radiance is
+# the extinction-weighted mean (`volkit.multi`).
+
+# %%
+from volkit import multi
+from volkit.acquire import exponential_fog, gaussian_blobs
+
+blob = gaussian_blobs(shape=(48, 48, 48), bounds=((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), sigmas=(0.25,))
+fog = exponential_fog(shape=(24, 24, 24), bounds=((-1, -1, -1), (1, 1, 1)), density=1.0, height_scale=0.4)
+layers = [(blob, TransferFunction.preset("fire", density=6.0)),
+          (fog, TransferFunction.from_points([0, 1], [0, 1.5], [[0.2, 0.35, 0.6], [0.5, 0.7, 1.0]]))]
+cam = volkit.Camera.orbit(distance=4.0, azimuth=30, elevation=15, fov=40)
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.4))
+for ax, (title, ls) in zip(axes, [("blob alone", layers[:1]), ("fog alone", layers[1:]), ("both, overlapping", layers)]):
+    img = volkit.render(multi.scene(ls, cam), size, size, classify=multi.classifier(ls))
+    ax.imshow(img.display)
+    ax.set_title(title)
+    ax.set_axis_off()
+lesson.save(fig, "multi_volume")
+
+# %% [markdown]
 # ## Exercise
 #
 # **Exercise 2** (`exercises/ex02_classify.py`): implement the transfer-function

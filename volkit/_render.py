@@ -218,7 +218,9 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     reconstruct = _reconstruct.get_filter(reconstruct)
     classify = _classify.get_classifier(classify)
     march = _march.get_marcher(march)
-    step = default_step(scene.volume) if step is None else check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
+    if step is None:
+        step = scene.options.get("step") or default_step(scene.volume)
+    step = check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
     volume, transfer = scene.volume, scene.transfer
 
     def field(points):
@@ -285,7 +287,8 @@ def render(
     width, height : int
         Image size in pixels.
     step : float, optional
-        Sample distance along each ray in world units; default half the
+        Sample distance along each ray in world units; default the scene's
+        own (``scene.options["step"]``, e.g. from its file), else half the
         smallest voxel spacing (:func:`default_step`).
     reconstruct : name or callable ``(volume, points) -> values``
         ``"nearest"``, ``"trilinear"`` (default), ``"catmull_rom"``, or a function.
