@@ -113,6 +113,36 @@ for ax, step in zip(axes, (0.01, 0.1, 0.4)):
 lesson.save(fig, "sampling_limit")
 
 # %% [markdown]
+# ## Forward mapping for direct volume rendering: splatting
+#
+# Object order works for the translucent medium too: project every voxel,
+# spread its opacity and colour with a Gaussian footprint into a *sheet* per
+# slice, and composite the sheets front to back (Westover 1990,
+# `volkit.splat`). Empty voxels are never visited.
+
+# %%
+from volkit import splat
+
+blobs = volkit.load_scene("blobs")
+s = lesson.image(160, 64)
+t0 = time.perf_counter()
+rm = volkit.render(blobs, s, s)
+t_rm = time.perf_counter() - t0
+sp = splat.render(blobs, s, s)
+diff = np.abs(sp.radiance - rm.radiance).max(axis=-1)
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.4))
+axes[0].imshow(rm.display)
+axes[0].set_title(f"ray marching (image order): {t_rm:.2f} s")
+axes[1].imshow(sp.display)
+axes[1].set_title(f"splatting (object order): {sp.info['seconds']:.2f} s, {sp.info['splats']} splats")
+im = axes[2].imshow(diff, cmap="magma")
+axes[2].set_title(f"|difference|, mean {diff.mean():.3f}")
+fig.colorbar(im, ax=axes[2], shrink=0.8)
+for ax in axes:
+    ax.set_axis_off()
+lesson.save(fig, "splatting")
+
+# %% [markdown]
 # ## Exercise
 #
 # **Exercise 12** (`exercises/ex12_isosurface.py`): write `isosurface_hit`, the
