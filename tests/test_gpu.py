@@ -367,3 +367,18 @@ def test_close_releases_and_a_later_render_starts_again(gpu_ok, scene):
     b = gpu.render(scene, 16, 16)  # a fresh context, program and textures
     assert np.array_equal(a.radiance, b.radiance)
     assert gpu.available()[0]
+
+
+def test_scene_step_option_is_the_default_as_on_the_cpu(gpu_ok, scene):
+    sc = volkit.Scene(scene.volume, scene.transfer, scene.camera, scene.background, options={"step": 0.05})
+    img = gpu.render(sc, 16, 16)
+    assert img.info["step"] == 0.05
+    ref = volkit.render(gpu.cpu_twin(sc), 16, 16)
+    assert ref.info["step"] == 0.05 and np.abs(img.radiance - ref.radiance).max() <= MAX_TOL
+
+
+def test_lit_scene_is_refused_with_a_pointer_to_the_cpu(gpu_ok):
+    sc = volkit.load_scene("smoke_lit")
+    assert sc.lit
+    with pytest.raises(volkit.VolkitError, match="backend='cpu'"):
+        gpu.render(sc, 8, 8)

@@ -154,7 +154,8 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     scene : volkit.Scene
     width, height : int
     step : float, optional
-        Sample distance in world units (default half the smallest voxel spacing).
+        Sample distance in world units (default: the scene's ``step`` option, else half
+        the smallest voxel spacing, as on the CPU).
     reconstruct : "nearest", "trilinear" (default) or "catmull_rom"
     classify : "post" (default) or "pre"
     march : "auto" (default), "front_to_back", "left_riemann", "trapezoid" or "closed_form"

@@ -352,8 +352,13 @@ class Renderer:
             march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
         if march not in MARCH_RULES:
             raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
+        if getattr(scene, "lit", False):
+            raise VolkitError("the GPU renderer has no lighting stage yet (emission-absorption only); "
+                              "render lit scenes with backend='cpu'")
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
-        step = default_step(scene.volume) if step is None else check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
+        if step is None:  # as on the CPU: the scene file's step, else half a voxel
+            step = scene.options.get("step") or default_step(scene.volume)
+        step = check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
         threshold = float(threshold)
         if not (0.0 <= threshold < 1.0):
             raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")

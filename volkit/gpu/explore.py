@@ -87,7 +87,7 @@ class Explorer:
         self.scene, self.base_transfer = scene, scene.transfer
         self.width, self.height = int(width), int(height)
         self.voxel = default_step(scene.volume) * 2.0  # the smallest spacing
-        self.step = float(step) if step is not None else default_step(scene.volume)
+        self.step = float(step if step is not None else (scene.options.get("step") or default_step(scene.volume)))
         self.reconstruct, self.classify, self.hardware_filter = reconstruct, classify, bool(hardware_filter)
         self.seed, self.threshold, self.density = seed, float(threshold), float(density)
         self.preset = "scene"
