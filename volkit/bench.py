@@ -9,6 +9,10 @@ tables and writes ``cpu_speed_accuracy.png`` and ``cpu_bench.json``:
 2. Peak memory of a 1024x1024 render (measured in a child process).
 3. Time against error: each marcher and reconstruction filter over a series
    of step sizes, the error measured against a fine-step reference.
+4. Time against error of the accelerations (empty-space skipping, adaptive
+   steps, early termination) on a sparse scene.
+5. Time against error for a lit scene: the ray marcher's shadow-step series
+   and the Monte Carlo path tracer's samples-per-pixel series.
 
 Speed targets are checked here, never in unit tests.
 """
@@ -139,6 +143,68 @@ def bench_accuracy(size=48, quick=False):
     return rows
 
 
+def bench_acceleration(size=64):
+    """Front-to-back versus skipping, adaptive steps and early termination on a sparse scene."""
+    from . import accel
+    from .acquire import gaussian_blobs
+
+    vol = gaussian_blobs(shape=(64, 64, 64), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
+    tf = TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
+    from . import Camera as _Camera
+
+    scene = Scene(vol, tf, _Camera.orbit(distance=4.0, azimuth=30, elevation=20))
+    ref = render(scene, size, size, step=0.0025, threshold=0.0).radiance
+    grid = accel.MacroGrid(scene, brick=8)
+    methods = {"front_to_back": dict(threshold=0.0), "skip_empty": dict(threshold=0.0, march=accel.skip_empty(grid)),
+               "adaptive": dict(threshold=0.0, march=accel.adaptive(1.0, 4.0)), "early_termination": dict(threshold=1e-2)}
+    rows = []
+    for name, kw in methods.items():
+        for h in (0.02, 0.01, 0.005):
+            t, img = _time(lambda: render(scene, size, size, step=h, **kw), 2)
+            rows.append({"method": name, "step": h, "seconds": t, "rmse": float(np.sqrt(np.mean((img.radiance - ref) ** 2)))})
+    return rows
+
+
+def bench_lit(size=32, quick=False):
+    """A lit scene two ways: ray marching with shadow rays, and path tracing with one bounce."""
+    from . import montecarlo
+
+    scene = load_scene("smoke_lit")
+    ref = render(scene, size, size, step=0.005, shadow_step=0.005, threshold=0.0).radiance
+    rows = []
+    for h in (0.12, 0.06, 0.03) if quick else (0.12, 0.06, 0.03, 0.015):
+        t, img = _time(lambda: render(scene, size, size, step=h, shadow_step=h, threshold=0.0), 1)
+        rows.append({"method": "ray marcher", "parameter": f"step {h}", "seconds": t,
+                     "rmse": float(np.sqrt(np.mean((img.radiance - ref) ** 2)))})
+    for spp in (4, 16, 64) if quick else (4, 16, 64, 256):
+        t, img = _time(lambda: montecarlo.path_trace(scene, size, size, spp=spp, max_bounces=1, seed=spp), 1)
+        rows.append({"method": "path tracer (1 bounce)", "parameter": f"{spp} spp", "seconds": t,
+                     "rmse": float(np.sqrt(np.mean((img.radiance - ref) ** 2)))})
+    return rows
+
+
+def _chart_rows(rows, key, path, title, xlabel):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ._io_util import atomic_path
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for name in dict.fromkeys(r[key] for r in rows):
+        rs = [r for r in rows if r[key] == name]
+        ax.loglog([r["seconds"] for r in rs], [r["rmse"] for r in rs], "o-", label=name)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("RMSE vs converged reference")
+    ax.set_title(title)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+    plt.close(fig)
+
+
 def chart(acc, path):
     import matplotlib
 
@@ -188,10 +254,25 @@ def main(argv=None):
     for r in acc:
         print(f"{r['march']:14s} {r['reconstruct']:12s} {r['step']:7.4f} {r['seconds']:9.3f} {r['rmse']:10.2e}")
     chart(acc, out / "cpu_speed_accuracy.png")
+    acc_rows = bench_acceleration(size=48 if args.quick else 64)
+    print("\n== accelerations (sparse blobs, RMSE vs step 0.0025) ==")
+    print(f"{'method':18s} {'step':>7s} {'time [s]':>9s} {'RMSE':>10s}")
+    for r in acc_rows:
+        print(f"{r['method']:18s} {r['step']:7.4f} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+    _chart_rows(acc_rows, "method", out / "accel_speed_accuracy.png", "accelerations: time against error", "render time [s]")
+    lit_rows = bench_lit(size=24 if args.quick else 32, quick=args.quick)
+    print("\n== lit smoke: ray marcher vs path tracer (RMSE vs marcher at step 0.005) ==")
+    print(f"{'method':24s} {'parameter':>10s} {'time [s]':>9s} {'RMSE':>10s}")
+    for r in lit_rows:
+        print(f"{r['method']:24s} {r['parameter']:>10s} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+    _chart_rows(lit_rows, "method", out / "lit_speed_accuracy.png", "single scattering: deterministic vs Monte Carlo",
+                "render time [s]")
     from ._io_util import atomic_write_text
 
-    atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "memory": mem, "accuracy": acc}, indent=1))
-    print(f"\nwrote {out / 'cpu_speed_accuracy.png'}\nwrote {out / 'cpu_bench.json'}")
+    atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "memory": mem, "accuracy": acc,
+                                                          "acceleration": acc_rows, "lit": lit_rows}, indent=1))
+    for name in ("cpu_speed_accuracy.png", "accel_speed_accuracy.png", "lit_speed_accuracy.png", "cpu_bench.json"):
+        print(f"wrote {out / name}")
 
 
 if __name__ == "__main__":
