@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 JOBS ?= 2
 
-.PHONY: demo test install install-test lessons exercises bench clean
+.PHONY: demo test install install-test lessons exercises bench bench-gpu clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -38,6 +38,9 @@ exercises: $(VENV)/.installed
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python -m volkit.bench --out $(OUT)/bench
+
+bench-gpu: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/bench_gpu.py --out $(OUT)/bench
 
 clean:
 	rm -rf $(VENV) $(OUT) *.egg-info

@@ -175,3 +175,10 @@ def test_auto_march_uses_the_closed_form_only_where_it_is_exact(blobs):
     assert render(blobs, 8, 8).info["march"] == "front_to_back"
     # a custom stage might not preserve constants: no shortcut then
     assert render(box, 4, 4, reconstruct=R.trilinear).info["march"] == "front_to_back"
+
+
+def test_gpu_only_options_are_checked(blobs):
+    with pytest.raises(VolkitError, match="only apply to backend='gpu'"):
+        render(blobs, 4, 4, hardware_filter=True)
+    with pytest.raises(VolkitError, match="unknown option"):
+        render(blobs, 4, 4, backend="gpu", colour="red")

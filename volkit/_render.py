@@ -278,6 +278,7 @@ def render(
     backend: str = "cpu",
     shadow=None,
     shadow_step: float | None = None,
+    **gpu_options,
 ) -> Image:
     """Render a scene with the chosen pipeline stages.
 
@@ -314,6 +315,9 @@ def render(
         Shadow-ray stage of lit scenes (:func:`volkit.light.shadow_transmittance`).
     shadow_step : float, optional
         Sample distance of shadow rays (default: ``step``).
+    **gpu_options
+        Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
+        ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
 
     Returns
     -------
@@ -326,10 +330,16 @@ def render(
 
         if isinstance(scene, Scene) and scene.lit:
             raise VolkitError("the GPU renderer has no lighting stage yet; render lit scenes with backend='cpu'")
+        allowed = {"slots", "hardware_filter", "volume_format", "diagnostics", "skip_empty"}
+        unknown = set(gpu_options) - allowed
+        if unknown:
+            raise VolkitError(f"render: unknown option(s) {sorted(unknown)} for the GPU backend; valid: {sorted(allowed)}")
         return gpu.render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
-                          post=post, threshold=threshold, seed=seed)
+                          post=post, threshold=threshold, seed=seed, **gpu_options)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
+    if gpu_options:
+        raise VolkitError(f"render: {sorted(gpu_options)} only apply to backend='gpu' (or the option name is misspelt)")
     if not isinstance(scene, Scene):
         raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
     width, height = check_image_size(width, height)
