@@ -149,6 +149,27 @@ for title, dt in rows:
     print(f"{title:28s} {dt:6.2f} s")
 
 # %% [markdown]
+# ## The same on the GPU
+#
+# The fragment shader has the same lighting stage: a shadow ray per light at
+# every lit sample. The CPU twin (the transfer function as the GPU's lookup
+# table) gives the same image to float32 rounding.
+
+# %%
+from volkit import gpu
+
+ok, why = gpu.available()
+if ok:
+    s = lesson.image(160, 48)
+    g_img = volkit.render(smoke, s, s, backend="gpu")
+    c_img = volkit.render(gpu.cpu_twin(smoke), s, s)
+    diff = np.abs(g_img.radiance - c_img.radiance)
+    print(f"GPU {g_img.info['seconds']:.2f} s, CPU {c_img.info['seconds']:.2f} s; "
+          f"max |GPU - CPU| = {diff.max():.2e}, mean {diff.mean():.2e}")
+else:
+    print(f"no GPU renderer here: {why}")
+
+# %% [markdown]
 # ## Exercise
 #
 # **Exercise 10** (`exercises/ex10_shadow_ray.py`): write

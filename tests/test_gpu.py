@@ -377,8 +377,9 @@ def test_scene_step_option_is_the_default_as_on_the_cpu(gpu_ok, scene):
     assert ref.info["step"] == 0.05 and np.abs(img.radiance - ref.radiance).max() <= MAX_TOL
 
 
-def test_lit_scene_is_refused_with_a_pointer_to_the_cpu(gpu_ok):
+def test_unsupported_lit_configuration_is_refused_with_a_pointer_to_the_cpu(gpu_ok):
+    # Lit scenes render on the GPU (tests/test_gpu_light.py); other marchers do not light.
     sc = volkit.load_scene("smoke_lit")
     assert sc.lit
     with pytest.raises(volkit.VolkitError, match="backend='cpu'"):
-        gpu.render(sc, 8, 8)
+        gpu.render(sc, 8, 8, march="left_riemann")

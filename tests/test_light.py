@@ -133,5 +133,5 @@ def test_lit_scene_file_and_errors(tmp_path):
         Lt.parse_light({"type": "point", "position": [0, 0, 0], "colour": 1})
     with pytest.raises(VolkitError, match="g must lie"):
         Lt.henyey_greenstein(1.0)
-    with pytest.raises(VolkitError, match="GPU renderer has no lighting"):
-        render(s, 4, 4, backend="gpu")
+    with pytest.raises(VolkitError, match="runs on the CPU only"):
+        render(s, 4, 4, backend="gpu", shadow=Lt.shadow_transmittance)

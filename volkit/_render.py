@@ -328,14 +328,14 @@ def render(
     if backend == "gpu":
         from . import gpu
 
-        if isinstance(scene, Scene) and scene.lit:
-            raise VolkitError("the GPU renderer has no lighting stage yet; render lit scenes with backend='cpu'")
+        if shadow is not None:
+            raise VolkitError("a custom shadow stage is a Python function and runs on the CPU only; use backend='cpu'")
         allowed = {"slots", "hardware_filter", "volume_format", "diagnostics", "skip_empty"}
         unknown = set(gpu_options) - allowed
         if unknown:
             raise VolkitError(f"render: unknown option(s) {sorted(unknown)} for the GPU backend; valid: {sorted(allowed)}")
         return gpu.render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
-                          post=post, threshold=threshold, seed=seed, **gpu_options)
+                          post=post, threshold=threshold, seed=seed, shadow_step=shadow_step, **gpu_options)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     if gpu_options:

@@ -209,12 +209,13 @@ class TransferFunction:
         """The piecewise-linear function through ``n`` evenly spaced samples of this one.
 
         This is what a GPU lookup table computes; use it on the CPU to compare
-        the two renderers sample for sample.
+        the two renderers sample for sample. A scattering albedo is tabulated
+        the same way.
         """
         t = self.table(n)
-        return TransferFunction.from_points(
-            np.linspace(self.domain[0], self.domain[1], int(n)), t[:, 0], t[:, 1:], name=f"{self.name}[{int(n)}]"
-        )
+        x = np.linspace(self.domain[0], self.domain[1], int(n))
+        albedo = self.albedo(x) if self.scatters else None
+        return TransferFunction.from_points(x, t[:, 0], t[:, 1:], name=f"{self.name}[{int(n)}]", albedo=albedo)
 
     def __repr__(self) -> str:
         return f"TransferFunction(name={self.name!r}, domain={self.domain})"

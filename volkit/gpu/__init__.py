@@ -146,7 +146,7 @@ __all__ = [
 def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear", classify="post",
            march="auto", post=None, threshold: float = 1e-3, seed=None, slots=None,
            hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True,
-           skip_empty=None, **ignored):
+           skip_empty=None, shadow_step=None, **ignored):
     """Render ``scene`` with the fragment-shader ray marcher; the GPU twin of :func:`volkit.render`.
 
     Parameters
@@ -183,8 +183,18 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
         (default): only when at least 20% of the bricks are empty (the occupancy
         lookup costs every sample a texture read); True: always; False: never.
         Only with the shipped stages, the midpoint rule, nearest and trilinear.
+    shadow_step : float, optional
+        Lit scenes: the sample distance of the shadow rays (default ``step``), the
+        twin of :func:`volkit.light.shadow_transmittance`.
     **ignored
         ``chunk`` and ``progress`` of the CPU renderer are accepted and ignored.
+
+    Lit scenes (lights and an albedo, :mod:`volkit.light`) are rendered with
+    single scattering exactly as on the CPU: at each sample with albedo and
+    extinction, one ray-marched shadow ray per point or directional light (the
+    closed form in a homogeneous volume), Henyey-Greenstein phase, ambient
+    light; front-to-back midpoint marching with trilinear reconstruction, up
+    to four lights.
 
     Returns
     -------
@@ -204,7 +214,7 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     return default_renderer().render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify,
                                      march=march, post=post, threshold=threshold, seed=seed, slots=slots,
                                      hardware_filter=hardware_filter, volume_format=volume_format,
-                                     diagnostics=diagnostics, skip_empty=skip_empty)
+                                     diagnostics=diagnostics, skip_empty=skip_empty, shadow_step=shadow_step)
 
 
 def shader_source(reconstruct="trilinear", classify="post", march="front_to_back", hardware_filter=False, slots=None) -> str:
@@ -230,7 +240,7 @@ def cpu_twin(scene, volume_format: str = "float32"):
     from .._render import Scene
 
     return Scene(quantize(scene.volume, volume_format), scene.transfer.tabulate(TABLE_SIZE), scene.camera,
-                 scene.background, name=scene.name, options=dict(scene.options))
+                 scene.background, name=scene.name, options=dict(scene.options), lights=scene.lights, phase=scene.phase)
 
 
 def explorer(scene, width: int = 384, height: int = 384, **kwargs):

@@ -273,6 +273,41 @@ class Renderer:
         tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         return self.tables.put(key, tex, (transfer,))
 
+    def albedo_texture(self, transfer, n=TABLE_SIZE):
+        """The scattering albedo on the transfer function's table nodes, an n x 1 RGBA texture."""
+        key = ("albedo", id(transfer), n)
+        hit = self.tables.get(key, (transfer,))
+        if hit is not None:
+            return hit
+        x = np.linspace(transfer.domain[0], transfer.domain[1], n)
+        table = np.concatenate([transfer.albedo(x), np.zeros((n, 1))], axis=1).astype(np.float32)
+        tex = self.ctx.texture((n, 1), 4, np.ascontiguousarray(table).tobytes(), dtype="f4")
+        tex.repeat_x = tex.repeat_y = False
+        return self.tables.put(key, tex, (transfer,))
+
+    @staticmethod
+    def light_uniforms(scene, shadow_step, reconstruct, classify):
+        """Uniform values of the VOLKIT_LIGHTS block: the scene's lights, phase function and shadow step."""
+        from .. import _render
+        from .. import light as _light
+
+        sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)]
+        if len(sources) > 4:
+            raise VolkitError(f"the GPU renderer takes at most 4 point/directional lights, the scene has {len(sources)}")
+        ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3))
+        kinds = [0 if isinstance(l, _light.PointLight) else 1 for l in sources] + [0] * (4 - len(sources))
+        vecs = [tuple(l.position if isinstance(l, _light.PointLight) else l.direction) for l in sources]
+        rgbs = [tuple(l.intensity if isinstance(l, _light.PointLight) else l.irradiance) for l in sources]
+        vecs += [(0.0, 0.0, 0.0)] * (4 - len(sources))
+        rgbs += [(0.0, 0.0, 0.0)] * (4 - len(sources))
+        g = float(getattr(scene.phase, "g", 0.0)) if scene.phase is not None else 0.0
+        if scene.phase is not None and scene.phase is not _light.isotropic and not hasattr(scene.phase, "g"):
+            raise VolkitError("the GPU renderer knows the isotropic and Henyey-Greenstein phase functions only")
+        homogeneous = _render.is_homogeneous(scene) and isinstance(reconstruct, str) and isinstance(classify, str)
+        return {"u_n_lights": len(sources), "u_light_kind": kinds, "u_light_vec": vecs, "u_light_rgb": rgbs,
+                "u_ambient": tuple(float(c) for c in ambient), "u_phase_g": g, "u_shadow_step": float(shadow_step),
+                "u_homogeneous": int(homogeneous), "u_spacing": tuple(scene.volume.spacing)}
+
     def _texture3d(self, data, components, dtype):
         import moderngl
 
@@ -340,7 +375,8 @@ class Renderer:
 
     def _render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
                 classify="post", march="auto", post=None, threshold=1e-3, seed=None, slots=None,
-                hardware_filter=False, volume_format="float32", diagnostics=True, skip_empty=None) -> Image:
+                hardware_filter=False, volume_format="float32", diagnostics=True, skip_empty=None,
+                shadow_step=None) -> Image:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
@@ -352,9 +388,17 @@ class Renderer:
             march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
         if march not in MARCH_RULES:
             raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
-        if getattr(scene, "lit", False):
-            raise VolkitError("the GPU renderer has no lighting stage yet (emission-absorption only); "
-                              "render lit scenes with backend='cpu'")
+        lit = bool(getattr(scene, "lit", False))
+        if lit:
+            bad = [f"{k}={v!r}" for k, v, ok in (("march", march, "front_to_back"), ("reconstruct", reconstruct, "trilinear"))
+                   if v != ok]
+            if classify not in ("post", "pre"):
+                bad.append(f"classify={classify!r}")
+            if hardware_filter:
+                bad.append("hardware_filter=True")
+            if bad:
+                raise VolkitError(f"GPU lighting supports front_to_back marching with trilinear reconstruction and "
+                                  f"post/pre classification; got {', '.join(bad)} (use backend='cpu')")
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
         if step is None:  # as on the CPU: the scene file's step, else half a voxel
             step = scene.options.get("step") or default_step(scene.volume)
@@ -375,13 +419,14 @@ class Renderer:
 
         custom = set(user_snippets(slots))
         skip = (skip_empty is not False and march == "front_to_back" and reconstruct in ("nearest", "trilinear")
-                and not custom & set(_SKIP_SLOTS))
+                and not custom & set(_SKIP_SLOTS) and not lit)
         if skip:
             occ, bricks, empty = self.occupancy_texture(volume, transfer, classify, volume_format)
             # "auto" (None): skip only where it pays; the occupancy fetch costs each sample a texture read
             skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
-        prog, vao = self.program(snippets, MARCH_RULES[march], ("VOLKIT_SKIP_EMPTY",) if skip else ())
+        defines = (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
+        prog, vao = self.program(snippets, MARCH_RULES[march], defines)
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         textures = {"u_transfer": self.table_texture(transfer)}
         if "u_volume" in prog:  # not needed when the reconstruct slot reads only the quad texture
@@ -417,6 +462,10 @@ class Renderer:
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
+        if lit:
+            values.update(self.light_uniforms(scene, step if shadow_step is None else
+                                              check_positive(shadow_step, "shadow_step"), reconstruct, classify))
+            textures["u_albedo"] = self.albedo_texture(transfer)
         for name, value in values.items():
             if name in prog:
                 prog[name].value = value

@@ -24,8 +24,9 @@
 // intervals, one sample at each interval's midpoint.
 //
 // Python prepends "#version ...", the VOLKIT_MARCH define (0 midpoint,
-// 1 left Riemann, 2 trapezoid, 3 closed form) and VOLKIT_SKIP_EMPTY when
-// empty-space skipping is on (shipped stages, midpoint rule).
+// 1 left Riemann, 2 trapezoid, 3 closed form), VOLKIT_SKIP_EMPTY when
+// empty-space skipping is on (shipped stages, midpoint rule) and
+// VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays).
 
 #define MARCH_MIDPOINT 0
 #define MARCH_LEFT 1
@@ -207,6 +208,86 @@ void intersect_box(vec3 o, vec3 d, out float t_enter, out float t_exit) {
     t_exit = far;
 }
 
+#ifdef VOLKIT_LIGHTS
+// ---- single scattering: the twin of volkit.light.lit_field ---------------
+// Lv(x, w) = Le + albedo * (ambient + sum_lights phase(cos) E T_shadow), only
+// where albedo and sigma_t are > 0. Shadow rays march from the sample to the
+// box exit (or the light) with the camera rays' midpoint scheme and the same
+// early termination; a homogeneous volume uses the closed form.
+#define MAX_LIGHTS 4
+uniform int u_n_lights;
+uniform int u_light_kind[MAX_LIGHTS];  // 0 point light, 1 directional light
+uniform vec3 u_light_vec[MAX_LIGHTS];  // point: position; directional: unit direction of travel
+uniform vec3 u_light_rgb[MAX_LIGHTS];  // point: intensity I (E = I / d^2); directional: irradiance E
+uniform vec3 u_ambient;                // sum of the ambient lights
+uniform float u_phase_g;               // Henyey-Greenstein mean cosine (0: isotropic)
+uniform float u_shadow_step;
+uniform int u_homogeneous;             // 1: Beer's law in closed form along shadow rays
+uniform sampler2D u_albedo;            // albedo table, looked up like u_transfer
+uniform vec3 u_spacing;
+
+vec3 albedo_at(float value) {
+    float f = clamp((value - u_domain.x) * u_table_scale, 0.0, float(u_table_size - 1));
+    int j = min(int(floor(f)), u_table_size - 2);
+    float w = f - float(j);
+    return ((1.0 - w) * texelFetch(u_albedo, ivec2(j, 0), 0) + w * texelFetch(u_albedo, ivec2(j + 1, 0), 0)).rgb;
+}
+
+float phase_hg(float c) {
+    float g = u_phase_g;
+    return (1.0 - g * g) / (12.566370614359172 * pow(1.0 + g * g - 2.0 * g * c, 1.5));
+}
+
+float sigma_at(vec3 p) {
+    float value, sigma_t;
+    vec3 Lv;
+    classify((p - u_origin) * u_inv_spacing, value, sigma_t, Lv);
+    return sigma_t;
+}
+
+float shadow_transmittance(vec3 p, vec3 w, float dist) {
+    float t0, t1;
+    intersect_box(p, w, t0, t1);
+    t1 = min(t1, dist);
+    float len = t1 - t0;
+    if (!(len > 0.0)) return 1.0;
+    if (u_homogeneous != 0) return exp(-sigma_at(p + (t0 + 0.5 * len) * w) * len);
+    int n = max(int(ceil(len / u_shadow_step - 1e-9)), 1);
+    float T = 1.0;
+    for (int j = 0; j < n; ++j) {
+        float s = float(j) * u_shadow_step;
+        float e = (j + 1 == n) ? len : min(s + u_shadow_step, len);
+        float dt = e - s;
+        T *= exp(-sigma_at(p + (t0 + s + 0.5 * dt) * w) * dt);
+        if (u_threshold > 0.0 && T < u_threshold) break;
+    }
+    return T;
+}
+
+vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
+    vec3 a = albedo_at(value);
+    if (!(max(max(a.r, a.g), a.b) > 0.0 && sigma_t > 0.0)) return Lv;
+    vec3 p = u_origin + g * u_spacing;
+    vec3 inscatter = u_ambient;
+    for (int i = 0; i < u_n_lights; ++i) {
+        vec3 w, E;
+        float dist;
+        if (u_light_kind[i] == 0) {
+            vec3 v = u_light_vec[i] - p;
+            dist = max(length(v), 1e-12);
+            w = v / dist;
+            E = u_light_rgb[i] / (dist * dist);
+        } else {
+            w = -u_light_vec[i];
+            dist = 3.0e38;
+            E = u_light_rgb[i];
+        }
+        inscatter += phase_hg(dot(w, d)) * shadow_transmittance(p, w, dist) * E;
+    }
+    return Lv + a * inscatter;
+}
+#endif
+
 void main() {
     // Pixel (px, py), row py counted from the top (framebuffer rows count from the bottom).
     int px = int(gl_FragCoord.x);
@@ -270,7 +351,15 @@ void main() {
             continue;
         }
 #endif
+#ifdef VOLKIT_LIGHTS
+        {
+            float value;
+            classify(g, value, sigma_t, Lv);
+            Lv = lit_radiance(g, value, sigma_t, Lv, d);
+        }
+#else
         sample_at(g, k, 0, sigma_t, Lv);
+#endif
 #elif VOLKIT_MARCH == MARCH_LEFT
         sample_at(g_enter + s * dg, k, 1, sigma_t, Lv);
 #else

@@ -1,0 +1,84 @@
+"""GPU lighting (single scattering with shadow rays) in parity with the CPU's volkit.light.
+
+Runs on llvmpipe in CI and fails (does not skip) without an OpenGL context
+unless VOLKIT_ALLOW_NO_GPU=1. Tolerances as in test_gpu.py: float32 rounding
+of each sample's contribution (~1e-6 relative) summed over a ray, plus at
+most threshold * max radiance where the two renderers terminate a camera ray
+or a shadow ray one sample apart (T within rounding of the threshold): with
+radiance up to ~1.2 here, 2e-3 per pixel; such ties are rare, so the mean
+stays below 1e-4.
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+import volkit
+from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
+from volkit import light as Lt
+from volkit.acquire import constant, gaussian_blobs
+
+pytestmark = pytest.mark.gpu
+MAX_TOL, MEAN_TOL = 2e-3, 1e-4
+
+
+@pytest.fixture(scope="module", autouse=True)
+def gpu_ok():
+    ok, reason = gpu.available()
+    if not ok:
+        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
+            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
+        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
+
+
+def _compare(scene, w=40, h=40, **kw):
+    img = volkit.render(scene, w, h, backend="gpu", **kw)
+    ref = volkit.render(gpu.cpu_twin(scene), w, h, **kw)
+    d = np.abs(img.radiance - ref.radiance)
+    assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, (d.max(), d.mean())
+    return img, ref
+
+
+def _lit_blobs(lights, phase=None):
+    vol = gaussian_blobs(shape=(24, 24, 24), centers=[[-0.3, 0, 0], [0.35, 0.2, 0.1]], sigmas=[0.25, 0.2])
+    tf = TransferFunction.from_points([0, 0.05, 1], [0, 0, 8], [[0, 0, 0], [0.02, 0.01, 0], [0.1, 0.05, 0.0]],
+                                      albedo=[[0.9, 0.8, 0.7]] * 3)
+    return Scene(vol, tf, Camera.orbit(distance=4, azimuth=25, elevation=15), background=(0.05, 0.05, 0.1),
+                 lights=tuple(lights), phase=phase)
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(threshold=0.0), dict(seed=3), dict(classify="pre"),
+                                dict(shadow_step=0.1)])
+def test_point_and_ambient_light_parity(kw):
+    scene = _lit_blobs([Lt.PointLight(position=(1.5, -1.5, 2.0), intensity=(30, 25, 20)),
+                        Lt.AmbientLight(radiance=(0.05, 0.06, 0.08))], phase=Lt.henyey_greenstein(0.4))
+    img, ref = _compare(scene, **kw)
+    assert ref.radiance.max() > 0.1  # the light really contributes
+
+
+def test_directional_lights_and_backward_scattering():
+    scene = _lit_blobs([Lt.DirectionalLight(direction=(0, 0, -1), irradiance=(2, 2, 2)),
+                        Lt.DirectionalLight(direction=(1, 0, 0), irradiance=(0.5, 0.2, 0.1))],
+                       phase=Lt.henyey_greenstein(-0.5))
+    _compare(scene)
+
+
+def test_homogeneous_box_uses_the_closed_form_on_both():
+    vol = constant(shape=(6, 6, 6))
+    tf = TransferFunction.from_points([0, 2], [1.2, 1.2], [[0, 0, 0]] * 2, albedo=[[0.8] * 3] * 2)
+    scene = Scene(vol, tf, Camera.orbit(distance=4, azimuth=30, elevation=25),
+                  lights=(Lt.PointLight(position=(0.5, 0.5, 2.5), intensity=(8, 8, 8)),))
+    _compare(scene, threshold=0.0)
+
+
+def test_the_smoke_lit_preset():
+    _compare(volkit.load_scene("smoke_lit"), 32, 32)
+
+
+def test_unsupported_lit_configurations_are_refused():
+    scene = volkit.load_scene("smoke_lit")
+    with pytest.raises(VolkitError, match="GPU lighting supports"):
+        volkit.render(scene, 8, 8, backend="gpu", reconstruct="nearest")
+    with pytest.raises(VolkitError, match="CPU only"):
+        volkit.render(scene, 8, 8, backend="gpu", shadow=Lt.shadow_transmittance)
