@@ -137,6 +137,7 @@ def raycast_isosurface(level: float, *, color=(0.9, 0.85, 0.75), ambient=0.15, l
     level = float(level)
 
     def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=0.0, jitter=None, record=False):
+        field = getattr(field, "base", field)  # a lit field: the isosurface needs only values
         o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
         d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
         found, t = hit(field, o, d, t_enter, t_exit, step, level)
@@ -160,6 +161,10 @@ def raycast_isosurface(level: float, *, color=(0.9, 0.85, 0.75), ambient=0.15, l
         return result
 
     march.__name__ = f"isosurface({level:g})"
+    # what the GPU twin needs to render the same (volkit.gpu: march=raycast_isosurface(...) works there too)
+    march.isosurface = dict(level=level, color=tuple(float(c) for c in color), ambient=float(ambient),
+                            light_dir=None if light_dir is None else tuple(float(c) for c in light_dir),
+                            gradient_step=gradient_step, default_hit=hit is isosurface_hit)
     return march
 
 

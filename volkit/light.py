@@ -199,6 +199,7 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
         return value, sigma_t, radiance
 
     lit.needs_direction = True
+    lit.base = field  # the unlit classified field (for stages that need only values, e.g. isosurfaces)
     return lit
 
 

@@ -24,6 +24,7 @@ __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "releas
 VOLUME_FORMATS = {"float32": ("f4", None), "uint16": ("nu2", 16), "uint8": ("nu1", 8)}
 
 TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
+ISO_RULE = 4  # VOLKIT_MARCH of the ray-cast isosurface (volkit.iso.raycast_isosurface)
 BRICK = 8  # cells per brick edge of the empty-space occupancy grid
 SKIP_MIN_EMPTY = 0.2  # skip_empty=None skips when at least this fraction of the bricks is empty
 _SKIP_SLOTS = ("reconstruct", "transfer", "classify", "composite")  # a custom one turns skipping off
@@ -380,15 +381,22 @@ class Renderer:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
-        march = _stage_name(march, "march")
+        iso = getattr(march, "isosurface", None)  # volkit.iso.raycast_isosurface(level): the GPU has its twin
+        if iso is not None:
+            if not iso["default_hit"]:
+                raise VolkitError("a custom isosurface hit function is Python and runs on the CPU only; use backend='cpu'")
+            march = "isosurface"
+        else:
+            march = _stage_name(march, "march")
         if march == "auto":  # the CPU's rule: closed form where it is exact (a constant volume)
             from .. import _render
 
             resolve = getattr(_render, "resolve_march", None)
             march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
-        if march not in MARCH_RULES:
-            raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
-        lit = bool(getattr(scene, "lit", False))
+        if march not in MARCH_RULES and iso is None:
+            raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)} "
+                              "or volkit.iso.raycast_isosurface(level)")
+        lit = bool(getattr(scene, "lit", False)) and iso is None  # an isosurface is shaded, not lit by the medium
         if lit:
             bad = [f"{k}={v!r}" for k, v, ok in (("march", march, "front_to_back"), ("reconstruct", reconstruct, "trilinear"))
                    if v != ok]
@@ -426,7 +434,7 @@ class Renderer:
             skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
         defines = (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
-        prog, vao = self.program(snippets, MARCH_RULES[march], defines)
+        prog, vao = self.program(snippets, ISO_RULE if iso is not None else MARCH_RULES[march], defines)
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         textures = {"u_transfer": self.table_texture(transfer)}
         if "u_volume" in prog:  # not needed when the reconstruct slot reads only the quad texture
@@ -462,6 +470,12 @@ class Renderer:
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
+        if iso is not None:
+            light = iso["light_dir"]
+            values.update({"u_iso_level": iso["level"], "u_iso_color": iso["color"], "u_iso_ambient": iso["ambient"],
+                           "u_iso_headlight": int(light is None),
+                           "u_iso_light": (0.0, 0.0, 1.0) if light is None else tuple(np.asarray(light) / np.linalg.norm(light)),
+                           "u_grad_step": float(iso["gradient_step"] or 2.0 * step)})
         if lit:
             values.update(self.light_uniforms(scene, step if shadow_step is None else
                                               check_positive(shadow_step, "shadow_step"), reconstruct, classify))

@@ -24,7 +24,7 @@
 // intervals, one sample at each interval's midpoint.
 //
 // Python prepends "#version ...", the VOLKIT_MARCH define (0 midpoint,
-// 1 left Riemann, 2 trapezoid, 3 closed form), VOLKIT_SKIP_EMPTY when
+// 1 left Riemann, 2 trapezoid, 3 closed form, 4 ray-cast isosurface), VOLKIT_SKIP_EMPTY when
 // empty-space skipping is on (shipped stages, midpoint rule) and
 // VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays).
 
@@ -32,6 +32,7 @@
 #define MARCH_LEFT 1
 #define MARCH_TRAPEZOID 2
 #define MARCH_CLOSED_FORM 3
+#define MARCH_ISOSURFACE 4
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -288,6 +289,69 @@ vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
 }
 #endif
 
+#if VOLKIT_MARCH == MARCH_ISOSURFACE
+// ---- ray-cast isosurface: the twin of volkit.iso.raycast_isosurface ------
+// Samples at t_enter + k step (the last at t_exit); the first pair on opposite
+// sides of the level brackets the hit, refined by 40 bisections; shaded with
+// the central-difference gradient of the reconstructed value (two-sided
+// Lambert, headlight or a fixed light, plus ambient).
+uniform float u_iso_level;
+uniform vec3 u_iso_color;
+uniform float u_iso_ambient;
+uniform int u_iso_headlight;
+uniform vec3 u_iso_light;   // unit direction the light travels (when not a headlight)
+uniform float u_grad_step;  // world units
+
+float iso_value(vec3 p) {
+    float value, sigma_t;
+    vec3 Lv;
+    classify((p - u_origin) * u_inv_spacing, value, sigma_t, Lv);
+    return value;
+}
+
+void isosurface(vec3 o, vec3 d, float t_enter, float t_exit, int n, out vec3 L, out float T, out float depth, out bool hit) {
+    hit = false;
+    float a = 0.0, b = 0.0;
+    if (n > 0) {
+        float prev = iso_value(o + t_enter * d) - u_iso_level;
+        for (int k = 1; k <= n; ++k) {
+            float t = min(t_enter + float(k) * u_step, t_exit);
+            float cur = iso_value(o + t * d) - u_iso_level;
+            if (sign(cur) != sign(prev) || cur == 0.0) {
+                hit = true;
+                a = min(t_enter + float(k - 1) * u_step, t_exit);
+                b = t;
+                break;
+            }
+            prev = cur;
+        }
+    }
+    if (!hit) {
+        L = u_background;
+        T = 1.0;
+        depth = t_exit;
+        return;
+    }
+    float fa = iso_value(o + a * d) - u_iso_level;
+    for (int i = 0; i < 40; ++i) {
+        float m = 0.5 * (a + b);
+        float fm = iso_value(o + m * d) - u_iso_level;
+        if (sign(fm) == sign(fa)) { a = m; fa = fm; } else { b = m; }
+    }
+    depth = 0.5 * (a + b);
+    vec3 p = o + depth * d;
+    float h = u_grad_step;
+    vec3 g = vec3(iso_value(p + vec3(h, 0, 0)) - iso_value(p - vec3(h, 0, 0)),
+                  iso_value(p + vec3(0, h, 0)) - iso_value(p - vec3(0, h, 0)),
+                  iso_value(p + vec3(0, 0, h)) - iso_value(p - vec3(0, 0, h))) / (2.0 * h);
+    vec3 nrm = g / max(length(g), 1e-30);
+    vec3 l = u_iso_headlight != 0 ? -d : -u_iso_light;
+    float lambert = abs(dot(nrm, l));
+    L = u_iso_color * (u_iso_ambient + (1.0 - u_iso_ambient) * lambert);
+    T = 0.0;
+}
+#endif
+
 void main() {
     // Pixel (px, py), row py counted from the top (framebuffer rows count from the bottom).
     int px = int(gl_FragCoord.x);
@@ -303,7 +367,7 @@ void main() {
     float t_enter, t_exit;
     intersect_box(o, d, t_enter, t_exit);
     float uj = 0.0;
-#if VOLKIT_MARCH != MARCH_CLOSED_FORM
+#if VOLKIT_MARCH != MARCH_CLOSED_FORM && VOLKIT_MARCH != MARCH_ISOSURFACE
     if (u_use_jitter != 0) uj = jitter_offset(uint(py * u_size.x + px), u_seed);
 #endif
     float chord = t_exit - t_enter;
@@ -313,6 +377,17 @@ void main() {
 #endif
 #ifdef VOLKIT_SNAP_NEAREST
     setup_exact(px, py, uj);
+#endif
+#if VOLKIT_MARCH == MARCH_ISOSURFACE
+    {
+        vec3 Li;
+        float Ti, depth_i;
+        bool hit;
+        isosurface(o, d, t_enter, t_exit, n, Li, Ti, depth_i, hit);
+        out_radiance = vec4(Li, Ti);
+        out_diag = vec4(hit ? 1.0 : 0.0, depth_i, hit ? 1.0 : 0.0, hit ? 1.0 : 0.0);
+        return;
+    }
 #endif
 
     vec3 L = vec3(0.0);
@@ -362,6 +437,9 @@ void main() {
 #endif
 #elif VOLKIT_MARCH == MARCH_LEFT
         sample_at(g_enter + s * dg, k, 1, sigma_t, Lv);
+#elif VOLKIT_MARCH == MARCH_ISOSURFACE
+        sigma_t = 0.0;  // not reached: the isosurface returns before this loop
+        Lv = vec3(0.0);
 #else
         float sigma_b; vec3 Lv_b;
         sample_at(g_enter + e * dg, k, 2, sigma_b, Lv_b);  // the end point is the next interval's start
