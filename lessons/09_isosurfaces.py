@@ -85,6 +85,13 @@ lesson.save(fig, "ct_direct_vs_indirect")
 
 # %%
 both = np.isfinite(t_mesh) & (cast.transmittance == 0)
+from volkit import gpu
+
+if gpu.available()[0]:  # the fragment shader has the same isosurface ray caster
+    g_cast = volkit.render(dvr_scene, size, size, backend="gpu", march=iso.raycast_isosurface(level))
+    hit = (g_cast.transmittance == 0) & (cast.transmittance == 0)
+    print(f"GPU isosurface {g_cast.info['seconds']:.3f} s (CPU {t_cast:.2f} s); "
+          f"max |depth GPU - CPU| = {np.abs(g_cast.depth - cast.depth)[hit].max():.1e} cm")
 diff = np.where(both, t_mesh - cast.depth, np.nan)
 fig, ax = plt.subplots(figsize=(5.5, 4.5))
 im = ax.imshow(diff, cmap="coolwarm", vmin=-0.5, vmax=0.5)
