@@ -46,6 +46,11 @@ from volkit.lesson import setup
 
 lesson = setup("07_lighting")
 size = lesson.image(200, 64)
+from volkit import gpu
+
+# The pictures come from the fragment shader when there is an OpenGL context (it lights
+# exactly like the CPU, see the end of the lesson), else from the numpy reference.
+BACKEND = "gpu" if gpu.available()[0] else "cpu"
 
 # %% [markdown]
 # ## A fog bank with an occluder
@@ -69,9 +74,9 @@ fig, axes = plt.subplots(1, 3, figsize=(14, 4.8))
 for ax, (title, ls) in zip(axes, lights.items()):
     scene = Scene(vol, tf, cam, lights=tuple(ls))
     t0 = time.perf_counter()
-    img = volkit.render(scene, size, size, step=0.03)
+    img = volkit.render(scene, size, size, step=0.03, backend=BACKEND)
     ax.imshow(img.display)
-    ax.set_title(f"{title}\n{time.perf_counter() - t0:.1f} s")
+    ax.set_title(f"{title}\n{time.perf_counter() - t0:.2f} s ({BACKEND})")
     ax.set_axis_off()
 fig.suptitle("the ball casts a volumetric shadow into the fog only when the light is a real light")
 lesson.save(fig, "fog_shadow")
@@ -85,7 +90,7 @@ lesson.save(fig, "fog_shadow")
 
 # %%
 scene = Scene(vol, tf, cam, lights=tuple(lights["point light above"]))
-img = volkit.render(scene, size, size, step=0.03)
+img = volkit.render(scene, size, size, step=0.03, backend=BACKEND)
 px = (size // 2, int(size * 0.62))
 rec = volkit.trace_pixel(scene, *px, size, size, step=0.03)
 lesson.save(ray_figure(img, rec, px, title="a lit ray: Lv from shadow rays"), "lit_ray")
@@ -102,7 +107,7 @@ behind = (Lt.PointLight(position=(0.3, 2.2, 0.6), intensity=(12, 11, 10)),)
 fig, axes = plt.subplots(1, 3, figsize=(14, 4.6))
 for ax, g in zip(axes, (-0.5, 0.0, 0.7)):
     scene = Scene(vol, tf, back_cam, lights=behind, phase=Lt.henyey_greenstein(g))
-    img = volkit.render(scene, size, size, step=0.04)
+    img = volkit.render(scene, size, size, step=0.04, backend=BACKEND)
     ax.imshow(img.display)
     ax.set_title(f"g = {g:+.1f}, mean radiance {img.radiance.mean():.3f}")
     ax.set_axis_off()
@@ -156,8 +161,6 @@ for title, dt in rows:
 # table) gives the same image to float32 rounding.
 
 # %%
-from volkit import gpu
-
 ok, why = gpu.available()
 if ok:
     s = lesson.image(160, 48)
