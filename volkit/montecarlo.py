@@ -189,7 +189,7 @@ def sample_henyey_greenstein(directions, g: float, rng):
 
 
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
-               classify="post", sigma_max=None, batch=65536, progress=None):
+               classify="post", sigma_max=None, batch=65536, progress=None, backend="cpu"):
     """Render a scene by volumetric path tracing (see the module notes).
 
     Parameters
@@ -199,6 +199,8 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     max_bounces : collisions per path; 1 = emission plus single scattering
     seed : every random number comes from ``np.random.default_rng(seed)``
     sigma_max : majorant; default :func:`majorant`
+    backend : "cpu" (numpy) or "gpu" (the fragment-shader twin: the same estimator
+        with its own random numbers, so the two agree statistically, not bitwise)
 
     Returns
     -------
@@ -215,6 +217,17 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     spp, max_bounces = int(spp), int(max_bounces)
     if spp < 1 or max_bounces < 1:
         raise VolkitError("spp and max_bounces must be >= 1")
+    if backend == "gpu":
+        from . import gpu
+
+        if not (isinstance(reconstruct, str) and isinstance(classify, str)):
+            raise VolkitError("the GPU path tracer takes stage names (reconstruct, classify), not Python functions")
+        twin = gpu.cpu_twin(scene)  # the GPU classifies with the tabulated transfer function
+        smax = majorant(twin, classify, reconstruct) if sigma_max is None else float(sigma_max)
+        spec = dict(kind="path_trace", spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=max(smax, 1e-12))
+        return gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
+    if backend != "cpu":
+        raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     rng = np.random.default_rng(int(seed))
     recon = _reconstruct.get_filter(reconstruct)
     cls = _classify.get_classifier(classify)

@@ -25,6 +25,7 @@ VOLUME_FORMATS = {"float32": ("f4", None), "uint16": ("nu2", 16), "uint8": ("nu1
 
 TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
 ISO_RULE = 4  # VOLKIT_MARCH of the ray-cast isosurface (volkit.iso.raycast_isosurface)
+PATH_RULE = 5  # VOLKIT_MARCH of the path tracer (volkit.montecarlo.path_trace(..., backend="gpu"))
 BRICK = 8  # cells per brick edge of the empty-space occupancy grid
 SKIP_MIN_EMPTY = 0.2  # skip_empty=None skips when at least this fraction of the bricks is empty
 _SKIP_SLOTS = ("reconstruct", "transfer", "classify", "composite")  # a custom one turns skipping off
@@ -382,7 +383,11 @@ class Renderer:
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
         iso = getattr(march, "isosurface", None)  # volkit.iso.raycast_isosurface(level): the GPU has its twin
-        if iso is not None:
+        path = march if isinstance(march, dict) and march.get("kind") == "path_trace" else None
+        if path is not None:
+            march = "path_trace"
+            diagnostics = True  # the second render target carries the second moments
+        elif iso is not None:
             if not iso["default_hit"]:
                 raise VolkitError("a custom isosurface hit function is Python and runs on the CPU only; use backend='cpu'")
             march = "isosurface"
@@ -393,11 +398,11 @@ class Renderer:
 
             resolve = getattr(_render, "resolve_march", None)
             march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
-        if march not in MARCH_RULES and iso is None:
+        if march not in MARCH_RULES and iso is None and path is None:
             raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)} "
                               "or volkit.iso.raycast_isosurface(level)")
         lit = bool(getattr(scene, "lit", False)) and iso is None  # an isosurface is shaded, not lit by the medium
-        if lit:
+        if lit and path is None:
             bad = [f"{k}={v!r}" for k, v, ok in (("march", march, "front_to_back"), ("reconstruct", reconstruct, "trilinear"))
                    if v != ok]
             if classify not in ("post", "pre"):
@@ -427,14 +432,15 @@ class Renderer:
 
         custom = set(user_snippets(slots))
         skip = (skip_empty is not False and march == "front_to_back" and reconstruct in ("nearest", "trilinear")
-                and not custom & set(_SKIP_SLOTS) and not lit)
+                and not custom & set(_SKIP_SLOTS) and not lit and path is None)
         if skip:
             occ, bricks, empty = self.occupancy_texture(volume, transfer, classify, volume_format)
             # "auto" (None): skip only where it pays; the occupancy fetch costs each sample a texture read
             skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
         defines = (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
-        prog, vao = self.program(snippets, ISO_RULE if iso is not None else MARCH_RULES[march], defines)
+        rule = PATH_RULE if path is not None else ISO_RULE if iso is not None else MARCH_RULES[march]
+        prog, vao = self.program(snippets, rule, defines)
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         textures = {"u_transfer": self.table_texture(transfer)}
         if "u_volume" in prog:  # not needed when the reconstruct slot reads only the quad texture
@@ -470,6 +476,9 @@ class Renderer:
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
+        if path is not None:
+            values.update({"u_spp": int(path["spp"]), "u_max_bounces": int(path["max_bounces"]),
+                           "u_sigma_max": float(path["sigma_max"]), "u_seed": int(path["seed"]) % 2**32})
         if iso is not None:
             light = iso["light_dir"]
             values.update({"u_iso_level": iso["level"], "u_iso_color": iso["color"], "u_iso_ambient": iso["ambient"],
@@ -503,6 +512,13 @@ class Renderer:
         if not (np.all(np.isfinite(L)) and np.all(np.isfinite(T))):
             bad = int(np.count_nonzero(~np.isfinite(L).all(axis=-1) | ~np.isfinite(T)))
             raise VolkitError(f"GPU render produced {bad} non-finite pixel(s); a shader slot returned NaN or inf")
+        if path is not None:  # diag holds the per-pixel second moment of the path estimates
+            spp = int(path["spp"])
+            second = diag[..., :3].astype(np.float64)
+            var = np.maximum(second - L * L, 0.0) * spp / max(spp - 1, 1)
+            info_path = dict(spp=spp, max_bounces=int(path["max_bounces"]), seed=int(path["seed"]),
+                             sigma_max=float(path["sigma_max"]), stderr=np.sqrt(var / spp))
+            diagnostics = False
         if diagnostics:
             samples = diag[..., 0].astype(np.int64)
             evaluated = int(diag[..., 3].astype(np.int64).sum())
@@ -520,6 +536,8 @@ class Renderer:
                     hardware_filter=bool(hardware_filter), volume_format=volume_format,
                     table_size=TABLE_SIZE, diagnostics=bool(diagnostics), terminated=terminated,
                     renderer=self.ctx.info.get("GL_RENDERER", "?"), slots=sorted(user_snippets(slots)))
+        if path is not None:
+            info.update(info_path, backend="gpu-montecarlo")
         return Image(np.ascontiguousarray(L), np.ascontiguousarray(T), np.ascontiguousarray(samples),
                      np.ascontiguousarray(depth), post=post_fn, info=info)
 

@@ -1,0 +1,70 @@
+"""GPU twin of the volumetric path tracer, checked statistically against the CPU.
+
+The GPU draws its own random numbers, so agreement is statistical: per-pixel
+z-scores (difference over the combined standard error) must pass a
+chi-square test at alpha = 1e-3. Seeded, so each run is deterministic.
+Fails (does not skip) without an OpenGL context unless VOLKIT_ALLOW_NO_GPU=1.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+import volkit
+from volkit import VolkitError, gpu
+from volkit import montecarlo as MC
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_montecarlo import ALPHA, _small_scene  # noqa: E402
+
+pytestmark = pytest.mark.gpu
+
+
+@pytest.fixture(scope="module", autouse=True)
+def gpu_ok():
+    ok, reason = gpu.available()
+    if not ok:
+        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
+            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
+        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
+
+
+@pytest.mark.parametrize("lit", [False, True])
+def test_one_bounce_gpu_path_tracer_against_the_marcher(lit):
+    # As on the CPU (test_montecarlo): one bounce estimates what the lit marcher
+    # integrates; the marcher at a fine step is exact to far below the noise.
+    scene = _small_scene(lit)
+    img = MC.path_trace(scene, 6, 6, spp=600, max_bounces=1, seed=5, backend="gpu")
+    ref = volkit.render(gpu.cpu_twin(scene), 6, 6, step=0.005, threshold=0.0, shadow_step=0.005)
+    se = img.info["stderr"]
+    ok = se > 1e-9
+    z = (img.radiance[ok] - ref.radiance[ok]) / se[ok]
+    assert ok.sum() > 50
+    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
+
+
+def test_multiple_scattering_gpu_against_cpu_path_tracer():
+    scene = _small_scene(True)
+    g = MC.path_trace(scene, 8, 8, spp=800, max_bounces=8, seed=5, backend="gpu")
+    c = MC.path_trace(gpu.cpu_twin(scene), 8, 8, spp=800, max_bounces=8, seed=6)
+    z = (g.radiance - c.radiance) / np.sqrt(g.info["stderr"] ** 2 + c.info["stderr"] ** 2)
+    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
+    assert g.info["backend"] == "gpu-montecarlo"
+
+
+def test_gpu_path_tracer_is_seeded():
+    scene = _small_scene(True)
+    a = MC.path_trace(scene, 5, 5, spp=16, max_bounces=4, seed=2, backend="gpu")
+    b = MC.path_trace(scene, 5, 5, spp=16, max_bounces=4, seed=2, backend="gpu")
+    c = MC.path_trace(scene, 5, 5, spp=16, max_bounces=4, seed=3, backend="gpu")
+    np.testing.assert_array_equal(a.radiance, b.radiance)
+    assert not np.array_equal(a.radiance, c.radiance)
+
+
+def test_python_stages_stay_on_the_cpu():
+    with pytest.raises(VolkitError, match="stage names"):
+        MC.path_trace(_small_scene(False), 4, 4, spp=2, backend="gpu", reconstruct=volkit.reconstruct.trilinear)
