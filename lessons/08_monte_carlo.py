@@ -129,6 +129,24 @@ print(f"mean radiance: marcher {marched.radiance.mean():.4f}, 1 bounce {single.r
       f"16 bounces {multi.radiance.mean():.4f}")
 
 # %% [markdown]
+# The fragment shader runs the same path tracer (its own random numbers, so
+# the two agree statistically; the tests check it with a chi-square test).
+# Many more samples per pixel fit in the same time: the noise is gone.
+
+# %%
+from volkit import gpu
+
+if gpu.available()[0]:
+    big_spp = lesson.size(1024, 64)
+    g = MC.path_trace(scene, size, size, spp=big_spp, max_bounces=16, seed=1, backend="gpu")
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.imshow(volkit.post.srgb(g.radiance))
+    ax.set_title(f"GPU path tracer, 16 bounces, {big_spp} spp: {g.info['seconds']:.1f} s")
+    ax.set_axis_off()
+    lesson.save(fig, "smoke_gpu")
+    print(f"GPU, {big_spp} spp: mean radiance {g.radiance.mean():.4f} +- {np.sqrt(np.mean(g.info['stderr'] ** 2) / g.radiance.size):.4f}")
+
+# %% [markdown]
 # ## Noise falls like 1 / sqrt(samples)
 
 # %%

@@ -82,3 +82,18 @@ def test_unsupported_lit_configurations_are_refused():
         volkit.render(scene, 8, 8, backend="gpu", reconstruct="nearest")
     with pytest.raises(VolkitError, match="CPU only"):
         volkit.render(scene, 8, 8, backend="gpu", shadow=Lt.shadow_transmittance)
+
+
+def test_renders_beyond_llvmpipes_loop_limit_are_refused_not_wrong():
+    # llvmpipe silently ends a shader loop after 65535 iterations per pixel; a lit
+    # render that could reach it is refused with the fix (measured: a 0.006 step on
+    # smoke_lit came out 2e-2 off before the shadow loop was unrolled and guarded).
+    if "llvmpipe" not in gpu.default_renderer().ctx.info.get("GL_RENDERER", ""):
+        pytest.skip("the loop limit is llvmpipe's; this driver has none")
+    scene = volkit.load_scene("smoke_lit")
+    with pytest.raises(VolkitError, match="loop"):
+        volkit.render(scene, 8, 8, backend="gpu", step=0.002, shadow_step=0.002)
+    with pytest.raises(VolkitError, match="loop limit"):
+        volkit.render(volkit.load_scene("blobs"), 4, 4, backend="gpu", step=1e-5)
+    # a fine step that stays within the limit still matches the CPU
+    _compare(scene, 16, 16, step=0.008, shadow_step=0.008, threshold=0.0)

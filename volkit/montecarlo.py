@@ -223,9 +223,33 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         if not (isinstance(reconstruct, str) and isinstance(classify, str)):
             raise VolkitError("the GPU path tracer takes stage names (reconstruct, classify), not Python functions")
         twin = gpu.cpu_twin(scene)  # the GPU classifies with the tabulated transfer function
-        smax = majorant(twin, classify, reconstruct) if sigma_max is None else float(sigma_max)
-        spec = dict(kind="path_trace", spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=max(smax, 1e-12))
-        return gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
+        smax = max(majorant(twin, classify, reconstruct) if sigma_max is None else float(sigma_max), 1e-12)
+        # Mesa's llvmpipe caps every shader loop at 65535 iterations per pixel and silently
+        # stops it there (measured: the image then darkens). So the samples are split into
+        # passes whose tracking steps stay well below the cap: a path has at most
+        # max_bounces segments, each ~ sigma_max * diagonal tentative collisions, plus as many
+        # shadow rays per light.
+        diag = float(np.linalg.norm(scene.volume.extent))
+        sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight)) if scene.lit else 0
+        per_sample = max_bounces * (1 + sources) * (3.0 * smax * diag + 8.0)  # 3x the mean: the tail of the count
+        per_pass = int(np.clip(30000 // per_sample, 1, spp))
+        if per_sample > 30000:
+            raise VolkitError(f"the GPU path tracer would exceed llvmpipe's loop limit (~{per_sample:.0f} tracking steps "
+                              "per sample); lower sigma_max or max_bounces, or use backend='cpu'")
+        t0 = time.perf_counter()
+        total, mean, second, done, p = spp, 0.0, 0.0, 0, 0
+        while done < total:
+            n = min(per_pass, total - done)
+            spec = dict(kind="path_trace", spp=n, max_bounces=max_bounces, seed=int(seed) * 7919 + p, sigma_max=smax)
+            img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
+            mean = mean + img.radiance * n
+            second = second + img.info["second_moment"] * n
+            done, p = done + n, p + 1
+        mean, second = mean / total, second / total
+        var = np.maximum(second - mean * mean, 0.0) * total / max(total - 1, 1)
+        img.radiance = mean
+        img.info.update(spp=total, seed=seed, passes=p, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / total))
+        return img
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     rng = np.random.default_rng(int(seed))

@@ -287,6 +287,37 @@ class Renderer:
         tex.repeat_x = tex.repeat_y = False
         return self.tables.put(key, tex, (transfer,))
 
+    LOOP_LIMIT = 65535  # llvmpipe stops a shader loop after this many iterations per pixel
+
+    def check_loop_budget(self, scene, width, height, step, shadow_step):
+        """Refuse a lit render whose shadow loop would exceed llvmpipe's per-pixel iteration cap.
+
+        llvmpipe (Mesa) silently ends a loop after 65535 iterations per fragment,
+        counted over all entries of that loop -- here every shadow ray of every
+        sample of the pixel's ray. The shader marches shadow rays four intervals per
+        iteration; this bound uses the longest camera chord of the image and the
+        volume's diagonal for shadow rays. NVIDIA drivers have no such cap.
+        """
+        if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
+            return
+        from .. import light as _light
+        from ..march import intersect_box
+
+        diagonal = float(np.linalg.norm(scene.volume.extent))
+        n_shadow = int(np.ceil(diagonal / shadow_step)) + 1
+        sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
+        worst = (int(np.ceil(diagonal / step)) + 1) * sources * (n_shadow / 4 + 1)
+        if worst <= self.LOOP_LIMIT:  # the diagonal bounds every chord: no need to look at the rays
+            return
+        o, d = scene.camera.rays(width, height)
+        te, tx = intersect_box(o.reshape(-1, 3), d.reshape(-1, 3), *scene.volume.bounds)
+        n_cam = int(np.ceil(float(np.max(tx - te, initial=0.0)) / step)) + 1
+        worst = n_cam * sources * (n_shadow / 4 + 1)
+        if worst > self.LOOP_LIMIT:
+            raise VolkitError(f"this lit render needs up to ~{worst:.0f} shadow-loop iterations per pixel, more than "
+                              f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step (e.g. {1.1 * shadow_step * worst / self.LOOP_LIMIT:.3g}) "
+                              "or step, or backend='cpu'")
+
     @staticmethod
     def light_uniforms(scene, shadow_step, reconstruct, classify):
         """Uniform values of the VOLKIT_LIGHTS block: the scene's lights, phase function and shadow step."""
@@ -451,6 +482,11 @@ class Renderer:
             textures["u_occupancy"] = occ
         if "u_classified" in prog:
             textures["u_classified"] = self.classified_texture(volume, self.tabulated(transfer), volume_format)
+        if "llvmpipe" in self.ctx.info.get("GL_RENDERER", "") and path is None:
+            n_max = float(np.linalg.norm(volume.extent)) / step + 2  # samples of the longest possible chord
+            if n_max > self.LOOP_LIMIT:
+                raise VolkitError(f"step {step:g} gives up to {n_max:.0f} samples per ray, more than llvmpipe's loop "
+                                  f"limit of {self.LOOP_LIMIT} per pixel; use a larger step or backend='cpu'")
         fbo = self.target(width, height, bool(diagnostics))
         t_setup = time.perf_counter()
 
@@ -486,8 +522,9 @@ class Renderer:
                            "u_iso_light": (0.0, 0.0, 1.0) if light is None else tuple(np.asarray(light) / np.linalg.norm(light)),
                            "u_grad_step": float(iso["gradient_step"] or 2.0 * step)})
         if lit:
-            values.update(self.light_uniforms(scene, step if shadow_step is None else
-                                              check_positive(shadow_step, "shadow_step"), reconstruct, classify))
+            shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
+            self.check_loop_budget(scene, width, height, step, shadow_step)
+            values.update(self.light_uniforms(scene, shadow_step, reconstruct, classify))
             textures["u_albedo"] = self.albedo_texture(transfer)
         for name, value in values.items():
             if name in prog:
@@ -517,7 +554,7 @@ class Renderer:
             second = diag[..., :3].astype(np.float64)
             var = np.maximum(second - L * L, 0.0) * spp / max(spp - 1, 1)
             info_path = dict(spp=spp, max_bounces=int(path["max_bounces"]), seed=int(path["seed"]),
-                             sigma_max=float(path["sigma_max"]), stderr=np.sqrt(var / spp))
+                             sigma_max=float(path["sigma_max"]), stderr=np.sqrt(var / spp), second_moment=second)
             diagnostics = False
         if diagnostics:
             samples = diag[..., 0].astype(np.int64)

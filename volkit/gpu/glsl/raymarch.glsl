@@ -247,6 +247,15 @@ float sigma_at(vec3 p) {
     return sigma_t;
 }
 
+// One interval j of a shadow ray; true when early termination stops the ray.
+bool shadow_interval(int j, int n, float len, vec3 p, vec3 w, float t0, inout float T) {
+    float s = float(j) * u_shadow_step;
+    float e = (j + 1 == n) ? len : min(s + u_shadow_step, len);
+    float dt = e - s;
+    T *= exp(-sigma_at(p + (t0 + s + 0.5 * dt) * w) * dt);
+    return u_threshold > 0.0 && T < u_threshold;
+}
+
 float shadow_transmittance(vec3 p, vec3 w, float dist) {
     float t0, t1;
     intersect_box(p, w, t0, t1);
@@ -256,13 +265,20 @@ float shadow_transmittance(vec3 p, vec3 w, float dist) {
     if (u_homogeneous != 0) return exp(-sigma_at(p + (t0 + 0.5 * len) * w) * len);
     int n = max(int(ceil(len / u_shadow_step - 1e-9)), 1);
     float T = 1.0;
-    for (int j = 0; j < n; ++j) {
-        float s = float(j) * u_shadow_step;
-        float e = (j + 1 == n) ? len : min(s + u_shadow_step, len);
-        float dt = e - s;
-        T *= exp(-sigma_at(p + (t0 + s + 0.5 * dt) * w) * dt);
-        if (u_threshold > 0.0 && T < u_threshold) break;
+    // Four intervals per iteration: llvmpipe stops any loop after 65535 iterations per
+    // pixel, counted over all its entries (all samples of the camera ray), so this
+    // quadruples what one pixel can march (Python refuses renders that would still hit it).
+    int j = 0;
+    bool stop = false;
+    for (; j + 4 <= n; j += 4) {
+        if (shadow_interval(j, n, len, p, w, t0, T) || shadow_interval(j + 1, n, len, p, w, t0, T) ||
+            shadow_interval(j + 2, n, len, p, w, t0, T) || shadow_interval(j + 3, n, len, p, w, t0, T)) {
+            stop = true;
+            break;
+        }
     }
+    for (; !stop && j < n; ++j)
+        if (shadow_interval(j, n, len, p, w, t0, T)) break;
     return T;
 }
 
@@ -363,12 +379,12 @@ void isosurface(vec3 o, vec3 d, float t_enter, float t_exit, int n, out vec3 L, 
 uniform int u_spp;
 uniform int u_max_bounces;
 uniform float u_sigma_max;
-uint rng_state;
+uint rng_key, rng_counter;
 
+// Counter-based: the n-th number of a pixel is pcg(pcg(n) ^ key). (A plain 32-bit
+// PCG stream per pixel drifted low after ~2^16 draws in a pixel, measurably.)
 float rnd() {
-    rng_state = rng_state * 747796405u + 2891336453u;
-    uint w = ((rng_state >> ((rng_state >> 28u) + 4u)) ^ rng_state) * 277803737u;
-    w = (w >> 22u) ^ w;
+    uint w = pcg_hash(pcg_hash(rng_counter++) ^ rng_key);
     return float(w >> 8u) * (1.0 / 16777216.0);
 }
 
@@ -504,8 +520,8 @@ void main() {
 #endif
 #if VOLKIT_MARCH == MARCH_PATH
     {
-        uint pix = uint(py * u_size.x + px);
-        rng_state = pix * 2654435761u + u_seed * 2246822519u + 374761393u;
+        rng_key = pcg_hash(uint(py * u_size.x + px) + pcg_hash(u_seed));
+        rng_counter = 0u;
         vec3 mean, second;
         path_trace(o, d, mean, second);
         out_radiance = vec4(mean, 1.0);
