@@ -68,3 +68,17 @@ def test_gpu_path_tracer_is_seeded():
 def test_python_stages_stay_on_the_cpu():
     with pytest.raises(VolkitError, match="stage names"):
         MC.path_trace(_small_scene(False), 4, 4, spp=2, backend="gpu", reconstruct=volkit.reconstruct.trilinear)
+
+
+def test_many_samples_per_pixel_stay_unbiased():
+    # Regression: llvmpipe ends a loop after 65535 iterations per pixel; at 1024 spp
+    # and 16 bounces the tracking loop passed that and the smoke came out ~30% too
+    # dark. The GPU path tracer now splits the samples into passes.
+    scene = volkit.load_scene("smoke_lit")
+    g = MC.path_trace(scene, 10, 10, spp=1024, max_bounces=16, seed=1, backend="gpu")
+    c = MC.path_trace(gpu.cpu_twin(scene), 10, 10, spp=512, max_bounces=16, seed=2)
+    assert g.info["passes"] > 1
+    se = np.sqrt(g.info["stderr"] ** 2 + c.info["stderr"] ** 2)
+    ok = se > 1e-9
+    z = (g.radiance[ok] - c.radiance[ok]) / se[ok]
+    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
