@@ -114,3 +114,19 @@ def test_analytic_transfer_function_output_is_checked(func, match):
     tf = TransferFunction(func, name="mine")
     with pytest.raises(VolkitError, match=match):
         tf(np.array([0.5, 1.0]))
+
+
+def test_pre_classification_with_catmull_rom_stays_physical():
+    # Where a method fails: Catmull-Rom's negative lobes overshoot below the voxel
+    # values, so interpolated extinction could go negative and T exceed 1 (measured
+    # before the clip: T up to 1.31 on ct_head). The clip keeps sigma_t, Lv >= 0.
+    import volkit
+
+    scene = volkit.load_scene("ct_head")
+    img = volkit.render(scene, 24, 24, reconstruct="catmull_rom", classify="pre", threshold=0)
+    assert img.transmittance.max() <= 1.0 and img.radiance.min() >= 0.0
+    pts = np.random.default_rng(3).uniform(*scene.volume.bounds, (5000, 3))
+    _, s, e = C.pre(scene.volume, scene.transfer, pts, R.catmull_rom)
+    assert s.min() >= 0 and e.min() >= 0
+    raw = R.catmull_rom(C.classified_volume(scene.volume, scene.transfer), pts)
+    assert raw[..., 0].min() < 0  # the overshoot is real; the clip is what removes it

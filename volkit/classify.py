@@ -61,8 +61,14 @@ def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
 
 
 def pre(volume: Volume, transfer: TransferFunction, points, reconstruct):
-    """Pre-classification: classify the voxels, then interpolate optical properties."""
-    optical = reconstruct(classified_volume(volume, transfer), points)
+    """Pre-classification: classify the voxels, then interpolate optical properties.
+
+    Extinction and radiance are clipped at 0 after reconstruction: a filter with
+    negative lobes (Catmull-Rom) overshoots below the smallest voxel value, and a
+    negative sigma_t would make the transmittance grow above 1. Linear filters
+    (nearest, trilinear) never need the clip.
+    """
+    optical = np.maximum(reconstruct(classified_volume(volume, transfer), points), 0.0)
     value = reconstruct(volume, points)
     return value, optical[..., 0], optical[..., 1:4]
 
