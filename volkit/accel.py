@@ -213,17 +213,21 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
     return L + T * np.asarray(scene.background), T, evals
 
 
-def adaptive(power: float = 0.5, max_factor: float = 8.0):
+def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
     """A marcher whose step grows as the transmittance falls: ``step * min(max_factor, T**-power)``.
 
-    Midpoint samples, ``b = exp(-sigma dt)`` as in front-to-back, but each
-    ray's next interval length depends on its own T. The error it adds is
-    that of marching with steps up to ``max_factor`` times larger, weighted by
-    a transmittance below ``max_factor**(-1/power)`` -- small where it matters.
+    Midpoint samples and ``b = exp(-sigma dt)`` as in front-to-back, but each
+    ray's step is set from its own transmittance: every ``block`` intervals the
+    step becomes ``step * min(max_factor, T**-power)`` with T at that point
+    (vectorized over rays like :func:`volkit.march.front_to_back`; the last
+    interval is shortened to the exit). The error it adds is that of marching
+    with steps up to ``max_factor`` times larger behind a transmittance below
+    ``max_factor**(-1/power)`` -- small where it matters. Early termination as
+    in front-to-back.
     """
-    power, max_factor = float(power), float(max_factor)
-    if power < 0 or max_factor < 1:
-        raise VolkitError("adaptive: power must be >= 0 and max_factor >= 1")
+    power, max_factor, block = float(power), float(max_factor), int(block)
+    if power < 0 or max_factor < 1 or block < 1:
+        raise VolkitError("adaptive: power must be >= 0, max_factor >= 1 and block >= 1")
 
     def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
               jitter=None, record=False):
@@ -232,34 +236,57 @@ def adaptive(power: float = 0.5, max_factor: float = 8.0):
         t = np.asarray(t_enter, dtype=np.float64).reshape(-1).copy()
         tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
         step = check_positive(step, "step")
+        evaluate = (lambda p, dirs: field(p, dirs)) if getattr(field, "needs_direction", False) else (lambda p, dirs: field(p))
         n = len(o)
         L, T = np.zeros((n, 3)), np.ones(n)
         taken = np.zeros(n, dtype=np.int64)
         done = np.zeros(n, dtype=bool)
         active = np.flatnonzero(tx > t)
-        rec = [] if record else None
+        rec = {k: [] for k in ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution")} if record else None
+        j = np.arange(block, dtype=np.float64)[None, :]
         while active.size:
-            h = step * np.minimum(max_factor, T[active] ** -power)
-            dt = np.minimum(h, tx[active] - t[active])
-            p = o[active] + (t[active] + 0.5 * dt)[:, None] * d[active]
-            v, s, e = field(p)
-            b = np.exp(-s * dt)
-            contrib = (T[active] * (1 - b))[:, None] * e
-            L[active] += contrib
+            h = (step * np.minimum(max_factor, T[active] ** -power))[:, None]
+            ta, xa = t[active, None], tx[active, None]
+            start = ta + j * h
+            end = np.minimum(start + h, xa)
+            valid = start < xa - 1e-12 * step
+            dt = np.where(valid, end - start, 0.0)
+            mid = start + 0.5 * dt
+            pts = o[active, None, :] + mid[..., None] * d[active, None, :]
+            dirs = np.repeat(d[active, None, :], block, axis=1).reshape(-1, 3)
+            v, sg, e = evaluate(pts.reshape(-1, 3), dirs)
+            m = len(active)
+            v, sg, e = v.reshape(m, block), sg.reshape(m, block), e.reshape(m, block, 3)
+            b = np.exp(-sg * dt)
+            t_after = T[active, None] * np.cumprod(b, axis=1)
+            t_before = np.concatenate([T[active, None], t_after[:, :-1]], axis=1)
+            include = valid
+            stop = np.zeros(m, dtype=bool)
+            first = np.zeros(m, dtype=np.int64)
+            if threshold > 0:
+                below = (t_after < threshold) & valid
+                include = valid & ~((np.cumsum(below, axis=1) - below) > 0)
+                stop = below.any(axis=1)
+                first = np.argmax(below, axis=1)
+            weight = np.where(include, t_before * (1.0 - b), 0.0)
+            L[active] += np.matmul(weight[:, None, :], e)[:, 0, :]
+            taken[active] += include.sum(axis=1)
+            rows = np.arange(m)
+            last = np.maximum(include.sum(axis=1) - 1, 0)
+            T[active] = np.where(stop, t_after[rows, first], t_after[rows, last])
+            t[active] = np.where(stop, end[rows, first], end[rows, last])
             if record:
-                rec.append((t[active][0] + 0.5 * dt[0], dt[0], p[0], v[0], s[0], e[0], T[active][0] * b[0], contrib[0]))
-            T[active] *= b
-            t[active] += dt
-            taken[active] += 1
-            stop = (T[active] < threshold) if threshold > 0 else np.zeros(active.size, dtype=bool)
+                sel = include[0]
+                for key, arr in (("t", mid), ("dt", dt), ("position", pts), ("value", v), ("sigma_t", sg),
+                                 ("emission", e), ("transmittance", t_after)):
+                    rec[key].append(arr[0][sel])
+                rec["contribution"].append(weight[0][sel, None] * e[0][sel])
             done[active[stop]] = True
             active = active[~stop & (t[active] < tx[active] - 1e-12 * step)]
         L += np.where(done, 0.0, T)[:, None] * np.asarray(background, dtype=np.float64)
         res = _march.MarchResult(L, T, taken, done, t)
         if record:
-            keys = ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution")
-            cols = list(zip(*rec)) if rec else [[] for _ in keys]
-            r = {k: np.array(c, dtype=np.float64) for k, c in zip(keys, cols)}
+            r = {k: np.concatenate(parts) if parts else np.zeros((0,)) for k, parts in rec.items()}
             for k in ("position", "emission", "contribution"):
                 r[k] = r[k].reshape(-1, 3)
             r["radiance"] = np.cumsum(r["contribution"], axis=0)
