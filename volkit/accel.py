@@ -294,4 +294,5 @@ def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
         return res
 
     march.__name__ = f"adaptive(power={power:g}, max_factor={max_factor:g})"
+    march.adaptive = dict(power=power, max_factor=max_factor, block=block)  # for the GPU twin (volkit.gpu)
     return march

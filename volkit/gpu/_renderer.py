@@ -26,6 +26,7 @@ VOLUME_FORMATS = {"float32": ("f4", None), "uint16": ("nu2", 16), "uint8": ("nu1
 TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
 ISO_RULE = 4  # VOLKIT_MARCH of the ray-cast isosurface (volkit.iso.raycast_isosurface)
 PATH_RULE = 5  # VOLKIT_MARCH of the path tracer (volkit.montecarlo.path_trace(..., backend="gpu"))
+ADAPTIVE_RULE = 6  # VOLKIT_MARCH of volkit.accel.adaptive(...)
 BRICK = 8  # cells per brick edge of the empty-space occupancy grid
 SKIP_MIN_EMPTY = 0.2  # skip_empty=None skips when at least this fraction of the bricks is empty
 _SKIP_SLOTS = ("reconstruct", "transfer", "classify", "composite")  # a custom one turns skipping off
@@ -415,7 +416,12 @@ class Renderer:
         width, height = check_image_size(width, height)
         iso = getattr(march, "isosurface", None)  # volkit.iso.raycast_isosurface(level): the GPU has its twin
         path = march if isinstance(march, dict) and march.get("kind") == "path_trace" else None
-        if path is not None:
+        adaptive = getattr(march, "adaptive", None)  # volkit.accel.adaptive(...): the GPU has its twin
+        if adaptive is not None:
+            if reconstruct == "nearest":
+                raise VolkitError("the GPU adaptive marcher supports trilinear, catmull_rom and hardware reconstruction")
+            march = "adaptive"
+        elif path is not None:
             march = "path_trace"
             diagnostics = True  # the second render target carries the second moments
         elif iso is not None:
@@ -429,7 +435,7 @@ class Renderer:
 
             resolve = getattr(_render, "resolve_march", None)
             march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
-        if march not in MARCH_RULES and iso is None and path is None:
+        if march not in MARCH_RULES and iso is None and path is None and adaptive is None:
             raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)} "
                               "or volkit.iso.raycast_isosurface(level)")
         lit = bool(getattr(scene, "lit", False)) and iso is None  # an isosurface is shaded, not lit by the medium
@@ -470,7 +476,8 @@ class Renderer:
             skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
         defines = (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
-        rule = PATH_RULE if path is not None else ISO_RULE if iso is not None else MARCH_RULES[march]
+        rule = (PATH_RULE if path is not None else ISO_RULE if iso is not None else
+                ADAPTIVE_RULE if adaptive is not None else MARCH_RULES[march])
         prog, vao = self.program(snippets, rule, defines)
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         textures = {"u_transfer": self.table_texture(transfer)}
@@ -512,6 +519,9 @@ class Renderer:
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
+        if adaptive is not None:
+            values.update({"u_ad_power": adaptive["power"], "u_ad_max": adaptive["max_factor"],
+                           "u_ad_block": int(adaptive["block"])})
         if path is not None:
             values.update({"u_spp": int(path["spp"]), "u_max_bounces": int(path["max_bounces"]),
                            "u_sigma_max": float(path["sigma_max"]), "u_seed": int(path["seed"]) % 2**32})

@@ -24,7 +24,8 @@
 // intervals, one sample at each interval's midpoint.
 //
 // Python prepends "#version ...", the VOLKIT_MARCH define (0 midpoint,
-// 1 left Riemann, 2 trapezoid, 3 closed form, 4 ray-cast isosurface, 5 path tracing), VOLKIT_SKIP_EMPTY when
+// 1 left Riemann, 2 trapezoid, 3 closed form, 4 ray-cast isosurface, 5 path tracing,
+// 6 adaptive steps), VOLKIT_SKIP_EMPTY when
 // empty-space skipping is on (shipped stages, midpoint rule) and
 // VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays).
 
@@ -34,6 +35,7 @@
 #define MARCH_CLOSED_FORM 3
 #define MARCH_ISOSURFACE 4
 #define MARCH_PATH 5
+#define MARCH_ADAPTIVE 6
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -492,6 +494,49 @@ void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
 }
 #endif
 
+#if VOLKIT_MARCH == MARCH_ADAPTIVE
+// ---- adaptive steps: the twin of volkit.accel.adaptive -------------------
+// Every u_ad_block intervals the step becomes step * min(max, T^-power) with the
+// ray's current T; midpoint samples, the last interval shortened to the exit.
+uniform float u_ad_power;
+uniform float u_ad_max;
+uniform int u_ad_block;
+
+void march_adaptive(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out float T, out int taken,
+                    out bool stopped, out float depth) {
+    L = vec3(0.0);
+    T = 1.0;
+    taken = 0;
+    stopped = false;
+    depth = t_enter + max(chord, 0.0);
+    vec3 dg = d * u_inv_spacing;
+    vec3 g_enter = (o + t_enter * d - u_origin) * u_inv_spacing;
+    float t = 0.0;
+    float eps = 1e-12 * u_step;
+    while (t < chord - eps) {
+        float h = u_step * min(u_ad_max, pow(max(T, 1e-30), -u_ad_power));
+        float t_block = t;
+        for (int j = 0; j < u_ad_block; ++j) {
+            float s = t_block + float(j) * h;
+            if (!(s < chord - eps)) break;
+            float e = min(s + h, chord);
+            float dt = e - s;
+            float sigma_t;
+            vec3 Lv;
+            sample_at(g_enter + (s + 0.5 * dt) * dg, taken, 0, sigma_t, Lv);
+            composite(L, T, sigma_t, Lv, dt);
+            taken += 1;
+            t = e;
+            if (terminate(T)) {
+                stopped = true;
+                depth = t_enter + e;
+                return;
+            }
+        }
+    }
+}
+#endif
+
 void main() {
     // Pixel (px, py), row py counted from the top (framebuffer rows count from the bottom).
     int px = int(gl_FragCoord.x);
@@ -507,7 +552,7 @@ void main() {
     float t_enter, t_exit;
     intersect_box(o, d, t_enter, t_exit);
     float uj = 0.0;
-#if VOLKIT_MARCH != MARCH_CLOSED_FORM && VOLKIT_MARCH != MARCH_ISOSURFACE && VOLKIT_MARCH != MARCH_PATH
+#if VOLKIT_MARCH != MARCH_CLOSED_FORM && VOLKIT_MARCH != MARCH_ISOSURFACE && VOLKIT_MARCH != MARCH_PATH && VOLKIT_MARCH != MARCH_ADAPTIVE
     if (u_use_jitter != 0) uj = jitter_offset(uint(py * u_size.x + px), u_seed);
 #endif
     float chord = t_exit - t_enter;
@@ -517,6 +562,19 @@ void main() {
 #endif
 #ifdef VOLKIT_SNAP_NEAREST
     setup_exact(px, py, uj);
+#endif
+#if VOLKIT_MARCH == MARCH_ADAPTIVE
+    {
+        vec3 La;
+        float Ta, depth_a;
+        int taken_a;
+        bool stopped_a;
+        march_adaptive(o, d, t_enter, chord, La, Ta, taken_a, stopped_a, depth_a);
+        if (!stopped_a) La += Ta * u_background;
+        out_radiance = vec4(La, Ta);
+        out_diag = vec4(float(taken_a), depth_a, stopped_a ? 1.0 : 0.0, float(taken_a));
+        return;
+    }
 #endif
 #if VOLKIT_MARCH == MARCH_PATH
     {
@@ -588,7 +646,7 @@ void main() {
 #endif
 #elif VOLKIT_MARCH == MARCH_LEFT
         sample_at(g_enter + s * dg, k, 1, sigma_t, Lv);
-#elif VOLKIT_MARCH == MARCH_ISOSURFACE || VOLKIT_MARCH == MARCH_PATH
+#elif VOLKIT_MARCH == MARCH_ISOSURFACE || VOLKIT_MARCH == MARCH_PATH || VOLKIT_MARCH == MARCH_ADAPTIVE
         sigma_t = 0.0;  // not reached: these return before this loop
         Lv = vec3(0.0);
 #else
