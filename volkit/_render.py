@@ -193,9 +193,7 @@ def default_step(volume: Volume) -> float:
 def is_homogeneous(scene: Scene) -> bool:
     """True when every voxel has the same optical properties, so Beer's law holds in closed form."""
     d = scene.volume.data
-    if d.ndim != 3 or d.min() != d.max():
-        return False
-    return True
+    return d.ndim == 3 and d.min() == d.max()
 
 
 def resolve_march(scene: Scene, march, reconstruct, classify):
