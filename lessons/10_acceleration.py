@@ -128,6 +128,15 @@ ax.set_title("acceleration: time against error")
 lesson.save(fig, "speed_vs_error")
 
 # %% [markdown]
+# ## Further reading
+#
+# Slide 42 ends with research methods that go beyond marching: unifying
+# volumetric light transport estimators by "vertex connection and merging" and
+# "joint path sampling" (SIGGRAPH 2014; e.g. Krivanek et al., "Unifying points,
+# beams, and paths in volumetric light transport simulation", ACM TOG 33(4),
+# 2014). Lesson 8's path tracer is the unbiased baseline they improve on.
+
+# %% [markdown]
 # ## Exercise
 #
 # **Exercise 13** (`exercises/ex13_dda.py`): write the 3D DDA, `dda(origin,
