@@ -54,3 +54,19 @@ def load_impl(request, _sandbox_pool):
         return load(name, impl, sandbox=_sandbox_pool)
 
     return _load
+
+
+@pytest.fixture(scope="session")
+def gpu_context():
+    """An OpenGL context for the GPU tests: they must run in CI (llvmpipe), so a missing context fails them.
+
+    ``VOLKIT_ALLOW_NO_GPU=1`` turns the failure into a skip, for machines known to have no EGL driver.
+    """
+    from volkit import gpu
+
+    ok, reason = gpu.available()
+    if not ok:
+        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
+            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
+        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
+    return reason

@@ -6,8 +6,6 @@ contribution, and of T where it sets the next block's step (a relative change
 of ~1e-7 in a step moves the samples by far less than the field varies).
 """
 
-import os
-
 import numpy as np
 import pytest
 
@@ -15,16 +13,8 @@ import volkit
 from volkit import VolkitError, gpu
 from volkit import accel as A
 
-pytestmark = pytest.mark.gpu
+pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 
-
-@pytest.fixture(scope="module", autouse=True)
-def gpu_ok():
-    ok, reason = gpu.available()
-    if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
 
 
 @pytest.mark.parametrize("name, kw", [("blobs", dict(power=1.0, max_factor=4.0)),

@@ -11,24 +11,14 @@ over two steps; float32 rounding moves the normal by ~1e-6, so where both hit
 the colours agree within the parity tolerance 2e-3.
 """
 
-import os
-
 import numpy as np
 import pytest
 
 import volkit
 from volkit import VolkitError, gpu, iso
 
-pytestmark = pytest.mark.gpu
+pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 
-
-@pytest.fixture(scope="module", autouse=True)
-def gpu_ok():
-    ok, reason = gpu.available()
-    if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
 
 
 @pytest.mark.parametrize("name, level, kw", [

@@ -9,8 +9,6 @@ radiance up to ~1.2 here, 2e-3 per pixel; such ties are rare, so the mean
 stays below 1e-4.
 """
 
-import os
-
 import numpy as np
 import pytest
 
@@ -19,17 +17,9 @@ from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit import light as Lt
 from volkit.acquire import constant, gaussian_blobs
 
-pytestmark = pytest.mark.gpu
+pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 MAX_TOL, MEAN_TOL = 2e-3, 1e-4
 
-
-@pytest.fixture(scope="module", autouse=True)
-def gpu_ok():
-    ok, reason = gpu.available()
-    if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
 
 
 def _compare(scene, w=40, h=40, **kw):

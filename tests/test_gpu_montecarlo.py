@@ -6,7 +6,6 @@ chi-square test at alpha = 1e-3. Seeded, so each run is deterministic.
 Fails (does not skip) without an OpenGL context unless VOLKIT_ALLOW_NO_GPU=1.
 """
 
-import os
 import sys
 from pathlib import Path
 
@@ -21,16 +20,8 @@ from volkit import montecarlo as MC
 sys.path.insert(0, str(Path(__file__).parent))
 from test_montecarlo import ALPHA, _small_scene  # noqa: E402
 
-pytestmark = pytest.mark.gpu
+pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 
-
-@pytest.fixture(scope="module", autouse=True)
-def gpu_ok():
-    ok, reason = gpu.available()
-    if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
 
 
 @pytest.mark.parametrize("lit", [False, True])
