@@ -1,7 +1,5 @@
 """The interactive explorer, driven headlessly with synthetic matplotlib events (Agg backend)."""
 
-import os
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -19,12 +17,7 @@ W, H = 48, 40
 
 
 @pytest.fixture(scope="module")
-def explorer():
-    ok, reason = gpu.available()
-    if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the explorer tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
+def explorer(gpu_context):
     from volkit.gpu.explore import Explorer
 
     ex = Explorer(volkit.load_scene("blobs"), W, H, hardware_filter=False, seed=3)

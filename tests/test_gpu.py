@@ -40,13 +40,9 @@ MEAN_TOL = 1e-4
 
 
 @pytest.fixture(scope="module")
-def gpu_ok():
-    ok, reason = gpu.available()
-    if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
-    return reason
+def gpu_ok(gpu_context):
+    """The shared context check of tests/conftest.py (fails without a context, skips only with VOLKIT_ALLOW_NO_GPU=1)."""
+    return gpu_context
 
 
 @pytest.fixture(scope="module")

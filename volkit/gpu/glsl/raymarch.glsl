@@ -284,6 +284,21 @@ float shadow_transmittance(vec3 p, vec3 w, float dist) {
     return T;
 }
 
+// Light i seen from p: unit direction w towards it, distance, unshadowed radiance E
+// (point: I / d^2; directional: its irradiance, at "infinite" distance).
+void light_incident(int i, vec3 p, out vec3 w, out float dist, out vec3 E) {
+    if (u_light_kind[i] == 0) {
+        vec3 v = u_light_vec[i] - p;
+        dist = max(length(v), 1e-12);
+        w = v / dist;
+        E = u_light_rgb[i] / (dist * dist);
+    } else {
+        w = -u_light_vec[i];
+        dist = 3.0e38;
+        E = u_light_rgb[i];
+    }
+}
+
 vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
     vec3 a = albedo_at(value);
     if (!(max(max(a.r, a.g), a.b) > 0.0 && sigma_t > 0.0)) return Lv;
@@ -292,16 +307,7 @@ vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
     for (int i = 0; i < u_n_lights; ++i) {
         vec3 w, E;
         float dist;
-        if (u_light_kind[i] == 0) {
-            vec3 v = u_light_vec[i] - p;
-            dist = max(length(v), 1e-12);
-            w = v / dist;
-            E = u_light_rgb[i] / (dist * dist);
-        } else {
-            w = -u_light_vec[i];
-            dist = 3.0e38;
-            E = u_light_rgb[i];
-        }
+        light_incident(i, p, w, dist, E);
         inscatter += phase_hg(dot(w, d)) * shadow_transmittance(p, w, dist) * E;
     }
     return Lv + a * inscatter;
@@ -461,16 +467,7 @@ void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
             for (int i = 0; i < u_n_lights; ++i) {
                 vec3 w, E;
                 float dist;
-                if (u_light_kind[i] == 0) {
-                    vec3 v = u_light_vec[i] - x;
-                    dist = max(length(v), 1e-12);
-                    w = v / dist;
-                    E = u_light_rgb[i] / (dist * dist);
-                } else {
-                    w = -u_light_vec[i];
-                    dist = 3.0e38;
-                    E = u_light_rgb[i];
-                }
+                light_incident(i, x, w, dist, E);
                 float t0, t1;
                 intersect_box(x, w, t0, t1);
                 direct += phase_hg(dot(w, d)) * ratio_tracking(x, w, t0, min(t1, dist)) * E;
