@@ -77,7 +77,7 @@ def preprocess(text, defines):
 
 
 template = gpu.glsl("raymarch.glsl")
-start = template.index("    for (int k = 0; k < n; ++k) {")
+start = template.index("    for (int k = k_first; k < n; ++k) {")
 end = template.index("    out_radiance = vec4(L, T);")
 marchers = dict(MARCH_MIDPOINT=0, MARCH_LEFT=1, MARCH_TRAPEZOID=2, MARCH_CLOSED_FORM=3, VOLKIT_MARCH=0)
 loop = preprocess(template[start:end], marchers).splitlines()
@@ -101,6 +101,24 @@ for ax, text, title in ((a, slides, "slide 36 (pseudo-code)"), (b, "\n".join(loo
     ax.set_axis_off()
 lesson.save(fig, "loop_vs_slides")
 print("\n".join(loop))
+
+# %% [markdown]
+# That loop is the whole algorithm, and it runs every interval of a ray when
+# the fast path below is off. For the midpoint rule, though, all intervals but
+# the last have a simpler form: interval 0 is `[0, (1 - u) step]` and every
+# interval `k = 1 .. n-2` is `[(k - u) step, (k + 1 - u) step]`. None of them is
+# clamped to the chord, and all their midpoints lie inside the box. So
+# `march_interior` marches them without the `min`/`max` bookkeeping and without
+# the reconstruct slot's inside test, four samples per iteration. It tests
+# termination after each group of four. A group that crosses the threshold is
+# rolled back and redone one sample at a time, so the ray still stops at the
+# very sample the CPU stops at. That is where most of the shader's speed comes
+# from (about 20% of a frame on llvmpipe: see the benchmark below). The image
+# is the per-sample loop's to float32 rounding, with the same sample counts.
+
+# %%
+interior = template[template.index("int march_interior("):template.index("    g_interior = false;\n    taken += k;")]
+print(preprocess(interior, {}))
 
 # %% [markdown]
 # Each slot has a contract, written in its file's header and in the

@@ -151,6 +151,42 @@ def test_traced_pixel_equals_gpu_pixel(gpu_ok, scene):
         assert len(rec) == img.samples[y, x]
 
 
+@pytest.mark.parametrize("seed", [None, 8], ids=["no-jitter", "jitter"])
+def test_short_chords_take_the_cpus_intervals(gpu_ok, seed):
+    """Rays through the box's corners have 1 .. 8 intervals: the general loop's cases (n <= 2) and the
+    fast interior path's (n - 2 intervals in groups of four plus a remainder) all give the CPU's samples."""
+    vol = volkit.acquire.generate("gaussian_blobs", shape=(20, 20, 20), centers=[[0.1, -0.1, 0.2]], sigmas=[0.5])
+    cam = volkit.Camera(eye=(3, -2.5, 2), target=(0, 0, 0), up=(0, 0, 1), projection="orthographic", ortho_height=3.6)
+    sc = volkit.Scene(vol, volkit.TransferFunction.preset("fire", density=3.0), cam)
+    step = 0.37  # about 3.5 voxels: a 2.0 box has at most ~10 intervals along its diagonal
+    img, ref = cpu_gpu(sc, size=(48, 48), step=step, threshold=0.0, seed=seed)
+    counts = set(np.unique(ref.samples).tolist())
+    assert set(range(1, 9)) <= counts, sorted(counts)
+    assert np.count_nonzero(img.samples != ref.samples) <= 0.005 * 48 * 48
+    same = img.samples == ref.samples
+    d = np.abs(img.radiance - ref.radiance)
+    assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, report(img, ref)
+    # where the counts agree there is no termination tie either: rounding only (see MAX_TOL's first point)
+    assert d[same].max() <= 1e-5, report(img, ref)
+
+
+@pytest.mark.parametrize("seed", [None, 9], ids=["no-jitter", "jitter"])
+def test_termination_stops_at_the_cpus_sample_in_every_group_position(gpu_ok, scene, seed):
+    """The fast path tests termination once per four samples and redoes a crossing group one by one:
+    rays that stop at sample k for every k mod 4 stop at the same sample as on the CPU, at its depth."""
+    dense = volkit.Scene(scene.volume, volkit.TransferFunction.preset("fire", density=40.0), scene.camera, scene.background)
+    img, ref = cpu_gpu(dense, seed=seed, threshold=0.05)
+    stopped = ref.transmittance < 0.05  # the CPU stops right after the sample that takes T below the threshold
+    assert np.array_equal(img.info["terminated"], img.transmittance < 0.05)
+    assert stopped.sum() > 400  # hundreds of stopping rays, so every group position occurs many times
+    assert set((ref.samples[stopped] % 4).tolist()) == {0, 1, 2, 3}
+    assert np.count_nonzero(img.samples != ref.samples) <= 0.005 * W * H
+    same = stopped & (img.samples == ref.samples)
+    assert np.abs(img.depth - ref.depth)[same].max() <= 1e-5
+    d = np.abs(img.radiance - ref.radiance)
+    assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, report(img, ref)
+
+
 @pytest.mark.parametrize("march", ["left_riemann", "trapezoid", "closed_form"])
 def test_other_marchers_match_cpu(gpu_ok, scene, march):
     img, ref = cpu_gpu(scene, march=march, seed=2, size=(32, 32))

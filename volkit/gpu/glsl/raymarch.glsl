@@ -21,7 +21,9 @@
 // The loop of main() is the pseudo-code of slide 36 with the sample
 // positions of volkit.march: interval edges e_0 = t_enter,
 // e_k = min(t_enter + (k - u) * step, t_exit), n = ceil(len / step + u)
-// intervals, one sample at each interval's midpoint.
+// intervals, one sample at each interval's midpoint. For the midpoint rule,
+// march_interior() takes all intervals but the last first, the same samples
+// with less bookkeeping (see there); the loop then takes the last one.
 //
 // Python prepends "#version ...", the VOLKIT_MARCH define (0 midpoint,
 // 1 left Riemann, 2 trapezoid, 3 closed form, 4 ray-cast isosurface, 5 path tracing,
@@ -69,7 +71,13 @@ layout(location = 1) out vec4 out_diag;      // (samples taken, depth, terminate
 // o + t * d at the ray's entry and exit.
 const float INSIDE_EPS = 1e-4;
 
+// True while main() marches the interior intervals 1 .. n-2 (see march_interior): their
+// midpoints lie on the chord at least half a step from both of its ends, so inside the
+// box up to float32 rounding, which INSIDE_EPS absorbs anyway. The test is then skipped.
+bool g_interior = false;
+
 bool inside_grid(vec3 g) {
+    if (g_interior) return true;
     return all(greaterThanEqual(g, vec3(-INSIDE_EPS))) && all(lessThanEqual(g, vec3(u_shape - 1) + INSIDE_EPS));
 }
 
@@ -191,6 +199,81 @@ int skip_empty(vec3 g, vec3 g_enter, vec3 dg, int k, int n, float uj) {
     // interval j > 0 has its midpoint at offset (j - u + 0.5) step (the last one earlier)
     float j = ceil(t_out / u_step + uj - 0.5);
     return int(clamp(j, float(k + 1), float(n)));
+}
+#endif
+
+#if VOLKIT_MARCH == MARCH_MIDPOINT && !defined(VOLKIT_LIGHTS)
+// ---- all intervals but the last, fast and exact -----------------------------
+// When n > 2, interval 0 is [0, (1 - u) step] and intervals k = 1 .. n-2 are
+// [(k - u) step, (k + 1 - u) step]: none is clamped to the chord or is the last
+// one, so they need none of the general loop's min/max/last-interval bookkeeping.
+// Their midpoints lie on the chord, inside the box up to float32 rounding (which
+// INSIDE_EPS absorbs anyway), so the reconstruct slot's inside test is skipped
+// (g_interior). Samples go four per iteration with the termination test after
+// each four; a group that crosses the threshold is rolled back and redone one
+// sample at a time, so the ray stops at the very sample the per-sample loop would.
+// With empty-space skipping the occupancy under a group's first sample is read
+// once per group (a sample in an empty brick adds exactly 0, so a group may
+// straddle bricks). Marches k = 0 .. n-2 and returns the next k for the general
+// loop (n - 1), or, with stopped = true, the interval after the one that stopped
+// the ray. taken/evaluated count as in main().
+int march_interior(int n, float uj, vec3 g_enter, vec3 dg, inout vec3 L, inout float T,
+                   inout int taken, inout int evaluated, out bool stopped) {
+    float sigma_t;
+    vec3 Lv;
+    g_interior = true;
+    stopped = false;
+    float e0 = (1.0 - uj) * u_step;
+    sample_at(g_enter + (0.5 * e0) * dg, 0, 0, sigma_t, Lv);
+    composite(L, T, sigma_t, Lv, e0);
+    int k = 1;
+    int skipped = 0;
+    if (terminate(T)) {
+        stopped = true;
+    } else {
+        vec3 dgs = u_step * dg;
+        float half_u = 0.5 - uj;
+        int last = n - 1;  // the interval the general loop takes
+        while (k + 4 <= last) {
+#ifdef VOLKIT_SKIP_EMPTY
+            int next = skip_empty(g_enter + (float(k) + half_u) * dgs, g_enter, dg, k, last, uj);
+            if (next > k) {
+                skipped += next - k;
+                k = next;
+                continue;
+            }
+#endif
+            vec3 L0 = L;
+            float T0 = T;
+            sample_at(g_enter + (float(k) + half_u) * dgs, k, 0, sigma_t, Lv);
+            composite(L, T, sigma_t, Lv, u_step);
+            sample_at(g_enter + (float(k + 1) + half_u) * dgs, k + 1, 0, sigma_t, Lv);
+            composite(L, T, sigma_t, Lv, u_step);
+            sample_at(g_enter + (float(k + 2) + half_u) * dgs, k + 2, 0, sigma_t, Lv);
+            composite(L, T, sigma_t, Lv, u_step);
+            sample_at(g_enter + (float(k + 3) + half_u) * dgs, k + 3, 0, sigma_t, Lv);
+            composite(L, T, sigma_t, Lv, u_step);
+            if (terminate(T)) {  // somewhere in these four: redo them one by one
+                L = L0;
+                T = T0;
+                break;
+            }
+            k += 4;
+        }
+        for (; k < last; ++k) {
+            sample_at(g_enter + (float(k) + half_u) * dgs, k, 0, sigma_t, Lv);
+            composite(L, T, sigma_t, Lv, u_step);
+            if (terminate(T)) {
+                stopped = true;
+                k += 1;
+                break;
+            }
+        }
+    }
+    g_interior = false;
+    taken += k;
+    evaluated += k - skipped;
+    return k;
 }
 #endif
 
@@ -610,7 +693,17 @@ void main() {
     float sigma_a; vec3 Lv_a;
     if (n > 0) sample_at(g_enter, 0, 1, sigma_a, Lv_a);
 #endif
-    for (int k = 0; k < n; ++k) {
+    int k_first = 0;
+#if VOLKIT_MARCH == MARCH_MIDPOINT && !defined(VOLKIT_LIGHTS)
+    if (n > 2) {  // intervals 0 .. n-2 (march_interior), the last one in the loop below
+        k_first = march_interior(n, uj, g_enter, dg, L, T, taken, evaluated, stopped);
+        if (stopped) {
+            depth = t_enter + (float(k_first) - uj) * u_step;  // the end of the interval that stopped the ray
+            n = 0;
+        }
+    }
+#endif
+    for (int k = k_first; k < n; ++k) {
         // The interval [s, e] of sample k, as offsets from t_enter:
         // e_0 = 0, e_k = min((k - u) step, chord), the last edge at the chord's end.
         float s = min(max(float(k) - uj, 0.0) * u_step, chord);
