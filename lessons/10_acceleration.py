@@ -101,6 +101,34 @@ for h in steps:
     run(f"skip empty (brick 8), step {h}", step=h, threshold=0.0, march=A.skip_empty(A.MacroGrid(scene, brick=8)))
     run(f"adaptive T^-1 (max 4x), step {h}", step=h, threshold=0.0, march=A.adaptive(power=1.0, max_factor=4.0))
     run(f"early termination 1e-2, step {h}", step=h, threshold=1e-2)
+
+# %% [markdown]
+# ## Stored maximum step sizes
+#
+# Slide 42's adaptive marching also suggests to "pre-compute and store maximum
+# step size separately". `StepGrid` does that per brick from the same bounds:
+# the step `tau_max / sigma_max` keeps every interval's optical depth below
+# `tau_max`, so one sample never hides more than `1 - exp(-tau_max)` of what
+# lies behind it. Thin bricks get long steps (capped at `max_factor` render
+# steps, because a thin brick can still glow), dense bricks get short ones and
+# empty bricks none. Each interval stays inside one brick.
+
+# %%
+grid = A.StepGrid(scene, tau_max=0.05, brick=8)
+mid = grid.steps.shape[2] // 2
+shown = np.where(np.isinf(grid.steps[:, :, mid]), np.nan, np.minimum(grid.steps[:, :, mid], 4 * 0.01))
+fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
+a.imshow(vol.data[:, :, vol.shape[2] // 2].T, origin="lower", cmap="gray")
+a.set_title("the volume, middle slice")
+im = b.imshow(shown.T, origin="lower", cmap="viridis")
+b.set_title("stored step per brick (white: empty)")
+fig.colorbar(im, ax=b, label="step [world units], capped at 4 x 0.01")
+for ax in (a, b):
+    ax.set_axis_off()
+lesson.save(fig, "stored_steps")
+for tau in (0.2, 0.05, 0.0125):
+    run(f"stored steps, tau_max {tau}", step=0.01, threshold=0.0,
+        march=A.stored_steps(A.StepGrid(scene, tau_max=tau, brick=8), max_factor=4.0))
 print(f"{'method':38s} {'time [s]':>9s} {'RMSE':>10s} {'samples':>10s}")
 for label, dt, err, s in rows:
     print(f"{label:38s} {dt:9.3f} {err:10.2e} {s:10d}")
@@ -114,10 +142,17 @@ for label, dt, err, s in rows:
 # T near 1, so their step hardly grows. Behind dense material it saves more
 # (on the `blobs` preset at step 0.016: 17% fewer samples, 22% less time, RMSE
 # 8.4e-5 against 7.8e-5). Measure, do not assume.
+#
+# The stored steps make the same point. At `tau_max = 0.05` they take about
+# 4.5x fewer samples than front-to-back at step 0.02, for an RMSE of 2.0e-5
+# against 1.3e-5 (full-quality run). But they take about as long. In numpy
+# every iteration also looks up bricks and exits for all the rays, and the
+# samples were cheap to begin with. In a shader, where each sample is the
+# cost, fewer samples is the win.
 
 # %%
 fig, ax = plt.subplots(figsize=(7, 5))
-for method in ("front-to-back", "skip empty", "adaptive", "early termination"):
+for method in ("front-to-back", "skip empty", "adaptive", "early termination", "stored steps"):
     pts = [(dt, err) for label, dt, err, _ in rows if label.startswith(method)]
     ax.loglog(*zip(*pts), "o-", label=method)
 ax.set_xlabel("render time [s]")
@@ -142,3 +177,8 @@ lesson.save(fig, "speed_vs_error")
 # **Exercise 13** (`exercises/ex13_dda.py`): write the 3D DDA, `dda(origin,
 # direction, lower, cell, dims, t_enter, t_exit)`, returning the visited cells
 # with their entry and exit distances.
+#
+# **Exercise 15** (`exercises/ex15_stored_steps.py`): march one ray with the
+# stored steps of a `StepGrid`: find the brick, its exit and its step, skip
+# empty bricks, and sample and composite the others. It is graded sample by
+# sample against `volkit.accel.stored_steps`.

@@ -106,3 +106,63 @@ def test_adaptive_step_error_is_bounded_and_it_saves_samples(sparse):
     assert ada.samples.sum() < base.samples.sum()
     rec = volkit.trace_pixel(sparse, 10, 10, 20, 20, step=0.02, march=A.adaptive(power=1.0, max_factor=4.0), threshold=0)
     np.testing.assert_allclose(rec.L, ada.radiance[10, 10], atol=1e-12)
+
+
+def test_stored_steps_bound_the_optical_depth_of_every_interval(sparse):
+    """Slide 42's stored maximum step: sigma_t dt <= tau_max in every interval, since sigma_t <= the brick's bound
+    and dt <= tau_max / bound; intervals never cross a brick face; empty bricks get no sample."""
+    grid = A.StepGrid(sparse, tau_max=0.05, brick=6)
+    march = A.stored_steps(grid, max_factor=8.0)
+    checked = 0
+    for x, y in [(12, 12), (8, 14), (15, 9), (11, 6)]:
+        rec = volkit.trace_pixel(sparse, x, y, 24, 24, step=0.02, march=march, threshold=0)
+        assert len(rec) > 0
+        assert np.all(rec.sigma_t * rec.dt <= 0.05 * (1 + 1e-12))
+        assert np.all(rec.dt <= 8.0 * 0.02 * (1 + 1e-12))
+        starts, ends = rec.t - 0.5 * rec.dt, rec.t + 0.5 * rec.dt
+        b0 = grid.macro.brick_index(rec.origin + (starts + 1e-9)[:, None] * rec.direction)
+        b1 = grid.macro.brick_index(rec.origin + (ends - 1e-9)[:, None] * rec.direction)
+        assert np.array_equal(b0, b1)  # each interval inside one brick
+        assert np.all(grid.steps[b0[:, 0], b0[:, 1], b0[:, 2]] < np.inf)  # none in an empty brick
+        checked += len(rec)
+    assert checked > 50
+
+
+def test_stored_steps_are_exact_in_a_constant_medium():
+    # Constant sigma_t and Lv: every midpoint rule is exact, whatever the steps, so Beer's law holds to rounding.
+    vol = constant(shape=(17, 17, 17), value=1.0)
+    tf = TransferFunction.from_points([0, 2], [2.5, 2.5], [[0.6, 0.4, 0.2]] * 2)
+    scene = Scene(vol, tf, Camera(eye=(0.4, -0.3, 4), target=(0, 0, 0), up=(0, 1, 0)), background=(0.1, 0.2, 0.3))
+    img = render(scene, 16, 16, march=A.stored_steps(A.StepGrid(scene, tau_max=0.3, brick=4)), threshold=0)
+    o, d = scene.camera.rays(16, 16)
+    te, tx = M.intersect_box(o.reshape(-1, 3), d.reshape(-1, 3), *vol.bounds)
+    T = np.exp(-2.5 * np.maximum(tx - te, 0)).reshape(16, 16)
+    np.testing.assert_allclose(img.transmittance, T, rtol=1e-12, atol=1e-15)
+    L = (1 - T)[..., None] * np.array([0.6, 0.4, 0.2]) + T[..., None] * np.array([0.1, 0.2, 0.3])
+    np.testing.assert_allclose(img.radiance, L, rtol=1e-12, atol=1e-15)
+
+
+def test_stored_steps_error_falls_with_tau_max_and_thin_bricks_take_fewer_samples(sparse):
+    ref = render(sparse, 20, 20, step=0.004, threshold=0)
+    errors, samples = [], []
+    for tau in (0.4, 0.1, 0.025):
+        img = render(sparse, 20, 20, step=0.02, march=A.stored_steps(A.StepGrid(sparse, tau_max=tau, brick=6), max_factor=8.0),
+                     threshold=0)
+        errors.append(np.sqrt(np.mean((img.radiance - ref.radiance) ** 2)))
+        samples.append(img.samples.sum())
+        rec = volkit.trace_pixel(sparse, 10, 10, 20, 20, step=0.02, threshold=0,
+                                 march=A.stored_steps(A.StepGrid(sparse, tau_max=tau, brick=6), max_factor=8.0))
+        np.testing.assert_allclose(rec.L, img.radiance[10, 10], atol=1e-12)  # the traced ray is the pixel's
+    assert errors[0] > errors[1] > errors[2], errors
+    assert samples[0] < samples[1] < samples[2], samples
+    base = render(sparse, 20, 20, step=0.02, threshold=0)
+    assert samples[0] < base.samples.sum()  # long steps in thin bricks, none in empty ones
+
+
+def test_stored_steps_refuse_bad_arguments(sparse):
+    with pytest.raises(volkit.VolkitError, match="tau_max"):
+        A.StepGrid(sparse, tau_max=0)
+    with pytest.raises(volkit.VolkitError, match="max_factor"):
+        A.stored_steps(A.StepGrid(sparse), max_factor=0.5)
+    with pytest.raises(volkit.VolkitError, match="jitter"):
+        render(sparse, 8, 8, march=A.stored_steps(A.StepGrid(sparse)), seed=1)

@@ -14,6 +14,11 @@ opaque material. The other accelerations of slide 42 avoid work *in front*:
 * **Bulk integration over homogeneous bricks** (:func:`march_bricks`): walk the
   bricks with the DDA; skip empty ones, integrate homogeneous ones (bound
   equals the lower bound) in closed form, ray-march the rest.
+* **Stored maximum step sizes** (:class:`StepGrid`, :func:`stored_steps`):
+  precompute, per brick, the largest step whose optical depth cannot exceed
+  ``tau_max`` (``tau_max / sigma_max`` from the brick's bound) and store it
+  beside the volume; the marcher takes long steps in thin bricks, short ones
+  in dense bricks and jumps over empty ones, every interval inside one brick.
 * **Adaptive marching** (:func:`adaptive`): a step that grows as the
   accumulated transmittance falls, ``step / T**power`` (capped), because
   samples behind a dim veil matter less. Biased; the bias is measured in the
@@ -27,7 +32,7 @@ import numpy as np
 from . import march as _march
 from ._errors import VolkitError, check_positive
 
-__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "adaptive"]
+__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "StepGrid", "stored_steps", "adaptive"]
 
 
 class MacroGrid:
@@ -213,6 +218,131 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
     return L + T * np.asarray(scene.background), T, evals
 
 
+class StepGrid:
+    """Per-brick maximum step sizes, precomputed and stored beside the volume (slide 42).
+
+    For brick ``b`` with extinction bound ``sigma_max[b]`` (:class:`MacroGrid`)
+    the stored step is ``tau_max / sigma_max[b]``: an interval inside the brick
+    has optical depth ``sigma dt <= tau_max``, so one sample never hides more
+    than ``1 - exp(-tau_max)`` of what lies behind it (9.5% for the default
+    0.1). Empty bricks store ``inf``: :func:`stored_steps` jumps over them
+    without evaluating anything, which is exact.
+
+    Parameters
+    ----------
+    scene : the scene whose volume and transfer function are bounded
+    tau_max : float
+        Largest optical depth of one interval; smaller is more accurate and slower.
+    brick : int
+        Cells per brick edge (the resolution of the stored steps).
+    classify : "post" or "pre", as for :class:`MacroGrid`.
+
+    Attributes
+    ----------
+    steps : (bx, by, bz) array, world units (``inf`` in empty bricks)
+    macro : the :class:`MacroGrid` the bounds come from
+    """
+
+    def __init__(self, scene, tau_max: float = 0.1, brick: int = 8, classify: str = "post"):
+        self.tau_max = check_positive(tau_max, "tau_max", "the largest optical depth of one interval, e.g. 0.1")
+        self.macro = MacroGrid(scene, brick=brick, classify=classify)
+        smax = self.macro.sigma_max
+        with np.errstate(divide="ignore"):
+            self.steps = np.where(smax > 0, self.tau_max / np.where(smax > 0, smax, 1.0), np.inf)
+
+    @property
+    def brick(self) -> int:
+        return self.macro.brick
+
+    def brick_exit(self, origins, directions, t, index):
+        """Ray parameter where each ray leaves the brick ``index`` (N, 3) it is in at ``t``."""
+        lower = self.macro.origin + index * self.macro.spacing
+        face = lower + np.where(directions > 0, self.macro.spacing, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tb = np.where(directions != 0, (face - origins) / np.where(directions != 0, directions, 1.0), np.inf)
+        return tb.min(axis=-1)
+
+
+def _record_arrays(rec: dict) -> dict:
+    """The per-sample record of one ray from the lists a marcher appended to (``radiance`` added)."""
+    r = {k: np.concatenate(parts) if parts else np.zeros((0,)) for k, parts in rec.items()}
+    for k in ("position", "emission", "contribution"):
+        r[k] = r[k].reshape(-1, 3)
+    r["radiance"] = np.cumsum(r["contribution"], axis=0)
+    return r
+
+
+def stored_steps(grid: StepGrid, max_factor: float = 4.0):
+    """A marcher with the per-brick steps of a :class:`StepGrid`.
+
+    Each ray walks brick by brick. In a brick with stored step ``h_b`` it takes
+    intervals of ``min(h_b, max_factor * step)`` (``step`` is the render's),
+    the last one ending at the brick's face, with one midpoint sample each as
+    in front-to-back; empty bricks are crossed without a sample. The cap keeps
+    thin but colourful bricks from being crossed in a single sample. Early
+    termination as in front-to-back; no jitter (the intervals follow the
+    bricks). ``MarchResult.evaluated`` counts the field evaluations.
+    """
+    max_factor = float(max_factor)
+    if not max_factor >= 1.0:
+        raise VolkitError(f"stored_steps: max_factor must be >= 1 (the cap on the stored step, in render steps), got {max_factor!r}")
+
+    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
+              jitter=None, record=False):
+        if jitter is not None and np.any(np.asarray(jitter) != 0):
+            raise VolkitError("stored_steps does not jitter: its intervals follow the bricks (render without seed=)")
+        o, d, te, tx, step, bg, threshold, _ = _march._check_common(origins, directions, t_enter, t_exit, step,
+                                                                     background, threshold, None)
+        evaluate = (lambda p, dirs: field(p, dirs)) if getattr(field, "needs_direction", False) else (lambda p, dirs: field(p))
+        n = len(o)
+        L, T = np.zeros((n, 3)), np.ones(n)
+        taken = np.zeros(n, dtype=np.int64)
+        done = np.zeros(n, dtype=bool)
+        t = te.copy()
+        cap = max_factor * step
+        # A ray on a brick face belongs to the brick ahead: look it up a hair further on.
+        nudge = 1e-9 * float(grid.macro.spacing.min())
+        rec = {k: [] for k in ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution")} if record else None
+        # Marching stops when less than 1e-9 step of the chord is left (rounding slivers), as in front-to-back.
+        active = np.flatnonzero(tx - t > 1e-9 * step)
+        while active.size:
+            oa, da, ta, xa = o[active], d[active], t[active], tx[active]
+            idx = grid.macro.brick_index(oa + (ta + nudge)[:, None] * da)
+            exit_b = np.maximum(grid.brick_exit(oa, da, ta, idx), ta + nudge)
+            h = grid.steps[idx[:, 0], idx[:, 1], idx[:, 2]]
+            empty = np.isinf(h)
+            end = np.minimum(np.minimum(ta + np.minimum(h, cap), exit_b), xa)
+            live = ~empty
+            if live.any():
+                rows = active[live]
+                s_, e_ = ta[live], end[live]
+                dt = e_ - s_
+                mid = s_ + 0.5 * dt
+                pts = o[rows] + mid[:, None] * d[rows]
+                v, sg, em = evaluate(pts, d[rows])
+                b = np.exp(-sg * dt)
+                contrib = (T[rows] * (1.0 - b))[:, None] * em
+                L[rows] += contrib
+                T[rows] *= b
+                taken[rows] += 1
+                if record:
+                    for key, arr in (("t", mid), ("dt", dt), ("position", pts), ("value", v), ("sigma_t", sg),
+                                     ("emission", em), ("transmittance", T[rows]), ("contribution", contrib)):
+                        rec[key].append(np.array(arr, dtype=np.float64, copy=True))
+                if threshold > 0:
+                    done[rows[T[rows] < threshold]] = True
+            t[active] = end
+            active = active[~done[active] & (xa - end > 1e-9 * step)]
+        L += np.where(done, 0.0, T)[:, None] * bg
+        res = _march.MarchResult(L, T, taken, done, t, evaluated=int(taken.sum()))
+        if record:
+            res.record = _record_arrays(rec)
+        return res
+
+    march.__name__ = f"stored_steps(tau_max={grid.tau_max:g}, brick={grid.brick}, max_factor={max_factor:g})"
+    return march
+
+
 def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
     """A marcher whose step grows as the transmittance falls: ``step * min(max_factor, T**-power)``.
 
@@ -286,11 +416,7 @@ def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
         L += np.where(done, 0.0, T)[:, None] * np.asarray(background, dtype=np.float64)
         res = _march.MarchResult(L, T, taken, done, t)
         if record:
-            r = {k: np.concatenate(parts) if parts else np.zeros((0,)) for k, parts in rec.items()}
-            for k in ("position", "emission", "contribution"):
-                r[k] = r[k].reshape(-1, 3)
-            r["radiance"] = np.cumsum(r["contribution"], axis=0)
-            res.record = r
+            res.record = _record_arrays(rec)
         return res
 
     march.__name__ = f"adaptive(power={power:g}, max_factor={max_factor:g})"

@@ -1,0 +1,67 @@
+"""Exercise 15: hidden tests (never shipped to students).
+
+A miss, a ray starting inside the volume, an axis-parallel ray along brick
+faces, and a whole image against the reference marcher.
+"""
+
+import functools
+
+import numpy as np
+import pytest
+
+import volkit
+from volkit import Camera, Scene, TransferFunction
+from volkit import accel as A
+from volkit.course.feedback import assert_close, assert_images_close, assert_march_matches
+from volkit.march import intersect_box
+
+EX = "ex15_stored_steps"
+
+
+def scene_ct():
+    vol = volkit.acquire.gaussian_blobs(shape=(25, 25, 25), centers=[[0.0, 0.1, -0.1]], sigmas=[0.35])
+    tf = TransferFunction.preset("ct_bone", density=6.0)
+    return Scene(vol, tf, Camera.orbit(distance=3.5, azimuth=-20, elevation=35), background=(0.0, 0.1, 0.2))
+
+
+def record(mod, scene, o, d, step, **kw):
+    o, d = np.asarray(o, float)[None], np.asarray(d, float)[None]
+    d = d / np.linalg.norm(d)
+    te, tx = intersect_box(o, d, *scene.volume.bounds)
+    field = lambda p: volkit.classify.post(scene.volume, scene.transfer, p, volkit.reconstruct.trilinear)
+    res = mod.stored_steps(field, o, d, te, tx, step, np.asarray(scene.background), scene=scene, record=True, **kw)
+    rec = dict(res.record)
+    rec["L"], rec["T"] = res.radiance[0], res.transmittance[0]
+    return rec, d[0]
+
+
+@pytest.mark.points(1)
+def test_a_miss_sees_the_background(load_impl):
+    mod = load_impl(EX)
+    scene = scene_ct()
+    rec, _ = record(mod, scene, [0.0, 0.0, 5.0], [1.0, 0.0, 0.0], 0.05)
+    assert len(rec["t"]) == 0, "a ray that misses the volume takes no samples"
+    assert_close(rec["L"], scene.background, atol=0, name="L of a miss")
+    assert_close(rec["T"], 1.0, atol=0, name="T of a miss")
+
+
+@pytest.mark.points(2)
+@pytest.mark.parametrize("o,d", [([0.1, -0.2, 0.05], [0.3, 1.0, -0.4]), ([-3.0, 0.0, 0.0], [1.0, 0.0, 0.0])],
+                         ids=["starts-inside", "along-brick-faces"])
+def test_hard_rays_sample_by_sample(load_impl, o, d):
+    mod = load_impl(EX)
+    scene = scene_ct()
+    rec, dn = record(mod, scene, o, d, 0.03, tau_max=0.05, brick=4, max_factor=4.0)
+    march = A.stored_steps(A.StepGrid(scene, tau_max=0.05, brick=4), max_factor=4.0)
+    expected = volkit.trace(scene, np.asarray(o, float), dn, step=0.03, threshold=0, march=march)
+    assert_march_matches(expected, rec, atol=1e-10, rtol=1e-10, name="march_ray")
+
+
+@pytest.mark.points(2)
+def test_image_matches_the_reference(load_impl):
+    mod = load_impl(EX)
+    scene = scene_ct()
+    kw = dict(tau_max=0.1, brick=4, max_factor=4.0)
+    expected = volkit.render(scene, 12, 12, step=0.04, threshold=0, march=A.stored_steps(A.StepGrid(scene, tau_max=0.1, brick=4), max_factor=4.0))
+    actual = volkit.render(scene, 12, 12, step=0.04, threshold=0, march=functools.partial(mod.stored_steps, scene=scene, **kw))
+    assert_images_close(expected.radiance, actual.radiance, atol=1e-10, name="image marched with stored steps")
