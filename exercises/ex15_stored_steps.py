@@ -59,11 +59,10 @@ def march_ray(grid, field, origin, direction, t_enter, t_exit, step, background,
        brick face belongs to the brick it enters: the brick of
        ``origin + (t + nudge) direction``, ``nudge = 1e-9 * grid.macro.spacing.min()``;
     2. its exit ``t_b`` (at least ``t + nudge``) and its stored step ``h``;
-    3. the interval ends at ``end = min(t + min(h, max_factor * step), t_b, t_exit)``;
-    4. an empty brick (``h == inf``) takes no sample: just move on to ``end``;
-       otherwise sample the midpoint of ``[t, end]`` and composite it like slide 36
-       (``b = exp(-sigma_t dt)``, ``L += T (1 - b) Lv``, ``T *= b``);
-    5. ``t = end``.
+    3. an empty brick (``h == inf``) takes no sample: move on to ``min(t_b, t_exit)``;
+    4. otherwise the interval ends at ``end = min(t + min(h, max_factor * step), t_b, t_exit)``:
+       sample its midpoint and composite it like slide 36
+       (``b = exp(-sigma_t dt)``, ``L += T (1 - b) Lv``, ``T *= b``), then ``t = end``.
     """
     # YOUR CODE HERE (replace the raise)
     raise NotImplementedError('Exercise 15 (marching with stored maximum step sizes): march_ray() is not implemented; write it in exercises/ex15_stored_steps.py (read lessons/10_acceleration.py)')

@@ -147,8 +147,8 @@ for label, dt, err, s in rows:
 # 4.5x fewer samples than front-to-back at step 0.02, for an RMSE of 2.0e-5
 # against 1.3e-5 (full-quality run). But they take about as long. In numpy
 # every iteration also looks up bricks and exits for all the rays, and the
-# samples were cheap to begin with. In a shader, where each sample is the
-# cost, fewer samples is the win.
+# samples were cheap to begin with. The GPU section below tests whether a
+# shader, where each sample is the cost, gains from fewer samples.
 
 # %%
 fig, ax = plt.subplots(figsize=(7, 5))
@@ -161,6 +161,49 @@ ax.grid(alpha=0.3, which="both")
 ax.legend()
 ax.set_title("acceleration: time against error")
 lesson.save(fig, "speed_vs_error")
+
+# %% [markdown]
+# ## The same on the GPU
+#
+# `volkit.gpu` has twins of these marchers (`march=A.stored_steps(...)` with
+# `backend="gpu"`). The shader walks the bricks with a 3D DDA. Plain marching
+# there already skips empty bricks by itself (`skip_empty`, on by default when
+# a fifth of the bricks are empty). Timings are per frame, the best of three.
+# On the development machine (llvmpipe, 128^3, 384x384) stored steps at
+# `tau_max` 0.2 and 0.05 took half to two thirds of the time of front-to-back
+# at step 0.02 (18-27 ms against 35-42 ms over two runs), for 1.5-3x its
+# error. Each of their samples costs more (the DDA, a loop per brick). At
+# higher accuracy, front-to-back with a smaller step was the better trade. So
+# stored steps win where speed matters more than the last digits.
+
+# %%
+from volkit import gpu
+
+ok, device = gpu.available()
+print("GPU renderer:", device)
+if ok:
+    gsize = lesson.image(384, 96)
+    gref = gpu.render(scene, gsize, gsize, step=lesson.size(0.001, 0.004), threshold=0.0)
+    grows = []
+    for label, kw in [*[(f"front-to-back, step {h}", dict(step=h)) for h in steps],
+                      *[(f"stored steps, tau_max {tau}", dict(step=0.01, march=A.stored_steps(A.StepGrid(scene, tau_max=tau, brick=8),
+                                                                                                max_factor=4.0)))
+                        for tau in (0.2, 0.05, 0.0125)]]:
+        gpu.render(scene, gsize, gsize, threshold=0.0, **kw)  # compile and upload once
+        img = min((gpu.render(scene, gsize, gsize, threshold=0.0, **kw) for _ in range(3)), key=lambda im: im.info["draw_seconds"])
+        err = float(np.sqrt(np.mean((img.radiance - gref.radiance) ** 2)))
+        grows.append((label, img.info["draw_seconds"], err, int(img.samples.sum())))
+        print(f"{label:38s} {1e3 * img.info['draw_seconds']:8.1f} ms {err:10.2e} {img.samples.sum():10d} samples")
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for method in ("front-to-back", "stored steps"):
+        pts = [(1e3 * dt, err) for label, dt, err, _ in grows if label.startswith(method)]
+        ax.loglog(*zip(*pts), "o-", label=method)
+    ax.set_xlabel(f"ms per frame ({gsize}x{gsize}, {device.split(',')[0]})")
+    ax.set_ylabel("RMSE vs a fine GPU render")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    ax.set_title("GPU: time against error")
+    lesson.save(fig, "gpu_speed_vs_error")
 
 # %% [markdown]
 # ## Further reading

@@ -58,11 +58,10 @@ def march_ray(grid, field, origin, direction, t_enter, t_exit, step, background,
        brick face belongs to the brick it enters: the brick of
        ``origin + (t + nudge) direction``, ``nudge = 1e-9 * grid.macro.spacing.min()``;
     2. its exit ``t_b`` (at least ``t + nudge``) and its stored step ``h``;
-    3. the interval ends at ``end = min(t + min(h, max_factor * step), t_b, t_exit)``;
-    4. an empty brick (``h == inf``) takes no sample: just move on to ``end``;
-       otherwise sample the midpoint of ``[t, end]`` and composite it like slide 36
-       (``b = exp(-sigma_t dt)``, ``L += T (1 - b) Lv``, ``T *= b``);
-    5. ``t = end``.
+    3. an empty brick (``h == inf``) takes no sample: move on to ``min(t_b, t_exit)``;
+    4. otherwise the interval ends at ``end = min(t + min(h, max_factor * step), t_b, t_exit)``:
+       sample its midpoint and composite it like slide 36
+       (``b = exp(-sigma_t dt)``, ``L += T (1 - b) Lv``, ``T *= b``), then ``t = end``.
     """
     # BEGIN SOLUTION
     L = np.zeros(3)
@@ -74,10 +73,10 @@ def march_ray(grid, field, origin, direction, t_enter, t_exit, step, background,
         b = grid.macro.brick_index((origin + (t + nudge) * direction)[None])
         t_b = max(float(grid.brick_exit(origin[None], direction[None], t, b)[0]), t + nudge)
         h = float(grid.steps[b[0, 0], b[0, 1], b[0, 2]])
-        end = min(t + min(h, cap), t_b, t_exit)
-        if np.isinf(h):  # empty brick: nothing to integrate
-            t = end
+        if np.isinf(h):  # empty brick: nothing to integrate, go to its exit
+            t = min(t_b, t_exit)
             continue
+        end = min(t + min(h, cap), t_b, t_exit)
         dt = end - t
         mid = t + 0.5 * dt
         _, sigma_t, Lv = field((origin + mid * direction)[None])

@@ -1,4 +1,5 @@
-"""GPU twin of the adaptive marcher (volkit.accel.adaptive) against the CPU.
+"""GPU twins of the adaptive marcher (volkit.accel.adaptive) and the stored-steps marcher
+(volkit.accel.stored_steps) against the CPU.
 
 Fails (does not skip) without an OpenGL context unless VOLKIT_ALLOW_NO_GPU=1.
 Tolerances as in test_gpu.py (2e-3 max, 1e-4 mean): float32 rounding of each
@@ -37,3 +38,35 @@ def test_unsupported_adaptive_configurations():
         volkit.render(volkit.load_scene("blobs"), 8, 8, backend="gpu", march=A.adaptive(), reconstruct="nearest")
     with pytest.raises(VolkitError, match="GPU lighting supports"):
         volkit.render(volkit.load_scene("smoke_lit"), 8, 8, backend="gpu", march=A.adaptive())
+
+
+@pytest.fixture(scope="module")
+def sparse():
+    # empty, thin and dense bricks: values below 0.05 are exactly transparent
+    vol = volkit.acquire.gaussian_blobs(shape=(48, 48, 48), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
+    tf = volkit.TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
+    return volkit.Scene(vol, tf, volkit.Camera.orbit(distance=4.0, azimuth=30, elevation=20), background=(0.1, 0.1, 0.2))
+
+
+@pytest.mark.parametrize("classify", ["post", "pre"])
+@pytest.mark.parametrize("tau, threshold", [(0.1, 0.0), (0.02, 1e-3)])
+def test_stored_steps_parity(sparse, classify, tau, threshold):
+    """Same bricks, same intervals: the GPU walks them with a DDA in float32, the CPU looks them up in float64.
+    Besides the contributions' rounding (test_gpu.py), the GPU leaves rounding slivers under 1e-4 step unmarched:
+    sigma_t * 1e-4 * 0.02 <= 12 * 2e-6 per brick face, far inside 2e-3."""
+    march = A.stored_steps(A.StepGrid(sparse, tau_max=tau, brick=6, classify=classify), max_factor=4.0)
+    g = volkit.render(sparse, 48, 48, backend="gpu", march=march, threshold=threshold, step=0.02, classify=classify)
+    c = volkit.render(gpu.cpu_twin(sparse), 48, 48, march=march, threshold=threshold, step=0.02, classify=classify)
+    d = np.abs(g.radiance - c.radiance)
+    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert np.mean(g.samples != c.samples) <= 0.01
+    plain = volkit.render(sparse, 48, 48, backend="gpu", threshold=threshold, step=0.02, classify=classify, skip_empty=False)
+    assert g.samples.sum() < plain.samples.sum()  # no samples in empty bricks, long steps in thin ones
+
+
+def test_unsupported_stored_steps_configurations(sparse):
+    march = A.stored_steps(A.StepGrid(sparse))
+    with pytest.raises(VolkitError, match="stored-steps"):
+        volkit.render(sparse, 8, 8, backend="gpu", march=march, reconstruct="nearest")
+    with pytest.raises(VolkitError, match="jitter"):
+        volkit.render(sparse, 8, 8, backend="gpu", march=march, seed=3)

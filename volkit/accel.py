@@ -311,7 +311,8 @@ def stored_steps(grid: StepGrid, max_factor: float = 4.0):
             exit_b = np.maximum(grid.brick_exit(oa, da, ta, idx), ta + nudge)
             h = grid.steps[idx[:, 0], idx[:, 1], idx[:, 2]]
             empty = np.isinf(h)
-            end = np.minimum(np.minimum(ta + np.minimum(h, cap), exit_b), xa)
+            # an interval of at most min(h, cap) inside the brick; an empty brick is crossed in one go
+            end = np.minimum(np.minimum(ta + np.where(empty, np.inf, np.minimum(h, cap)), exit_b), xa)
             live = ~empty
             if live.any():
                 rows = active[live]
@@ -340,6 +341,7 @@ def stored_steps(grid: StepGrid, max_factor: float = 4.0):
         return res
 
     march.__name__ = f"stored_steps(tau_max={grid.tau_max:g}, brick={grid.brick}, max_factor={max_factor:g})"
+    march.stored_steps = dict(grid=grid, max_factor=max_factor)  # for the GPU twin (volkit.gpu)
     return march
 
 

@@ -96,8 +96,14 @@ Marchers
     ``march="front_to_back"`` (midpoints), ``"left_riemann"``, ``"trapezoid"``
     (the two ends of each interval averaged) and ``"closed_form"`` (one
     interval over the chord) are compile-time variants of the same loop.
-    Python callables cannot run on the GPU: passing one raises an error
-    that points to the slot mechanism.
+    For the midpoint rule, all intervals but the last are marched four per
+    iteration without per-sample bookkeeping (``march_interior`` in the
+    template; the same samples, termination at the same sample). The
+    marchers of :mod:`volkit.accel` built by ``adaptive(...)`` and
+    ``stored_steps(StepGrid(...))`` have twins too, and so do
+    ``volkit.iso.raycast_isosurface`` and the path tracer. Other Python
+    callables cannot run on the GPU: passing one raises an error that
+    points to the slot mechanism.
 
 Accuracy
     The manual paths compute in float32 what the CPU computes in float64.

@@ -27,6 +27,7 @@ TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
 ISO_RULE = 4  # VOLKIT_MARCH of the ray-cast isosurface (volkit.iso.raycast_isosurface)
 PATH_RULE = 5  # VOLKIT_MARCH of the path tracer (volkit.montecarlo.path_trace(..., backend="gpu"))
 ADAPTIVE_RULE = 6  # VOLKIT_MARCH of volkit.accel.adaptive(...)
+STORED_RULE = 7  # VOLKIT_MARCH of volkit.accel.stored_steps(...)
 BRICK = 8  # cells per brick edge of the empty-space occupancy grid
 SKIP_MIN_EMPTY = 0.2  # skip_empty=None skips when at least this fraction of the bricks is empty
 _SKIP_SLOTS = ("reconstruct", "transfer", "classify", "composite")  # a custom one turns skipping off
@@ -162,6 +163,7 @@ class Renderer:
         self._tabulated = _Cache(8)
         self.occupancy = _Cache(6)
         self._ranges = _Cache(3)
+        self.step_grids = _Cache(4)
         self.vao_cache = {}
 
     # ---- GL objects --------------------------------------------------------------------------------------------
@@ -254,6 +256,18 @@ class Renderer:
 
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.occupancy.put(key, (tex, occupied.shape, 1.0 - float(occupied.mean())), (volume, transfer))
+
+    def step_texture(self, grid):
+        """A StepGrid's stored steps as a nearest-filtered float texture (-1 in empty bricks)."""
+        hit = self.step_grids.get(id(grid), (grid,))
+        if hit is not None:
+            return hit
+        steps = np.where(np.isinf(grid.steps), -1.0, grid.steps).astype(np.float32)
+        tex = self._texture3d(np.ascontiguousarray(steps.transpose(2, 1, 0)), 1, "f4")
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.step_grids.put(id(grid), tex, (grid,))
 
     def tabulated(self, transfer, n=TABLE_SIZE):
         """``transfer.tabulate(n)``, cached: the CPU twin of the GPU's lookup table."""
@@ -376,7 +390,7 @@ class Renderer:
 
     def _release_all(self):
         for cache in (self.programs, self.volumes, self.classified, self.tables, self.targets, self._tabulated,
-                      self.occupancy, self._ranges):
+                      self.occupancy, self._ranges, self.step_grids):
             cache.clear()
 
     # ---- rendering ---------------------------------------------------------------------------------------------
@@ -417,10 +431,14 @@ class Renderer:
         iso = getattr(march, "isosurface", None)  # volkit.iso.raycast_isosurface(level): the GPU has its twin
         path = march if isinstance(march, dict) and march.get("kind") == "path_trace" else None
         adaptive = getattr(march, "adaptive", None)  # volkit.accel.adaptive(...): the GPU has its twin
-        if adaptive is not None:
+        stored = getattr(march, "stored_steps", None)  # volkit.accel.stored_steps(...): so has this one
+        if adaptive is not None or stored is not None:
+            name = "adaptive" if adaptive is not None else "stored-steps"
             if reconstruct == "nearest":
-                raise VolkitError("the GPU adaptive marcher supports trilinear, catmull_rom and hardware reconstruction")
-            march = "adaptive"
+                raise VolkitError(f"the GPU {name} marcher supports trilinear, catmull_rom and hardware reconstruction")
+            if stored is not None and seed is not None:
+                raise VolkitError("stored_steps does not jitter: its intervals follow the bricks (render without seed=)")
+            march = "adaptive" if adaptive is not None else "stored_steps"
         elif path is not None:
             march = "path_trace"
             diagnostics = True  # the second render target carries the second moments
@@ -435,7 +453,7 @@ class Renderer:
 
             resolve = getattr(_render, "resolve_march", None)
             march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
-        if march not in MARCH_RULES and iso is None and path is None and adaptive is None:
+        if march not in MARCH_RULES and iso is None and path is None and adaptive is None and stored is None:
             raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)} "
                               "or volkit.iso.raycast_isosurface(level)")
         lit = bool(getattr(scene, "lit", False)) and iso is None  # an isosurface is shaded, not lit by the medium
@@ -477,7 +495,7 @@ class Renderer:
         t0 = time.perf_counter()
         defines = (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
         rule = (PATH_RULE if path is not None else ISO_RULE if iso is not None else
-                ADAPTIVE_RULE if adaptive is not None else MARCH_RULES[march])
+                ADAPTIVE_RULE if adaptive is not None else STORED_RULE if stored is not None else MARCH_RULES[march])
         prog, vao = self.program(snippets, rule, defines)
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         textures = {"u_transfer": self.table_texture(transfer)}
@@ -519,6 +537,11 @@ class Renderer:
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
+        if stored is not None:
+            grid = stored["grid"]
+            textures["u_ss_steps"] = self.step_texture(grid)
+            values.update({"u_ss_bricks": tuple(int(b) for b in grid.steps.shape), "u_ss_origin": tuple(grid.macro.origin),
+                           "u_ss_inv_size": tuple(1.0 / grid.macro.spacing), "u_ss_cap": float(stored["max_factor"] * step)})
         if adaptive is not None:
             values.update({"u_ad_power": adaptive["power"], "u_ad_max": adaptive["max_factor"],
                            "u_ad_block": int(adaptive["block"])})

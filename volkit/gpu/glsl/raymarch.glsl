@@ -27,7 +27,7 @@
 //
 // Python prepends "#version ...", the VOLKIT_MARCH define (0 midpoint,
 // 1 left Riemann, 2 trapezoid, 3 closed form, 4 ray-cast isosurface, 5 path tracing,
-// 6 adaptive steps), VOLKIT_SKIP_EMPTY when
+// 6 adaptive steps, 7 stored per-brick steps), VOLKIT_SKIP_EMPTY when
 // empty-space skipping is on (shipped stages, midpoint rule) and
 // VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays).
 
@@ -38,6 +38,7 @@
 #define MARCH_ISOSURFACE 4
 #define MARCH_PATH 5
 #define MARCH_ADAPTIVE 6
+#define MARCH_STORED 7
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -574,6 +575,28 @@ void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
 }
 #endif
 
+#if VOLKIT_MARCH == MARCH_ADAPTIVE || VOLKIT_MARCH == MARCH_STORED
+// The state of a ray before its first sample (depth: the chord's end unless it terminates).
+void march_begin(float t_enter, float chord, out vec3 L, out float T, out int taken, out bool stopped, out float depth) {
+    L = vec3(0.0);
+    T = 1.0;
+    taken = 0;
+    stopped = false;
+    depth = t_enter + max(chord, 0.0);
+}
+
+// One interval [s, e] (offsets from t_enter) with its midpoint sample; true when the ray terminates.
+bool march_interval(vec3 g_enter, vec3 dg, float s, float e, inout vec3 L, inout float T, inout int taken) {
+    float dt = e - s;
+    float sigma_t;
+    vec3 Lv;
+    sample_at(g_enter + (s + 0.5 * dt) * dg, taken, 0, sigma_t, Lv);
+    composite(L, T, sigma_t, Lv, dt);
+    taken += 1;
+    return terminate(T);
+}
+#endif
+
 #if VOLKIT_MARCH == MARCH_ADAPTIVE
 // ---- adaptive steps: the twin of volkit.accel.adaptive -------------------
 // Every u_ad_block intervals the step becomes step * min(max, T^-power) with the
@@ -584,11 +607,7 @@ uniform int u_ad_block;
 
 void march_adaptive(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out float T, out int taken,
                     out bool stopped, out float depth) {
-    L = vec3(0.0);
-    T = 1.0;
-    taken = 0;
-    stopped = false;
-    depth = t_enter + max(chord, 0.0);
+    march_begin(t_enter, chord, L, T, taken, stopped, depth);
     vec3 dg = d * u_inv_spacing;
     vec3 g_enter = (o + t_enter * d - u_origin) * u_inv_spacing;
     float t = 0.0;
@@ -600,19 +619,75 @@ void march_adaptive(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out 
             float s = t_block + float(j) * h;
             if (!(s < chord - eps)) break;
             float e = min(s + h, chord);
-            float dt = e - s;
-            float sigma_t;
-            vec3 Lv;
-            sample_at(g_enter + (s + 0.5 * dt) * dg, taken, 0, sigma_t, Lv);
-            composite(L, T, sigma_t, Lv, dt);
-            taken += 1;
             t = e;
-            if (terminate(T)) {
+            if (march_interval(g_enter, dg, s, e, L, T, taken)) {
                 stopped = true;
                 depth = t_enter + e;
                 return;
             }
         }
+    }
+}
+#endif
+
+#if VOLKIT_MARCH == MARCH_STORED
+// ---- stored per-brick steps: the twin of volkit.accel.stored_steps ------
+// The ray walks the bricks of the StepGrid with a 3D DDA (brick coordinates
+// b = (p - u_ss_origin) * u_ss_inv_size, faces at integers). In a brick with
+// stored step h (< 0: empty) it takes intervals of min(h, u_ss_cap) ending at the
+// brick's exit, a midpoint sample each; an empty brick is crossed without one.
+// Rounding slivers of less than 1e-4 step are not marched (float32 positions; the
+// CPU uses 1e-9 in float64), which changes the optical depth by at most
+// sigma_t * 1e-4 step.
+uniform sampler3D u_ss_steps;  // stored step per brick (world units), -1 where empty
+uniform ivec3 u_ss_bricks;     // bricks per axis
+uniform vec3 u_ss_origin;      // world position of brick (0, 0, 0)'s corner
+uniform vec3 u_ss_inv_size;    // 1 / brick size (world)
+uniform float u_ss_cap;        // max_factor * step
+
+void march_stored(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out float T, out int taken,
+                  out bool stopped, out float depth) {
+    march_begin(t_enter, chord, L, T, taken, stopped, depth);
+    float sliver = 1e-4 * u_step;
+    if (!(chord > sliver)) return;
+    vec3 dg = d * u_inv_spacing;
+    vec3 g_enter = (o + t_enter * d - u_origin) * u_inv_spacing;
+    vec3 db = d * u_ss_inv_size;
+    vec3 b_enter = (o + t_enter * d - u_ss_origin) * u_ss_inv_size;
+    ivec3 b = clamp(ivec3(floor(b_enter)), ivec3(0), u_ss_bricks - 1);
+    ivec3 sb = ivec3(sign(db));
+    vec3 t_max = vec3(3.0e38), t_delta = vec3(3.0e38);
+    for (int a = 0; a < 3; ++a) {
+        if (db[a] != 0.0) {
+            t_max[a] = (float(b[a] + (db[a] > 0.0 ? 1 : 0)) - b_enter[a]) / db[a];
+            t_delta[a] = 1.0 / abs(db[a]);
+        }
+    }
+    float t = 0.0;
+    while (chord - t > sliver) {
+        float t_b = min(min(min(t_max.x, t_max.y), t_max.z), chord);
+        float h = texelFetch(u_ss_steps, b, 0).r;
+        if (h < 0.0) {
+            t = max(t, t_b);  // empty: nothing to integrate
+        } else {
+            float hh = min(h, u_ss_cap);
+            while (t_b - t > sliver) {
+                float e = min(t + hh, t_b);
+                bool stop = march_interval(g_enter, dg, t, e, L, T, taken);
+                t = e;
+                if (stop) {
+                    stopped = true;
+                    depth = t_enter + e;
+                    return;
+                }
+            }
+            t = max(t, t_b);
+        }
+        // the next brick: leave through the nearest face
+        int a = t_max.x <= t_max.y ? (t_max.x <= t_max.z ? 0 : 2) : (t_max.y <= t_max.z ? 1 : 2);
+        b[a] += sb[a];
+        t_max[a] += t_delta[a];
+        if (b[a] < 0 || b[a] >= u_ss_bricks[a]) break;
     }
 }
 #endif
@@ -632,7 +707,7 @@ void main() {
     float t_enter, t_exit;
     intersect_box(o, d, t_enter, t_exit);
     float uj = 0.0;
-#if VOLKIT_MARCH != MARCH_CLOSED_FORM && VOLKIT_MARCH != MARCH_ISOSURFACE && VOLKIT_MARCH != MARCH_PATH && VOLKIT_MARCH != MARCH_ADAPTIVE
+#if VOLKIT_MARCH != MARCH_CLOSED_FORM && VOLKIT_MARCH != MARCH_ISOSURFACE && VOLKIT_MARCH != MARCH_PATH && VOLKIT_MARCH != MARCH_ADAPTIVE && VOLKIT_MARCH != MARCH_STORED
     if (u_use_jitter != 0) uj = jitter_offset(uint(py * u_size.x + px), u_seed);
 #endif
     float chord = t_exit - t_enter;
@@ -643,13 +718,17 @@ void main() {
 #ifdef VOLKIT_SNAP_NEAREST
     setup_exact(px, py, uj);
 #endif
-#if VOLKIT_MARCH == MARCH_ADAPTIVE
+#if VOLKIT_MARCH == MARCH_ADAPTIVE || VOLKIT_MARCH == MARCH_STORED
     {
         vec3 La;
         float Ta, depth_a;
         int taken_a;
         bool stopped_a;
+#if VOLKIT_MARCH == MARCH_ADAPTIVE
         march_adaptive(o, d, t_enter, chord, La, Ta, taken_a, stopped_a, depth_a);
+#else
+        march_stored(o, d, t_enter, chord, La, Ta, taken_a, stopped_a, depth_a);
+#endif
         if (!stopped_a) La += Ta * u_background;
         out_radiance = vec4(La, Ta);
         out_diag = vec4(float(taken_a), depth_a, stopped_a ? 1.0 : 0.0, float(taken_a));
@@ -736,7 +815,7 @@ void main() {
 #endif
 #elif VOLKIT_MARCH == MARCH_LEFT
         sample_at(g_enter + s * dg, k, 1, sigma_t, Lv);
-#elif VOLKIT_MARCH == MARCH_ISOSURFACE || VOLKIT_MARCH == MARCH_PATH || VOLKIT_MARCH == MARCH_ADAPTIVE
+#elif VOLKIT_MARCH == MARCH_ISOSURFACE || VOLKIT_MARCH == MARCH_PATH || VOLKIT_MARCH == MARCH_ADAPTIVE || VOLKIT_MARCH == MARCH_STORED
         sigma_t = 0.0;  // not reached: these return before this loop
         Lv = vec3(0.0);
 #else
