@@ -365,3 +365,16 @@ def test_grids_without_pyvista(monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "pyvista", None)
     with pytest.raises(VolkitError, match=r"volkit\[vtk\]"):
         grids.to_pyvista(Volume(np.zeros((2, 2, 2))))
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    """Atomic writes go through a private temporary file; the result has the mode open() would give it."""
+    import os
+
+    from volkit._io_util import atomic_write_text
+
+    path = tmp_path / "note.txt"
+    atomic_write_text(path, "hello")
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert path.read_text() == "hello" and (path.stat().st_mode & 0o777) == (0o666 & ~mask)

@@ -52,6 +52,16 @@ def test_ray_animation_gif(tmp_path):
         assert im.format == "GIF" and im.n_frames == 5
 
 
+def test_ray_animation_mp4(tmp_path):
+    """The lessons extra brings an ffmpeg (imageio-ffmpeg), so MP4 export works on a fresh machine."""
+    import imageio_ffmpeg
+
+    path = ray_animation("blobs", size=(24, 24), out=tmp_path / "ray.mp4", max_frames=6, fps=3)
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(path))
+    assert frames == 6 and abs(seconds - 2.0) < 0.01, (frames, seconds)
+    assert not list(tmp_path.glob(".ray.mp4.*"))  # no partial file left behind
+
+
 def test_parameters_reach_the_lesson(tmp_path):
     """Instructor mode: scene, size and quick/full travel to the lesson through volkit.lesson.setup."""
     script = tmp_path / "lessons" / "42_probe.py"

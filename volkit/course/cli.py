@@ -127,7 +127,7 @@ def register(sub):
     p.add_argument("--scene", default=None, help="scene preset or TOML file for lessons that take one")
     p.add_argument("--size", type=parse_size, default=None, help="WxH image size for lessons that honour it / the animation")
     p.add_argument("--timeout", type=float, default=None, help="seconds per lesson")
-    p.add_argument("--animation", default=None, help="also write a ray-marching animation here (.gif, or .mp4 with ffmpeg)")
+    p.add_argument("--animation", default=None, help="also write a ray-marching animation here (.gif or .mp4; the lessons extra brings ffmpeg)")
     p.add_argument("--pixel", default=None, help="X,Y pixel of the animated ray (default: centre)")
     p.add_argument("--frames", type=int, default=48, help="at most this many animation frames")
     p.set_defaults(func=cmd_lesson)

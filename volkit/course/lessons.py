@@ -83,6 +83,23 @@ def run_lesson(path, *, quick=False, out="out", scene=None, size=None, timeout=N
             "stdout": stdout, "stderr": stderr}
 
 
+def _find_ffmpeg() -> bool:
+    """Point matplotlib at an ffmpeg: the one on the PATH, else imageio-ffmpeg's bundled binary."""
+    from matplotlib import animation, rcParams
+
+    if animation.FFMpegWriter.isAvailable():
+        return True
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return False
+    try:
+        rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:  # no binary for this platform
+        return False
+    return animation.FFMpegWriter.isAvailable()
+
+
 def ray_animation(scene="blobs", pixel=None, size=(96, 96), out="out/ray_march.gif", *, max_frames=48, fps=6,
                   step=None, threshold=None) -> Path:
     """Animate one pixel's ray being marched front to back (slide 36), frame by frame.
@@ -91,7 +108,8 @@ def ray_animation(scene="blobs", pixel=None, size=(96, 96), out="out/ray_march.g
     contribution of each sample and the radiance gathered so far, drawn up to
     the current sample (every sample, or evenly spaced ones if there are more
     than ``max_frames``). Writes a GIF (matplotlib's PillowWriter) or, for an
-    ``.mp4`` path, an MP4 (needs ffmpeg).
+    ``.mp4`` path, an H.264 MP4 (ffmpeg on the PATH, or the binary that the
+    ``imageio-ffmpeg`` package of the lessons extra ships).
     """
     import matplotlib
 
@@ -157,10 +175,11 @@ def ray_animation(scene="blobs", pixel=None, size=(96, 96), out="out/ray_march.g
     if out.suffix.lower() == ".gif":
         writer = animation.PillowWriter(fps=fps)
     elif out.suffix.lower() == ".mp4":
-        if not animation.FFMpegWriter.isAvailable():
+        if not _find_ffmpeg():
             plt.close(fig)
-            raise VolkitError("MP4 export needs ffmpeg on the PATH; write a .gif instead")
-        writer = animation.FFMpegWriter(fps=fps)
+            raise VolkitError("MP4 export needs ffmpeg: install the lessons extra (pip install 'volkit[lessons]', "
+                              "which brings imageio-ffmpeg's binary) or put ffmpeg on the PATH; or write a .gif")
+        writer = animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
     else:
         plt.close(fig)
         raise VolkitError(f"animation output {str(out)!r} must end in .gif or .mp4")
