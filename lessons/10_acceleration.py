@@ -134,6 +134,41 @@ for label, dt, err, s in rows:
     print(f"{label:38s} {dt:9.3f} {err:10.2e} {s:10d}")
 
 # %% [markdown]
+# ## Bulk integration over homogeneous bricks
+#
+# In segmented or piecewise-constant data, whole bricks have one extinction
+# and one colour. There the midpoint rule is Beer's law, exact for an
+# interval of any length, so `StepGrid(..., bulk=True)` crosses such a brick
+# in a single interval (the vectorized, GPU-ready form of `march_bricks`).
+# The image is the same to rounding; the samples are fewer.
+
+# %%
+m = lesson.size(65, 33)
+g1 = np.abs(np.linspace(-1, 1, m))
+solid = ((g1[:, None, None] <= 0.5) & (g1[None, :, None] <= 0.5) & (g1[None, None, :] <= 0.5)).astype(float)
+cube = Scene(volkit.Volume(solid, (2 / (m - 1),) * 3, (-1, -1, -1), name="cube"),
+             TransferFunction.from_points([0.0, 0.2, 1.0], [0.0, 0.5, 2.0], [[0, 0, 0], [0.2, 0.3, 0.9], [1.0, 0.8, 0.3]]),
+             Camera.orbit(distance=4.0, azimuth=25, elevation=30), background=(0.05, 0.05, 0.1))
+bulk_grid = A.StepGrid(cube, tau_max=0.05, brick=4, bulk=True)
+csize = lesson.image(160, 48)
+with_bulk = volkit.render(cube, csize, csize, step=0.02, threshold=0.0, march=A.stored_steps(bulk_grid))
+without = volkit.render(cube, csize, csize, step=0.02, threshold=0.0, march=A.stored_steps(A.StepGrid(cube, tau_max=0.05, brick=4)))
+kind = np.where(np.isinf(bulk_grid.steps), 0, np.where(bulk_grid.bulk, 2, 1))[:, :, bulk_grid.steps.shape[2] // 2]
+fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
+im = a.imshow(kind.T, origin="lower", cmap=plt.get_cmap("viridis", 3), vmin=-0.5, vmax=2.5)
+fig.colorbar(im, ax=a, ticks=[0, 1, 2], shrink=0.8).ax.set_yticklabels(["empty", "marched", "bulk"])
+a.set_title("bricks, middle slice")
+b.imshow(with_bulk.display)
+b.set_title(f"bulk: {with_bulk.samples.sum()} samples, without: {without.samples.sum()}")
+for ax in (a, b):
+    ax.set_axis_off()
+lesson.save(fig, "bulk_integration")
+print(f"bricks: {int(np.isinf(bulk_grid.steps).sum())} empty, {int(bulk_grid.bulk.sum())} bulk, "
+      f"{int((~np.isinf(bulk_grid.steps) & ~bulk_grid.bulk).sum())} marched")
+print(f"samples {with_bulk.samples.sum()} with bulk, {without.samples.sum()} without; "
+      f"max |difference| {np.abs(with_bulk.radiance - without.radiance).max():.1e}")
+
+# %% [markdown]
 # ## Speed against error
 #
 # Each line is one method over the three step sizes. Skipping moves points

@@ -166,3 +166,30 @@ def test_stored_steps_refuse_bad_arguments(sparse):
         A.stored_steps(A.StepGrid(sparse), max_factor=0.5)
     with pytest.raises(volkit.VolkitError, match="jitter"):
         render(sparse, 8, 8, march=A.stored_steps(A.StepGrid(sparse)), seed=1)
+
+
+@pytest.fixture(scope="module")
+def cube():
+    # A dense cube of value 1 in air: bricks inside it are homogeneous, bricks on its faces are not.
+    vol = volkit.acquire.generate("constant", shape=(33, 33, 33))
+    g = np.linspace(-1, 1, 33)
+    inside = (np.abs(g)[:, None, None] <= 0.5) & (np.abs(g)[None, :, None] <= 0.5) & (np.abs(g)[None, None, :] <= 0.5)
+    vol = volkit.Volume(inside.astype(float), vol.spacing, vol.origin)
+    tf = TransferFunction.from_points([0.0, 0.2, 1.0], [0.0, 0.5, 2.0], [[0, 0, 0], [0.2, 0.3, 0.9], [1.0, 0.8, 0.3]])
+    return Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=25, elevation=30), background=(0.05, 0.05, 0.1))
+
+
+def test_bulk_integration_crosses_homogeneous_bricks_in_one_interval(cube):
+    """Constant sigma_t and Lv in a brick: the telescoping product of exp(-sigma dt) and the sum of
+    T (1 - b) Lv equal one interval's exp(-sigma l) and (1 - exp(-sigma l)) Lv exactly, so bulk and
+    per-step marching agree to rounding, with fewer samples."""
+    grid = A.StepGrid(cube, tau_max=0.05, brick=4, bulk=True)
+    plain = A.StepGrid(cube, tau_max=0.05, brick=4)
+    # nodes 8..24 of 33 per axis are inside (|g| <= 0.5): the bricks of nodes 4i..4i+4 for i = 2..5, 4^3 of them
+    assert grid.bulk.sum() == 64 and np.all(grid.bulk[2:6, 2:6, 2:6]) and not plain.bulk.any()
+    assert np.all(grid.macro.sigma_max[grid.bulk] == 2.0)
+    a = render(cube, 24, 24, step=0.02, march=A.stored_steps(grid), threshold=0)
+    b = render(cube, 24, 24, step=0.02, march=A.stored_steps(plain), threshold=0)
+    np.testing.assert_allclose(a.radiance, b.radiance, atol=1e-13)
+    np.testing.assert_allclose(a.transmittance, b.transmittance, atol=1e-13)
+    assert a.samples.sum() < 0.9 * b.samples.sum()

@@ -70,3 +70,22 @@ def test_unsupported_stored_steps_configurations(sparse):
         volkit.render(sparse, 8, 8, backend="gpu", march=march, reconstruct="nearest")
     with pytest.raises(VolkitError, match="jitter"):
         volkit.render(sparse, 8, 8, backend="gpu", march=march, seed=3)
+
+
+def test_stored_steps_bulk_parity():
+    """Bulk bricks on the GPU: one interval per homogeneous brick, as on the CPU."""
+    vol = volkit.acquire.generate("constant", shape=(33, 33, 33))
+    g = np.abs(np.linspace(-1, 1, 33))
+    inside = (g[:, None, None] <= 0.5) & (g[None, :, None] <= 0.5) & (g[None, None, :] <= 0.5)
+    vol = volkit.Volume(inside.astype(float), vol.spacing, vol.origin)
+    tf = volkit.TransferFunction.from_points([0.0, 0.2, 1.0], [0.0, 0.5, 2.0], [[0, 0, 0], [0.2, 0.3, 0.9], [1.0, 0.8, 0.3]])
+    cube = volkit.Scene(vol, tf, volkit.Camera.orbit(distance=4.0, azimuth=25, elevation=30), background=(0.05, 0.05, 0.1))
+    march = A.stored_steps(A.StepGrid(gpu.cpu_twin(cube), tau_max=0.05, brick=4, bulk=True))
+    gimg = volkit.render(cube, 40, 40, backend="gpu", march=march, threshold=0.0, step=0.02)
+    cimg = volkit.render(gpu.cpu_twin(cube), 40, 40, march=march, threshold=0.0, step=0.02)
+    d = np.abs(gimg.radiance - cimg.radiance)
+    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert np.mean(gimg.samples != cimg.samples) <= 0.01
+    plain = volkit.render(cube, 40, 40, backend="gpu", march=A.stored_steps(A.StepGrid(gpu.cpu_twin(cube), tau_max=0.05, brick=4)),
+                          threshold=0.0, step=0.02)
+    assert gimg.samples.sum() < 0.9 * plain.samples.sum()

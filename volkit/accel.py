@@ -62,15 +62,20 @@ class MacroGrid:
         if classify == "pre":
             from .classify import classified_volume
 
-            data = classified_volume(vol, tf).data[..., 0]
-            lo, hi = self._node_ranges(data)
+            optical = classified_volume(vol, tf).data
+            lo, hi = self._node_ranges(optical[..., 0])
             self.sigma_min, self.sigma_max = lo, hi
+            ranges = [self._node_ranges(optical[..., 1 + c]) for c in range(3)]
+            self.emission_min = np.stack([r[0] for r in ranges], axis=-1)
+            self.emission_max = np.stack([r[1] for r in ranges], axis=-1)
         elif classify == "post":
             lo, hi = self._node_ranges(vol.data)
             self.sigma_min, self.sigma_max = self._tf_bounds(tf, lo, hi)
+            bounds = [self._tf_bounds(tf, lo, hi, channel=1 + c) for c in range(3)]
+            self.emission_min = np.stack([b[0] for b in bounds], axis=-1)
+            self.emission_max = np.stack([b[1] for b in bounds], axis=-1)
         else:
             raise VolkitError("MacroGrid classify must be 'pre' or 'post'")
-        self.emission_constant = None
 
     def _node_ranges(self, data):
         b = self.brick
@@ -84,13 +89,15 @@ class MacroGrid:
         return lo, hi
 
     @staticmethod
-    def _tf_bounds(tf, lo, hi):
+    def _tf_bounds(tf, lo, hi, channel=0):
+        """Bounds of sigma_t (channel 0) or of an emission channel (1-3) over value ranges [lo, hi]."""
+        pick = (lambda s, e: s) if channel == 0 else (lambda s, e: np.asarray(e)[..., channel - 1])
         if tf.points is not None:
-            knots, sig = tf.points[0], tf.points[1]
+            knots, sig = tf.points[0], pick(tf.points[1], tf.points[2])
         else:  # approximate: dense samples of the analytic function
             knots = np.linspace(*tf.domain, 4097)
-            sig = tf(knots)[0]
-        s_lo, s_hi = tf(lo)[0], tf(hi)[0]
+            sig = pick(*tf(knots))
+        s_lo, s_hi = pick(*tf(lo)), pick(*tf(hi))
         smin, smax = np.minimum(s_lo, s_hi), np.maximum(s_lo, s_hi)
         for x, s in zip(knots, sig):
             inside = (lo < x) & (x < hi)
@@ -101,6 +108,11 @@ class MacroGrid:
     @property
     def empty_fraction(self) -> float:
         return float(np.mean(self.sigma_max == 0))
+
+    @property
+    def homogeneous(self) -> np.ndarray:
+        """True for bricks where sigma_t (> 0) and the emission are constant: Beer's law holds there in closed form."""
+        return (self.sigma_max > 0) & (self.sigma_min == self.sigma_max) & np.all(self.emission_min == self.emission_max, axis=-1)
 
     def brick_index(self, points):
         g = (np.asarray(points, dtype=np.float64) - self.origin) / self.spacing
@@ -207,7 +219,7 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
         smax, smin = grid.sigma_max[tuple(c)], grid.sigma_min[tuple(c)]
         if smax == 0:
             continue  # empty: nothing to integrate
-        if smax == smin:  # homogeneous extinction: Beer's law over the whole brick segment
+        if grid.homogeneous[tuple(c)]:  # constant sigma_t and emission: Beer's law over the whole brick segment
             res = _march.closed_form(field, o[None], d[None], [a], [b], step, np.zeros(3))
             evals += 1
         else:
@@ -236,19 +248,26 @@ class StepGrid:
     brick : int
         Cells per brick edge (the resolution of the stored steps).
     classify : "post" or "pre", as for :class:`MacroGrid`.
+    bulk : bool
+        Bulk integration: cross homogeneous bricks (constant sigma_t and
+        emission, :attr:`MacroGrid.homogeneous`) in one interval, where the
+        midpoint rule is Beer's law and exact (slide 42, "bulk integration over
+        homogeneous regions"; :func:`march_bricks` per ray).
 
     Attributes
     ----------
     steps : (bx, by, bz) array, world units (``inf`` in empty bricks)
+    bulk : (bx, by, bz) bool, the bricks crossed in one interval (all False unless ``bulk=True``)
     macro : the :class:`MacroGrid` the bounds come from
     """
 
-    def __init__(self, scene, tau_max: float = 0.1, brick: int = 8, classify: str = "post"):
+    def __init__(self, scene, tau_max: float = 0.1, brick: int = 8, classify: str = "post", bulk: bool = False):
         self.tau_max = check_positive(tau_max, "tau_max", "the largest optical depth of one interval, e.g. 0.1")
         self.macro = MacroGrid(scene, brick=brick, classify=classify)
         smax = self.macro.sigma_max
         with np.errstate(divide="ignore"):
             self.steps = np.where(smax > 0, self.tau_max / np.where(smax > 0, smax, 1.0), np.inf)
+        self.bulk = self.macro.homogeneous if bulk else np.zeros(smax.shape, dtype=bool)
 
     @property
     def brick(self) -> int:
@@ -311,8 +330,9 @@ def stored_steps(grid: StepGrid, max_factor: float = 4.0):
             exit_b = np.maximum(grid.brick_exit(oa, da, ta, idx), ta + nudge)
             h = grid.steps[idx[:, 0], idx[:, 1], idx[:, 2]]
             empty = np.isinf(h)
-            # an interval of at most min(h, cap) inside the brick; an empty brick is crossed in one go
-            end = np.minimum(np.minimum(ta + np.where(empty, np.inf, np.minimum(h, cap)), exit_b), xa)
+            # an interval of at most min(h, cap) inside the brick; an empty or bulk brick is crossed in one go
+            whole = empty | grid.bulk[idx[:, 0], idx[:, 1], idx[:, 2]]
+            end = np.minimum(np.minimum(ta + np.where(whole, np.inf, np.minimum(h, cap)), exit_b), xa)
             live = ~empty
             if live.any():
                 rows = active[live]
@@ -340,7 +360,8 @@ def stored_steps(grid: StepGrid, max_factor: float = 4.0):
             res.record = _record_arrays(rec)
         return res
 
-    march.__name__ = f"stored_steps(tau_max={grid.tau_max:g}, brick={grid.brick}, max_factor={max_factor:g})"
+    bulk = ", bulk" if grid.bulk.any() else ""
+    march.__name__ = f"stored_steps(tau_max={grid.tau_max:g}, brick={grid.brick}, max_factor={max_factor:g}{bulk})"
     march.stored_steps = dict(grid=grid, max_factor=max_factor)  # for the GPU twin (volkit.gpu)
     return march
 

@@ -258,11 +258,11 @@ class Renderer:
         return self.occupancy.put(key, (tex, occupied.shape, 1.0 - float(occupied.mean())), (volume, transfer))
 
     def step_texture(self, grid):
-        """A StepGrid's stored steps as a nearest-filtered float texture (-1 in empty bricks)."""
+        """A StepGrid's stored steps as a nearest-filtered float texture (-1 in empty bricks, 0 in bulk ones)."""
         hit = self.step_grids.get(id(grid), (grid,))
         if hit is not None:
             return hit
-        steps = np.where(np.isinf(grid.steps), -1.0, grid.steps).astype(np.float32)
+        steps = np.where(np.isinf(grid.steps), -1.0, np.where(grid.bulk, 0.0, grid.steps)).astype(np.float32)
         tex = self._texture3d(np.ascontiguousarray(steps.transpose(2, 1, 0)), 1, "f4")
         import moderngl
 

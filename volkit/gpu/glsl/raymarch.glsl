@@ -634,12 +634,13 @@ void march_adaptive(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out 
 // ---- stored per-brick steps: the twin of volkit.accel.stored_steps ------
 // The ray walks the bricks of the StepGrid with a 3D DDA (brick coordinates
 // b = (p - u_ss_origin) * u_ss_inv_size, faces at integers). In a brick with
-// stored step h (< 0: empty) it takes intervals of min(h, u_ss_cap) ending at the
-// brick's exit, a midpoint sample each; an empty brick is crossed without one.
+// stored step h (< 0: empty, 0: bulk) it takes intervals of min(h, u_ss_cap) ending at
+// the brick's exit, a midpoint sample each; an empty brick is crossed without one, a
+// bulk (homogeneous) brick in a single interval.
 // Rounding slivers of less than 1e-4 step are not marched (float32 positions; the
 // CPU uses 1e-9 in float64), which changes the optical depth by at most
 // sigma_t * 1e-4 step.
-uniform sampler3D u_ss_steps;  // stored step per brick (world units), -1 where empty
+uniform sampler3D u_ss_steps;  // stored step per brick (world units), -1 where empty, 0 where crossed in one
 uniform ivec3 u_ss_bricks;     // bricks per axis
 uniform vec3 u_ss_origin;      // world position of brick (0, 0, 0)'s corner
 uniform vec3 u_ss_inv_size;    // 1 / brick size (world)
@@ -670,7 +671,7 @@ void march_stored(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out fl
         if (h < 0.0) {
             t = max(t, t_b);  // empty: nothing to integrate
         } else {
-            float hh = min(h, u_ss_cap);
+            float hh = h > 0.0 ? min(h, u_ss_cap) : 3.0e38;
             while (t_b - t > sliver) {
                 float e = min(t + hh, t_b);
                 bool stop = march_interval(g_enter, dg, t, e, L, T, taken);
