@@ -193,3 +193,12 @@ def test_bulk_integration_crosses_homogeneous_bricks_in_one_interval(cube):
     np.testing.assert_allclose(a.radiance, b.radiance, atol=1e-13)
     np.testing.assert_allclose(a.transmittance, b.transmittance, atol=1e-13)
     assert a.samples.sum() < 0.9 * b.samples.sum()
+
+
+def test_grids_and_marchers_name_what_they_expect(sparse):
+    with pytest.raises(volkit.VolkitError, match="volkit.Scene"):
+        A.StepGrid(np.zeros((4, 4, 4)))
+    with pytest.raises(volkit.VolkitError, match="StepGrid"):
+        A.stored_steps(sparse)
+    with pytest.raises(volkit.VolkitError, match="MacroGrid"):
+        A.skip_empty(A.StepGrid(sparse))

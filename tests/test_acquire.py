@@ -323,3 +323,18 @@ def test_ct_scan_generator_is_fbp_of_the_phantom():
     a = acquire.generate("ct_scan", shape=(16, 16, 2), bounds=SLAB, angles=8, dose=1e3, seed=3)
     b = acquire.generate("ct_scan", shape=(16, 16, 2), bounds=SLAB, angles=8, dose=1e3, seed=3)
     np.testing.assert_array_equal(a.data, b.data)
+
+
+def test_every_random_acquisition_needs_a_seed():
+    """seed=None would draw from the OS: refused everywhere, so every result is reproducible."""
+    from volkit.acquire import ct, microscopy, mri, noise
+
+    sino = ct.radon(ct.shepp_logan(shape=(16, 16, 4)), angles=8)
+    calls = [lambda: ct.add_photon_noise(sino, 1e3, seed=None),
+             lambda: mri.undersampling_mask((16, 16, 4), pattern="random", seed=None),
+             lambda: microscopy.fluorescent_beads(shape=(8, 8, 8), seed=None),
+             lambda: noise.perlin(np.zeros((4, 3)), seed=-1),
+             lambda: noise.fbm(np.zeros((4, 3)), seed=1.5)]
+    for call in calls:
+        with pytest.raises(VolkitError, match="seed must be a non-negative integer"):
+            call()

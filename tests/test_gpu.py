@@ -415,3 +415,11 @@ def test_unsupported_lit_configuration_is_refused_with_a_pointer_to_the_cpu(gpu_
     assert sc.lit
     with pytest.raises(volkit.VolkitError, match="backend='cpu'"):
         gpu.render(sc, 8, 8, march="left_riemann")
+
+
+def test_misspelt_options_and_seeds_get_clear_errors(gpu_ok, scene):
+    with pytest.raises(volkit.VolkitError, match="did you mean 'step'"):
+        gpu.render(scene, 8, 8, stepp=0.1)
+    for bad in (-1, 1.5, "3", True):
+        with pytest.raises(volkit.VolkitError, match="seed must be a non-negative integer"):
+            gpu.render(scene, 8, 8, seed=bad)

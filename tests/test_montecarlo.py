@@ -134,3 +134,10 @@ def test_majorant_bounds_the_field():
     assert s.max() <= smax
     with pytest.raises(VolkitError, match="overshoot|voxel range"):
         MC.majorant(scene, reconstruct="catmull_rom")
+
+
+def test_path_tracer_needs_a_seed():
+    from volkit import montecarlo
+
+    with pytest.raises(volkit.VolkitError, match="every random choice takes a seed"):
+        montecarlo.path_trace(volkit.load_scene("smoke_lit"), 4, 4, spp=1, seed=None)

@@ -40,6 +40,19 @@ def check_positive(value, name: str, hint: str = "") -> float:
     return v
 
 
+def check_seed(seed, name: str = "seed") -> int:
+    """A seed as a non-negative int; None, floats with a fraction, bools and negatives are refused (results must be reproducible)."""
+    if isinstance(seed, (bool, np.bool_)) or seed is None:
+        raise VolkitError(f"{name} must be a non-negative integer (every random choice takes a seed), got {seed!r}")
+    try:
+        value = int(seed)
+    except (TypeError, ValueError):
+        raise VolkitError(f"{name} must be a non-negative integer, got {seed!r}") from None
+    if value != seed or value < 0:
+        raise VolkitError(f"{name} must be a non-negative integer, got {seed!r}")
+    return value
+
+
 def check_points(points, name: str = "points") -> np.ndarray:
     try:
         pts = np.asarray(points, dtype=np.float64)

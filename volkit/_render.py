@@ -14,7 +14,7 @@ from . import march as _march
 from . import post as _post
 from . import reconstruct as _reconstruct
 from ._camera import Camera, check_image_size
-from ._errors import VolkitError, check_positive
+from ._errors import VolkitError, check_positive, check_seed
 from ._transfer import TransferFunction
 from ._volume import Volume
 
@@ -176,9 +176,7 @@ def jitter_offsets(width: int, height: int, seed: int) -> np.ndarray:
     ``pixel_index = y * W + x``: 24-bit values, exact in float32, so the GPU
     renderer reproduces them bit for bit.
     """
-    seed = int(seed)
-    if seed < 0:
-        raise VolkitError(f"seed must be a non-negative integer, got {seed}")
+    seed = check_seed(seed)
     idx = np.arange(width * height, dtype=np.uint64).astype(np.uint32)
     with np.errstate(over="ignore"):
         h = pcg_hash(idx + pcg_hash(np.uint32(seed % 2**32)))

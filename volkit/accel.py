@@ -50,6 +50,11 @@ class MacroGrid:
     """
 
     def __init__(self, scene, brick: int = 8, classify: str = "post"):
+        from ._render import Scene
+
+        if not isinstance(scene, Scene):
+            raise VolkitError(f"MacroGrid and StepGrid bound a volkit.Scene (its volume and transfer function), "
+                              f"got {type(scene).__name__}")
         brick = int(brick)
         if brick < 1:
             raise VolkitError(f"brick must be >= 1 cells, got {brick}")
@@ -130,6 +135,8 @@ def skip_empty(grid: MacroGrid):
     Use as ``volkit.render(scene, w, h, march=skip_empty(MacroGrid(scene)))``.
     ``MarchResult.evaluated`` counts the field evaluations actually made.
     """
+    if not isinstance(grid, MacroGrid):
+        raise VolkitError(f"skip_empty expects a volkit.accel.MacroGrid, e.g. skip_empty(MacroGrid(scene)), got {type(grid).__name__}")
 
     def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
               jitter=None, record=False):
@@ -302,6 +309,9 @@ def stored_steps(grid: StepGrid, max_factor: float = 4.0):
     termination as in front-to-back; no jitter (the intervals follow the
     bricks). ``MarchResult.evaluated`` counts the field evaluations.
     """
+    if not isinstance(grid, StepGrid):
+        raise VolkitError(f"stored_steps expects a volkit.accel.StepGrid, e.g. stored_steps(StepGrid(scene, tau_max=0.1)), "
+                          f"got {type(grid).__name__}")
     max_factor = float(max_factor)
     if not max_factor >= 1.0:
         raise VolkitError(f"stored_steps: max_factor must be >= 1 (the cap on the stored step, in render steps), got {max_factor!r}")

@@ -42,7 +42,7 @@ from . import light as _light
 from . import march as _march
 from . import reconstruct as _reconstruct
 from ._camera import check_image_size
-from ._errors import VolkitError
+from ._errors import VolkitError, check_seed
 
 __all__ = [
     "majorant",
@@ -85,7 +85,7 @@ def _check_rng(rng):
         return rng
     if rng is None:
         raise VolkitError("pass a seeded numpy Generator (np.random.default_rng(seed)) or an integer seed: results must be reproducible")
-    return np.random.default_rng(int(rng))
+    return np.random.default_rng(check_seed(rng, "seed"))
 
 
 def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
@@ -217,6 +217,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     spp, max_bounces = int(spp), int(max_bounces)
     if spp < 1 or max_bounces < 1:
         raise VolkitError("spp and max_bounces must be >= 1")
+    seed = check_seed(seed)
     if backend == "gpu":
         from . import gpu
 

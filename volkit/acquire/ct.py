@@ -29,7 +29,7 @@ import warnings
 
 import numpy as np
 
-from .._errors import VolkitError, check_positive
+from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
 from .procedural import grid
 
@@ -311,7 +311,7 @@ def add_photon_noise(sinogram: Sinogram, dose, seed=0) -> Sinogram:
         zero photons (clamped to one; a warning is issued when there are any).
     """
     dose = check_positive(dose, "dose", "incident photons per detector bin, e.g. 1e4")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     counts = rng.poisson(dose * np.exp(-sinogram.data))
     zero = int(np.count_nonzero(counts == 0))
     if zero:

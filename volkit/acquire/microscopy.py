@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._errors import VolkitError, check_positive
+from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
 from .procedural import grid
 
@@ -87,13 +87,13 @@ def confocal(volume: Volume, sigma=None, photons=100.0, background=1.0, seed=0) 
     if np.any(volume.data < 0):
         raise VolkitError("confocal needs a non-negative fluorophore density")
     expected = photons * blur_psf(volume, sigma).data + float(background)
-    counts = np.random.default_rng(seed).poisson(expected).astype(np.float64)
+    counts = np.random.default_rng(check_seed(seed)).poisson(expected).astype(np.float64)
     return volume.with_data(counts, name=f"confocal({volume.name})")
 
 
 def fluorescent_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, seed=0) -> Volume:
     """A specimen of ``n`` uniform spheres (beads) of ``radius`` um at seeded random positions, density 1 inside."""
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     pts, spacing, origin = grid(shape, bounds)
     lo, hi = (np.asarray(b, float) for b in bounds)
     centers = rng.uniform(lo + radius, hi - radius, size=(int(n), 3))

@@ -30,7 +30,7 @@ import dataclasses
 
 import numpy as np
 
-from .._errors import VolkitError, check_positive
+from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
 from .ct import HEAD_BOUNDS, _ellipsoid_masks
 from .procedural import grid
@@ -169,7 +169,7 @@ def undersampling_mask(shape, pattern="regular", factor=2, center_fraction=0.0, 
         keep = idx % r == 0
     elif pattern == "random":
         r = check_positive(factor, "factor")
-        keep = np.random.default_rng(seed).random(n) < 1.0 / r
+        keep = np.random.default_rng(check_seed(seed)).random(n) < 1.0 / r
     else:
         raise VolkitError(f"unknown undersampling pattern {pattern!r}; choose 'full', 'regular' or 'random'")
     if not 0 <= center_fraction <= 1:
@@ -193,7 +193,7 @@ def add_complex_noise(k: KSpace, sigma, seed=0) -> KSpace:
     sigma = float(sigma)
     if not np.isfinite(sigma) or sigma < 0:
         raise VolkitError(f"sigma must be >= 0, got {sigma!r}")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     noise = sigma * (rng.standard_normal(k.data.shape) + 1j * rng.standard_normal(k.data.shape))
     return dataclasses.replace(k, data=k.data + noise)
 

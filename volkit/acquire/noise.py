@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._errors import VolkitError
+from .._errors import VolkitError, check_seed
 
 __all__ = ["perlin", "fbm", "PERLIN_BOUND"]
 
@@ -60,7 +60,7 @@ def perlin(points, frequency=1.0, seed=0) -> np.ndarray:
     p = np.asarray(points, dtype=np.float64) * float(frequency)
     if p.shape[-1:] != (3,):
         raise VolkitError(f"perlin points must have shape (..., 3), got {p.shape}")
-    perm, grads = _tables(int(seed))
+    perm, grads = _tables(check_seed(seed))
     cell = np.floor(p)
     f = p - cell
     c = cell.astype(np.int64) % _PERIOD
@@ -94,6 +94,6 @@ def fbm(points, frequency=1.0, octaves=4, persistence=0.5, lacunarity=2.0, seed=
     norm = 0.0
     for o in range(octaves):
         amp = float(persistence) ** o
-        total += amp * perlin(points, float(frequency) * float(lacunarity) ** o, seed=int(seed) + o)
+        total += amp * perlin(points, float(frequency) * float(lacunarity) ** o, seed=check_seed(seed) + o)
         norm += amp
     return total / norm

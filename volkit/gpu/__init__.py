@@ -123,6 +123,7 @@ J. Krueger, R. Westermann, "Acceleration Techniques for GPU-based Volume Renderi
 K. Engel et al., "Real-Time Volume Graphics", A K Peters, 2006, chapters 5 (ray casting on the GPU) and 9.
 """
 
+from .._errors import VolkitError
 from ._context import GPUError, available, get_context
 from ._renderer import TABLE_SIZE, VOLUME_FORMATS, Renderer, default_renderer, quantize
 from ._renderer import release as _release_renderer
@@ -216,7 +217,12 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     """
     unknown = set(ignored) - {"chunk", "progress"}
     if unknown:
-        raise TypeError(f"render() got unexpected keyword argument(s) {sorted(unknown)}")
+        import difflib
+        import inspect
+
+        known = [p for p in inspect.signature(render).parameters if p not in ("scene", "width", "height", "ignored")]
+        hints = [f"{u!r} (did you mean {m[0]!r}?)" if (m := difflib.get_close_matches(u, known, 1)) else repr(u) for u in sorted(unknown)]
+        raise VolkitError(f"gpu.render: unknown option(s) {', '.join(hints)}; options: {', '.join(known)}")
     return default_renderer().render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify,
                                      march=march, post=post, threshold=threshold, seed=seed, slots=slots,
                                      hardware_filter=hardware_filter, volume_format=volume_format,

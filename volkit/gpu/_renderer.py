@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import post as _post
 from .._camera import check_image_size
-from .._errors import VolkitError, check_positive
+from .._errors import VolkitError, check_positive, check_seed
 from .._render import Image, Scene, default_step
 from .._volume import Volume
 from ..classify import classified_volume
@@ -475,9 +475,7 @@ class Renderer:
         if not (0.0 <= threshold < 1.0):
             raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")
         if seed is not None:
-            if int(seed) != seed or int(seed) < 0:
-                raise VolkitError(f"seed must be a non-negative integer, got {seed!r}")
-            seed = int(seed)
+            seed = check_seed(seed)
         if volume_format not in VOLUME_FORMATS:
             raise VolkitError(f"unknown volume_format {volume_format!r}; choose one of {sorted(VOLUME_FORMATS)}")
         post_fn = _post.get_post(post)
