@@ -378,3 +378,23 @@ def test_written_files_get_the_usual_permissions(tmp_path):
     mask = os.umask(0o022)
     os.umask(mask)
     assert path.read_text() == "hello" and (path.stat().st_mode & 0o777) == (0o666 & ~mask)
+
+
+def test_unwritable_output_gets_a_clear_error(tmp_path):
+    import os
+
+    from volkit._io_util import atomic_write_text
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    os.chmod(locked, 0o500)
+    try:
+        if os.access(locked, os.W_OK):  # root ignores the mode: use a path below a file instead
+            target = tmp_path / "a-file" / "out.txt"
+            (tmp_path / "a-file").write_text("x")
+        else:
+            target = locked / "out.txt"
+        with pytest.raises(VolkitError, match="cannot write .*out.txt.*choose another output folder"):
+            atomic_write_text(target, "hello")
+    finally:
+        os.chmod(locked, 0o700)

@@ -225,6 +225,9 @@ from the reference). Passing the tests is evidence, not proof, that your code is
 
 
 def _expected(src) -> dict[str, str]:
+    if not Path(src).is_dir():
+        raise VolkitError(f"no {src}/ folder in {Path.cwd()}: run this from the course folder (the one holding "
+                          f"solutions/ and exercises/), or pass the solutions folder")
     exercises = [parse(p) for p in exercise_files(src)]
     files = {e.filename: stub_text(e) for e in exercises}
     files["README.md"] = _readme(exercises)
