@@ -20,7 +20,8 @@ into numpy; VTK: a screenshot). Besides wall time (best of the repeats) it
 reports CPU time per frame (``time.process_time`` of the rendering process:
 llvmpipe and VTK's fixed-point mapper both render in threads of their
 process), which other work on a shared machine disturbs far less. Samples per second count the CPU reference's
-samples (``Image.samples``). It also measures the explorer's re-render rate
+samples (``Image.samples``). Each timed frame's error is its RMSE against the CPU reference
+(:func:`image_errors`): speed and accuracy side by side. It also measures the explorer's re-render rate
 at 384 x 384 (128^3) and the error of the hardware-filtered path against the
 manual one (float32, uint16 and uint8 textures).
 
@@ -62,9 +63,10 @@ class MinimalShader:
 
         self.r, self.ctx = renderer, renderer.ctx
         v = renderer.version
-        self.prog = self.ctx.program(vertex_shader=f"#version {v} core\n" + gpu.glsl("fullscreen_vert.glsl"),
-                                     fragment_shader=f"#version {v} core\n" + gpu.glsl("minimal.glsl"))
-        self.vao = self.ctx.vertex_array(self.prog, [])
+        with self.ctx:  # current for the calls below (another library may have made its own current)
+            self.prog = self.ctx.program(vertex_shader=f"#version {v} core\n" + gpu.glsl("fullscreen_vert.glsl"),
+                                         fragment_shader=f"#version {v} core\n" + gpu.glsl("minimal.glsl"))
+            self.vao = self.ctx.vertex_array(self.prog, [])
         self.mode = moderngl.TRIANGLES
 
     def render(self, scene, w, h, step):
@@ -99,8 +101,9 @@ class MinimalShader:
         return dict(seconds=t2 - t0, draw=t1 - t0, samples=int(diag[..., 0].sum()), image=rad)
 
     def release(self):
-        self.vao.release()
-        self.prog.release()
+        with self.ctx:
+            self.vao.release()
+            self.prog.release()
 
 
 class _VTKScene:
@@ -233,6 +236,7 @@ def bench_volume(n, args, rows, renderer, minimal):
             if best[k] is None or r["seconds"] < best[k]["seconds"]:
                 best[k] = r
     samples = best["volkit exact"]["samples"]
+    errors = image_errors(sc, w, h, step, best)
     images = {}
     for k, r in best.items():
         if "image" in r and k.startswith("VTK"):
@@ -241,10 +245,32 @@ def bench_volume(n, args, rows, renderer, minimal):
             images[k] = r["image"].to_uint8()
         ns = r.get("samples", samples)
         rows.append(dict(volume=n, renderer=k, seconds=r["seconds"], draw=r.get("draw", r["seconds"]), samples=ns,
-                         msps=ns / r["seconds"] / 1e6, cpu=cpu[k], msps_cpu=ns / cpu[k] / 1e6))
+                         msps=ns / r["seconds"] / 1e6, cpu=cpu[k], msps_cpu=ns / cpu[k] / 1e6, rmse=errors[k]))
     for v in vtks.values():
         v.close()
     return images
+
+
+def image_errors(scene, w, h, step, best):
+    """RMSE of each timed frame's linear radiance against the CPU reference (float64, the GPU's table).
+
+    volkit: the float32 radiance target. The minimal shader: its target (bottom row first).
+    VTK: the 8-bit screenshot / 255. VTK composites C += (1 - A) alpha c with alpha = 1 - exp(-sigma_t step),
+    which is the reference's L += T (1 - b) Lv, but its output is 8-bit, so its error cannot fall below
+    the quantization floor 1 / (255 sqrt 12) = 1.1e-3.
+    """
+    ref = volkit.render(gpu.cpu_twin(scene), w, h, step=step, progress=False).radiance
+    out = {}
+    for k, r in best.items():
+        img = r["image"]
+        if k.startswith("VTK"):
+            rad = np.asarray(img, dtype=np.float64)[..., :3] / 255.0
+        elif k == "minimal shader":
+            rad = np.asarray(img, dtype=np.float64).reshape(h, w, 4)[::-1, :, :3]
+        else:
+            rad = img.radiance
+        out[k] = float(np.sqrt(np.mean((rad - ref) ** 2))) if rad.shape == ref.shape else float("nan")
+    return out
 
 
 def _img(image):
@@ -313,7 +339,7 @@ def picture(images, n, path):
     plt.close(fig)
 
 
-def chart(rows, explorer, path):
+def chart(rows, explorer, path, image=512):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -321,7 +347,7 @@ def chart(rows, explorer, path):
 
     sizes = sorted({r["volume"] for r in rows})
     names = list(dict.fromkeys(r["renderer"] for r in rows))
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(17, 4.5), constrained_layout=True)
     width = 0.8 / len(names)
     for i, name in enumerate(names):
         ms = [next((r["seconds"] * 1e3 for r in rows if r["volume"] == s and r["renderer"] == name), 0) for s in sizes]
@@ -329,12 +355,25 @@ def chart(rows, explorer, path):
         x = np.arange(len(sizes)) + (i - (len(names) - 1) / 2) * width
         a.bar(x, ms, width, label=name)
         b.bar(x, sp, width, label=name)
-    for ax, label in ((a, "ms per 512x512 frame (lower is better)"), (b, "M samples / s (higher is better)")):
+    for ax, label in ((a, f"ms per {image}x{image} frame (lower is better)"), (b, "M samples / s (higher is better)")):
         ax.set_xticks(range(len(sizes)), [f"{s}^3" for s in sizes])
         ax.set_ylabel(label)
         ax.grid(axis="y", alpha=0.3)
     b.axhline(150, color="k", ls=":", lw=1, label="target 150 M/s")
     b.legend(fontsize=8)
+    markers = dict(zip(sizes, "os^v"))
+    for i, name in enumerate(names):
+        for s in sizes:
+            r = next((r for r in rows if r["volume"] == s and r["renderer"] == name), None)
+            if r is not None and np.isfinite(r["rmse"]):
+                c.loglog(1e3 * r["seconds"], max(r["rmse"], 1e-9), markers[s], color=f"C{i}",
+                         label=f"{name}" if s == sizes[0] else None)
+    c.axhline(1 / (255 * np.sqrt(12)), color="k", ls=":", lw=1, label="8-bit output floor")
+    c.set_xlabel("ms per frame")
+    c.set_ylabel("RMSE against the CPU reference")
+    c.set_title("time against error (" + ", ".join(f"{m}: {s}^3" for s, m in markers.items()) + ")", fontsize=9)
+    c.grid(alpha=0.3, which="both")
+    c.legend(fontsize=8)
     a.set_title(f"explorer 384x384, 128^3: {explorer['rerender_per_s']:.1f} re-renders/s "
                 f"({explorer['with_redraw_per_s']:.1f}/s with figure redraw)", fontsize=9)
     with atomic_path(path) as tmp:
@@ -373,11 +412,12 @@ def main(argv=None):
     hw = hardware_error(args)
 
     print(f"\n{'volume':>7} {'renderer':<18} {'ms/frame':>9} {'shader ms':>9} {'CPU ms':>8} {'M samples':>9} "
-          f"{'M samp/s':>9} {'M samp/CPU-s':>12}")
+          f"{'M samp/s':>9} {'M samp/CPU-s':>12} {'RMSE vs CPU':>11}")
     for n in args.sizes:
         for r in (r for r in rows if r["volume"] == n):
             print(f"{str(n) + '^3':>7} {r['renderer']:<18} {1e3 * r['seconds']:9.1f} {1e3 * r['draw']:9.1f} "
-                  f"{1e3 * r['cpu']:8.1f} {r['samples'] / 1e6:9.1f} {r['msps']:9.1f} {r['msps_cpu']:12.1f}")
+                  f"{1e3 * r['cpu']:8.1f} {r['samples'] / 1e6:9.1f} {r['msps']:9.1f} {r['msps_cpu']:12.1f} {r['rmse']:11.1e}")
+    print("RMSE: linear radiance against the CPU reference; VTK's frames are 8-bit, a floor of 1.1e-3")
     print("\nratios, wall time per frame [CPU time per frame] (> 1: volkit is faster):")
     for n in args.sizes:
         get = {r["renderer"]: r for r in rows if r["volume"] == n}
@@ -398,7 +438,7 @@ def main(argv=None):
     for fmt, e in hw.items():
         print(f"  {fmt:8s} max {e['max']:.2e}  mean {e['mean']:.2e}")
     print(f"load average at the end {os.getloadavg()[0]:.2f} (other work on the machine slows every entry alike)")
-    chart(rows, explorer, out / "bench_gpu.png")
+    chart(rows, explorer, out / "bench_gpu.png", args.image)
     atomic_write_text(out / "bench_gpu.json", json.dumps(dict(device=why, rows=rows, explorer=explorer, hardware_error=hw), indent=1))
     print(f"\nwrote {out / 'bench_gpu.png'} and {out / 'bench_gpu.json'}")
     return 0

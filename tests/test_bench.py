@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from volkit import bench
 
 
@@ -17,3 +19,24 @@ def test_quick_benchmark_writes_charts_and_json(tmp_path, capsys):
     for h in (0.02, 0.01, 0.005):
         assert abs(rows[("skip_empty", h)] - rows[("front_to_back", h)]) < 1e-12
     assert "M samples/s" in capsys.readouterr().out
+
+
+@pytest.mark.gpu
+def test_gpu_benchmark_smoke_run_writes_time_and_error(tmp_path, gpu_context):
+    """benchmarks/bench_gpu.py end to end on a tiny volume (no VTK): every row has a time and an error."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_gpu.py"
+    spec = importlib.util.spec_from_file_location("bench_gpu", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--out", str(tmp_path), "--sizes", "24", "--image", "48", "--repeats", "1", "--no-vtk"]) == 0
+    data = json.loads((tmp_path / "bench_gpu.json").read_text())
+    rows = {r["renderer"]: r for r in data["rows"]}
+    assert set(rows) == {"volkit exact", "volkit hw filter", "minimal shader"}
+    # the exact path is the CPU reference to float32 rounding (test_gpu.py's parity bound), the bare shader is not exact
+    assert rows["volkit exact"]["rmse"] < 1e-5 and rows["minimal shader"]["rmse"] > rows["volkit exact"]["rmse"]
+    assert all(r["seconds"] > 0 and r["samples"] > 0 for r in rows.values())
+    assert (tmp_path / "bench_gpu.png").stat().st_size > 0
