@@ -213,6 +213,96 @@ def test_dicom_series_orientation_and_rescale(ref, tmp_path):
     assert listing(folder) == sorted(names + ["README.txt"])
 
 
+def _write_enhanced_dicom(path, data, spacing, origin, iop=(1, 0, 0, 0, 1, 0), slope=1.0, intercept=0.0, order=None,
+                          per_frame_spacing=False):
+    """One enhanced CT file (PS3.3 A.38): frames in ``order``, their positions in per-frame functional groups."""
+    pytest.importorskip("pydicom")
+    from pydicom.dataset import Dataset, FileMetaDataset
+    from pydicom.sequence import Sequence
+    from pydicom.uid import ExplicitVRLittleEndian, generate_uid
+
+    enhanced_ct = "1.2.840.10008.5.1.4.1.1.2.1"
+    iop = np.asarray(iop, float)
+    normal = np.cross(iop[:3], iop[3:])
+    nz = data.shape[2]
+    order = list(range(nz)) if order is None else list(order)
+    meta = FileMetaDataset()
+    meta.MediaStorageSOPClassUID, meta.MediaStorageSOPInstanceUID = enhanced_ct, generate_uid()
+    meta.TransferSyntaxUID = ExplicitVRLittleEndian
+    ds = Dataset()
+    ds.file_meta = meta
+    ds.SOPClassUID, ds.SOPInstanceUID = enhanced_ct, meta.MediaStorageSOPInstanceUID
+    ds.StudyInstanceUID, ds.SeriesInstanceUID, ds.Modality = "1.2.3", "1.2.3.9", "CT"
+    frames = np.stack([np.round((data[:, :, k].T - intercept) / slope).astype("<i2") for k in order])
+    ds.NumberOfFrames, (ds.Rows, ds.Columns) = len(order), frames.shape[1:]
+    ds.SamplesPerPixel, ds.PhotometricInterpretation = 1, "MONOCHROME2"
+    ds.BitsAllocated, ds.BitsStored, ds.HighBit, ds.PixelRepresentation = 16, 16, 15, 1
+
+    def item(**seqs):
+        out = Dataset()
+        for seq, attrs in seqs.items():
+            inner = Dataset()
+            for k, v in attrs.items():
+                setattr(inner, k, v)
+            setattr(out, seq, Sequence([inner]))
+        return out
+
+    measures = dict(PixelSpacing=[float(spacing[1]), float(spacing[0])], SliceThickness=float(spacing[2]))
+    shared = dict(PlaneOrientationSequence=dict(ImageOrientationPatient=[float(x) for x in iop]),
+                  PixelValueTransformationSequence=dict(RescaleSlope=slope, RescaleIntercept=intercept, RescaleType="HU"))
+    if not per_frame_spacing:
+        shared["PixelMeasuresSequence"] = measures
+    ds.SharedFunctionalGroupsSequence = Sequence([item(**shared)])
+    per = []
+    for k in order:
+        groups = dict(PlanePositionSequence=dict(ImagePositionPatient=[float(x) for x in np.asarray(origin) + k * spacing[2] * normal]))
+        if per_frame_spacing:
+            groups["PixelMeasuresSequence"] = measures
+        per.append(item(**groups))
+    ds.PerFrameFunctionalGroupsSequence = Sequence(per)
+    ds.PixelData = frames.tobytes()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds.save_as(path, enforce_file_format=True)
+    return path
+
+
+def test_enhanced_multiframe_dicom_matches_the_classic_series(ref, tmp_path):
+    """The frames of one enhanced file, stored out of order with their positions in per-frame groups, give the
+    volume the classic one-file-per-slice series of the same data gives."""
+    hu = np.round(ref.data) * 10.0
+    order = np.random.default_rng(1).permutation(SHAPE[2])
+    path = _write_enhanced_dicom(tmp_path / "enh" / "ct.dcm", hu, SPACING, ORIGIN, slope=2.0, intercept=-1024.0, order=order)
+    classic = vio.load(_write_dicom_series(tmp_path / "classic", hu, SPACING, ORIGIN, slope=2.0, intercept=-1024.0))
+    for where in (path, path.parent):  # the file, or the folder holding it
+        v, info = vio.load(where, return_info=True)
+        assert info.space == "LPS" and any("multi-frame" in n for n in info.notes)
+        np.testing.assert_array_equal(v.data, classic.data)
+        np.testing.assert_allclose(v.spacing, classic.spacing)
+        np.testing.assert_allclose(v.origin, classic.origin)
+    # rows towards -y, the pixel measures given per frame instead of shared
+    flip = _write_enhanced_dicom(tmp_path / "flip.dcm", hu, SPACING, ORIGIN, iop=(1, 0, 0, 0, -1, 0), per_frame_spacing=True)
+    affine = np.eye(4)
+    affine[:3, 0], affine[:3, 1] = [SPACING[0], 0, 0], [0, -SPACING[1], 0]
+    affine[:3, 2] = np.cross([1, 0, 0], [0, -1, 0]) * SPACING[2]
+    affine[:3, 3] = ORIGIN
+    assert_same_world(vio.load(flip), hu, affine)
+
+
+def test_enhanced_dicom_with_missing_geometry_or_company_is_refused(ref, tmp_path):
+    pydicom = pytest.importorskip("pydicom")
+    hu = np.round(ref.data) * 10.0
+    path = _write_enhanced_dicom(tmp_path / "a" / "ct.dcm", hu, SPACING, ORIGIN)
+    ds = pydicom.dcmread(path)
+    del ds.PerFrameFunctionalGroupsSequence[2].PlanePositionSequence
+    ds.save_as(tmp_path / "a" / "ct.dcm")
+    with pytest.raises(VolkitError, match="frame 3 has no PlanePositionSequence"):
+        vio.load(tmp_path / "a" / "ct.dcm")
+    both = _write_dicom_series(tmp_path / "both", hu, SPACING, ORIGIN, series="1.2.3.9")
+    _write_enhanced_dicom(both / "enhanced.dcm", hu, SPACING, ORIGIN)
+    with pytest.raises(VolkitError, match="multi-frame .* load that file by its path"):
+        vio.load(both)
+
+
 def test_dicom_inconsistent_series(ref, tmp_path):
     hu = np.round(ref.data)
     pos = [ORIGIN + [0, 0, z] for z in (0.0, 1.25, 2.5, 3.75, 6.0, 7.25, 8.5)]  # one gap of 2.25

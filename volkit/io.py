@@ -1,7 +1,8 @@
 """Loaders: volume files to :class:`volkit.Volume`, with correct spacing and orientation.
 
 ``load(path)`` reads NIfTI (``.nii``, ``.nii.gz``, ``.hdr``/``.img`` pairs), a DICOM series (a folder of
-slices), NRRD (``.nrrd``, ``.nhdr``), VTK image data (``.vti``, legacy
+slices, or one enhanced multi-frame file whose frames are placed by their
+per-frame functional groups), NRRD (``.nrrd``, ``.nhdr``), VTK image data (``.vti``, legacy
 ``.vtk``), raw binary (``.raw``, ``.bin``, ``.img`` with explicit ``shape``,
 ``dtype`` and ``spacing``) and numpy (``.npy``, ``.npz``), using each field's
 own library (nibabel, pydicom, pynrrd, pyvista: the ``volkit[io]`` and
@@ -383,10 +384,11 @@ def _read_dicom(path, opts, info):
     from pydicom.errors import InvalidDicomError
 
     folder = path if path.is_dir() else path.parent
-    files = sorted(p for p in folder.iterdir() if p.is_file() and not p.name.startswith(".") and p.name.upper() != "DICOMDIR")
+    candidates = [path] if path.is_file() else sorted(
+        p for p in folder.iterdir() if p.is_file() and not p.name.startswith(".") and p.name.upper() != "DICOMDIR")
     headers = []
     skipped = []
-    for f in files:
+    for f in candidates:
         try:
             ds = pydicom.dcmread(str(f), stop_before_pixels=True)
         except InvalidDicomError as exc:
@@ -404,6 +406,8 @@ def _read_dicom(path, opts, info):
             raise VolkitError(f"{f}: a truncated DICOM file (it ends after the file meta header); remove it from {folder} or replace it")
         else:
             skipped.append(f.name)  # a DICOM object that is not an image (report, DICOMDIR, ...)
+    if path.is_file() and headers and int(getattr(headers[0][1], "NumberOfFrames", 1) or 1) == 1:
+        return _read_dicom(folder, opts, info)  # one slice of a classic series: read the whole folder
     if skipped:
         info.notes.append(f"skipped {len(skipped)} non-DICOM file(s)")
     if not headers:
@@ -416,63 +420,123 @@ def _read_dicom(path, opts, info):
             raise VolkitError(f"{folder}: no slices of series {want!r}; series present: {sorted(series)}")
     elif len(series) > 1:
         raise VolkitError(f"{folder}: the folder mixes {len(series)} DICOM series {sorted(series)}; pass series=UID to pick one")
+    multi = [(f, ds) for f, ds in headers if int(getattr(ds, "NumberOfFrames", 1) or 1) > 1]
+    if multi:
+        if len(headers) > 1:
+            raise VolkitError(f"{folder}: {multi[0][0].name} is a multi-frame (enhanced) DICOM file, but the folder holds "
+                              f"{len(headers)} image files; load that file by its path")
+        return _read_multiframe(pydicom, *multi[0], folder, opts, info)
     if len(headers) < 2:
         raise VolkitError(f"{folder}: only one DICOM slice; a volume needs at least 2 slices along z")
+
+    def pixels(f):
+        def read():
+            try:
+                ds = pydicom.dcmread(str(f))
+                px = ds.pixel_array.astype(np.float64)
+            except Exception as exc:
+                raise VolkitError(f"{f}: the DICOM pixel data could not be read ({type(exc).__name__}: {exc}); "
+                                  "the file is truncated or uses a compression pydicom cannot decode") from None
+            return px * float(getattr(ds, "RescaleSlope", 1.0)) + float(getattr(ds, "RescaleIntercept", 0.0))
+        return read
+
+    slices = [dict(name=f.name, iop=_dicom_tag(ds, "ImageOrientationPatient", f), pos=_dicom_tag(ds, "ImagePositionPatient", f),
+                   ps=_dicom_tag(ds, "PixelSpacing", f) if "PixelSpacing" in ds else None, shape=(int(ds.Rows), int(ds.Columns)),
+                   read=pixels(f)) for f, ds in headers]
+    return _assemble_slices(slices, folder, opts, info, "slices")
+
+
+def _dicom_tag(ds, name, where):
+    if name not in ds:
+        raise VolkitError(f"{where}: missing DICOM attribute {name}; cannot place the slice in space")
+    return np.asarray([float(v) for v in ds[name].value], dtype=np.float64)
+
+
+def _read_multiframe(pydicom, f, header, folder, opts, info):
+    """An enhanced (multi-frame) DICOM image: the frames' geometry from the functional group sequences."""
+    n = int(header.NumberOfFrames)
+    shared = header.SharedFunctionalGroupsSequence[0] if "SharedFunctionalGroupsSequence" in header else None
+    per = list(header.PerFrameFunctionalGroupsSequence) if "PerFrameFunctionalGroupsSequence" in header else []
+    if len(per) != n:
+        raise VolkitError(f"{f}: {n} frames but {len(per)} per-frame functional groups; the file is not a valid "
+                          "enhanced DICOM image")
+
+    def group(k, seq, attr, required=True):
+        """attr of functional group seq for frame k: the per-frame item, else the shared one (PS3.3 C.7.6.16)."""
+        for item in (per[k], shared):
+            if item is not None and seq in item and attr in item[seq][0]:
+                return np.asarray([float(v) for v in np.atleast_1d(item[seq][0][attr].value)], dtype=np.float64)
+        if required:
+            raise VolkitError(f"{f}: frame {k + 1} has no {seq} > {attr}; cannot place it in space")
+        return None
+
+    state = {}
+
+    def frame(k):
+        def read():
+            if "px" not in state:
+                try:
+                    state["px"] = pydicom.dcmread(str(f)).pixel_array.astype(np.float64).reshape(n, int(header.Rows), int(header.Columns))
+                except Exception as exc:
+                    raise VolkitError(f"{f}: the DICOM pixel data could not be read ({type(exc).__name__}: {exc}); "
+                                      "the file is truncated or uses a compression pydicom cannot decode") from None
+            slope = group(k, "PixelValueTransformationSequence", "RescaleSlope", False)
+            intercept = group(k, "PixelValueTransformationSequence", "RescaleIntercept", False)
+            slope = float(slope[0]) if slope is not None else float(getattr(header, "RescaleSlope", 1.0))
+            intercept = float(intercept[0]) if intercept is not None else float(getattr(header, "RescaleIntercept", 0.0))
+            return state["px"][k] * slope + intercept
+        return read
+
+    frames = [dict(name=f"{f.name} frame {k + 1}", iop=group(k, "PlaneOrientationSequence", "ImageOrientationPatient"),
+                   pos=group(k, "PlanePositionSequence", "ImagePositionPatient"),
+                   ps=group(k, "PixelMeasuresSequence", "PixelSpacing", False), shape=(int(header.Rows), int(header.Columns)),
+                   read=frame(k)) for k in range(n)]
+    info.notes.append(f"enhanced multi-frame DICOM: {n} frames")
+    return _assemble_slices(frames, folder, opts, info, "frames")
+
+
+def _assemble_slices(slices, folder, opts, info, what):
+    """Sort slices (dicts: name, iop, pos, ps, shape, read) along their normal, check them, stack the volume."""
     info.space = "LPS"
-
-    def tag(ds, name, f):
-        if name not in ds:
-            raise VolkitError(f"{f}: missing DICOM attribute {name}; cannot place the slice in space")
-        return np.asarray([float(v) for v in ds[name].value], dtype=np.float64)
-
-    f0, d0 = headers[0]
-    iop0 = tag(d0, "ImageOrientationPatient", f0)
-    rows, cols = int(d0.Rows), int(d0.Columns)
-    if "PixelSpacing" in d0:
-        ps0 = tag(d0, "PixelSpacing", f0)
+    if len(slices) < 2:
+        raise VolkitError(f"{folder}: only one DICOM {what[:-1]}; a volume needs at least 2 along z")
+    s0 = slices[0]
+    iop0, (rows, cols) = s0["iop"], s0["shape"]
+    if s0["ps"] is not None:
+        ps0 = s0["ps"]
     else:
-        warnings.warn(f"{folder}: DICOM slices have no PixelSpacing; using 1 mm. Pass spacing=(sx, sy, sz) to load() to set it.", stacklevel=3)
+        warnings.warn(f"{folder}: DICOM {what} have no PixelSpacing; using 1 mm. Pass spacing=(sx, sy, sz) to load() to set it.",
+                      stacklevel=4)
         info.notes.append("missing PixelSpacing: 1 mm assumed")
         ps0 = np.ones(2)
-    for f, ds in headers[1:]:
-        iop = tag(ds, "ImageOrientationPatient", f)
-        if np.abs(iop - iop0).max() > 1e-4:
-            raise VolkitError(f"{folder}: inconsistent slice orientation: {f0.name} has {iop0.round(4).tolist()}, "
-                              f"{f.name} has {iop.round(4).tolist()}; the folder must hold one series with one orientation")
-        if (int(ds.Rows), int(ds.Columns)) != (rows, cols):
-            raise VolkitError(f"{folder}: slices differ in size: {f0.name} is {rows}x{cols}, {f.name} is {ds.Rows}x{ds.Columns}")
-        ps = tag(ds, "PixelSpacing", f) if "PixelSpacing" in ds else ps0
+    for sl in slices[1:]:
+        if np.abs(sl["iop"] - iop0).max() > 1e-4:
+            raise VolkitError(f"{folder}: inconsistent slice orientation: {s0['name']} has {iop0.round(4).tolist()}, "
+                              f"{sl['name']} has {sl['iop'].round(4).tolist()}; the folder must hold one series with one orientation")
+        if sl["shape"] != (rows, cols):
+            raise VolkitError(f"{folder}: {what} differ in size: {s0['name']} is {rows}x{cols}, {sl['name']} is "
+                              f"{sl['shape'][0]}x{sl['shape'][1]}")
+        ps = sl["ps"] if sl["ps"] is not None else ps0
         if np.abs(ps - ps0).max() > 1e-4 * ps0.max():
-            raise VolkitError(f"{folder}: inconsistent pixel spacing: {f0.name} has {ps0.tolist()}, {f.name} has {ps.tolist()}")
-    _check_memory(folder, (cols, rows, len(headers)), 2, opts["max_bytes"])
+            raise VolkitError(f"{folder}: inconsistent pixel spacing: {s0['name']} has {ps0.tolist()}, {sl['name']} has {ps.tolist()}")
+    _check_memory(folder, (cols, rows, len(slices)), 2, opts["max_bytes"])
     row_dir, col_dir = iop0[:3], iop0[3:]  # direction of increasing column index, of increasing row index
     normal = np.cross(row_dir, col_dir)
-    pos = np.array([tag(ds, "ImagePositionPatient", f) for f, ds in headers])
+    pos = np.array([sl["pos"] for sl in slices])
     d = pos @ normal
-    order = np.argsort(d)
+    order = np.argsort(d, kind="stable")
     d, pos = d[order], pos[order]
-    headers = [headers[i] for i in order]
+    slices = [slices[i] for i in order]
     gaps = np.diff(d)
     if np.any(gaps < 1e-6 * max(1.0, abs(gaps).max())):
         i = int(np.argmin(gaps))
-        raise VolkitError(f"{folder}: slices {headers[i][0].name} and {headers[i + 1][0].name} are at the same position "
-                          f"{d[i]:.4g} mm; duplicate slices or two series in one folder")
+        raise VolkitError(f"{folder}: {what} {slices[i]['name']} and {slices[i + 1]['name']} are at the same position "
+                          f"{d[i]:.4g} mm; duplicate {what} or two series in one folder")
     if gaps.max() - gaps.min() > 1e-3 * gaps.mean() + 1e-4:
         raise VolkitError(f"{folder}: inconsistent slice spacing: gaps from {gaps.min():.4g} to {gaps.max():.4g} mm "
-                          f"(largest after {headers[int(np.argmax(gaps))][0].name}); a slice is missing or the folder mixes "
+                          f"(largest after {slices[int(np.argmax(gaps))]['name']}); a slice is missing or the folder mixes "
                           "acquisitions; volkit needs uniformly spaced slices")
-    slices = []
-    for f, _ in headers:
-        try:
-            ds = pydicom.dcmread(str(f))
-            px = ds.pixel_array.astype(np.float64)
-        except Exception as exc:
-            raise VolkitError(f"{f}: the DICOM pixel data could not be read ({type(exc).__name__}: {exc}); "
-                              "the file is truncated or uses a compression pydicom cannot decode") from None
-        slope = float(getattr(ds, "RescaleSlope", 1.0))
-        intercept = float(getattr(ds, "RescaleIntercept", 0.0))
-        slices.append((px * slope + intercept).T)  # [row, col] -> [col, row]: axis 0 follows the columns
-    data = np.stack(slices, axis=2)
+    data = np.stack([sl["read"]().T for sl in slices], axis=2)  # [row, col] -> [col, row]: axis 0 follows the columns
     affine = np.eye(4)
     affine[:3, 0] = row_dir * ps0[1]  # PixelSpacing = (between rows, between columns)
     affine[:3, 1] = col_dir * ps0[0]
