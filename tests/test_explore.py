@@ -114,3 +114,31 @@ def test_cli_snapshot(tmp_path, explorer):
     assert out.stat().st_size > 1000
     assert main(["explore", "constant", "--size", "24x24", "--pixel", "40,12", "--save", str(out)]) == 2
     assert main(["explore", "constant", "--save", str(tmp_path / "x.txt")]) == 2
+
+
+def test_marcher_control_switches_render_and_trace_together(gpu_context):
+    """Slide 42's marchers in the explorer: the traced ray is the GPU pixel's, for each marcher."""
+    from volkit.gpu.explore import Explorer
+
+    ex = Explorer(volkit.load_scene("blobs"), W, H, seed=3)
+    try:
+        ex.select_pixel(24, 20)
+        uniform_dt = np.ptp(ex.record.dt[1:-1])
+        for name in ("adaptive", "stored_steps"):
+            ex.set_march(name)
+            assert name in ex.title.get_text()
+            rec = ex.record
+            # same samples on both sides: float32 rounding only (tests/test_gpu.py's MAX_TOL argument)
+            assert np.abs(rec.L - ex.image.radiance[20, 24]).max() <= 2e-3, (name, rec.L, ex.image.radiance[20, 24])
+            assert np.ptp(rec.dt) > uniform_dt + 1e-9  # the steps now vary along the ray
+        # a refused combination from the window: reported, and the radio button set back
+        ex.w_filter.set_active(0)  # nearest
+        assert ex.reconstruct == "trilinear" and "not available" in ex.hint.get_text()
+        with pytest.raises(volkit.VolkitError, match="continuous filter"):
+            ex.set_reconstruct("nearest")
+        ex.set_march("front_to_back")
+        ex.set_reconstruct("nearest")
+        with pytest.raises(volkit.VolkitError, match="continuous filter"):
+            ex.set_march("stored_steps")
+    finally:
+        ex.close()

@@ -28,7 +28,7 @@ def cmd_explore(args):
     step = args.step if args.step is not None else scene.options.get("step")
     ex = Explorer(scene, w, h, step=step, reconstruct=args.reconstruct or scene.options.get("reconstruct", "trilinear"),
                   classify=args.classify or scene.options.get("classify", "post"), hardware_filter=args.hardware_filter, seed=args.seed,
-                  threshold=1e-3 if args.threshold is None else args.threshold)
+                  threshold=1e-3 if args.threshold is None else args.threshold, march=args.march)
     if args.pixel:
         x, y = args.pixel
         if not (0 <= x < w and 0 <= y < h):
@@ -63,6 +63,8 @@ def register(subparsers):
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default half a voxel)")
     p.add_argument("--reconstruct", default=None, choices=["nearest", "trilinear", "catmull_rom"])
     p.add_argument("--classify", default=None, choices=["pre", "post"])
+    p.add_argument("--march", default="front_to_back", choices=["front_to_back", "adaptive", "stored_steps"],
+                   help="the marcher (slide 42's adaptive and stored steps have GPU twins; default front_to_back)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold (default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter seed (shared by render and traces)")
     p.add_argument("--hardware-filter", action="store_true", help="start with the texture unit's filtering instead of the exact manual one")

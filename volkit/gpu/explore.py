@@ -12,7 +12,10 @@ Controls
       is the GPU pixel; both are printed in the title);
     * ``step`` slider: sample distance in voxels; radio buttons: the
       reconstruction filter, pre/post classification, the transfer-function
-      preset; check box: hardware texture filtering. Each change re-renders;
+      preset, the marcher (front-to-back, adaptive steps, stored per-brick
+      steps of slide 42); check box: hardware texture filtering. Each change
+      re-renders (a combination the GPU does not support is reported under
+      the plots and undone);
     * ``<`` / ``>`` buttons or the left/right arrow keys: advance the march one
       sample at a time; the current sample is highlighted in the plots and
       marked in the image, and its numbers are shown below the image.
@@ -31,9 +34,11 @@ from .._errors import VolkitError
 from .._render import Scene, default_step
 from .._transfer import PRESETS
 
-__all__ = ["Explorer", "explore", "FILTERS"]
+__all__ = ["Explorer", "explore", "FILTERS", "MARCHERS"]
 
 FILTERS = ("nearest", "trilinear", "catmull_rom")
+#: The marchers the explorer offers (all have GPU twins); see :meth:`Explorer.set_march`.
+MARCHERS = ("front_to_back", "adaptive", "stored_steps")
 
 
 def _project(camera, point, width, height):
@@ -70,12 +75,17 @@ class Explorer:
         Early-termination threshold.
     density : float
         ``sigma_t`` multiplier of the transfer-function presets picked in the window.
+    march : one of :data:`MARCHERS`
+        ``adaptive`` is ``volkit.accel.adaptive(power=1, max_factor=4)``; ``stored_steps`` is
+        ``volkit.accel.stored_steps(StepGrid(scene, tau_max=0.05))`` (no jitter: its intervals
+        follow the bricks, so the seed is not used with it).
     fig : matplotlib Figure, optional
         Draw into this figure (default: a new ``pyplot`` figure).
     """
 
     def __init__(self, scene: Scene, width: int = 384, height: int = 384, *, step=None, reconstruct="trilinear",
-                 classify="post", hardware_filter=False, seed=None, threshold=1e-3, density=4.0, fig=None):
+                 classify="post", hardware_filter=False, seed=None, threshold=1e-3, density=4.0, march="front_to_back",
+                 fig=None):
         from . import available, render  # noqa: F401  (fail early with the GPU's own message)
 
         if not isinstance(scene, Scene):
@@ -84,6 +94,9 @@ class Explorer:
             raise VolkitError(f"unknown reconstruction filter {reconstruct!r}; choose one of {list(FILTERS)}")
         if classify not in ("pre", "post"):
             raise VolkitError(f"unknown classification {classify!r}; choose 'pre' or 'post'")
+        self._check_march(march, reconstruct)
+        self.march = march
+        self._marcher = None
         self.scene, self.base_transfer = scene, scene.transfer
         self.width, self.height = int(width), int(height)
         self.voxel = default_step(scene.volume) * 2.0  # the smallest spacing
@@ -124,7 +137,7 @@ class Explorer:
         self.w_step.on_changed(lambda v: self.set_step(v * self.voxel))
         ax = f.add_axes([0.02, 0.01, 0.10, 0.09])
         self.w_filter = RadioButtons(ax, FILTERS, active=FILTERS.index(self.reconstruct))
-        self.w_filter.on_clicked(self.set_reconstruct)
+        self.w_filter.on_clicked(self._widget(self.set_reconstruct, self.w_filter, lambda: self.reconstruct, FILTERS))
         ax = f.add_axes([0.13, 0.01, 0.06, 0.09])
         self.w_classify = RadioButtons(ax, ("post", "pre"), active=("post", "pre").index(self.classify))
         self.w_classify.on_clicked(self.set_classify)
@@ -132,6 +145,9 @@ class Explorer:
         ax = f.add_axes([0.53, 0.005, 0.13, 0.175])
         self.w_preset = RadioButtons(ax, presets, active=0)
         self.w_preset.on_clicked(self.set_preset)
+        ax = f.add_axes([0.68, 0.005, 0.14, 0.12])
+        self.w_march = RadioButtons(ax, MARCHERS, active=MARCHERS.index(self.march))
+        self.w_march.on_clicked(self._widget(self.set_march, self.w_march, lambda: self.march, MARCHERS))
         ax = f.add_axes([0.20, 0.01, 0.12, 0.05])
         self.w_hw = CheckButtons(ax, ["hardware filter"], [self.hardware_filter])
         self.w_hw.on_clicked(lambda label: self.set_hardware_filter(not self.hardware_filter))
@@ -143,6 +159,19 @@ class Explorer:
         self.w_next.on_clicked(lambda event: self.step_sample(+1))
         self.cids = [f.canvas.mpl_connect("button_press_event", self.on_click),
                      f.canvas.mpl_connect("key_press_event", self.on_key)]
+
+    def _widget(self, setter, radio, current, choices):
+        """A radio-button callback: a refused choice is reported under the plots and the button set back."""
+        def callback(label):
+            before = current()
+            try:
+                setter(label)
+            except VolkitError as exc:
+                if label != before:
+                    radio.set_active(choices.index(before))  # calls back with the old, valid value
+                self.hint.set_text(f"not available: {exc}")
+                self._redraw()
+        return callback
 
     # ---- events ------------------------------------------------------------------------------------------------
     def on_click(self, event):
@@ -168,8 +197,35 @@ class Explorer:
     # ---- state changes -----------------------------------------------------------------------------------------
     @property
     def stages(self) -> dict:
-        return dict(step=self.step, reconstruct=self.reconstruct, classify=self.classify, march="front_to_back",
+        return dict(step=self.step, reconstruct=self.reconstruct, classify=self.classify, march=self._march_stage(),
                     threshold=self.threshold)
+
+    @property
+    def ray_seed(self):
+        """The jitter seed of the render and the traced rays (None with stored steps, which do not jitter)."""
+        return None if self.march == "stored_steps" else self.seed
+
+    def _march_stage(self):
+        from .. import accel
+
+        if self.march == "front_to_back":
+            return "front_to_back"
+        if self._marcher is None:
+            if self.march == "adaptive":
+                self._marcher = accel.adaptive(power=1.0, max_factor=4.0)
+            else:  # one grid for the GPU render and the CPU trace: bounds of the GPU's tabulated transfer function
+                from . import cpu_twin
+
+                grid = accel.StepGrid(cpu_twin(self.render_scene), tau_max=0.05, classify=self.classify)
+                self._marcher = accel.stored_steps(grid, max_factor=4.0)
+        return self._marcher
+
+    @staticmethod
+    def _check_march(march, reconstruct):
+        if march not in MARCHERS:
+            raise VolkitError(f"unknown marcher {march!r}; choose one of {list(MARCHERS)}")
+        if march != "front_to_back" and reconstruct == "nearest":
+            raise VolkitError(f"the GPU {march} marcher needs a continuous filter (trilinear or catmull_rom), not nearest")
 
     @property
     def render_scene(self) -> Scene:
@@ -186,14 +242,14 @@ class Explorer:
         from . import cpu_twin, render
 
         scene = self.render_scene
-        self.image = render(scene, self.width, self.height, hardware_filter=self.hardware_filter, seed=self.seed,
+        self.image = render(scene, self.width, self.height, hardware_filter=self.hardware_filter, seed=self.ray_seed,
                             diagnostics=False, **self.stages)
         self._twin = cpu_twin(scene)
         self.renders += 1
         self.im.set_data(self.image.display)
         info = self.image.info
         self.title.set_text(f"{scene.name}: GPU {self.width}x{self.height}, {self.reconstruct}, {self.classify}-classification, "
-                            f"step {self.step:.4g}{' (hardware filter)' if self.hardware_filter else ''}, "
+                            f"{self.march}, step {self.step:.4g}{' (hardware filter)' if self.hardware_filter else ''}, "
                             f"{1e3 * info['seconds']:.0f} ms")
         if self.pixel is not None:
             self._trace()
@@ -212,7 +268,7 @@ class Explorer:
 
     def _trace(self):
         x, y = self.pixel
-        self.record = trace_pixel(self._twin, x, y, self.width, self.height, seed=self.seed, **self.stages)
+        self.record = trace_pixel(self._twin, x, y, self.width, self.height, seed=self.ray_seed, **self.stages)
         self.sample = int(np.clip(self.sample, 0, max(len(self.record) - 1, 0)))
 
     def set_sample(self, i: int):
@@ -235,6 +291,7 @@ class Explorer:
     def set_reconstruct(self, name: str):
         if name not in FILTERS:
             raise VolkitError(f"unknown reconstruction filter {name!r}; choose one of {list(FILTERS)}")
+        self._check_march(self.march, name)
         self.reconstruct = name
         return self.rerender()
 
@@ -242,6 +299,14 @@ class Explorer:
         if name not in ("pre", "post"):
             raise VolkitError(f"unknown classification {name!r}; choose 'pre' or 'post'")
         self.classify = name
+        self._marcher = None  # the stored steps bound the classified volume
+        return self.rerender()
+
+    def set_march(self, name: str):
+        """One of :data:`MARCHERS`: front-to-back, adaptive steps or stored per-brick steps (lesson 10)."""
+        self._check_march(name, self.reconstruct)
+        self.march = name
+        self._marcher = None
         return self.rerender()
 
     def set_preset(self, name: str):
@@ -249,6 +314,7 @@ class Explorer:
         if name != "scene":
             self._preset_tf = TransferFunction.preset(name, domain=self.base_transfer.domain, density=self.density)
         self.preset = name
+        self._marcher = None  # new bounds for the stored steps
         return self.rerender()
 
     def set_hardware_filter(self, on: bool):
