@@ -28,8 +28,9 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
+import volkit
 from volkit import grids
-from volkit.acquire import ct, microscopy, mri, perlin_fog, simulation
+from volkit.acquire import ct, microscopy, mri, perlin_fog, pet, simulation
 from volkit.lesson import setup
 
 lesson = setup("01_acquisition")
@@ -175,6 +176,43 @@ for ax, (name, m) in zip(axes[1:], masks.items()):
 lesson.save(fig, "mri_kspace")
 
 # %% [markdown]
+# ## PET: counting annihilation photons
+#
+# A PET tracer emits positrons. Each annihilation sends two 511 keV photons in opposite
+# directions along one **line of response**, so PET also measures line integrals, like CT.
+# Three things differ. It integrates the *activity*, not the attenuation. The attenuation
+# only scales each line by `a = exp(-int mu)` over the whole line (PET/CT takes mu from the
+# CT). And the counts are few, so they are Poisson. MLEM (Shepp and Vardi 1982) reconstructs
+# the activity by maximising the likelihood: `lambda <- lambda / s * A^T (a y / ybar)`. Its
+# early iterations give the shapes, its late ones the noise. Clinics stop early, or smooth.
+
+# %%
+P = lesson.size(96, 48)
+act = pet.activity_phantom((P, P, 2), bounds=SLAB)
+mu511 = pet.mu_511_from_ct(ct.shepp_logan((P, P, 2), bounds=SLAB))
+scan = pet.pet_scan(act, mu511, counts=lesson.size(2e6, 5e5), angles=lesson.size(120, 60), seed=5)
+naive = pet.PETScan(scan.counts, np.ones_like(scan.attenuation), 0.0, scan.scale, scan.A, scan.geometry,
+                    scan.grid_shape, scan.grid_spacing, scan.grid_origin)
+iters = (2, 10, 40)
+recs, lls = {}, []
+pet.mlem(scan, max(iters), callback=lambda k, lam: (lls.append(pet.log_likelihood(scan, lam)),
+                                                    recs.__setitem__(k, lam.copy()) if k in iters else None))
+fig, axes = plt.subplots(1, 6, figsize=(17, 3.2))
+show(axes[0], act, 1, "activity (truth)", cmap="hot", vmin=0, vmax=6)
+axes[1].imshow(scan.counts[:, :, 1].T, origin="lower", aspect="auto", cmap="gray")
+axes[1].set_title("counts (sinogram)", fontsize=9), axes[1].set_xticks([]), axes[1].set_yticks([])
+for ax, k in zip(axes[2:5], iters):
+    show(ax, volkit.Volume(recs[k], act.spacing, act.origin), 1, f"MLEM, {k} iterations", cmap="hot", vmin=0, vmax=6)
+inside = act.data > 0
+flat = pet.mlem(naive, 10).data
+flat = volkit.Volume(flat * act.data[inside].mean() / flat[inside].mean(), act.spacing, act.origin)  # the truth's mean
+show(axes[5], flat, 1, "10 iterations without attenuation\ncorrection (rescaled): dark centre", cmap="hot", vmin=0, vmax=6)
+lesson.save(fig, "pet_mlem")
+for k in iters:
+    err = np.sqrt(np.mean((recs[k] - act.data)[inside] ** 2))
+    print(f"MLEM {k:2d} iterations: RMSE inside the head {err:.3f}, log-likelihood {lls[k - 1]:.1f}")
+
+# %% [markdown]
 # ## Confocal microscopy
 #
 # The point-spread function of a confocal microscope is about three times longer along the
@@ -255,4 +293,5 @@ lesson.save(fig, "representations")
 #
 # **Exercises.** 7: write `ramp_filter` (solutions/ex07_ramp_filter.py) and pass it to
 # `ct.fbp(sinogram, ramp=...)`. 8: write `barycentric` (ex08_barycentric.py) and pass it to
-# `grids.resample_tetrahedra(mesh, shape, barycentric=...)`.
+# `grids.resample_tetrahedra(mesh, shape, barycentric=...)`. 16: write one MLEM iteration,
+# `mlem_update` (ex16_mlem.py), and pass it to `pet.mlem(scan, 20, update=...)`.

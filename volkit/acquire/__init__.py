@@ -4,6 +4,7 @@
 * :mod:`volkit.acquire.noise` -- Perlin gradient noise and fBm;
 * :mod:`volkit.acquire.ct` -- head phantom, Radon transform, photon noise, filtered back-projection;
 * :mod:`volkit.acquire.mri` -- tissue phantom, k-space, undersampling, Rician noise;
+* :mod:`volkit.acquire.pet` -- tracer activity, attenuation, Poisson coincidences, MLEM reconstruction;
 * :mod:`volkit.acquire.microscopy` -- confocal point-spread function and Poisson noise;
 * :mod:`volkit.acquire.simulation` -- a buoyant smoke plume (soot and temperature).
 
@@ -12,7 +13,7 @@ random and documents its units. :data:`GENERATORS` maps the names a scene
 file uses (``[volume] generator = "shepp_logan"``) to the functions.
 """
 
-from . import ct, microscopy, mri, noise, simulation
+from . import ct, microscopy, mri, noise, pet, simulation
 from .procedural import (
     GENERATORS,
     _register_scanners,
@@ -30,6 +31,7 @@ _register_scanners()
 from .ct import ct_scan, shepp_logan  # noqa: E402
 from .microscopy import confocal_beads  # noqa: E402
 from .mri import mri_spin_echo  # noqa: E402
+from .pet import pet_mlem  # noqa: E402
 from .simulation import smoke_plume  # noqa: E402
 
 __all__ = [
@@ -44,10 +46,12 @@ __all__ = [
     "shepp_logan",
     "ct_scan",
     "mri_spin_echo",
+    "pet_mlem",
     "confocal_beads",
     "smoke_plume",
     "ct",
     "mri",
+    "pet",
     "microscopy",
     "simulation",
     "noise",
