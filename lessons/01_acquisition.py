@@ -30,7 +30,7 @@ import numpy as np
 
 import volkit
 from volkit import grids
-from volkit.acquire import ct, microscopy, mri, perlin_fog, pet, simulation
+from volkit.acquire import ct, microscopy, mri, perlin_fog, pet, simulation, ultrasound
 from volkit.lesson import setup
 
 lesson = setup("01_acquisition")
@@ -229,6 +229,58 @@ for ax, v, t in ((axes[0], beads, "beads (x-z section)"), (axes[1], image, "conf
     ax.imshow(v.data[:, j, :].T, origin="lower", cmap="gray", extent=(lo[0], hi[0], lo[2], hi[2]))
     ax.set_title(t, fontsize=9), ax.set_xlabel("x (um)"), ax.set_ylabel("z (um)")
 lesson.save(fig, "confocal")
+
+# %% [markdown]
+# ## Electron tomography: the missing wedge
+#
+# Electron (and cryo-EM) tomography tilts the specimen in the beam and records projections,
+# as CT does. But the holder cannot tilt beyond about +-60 degrees. By the Fourier slice
+# theorem, each projection fills one line through the centre of the slice's spectrum. So a
+# **wedge** of directions is never measured. The reconstruction smears along the beam, and
+# edges parallel to the beam are lost.
+
+# %%
+phantom = ct.shepp_logan((N, N, 2), bounds=SLAB)
+_, wedge60 = microscopy.electron_tomography(phantom, max_tilt=60, step=2)
+_, full180 = microscopy.electron_tomography(phantom, max_tilt=90, step=2)
+fig, axes = plt.subplots(1, 4, figsize=(13, 3.2))
+for ax, v, t in ((axes[0], phantom, "specimen"), (axes[1], full180, "tilts -90..90 (full)"),
+                 (axes[2], wedge60, "tilts -60..60: missing wedge")):
+    show(ax, v, 1, t, cmap="gray", vmin=0, vmax=0.4)
+spec = np.fft.fftshift(np.abs(np.fft.fft2(wedge60.data[:, :, 1])))
+axes[3].imshow(np.log10(spec.T + 1e-6), origin="lower", cmap="magma")
+axes[3].set_title("its spectrum: the empty wedge", fontsize=9), axes[3].set_xticks([]), axes[3].set_yticks([])
+lesson.save(fig, "missing_wedge")
+
+# %% [markdown]
+# ## Ultrasound: echoes and speckle
+#
+# A probe sends a short pulse down the beam (z) and listens. Tissue holds many scatterers far
+# smaller than the pulse, so each resolution cell adds up echoes with random phases. The
+# envelope of the echo signal (its analytic-signal magnitude) is then Rayleigh-distributed:
+# **speckle**. In uniform tissue, mean / standard deviation is sqrt(pi / (4 - pi)) = 1.91,
+# however bright the tissue is. B-mode shows the envelope log-compressed. The anechoic
+# cyst is black, and the bright inclusion is white with the same grainy texture.
+
+# %%
+us = ultrasound.cyst_phantom(lesson.size((96, 24, 192), (64, 12, 192)))
+env = ultrasound.envelope(ultrasound.rf_signal(ultrasound.scatterers(us, seed=6)))
+bm = ultrasound.log_compress(env, 45)
+jy = us.shape[1] // 2
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+lo, hi = us.bounds
+for ax, v, t, kw in ((axes[0], us, "echogenicity", dict(vmin=0, vmax=3)), (axes[1], bm, "B-mode (45 dB)", dict(vmin=0, vmax=1))):
+    ax.imshow(v.data[:, jy, :].T, origin="upper", cmap="gray", extent=(lo[0], hi[0], hi[2], lo[2]), **kw)
+    ax.set_title(t, fontsize=9), ax.set_xlabel("x (mm)"), ax.set_ylabel("depth z (mm)")
+tissue = us.data == 1
+e = env.data[tissue] / env.data[tissue].mean()
+xs = np.linspace(0, 4, 200)
+sig = np.sqrt(2 / np.pi)  # Rayleigh with mean 1: scale sqrt(2 / pi)
+axes[2].hist(e, bins=80, range=(0, 4), density=True, color="0.6", label="envelope in uniform tissue")
+axes[2].plot(xs, xs / sig**2 * np.exp(-xs**2 / (2 * sig**2)), "r", label="Rayleigh")
+axes[2].set_xlabel("envelope / mean"), axes[2].legend(fontsize=8)
+axes[2].set_title(f"speckle: mean/std = {e.mean() / e.std():.3f} (Rayleigh {ultrasound.SPECKLE_SNR:.3f})", fontsize=9)
+lesson.save(fig, "ultrasound")
 
 # %% [markdown]
 # ## A simulation field: a fire plume

@@ -338,3 +338,27 @@ def test_every_random_acquisition_needs_a_seed():
     for call in calls:
         with pytest.raises(VolkitError, match="seed must be a non-negative integer"):
             call()
+
+
+def test_missing_wedge_of_a_limited_tilt_series():
+    """Fourier slice theorem: projections at angles theta fill the slice's spectrum along e_s = (cos, sin)(theta).
+    Tilts within +-60 degrees never measure directions within 30 degrees of the y axis: the reconstruction's
+    spectrum there holds only interpolation leakage, while a full half turn recovers it."""
+    from volkit.acquire import ct, microscopy
+
+    bounds = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
+    vol = ct.shepp_logan((64, 64, 2), bounds=bounds)
+    _, limited = microscopy.electron_tomography(vol, 60, 2)
+    _, full = microscopy.electron_tomography(vol, 90, 2)
+    k = np.fft.fftfreq(64)
+    kx, ky = np.meshgrid(k, k, indexing="ij")
+    ang = np.degrees(np.arctan2(ky, kx)) % 180  # direction of each frequency, modulo a half turn
+    wedge = (np.abs(ang - 90) < 25) & (np.hypot(kx, ky) > 0.05) & (np.hypot(kx, ky) < 0.3)
+    power = lambda v: float(np.sum(np.abs(np.fft.fft2(v.data[:, :, 1])[wedge]) ** 2))
+    truth = power(vol)
+    assert power(limited) < 0.05 * truth and 0.5 * truth < power(full) < 1.5 * truth
+    # the weights of a full half turn are pi / K; a limited range keeps its angular step at the edges
+    np.testing.assert_allclose(ct.angle_weights(microscopy.tilt_angles(90, 2)), np.pi / 90)
+    np.testing.assert_allclose(ct.angle_weights(microscopy.tilt_angles(60, 2)), np.deg2rad(2))
+    with pytest.raises(VolkitError, match="at most 90"):
+        microscopy.tilt_angles(120)

@@ -5,6 +5,7 @@
 * :mod:`volkit.acquire.ct` -- head phantom, Radon transform, photon noise, filtered back-projection;
 * :mod:`volkit.acquire.mri` -- tissue phantom, k-space, undersampling, Rician noise;
 * :mod:`volkit.acquire.pet` -- tracer activity, attenuation, Poisson coincidences, MLEM reconstruction;
+* :mod:`volkit.acquire.ultrasound` -- B-mode: scatterers, pulse-echo PSF, envelope, speckle;
 * :mod:`volkit.acquire.microscopy` -- confocal point-spread function and Poisson noise;
 * :mod:`volkit.acquire.simulation` -- a buoyant smoke plume (soot and temperature).
 
@@ -13,7 +14,7 @@ random and documents its units. :data:`GENERATORS` maps the names a scene
 file uses (``[volume] generator = "shepp_logan"``) to the functions.
 """
 
-from . import ct, microscopy, mri, noise, pet, simulation
+from . import ct, microscopy, mri, noise, pet, simulation, ultrasound
 from .procedural import (
     GENERATORS,
     _register_scanners,
@@ -32,6 +33,7 @@ from .ct import ct_scan, shepp_logan  # noqa: E402
 from .microscopy import confocal_beads  # noqa: E402
 from .mri import mri_spin_echo  # noqa: E402
 from .pet import pet_mlem  # noqa: E402
+from .ultrasound import bmode  # noqa: E402
 from .simulation import smoke_plume  # noqa: E402
 
 __all__ = [
@@ -47,11 +49,13 @@ __all__ = [
     "ct_scan",
     "mri_spin_echo",
     "pet_mlem",
+    "bmode",
     "confocal_beads",
     "smoke_plume",
     "ct",
     "mri",
     "pet",
+    "ultrasound",
     "microscopy",
     "simulation",
     "noise",

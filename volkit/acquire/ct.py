@@ -42,6 +42,7 @@ __all__ = [
     "radon",
     "add_photon_noise",
     "ramp_filter",
+    "angle_weights",
     "backproject",
     "fbp",
     "scan",
@@ -384,11 +385,38 @@ def ramp_filter(projections, detector_spacing, window="ramp") -> np.ndarray:
     return np.real(np.fft.ifft(spectrum, axis=1))[:, :n]
 
 
-def backproject(filtered, angles, detector_spacing, center, shape, spacing, origin) -> np.ndarray:
-    """Smear filtered projections back over the slices: ``f(x) = (pi / K) sum_i Q_i(x . e_s(theta_i))``.
+def angle_weights(angles) -> np.ndarray:
+    """The quadrature weight ``d theta`` of each projection angle in ``int_0^pi ... d theta``.
 
-    ``Q_i`` is linearly interpolated between detector bins and zero beyond the
-    detector. Returns an array of shape ``shape`` (nx, ny, nz).
+    ``pi / K`` for K angles covering ``[0, pi)`` uniformly (the usual scan). Otherwise each
+    angle gets half the distance to its neighbours (angles taken modulo pi, on a circle), and a
+    gap wider than 1.5 median steps (a missing wedge: a limited tilt range) counts as one median
+    step, so the angles at its edges are not weighted as if they filled it.
+    """
+    theta = np.asarray(angles, dtype=np.float64).ravel()
+    k = theta.size
+    if k == 1:
+        return np.array([np.pi])
+    t = np.mod(theta, np.pi)
+    order = np.argsort(t)
+    ts = t[order]
+    gaps = np.diff(np.concatenate([ts, [ts[0] + np.pi]]))  # gaps[i]: from ts[i] to the next angle
+    if np.allclose(gaps, np.pi / k, rtol=1e-9, atol=0):
+        return np.full(k, np.pi / k)
+    m = float(np.median(gaps))
+    gaps = np.where(gaps > 1.5 * m, m, gaps)
+    w_sorted = 0.5 * (gaps + np.roll(gaps, 1))
+    w = np.empty(k)
+    w[order] = w_sorted
+    return w
+
+
+def backproject(filtered, angles, detector_spacing, center, shape, spacing, origin) -> np.ndarray:
+    """Smear filtered projections back over the slices: ``f(x) = sum_i w_i Q_i(x . e_s(theta_i))``.
+
+    ``w_i`` is :func:`angle_weights` (``pi / K`` for a full, uniform scan). ``Q_i`` is
+    linearly interpolated between detector bins and zero beyond the detector. Returns an
+    array of shape ``shape`` (nx, ny, nz).
     """
     q = np.asarray(filtered, dtype=np.float64)
     theta = np.asarray(angles, dtype=np.float64)
@@ -398,7 +426,9 @@ def backproject(filtered, angles, detector_spacing, center, shape, spacing, orig
     y = origin[1] + np.arange(ny) * spacing[1] - center[1]
     xx, yy = np.meshgrid(x, y, indexing="ij")
     out = np.zeros((nx * ny, nz))
-    for qi, th in zip(q, theta):
+    weights = angle_weights(theta)
+    uniform = np.all(weights == weights[0])
+    for qi, th, wi in zip(q, theta, weights):
         u = ((xx * np.cos(th) + yy * np.sin(th)) / detector_spacing + (n_det - 1) / 2.0).ravel()
         i0 = np.floor(u).astype(np.int64)
         w = (u - i0)[:, None]
@@ -408,8 +438,9 @@ def backproject(filtered, angles, detector_spacing, center, shape, spacing, orig
         # the last bin itself (u == n_det - 1) is on the detector too
         last = np.isclose(u, n_det - 1)
         vals[last] = qi[n_det - 1]
-        out += np.where((valid | last)[:, None], vals, 0.0)
-    return (out * (np.pi / theta.size)).reshape(nx, ny, nz)
+        contrib = np.where((valid | last)[:, None], vals, 0.0)
+        out += contrib if uniform else wi * contrib
+    return (out * weights[0] if uniform else out).reshape(nx, ny, nz)
 
 
 def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None, ramp=None) -> Volume:
@@ -418,7 +449,8 @@ def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None
     Parameters
     ----------
     sinogram : Sinogram
-        Projections over angles covering ``[0, pi)`` uniformly.
+        Projections, usually over angles covering ``[0, pi)`` uniformly; other angle sets
+        (a limited tilt range) are weighted by :func:`angle_weights`.
     filter : str
         Apodisation of the ramp: ``ramp`` (none), ``shepp_logan``, ``cosine``, ``hamming`` or ``hann``.
     shape, spacing, origin : optional

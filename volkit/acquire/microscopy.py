@@ -1,4 +1,4 @@
-"""Confocal fluorescence microscopy: anisotropic blur and photon (Poisson) noise (slide 9).
+"""Microscopy: confocal blur and photon noise; electron tomography's missing wedge (slide 9).
 
 A confocal microscope records the specimen's fluorophore density convolved
 with its point-spread function, which is about three times longer along the
@@ -6,8 +6,17 @@ optical axis (z) than across it, and counts photons, so the noise is Poisson.
 The PSF is modelled as an anisotropic Gaussian with the widths of an ideal
 confocal microscope.
 
+Electron tomography (and cryo-EM tomography) tilts the specimen in the beam
+and records projections, like CT (:mod:`volkit.acquire.ct`), but the holder
+cannot tilt beyond about +-60 to 70 degrees. By the Fourier slice theorem each
+projection fills one line through the origin of the slice's Fourier
+transform, so a *missing wedge* of directions is never measured: features
+elongate along the beam and edges parallel to it vanish
+(:func:`electron_tomography`).
+
 References
 ----------
+J. Frank (ed.), "Electron Tomography", 2nd ed., Springer 2006 (ch. 1, the missing wedge).
 B. Zhang, J. Zerubia, J.-C. Olivo-Marin, "Gaussian approximations of fluorescence microscope
 point-spread function models", Applied Optics 46(10), 2007 (confocal PSF widths below).
 J. B. Pawley (ed.), "Handbook of Biological Confocal Microscopy", 3rd ed., Springer 2006.
@@ -21,7 +30,7 @@ from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
 from .procedural import grid
 
-__all__ = ["confocal_psf_sigma", "blur_psf", "confocal", "fluorescent_beads"]
+__all__ = ["confocal_psf_sigma", "blur_psf", "confocal", "fluorescent_beads", "tilt_angles", "electron_tomography"]
 
 MICRO_BOUNDS = ((-5.0, -5.0, -5.0), (5.0, 5.0, 5.0))
 
@@ -110,3 +119,29 @@ def confocal_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, ph
     out = confocal(beads, (sigma_xy, sigma_xy, sigma_z), photons, background, seed=seed + 1)
     out.name = "confocal_beads"
     return out
+
+
+def tilt_angles(max_tilt=60.0, step=2.0) -> np.ndarray:
+    """Projection angles in radians of a tilt series from ``-max_tilt`` to ``+max_tilt`` degrees (tilt 0: beam along y)."""
+    mt = check_positive(max_tilt, "max_tilt", "the largest tilt in degrees, e.g. 60")
+    st = check_positive(step, "step", "the tilt increment in degrees, e.g. 2")
+    if mt > 90:
+        raise VolkitError(f"max_tilt must be at most 90 degrees (a full half turn), got {max_tilt}")
+    n = int(np.floor(mt / st + 1e-9))
+    deg = np.arange(-n, n + 1) * st
+    if mt >= 90:  # the full half turn: -90 and +90 are the same projection
+        deg = deg[deg < 90]
+    return np.deg2rad(deg)
+
+
+def electron_tomography(volume: Volume, max_tilt=60.0, step=2.0, dose=None, seed=0, filter="ramp"):
+    """A tilt series of every z slice of ``volume`` (the tilt axis is z) and its filtered back-projection.
+
+    Returns ``(sinogram, reconstruction)``; ``dose`` adds photon-like noise as in CT (None: noise-free).
+    """
+    from . import ct
+
+    sino = ct.radon(volume, tilt_angles(max_tilt, step))
+    if dose is not None:
+        sino = ct.add_photon_noise(sino, dose, seed=seed)
+    return sino, ct.fbp(sino, filter=filter)

@@ -195,15 +195,16 @@ GENERATORS = {
 
 
 def _register_scanners():
-    """Simulated acquisitions (CT, MRI, PET, microscopy, simulation) join the table under short names."""
+    """Simulated acquisitions (CT, MRI, PET, ultrasound, microscopy, simulation) join the table under short names."""
     from .ct import ct_scan, shepp_logan
     from .microscopy import confocal_beads
     from .mri import mri_spin_echo
     from .pet import pet_mlem
+    from .ultrasound import bmode
     from .simulation import smoke_plume
 
     GENERATORS.update(
-        shepp_logan=shepp_logan, ct_scan=ct_scan, mri_spin_echo=mri_spin_echo, pet_mlem=pet_mlem, confocal_beads=confocal_beads,
+        shepp_logan=shepp_logan, ct_scan=ct_scan, mri_spin_echo=mri_spin_echo, pet_mlem=pet_mlem, bmode=bmode, confocal_beads=confocal_beads,
         smoke_plume=smoke_plume
     )
 
