@@ -346,4 +346,5 @@ lesson.save(fig, "representations")
 # **Exercises.** 7: write `ramp_filter` (solutions/ex07_ramp_filter.py) and pass it to
 # `ct.fbp(sinogram, ramp=...)`. 8: write `barycentric` (ex08_barycentric.py) and pass it to
 # `grids.resample_tetrahedra(mesh, shape, barycentric=...)`. 16: write one MLEM iteration,
-# `mlem_update` (ex16_mlem.py), and pass it to `pet.mlem(scan, 20, update=...)`.
+# `mlem_update` (ex16_mlem.py), and pass it to `pet.mlem(scan, 20, update=...)`. 17: write
+# envelope detection, `envelope(rf)` (ex17_envelope.py), the analytic-signal magnitude of the echoes.

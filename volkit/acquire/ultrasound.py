@@ -102,7 +102,7 @@ def rf_signal(scat: Volume, frequency=3.0, cycles=2.0, beam_width=0.8, speed=1.5
 
 
 def envelope(rf: Volume) -> Volume:
-    """The envelope: magnitude of the analytic signal along z (``scipy.signal.hilbert``)."""
+    """The envelope: magnitude of the analytic signal along z (``scipy.signal.hilbert``; exercise 17 writes it)."""
     from scipy.signal import hilbert
 
     return Volume(np.abs(hilbert(rf.data, axis=2)), rf.spacing, rf.origin, name="envelope")
