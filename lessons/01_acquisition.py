@@ -176,6 +176,23 @@ for ax, (name, m) in zip(axes[1:], masks.items()):
 lesson.save(fig, "mri_kspace")
 
 # %% [markdown]
+# **Radial sampling.** Many fast sequences read k-space along spokes through the centre
+# instead of lines. By the Fourier slice theorem each spoke is the 1D Fourier transform of
+# one projection, as in CT. So the reconstruction weights each sample by the k-space area it
+# stands for (the ramp |k|), then transforms back. This is "gridding", here done as an exact
+# non-uniform DFT. About pi/2 N spokes sample k-space fully. With fewer, the artifacts are
+# **streaks**, not the ghosts of skipped Cartesian lines.
+
+# %%
+fig, axes = plt.subplots(1, 4, figsize=(12, 3.2))
+show(axes[0], img, 1, "spin echo (truth)", cmap="gray")
+for ax, n_spokes in zip(axes[1:], (int(np.pi / 2 * N), 24, 12)):
+    rec = mri.gridding(mri.radial_kspace(img, n_spokes))
+    err = np.sqrt(np.mean((rec.data - img.data) ** 2))
+    show(ax, rec, 1, f"radial, {n_spokes} spokes (RMSE {err:.3f})", cmap="gray", vmin=0, vmax=img.data.max())
+lesson.save(fig, "mri_radial")
+
+# %% [markdown]
 # ## PET: counting annihilation photons
 #
 # A PET tracer emits positrons. Each annihilation sends two 511 keV photons in opposite

@@ -362,3 +362,28 @@ def test_missing_wedge_of_a_limited_tilt_series():
     np.testing.assert_allclose(ct.angle_weights(microscopy.tilt_angles(60, 2)), np.deg2rad(2))
     with pytest.raises(VolkitError, match="at most 90"):
         microscopy.tilt_angles(120)
+
+
+def test_radial_mri_nudft_adjoint_and_streaks():
+    from volkit.acquire import mri
+
+    slab = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
+    img = mri.spin_echo(mri.mri_phantom((48, 48, 2), bounds=slab), 500, 15)
+    # at the Cartesian frequencies k / n the NUDFT is the centred orthonormal FFT of each slice
+    k = np.arange(48) - 24
+    nu = np.stack(np.meshgrid(k / 48, k / 48, indexing="ij"), -1).reshape(-1, 2)
+    fft = np.fft.fftshift(np.fft.fft2(np.fft.ifftshift(img.data, axes=(0, 1)), axes=(0, 1), norm="ortho"), axes=(0, 1))
+    np.testing.assert_allclose(mri.nudft(img.data, nu).reshape(fft.shape), fft, atol=1e-12)
+    # the adjoint: <E x, y> = <x, E^H y> for random x, y
+    rng = np.random.default_rng(0)
+    nu_r = mri.radial_trajectory(7, 30, golden=True).reshape(-1, 2)
+    x = rng.standard_normal((48, 48, 1)) + 1j * rng.standard_normal((48, 48, 1))
+    y = rng.standard_normal((nu_r.shape[0], 1)) + 1j * rng.standard_normal((nu_r.shape[0], 1))
+    lhs, rhs = np.vdot(y, mri.nudft(x, nu_r)), np.vdot(mri.nudft_adjoint(y, nu_r, 48, 48), x)
+    assert abs(lhs - rhs) <= 1e-12 * abs(lhs)
+    # fewer spokes, more streaks; past about pi / 2 N spokes the angular quadrature has converged
+    err = {n: float(np.sqrt(np.mean((mri.gridding(mri.radial_kspace(img, n)).data - img.data) ** 2))) for n in (12, 24, 48, 150, 300)}
+    assert err[12] > err[24] > err[48] > err[150]
+    assert abs(err[150] - err[300]) < 1e-3 * err[150]
+    with pytest.raises(VolkitError, match="n_spokes"):
+        mri.radial_trajectory(0, 10)

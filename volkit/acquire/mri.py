@@ -1,7 +1,9 @@
 """Magnetic resonance imaging: tissue parameters, k-space, undersampling, Rician noise (slides 9, 13).
 
 An MR scanner samples the Fourier transform of the transverse magnetisation
-(k-space). This module simulates that chain on a Cartesian grid:
+(k-space). This module simulates that chain on a Cartesian grid, and radially
+(:func:`radial_kspace`, :func:`gridding`: spokes through the centre,
+reconstructed by the density-compensated adjoint of an exact non-uniform DFT):
 
 1. :func:`mri_phantom` -- proton density and T1/T2 relaxation times per voxel
    (the Shepp-Logan geometry filled with brain tissues).
@@ -22,6 +24,8 @@ References
 D. G. Nishimura, "Principles of Magnetic Resonance Imaging", Stanford 2010 (ch. 5-6, k-space and sampling).
 H. Gudbjartsson, S. Patz, "The Rician distribution of noisy MRI data", Magn. Reson. Med. 34, 1995.
 G. J. Stanisz et al., "T1, T2 relaxation and magnetization transfer in tissue at 3T", MRM 54, 2005 (tissue values).
+J. I. Jackson et al., "Selection of a convolution function for Fourier inversion using gridding", IEEE TMI 10(3), 1991.
+S. Winkelmann et al., "An optimal radial profile order based on the golden ratio", IEEE TMI 26(1), 2007.
 """
 
 from __future__ import annotations
@@ -226,3 +230,115 @@ def mri_spin_echo(shape=(64, 64, 64), bounds=HEAD_BOUNDS, tr=500.0, te=15.0, pat
     out = zero_filled(k, mask)
     out.name = "mri_spin_echo"
     return out
+
+
+# ---- radial (non-Cartesian) sampling -------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class RadialKSpace:
+    """2D radial k-space of every z slice (stack of stars).
+
+    ``data[s, j, z]``: sample ``j`` of spoke ``s`` in slice ``z``; ``nu[s, j]``: its
+    frequency ``(nu_x, nu_y)`` in cycles per sample (-0.5 to 0.5). ``shape``,
+    ``spacing`` and ``origin`` are the image grid's.
+    """
+
+    data: np.ndarray
+    nu: np.ndarray
+    shape: tuple
+    spacing: np.ndarray
+    origin: np.ndarray
+    golden: bool = False
+
+
+def radial_trajectory(n_spokes: int, n_readout: int, golden=False) -> np.ndarray:
+    """Frequencies ``(n_spokes, n_readout, 2)`` of radial spokes through the k-space centre, in cycles per sample.
+
+    Spoke ``s`` has angle ``s pi / n_spokes`` (evenly spread over a half turn), or ``s`` times the golden angle
+    111.25 degrees (``golden=True``: any run of consecutive spokes covers the half turn nearly evenly; Winkelmann
+    et al. 2007). Sample ``j`` sits at radius ``(j - n_readout // 2) / n_readout``.
+    """
+    n_spokes, n_readout = int(n_spokes), int(n_readout)
+    if n_spokes < 1 or n_readout < 2:
+        raise VolkitError(f"radial sampling needs n_spokes >= 1 and n_readout >= 2, got {n_spokes} and {n_readout}")
+    step = np.deg2rad(111.246117975) if golden else np.pi / n_spokes
+    theta = np.arange(n_spokes) * step
+    r = (np.arange(n_readout) - n_readout // 2) / n_readout
+    return np.stack([r[None, :] * np.cos(theta)[:, None], r[None, :] * np.sin(theta)[:, None]], axis=-1)
+
+
+def _phases(nu, n):
+    """``exp(-2 pi i nu (i - n // 2))`` for the centred grid indices i: shape (M, n)."""
+    return np.exp(-2j * np.pi * nu[:, None] * (np.arange(n) - n // 2)[None, :])
+
+
+def nudft(slices, nu) -> np.ndarray:
+    """The orthonormal, centred 2D DFT of every z slice at arbitrary frequencies ``nu`` (M, 2): shape (M, nz).
+
+    At the Cartesian frequencies ``k / n`` it is exactly :func:`kspace`'s transform of each slice (in x and y).
+    Computed exactly (no gridding kernel), separably: O(M nx ny) per slice.
+    """
+    f = np.asarray(slices)
+    nx, ny, nz = f.shape
+    nu = np.asarray(nu, dtype=np.float64).reshape(-1, 2)
+    ex, ey = _phases(nu[:, 0], nx), _phases(nu[:, 1], ny)
+    out = np.empty((nu.shape[0], nz), dtype=np.complex128)
+    for z in range(nz):
+        out[:, z] = np.sum(ex * (ey @ f[:, :, z].T), axis=1)
+    return out / np.sqrt(nx * ny)
+
+
+def nudft_adjoint(samples, nu, nx: int, ny: int) -> np.ndarray:
+    """The adjoint of :func:`nudft`: ``(nx, ny, nz)`` from samples ``(M, nz)``."""
+    s = np.asarray(samples, dtype=np.complex128).reshape(np.asarray(nu).reshape(-1, 2).shape[0], -1)
+    nu = np.asarray(nu, dtype=np.float64).reshape(-1, 2)
+    ex, ey = np.conj(_phases(nu[:, 0], nx)), np.conj(_phases(nu[:, 1], ny))
+    out = np.empty((nx, ny, s.shape[1]), dtype=np.complex128)
+    for z in range(s.shape[1]):
+        out[:, :, z] = (ex * s[:, z, None]).T @ ey
+    return out / np.sqrt(nx * ny)
+
+
+def radial_kspace(image: Volume, n_spokes: int, n_readout=None, golden=False) -> RadialKSpace:
+    """Sample every z slice of ``image`` along radial spokes.
+
+    ``n_readout`` defaults to twice the larger in-plane size: along a spoke the image extends up to
+    its diagonal, sqrt(2) times the field of view, so samples 1 / N apart would alias the corners
+    (scanners oversample the readout by 2 for the same reason). Fully sampled radial k-space needs
+    about ``pi / 2 N`` spokes; fewer leave streaks instead of Cartesian undersampling's ghosts.
+    """
+    if not isinstance(image, Volume) or image.channels != 1:
+        raise VolkitError("radial_kspace needs a scalar volkit.Volume")
+    nx, ny, _ = image.shape
+    n_readout = 2 * max(nx, ny) if n_readout is None else int(n_readout)
+    nu = radial_trajectory(n_spokes, n_readout, golden)
+    data = nudft(image.data, nu).reshape(nu.shape[0], nu.shape[1], -1)
+    return RadialKSpace(data, nu, image.shape, image.spacing.copy(), image.origin.copy(), bool(golden))
+
+
+def density_compensation(nu) -> np.ndarray:
+    """The k-space area each radial sample stands for (the ramp |nu| of filtered back-projection).
+
+    A sample at radius ``|nu|`` on one of S spokes over a half turn covers ``|nu| (pi / S) d_nu``;
+    the centre, shared by all spokes, gives each ``pi (d_nu / 2)^2 / S``. These weights turn the
+    adjoint into an approximate inverse: the Fourier slice theorem makes radial MRI a cousin of
+    CT's filtered back-projection (:mod:`volkit.acquire.ct`).
+    """
+    nu = np.asarray(nu, dtype=np.float64)
+    n_spokes, n_readout = nu.shape[:2]
+    d_nu = 1.0 / n_readout
+    r = np.hypot(nu[..., 0], nu[..., 1])
+    return np.where(r > 0.5 * d_nu, r * (np.pi / n_spokes) * d_nu, np.pi * d_nu**2 / (4 * n_spokes))
+
+
+def gridding(k: RadialKSpace) -> Volume:
+    """Magnitude image from radial samples: the density-compensated adjoint NUDFT (direct summation)."""
+    nx, ny, _ = k.shape
+    w = density_compensation(k.nu).reshape(-1)
+    s = k.data.reshape(w.size, -1) * w[:, None]
+    img = nx * ny * nudft_adjoint(s, k.nu, nx, ny)
+    return Volume(np.abs(img), spacing=k.spacing, origin=k.origin, name=f"radial gridding ({k.nu.shape[0]} spokes)")
+
+
+__all__ += ["RadialKSpace", "radial_trajectory", "nudft", "nudft_adjoint", "radial_kspace", "density_compensation", "gridding"]
