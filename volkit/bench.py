@@ -13,6 +13,10 @@ tables and writes ``cpu_speed_accuracy.png`` and ``cpu_bench.json``:
    steps, early termination) on a sparse scene.
 5. Time against error for a lit scene: the ray marcher's shadow-step series
    and the Monte Carlo path tracer's samples-per-pixel series.
+6. Reconstruction time against error of the acquisitions: CT FBP over the
+   number of angles, PET MLEM over iterations (noisy counts: the error turns
+   back up once MLEM fits the noise), radial MRI over the number of spokes
+   (``acquisition_speed_accuracy.png``).
 
 Speed targets are checked here, never in unit tests.
 """
@@ -183,7 +187,42 @@ def bench_lit(size=32, quick=False):
     return rows
 
 
-def _chart_rows(rows, key, path, title, xlabel):
+def bench_acquisition(n=64, quick=False):
+    """Reconstruction time against error: CT FBP over angles, PET MLEM over iterations, radial MRI over spokes.
+
+    Errors are RMSEs against each phantom, relative to its maximum (so the three share one axis).
+    PET uses noisy counts (1e6): its error first falls, then rises as MLEM fits the noise.
+    """
+    from .acquire import ct, mri, pet
+
+    slab = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
+    rows = []
+    rel = lambda rec, truth: float(np.sqrt(np.mean((rec - truth) ** 2)) / np.abs(truth).max())
+    mu = ct.shepp_logan((n, n, 2), bounds=slab)
+    for angles in (16, 32, 64) if quick else (16, 32, 64, 128, 256):
+        t, rec = _time(lambda: ct.scan(mu, angles)[1], 1)
+        rows.append({"method": "CT filtered back-projection", "parameter": f"{angles} angles", "seconds": t, "rmse": rel(rec.data, mu.data)})
+    act = pet.activity_phantom((n, n, 2), bounds=slab)
+    t0 = time.perf_counter()
+    scan = pet.pet_scan(act, pet.mu_511_from_ct(mu), counts=1e6, angles=96, seed=1)
+    t_scan = time.perf_counter() - t0
+    marks = (2, 5, 10, 20) if quick else (2, 5, 10, 20, 40, 80)
+    t0 = time.perf_counter()
+
+    def watch(k, lam):
+        if k in marks:
+            rows.append({"method": "PET MLEM (noisy, 1e6 counts)", "parameter": f"{k} iterations",
+                         "seconds": t_scan + time.perf_counter() - t0, "rmse": rel(lam, act.data)})
+
+    pet.mlem(scan, max(marks), callback=watch)
+    img = mri.spin_echo(mri.mri_phantom((n, n, 2), bounds=slab), 500, 15)
+    for spokes in (12, 24, 48) if quick else (12, 24, 48, 100, 200):
+        t, rec = _time(lambda: mri.gridding(mri.radial_kspace(img, spokes)), 1)
+        rows.append({"method": "radial MRI gridding", "parameter": f"{spokes} spokes", "seconds": t, "rmse": rel(rec.data, img.data)})
+    return rows
+
+
+def _chart_rows(rows, key, path, title, xlabel, ylabel="RMSE vs converged reference"):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -196,7 +235,7 @@ def _chart_rows(rows, key, path, title, xlabel):
         rs = [r for r in rows if r[key] == name]
         ax.loglog([r["seconds"] for r in rs], [r["rmse"] for r in rs], "o-", label=name)
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("RMSE vs converged reference")
+    ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
@@ -267,11 +306,20 @@ def main(argv=None):
         print(f"{r['method']:24s} {r['parameter']:>10s} {r['seconds']:9.3f} {r['rmse']:10.2e}")
     _chart_rows(lit_rows, "method", out / "lit_speed_accuracy.png", "single scattering: deterministic vs Monte Carlo",
                 "render time [s]")
+    acq_rows = bench_acquisition(n=48 if args.quick else 96, quick=args.quick)
+    print("\n== acquisition: reconstruction time against error (RMSE / phantom maximum) ==")
+    print(f"{'method':30s} {'parameter':>14s} {'time [s]':>9s} {'rel. RMSE':>10s}")
+    for r in acq_rows:
+        print(f"{r['method']:30s} {r['parameter']:>14s} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+    _chart_rows(acq_rows, "method", out / "acquisition_speed_accuracy.png", "reconstruction: time against error",
+                "time [s]", "RMSE against the phantom / its maximum")
     from ._io_util import atomic_write_text
 
     atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "memory": mem, "accuracy": acc,
-                                                          "acceleration": acc_rows, "lit": lit_rows}, indent=1))
-    for name in ("cpu_speed_accuracy.png", "accel_speed_accuracy.png", "lit_speed_accuracy.png", "cpu_bench.json"):
+                                                          "acceleration": acc_rows, "lit": lit_rows,
+                                                          "acquisition": acq_rows}, indent=1))
+    for name in ("cpu_speed_accuracy.png", "accel_speed_accuracy.png", "lit_speed_accuracy.png",
+                 "acquisition_speed_accuracy.png", "cpu_bench.json"):
         print(f"wrote {out / name}")
 
 
