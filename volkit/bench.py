@@ -266,6 +266,14 @@ def chart(acc, path):
     plt.close(fig)
 
 
+def _report(rows, title, error, w_method, w_param):
+    """Print rows with method, parameter, seconds and rmse as a table."""
+    print(f"\n== {title} ==")
+    print(f"{'method':{w_method}s} {'parameter':>{w_param}s} {'time [s]':>9s} {error:>10s}")
+    for r in rows:
+        print(f"{r['method']:{w_method}s} {r['parameter']:>{w_param}s} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default="out/bench")
@@ -300,17 +308,11 @@ def main(argv=None):
         print(f"{r['method']:18s} {r['step']:7.4f} {r['seconds']:9.3f} {r['rmse']:10.2e}")
     _chart_rows(acc_rows, "method", out / "accel_speed_accuracy.png", "accelerations: time against error", "render time [s]")
     lit_rows = bench_lit(size=24 if args.quick else 32, quick=args.quick)
-    print("\n== lit smoke: ray marcher vs path tracer (RMSE vs marcher at step 0.005) ==")
-    print(f"{'method':24s} {'parameter':>10s} {'time [s]':>9s} {'RMSE':>10s}")
-    for r in lit_rows:
-        print(f"{r['method']:24s} {r['parameter']:>10s} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+    _report(lit_rows, "lit smoke: ray marcher vs path tracer (RMSE vs marcher at step 0.005)", "RMSE", 24, 10)
     _chart_rows(lit_rows, "method", out / "lit_speed_accuracy.png", "single scattering: deterministic vs Monte Carlo",
                 "render time [s]")
     acq_rows = bench_acquisition(n=48 if args.quick else 96, quick=args.quick)
-    print("\n== acquisition: reconstruction time against error (RMSE / phantom maximum) ==")
-    print(f"{'method':30s} {'parameter':>14s} {'time [s]':>9s} {'rel. RMSE':>10s}")
-    for r in acq_rows:
-        print(f"{r['method']:30s} {r['parameter']:>14s} {r['seconds']:9.3f} {r['rmse']:10.2e}")
+    _report(acq_rows, "acquisition: reconstruction time against error (RMSE / phantom maximum)", "rel. RMSE", 30, 14)
     _chart_rows(acq_rows, "method", out / "acquisition_speed_accuracy.png", "reconstruction: time against error",
                 "time [s]", "RMSE against the phantom / its maximum")
     from ._io_util import atomic_write_text
