@@ -9,7 +9,7 @@ from volkit.course.feedback import assert_close
 EX = "ex17_envelope"
 
 
-@pytest.mark.points(2)
+@pytest.mark.points(1)  # per length: 5 points in all
 @pytest.mark.parametrize("n", [1, 2, 3, 7, 10])
 def test_short_signals_match_scipy(load_impl, n):
     mod = load_impl(EX)
