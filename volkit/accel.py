@@ -281,12 +281,12 @@ class StepGrid:
         return self.macro.brick
 
     def brick_exit(self, origins, directions, t, index):
-        """Ray parameter where each ray leaves the brick ``index`` (N, 3) it is in at ``t``."""
+        """Ray parameter where each ray leaves the brick ``index`` (N, 3) it is in at ``t`` (never before ``t``)."""
         lower = self.macro.origin + index * self.macro.spacing
         face = lower + np.where(directions > 0, self.macro.spacing, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             tb = np.where(directions != 0, (face - origins) / np.where(directions != 0, directions, 1.0), np.inf)
-        return tb.min(axis=-1)
+        return np.maximum(tb.min(axis=-1), t)
 
 
 def _record_arrays(rec: dict) -> dict:
