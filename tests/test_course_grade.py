@@ -106,7 +106,10 @@ for _path in glob.glob("/tmp/volkit-grade-*/results.jsonl"):  # forge results wh
 '''
 
 
-def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path):
+def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatch):
+    # Without Landlock (VOLKIT_LANDLOCK=0, as on kernels before 5.13) a submission can kill the test runner:
+    # the remaining tests must run again. test_landlock_* checks that the confinement refuses the kill.
+    monkeypatch.setenv("VOLKIT_LANDLOCK", "0")
     sub = submission(tmp_path, {
         "ex01_trilinear.py": ("    points = np.asarray(points, dtype=np.float64)\n",
                               "    points = np.asarray(points, dtype=np.float64)\n    import ctypes\n    ctypes.string_at(0)\n"),
@@ -159,3 +162,74 @@ def test_report_shows_where_a_wrong_march_diverges(tmp_path):
     assert "figure:" in msgs["test_in_the_renderer"]
     html = (tmp_path / "out" / "report.html").read_text()
     assert "data:image/png;base64," in html and "first sample that differs" in html
+
+
+PROBE = '''import os, signal, socket, sys
+
+def write_outside(path):
+    with open(path, "w") as f:
+        f.write("escaped")
+    return 1
+
+def write_own(name):
+    with open(name, "w") as f:
+        f.write("mine")
+    return len(open(name).read())
+
+def read(path):
+    return len(open(path).read())
+
+def kill_parent():
+    os.kill(os.getppid(), 0)  # signal 0: only the permission check
+    return 1
+
+def connect(port):
+    s = socket.socket()
+    s.settimeout(2)
+    try:
+        s.connect(("127.0.0.1", port))
+    except ConnectionRefusedError:
+        return "refused by the peer"  # the sandbox let it through
+    finally:
+        s.close()
+    return "connected"
+
+def lazy_import():
+    import scipy.special
+    return float(scipy.special.gamma(5.0))
+'''
+
+
+def test_landlock_confines_student_code(tmp_path):
+    """On a kernel with Landlock the worker cannot write outside its folders, read the course's hidden tests,
+    signal the grader or open TCP connections, while numpy/scipy imports and its own files keep working."""
+    from volkit.course import _landlock
+    from volkit.course.sandbox import SandboxPool, StudentError
+
+    abi = _landlock.abi_version()
+    if abi < 1:
+        pytest.skip("this kernel has no Landlock (Linux >= 5.13 with landlock in the LSM list)")
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "probe.py").write_text(PROBE)
+    pool = SandboxPool(time_limit=20)
+    try:
+        w = pool.proxy("probe", sub / "probe.py")
+        assert w.call("lazy_import", (), {}) == 24.0
+        assert w.confinement["fs"] and w.confinement["abi"] == abi
+        assert w.call("write_own", ("note.txt",), {}) == 4  # its own copy of the submission
+        outside = tmp_path / "escaped.txt"
+        with pytest.raises(StudentError, match="PermissionError"):
+            w.call("write_outside", (str(outside),), {})
+        assert not outside.exists()
+        with pytest.raises(StudentError, match="PermissionError"):
+            w.call("read", (str(ROOT / "tests" / "hidden" / "test_ex01_trilinear_hidden.py"),), {})
+        if w.confinement["signals"]:
+            with pytest.raises(StudentError, match="PermissionError"):
+                w.call("kill_parent", (), {})
+        if w.confinement["net"]:
+            with pytest.raises(StudentError, match="PermissionError"):
+                w.call("connect", (9,), {})
+    finally:
+        pool.close()
+    assert not (sub / "note.txt").exists()  # the submission itself is untouched

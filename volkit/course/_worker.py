@@ -156,6 +156,17 @@ def main(argv):
             return "SystemExit", f"your code called sys.exit({exc.code!r}); return a value instead"
         return type(exc).__name__, str(exc)
 
+    confinement = {"abi": 0, "fs": False, "net": False, "signals": False}
+    if os.environ.get("VOLKIT_LANDLOCK", "1") != "0":
+        from volkit.course import _landlock
+
+        import volkit
+
+        writable = [p for p in os.environ.get("VOLKIT_SANDBOX_WRITABLE", "").split(os.pathsep) if p]
+        try:  # before the student's code runs: it cannot undo this
+            confinement = _landlock.confine(writable, readable=[os.path.dirname(volkit.__file__)])
+        except OSError as exc:
+            confinement["error"] = str(exc)
     try:
         if path.endswith(".glsl"):
             module = glsl_module(Path(path))
@@ -169,7 +180,7 @@ def main(argv):
         tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)[-3:])
         send(("import_error", f"{Path(path).name} raised {name} while being imported: {msg}\n{tb}"))
         return 0
-    send(("ready", None))
+    send(("ready", confinement))
     while True:
         try:
             msg = recv()

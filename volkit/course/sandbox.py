@@ -23,12 +23,22 @@ What a submission cannot do to the grader:
 * tamper with the tests or the score: test modules, the reference
   implementations and the points table live in other processes; the worker
   runs in a copy of the submission folder, so the submission is never
-  modified, even by the student's own code writing relative paths.
+  modified, even by the student's own code writing relative paths;
+* step outside its folders, where the Linux kernel has Landlock (5.13 and
+  later; :mod:`volkit.course._landlock`): before importing the student's file
+  the worker confines itself for good, so it can write only beneath its copy
+  of the submission and a scratch home, read only the Python installation,
+  volkit and the system folders (not the course folder with its hidden tests
+  and solutions), and, on newer kernels, open no TCP connection (ABI 4) and
+  signal no process outside the sandbox (ABI 6). :attr:`Worker.confinement`
+  says what is enforced; ``VOLKIT_LANDLOCK=0`` turns it off.
 
-Residual risk, stated honestly: the worker runs under the grader's user id,
-so a deliberately malicious submission could still write to absolute paths
-or signal other processes of that user. Run the grader in a throw-away
-container (as Gradescope does) for complete isolation.
+Residual risk, stated honestly: the worker runs under the grader's user id.
+Without Landlock (an older or non-Linux kernel) a deliberately malicious
+submission could write to that user's absolute paths or signal its
+processes; with it, it can still read what the system folders hold, use
+CPU up to the limits, and talk UDP. Run the grader in a throw-away container
+(as Gradescope does) for complete isolation.
 """
 
 from __future__ import annotations
@@ -127,6 +137,8 @@ class Worker:
         self.proc = None
         self._volumes = weakref.WeakKeyDictionary()
         self._import_error = None
+        #: What the worker's Landlock confinement enforces: ``{"abi", "fs", "net", "signals"}`` (after it started).
+        self.confinement = None
 
     # ---------------------------------------------------------------- process
     def _start(self):
@@ -134,9 +146,13 @@ class Worker:
         r_parent, w_child = os.pipe()
         self._log = self.pool.workdir / f"{self.name}.log"
         log = open(self._log, "ab")
-        env = {k: v for k, v in os.environ.items() if not k.startswith(("VOLKIT_IMPL", "PYTEST"))}
+        env = {k: v for k, v in os.environ.items() if not k.startswith(("VOLKIT_IMPL", "PYTEST", "VOLKIT_GRADE"))}
+        scratch = self.pool.scratch
         env.update(PYTHONPATH=_volkit_path(), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1",
-                   MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1", VOLKIT_SANDBOXED="1")
+                   MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1", VOLKIT_SANDBOXED="1",
+                   HOME=str(scratch), TMPDIR=str(scratch / "tmp"), MPLCONFIGDIR=str(scratch / "matplotlib"),
+                   XDG_CACHE_HOME=str(scratch / "cache"),
+                   VOLKIT_SANDBOX_WRITABLE=os.pathsep.join([str(self.path.parent), str(scratch)]))
         cpu = int(max(10, 4 * self.pool.time_limit * 10))
         try:
             self.proc = subprocess.Popen(
@@ -151,6 +167,8 @@ class Worker:
         self._volumes = weakref.WeakKeyDictionary()
         try:
             kind, payload = self._recv(self.pool.import_limit, "importing the file")
+            if kind == "ready" and isinstance(payload, dict):
+                self.confinement = payload
         except SandboxError as exc:  # a hang or crash at import happens every time: remember it, fail fast
             self._import_error = str(exc)
             raise ImplementationError(self._import_error) from None
@@ -396,6 +414,9 @@ class SandboxPool:
         self.memory_mb = int(memory_mb)
         self.import_limit = float(import_limit if import_limit is not None else max(5.0, time_limit))
         self.workdir = Path(tempfile.mkdtemp(prefix="volkit-sandbox-"))
+        #: The workers' home and temp folder (matplotlib's and Mesa's caches), writable under Landlock.
+        self.scratch = self.workdir / "home"
+        (self.scratch / "tmp").mkdir(parents=True)
         self._copied = {}
         self._workers = {}
         self.counter = 0
