@@ -70,8 +70,8 @@ def _read_roots(extra=()):
     roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, getattr(sys, "base_exec_prefix", sys.prefix),
              os.path.dirname(os.path.realpath(sys.executable))}
     roots.update(p for p in sys.path if p and os.path.isdir(p) and "site-packages" in p)
-    roots.update(["/usr", "/lib", "/lib32", "/lib64", "/libx32", "/bin", "/sbin", "/etc", "/opt", "/proc", "/sys", "/dev",
-                  "/run", "/var/lib"])
+    # System folders only: a course installed elsewhere (/opt, /srv, a home) stays unreadable with its hidden tests.
+    roots.update(["/usr", "/lib", "/lib32", "/lib64", "/libx32", "/bin", "/sbin", "/etc", "/proc", "/sys", "/dev"])
     roots.update(extra)
     return sorted(r for r in roots if os.path.exists(r))
 
