@@ -7,7 +7,8 @@ later can lift it. :func:`confine` allows:
 * reading and executing beneath the Python installation, the ``volkit`` package
   and the system folders (``/usr``, ``/lib``, ``/etc``, ``/proc``, ``/sys``, ``/dev``, ...);
 * reading and writing only beneath the worker's own folders (its copy of the
-  submission and a scratch home / temp folder), plus ``/dev/null``.
+  submission and a scratch home / temp folder), plus ``/dev/null`` and the GPU's
+  device nodes (``/dev/dri``, ``/dev/nvidia*``: drivers open them read-write).
 
 Everything else is refused with ``PermissionError``: writing the grader's files or
 anything outside the sandbox, reading the course folder (hidden tests, solutions),
@@ -115,6 +116,10 @@ def confine(writable, readable=()) -> dict:
         for root in _read_roots(readable):
             allow(root, read_rights)
         allow("/dev/null", read_rights | _WRITE_FILE | (_TRUNCATE if abi >= 3 else 0))
+        import glob
+
+        for dev in ["/dev/dri", *glob.glob("/dev/nvidia*")]:  # GPU drivers open their device nodes read-write
+            allow(dev, read_rights | _WRITE_FILE)
         for path in writable:
             allow(os.path.realpath(path), read_rights | write_rights)
         if libc.prctl(_PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0:
