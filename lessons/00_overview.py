@@ -14,7 +14,8 @@
 # # Lesson 0: Volume rendering -- overview, applications, the pipeline
 #
 # Volume rendering turns a 3-D field of values into an image (slides 1-12). It
-# is used wherever data fills space: medicine (CT, MRI), biology (microscopy),
+# is used wherever data fills space: medicine (CT, MRI, PET, ultrasound), biology (light and
+# electron microscopy),
 # simulation (smoke, fluids, heat), entertainment (clouds, fire, fog) and
 # industry (non-destructive testing).
 #
