@@ -202,3 +202,20 @@ def test_grids_and_marchers_name_what_they_expect(sparse):
         A.stored_steps(sparse)
     with pytest.raises(volkit.VolkitError, match="MacroGrid"):
         A.skip_empty(A.StepGrid(sparse))
+
+
+def test_stored_steps_break_down_in_thin_glowing_media_unless_capped():
+    """Where the method fails: tau_max bounds the optical depth per interval, not the variation of the emission.
+    A thin medium (sigma_t <= 0.05) that glows with a strongly varying colour gets stored steps of 2 world units,
+    whole bricks per sample; only the cap max_factor * step brings the error back to that of plain marching."""
+    vol = gaussian_blobs(shape=(33, 33, 33), centers=[[0.2, -0.1, 0.0]], sigmas=[0.3])
+    tf = TransferFunction.from_points([0.0, 0.5, 1.0], [0.02, 0.035, 0.05], [[0, 0, 0], [8, 2, 0], [2, 8, 8]])
+    scene = Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=20, elevation=10))
+    ref = render(scene, 16, 16, step=0.002, threshold=0)
+    err = {}
+    for cap in (64.0, 1.0):
+        img = render(scene, 16, 16, step=0.02, threshold=0, march=A.stored_steps(A.StepGrid(scene, tau_max=0.1, brick=4), max_factor=cap))
+        err[cap] = np.abs(img.radiance - ref.radiance).max()
+    plain = np.abs(render(scene, 16, 16, step=0.02, threshold=0).radiance - ref.radiance).max()
+    assert err[64.0] > 20 * plain  # uncapped: one sample per brick crossing
+    assert err[1.0] < 3 * plain  # capped at the render step: as good as front-to-back (intervals end at brick faces)
