@@ -125,7 +125,10 @@ lesson.save(fig, "sampling_limit")
 # Object order works for the translucent medium too: project every voxel,
 # spread its opacity and colour with a Gaussian footprint into a *sheet* per
 # slice, and composite the sheets front to back (Westover 1990,
-# `volkit.splat`). Empty voxels are never visited.
+# `volkit.splat`). Empty voxels are never visited. On the GPU
+# (`backend="gpu"`) each splat is an instanced quad: additive blending sums
+# the footprints into a float sheet buffer, and the "under" blend composites
+# the sheets. It is the same computation as the numpy loop, to float32 rounding.
 
 # %%
 from volkit import splat
@@ -136,6 +139,12 @@ t0 = time.perf_counter()
 rm = volkit.render(blobs, s, s)
 t_rm = time.perf_counter() - t0
 sp = splat.render(blobs, s, s)
+from volkit import gpu
+
+if gpu.available()[0]:
+    spg = splat.render(blobs, s, s, backend="gpu")
+    print(f"GPU splatting: {spg.info['seconds']:.3f} s against {sp.info['seconds']:.3f} s in numpy; "
+          f"max |difference| {np.abs(spg.radiance - sp.radiance).max():.1e}")
 diff = np.abs(sp.radiance - rm.radiance).max(axis=-1)
 fig, axes = plt.subplots(1, 3, figsize=(13, 4.4))
 axes[0].imshow(rm.display)

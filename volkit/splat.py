@@ -32,7 +32,7 @@ from ._camera import check_image_size
 from ._errors import VolkitError
 from .classify import classified_volume
 
-__all__ = ["render", "project"]
+__all__ = ["render", "project", "sheets"]
 
 FOOTPRINT_SIGMA = 0.7  # in projected voxel spacings
 
@@ -54,33 +54,21 @@ def project(camera, points, width, height):
     return x, y, z
 
 
-def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA):
-    """Splat the pre-classified voxels of ``scene`` into an image (see the module notes).
+def sheets(scene, width, height, footprint=FOOTPRINT_SIGMA):
+    """The splats of ``scene``, one sheet at a time, front to back (the object-order half shared by both backends).
 
-    Returns a :class:`volkit.Image`; ``info["splats"]`` counts the voxels splatted
-    (empty voxels, sigma_t = 0, are skipped: object order visits only matter).
-    Lights are not supported (emission-absorption only).
+    Yields ``(x, y, s, r, alpha, rgb)`` per sheet with at least one visible voxel of extinction > 0:
+    projected centres (pixels, rows from the top), footprint standard deviations ``s`` (pixels), the
+    sheet's window half-width ``r`` (pixels, ``ceil(4 max s)``), opacities and colours.
     """
-    from ._render import Image, Scene
-    from . import post as _post
-
-    if not isinstance(scene, Scene):
-        raise VolkitError(f"splat.render expects a volkit.Scene, got {type(scene).__name__}")
-    if scene.lit:
-        raise VolkitError("splat.render does emission-absorption only; render lit scenes with volkit.render")
-    width, height = check_image_size(width, height)
-    t0 = time.perf_counter()
     cam, vol = scene.camera, scene.volume
     optical = classified_volume(vol, scene.transfer).data  # (nx, ny, nz, 4): sigma_t, r, g, b
     axis = int(np.argmax(np.abs(cam.forward)))
     order = np.arange(vol.shape[axis])
     if cam.forward[axis] < 0:
         order = order[::-1]  # front to back
-    L = np.zeros((height, width, 3))
-    T = np.ones((height, width))
     pts_all = vol.grid_points()
-    splats = 0
-    for rank, k in enumerate(order):
+    for k in order:
         sl = [slice(None)] * 3
         sl[axis] = k
         sl = tuple(sl)
@@ -106,18 +94,57 @@ def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA):
         other = [a for a in range(3) if a != axis]
         scale = (height / 2) / cam.half_extent / (z if cam.projection == "perspective" else 1.0)
         s_pix = np.maximum(vol.spacing[other].max() * scale, 1e-3)
-        s = footprint * s_pix
+        s = footprint * np.broadcast_to(s_pix, x.shape)
         r = int(np.ceil(4 * s.max()))  # window +-4 sigma: the truncated mass is below 1.3e-4
+        yield x, y, s, r, alpha, rgb
+
+
+def _check(scene, width, height):
+    from ._render import Scene
+
+    if not isinstance(scene, Scene):
+        raise VolkitError(f"splat.render expects a volkit.Scene, got {type(scene).__name__}")
+    if scene.lit:
+        raise VolkitError("splat.render does emission-absorption only; render lit scenes with volkit.render")
+    return check_image_size(width, height)
+
+
+def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA, backend="cpu"):
+    """Splat the pre-classified voxels of ``scene`` into an image (see the module notes).
+
+    Returns a :class:`volkit.Image`; ``info["splats"]`` counts the voxels splatted
+    (empty voxels, sigma_t = 0, are skipped: object order visits only matter).
+    Lights are not supported (emission-absorption only). ``backend="gpu"``
+    evaluates the footprints and composites the sheets in OpenGL (instanced
+    quads, additive blending into a float sheet buffer, then the front-to-back
+    "under" blend), the twin of this numpy loop (:func:`volkit.gpu.splat`).
+    """
+    from ._render import Image
+    from . import post as _post
+
+    if backend == "gpu":
+        from .gpu import splat as gpu_splat
+
+        return gpu_splat(scene, width, height, footprint=footprint)
+    if backend != "cpu":
+        raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
+    width, height = _check(scene, width, height)
+    t0 = time.perf_counter()
+    L = np.zeros((height, width, 3))
+    T = np.ones((height, width))
+    splats = 0
+    norm = 1.0 / (2 * np.pi * footprint * footprint)  # s_pix^2 / (2 pi s^2): the footprint integrates to one voxel
+    for x, y, s, r, alpha, rgb in sheets(scene, width, height, footprint):
         sheet_a = np.zeros((height, width))
         sheet_c = np.zeros((height, width, 3))
-        xi, yi = np.round(x).astype(np.int64), np.round(y).astype(np.int64)
+        xi, yi = np.floor(x + 0.5).astype(np.int64), np.floor(y + 0.5).astype(np.int64)  # as the GPU rounds
         for dy in range(-r, r + 1):
             for dx in range(-r, r + 1):
                 px, py = xi + dx, yi + dy
                 ok = (px >= 0) & (px < width) & (py >= 0) & (py < height)
                 if not ok.any():
                     continue
-                w = np.exp(-((px - x) ** 2 + (py - y) ** 2) / (2 * s * s)) * (s_pix * s_pix) / (2 * np.pi * s * s)
+                w = np.exp(-((px - x) ** 2 + (py - y) ** 2) / (2 * s * s)) * norm
                 w, a = w[ok], alpha[ok]
                 np.add.at(sheet_a, (py[ok], px[ok]), w * a)
                 np.add.at(sheet_c, (py[ok], px[ok]), (w * a)[:, None] * rgb[ok])
@@ -127,5 +154,6 @@ def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA):
         T *= 1.0 - sheet_a
     L += T[..., None] * np.asarray(scene.background)
     zeros = np.zeros((height, width))
+    axis = int(np.argmax(np.abs(scene.camera.forward)))
     info = dict(backend="cpu-splatting", seconds=time.perf_counter() - t0, splats=splats, axis=axis)
     return Image(L, T, zeros.astype(np.int64), zeros, post=_post.default, info=info)

@@ -128,9 +128,11 @@ from ._context import GPUError, available, get_context
 from ._renderer import TABLE_SIZE, VOLUME_FORMATS, Renderer, default_renderer, quantize
 from ._renderer import release as _release_renderer
 from ._shaders import MARCH_RULES, SLOT_CHOICES, SLOTS, assemble, glsl, glsl_files, slot_source
+from ._splat import splat
 
 __all__ = [
     "render",
+    "splat",
     "available",
     "GPUError",
     "Renderer",
