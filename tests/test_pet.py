@@ -108,3 +108,15 @@ def test_bad_pet_input_is_refused(head):
         pet.pet_scan(Volume(np.zeros(act.shape), act.spacing, act.origin))
     with pytest.raises(VolkitError, match="iterations"):
         pet.mlem(pet.pet_scan(act, angles=8), -1)
+
+
+def test_mlem_on_noisy_counts_turns_back_up_where_it_fits_the_noise(head):
+    """Where MLEM breaks: the likelihood keeps rising, but past some iterations the estimate fits the Poisson noise,
+    and its error grows again (the reason clinics stop early or smooth). Shown for three seeds."""
+    act, mu = head
+    for seed in (1, 2, 3):
+        scan = pet.pet_scan(act, mu, counts=2e5, angles=36, seed=seed)
+        errs = {}
+        pet.mlem(scan, 150, callback=lambda k, lam: errs.__setitem__(k, float(np.sqrt(np.mean((lam - act.data) ** 2)))))
+        best = min(errs, key=errs.get)
+        assert 3 <= best <= 60 and errs[150] > 1.2 * errs[best], (seed, best, errs[best], errs[150])
