@@ -233,3 +233,17 @@ def test_landlock_confines_student_code(tmp_path):
     finally:
         pool.close()
     assert not (sub / "note.txt").exists()  # the submission itself is untouched
+
+
+def test_the_report_says_how_student_code_was_confined(tmp_path):
+    from volkit.course import _landlock
+
+    report = grade(ROOT / "solutions", out=tmp_path / "out", time_limit=10, quiet=True, exercises=["1", "13"])
+    text = summary(report)
+    line = text.strip().splitlines()[-1]
+    assert all(ex.confinement for ex in report.exercises)
+    if _landlock.abi_version() >= 1:
+        assert "all confined by Landlock" in line, line
+    else:
+        assert "without Landlock" in line, line
+    assert line in (tmp_path / "out" / "report.html").read_text()

@@ -61,6 +61,15 @@ def pytest_collection_finish(session):
     _emit({"kind": "collected", "tests": [{"nodeid": it.nodeid, "points": _points(it)} for it in session.items]})
 
 
+def pytest_sessionfinish(session):
+    """How the workers that ran student code were confined (Landlock), for the grader's report."""
+    import sys
+
+    sandbox = sys.modules.get("volkit.course.sandbox")
+    if sandbox is not None and sandbox.CONFINEMENTS:
+        _emit({"kind": "confinement", "workers": [[name, info] for name, info in sandbox.CONFINEMENTS]})
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield

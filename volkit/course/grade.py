@@ -78,6 +78,7 @@ class ExerciseResult:
     notes: list = field(default_factory=list)  # what the grader noticed (forged results, a changed submission)
     tests: list = field(default_factory=list)
     seconds: float = 0.0
+    confinement: list = field(default_factory=list)  # the Landlock status of each worker that ran student code
 
     @property
     def score(self) -> float:
@@ -220,6 +221,8 @@ def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, 
                 collected = data["tests"]
             elif data["kind"] == "result" and data["nodeid"] not in outcomes:
                 outcomes[data["nodeid"]] = data
+            elif data["kind"] == "confinement":
+                ex.confinement.extend(info for _, info in data["workers"])
         if collected is None:
             tail = log.read_text(errors="replace")[-3000:]
             raise VolkitError(f"grading {ex.name}: the test runner did not start (exit status {proc.returncode}):\n{tail}")
@@ -329,6 +332,22 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
 # ---------------------------------------------------------------- outputs
 
 
+def confinement_line(report: GradeReport) -> str:
+    """One line on how the student code was confined (see :mod:`volkit.course.sandbox`)."""
+    infos = [c for ex in report.exercises for c in ex.confinement]
+    if not infos:
+        return "Student code: no sandboxed worker ran (nothing imported)."
+    full = [c for c in infos if c.get("fs")]
+    if len(full) == len(infos):
+        abi = min(c["abi"] for c in infos)
+        extra = [w for w, key in (("network", "net"), ("signals", "signals")) if all(c.get(key) for c in infos)]
+        return (f"Student code: {len(infos)} worker(s), all confined by Landlock ABI {abi} (files"
+                + "".join(f", {w}" for w in extra) + ").")
+    why = next((c.get("error") for c in infos if c.get("error")), None) or "this kernel has no Landlock, or VOLKIT_LANDLOCK=0"
+    return (f"Student code: {len(infos) - len(full)} of {len(infos)} worker(s) ran without Landlock confinement ({why}); "
+            "grade untrusted code in a container.")
+
+
 def summary(report: GradeReport) -> str:
     lines = [f"volkit grade: {report.submission}", ""]
     for ex in report.exercises:
@@ -342,7 +361,7 @@ def summary(report: GradeReport) -> str:
             if t.status != "passed" and t.message and not t.hidden and not ex.problem:
                 first = t.message.strip().splitlines()[0] if t.message.strip() else ""
                 lines.append(f"          {first[:160]}")
-    lines += ["", f"Total: {report.score:g} / {report.max_score:g} points in {report.seconds:.1f} s"]
+    lines += ["", f"Total: {report.score:g} / {report.max_score:g} points in {report.seconds:.1f} s", confinement_line(report)]
     return "\n".join(lines)
 
 
@@ -413,6 +432,7 @@ pre {{ white-space: pre-wrap; font-size: 12px; }} img {{ max-width: 100%; }} .sc
 <h1>volkit grade report <span class="score">{report.score:g} / {report.max_score:g}</span></h1>
 <p>Submission: <code>{html.escape(str(report.submission))}</code>, graded in {report.seconds:.1f} s.
 Passing a test is evidence, not proof, that your code is right.</p>
+<p class="note">{html.escape(confinement_line(report))}</p>
 {body}
 </body></html>
 """

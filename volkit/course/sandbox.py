@@ -61,6 +61,9 @@ from .impl import ImplementationError
 
 OUTPUT_LIMIT = 64 * 2**20  # bytes: the largest file the student's process may write (its printed output included)
 
+#: ``(file name, confinement)`` of every worker started in this process (the grader's runner reports them).
+CONFINEMENTS: list = []
+
 __all__ = ["SandboxPool", "SandboxError", "SandboxTimeout", "SandboxCrash", "StudentError"]
 
 
@@ -169,6 +172,7 @@ class Worker:
             kind, payload = self._recv(self.pool.import_limit, "importing the file")
             if kind == "ready" and isinstance(payload, dict):
                 self.confinement = payload
+                CONFINEMENTS.append((self.filename, dict(payload)))
         except SandboxError as exc:  # a hang or crash at import happens every time: remember it, fail fast
             self._import_error = str(exc)
             raise ImplementationError(self._import_error) from None
