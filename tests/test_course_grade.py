@@ -247,3 +247,4 @@ def test_the_report_says_how_student_code_was_confined(tmp_path):
     else:
         assert "without Landlock" in line, line
     assert line in (tmp_path / "out" / "report.html").read_text()
+    assert json.loads((tmp_path / "out" / "results.json").read_text())["output"].endswith(line)

@@ -382,8 +382,8 @@ def gradescope_json(report: GradeReport) -> dict:
         "score": report.score,
         "max_score": report.max_score,
         "execution_time": round(report.seconds, 2),
-        "output": "\n".join(f"Exercise {e.number}: {e.score:g}/{e.max_score:g}" + "".join(f" -- {m}" for m in [e.problem, *e.notes] if m)
-                            for e in report.exercises),
+        "output": "\n".join([*(f"Exercise {e.number}: {e.score:g}/{e.max_score:g}" + "".join(f" -- {m}" for m in [e.problem, *e.notes] if m)
+                               for e in report.exercises), confinement_line(report)]),
         "visibility": "visible",
         "stdout_visibility": "hidden",
         "tests": tests,
