@@ -365,3 +365,6 @@ lesson.save(fig, "representations")
 # `grids.resample_tetrahedra(mesh, shape, barycentric=...)`. 16: write one MLEM iteration,
 # `mlem_update` (ex16_mlem.py), and pass it to `pet.mlem(scan, 20, update=...)`. 17: write
 # envelope detection, `envelope(rf)` (ex17_envelope.py), the analytic-signal magnitude of the echoes.
+# 18: write radial MRI's density compensation (ex18_density_compensation.py) and pass it to
+# `mri.gridding(k, density=...)`. 19: write the angular weights of a tilt series with a missing
+# wedge (ex19_angle_weights.py) and pass them to `ct.fbp(sinogram, weights=...)`.

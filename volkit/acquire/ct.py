@@ -411,10 +411,10 @@ def angle_weights(angles) -> np.ndarray:
     return w
 
 
-def backproject(filtered, angles, detector_spacing, center, shape, spacing, origin) -> np.ndarray:
+def backproject(filtered, angles, detector_spacing, center, shape, spacing, origin, weights=None) -> np.ndarray:
     """Smear filtered projections back over the slices: ``f(x) = sum_i w_i Q_i(x . e_s(theta_i))``.
 
-    ``w_i`` is :func:`angle_weights` (``pi / K`` for a full, uniform scan). ``Q_i`` is
+    ``w_i`` is ``weights(angles)``, :func:`angle_weights` by default (``pi / K`` for a full, uniform scan). ``Q_i`` is
     linearly interpolated between detector bins and zero beyond the detector. Returns an
     array of shape ``shape`` (nx, ny, nz).
     """
@@ -426,7 +426,9 @@ def backproject(filtered, angles, detector_spacing, center, shape, spacing, orig
     y = origin[1] + np.arange(ny) * spacing[1] - center[1]
     xx, yy = np.meshgrid(x, y, indexing="ij")
     out = np.zeros((nx * ny, nz))
-    weights = angle_weights(theta)
+    weights = np.asarray((angle_weights if weights is None else weights)(theta), dtype=np.float64).reshape(-1)
+    if weights.shape != theta.shape or not np.all(np.isfinite(weights)):
+        raise VolkitError(f"angle weights must be {theta.size} finite numbers, one per angle; got shape {weights.shape}")
     uniform = np.all(weights == weights[0])
     for qi, th, wi in zip(q, theta, weights):
         u = ((xx * np.cos(th) + yy * np.sin(th)) / detector_spacing + (n_det - 1) / 2.0).ravel()
@@ -443,7 +445,7 @@ def backproject(filtered, angles, detector_spacing, center, shape, spacing, orig
     return (out * weights[0] if uniform else out).reshape(nx, ny, nz)
 
 
-def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None, ramp=None) -> Volume:
+def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None, ramp=None, weights=None) -> Volume:
     """Filtered back-projection onto a grid (default: the grid that was scanned).
 
     Parameters
@@ -458,6 +460,8 @@ def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None
     ramp : callable, optional
         The filtering stage ``ramp(projections, detector_spacing, window) -> filtered``
         (default :func:`ramp_filter`); pass a student's implementation here.
+    weights : callable, optional
+        The angular quadrature ``weights(angles) -> d theta per angle`` (default :func:`angle_weights`).
 
     Returns
     -------
@@ -473,7 +477,7 @@ def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None
     if shape[2] != sinogram.data.shape[2]:
         raise VolkitError(f"fbp shape has {shape[2]} z slices but the sinogram has {sinogram.data.shape[2]}")
     q = ramp(sinogram.data, sinogram.detector_spacing, filter)
-    data = backproject(q, sinogram.angles, sinogram.detector_spacing, sinogram.center, shape, spacing, origin)
+    data = backproject(q, sinogram.angles, sinogram.detector_spacing, sinogram.center, shape, spacing, origin, weights)
     return Volume(data, spacing=spacing, origin=origin, name=f"fbp({filter}, {sinogram.angles.size} angles)")
 
 

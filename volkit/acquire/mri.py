@@ -332,10 +332,16 @@ def density_compensation(nu) -> np.ndarray:
     return np.where(r > 0.5 * d_nu, r * (np.pi / n_spokes) * d_nu, np.pi * d_nu**2 / (4 * n_spokes))
 
 
-def gridding(k: RadialKSpace) -> Volume:
-    """Magnitude image from radial samples: the density-compensated adjoint NUDFT (direct summation)."""
+def gridding(k: RadialKSpace, density=None) -> Volume:
+    """Magnitude image from radial samples: the density-compensated adjoint NUDFT (direct summation).
+
+    ``density`` is the weighting stage, :func:`density_compensation` by default (exercise 18 writes it).
+    """
     nx, ny, _ = k.shape
-    w = density_compensation(k.nu).reshape(-1)
+    w = np.asarray((density_compensation if density is None else density)(k.nu), dtype=np.float64).reshape(-1)
+    if w.size != k.nu.shape[0] * k.nu.shape[1] or not np.all(np.isfinite(w)):
+        raise VolkitError(f"density compensation must give one finite weight per sample ({k.nu.shape[0]} x {k.nu.shape[1]}), "
+                          f"got {w.size} values")
     s = k.data.reshape(w.size, -1) * w[:, None]
     img = nx * ny * nudft_adjoint(s, k.nu, nx, ny)
     return Volume(np.abs(img), spacing=k.spacing, origin=k.origin, name=f"radial gridding ({k.nu.shape[0]} spokes)")
