@@ -70,3 +70,9 @@ def test_bad_ultrasound_input_is_refused():
         U.scatterers(ph, seed=None)
     with pytest.raises(VolkitError, match="nothing echoes"):
         U.log_compress(Volume(np.zeros((4, 4, 4))))
+
+
+def test_ultrasound_stages_name_the_volume_they_need():
+    for stage in (U.scatterers, U.rf_signal, U.envelope, U.log_compress):
+        with pytest.raises(VolkitError, match="scalar volkit.Volume"):
+            stage(np.ones((4, 4, 4)))

@@ -57,10 +57,15 @@ def cyst_phantom(shape=(96, 24, 192), bounds=US_BOUNDS) -> Volume:
     return Volume(echo, spacing=spacing, origin=origin, name="cyst_phantom")
 
 
+def _scalar(volume, what):
+    if not isinstance(volume, Volume) or volume.channels != 1:
+        raise VolkitError(f"{what} needs a scalar volkit.Volume (z along the beam), got {type(volume).__name__}")
+    return volume
+
+
 def scatterers(echogenicity: Volume, seed=0) -> Volume:
     """Scatterer amplitudes: Gaussian with standard deviation ``echogenicity`` at every node (0 where it is 0)."""
-    if not isinstance(echogenicity, Volume) or echogenicity.channels != 1:
-        raise VolkitError("scatterers needs the echogenicity as a scalar volkit.Volume")
+    _scalar(echogenicity, "scatterers")
     if np.any(echogenicity.data < 0):
         raise VolkitError("echogenicity must be >= 0 (a scattering strength)")
     rng = np.random.default_rng(check_seed(seed))
@@ -84,6 +89,7 @@ def rf_signal(scat: Volume, frequency=3.0, cycles=2.0, beam_width=0.8, speed=1.5
     """
     from scipy.ndimage import convolve1d, gaussian_filter1d
 
+    _scalar(scat, "rf_signal")
     f = check_positive(frequency, "frequency", "the centre frequency in MHz, e.g. 5")
     wavelength = check_positive(speed, "speed", "mm per microsecond, 1.54 in tissue") / f
     dz = float(scat.spacing[2])
@@ -105,11 +111,13 @@ def envelope(rf: Volume) -> Volume:
     """The envelope: magnitude of the analytic signal along z (``scipy.signal.hilbert``; exercise 17 writes it)."""
     from scipy.signal import hilbert
 
+    _scalar(rf, "envelope")
     return Volume(np.abs(hilbert(rf.data, axis=2)), rf.spacing, rf.origin, name="envelope")
 
 
 def log_compress(env: Volume, dynamic_range=50.0) -> Volume:
     """B-mode display values in [0, 1]: ``20 log10(env / max)`` mapped from ``-dynamic_range`` dB to 0 dB."""
+    _scalar(env, "log_compress")
     dr = check_positive(dynamic_range, "dynamic_range", "the displayed range in dB, e.g. 50")
     peak = float(env.data.max())
     if peak <= 0:
