@@ -387,3 +387,24 @@ def test_radial_mri_nudft_adjoint_and_streaks():
     assert abs(err[150] - err[300]) < 1e-3 * err[150]
     with pytest.raises(VolkitError, match="n_spokes"):
         mri.radial_trajectory(0, 10)
+
+
+def test_kaiser_bessel_gridding_converges_to_the_exact_adjoint():
+    """Kaiser-Bessel gridding approximates the exact adjoint NUDFT with an error that falls exponentially with the
+    kernel width (Jackson et al. 1991; Beatty et al. 2005). So each extra cell of width must cut it several times
+    (measured: about ten), and a 6-cell kernel at 2x oversampling leaves well under 1e-4."""
+    from volkit.acquire import mri
+
+    nu = mri.radial_trajectory(60, 96).reshape(-1, 2)
+    rng = np.random.default_rng(0)
+    y = rng.standard_normal((nu.shape[0], 2)) + 1j * rng.standard_normal((nu.shape[0], 2))
+    exact = mri.nudft_adjoint(y, nu, 48, 40)
+    err = [np.linalg.norm(mri.kaiser_bessel_adjoint(y, nu, 48, 40, w) - exact) / np.linalg.norm(exact) for w in (2, 3, 4, 5, 6)]
+    assert all(b < a / 4 for a, b in zip(err, err[1:])), err
+    assert err[-1] < 1e-4
+    slab = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
+    k = mri.radial_kspace(mri.spin_echo(mri.mri_phantom((32, 32, 2), bounds=slab), 500, 15), 50)
+    np.testing.assert_allclose(mri.gridding(k, method="kaiser_bessel", width=6).data, mri.gridding(k).data,
+                               atol=1e-4 * mri.gridding(k).data.max())
+    with pytest.raises(VolkitError, match="gridding method"):
+        mri.gridding(k, method="nufft")

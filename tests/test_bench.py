@@ -11,7 +11,7 @@ def test_quick_benchmark_writes_charts_and_json(tmp_path, capsys):
     bench.main(["--quick", "--no-memory", "--out", str(tmp_path)])
     names = {p.name for p in tmp_path.iterdir()}
     assert {"cpu_speed_accuracy.png", "accel_speed_accuracy.png", "lit_speed_accuracy.png", "acquisition_speed_accuracy.png",
-            "cpu_bench.json"} <= names
+            "gridding_speed_accuracy.png", "cpu_bench.json"} <= names
     data = json.loads((tmp_path / "cpu_bench.json").read_text())
     # the naive baseline computes the same image as the reference (it is a speed baseline only)
     assert data["throughput"]["max_abs_diff_vs_naive"] < 1e-12

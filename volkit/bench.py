@@ -17,6 +17,8 @@ tables and writes ``cpu_speed_accuracy.png`` and ``cpu_bench.json``:
    number of angles, PET MLEM over iterations (noisy counts: the error turns
    back up once MLEM fits the noise), radial MRI over the number of spokes
    (``acquisition_speed_accuracy.png``).
+7. Radial MRI's adjoint NUDFT: exact summation against Kaiser-Bessel gridding
+   over kernel widths (``gridding_speed_accuracy.png``).
 
 Speed targets are checked here, never in unit tests.
 """
@@ -222,6 +224,25 @@ def bench_acquisition(n=64, quick=False):
     return rows
 
 
+def bench_gridding(n=128, quick=False):
+    """Radial MRI's adjoint NUDFT: exact summation against Kaiser-Bessel gridding over kernel widths.
+
+    Error: the relative difference from the exact adjoint (which is 0 up to rounding; charted at 1e-16).
+    """
+    from .acquire import mri
+
+    nu = mri.radial_trajectory(int(np.pi / 2 * n), 2 * n).reshape(-1, 2)
+    rng = np.random.default_rng(0)
+    y = rng.standard_normal((nu.shape[0], 1)) + 1j * rng.standard_normal((nu.shape[0], 1))
+    t_exact, exact = _time(lambda: mri.nudft_adjoint(y, nu, n, n), 1)
+    rows = [{"method": "exact NUDFT (direct sum)", "parameter": "-", "seconds": t_exact, "rmse": 1e-16}]
+    for w in (2, 3, 4, 6) if quick else (2, 3, 4, 5, 6, 7):
+        t, approx = _time(lambda: mri.kaiser_bessel_adjoint(y, nu, n, n, w), 2)
+        rows.append({"method": "Kaiser-Bessel gridding, 2x grid", "parameter": f"width {w}", "seconds": t,
+                     "rmse": float(np.linalg.norm(approx - exact) / np.linalg.norm(exact))})
+    return rows
+
+
 def _chart_rows(rows, key, path, title, xlabel, ylabel="RMSE vs converged reference"):
     import matplotlib
 
@@ -311,6 +332,10 @@ def main(argv=None):
     _report(lit_rows, "lit smoke: ray marcher vs path tracer (RMSE vs marcher at step 0.005)", "RMSE", 24, 10)
     _chart_rows(lit_rows, "method", out / "lit_speed_accuracy.png", "single scattering: deterministic vs Monte Carlo",
                 "render time [s]")
+    grid_rows = bench_gridding(n=48 if args.quick else 128, quick=args.quick)
+    _report(grid_rows, "radial MRI adjoint: exact against Kaiser-Bessel gridding (relative error vs exact)", "rel. error", 32, 10)
+    _chart_rows(grid_rows, "method", out / "gridding_speed_accuracy.png", "radial MRI: gridding time against error",
+                "time [s]", "relative error vs the exact adjoint (exact: 1e-16)")
     acq_rows = bench_acquisition(n=48 if args.quick else 96, quick=args.quick)
     _report(acq_rows, "acquisition: reconstruction time against error (RMSE / phantom maximum)", "rel. RMSE", 30, 14)
     _chart_rows(acq_rows, "method", out / "acquisition_speed_accuracy.png", "reconstruction: time against error",
@@ -319,9 +344,9 @@ def main(argv=None):
 
     atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "memory": mem, "accuracy": acc,
                                                           "acceleration": acc_rows, "lit": lit_rows,
-                                                          "acquisition": acq_rows}, indent=1))
+                                                          "acquisition": acq_rows, "gridding": grid_rows}, indent=1))
     for name in ("cpu_speed_accuracy.png", "accel_speed_accuracy.png", "lit_speed_accuracy.png",
-                 "acquisition_speed_accuracy.png", "cpu_bench.json"):
+                 "acquisition_speed_accuracy.png", "gridding_speed_accuracy.png", "cpu_bench.json"):
         print(f"wrote {out / name}")
 
 

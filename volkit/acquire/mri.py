@@ -300,6 +300,54 @@ def nudft_adjoint(samples, nu, nx: int, ny: int) -> np.ndarray:
     return out / np.sqrt(nx * ny)
 
 
+def kaiser_bessel_adjoint(samples, nu, nx: int, ny: int, width=4.0, oversample=2.0) -> np.ndarray:
+    """A fast approximation of :func:`nudft_adjoint`: Kaiser-Bessel gridding (Jackson et al. 1991).
+
+    Each sample is spread onto an ``oversample`` times finer Cartesian grid with the separable
+    Kaiser-Bessel kernel of ``width`` grid cells, ``I0(beta sqrt(1 - (2 d / W)^2)) / W``, with
+    Beatty et al.'s ``beta = pi sqrt(W^2 / s^2 (s - 1/2)^2 - 0.8)`` for oversampling ``s``; one
+    inverse FFT, a crop to ``nx x ny``, and division by the kernel's Fourier transform (the
+    deapodisation) follow. O(M W^2 + (s N)^2 log N) instead of the exact O(M N^2); the error
+    falls exponentially with ``width`` (``make bench`` charts time against it).
+    """
+    from scipy.special import i0
+
+    width = check_positive(width, "width", "the kernel width in oversampled grid cells, e.g. 4")
+    oversample = float(oversample)
+    if not oversample >= 1.25:
+        raise VolkitError(f"oversample must be at least 1.25 (2 is usual), got {oversample!r}")
+    nu = np.asarray(nu, dtype=np.float64).reshape(-1, 2)
+    s = np.asarray(samples, dtype=np.complex128).reshape(nu.shape[0], -1)
+    gx, gy = int(np.ceil(oversample * nx)), int(np.ceil(oversample * ny))
+    sig = gx / nx
+    beta = np.pi * np.sqrt(max((width / sig) ** 2 * (sig - 0.5) ** 2 - 0.8, 1e-12))
+    grid = np.zeros((gx, gy, s.shape[1]), dtype=np.complex128)
+    ux, uy = nu[:, 0] * gx, nu[:, 1] * gy  # positions in oversampled grid cells, centred at 0
+
+    def kernel(d):
+        a = 1.0 - (2.0 * d / width) ** 2
+        return np.where(a >= 0, i0(beta * np.sqrt(np.clip(a, 0.0, None))), 0.0) / width
+
+    ix0, iy0 = np.ceil(ux - width / 2).astype(np.int64), np.ceil(uy - width / 2).astype(np.int64)
+    taps = int(np.ceil(width)) + 1
+    for a in range(taps):
+        ix = ix0 + a
+        wx = kernel(ix - ux)
+        for b in range(taps):
+            iy = iy0 + b
+            np.add.at(grid, (ix % gx, iy % gy), (wx * kernel(iy - uy))[:, None] * s)  # FFT order: indices mod g
+    img = np.fft.fftshift(np.fft.ifft2(grid, axes=(0, 1)), axes=(0, 1)) * (gx * gy)
+    cx, cy = gx // 2 - nx // 2, gy // 2 - ny // 2
+    img = img[cx:cx + nx, cy:cy + ny]
+
+    def deapodisation(n, g):
+        x = (np.arange(n) - n // 2) / g
+        z = np.sqrt(((np.pi * width * x) ** 2 - beta**2).astype(np.complex128))
+        return np.real(np.sin(z) / z)
+
+    return img / (deapodisation(nx, gx)[:, None] * deapodisation(ny, gy)[None, :])[..., None] / np.sqrt(nx * ny)
+
+
 def radial_kspace(image: Volume, n_spokes: int, n_readout=None, golden=False) -> RadialKSpace:
     """Sample every z slice of ``image`` along radial spokes.
 
@@ -332,19 +380,27 @@ def density_compensation(nu) -> np.ndarray:
     return np.where(r > 0.5 * d_nu, r * (np.pi / n_spokes) * d_nu, np.pi * d_nu**2 / (4 * n_spokes))
 
 
-def gridding(k: RadialKSpace, density=None) -> Volume:
-    """Magnitude image from radial samples: the density-compensated adjoint NUDFT (direct summation).
+def gridding(k: RadialKSpace, density=None, method="exact", width=4.0, oversample=2.0) -> Volume:
+    """Magnitude image from radial samples: the density-compensated adjoint NUDFT.
 
     ``density`` is the weighting stage, :func:`density_compensation` by default (exercise 18 writes it).
+    ``method="exact"`` sums directly (:func:`nudft_adjoint`); ``"kaiser_bessel"`` grids with
+    :func:`kaiser_bessel_adjoint` (``width``, ``oversample``), much faster for large images.
     """
+    if method not in ("exact", "kaiser_bessel"):
+        raise VolkitError(f"unknown gridding method {method!r}; choose 'exact' or 'kaiser_bessel'")
     nx, ny, _ = k.shape
     w = np.asarray((density_compensation if density is None else density)(k.nu), dtype=np.float64).reshape(-1)
     if w.size != k.nu.shape[0] * k.nu.shape[1] or not np.all(np.isfinite(w)):
         raise VolkitError(f"density compensation must give one finite weight per sample ({k.nu.shape[0]} x {k.nu.shape[1]}), "
                           f"got {w.size} values")
     s = k.data.reshape(w.size, -1) * w[:, None]
-    img = nx * ny * nudft_adjoint(s, k.nu, nx, ny)
+    if method == "exact":
+        img = nx * ny * nudft_adjoint(s, k.nu, nx, ny)
+    else:
+        img = nx * ny * kaiser_bessel_adjoint(s, k.nu, nx, ny, width, oversample)
     return Volume(np.abs(img), spacing=k.spacing, origin=k.origin, name=f"radial gridding ({k.nu.shape[0]} spokes)")
 
 
-__all__ += ["RadialKSpace", "radial_trajectory", "nudft", "nudft_adjoint", "radial_kspace", "density_compensation", "gridding"]
+__all__ += ["RadialKSpace", "radial_trajectory", "nudft", "nudft_adjoint", "kaiser_bessel_adjoint", "radial_kspace",
+            "density_compensation", "gridding"]
