@@ -25,6 +25,8 @@
 # you can swap for your own (exercise 7: the ramp filter, exercise 8: barycentric coordinates).
 
 # %%
+import time
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -191,6 +193,22 @@ for ax, n_spokes in zip(axes[1:], (int(np.pi / 2 * N), 24, 12)):
     err = np.sqrt(np.mean((rec.data - img.data) ** 2))
     show(ax, rec, 1, f"radial, {n_spokes} spokes (RMSE {err:.3f})", cmap="gray", vmin=0, vmax=img.data.max())
 lesson.save(fig, "mri_radial")
+
+# %% [markdown]
+# Scanners do not sum the non-uniform DFT directly: that costs M N^2 operations. They
+# **grid**: spread each weighted sample onto a twice finer Cartesian grid with a
+# Kaiser-Bessel kernel a few cells wide, run one FFT, and divide by the kernel's transform
+# (Jackson et al. 1991). The error falls exponentially with the kernel width (`make bench`
+# charts time against it).
+
+# %%
+k_full = mri.radial_kspace(img, int(np.pi / 2 * N))
+for method, kw in (("exact", {}), ("kaiser_bessel", dict(width=4))):
+    t0 = time.perf_counter()
+    rec = mri.gridding(k_full, method=method, **kw)
+    print(f"{method:14s} {time.perf_counter() - t0:6.3f} s" + ("" if method == "exact" else
+          f"   max |difference from exact| {np.abs(rec.data - exact_rec.data).max():.1e} (image max {img.data.max():.2f})"))
+    exact_rec = rec if method == "exact" else exact_rec
 
 # %% [markdown]
 # ## PET: counting annihilation photons
