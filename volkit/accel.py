@@ -266,6 +266,18 @@ class StepGrid:
     steps : (bx, by, bz) array, world units (``inf`` in empty bricks)
     bulk : (bx, by, bz) bool, the bricks crossed in one interval (all False unless ``bulk=True``)
     macro : the :class:`MacroGrid` the bounds come from
+
+    Examples
+    --------
+    >>> import volkit
+    >>> from volkit import accel
+    >>> scene = volkit.load_scene("blobs")
+    >>> grid = accel.StepGrid(scene, tau_max=0.05)
+    >>> grid.steps.shape
+    (8, 8, 8)
+    >>> image = volkit.render(scene, 8, 8, march=accel.stored_steps(grid), threshold=0)
+    >>> bool(image.samples.sum() > 0)
+    True
     """
 
     def __init__(self, scene, tau_max: float = 0.1, brick: int = 8, classify: str = "post", bulk: bool = False):

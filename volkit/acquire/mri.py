@@ -386,6 +386,15 @@ def gridding(k: RadialKSpace, density=None, method="exact", width=4.0, oversampl
     ``density`` is the weighting stage, :func:`density_compensation` by default (exercise 18 writes it).
     ``method="exact"`` sums directly (:func:`nudft_adjoint`); ``"kaiser_bessel"`` grids with
     :func:`kaiser_bessel_adjoint` (``width``, ``oversample``), much faster for large images.
+
+    Examples
+    --------
+    >>> from volkit.acquire import mri
+    >>> img = mri.spin_echo(mri.mri_phantom((32, 32, 2), bounds=((-10, -10, -0.5), (10, 10, 0.5))), 500, 15)
+    >>> k = mri.radial_kspace(img, 50)
+    >>> exact, fast = mri.gridding(k), mri.gridding(k, method="kaiser_bessel", width=6)
+    >>> bool(abs(fast.data - exact.data).max() < 1e-4 * exact.data.max())
+    True
     """
     if method not in ("exact", "kaiser_bessel"):
         raise VolkitError(f"unknown gridding method {method!r}; choose 'exact' or 'kaiser_bessel'")

@@ -258,6 +258,15 @@ def mlem(scan: PETScan, iterations=20, start=None, callback=None, update=None) -
     Returns
     -------
     Volume : the estimate in the activity's units (the ``scale`` of the scan divided out).
+
+    Examples
+    --------
+    >>> from volkit.acquire import pet
+    >>> act = pet.activity_phantom((24, 24, 2), bounds=((-10, -10, -0.5), (10, 10, 0.5)))
+    >>> scan = pet.pet_scan(act, counts=1e5, angles=24, seed=0)
+    >>> rec = pet.mlem(scan, 10)
+    >>> rec.shape, bool(rec.data.min() >= 0)
+    ((24, 24, 2), True)
     """
     iterations = int(iterations)
     if iterations < 0:

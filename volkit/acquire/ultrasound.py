@@ -108,7 +108,18 @@ def rf_signal(scat: Volume, frequency=3.0, cycles=2.0, beam_width=0.8, speed=1.5
 
 
 def envelope(rf: Volume) -> Volume:
-    """The envelope: magnitude of the analytic signal along z (``scipy.signal.hilbert``; exercise 17 writes it)."""
+    """The envelope: magnitude of the analytic signal along z (``scipy.signal.hilbert``; exercise 17 writes it).
+
+    Examples
+    --------
+    >>> from volkit.acquire import ultrasound as us
+    >>> from scipy.ndimage import binary_erosion
+    >>> tissue = us.cyst_phantom()
+    >>> env = us.envelope(us.rf_signal(us.scatterers(tissue, seed=0)))
+    >>> core = env.data[binary_erosion(tissue.data == 1, iterations=8)]
+    >>> bool(abs(core.mean() / core.std() - us.SPECKLE_SNR) < 0.1)  # Rayleigh speckle: mean / std = 1.91
+    True
+    """
     from scipy.signal import hilbert
 
     _scalar(rf, "envelope")
