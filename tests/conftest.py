@@ -60,13 +60,12 @@ def load_impl(request, _sandbox_pool):
 def gpu_context():
     """An OpenGL context for the GPU tests: they must run in CI (llvmpipe), so a missing context fails them.
 
-    ``VOLKIT_ALLOW_NO_GPU=1`` turns the failure into a skip, for machines known to have no EGL driver.
+    On a machine known to have no EGL driver, leave them out explicitly: ``pytest -m "not gpu"``.
     """
     from volkit import gpu
 
     ok, reason = gpu.available()
     if not ok:
-        if os.environ.get("VOLKIT_ALLOW_NO_GPU") == "1":
-            pytest.skip(f"no OpenGL context (VOLKIT_ALLOW_NO_GPU=1): {reason}")
-        pytest.fail(f"no OpenGL context, the GPU tests must run (set VOLKIT_ALLOW_NO_GPU=1 to skip): {reason}")
+        pytest.fail(f"no OpenGL context, and the GPU tests must run: {reason}. "
+                    'Install Mesa (libegl1, libgl1-mesa-dri), or deselect them knowingly with pytest -m "not gpu"')
     return reason

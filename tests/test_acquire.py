@@ -89,7 +89,7 @@ def test_radon_matches_closed_form_of_gaussian():
 
 
 def test_radon_agrees_with_scikit_image():
-    skt = pytest.importorskip("skimage.transform")
+    import skimage.transform as skt
     v, c0, sig = _gaussian_cylinder()
     s = ct.radon(v, 36)
     img = v.data[:, :, 0].T  # scikit-image: rows are y, columns x
@@ -104,7 +104,7 @@ def test_radon_agrees_with_scikit_image():
 
 @pytest.mark.parametrize("name,skname", [("ramp", "ramp"), ("shepp_logan", "shepp-logan"), ("cosine", "cosine")])
 def test_fbp_equals_scikit_image_iradon(name, skname):
-    skt = pytest.importorskip("skimage.transform")
+    import skimage.transform as skt
     # N = 61 makes both detectors 87 bins wide with the centre on a bin, so the geometries coincide.
     v = ct.shepp_logan((61, 61, 2), SLAB, supersample=2)
     s = ct.radon(v, 90)
@@ -121,7 +121,7 @@ def test_fbp_equals_scikit_image_iradon(name, skname):
 
 @pytest.mark.parametrize("name,skname", [("hann", "hann"), ("hamming", "hamming")])
 def test_fbp_windows_close_to_scikit_image(name, skname):
-    skt = pytest.importorskip("skimage.transform")
+    import skimage.transform as skt
     v = ct.shepp_logan((61, 61, 2), SLAB, supersample=2)
     s = ct.radon(v, 90)
     theta = -np.rad2deg(s.angles)

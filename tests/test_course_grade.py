@@ -207,8 +207,6 @@ def test_landlock_confines_student_code(tmp_path):
     from volkit.course.sandbox import SandboxPool, StudentError
 
     abi = _landlock.abi_version()
-    if abi < 1:
-        pytest.skip("this kernel has no Landlock (Linux >= 5.13 with landlock in the LSM list)")
     sub = tmp_path / "sub"
     sub.mkdir()
     (sub / "probe.py").write_text(PROBE)
@@ -216,20 +214,24 @@ def test_landlock_confines_student_code(tmp_path):
     try:
         w = pool.proxy("probe", sub / "probe.py")
         assert w.call("lazy_import", (), {}) == 24.0
-        assert w.confinement["fs"] and w.confinement["abi"] == abi
         assert w.call("write_own", ("note.txt",), {}) == 4  # its own copy of the submission
-        outside = tmp_path / "escaped.txt"
-        with pytest.raises(StudentError, match="PermissionError"):
-            w.call("write_outside", (str(outside),), {})
-        assert not outside.exists()
-        with pytest.raises(StudentError, match="PermissionError"):
-            w.call("read", (str(ROOT / "tests" / "hidden" / "test_ex01_trilinear_hidden.py"),), {})
-        if w.confinement["signals"]:
+        assert w.confinement["abi"] == abi
+        if abi < 1:  # an old kernel: nothing is enforced, and the worker says so (the report prints it)
+            assert w.confinement == {"abi": 0, "fs": False, "net": False, "signals": False}
+        else:
+            assert w.confinement["fs"]
+            outside = tmp_path / "escaped.txt"
             with pytest.raises(StudentError, match="PermissionError"):
-                w.call("kill_parent", (), {})
-        if w.confinement["net"]:
+                w.call("write_outside", (str(outside),), {})
+            assert not outside.exists()
             with pytest.raises(StudentError, match="PermissionError"):
-                w.call("connect", (9,), {})
+                w.call("read", (str(ROOT / "tests" / "hidden" / "test_ex01_trilinear_hidden.py"),), {})
+            if w.confinement["signals"]:
+                with pytest.raises(StudentError, match="PermissionError"):
+                    w.call("kill_parent", (), {})
+            if w.confinement["net"]:
+                with pytest.raises(StudentError, match="PermissionError"):
+                    w.call("connect", (9,), {})
     finally:
         pool.close()
     assert not (sub / "note.txt").exists()  # the submission itself is untouched

@@ -1,8 +1,8 @@
 """The GPU fragment-shader renderer against the numpy reference, sample for sample.
 
 Every test here needs an OpenGL context. In CI that is Mesa llvmpipe through
-EGL, so these tests must run, never skip: without a context they FAIL,
-unless ``VOLKIT_ALLOW_NO_GPU=1`` is set (then they skip with the reason).
+EGL, so these tests must run, never skip: without a context they FAIL
+(deselect them knowingly with ``pytest -m "not gpu"``).
 
 The CPU reference is rendered from :func:`volkit.gpu.cpu_twin` (the scene
 with ``transfer.tabulate(256)``, what the GPU's lookup table computes), so
@@ -41,7 +41,7 @@ MEAN_TOL = 1e-4
 
 @pytest.fixture(scope="module")
 def gpu_ok(gpu_context):
-    """The shared context check of tests/conftest.py (fails without a context, skips only with VOLKIT_ALLOW_NO_GPU=1)."""
+    """The shared context check of tests/conftest.py (fails without a context, never skips)."""
     return gpu_context
 
 

@@ -1,7 +1,7 @@
 """GPU twins of the adaptive marcher (volkit.accel.adaptive) and the stored-steps marcher
 (volkit.accel.stored_steps) against the CPU.
 
-Fails (does not skip) without an OpenGL context unless VOLKIT_ALLOW_NO_GPU=1.
+Fails (never skips) without an OpenGL context; deselect knowingly with -m "not gpu".
 Tolerances as in test_gpu.py (2e-3 max, 1e-4 mean): float32 rounding of each
 contribution, and of T where it sets the next block's step (a relative change
 of ~1e-7 in a step moves the samples by far less than the field varies).

@@ -1,6 +1,6 @@
 """GPU twin of the ray-cast isosurface (volkit.iso.raycast_isosurface) against the CPU.
 
-Fails (does not skip) without an OpenGL context unless VOLKIT_ALLOW_NO_GPU=1.
+Fails (never skips) without an OpenGL context; deselect knowingly with -m "not gpu".
 Tolerances: both sample at t_enter + k step and bisect 40 times, so the hit
 distance differs by float32 rounding of the value (~1e-7 relative) divided
 by the value's slope along the ray, plus the float32 resolution of t (~5e-7

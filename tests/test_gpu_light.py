@@ -1,7 +1,6 @@
 """GPU lighting (single scattering with shadow rays) in parity with the CPU's volkit.light.
 
-Runs on llvmpipe in CI and fails (does not skip) without an OpenGL context
-unless VOLKIT_ALLOW_NO_GPU=1. Tolerances as in test_gpu.py: float32 rounding
+Runs on llvmpipe in CI and fails (never skips) without an OpenGL context. Tolerances as in test_gpu.py: float32 rounding
 of each sample's contribution (~1e-6 relative) summed over a ray, plus at
 most threshold * max radiance where the two renderers terminate a camera ray
 or a shadow ray one sample apart (T within rounding of the threshold): with
@@ -78,12 +77,14 @@ def test_renders_beyond_llvmpipes_loop_limit_are_refused_not_wrong():
     # llvmpipe silently ends a shader loop after 65535 iterations per pixel; a lit
     # render that could reach it is refused with the fix (measured: a 0.006 step on
     # smoke_lit came out 2e-2 off before the shadow loop was unrolled and guarded).
-    if "llvmpipe" not in gpu.default_renderer().ctx.info.get("GL_RENDERER", ""):
-        pytest.skip("the loop limit is llvmpipe's; this driver has none")
+    # Other drivers have no such limit, and there the same render must go through.
     scene = volkit.load_scene("smoke_lit")
-    with pytest.raises(VolkitError, match="loop"):
-        volkit.render(scene, 8, 8, backend="gpu", step=0.002, shadow_step=0.002)
-    with pytest.raises(VolkitError, match="loop limit"):
-        volkit.render(volkit.load_scene("blobs"), 4, 4, backend="gpu", step=1e-5)
+    if "llvmpipe" in gpu.default_renderer().ctx.info.get("GL_RENDERER", ""):
+        with pytest.raises(VolkitError, match="loop"):
+            volkit.render(scene, 8, 8, backend="gpu", step=0.002, shadow_step=0.002)
+        with pytest.raises(VolkitError, match="loop limit"):
+            volkit.render(volkit.load_scene("blobs"), 4, 4, backend="gpu", step=1e-5)
+    else:
+        _compare(scene, 4, 4, step=0.002, shadow_step=0.002, threshold=0.0)
     # a fine step that stays within the limit still matches the CPU
     _compare(scene, 16, 16, step=0.008, shadow_step=0.008, threshold=0.0)

@@ -3,7 +3,7 @@
 The GPU draws its own random numbers, so agreement is statistical: per-pixel
 z-scores (difference over the combined standard error) must pass a
 chi-square test at alpha = 1e-3. Seeded, so each run is deterministic.
-Fails (does not skip) without an OpenGL context unless VOLKIT_ALLOW_NO_GPU=1.
+Fails (never skips) without an OpenGL context; deselect knowingly with -m "not gpu".
 """
 
 import sys

@@ -25,7 +25,7 @@ def smooth(p):
 
 
 def _empty_image(shape, bounds=BOX):
-    pv = pytest.importorskip("pyvista")
+    import pyvista as pv
     _, spacing, origin = procedural.grid(shape, bounds)
     return pv.ImageData(dimensions=shape, spacing=tuple(spacing), origin=tuple(origin))
 
@@ -64,7 +64,7 @@ def test_tetmesh_resampling_exact_for_linear_field():
 
 
 def test_tetmesh_agrees_with_pyvista_sample():
-    pytest.importorskip("pyvista")
+    import pyvista
     cg = grids.warped_grid(smooth, (8, 8, 8), amplitude=0.15)
     mesh = cg.to_tetrahedra()
     shape = (24, 24, 24)
@@ -82,7 +82,7 @@ def test_tetmesh_agrees_with_pyvista_sample():
 
 
 def test_curvilinear_linear_exact_and_close_to_vtk_trilinear_cells():
-    pytest.importorskip("pyvista")
+    import pyvista
     shape = (20, 20, 20)
     cg = grids.warped_grid(linear, (10, 10, 10), amplitude=0.15)
     v = cg.resample(shape, bounds=BOX)
@@ -102,7 +102,7 @@ def test_curvilinear_linear_exact_and_close_to_vtk_trilinear_cells():
 
 
 def test_point_cloud_gaussian_equals_vtk_gaussian_kernel():
-    pytest.importorskip("pyvista")
+    import pyvista
     rng = np.random.default_rng(2)
     p = rng.uniform(-1, 1, size=(3000, 3))
     cloud = grids.PointCloud(p, smooth(p))
@@ -142,7 +142,7 @@ def test_point_cloud_methods_converge():
 
 
 def test_pyvista_round_trips():
-    pv = pytest.importorskip("pyvista")
+    import pyvista as pv
     rng = np.random.default_rng(4)
     vol = Volume(rng.random((4, 5, 6)), spacing=(0.5, 1.0, 2.0), origin=(1, 2, 3))
     img = grids.to_pyvista(vol)

@@ -89,7 +89,7 @@ def test_npy_and_raw_need_spacing(ref, tmp_path):
 
 @pytest.mark.parametrize("layout", ["identity", "flip_x", "permute_flip"])
 def test_nifti_orientation(ref, tmp_path, layout):
-    nib = pytest.importorskip("nibabel")
+    import nibabel as nib
     data = ref.data
     affine = _affine()
     if layout == "flip_x":
@@ -114,7 +114,7 @@ def test_nifti_orientation(ref, tmp_path, layout):
 
 
 def test_nifti_4d_truncated_and_nan(ref, tmp_path):
-    nib = pytest.importorskip("nibabel")
+    import nibabel as nib
     four = np.stack([ref.data, -ref.data, 2 * ref.data], axis=-1).astype(np.float32)
     nib.save(nib.Nifti1Image(four, _affine()), tmp_path / "t.nii")
     with pytest.raises(VolkitError, match=r"4D file with 3 frames.*frame=k"):
@@ -144,7 +144,7 @@ def test_nifti_4d_truncated_and_nan(ref, tmp_path):
 
 
 def test_nifti_missing_spacing_warns(ref, tmp_path):
-    nib = pytest.importorskip("nibabel")
+    import nibabel as nib
     img = nib.Nifti1Image(ref.data.astype(np.float32), None)
     img.header["pixdim"][1:4] = 0
     img.header["qform_code"] = img.header["sform_code"] = 0
@@ -159,7 +159,7 @@ def test_nifti_missing_spacing_warns(ref, tmp_path):
 
 def _write_dicom_series(folder, data, spacing, origin, iop=(1, 0, 0, 0, 1, 0), slope=1.0, intercept=0.0,
                         series="1.2.826.0.1.3680043.8.498.1", names=None, positions=None):
-    pydicom = pytest.importorskip("pydicom")
+    import pydicom
     from pydicom.dataset import Dataset, FileMetaDataset
     from pydicom.uid import CTImageStorage, ExplicitVRLittleEndian, generate_uid
 
@@ -216,7 +216,7 @@ def test_dicom_series_orientation_and_rescale(ref, tmp_path):
 def _write_enhanced_dicom(path, data, spacing, origin, iop=(1, 0, 0, 0, 1, 0), slope=1.0, intercept=0.0, order=None,
                           per_frame_spacing=False):
     """One enhanced CT file (PS3.3 A.38): frames in ``order``, their positions in per-frame functional groups."""
-    pytest.importorskip("pydicom")
+    import pydicom
     from pydicom.dataset import Dataset, FileMetaDataset
     from pydicom.sequence import Sequence
     from pydicom.uid import ExplicitVRLittleEndian, generate_uid
@@ -289,7 +289,7 @@ def test_enhanced_multiframe_dicom_matches_the_classic_series(ref, tmp_path):
 
 
 def test_enhanced_dicom_with_missing_geometry_or_company_is_refused(ref, tmp_path):
-    pydicom = pytest.importorskip("pydicom")
+    import pydicom
     hu = np.round(ref.data) * 10.0
     path = _write_enhanced_dicom(tmp_path / "a" / "ct.dcm", hu, SPACING, ORIGIN)
     ds = pydicom.dcmread(path)
@@ -342,7 +342,7 @@ def test_dicom_inconsistent_series(ref, tmp_path):
 
 @pytest.mark.parametrize("flip", [False, True])
 def test_nrrd_orientation(ref, tmp_path, flip):
-    nrrd = pytest.importorskip("nrrd")
+    import nrrd
     dirs = np.diag(SPACING)
     if flip:
         dirs = np.array([[0, 0, -1.25], [0.5, 0, 0], [0, 0.75, 0]])  # rows: world step of each array axis
@@ -370,7 +370,7 @@ def test_nrrd_orientation(ref, tmp_path, flip):
 
 @pytest.mark.parametrize("suffix", [".vti", ".vtk"])
 def test_vtk_image_round_trip(ref, tmp_path, suffix):
-    pv = pytest.importorskip("pyvista")
+    import pyvista as pv
     img = pv.ImageData(dimensions=SHAPE, spacing=tuple(SPACING), origin=tuple(ORIGIN))
     img.point_data["density"] = ref.data.ravel(order="F")  # VTK: x varies fastest
     img.save(tmp_path / f"v{suffix}")
@@ -389,7 +389,7 @@ def test_vtk_image_round_trip(ref, tmp_path, suffix):
 
 
 def test_vtk_bad_files(tmp_path):
-    pv = pytest.importorskip("pyvista")
+    import pyvista as pv
     pv.Sphere().save(tmp_path / "mesh.vtk")
     with pytest.raises(VolkitError, match="PolyData.*from_pyvista"):
         vio.load(tmp_path / "mesh.vtk")
@@ -438,7 +438,7 @@ def test_scene_file_loads_through_io(ref, tmp_path):
 
 
 def test_nifti_pair_and_missing_extra(ref, tmp_path, monkeypatch):
-    nib = pytest.importorskip("nibabel")
+    import nibabel as nib
     pair = nib.Nifti1Pair(ref.data.astype(np.float32), _affine())
     nib.save(pair, tmp_path / "pair.img")
     v = vio.load(tmp_path / "pair.img")

@@ -20,12 +20,9 @@ def glsl_module(path):
 
     def gpu_render(scene, width, height, slot, kwargs):
         from volkit import gpu
-        from volkit.course.impl import GLSL_STUB
+        from volkit.course.impl import glsl_snippet
 
-        m = GLSL_STUB.search(source)
-        if m:
-            raise NotImplementedError(m.group(1).strip())
-        img = gpu.render(scene, width, height, slots={slot: source}, **kwargs)
+        img = gpu.render(scene, width, height, slots={slot: glsl_snippet(source)}, **kwargs)
         return {"radiance": img.radiance, "transmittance": img.transmittance, "samples": img.samples, "depth": img.depth}
 
     return types.SimpleNamespace(gpu_render=gpu_render)

@@ -32,10 +32,22 @@ import re
 import sys
 from pathlib import Path
 
-__all__ = ["ImplementationError", "Impl", "resolve_root", "load", "repo_root", "GLSL_STUB"]
+__all__ = ["ImplementationError", "Impl", "resolve_root", "load", "repo_root", "GLSL_STUB", "glsl_snippet"]
 
-# A GLSL stub cannot raise, so it carries this directive; loading it raises NotImplementedError instead.
+# A GLSL stub cannot raise, so the generated stub carries this directive instead (volkit.course.generate).
 GLSL_STUB = re.compile(r"^\s*#error\s+(Exercise .*not implemented.*)$", re.MULTILINE)
+
+
+def glsl_snippet(source: str) -> str:
+    """A GLSL exercise's snippet, or the generated stub's own "not implemented" error.
+
+    Python stubs raise NotImplementedError themselves; a GLSL stub cannot, so it is relayed
+    here, the one place for both the grader's process and the sandboxed worker.
+    """
+    m = GLSL_STUB.search(source)
+    if m:
+        raise NotImplementedError(m.group(1).strip())
+    return source
 
 
 class ImplementationError(AssertionError):
@@ -99,11 +111,7 @@ class Impl:
 
     @property
     def glsl(self) -> str:
-        src = self.source
-        m = GLSL_STUB.search(src)
-        if m:
-            raise NotImplementedError(m.group(1).strip())
-        return src
+        return glsl_snippet(self.source)
 
     def gpu_render(self, scene, width, height, slot="composite", **kwargs):
         """Render ``scene`` on the GPU with this GLSL exercise in shader slot ``slot``.
