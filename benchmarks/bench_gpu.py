@@ -62,10 +62,8 @@ class MinimalShader:
         import moderngl
 
         self.r, self.ctx = renderer, renderer.ctx
-        v = renderer.version
         with self.ctx:  # current for the calls below (another library may have made its own current)
-            self.prog = self.ctx.program(vertex_shader=f"#version {v} core\n" + gpu.glsl("fullscreen_vert.glsl"),
-                                         fragment_shader=f"#version {v} core\n" + gpu.glsl("minimal.glsl"))
+            self.prog = renderer.shader_program("fullscreen_vert.glsl", "minimal.glsl")  # owned by the renderer's cache
             self.vao = self.ctx.vertex_array(self.prog, [])
         self.mode = moderngl.TRIANGLES
 
@@ -103,7 +101,6 @@ class MinimalShader:
     def release(self):
         with self.ctx:
             self.vao.release()
-            self.prog.release()
 
 
 class _VTKScene:

@@ -273,11 +273,10 @@ def mlem(scan: PETScan, iterations=20, start=None, callback=None, update=None) -
         raise VolkitError(f"iterations must be >= 0, got {iterations}")
     nz = scan.grid_shape[2]
     A = scan.A
-    AT = A.T.tocsr() if hasattr(A.T, "tocsr") else A.T
     update = mlem_update if update is None else update
     a = (scan.attenuation * scan.scale).reshape(-1, nz)
     y = scan.counts.reshape(-1, nz)
-    sens = AT @ a  # s = A^T a, per slice
+    sens = A.T @ a  # s = A^T a, per slice, computed once
     seen = sens > 0
     if start is None:
         lam = np.where(seen, 1.0, 0.0)

@@ -273,22 +273,30 @@ def t_test(samples, expected_mean, *, alpha=1e-3, name="estimator", plot=True):
            f"(standard error, n={x.size}), t = {(mean - expected_mean) / sem if sem else float('inf'):.3g}, "
            f"p = {p:.3g} < alpha = {alpha:g}")
     if plot:
-        import matplotlib
+        def draw(ax):
+            ax.hist(x, bins=min(60, max(10, x.size // 50)), color="tab:blue", alpha=0.7)
+            ax.axvline(expected_mean, color="k", lw=2, label=f"expected mean {expected_mean:.4g}")
+            ax.axvline(mean, color="tab:red", lw=2, ls="--", label=f"your mean {mean:.4g}")
 
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
-        ax.hist(x, bins=min(60, max(10, x.size // 50)), color="tab:blue", alpha=0.7)
-        ax.axvline(expected_mean, color="k", lw=2, label=f"expected mean {expected_mean:.4g}")
-        ax.axvline(mean, color="tab:red", lw=2, ls="--", label=f"your mean {mean:.4g}")
-        ax.legend()
-        ax.set_title(f"{name}: t-test p = {p:.3g}")
-        path = feedback_dir() / f"{_slug(name)}_ttest.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        msg += f"\nfigure: {path}"
+        msg += f"\nfigure: {_test_figure(draw, f'{name}: t-test p = {p:.3g}', f'{_slug(name)}_ttest.png')}"
     raise AssertionError(msg)
+
+
+def _test_figure(draw, title, filename):
+    """A small figure of a failed statistical test in the feedback folder: ``draw(ax)``, a legend, ``title``."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
+    draw(ax)
+    ax.legend()
+    ax.set_title(title)
+    path = feedback_dir() / filename
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def chi_square(counts, probabilities, *, alpha=1e-3, min_expected=5.0, name="sampler", plot=True):
@@ -331,18 +339,9 @@ def chi_square(counts, probabilities, *, alpha=1e-3, min_expected=5.0, name="sam
            f"with {len(pooled_e) - 1} degrees of freedom, p = {p:.3g} < alpha = {alpha:g}; "
            f"the worst bin is {int(np.argmax(np.abs(obs - exp) / np.sqrt(np.maximum(exp, 1e-300))))}")
     if plot:
-        import matplotlib
+        def draw(ax):
+            ax.bar(np.arange(obs.size), obs, color="tab:blue", alpha=0.6, label="observed")
+            ax.step(np.arange(obs.size), exp, where="mid", color="k", label="expected")
 
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
-        ax.bar(np.arange(obs.size), obs, color="tab:blue", alpha=0.6, label="observed")
-        ax.step(np.arange(obs.size), exp, where="mid", color="k", label="expected")
-        ax.legend()
-        ax.set_title(f"{name}: chi-square p = {p:.3g}")
-        path = feedback_dir() / f"{_slug(name)}_chi2.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        msg += f"\nfigure: {path}"
+        msg += f"\nfigure: {_test_figure(draw, f'{name}: chi-square p = {p:.3g}', f'{_slug(name)}_chi2.png')}"
     raise AssertionError(msg)

@@ -185,6 +185,19 @@ class Renderer:
         vao = self.ctx.vertex_array(prog, [])
         return self.programs.put(key, (prog, vao))
 
+    def shader_program(self, vertex: str, fragment: str):
+        """A program from two shipped shader files (``glsl/``), cached and released with this renderer.
+
+        Call it with the context current (``with renderer.ctx:``)."""
+        key = ("files", vertex, fragment)
+        prog = self.programs.get(key)
+        if prog is None:
+            from ._shaders import glsl
+
+            head = f"#version {self.version} core\n"
+            prog = self.programs.put(key, self.ctx.program(vertex_shader=head + glsl(vertex), fragment_shader=head + glsl(fragment)))
+        return prog
+
     def volume_texture(self, volume: Volume, volume_format: str):
         key = (id(volume), volume_format)
         hit = self.volumes.get(key, (volume,))

@@ -17,23 +17,9 @@ import time
 import numpy as np
 
 from .._errors import VolkitError
-from ._context import get_context
-from ._shaders import glsl
+from ._renderer import default_renderer
 
 __all__ = ["splat"]
-
-_programs: dict = {}
-
-
-def _program(ctx, version, name):
-    key = (id(ctx), name)
-    if key not in _programs:
-        head = f"#version {version} core\n"
-        if name == "splat":
-            _programs[key] = ctx.program(vertex_shader=head + glsl("splat_vert.glsl"), fragment_shader=head + glsl("splat_frag.glsl"))
-        else:
-            _programs[key] = ctx.program(vertex_shader=head + glsl("fullscreen_vert.glsl"), fragment_shader=head + glsl("splat_under.glsl"))
-    return _programs[key]
 
 
 def splat(scene, width=128, height=128, *, footprint=None):
@@ -48,11 +34,12 @@ def splat(scene, width=128, height=128, *, footprint=None):
     if not footprint > 0:
         raise VolkitError(f"footprint must be a positive number of projected voxel spacings, got {footprint!r}")
     width, height = _cpu._check(scene, width, height)
-    ctx = get_context()
+    renderer = default_renderer()
+    ctx = renderer.ctx
     t0 = time.perf_counter()
     with ctx:
-        version = 400 if ctx.version_code >= 400 else 330
-        prog, under = _program(ctx, version, "splat"), _program(ctx, version, "under")
+        prog = renderer.shader_program("splat_vert.glsl", "splat_frag.glsl")
+        under = renderer.shader_program("fullscreen_vert.glsl", "splat_under.glsl")
         sheet_tex = ctx.texture((width, height), 4, dtype="f4")
         image_tex = ctx.texture((width, height), 4, dtype="f4")
         sheet_fbo = ctx.framebuffer(color_attachments=[sheet_tex])
