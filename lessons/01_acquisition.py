@@ -203,12 +203,13 @@ lesson.save(fig, "mri_radial")
 
 # %%
 k_full = mri.radial_kspace(img, int(np.pi / 2 * N))
+timed = {}
 for method, kw in (("exact", {}), ("kaiser_bessel", dict(width=4))):
     t0 = time.perf_counter()
-    rec = mri.gridding(k_full, method=method, **kw)
-    print(f"{method:14s} {time.perf_counter() - t0:6.3f} s" + ("" if method == "exact" else
-          f"   max |difference from exact| {np.abs(rec.data - exact_rec.data).max():.1e} (image max {img.data.max():.2f})"))
-    exact_rec = rec if method == "exact" else exact_rec
+    timed[method] = (mri.gridding(k_full, method=method, **kw), time.perf_counter() - t0)
+diff = np.abs(timed["kaiser_bessel"][0].data - timed["exact"][0].data).max()
+print(f"exact sum {timed['exact'][1]:.3f} s, Kaiser-Bessel (width 4) {timed['kaiser_bessel'][1]:.3f} s; "
+      f"max |difference| {diff:.1e} (image max {img.data.max():.2f})")
 
 # %% [markdown]
 # ## PET: counting annihilation photons

@@ -64,7 +64,6 @@ def test_tetmesh_resampling_exact_for_linear_field():
 
 
 def test_tetmesh_agrees_with_pyvista_sample():
-    import pyvista
     cg = grids.warped_grid(smooth, (8, 8, 8), amplitude=0.15)
     mesh = cg.to_tetrahedra()
     shape = (24, 24, 24)
@@ -82,7 +81,6 @@ def test_tetmesh_agrees_with_pyvista_sample():
 
 
 def test_curvilinear_linear_exact_and_close_to_vtk_trilinear_cells():
-    import pyvista
     shape = (20, 20, 20)
     cg = grids.warped_grid(linear, (10, 10, 10), amplitude=0.15)
     v = cg.resample(shape, bounds=BOX)
@@ -102,7 +100,6 @@ def test_curvilinear_linear_exact_and_close_to_vtk_trilinear_cells():
 
 
 def test_point_cloud_gaussian_equals_vtk_gaussian_kernel():
-    import pyvista
     rng = np.random.default_rng(2)
     p = rng.uniform(-1, 1, size=(3000, 3))
     cloud = grids.PointCloud(p, smooth(p))

@@ -159,7 +159,6 @@ def test_nifti_missing_spacing_warns(ref, tmp_path):
 
 def _write_dicom_series(folder, data, spacing, origin, iop=(1, 0, 0, 0, 1, 0), slope=1.0, intercept=0.0,
                         series="1.2.826.0.1.3680043.8.498.1", names=None, positions=None):
-    import pydicom
     from pydicom.dataset import Dataset, FileMetaDataset
     from pydicom.uid import CTImageStorage, ExplicitVRLittleEndian, generate_uid
 
@@ -216,7 +215,6 @@ def test_dicom_series_orientation_and_rescale(ref, tmp_path):
 def _write_enhanced_dicom(path, data, spacing, origin, iop=(1, 0, 0, 0, 1, 0), slope=1.0, intercept=0.0, order=None,
                           per_frame_spacing=False):
     """One enhanced CT file (PS3.3 A.38): frames in ``order``, their positions in per-frame functional groups."""
-    import pydicom
     from pydicom.dataset import Dataset, FileMetaDataset
     from pydicom.sequence import Sequence
     from pydicom.uid import ExplicitVRLittleEndian, generate_uid

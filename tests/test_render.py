@@ -5,7 +5,6 @@ import pytest
 
 import volkit
 from volkit import Camera, Scene, TransferFunction, VolkitError, render, trace, trace_pixel
-from volkit import march as M
 from volkit import reconstruct as R
 from volkit.acquire import constant, gaussian_blobs
 

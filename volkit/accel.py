@@ -223,8 +223,7 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
         return _classify.post(vol, tf, p, recon)
 
     for c, a, b in zip(cells, t0, t1):
-        smax, smin = grid.sigma_max[tuple(c)], grid.sigma_min[tuple(c)]
-        if smax == 0:
+        if grid.sigma_max[tuple(c)] == 0:
             continue  # empty: nothing to integrate
         if grid.homogeneous[tuple(c)]:  # constant sigma_t and emission: Beer's law over the whole brick segment
             res = _march.closed_form(field, o[None], d[None], [a], [b], step, np.zeros(3))

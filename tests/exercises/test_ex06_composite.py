@@ -12,7 +12,6 @@ parity tests use); GLSL's ``exp`` is only specified to (3 + 2|x|) ulps, so we
 allow 1e-4. Without early termination there are no threshold ties.
 """
 
-import numpy as np
 import pytest
 
 import volkit

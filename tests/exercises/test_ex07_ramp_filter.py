@@ -47,10 +47,10 @@ def test_filter_removes_the_mean(load_impl):
     # sum_n h(n) = 1/(4 tau^2) - 2 sum_{odd n} 1/(pi n tau)^2 = 0 (since sum 1/n^2 over odd n = pi^2/8):
     # the ramp has no DC. A long constant row therefore filters to ~0 in its middle; the truncated
     # tails beyond +-m bins contribute at most 2 sum_{n > m} 1/(pi^2 n^2) ~ 2/(pi^2 m) per unit value.
-    n_det, m = 401, 100
+    n_det, m = 401, 150  # the middle 101 bins lie at least m = 150 bins from either end
     q = np.asarray(mod.ramp_filter(np.ones((1, n_det)), 1.0, "ramp"))[0]
-    mid = q[n_det // 2 - 50:n_det // 2 + 51]  # at least 150 bins from either end
-    assert np.abs(mid).max() < 2 / (np.pi**2 * 150), mid
+    mid = q[n_det // 2 - 50:n_det // 2 + 51]
+    assert np.abs(mid).max() < 2 / (np.pi**2 * m), mid
 
 
 @pytest.mark.points(2)

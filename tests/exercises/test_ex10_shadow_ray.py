@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import volkit
-from volkit import light as Lt
 from volkit.acquire.procedural import gaussian_optical_depth
 from volkit.course.feedback import assert_close
 

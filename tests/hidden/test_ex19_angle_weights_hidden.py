@@ -1,6 +1,5 @@
 """Exercise 19: hidden tests (never shipped): a reconstruction with the student's weights."""
 
-import numpy as np
 import pytest
 
 from volkit.acquire import ct, microscopy

@@ -36,8 +36,6 @@ def main(argv):
     from volkit.course.impl import ImplementationError, import_file
     from pathlib import Path
 
-    callbacks_pending = {}
-
     def send(msg):
         _codec.send(wfd, msg)
 

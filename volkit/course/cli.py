@@ -5,7 +5,6 @@ Registered by :mod:`volkit.cli` through :func:`register`.
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import sys
 from pathlib import Path

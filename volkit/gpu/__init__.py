@@ -134,6 +134,7 @@ __all__ = [
     "render",
     "splat",
     "available",
+    "get_context",
     "GPUError",
     "Renderer",
     "close",

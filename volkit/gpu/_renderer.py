@@ -16,7 +16,7 @@ from .._render import Image, Scene, default_step
 from .._volume import Volume
 from ..classify import classified_volume
 from ._context import GPUError, get_context
-from ._shaders import MARCH_RULES, SLOT_CHOICES, SLOTS, assemble, slot_source, user_snippets
+from ._shaders import MARCH_RULES, SLOT_CHOICES, assemble, slot_source, user_snippets
 
 __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "release"]
 

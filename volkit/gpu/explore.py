@@ -86,8 +86,6 @@ class Explorer:
     def __init__(self, scene: Scene, width: int = 384, height: int = 384, *, step=None, reconstruct="trilinear",
                  classify="post", hardware_filter=False, seed=None, threshold=1e-3, density=4.0, march="front_to_back",
                  fig=None):
-        from . import available, render  # noqa: F401  (fail early with the GPU's own message)
-
         if not isinstance(scene, Scene):
             raise VolkitError(f"explore expects a volkit.Scene, got {type(scene).__name__}")
         if reconstruct not in FILTERS:
