@@ -368,10 +368,13 @@ class Explorer:
 
         Returns False when the axes do not hold plot_ray's lines (then the caller re-plots).
         """
+        from ..figures import background_step, ray_xlim
+
         ax_s, ax_t, ax_c, ax_l = self.axes
-        if [len(ax.lines) for ax in self.axes] != [2, 3, 4, 7] or not ax_s.get_visible():
+        if [len(ax.lines) for ax in self.axes] != [2, 3, 4, 10] or not ax_s.get_visible():
             return False
         t = rec.t
+        x_end, before, after = background_step(rec)
         ax_s.lines[0].set_data(t, rec.sigma_t)
         ax_t.lines[0].set_data(np.concatenate([[rec.t_enter], t + 0.5 * rec.dt]), np.concatenate([[1.0], rec.transmittance]))
         ax_t.lines[1].set_data(t, rec.transmittance)
@@ -379,10 +382,11 @@ class Explorer:
             ax_c.lines[c].set_data(t, rec.contribution[:, c])
             ax_l.lines[2 * c].set_data(t, rec.radiance[:, c])
             ax_l.lines[2 * c + 1].set_ydata([rec.L[c], rec.L[c]])
+            ax_l.lines[6 + c].set_data([x_end, x_end], [before[c], after[c]])  # L += T * background
         h = t[int(np.clip(self.sample, 0, len(t) - 1))]
         for ax in self.axes:
             ax.lines[-1].set_xdata([h, h])
-            ax.set_xlim(rec.t_enter, rec.t_exit if rec.t_exit > rec.t_enter else rec.t_enter + 1)
+            ax.set_xlim(*ray_xlim(rec))
         for ax in (ax_s, ax_c, ax_l):
             ax.relim(visible_only=True)
             ax.autoscale_view(scalex=False)
