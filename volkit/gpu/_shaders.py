@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .._errors import VolkitError
 
-__all__ = ["SLOTS", "SLOT_CHOICES", "MARCH_RULES", "glsl", "slot_source", "assemble", "glsl_files"]
+__all__ = ["SLOTS", "SLOT_CHOICES", "MARCH_RULES", "glsl", "slot_source", "assemble", "expand", "glsl_files"]
 
 #: The template's slots, in the order they are pasted, with the function each snippet must define.
 SLOTS = {
@@ -39,7 +39,8 @@ SLOT_CHOICES = {
 #: ``march=`` names and the template's VOLKIT_MARCH rule.
 MARCH_RULES = {"front_to_back": 0, "left_riemann": 1, "trapezoid": 2, "closed_form": 3}
 
-_SLOT_LINE = re.compile(r"^//@slot (\w+)\s*$", re.M)
+_DIRECTIVE = re.compile(r"^//@(slot|include) ([\w.]+)[ \t]*$", re.M)  # the newline is not part of it
+_CONTRACTS = SLOTS
 
 
 def glsl_files() -> list[str]:
@@ -77,8 +78,71 @@ def _user_snippet(slot: str, source) -> str:
     return source
 
 
+def expand(text: str, snippets=None, *, name: str = "raymarch.glsl (template)", load=None) -> tuple[str, dict]:
+    """Resolve ``//@slot NAME`` and ``//@include FILE.glsl`` lines, recursively, keeping line origins.
+
+    Parameters
+    ----------
+    text : str
+        GLSL source whose lines are numbered from 1 (block 0).
+    snippets : dict, optional
+        Slot name -> source for the ``//@slot`` lines (a missing one is an internal error).
+    name : str
+        What block 0 is, for error messages.
+    load : callable, optional
+        File name -> source for ``//@include`` (default :func:`glsl`, the shipped files).
+
+    Returns
+    -------
+    source : str
+        ``text`` with every directive replaced by its source. Each pasted block
+        ``k`` is preceded by ``#line 1000 k + 1`` (compilers ignore ``#line``'s
+        source-string number in their logs) and followed by a ``#line`` that
+        restores the numbering of the text around it, so a message at line
+        ``3012`` is line 12 of block 3. A file is pasted once per shader (a second
+        include of it is dropped, like ``#pragma once``); an include loop is an error.
+    origins : dict
+        Block number -> what it is: ``name``, ``"slot 'NAME'"`` or the file name.
+    """
+    snippets = {} if snippets is None else snippets
+    load = glsl if load is None else load
+    origins = {0: name}
+    seen = set()
+
+    def paste(source, block, stack):
+        out, pos, line = [], 0, 1
+        base = 1000 * block
+        for m in _DIRECTIVE.finditer(source):
+            kind, target = m.groups()
+            chunk = source[pos:m.start()]
+            out.append(chunk)
+            line += chunk.count("\n")
+            pos = m.end() + 1
+            line += 1  # the directive line itself
+            if kind == "slot":
+                if target not in snippets:
+                    raise VolkitError(f"internal: no snippet for slot {target!r}")
+                child, head, label = snippets[target], f"// ---- slot {target}: {_CONTRACTS.get(target, '')}\n", f"slot {target!r}"
+            else:
+                if target in stack:
+                    raise VolkitError(f"shader include loop: {' -> '.join(stack + (target,))}")
+                if target in seen:
+                    continue
+                seen.add(target)
+                child, head, label = load(target), f"// ---- {target}\n", target
+            number = len(origins)
+            origins[number] = label
+            out.append(f"{head}#line {1000 * number + 1}\n")
+            out.append(paste(child.rstrip("\n") + "\n", number, stack + ((target,) if kind == "include" else ())))
+            out.append(f"#line {base + line}\n")
+        out.append(source[pos:])
+        return "".join(out)
+
+    return paste(text, 0, ()), origins
+
+
 def assemble(snippets: dict, march_rule: int, version: int = 400, defines=()) -> tuple[str, dict]:
-    """The full fragment shader: the template with every slot filled.
+    """The full fragment shader: the template with every slot filled and every include resolved.
 
     Parameters
     ----------
@@ -91,33 +155,13 @@ def assemble(snippets: dict, march_rule: int, version: int = 400, defines=()) ->
     -------
     source : str
     origins : dict
-        Block number -> what it is (``"raymarch.glsl (template)"`` or ``"slot NAME"``).
-        A ``#line`` directive numbers the lines of the ``k``-th pasted snippet from
-        ``1000 k + 1`` (compilers ignore ``#line``'s source-string number in their
-        logs), so a message at line ``3012`` is line 12 of the third slot.
+        Block number -> what it is (``"raymarch.glsl (template)"``, ``"slot NAME"`` or an
+        included file's name); see :func:`expand` for the line numbering.
     """
-    template = glsl("raymarch.glsl")
-    origins = {0: "raymarch.glsl (template)"}
-    out = []
-    pos = 0
-    template_line = 1
-    for number, m in enumerate(_SLOT_LINE.finditer(template), start=1):
-        name = m.group(1)
-        if name not in snippets:
-            raise VolkitError(f"internal: no snippet for slot {name!r}")
-        chunk = template[pos:m.start()]
-        out.append(chunk)
-        template_line += chunk.count("\n")
-        origins[number] = f"slot {name!r}"
-        out.append(f"// ---- slot {name}: {SLOTS[name]}\n#line {1000 * number + 1}\n")
-        out.append(snippets[name].rstrip("\n") + "\n")
-        template_line += 1  # the //@slot line itself
-        out.append(f"#line {template_line}\n")
-        pos = m.end() + 1
-    out.append(template[pos:])
+    body, origins = expand(glsl("raymarch.glsl"), snippets)
     extra = "".join(f"#define {name} 1\n" for name in defines)
     header = f"#version {version} core\n#define VOLKIT_MARCH {int(march_rule)}\n{extra}#line 1\n"
-    return header + "".join(out), origins
+    return header + body, origins
 
 
 def user_snippets(slots) -> dict:
