@@ -165,3 +165,85 @@ def test_points_shape_errors_and_filter_lookup():
         R.get_filter("cubic")
     assert R.get_filter("nearest") is R.nearest
     assert R.trilinear(vol, np.zeros((2, 5, 3)) + vol.center).shape == (2, 5)
+
+
+@pytest.mark.parametrize("filt", [R.nearest, R.trilinear, R.catmull_rom])
+@pytest.mark.parametrize("channels", [None, 4])
+def test_volume_stores_c_order_and_reconstruction_does_not_copy_it(filt, channels):
+    """A Fortran-ordered array (what the file loaders produce) is stored in C order, so the filters' flat view
+    of the samples is a view: reconstructing 20 points allocates far less than one copy of the volume."""
+    import tracemalloc
+
+    rng = np.random.default_rng(7)
+    shape = (40, 30, 20) if channels is None else (40, 30, 20, channels)
+    data = np.asfortranarray(rng.random(shape))
+    vol = Volume(data, spacing=(0.5, 1.0, 2.0))
+    assert vol.data.flags.c_contiguous
+    np.testing.assert_array_equal(vol.data, data)
+    pts = _inside_points(vol, n=20)
+    filt(vol, pts)  # warm up (imports, caches)
+    tracemalloc.start()
+    try:
+        filt(vol, pts)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    # 20 points x 64 taps of float64 and int64 temporaries stay below ~100 kB; a copy of the volume is
+    # 40 * 30 * 20 * 8 = 192 kB (x 4 channels), so a tenth of it separates "view" from "copy" with margin.
+    assert peak < vol.data.nbytes / 10 + 120_000 and peak < vol.data.nbytes, (peak, vol.data.nbytes)
+
+
+def test_volume_is_immutable_and_replace_makes_a_changed_copy():
+    v = Volume(np.arange(24.0).reshape(2, 3, 4), spacing=(1.0, 2.0, 3.0), origin=(1, 2, 3), name="a")
+    for key, value in (("spacing", np.ones(3)), ("origin", np.zeros(3)), ("data", np.zeros((2, 3, 4))), ("name", "b")):
+        with pytest.raises(AttributeError, match="replace"):
+            setattr(v, key, value)
+    for arr in (v.data, v.spacing, v.origin):
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 5.0
+    w = v.replace(spacing=2.0, name="b")
+    assert w is not v and w.name == "b" and v.name == "a"
+    np.testing.assert_array_equal(w.upper, [1 + 2.0, 2 + 4.0, 3 + 6.0])
+    np.testing.assert_array_equal(v.upper, [1 + 1.0, 2 + 4.0, 3 + 9.0])
+    np.testing.assert_array_equal(w.data, v.data)
+    with pytest.raises(VolkitError, match="spacing must be positive"):
+        v.replace(spacing=0)
+    with pytest.raises(VolkitError, match="unknown field"):
+        v.replace(shape=(2, 2, 2))
+    import copy
+    import pickle
+
+    for c in (pickle.loads(pickle.dumps(v)), copy.deepcopy(v)):
+        assert not c.data.flags.writeable and not c.spacing.flags.writeable
+        np.testing.assert_array_equal(c.data, v.data)
+
+
+def test_editing_a_rendered_volume_raises_and_replace_renders_the_new_grid():
+    """The pre-classification and gradient caches are keyed by the volume object: with the grid editable, a
+    render after an edit used the old grid. Now the edit raises, and the replaced volume renders on its own grid."""
+    from volkit import Camera, Scene, TransferFunction, render
+    from volkit.reconstruct import gradient_volume
+
+    x = np.linspace(0.0, 1.0, 9)
+    vol = Volume(np.broadcast_to(x[:, None, None], (9, 9, 9)), spacing=0.125)  # f = x on [0, 1]^3
+    tf = TransferFunction.preset("fire", domain=(0.0, 1.0))
+    cam = Camera(eye=(0.5, 0.5, 3.0), target=(0.5, 0.5, 0.5), projection="orthographic", ortho_height=2.0)
+    scene = Scene(vol, tf, cam)
+    render(scene, 8, 8, classify="pre", progress=False)
+    np.testing.assert_allclose(gradient_volume(vol).data[4, 4, 4], [1.0, 0.0, 0.0], atol=1e-12)
+    with pytest.raises(AttributeError):
+        vol.spacing = np.full(3, 0.25)
+    with pytest.raises(ValueError):
+        vol.origin[0] = 10.0
+    moved = vol.replace(spacing=0.25, origin=(-0.5, 0.0, 0.0))  # f = (x + 0.5) / 2 over [-0.5, 1.5]
+    # central differences of a linear field are exact: df/dx = 1 / (8 * 0.25) = 0.5 on the new grid
+    np.testing.assert_allclose(gradient_volume(moved).data[4, 4, 4], [0.5, 0.0, 0.0], atol=1e-12)
+    a = render(Scene(moved, tf, cam), 8, 8, classify="pre", progress=False)
+    b = render(Scene(Volume(np.array(moved.data), 0.25, (-0.5, 0.0, 0.0)), tf, cam), 8, 8, classify="pre",
+               progress=False)  # a fresh volume on the same grid: no cache shared with `vol`
+    np.testing.assert_array_equal(a.radiance, b.radiance)
+
+
+def test_complex_data_is_refused_with_an_abs_hint():
+    with pytest.raises(VolkitError, match=r"complex.*np\.abs"):
+        Volume(np.ones((2, 2, 2)) * (1 + 1j))

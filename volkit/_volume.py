@@ -47,9 +47,13 @@ class Volume:
 
     Notes
     -----
-    The data array is copied to float64 and made read-only, so a volume can
-    safely be cached by the stages that pre-process it (pre-classification,
-    gradients).
+    A volume is immutable: the data array is copied to float64 in C order
+    (``data[i, j, k]`` with ``k`` fastest, so the reconstruction filters index
+    it as a flat table without copying it) and made read-only, as are
+    ``spacing`` and ``origin``, and its attributes cannot be reassigned. The
+    stages that pre-process a volume (pre-classification, gradients) cache
+    their results per volume object, which is safe only because the grid and
+    samples never change. :meth:`replace` makes a changed copy.
 
     Examples
     --------
@@ -62,8 +66,17 @@ class Volume:
 
     def __init__(self, data, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name: str = "volume"):
         try:
-            arr = np.array(data, dtype=np.float64)
+            raw = np.asarray(data)
+            if np.iscomplexobj(raw):
+                raise VolkitError(
+                    f"Volume data is complex ({raw.dtype}); a volume holds real samples: pass np.abs(data) for the "
+                    "magnitude (an MRI image, for example), or data.real / data.imag for one part"
+                )
+            # C order: the filters view the samples as a flat table, a reshape that would copy a Fortran array.
+            arr = np.array(raw, dtype=np.float64, order="C")
         except (TypeError, ValueError) as exc:
+            if isinstance(exc, VolkitError):
+                raise
             raise VolkitError(f"Volume data must be a numeric array, got {type(data).__name__}: {exc}") from None
         if arr.ndim not in (3, 4):
             raise VolkitError(
@@ -76,10 +89,52 @@ class Volume:
             )
         check_finite(arr, "Volume data")
         arr.setflags(write=False)
-        self.data = arr
-        self.spacing = _as_triple(spacing, "spacing", positive=True)
-        self.origin = _as_triple(origin, "origin", positive=False)
-        self.name = str(name)
+        spacing = _as_triple(spacing, "spacing", positive=True)
+        origin = _as_triple(origin, "origin", positive=False)
+        spacing.setflags(write=False)
+        origin.setflags(write=False)
+        for key, value in (("data", arr), ("spacing", spacing), ("origin", origin), ("name", str(name))):
+            object.__setattr__(self, key, value)
+
+    def __setattr__(self, key, value):
+        raise AttributeError(
+            f"Volume is immutable (its caches are keyed by the object): cannot set {key!r}; make a changed copy "
+            f"with volume.replace({key}=...)"
+        )
+
+    def __delattr__(self, key):
+        raise AttributeError(f"Volume is immutable: cannot delete {key!r}")
+
+    def __reduce__(self):  # pickle and copy rebuild through __init__, so the copy is read-only too
+        return (type(self), (self.data, self.spacing, self.origin, self.name))
+
+    def replace(self, **changes) -> "Volume":
+        """A copy with some of ``data``, ``spacing``, ``origin``, ``name`` changed (the volume itself never changes).
+
+        Parameters
+        ----------
+        **changes
+            New values of any of ``data``, ``spacing``, ``origin``, ``name``.
+
+        Returns
+        -------
+        Volume
+            A new volume, validated like one built directly.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from volkit import Volume
+        >>> v = Volume(np.zeros((2, 2, 2)))
+        >>> v.replace(spacing=2.0).upper.tolist()
+        [2.0, 2.0, 2.0]
+        """
+        fields = {"data": self.data, "spacing": self.spacing, "origin": self.origin, "name": self.name}
+        unknown = set(changes) - set(fields)
+        if unknown:
+            raise VolkitError(f"Volume.replace: unknown field(s) {sorted(unknown)}; valid: {sorted(fields)}")
+        fields.update(changes)
+        return type(self)(**fields)
 
     @property
     def shape(self) -> tuple[int, int, int]:

@@ -19,6 +19,10 @@ tables and writes ``cpu_speed_accuracy.png`` and ``cpu_bench.json``:
    (``acquisition_speed_accuracy.png``).
 7. Radial MRI's adjoint NUDFT: exact summation against Kaiser-Bessel gridding
    over kernel widths (``gridding_speed_accuracy.png``).
+8. A volume read from a file (``volkit.load`` of a Fortran-ordered raw file,
+   the order the loaders see) against the same samples built in memory, one
+   render each in the same run: the ratio is 1 when loading costs nothing at
+   render time (a loaded volume once rendered 19-38x slower).
 
 Speed targets are checked here, never in unit tests.
 """
@@ -111,6 +115,31 @@ def bench_throughput(size=256, n=128, steps=256, repeat=3):
         "early_termination_s": t_et, "early_termination_samples": img_et.info["samples"],
         "samples": samples,
     }
+
+
+def bench_loaded(size=64, n=256, repeat=3):
+    """Render time of a loaded volume over that of the same array built in memory (same scene, same run)."""
+    import tempfile
+
+    from .io import load
+
+    scene = throughput_scene(n)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "blobs.raw"
+        np.asfortranarray(scene.volume.data, dtype=np.float32).ravel(order="F").tofile(path)  # x fastest
+        loaded = load(path, shape=scene.volume.shape, dtype="float32", order="F", spacing=scene.volume.spacing,
+                      origin=scene.volume.origin)
+    memory = loaded.replace(data=np.ascontiguousarray(loaded.data))  # the same float32-rounded samples
+    step = 2.0 / 256
+    results = {}
+    for name, vol in (("memory", memory), ("loaded", loaded)):
+        s = Scene(vol, scene.transfer, scene.camera)
+        render(s, 8, 8, step=step, progress=False)
+        results[name] = _time(lambda s=s: render(s, size, size, step=step, threshold=0.0, progress=False), repeat)
+    diff = float(np.abs(results["loaded"][1].radiance - results["memory"][1].radiance).max())
+    return {"volume": f"{n}^3", "image": f"{size}x{size}", "memory_s": results["memory"][0],
+            "loaded_s": results["loaded"][0], "loaded_over_memory": results["loaded"][0] / results["memory"][0],
+            "max_abs_diff": diff}
 
 
 _MEM_CHILD = r"""
@@ -311,6 +340,11 @@ def main(argv=None):
     print(f"{'naive per-step fancy index':28s} {thr['naive_s']:9.3f} {thr['naive_Msamples_s']:12.2f}")
     print(f"speed-up over naive, same run: {thr['speedup_vs_naive']:.2f}x   (max |diff| {thr['max_abs_diff_vs_naive']:.2e})")
     print(f"with early termination (1e-3): {thr['early_termination_s']:.3f} s, {thr['early_termination_samples']:,} samples")
+    # a large volume and a small image: the regime where a per-call copy of the volume would dominate
+    ld = bench_loaded(size=32 if args.quick else 64, n=64 if args.quick else 256, repeat=1 if args.quick else 3)
+    print(f"\n== loaded against in-memory volume ({ld['volume']}, {ld['image']}, same run) ==")
+    print(f"in memory {ld['memory_s']:.3f} s, loaded from a raw file {ld['loaded_s']:.3f} s: "
+          f"ratio {ld['loaded_over_memory']:.2f} (max |diff| {ld['max_abs_diff']:.1e})")
     mem = None
     if not args.no_memory:
         mem = bench_memory(256 if args.quick else 1024)
@@ -342,7 +376,7 @@ def main(argv=None):
                 "time [s]", "RMSE against the phantom / its maximum")
     from ._io_util import atomic_write_text
 
-    atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "memory": mem, "accuracy": acc,
+    atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "loaded": ld, "memory": mem, "accuracy": acc,
                                                           "acceleration": acc_rows, "lit": lit_rows,
                                                           "acquisition": acq_rows, "gridding": grid_rows}, indent=1))
     for name in ("cpu_speed_accuracy.png", "accel_speed_accuracy.png", "lit_speed_accuracy.png",

@@ -117,7 +117,7 @@ def confocal_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, ph
     """Generator: :func:`fluorescent_beads` imaged by :func:`confocal` (photon counts; micrometres)."""
     beads = fluorescent_beads(shape, bounds, n, radius, seed)
     out = confocal(beads, (sigma_xy, sigma_xy, sigma_z), photons, background, seed=seed + 1)
-    out.name = "confocal_beads"
+    out = out.replace(name="confocal_beads")
     return out
 
 

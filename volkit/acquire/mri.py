@@ -228,7 +228,7 @@ def mri_spin_echo(shape=(64, 64, 64), bounds=HEAD_BOUNDS, tr=500.0, te=15.0, pat
         k = add_complex_noise(k, sigma, seed=seed)
     mask = undersampling_mask(k.data.shape, pattern, factor, center_fraction, seed=seed)
     out = zero_filled(k, mask)
-    out.name = "mri_spin_echo"
+    out = out.replace(name="mri_spin_echo")
     return out
 
 

@@ -304,7 +304,7 @@ def pet_mlem(shape=(48, 48, 16), bounds=HEAD_BOUNDS, counts=1e6, iterations=20, 
 
         mu = mu_511_from_ct(shepp_logan(shape, bounds))
     rec = mlem(pet_scan(act, mu, counts=counts, angles=angles, seed=seed), iterations)
-    rec.name = "pet_mlem"
+    rec = rec.replace(name="pet_mlem")
     return rec
 
 

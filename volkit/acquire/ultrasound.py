@@ -144,5 +144,5 @@ def bmode(shape=(96, 24, 192), bounds=US_BOUNDS, frequency=3.0, cycles=2.0, beam
     :func:`log_compress`): a speckled B-mode volume in [0, 1], world units mm."""
     env = envelope(rf_signal(scatterers(cyst_phantom(shape, bounds), seed), frequency, cycles, beam_width))
     out = log_compress(env, dynamic_range)
-    out.name = "bmode"
+    out = out.replace(name="bmode")
     return out
