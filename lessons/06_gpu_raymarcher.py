@@ -117,7 +117,8 @@ print("\n".join(loop))
 # is the per-sample loop's to float32 rounding, with the same sample counts.
 
 # %%
-interior = template[template.index("int march_interior("):template.index("    g_interior = false;\n    taken += k;")]
+interior = gpu.glsl("march_interior.glsl")
+interior = interior[interior.index("int march_interior("):interior.index("    g_interior = false;\n    taken += k;")]
 print(preprocess(interior, {}))
 
 # %% [markdown]
