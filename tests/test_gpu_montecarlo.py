@@ -24,12 +24,14 @@ pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 
 
 
-@pytest.mark.parametrize("lit", [False, True])
-def test_one_bounce_gpu_path_tracer_against_the_marcher(lit):
+@pytest.mark.parametrize("lit, factor", [(False, 1.0), (True, 1.0), (True, 3.0)])
+def test_one_bounce_gpu_path_tracer_against_the_marcher(lit, factor):
     # As on the CPU (test_montecarlo): one bounce estimates what the lit marcher
     # integrates; the marcher at a fine step is exact to far below the noise.
+    # factor 3: an over-estimated majorant adds null collisions only, the mean stays.
     scene = _small_scene(lit)
-    img = MC.path_trace(scene, 6, 6, spp=600, max_bounces=1, seed=5, backend="gpu")
+    smax = factor * MC.majorant(gpu.cpu_twin(scene))
+    img = MC.path_trace(scene, 6, 6, spp=600, max_bounces=1, seed=5, backend="gpu", sigma_max=smax)
     ref = volkit.render(gpu.cpu_twin(scene), 6, 6, step=0.005, threshold=0.0, shadow_step=0.005)
     se = img.info["stderr"]
     ok = se > 1e-9
@@ -54,6 +56,28 @@ def test_gpu_path_tracer_is_seeded():
     c = MC.path_trace(scene, 5, 5, spp=16, max_bounces=4, seed=3, backend="gpu")
     np.testing.assert_array_equal(a.radiance, b.radiance)
     assert not np.array_equal(a.radiance, c.radiance)
+
+
+@pytest.mark.parametrize("factor", [0.25, 0.5])
+def test_an_under_estimated_majorant_is_refused_on_the_gpu(factor):
+    # Regression: on smoke_lit at 0.25 x the majorant the GPU returned a mean 0.84 of
+    # the correct one with negative pixels, at 0.5 x -1.9 % (3 sigma), without an error.
+    scene = volkit.load_scene("smoke_lit")
+    smax = MC.majorant(gpu.cpu_twin(scene))
+    with pytest.raises(VolkitError, match="raise sigma_max to at least"):
+        MC.path_trace(scene, 4, 4, spp=4, max_bounces=2, seed=1, backend="gpu", sigma_max=factor * smax)
+
+
+@pytest.mark.parametrize("factor", [0.25, 0.5])
+def test_the_gpu_reports_an_extinction_above_its_majorant(factor):
+    # Past the up-front check (as a custom slot or a filter without a bound would be),
+    # the shader records the largest sigma_t its trackers met and Python refuses the image.
+    scene = volkit.load_scene("smoke_lit")
+    smax = MC.majorant(gpu.cpu_twin(scene))
+    with pytest.raises(VolkitError, match="exceeds the majorant.*raise sigma_max"):
+        MC._gpu_path_trace(scene, 8, 8, 8, 2, 1, "trilinear", "post", factor * smax)
+    img = MC._gpu_path_trace(scene, 8, 8, 8, 2, 1, "trilinear", "post", smax)
+    assert 0.5 * smax < img.info["sigma_seen"] <= smax * (1 + 1e-5)  # it met dense smoke, none above the bound
 
 
 def test_python_stages_stay_on_the_cpu():

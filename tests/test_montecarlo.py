@@ -98,15 +98,16 @@ def _small_scene(lit):
     return Scene(vol, tf, cam, background=(0.2, 0.3, 0.4), lights=lights, phase=Lt.henyey_greenstein(0.3) if lit else None)
 
 
-@pytest.mark.parametrize("lit", [False, True])
-def test_path_tracer_agrees_with_the_ray_marcher(lit):
+@pytest.mark.parametrize("lit, factor", [(False, 1.0), (True, 1.0), (True, 3.0)])
+def test_path_tracer_agrees_with_the_ray_marcher(lit, factor):
     # With one bounce, the path tracer estimates exactly what the lit marcher
     # integrates. The marcher at a fine step (threshold 0) has a bias far below
     # the Monte Carlo standard error, so per-pixel z = (mean - marched) / stderr
     # is ~N(0, 1): sum z^2 must pass a chi-square test with 3 * pixels dof.
+    # factor 3: an over-estimated majorant only adds null collisions, the mean is the same.
     scene = _small_scene(lit)
     w = h = 6
-    mc = MC.path_trace(scene, w, h, spp=600, max_bounces=1, seed=5)
+    mc = MC.path_trace(scene, w, h, spp=600, max_bounces=1, seed=5, sigma_max=factor * MC.majorant(scene))
     ref = volkit.render(scene, w, h, step=0.005, threshold=0.0, shadow_step=0.005)
     se = mc.info["stderr"]
     ok = se > 1e-9  # pixels that only see the background have zero variance
@@ -128,12 +129,43 @@ def test_multiple_scattering_adds_light_and_is_deterministic():
 
 def test_majorant_bounds_the_field():
     scene = volkit.load_scene("blobs")
-    smax = MC.majorant(scene)
     pts = np.random.default_rng(0).uniform(-1, 1, (20000, 3))
-    _, s, _ = volkit.classify.post(scene.volume, scene.transfer, pts, volkit.reconstruct.trilinear)
-    assert s.max() <= smax
-    with pytest.raises(VolkitError, match="overshoot|voxel range"):
-        MC.majorant(scene, reconstruct="catmull_rom")
+    for recon in ("trilinear", "catmull_rom"):
+        smax = MC.majorant(scene, reconstruct=recon)
+        _, s, _ = volkit.classify.post(scene.volume, scene.transfer, pts, volkit.reconstruct.get_filter(recon))
+        assert s.max() <= smax
+    with pytest.raises(VolkitError, match="no bound"):
+        MC.majorant(scene, reconstruct=lambda v, p: volkit.reconstruct.trilinear(v, p))
+
+
+def test_reconstructed_range_bounds_catmull_rom_overshoot():
+    # White noise makes Catmull-Rom's negative lobes overshoot the voxel range
+    # (the 'filter overshoot'). The Bezier-hull bound must contain every
+    # reconstructed value, here 200000 random points plus the centres of all cells
+    # (where the 1-D overshoot peaks, at t = 1/2), and exceed the voxel range.
+    data = np.random.default_rng(3).uniform(0, 1, (9, 8, 7))
+    vol = volkit.Volume(data)
+    lo, hi = MC.reconstructed_range(data, "catmull_rom", chunk=3)  # chunk 3: blocks must join without a gap
+    g = np.random.default_rng(4).uniform(0, 1, (200000, 3)) * (np.array(data.shape) - 1)
+    centres = np.stack(np.meshgrid(*[np.arange(n - 1) + 0.5 for n in data.shape], indexing="ij"), -1).reshape(-1, 3)
+    pts = vol.origin + np.concatenate([g, centres]) * vol.spacing
+    v = volkit.reconstruct.catmull_rom(vol, pts)
+    assert lo <= v.min() and v.max() <= hi
+    assert v.max() > data.max() and v.min() < data.min()  # the overshoot is real: the voxel range is no bound
+    assert MC.reconstructed_range(data, "catmull_rom", chunk=100) == (lo, hi)  # blocks change nothing
+    assert MC.reconstructed_range(data, "trilinear") == (data.min(), data.max())  # convex weights: the range is exact
+
+
+@pytest.mark.parametrize("factor", [0.25, 0.5])
+@pytest.mark.parametrize("classify", ["post", "pre"])
+def test_an_under_estimated_majorant_is_refused_by_the_path_tracer(factor, classify):
+    # Tracking with sigma_max below sigma_t is biased (acceptance clamped at 1,
+    # ratio-tracking weights < 0): the path tracer refuses it and says to RAISE it.
+    scene = _small_scene(True)
+    smax = MC.majorant(scene, classify)
+    with pytest.raises(VolkitError, match="raise sigma_max to at least"):
+        MC.path_trace(scene, 3, 3, spp=2, max_bounces=2, seed=0, classify=classify, sigma_max=factor * smax)
+    MC.path_trace(scene, 3, 3, spp=2, max_bounces=2, seed=0, classify=classify, sigma_max=smax)  # the majorant itself is fine
 
 
 def test_path_tracer_needs_a_seed():

@@ -46,6 +46,8 @@ from ._errors import VolkitError, check_seed
 
 __all__ = [
     "majorant",
+    "reconstructed_range",
+    "checked_majorant",
     "free_flight",
     "delta_tracking_transmittance",
     "ratio_tracking_transmittance",
@@ -57,27 +59,145 @@ _MAX_ITER = 100000  # safety net against a zero majorant loop; never reached for
 
 
 def majorant(scene, classify="post", reconstruct="trilinear") -> float:
-    """A constant ``sigma_max >= sigma_t(x)`` for every x in the volume.
+    """A constant ``sigma_max >= sigma_t(x)`` for every x in the volume: the grid maximum of the reconstructed extinction.
 
-    Trilinear and nearest reconstruction stay within the range of the voxel
-    values, so for post-classification the maximum of the transfer function
-    over ``[min, max]`` of the data is a bound (evaluated at the data range
-    ends, the control points inside it and a dense table); for
-    pre-classification it is the largest classified voxel. Catmull-Rom can
-    overshoot the voxel range, so no bound is available: an error says so.
+    Post-classification: the field's values lie in :func:`reconstructed_range`
+    (the voxel range for nearest and trilinear, wider for Catmull-Rom's
+    overshoot); the bound is the transfer function's maximum over that range,
+    exact for piecewise-linear functions (their maximum lies at a control point
+    or an end), a dense sampling (4097 values) for analytic ones.
+    Pre-classification: the bound of the reconstructed per-voxel extinction
+    (clipped at 0 like :func:`volkit.classify.pre`).
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    classify : "post" or "pre" (or those functions; other classifiers are treated as post)
+    reconstruct : "nearest", "trilinear" or "catmull_rom" (or those functions)
+
+    Returns
+    -------
+    float
     """
-    if reconstruct not in ("trilinear", "nearest") and reconstruct not in (_reconstruct.trilinear, _reconstruct.nearest):
-        raise VolkitError("majorant: only trilinear or nearest reconstruction stay within the voxel range; "
-                          "pass sigma_max=... yourself for other filters")
     tf, vol = scene.transfer, scene.volume
     if classify in ("pre", _classify.pre):
-        return float(_classify.classified_volume(vol, tf).data[..., 0].max())
-    lo, hi = vol.range
+        sigma = _classify.classified_volume(vol, tf).data[..., 0]
+        return max(reconstructed_range(sigma, reconstruct)[1], 0.0)
+    lo, hi = reconstructed_range(vol.data, reconstruct)
     xs = [np.linspace(lo, hi, 4097)]
     if tf.points is not None:
         v = tf.points[0]
         xs.append(v[(v >= lo) & (v <= hi)])
     return float(tf(np.concatenate(xs))[0].max())
+
+
+def checked_majorant(scene, sigma_max=None, classify="post", reconstruct="trilinear") -> float:
+    """The majorant a path tracer uses: :func:`majorant`, or the user's ``sigma_max`` after checking it.
+
+    A ``sigma_max`` below the scene's majorant is refused: delta tracking would
+    accept collisions with a probability clamped at 1 and ratio tracking would
+    weigh them by ``1 - sigma_t / sigma_max < 0``, a biased image. A larger one is
+    fine (more null collisions, the same mean). With a reconstruction that has no
+    bound (a Python filter) the user's value is kept and the trackers check each sample.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    sigma_max : float or None (None: :func:`majorant`)
+    classify, reconstruct : as for :func:`majorant`
+
+    Returns
+    -------
+    float
+        A positive majorant (``1e-12`` for an empty medium).
+    """
+    if sigma_max is None:
+        return max(majorant(scene, classify, reconstruct), 1e-12)
+    sigma_max = float(sigma_max)
+    if not (np.isfinite(sigma_max) and sigma_max > 0):
+        raise VolkitError(f"sigma_max must be a positive finite majorant, got {sigma_max!r}")
+    try:
+        bound = majorant(scene, classify, reconstruct)
+    except VolkitError:  # no bound for this filter: the per-sample checks guard
+        return sigma_max
+    if sigma_max < bound * (1.0 - 1e-9):
+        name = getattr(reconstruct, "__name__", reconstruct)
+        raise VolkitError(f"sigma_max = {sigma_max:.4g} is below this scene's majorant {bound:.4g} (the largest extinction "
+                          f"the {name} reconstruction reaches); tracking is biased with it: raise sigma_max to at least "
+                          f"{bound:.4g}, or leave sigma_max=None (volkit.montecarlo.majorant)")
+    return sigma_max
+
+
+def check_majorant_seen(sigma_seen: float, sigma_max: float, where: str = "the GPU path tracer"):
+    """Raise when a tracker met an extinction above its majorant (the GPU reports the largest it met).
+
+    Parameters
+    ----------
+    sigma_seen : the largest sigma_t evaluated at a tentative collision
+    sigma_max : the majorant the trackers used
+    where : who met it (for the message)
+    """
+    if sigma_seen > sigma_max * (1.0 + 1e-5):  # float32 rounding of the GPU's reconstruction stays below 1e-6
+        raise VolkitError(f"{where} met sigma_t = {sigma_seen:.4g}, which exceeds the majorant sigma_max = {sigma_max:.4g}; "
+                          f"the image would be biased: raise sigma_max to at least {sigma_seen:.4g} "
+                          "(see volkit.montecarlo.majorant)")
+
+
+def _bezier_segments(a, axis):
+    """The four Bezier control arrays of each Catmull-Rom segment of ``a`` along ``axis``.
+
+    Segment ``i`` runs from node ``i`` to node ``i + 1`` with the clamped taps
+    ``p0 .. p3`` of :func:`volkit.reconstruct.catmull_rom`; as a cubic Bezier curve
+    its control points are ``p1, p1 + (p2 - p0) / 6, p2 - (p3 - p1) / 6, p2``.
+    """
+    n = a.shape[axis]
+    p = [np.take(a, np.clip(np.arange(n - 1) + k - 1, 0, n - 1), axis=axis) for k in range(4)]
+    return p[1], p[1] + (p[2] - p[0]) / 6.0, p[2] - (p[3] - p[1]) / 6.0, p[2]
+
+
+def reconstructed_range(data, reconstruct="trilinear", chunk=16) -> tuple[float, float]:
+    """Bounds ``(lo, hi)`` of the field a filter reconstructs from node samples ``data``, overshoot included.
+
+    Nearest and trilinear reconstruction stay within the samples' range (a convex
+    combination), so ``(min, max)`` of the data is exact. Catmull-Rom's negative lobes
+    overshoot it; on each cell the tricubic is a tensor-product Bezier patch whose 64
+    control values bound it (the convex-hull property), so their extremes over all
+    cells bound the field: a bound a little wider than the range the filter reaches.
+
+    Parameters
+    ----------
+    data : (nx, ny, nz) array of node samples
+    reconstruct : "nearest", "trilinear" or "catmull_rom" (or those functions)
+    chunk : cells along the first axis per block (memory)
+
+    Returns
+    -------
+    (float, float)
+
+    References
+    ----------
+    G. Farin, "Curves and Surfaces for CAGD", 5th ed., 2002 (the convex-hull property).
+    """
+    data = np.asarray(data, dtype=np.float64)
+    name = getattr(reconstruct, "__name__", reconstruct)
+    if name in ("nearest", "trilinear"):
+        return float(data.min()), float(data.max())
+    if name != "catmull_rom":
+        raise VolkitError(f"no bound on the overshoot of reconstruct={name!r}; use nearest, trilinear or "
+                          "catmull_rom, or pass sigma_max=... yourself")
+    if min(data.shape[:3]) < 2:
+        return float(data.min()), float(data.max())
+    lo, hi = np.inf, -np.inf
+    nx = data.shape[0]
+    for c0 in range(0, nx - 1, chunk):  # cells c0 .. c1-1 along x read nodes c0-1 .. c1+1
+        c1 = min(c0 + chunk, nx - 1)
+        rows = np.clip(np.arange(c0 - 1, c1 + 2), 0, nx - 1)
+        for bx in _bezier_segments(data[rows], 0):
+            bx = bx[1:-1]  # the cells c0 .. c1-1 (the block's own first and last segments are its neighbours')
+            for by in _bezier_segments(bx, 1):
+                for bz in _bezier_segments(by, 2):
+                    lo, hi = min(lo, float(bz.min())), max(hi, float(bz.max()))
+    return lo, hi
 
 
 def _check_rng(rng):
@@ -117,7 +237,7 @@ def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
         v, s, e = field(o[active] + t[active, None] * d[active])
         if np.any(s > sigma_max * (1 + 1e-9)):
             raise VolkitError(f"sigma_t = {s.max():.4g} exceeds the majorant sigma_max = {sigma_max:.4g}; "
-                              "delta tracking is biased then: pass a larger sigma_max (see volkit.montecarlo.majorant)")
+                              f"tracking is biased then: raise sigma_max to at least {s.max():.4g} (see volkit.montecarlo.majorant)")
         if mode == "ratio":
             weight[active] *= 1.0 - s / sigma_max
             continue
@@ -188,6 +308,39 @@ def sample_henyey_greenstein(directions, g: float, rng):
     return (sin * np.cos(phi))[:, None] * u + (sin * np.sin(phi))[:, None] * v + cos[:, None] * d
 
 
+def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax):
+    """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant."""
+    from . import gpu
+
+    # Mesa's llvmpipe caps every shader loop at 65535 iterations per pixel and silently
+    # stops it there (measured: the image then darkens). So the samples are split into
+    # passes whose tracking steps stay well below the cap: a path has at most
+    # max_bounces segments, each ~ sigma_max * diagonal tentative collisions, plus as many
+    # shadow rays per light.
+    diag = float(np.linalg.norm(scene.volume.extent))
+    sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight)) if scene.lit else 0
+    per_sample = max_bounces * (1 + sources) * (3.0 * smax * diag + 8.0)  # 3x the mean: the tail of the count
+    per_pass = int(np.clip(30000 // per_sample, 1, spp))
+    if per_sample > 30000:
+        raise VolkitError(f"the GPU path tracer would exceed llvmpipe's loop limit (~{per_sample:.0f} tracking steps "
+                          "per sample); lower max_bounces or use backend='cpu' (a sigma_max below the majorant would bias the image)")
+    t0 = time.perf_counter()
+    total, mean, second, done, p = spp, 0.0, 0.0, 0, 0
+    while done < total:
+        n = min(per_pass, total - done)
+        spec = dict(kind="path_trace", spp=n, max_bounces=max_bounces, seed=int(seed) * 7919 + p, sigma_max=smax)
+        img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
+        check_majorant_seen(img.info["sigma_seen"], smax)
+        mean = mean + img.radiance * n
+        second = second + img.info["second_moment"] * n
+        done, p = done + n, p + 1
+    mean, second = mean / total, second / total
+    var = np.maximum(second - mean * mean, 0.0) * total / max(total - 1, 1)
+    img.radiance = mean
+    img.info.update(spp=total, seed=seed, passes=p, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / total))
+    return img
+
+
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
                classify="post", sigma_max=None, batch=65536, progress=None, backend="cpu"):
     """Render a scene by volumetric path tracing (see the module notes).
@@ -198,7 +351,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     spp : samples (paths) per pixel
     max_bounces : collisions per path; 1 = emission plus single scattering
     seed : every random number comes from ``np.random.default_rng(seed)``
-    sigma_max : majorant; default :func:`majorant`
+    sigma_max : majorant; default :func:`majorant`; a smaller one is refused (:func:`checked_majorant`)
     backend : "cpu" (numpy) or "gpu" (the fragment-shader twin: the same estimator
         with its own random numbers, so the two agree statistically, not bitwise)
 
@@ -223,44 +376,15 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
 
         if not (isinstance(reconstruct, str) and isinstance(classify, str)):
             raise VolkitError("the GPU path tracer takes stage names (reconstruct, classify), not Python functions")
-        twin = gpu.cpu_twin(scene)  # the GPU classifies with the tabulated transfer function
-        smax = max(majorant(twin, classify, reconstruct) if sigma_max is None else float(sigma_max), 1e-12)
-        # Mesa's llvmpipe caps every shader loop at 65535 iterations per pixel and silently
-        # stops it there (measured: the image then darkens). So the samples are split into
-        # passes whose tracking steps stay well below the cap: a path has at most
-        # max_bounces segments, each ~ sigma_max * diagonal tentative collisions, plus as many
-        # shadow rays per light.
-        diag = float(np.linalg.norm(scene.volume.extent))
-        sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight)) if scene.lit else 0
-        per_sample = max_bounces * (1 + sources) * (3.0 * smax * diag + 8.0)  # 3x the mean: the tail of the count
-        per_pass = int(np.clip(30000 // per_sample, 1, spp))
-        if per_sample > 30000:
-            raise VolkitError(f"the GPU path tracer would exceed llvmpipe's loop limit (~{per_sample:.0f} tracking steps "
-                              "per sample); lower sigma_max or max_bounces, or use backend='cpu'")
-        t0 = time.perf_counter()
-        total, mean, second, done, p = spp, 0.0, 0.0, 0, 0
-        while done < total:
-            n = min(per_pass, total - done)
-            spec = dict(kind="path_trace", spp=n, max_bounces=max_bounces, seed=int(seed) * 7919 + p, sigma_max=smax)
-            img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
-            mean = mean + img.radiance * n
-            second = second + img.info["second_moment"] * n
-            done, p = done + n, p + 1
-        mean, second = mean / total, second / total
-        var = np.maximum(second - mean * mean, 0.0) * total / max(total - 1, 1)
-        img.radiance = mean
-        img.info.update(spp=total, seed=seed, passes=p, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / total))
-        return img
+        smax = checked_majorant(gpu.cpu_twin(scene), sigma_max, classify, reconstruct)  # the GPU's tabulated classification
+        return _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     rng = np.random.default_rng(int(seed))
     recon = _reconstruct.get_filter(reconstruct)
     cls = _classify.get_classifier(classify)
     vol, tf = scene.volume, scene.transfer
-    if sigma_max is None:
-        sigma_max = majorant(scene, classify, reconstruct)
-    if sigma_max <= 0:  # an empty medium: only the background
-        sigma_max = 1e-12
+    sigma_max = checked_majorant(scene, sigma_max, classify, reconstruct)  # 1e-12 for an empty medium
 
     def field(p):
         return cls(vol, tf, p, recon)

@@ -598,7 +598,8 @@ class Renderer:
             second = diag[..., :3].astype(np.float64)
             var = np.maximum(second - L * L, 0.0) * spp / max(spp - 1, 1)
             info_path = dict(spp=spp, max_bounces=int(path["max_bounces"]), seed=int(path["seed"]),
-                             sigma_max=float(path["sigma_max"]), stderr=np.sqrt(var / spp), second_moment=second)
+                             sigma_max=float(path["sigma_max"]), stderr=np.sqrt(var / spp), second_moment=second,
+                             sigma_seen=float(diag[..., 3].max()))  # the largest sigma_t the trackers met
             diagnostics = False
         if diagnostics:
             samples = diag[..., 0].astype(np.int64)

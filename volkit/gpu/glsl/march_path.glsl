@@ -11,6 +11,7 @@ uniform int u_spp;
 uniform int u_max_bounces;
 uniform float u_sigma_max;
 uint rng_key, rng_counter;
+float g_sigma_seen = 0.0;  // the largest sigma_t met at a tentative collision (Python refuses > u_sigma_max)
 
 // Counter-based: the n-th number of a pixel is pcg(pcg(n) ^ key). (A plain 32-bit
 // PCG stream per pixel drifted low after ~2^16 draws in a pixel, measurably.)
@@ -32,6 +33,7 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
         if (t >= t_exit) return false;
         float sigma_t;
         field_at(o + t * d, value, sigma_t, Le);
+        g_sigma_seen = max(g_sigma_seen, sigma_t);
         if (rnd() < sigma_t / u_sigma_max) return true;
     }
     return false;
@@ -46,6 +48,7 @@ float ratio_tracking(vec3 o, vec3 d, float t_enter, float t_exit) {
         float value, sigma_t;
         vec3 Le;
         field_at(o + t * d, value, sigma_t, Le);
+        g_sigma_seen = max(g_sigma_seen, sigma_t);
         T *= 1.0 - sigma_t / u_sigma_max;
     }
     return T;

@@ -211,7 +211,7 @@ void main() {
         vec3 mean, second;
         path_trace(o, d, mean, second);
         out_radiance = vec4(mean, 1.0);
-        out_diag = vec4(second, float(u_spp));
+        out_diag = vec4(second, g_sigma_seen);
         return;
     }
 #endif
