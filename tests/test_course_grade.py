@@ -56,7 +56,8 @@ def test_full_marks_for_the_solutions(tmp_path):
     hidden = [t for t in data["tests"] if t["visibility"] == "after_published"]
     assert hidden, "hidden tests are graded and kept from students until published"
     html = (tmp_path / "out" / "report.html").read_text()
-    assert "Exercise 01" in html and f"{report.score:g} / {report.max_score:g}" in html
+    # Unpublished (the default), the report names public points only (test_hidden_points_and_counts_*).
+    assert "Exercise 01" in html and f"{report.public_score:g} / {report.public_max_score:g} public points" in html
 
 
 def test_untouched_exercises_score_zero_with_the_stub_message(tmp_path):
@@ -250,3 +251,125 @@ def test_the_report_says_how_student_code_was_confined(tmp_path):
         assert "without Landlock" in line, line
     assert line in (tmp_path / "out" / "report.html").read_text()
     assert json.loads((tmp_path / "out" / "results.json").read_text())["output"].endswith(line)
+
+
+# ---------------------------------------------------------------- what students see (issue 9 item 4)
+
+
+def _report_with_a_hidden_failure(published=False):
+    """Exercise 05: every public test passed (7 points), one hidden test failed (2 points)."""
+    from volkit.course.grade import ExerciseResult, GradeReport, TestResult
+
+    ex = ExerciseResult("05", "ex05_early_termination", "early ray termination", ["front_to_back"], [])
+    ex.tests = [TestResult("tests/exercises/test_ex05_early_termination.py::test_public_one", 3.0, "passed"),
+                TestResult("tests/exercises/test_ex05_early_termination.py::test_public_two", 4.0, "passed"),
+                TestResult("tests/hidden/test_ex05_early_termination_hidden.py::test_secret_fog_case", 2.0, "failed",
+                           "AssertionError: fog, threshold 0.5: 3 of 256 pixels differ", hidden=True)]
+    return GradeReport(Path("/submission"), [ex], seconds=1.0, published=published)
+
+
+def test_hidden_points_and_counts_stay_invisible_until_published():
+    from volkit.course.grade import gradescope_json, html_report, progress_line
+
+    report = _report_with_a_hidden_failure()
+    data = gradescope_json(report)
+    visible = [summary(report), html_report(report), data["output"], progress_line(report.exercises[0], False),
+               json.dumps([t for t in data["tests"] if t["visibility"] == "visible"])]
+    for text in visible:
+        # The old outputs said "7 / 9" (or "7/9") while every public test passed: an oracle for the hidden tests.
+        assert "/ 9" not in text and "/9" not in text and "secret_fog" not in text and "hidden)" not in text, text
+        assert "threshold 0.5" not in text
+    assert "7 / 7 public points" in summary(report) and "7 / 7 public points" in data["output"]
+    assert [t["visibility"] for t in data["tests"]] == ["visible", "visible", "after_published"]
+    assert data["visibility"] == "after_published" and data["score"] == 7.0 and data["max_score"] == 9.0
+    # The instructor publishes: everything shows.
+    pub = _report_with_a_hidden_failure(published=True)
+    assert "7 / 9 points" in summary(pub) and "secret_fog" in summary(pub) and "threshold 0.5" in summary(pub)
+    assert all(t["visibility"] == "visible" for t in gradescope_json(pub)["tests"])
+
+
+def test_terminal_messages_keep_their_hint():
+    report = _report_with_a_hidden_failure()
+    hint = ("NotImplementedError: Exercise 05 (early ray termination): front_to_back() is not implemented; write it in "
+            "exercises/ex05_early_termination.py (read lessons/05_ray_marching.py)")
+    report.exercises[0].tests[0].status, report.exercises[0].tests[0].message = "failed", hint + "\nmore lines"
+    text = summary(report)
+    assert len(hint) > 160  # the old summary cut each message at 160 characters, losing the lesson to read
+    assert " ".join(text.split()).count(hint) == 1
+
+
+def test_gradescope_output_is_text_without_figure_paths():
+    from volkit.course.grade import gradescope_json
+
+    report = _report_with_a_hidden_failure(published=True)
+    report.exercises[0].tests[1].status = "failed"
+    report.exercises[0].tests[1].message = ("image: 4 of 256 pixels differ by more than 1e-09 (first in reading order: "
+                                            "pixel x=3, y=1; worst: pixel x=5, y=2, expected 0.5, actual 0.25)\n"
+                                            "figure: /autograder/results/volkit/feedback/ex05/image.png")
+    out = gradescope_json(report)["tests"][1]["output"]
+    assert "expected 0.5, actual 0.25" in out and "/autograder" not in out and ".png" not in out
+
+
+# ---------------------------------------------------------------- the static precheck (issue 9 item 5)
+
+_BINDINGS = {
+    "try/except": "try:\n    from scipy import nothing\nexcept ImportError:\n    def trilinear(volume, points):\n        return 0\n",
+    "annotated assignment": "from typing import Callable\ndef _impl(volume, points):\n    return 0\ntrilinear: Callable = _impl\n",
+    "import as": "from os.path import join as trilinear\n",
+    "import module": "import trilinear\n",
+    "from another function": "def make():\n    return lambda v, p: 0\ntrilinear = make()\n",
+    "tuple unpacking": "trilinear, other = (lambda v, p: 0), 1\n",
+    "if branch": "import sys\nif sys.version_info >= (3,):\n    trilinear = len\nelse:\n    trilinear = None\n",
+    "walrus": "(trilinear := len)\n",
+    "with as": "import contextlib\nwith contextlib.nullcontext(len) as trilinear:\n    pass\n",
+    "class": "class trilinear:\n    def __new__(cls, volume, points):\n        return 0\n",
+    # Undecidable statically: the check after import (in the sandbox) decides.
+    "globals()": "globals()['tri' + 'linear'] = len\n",
+    "star import": "from math import *\n",
+    "module __getattr__": "def __getattr__(name):\n    return len\n",
+}
+
+
+@pytest.mark.parametrize("how", list(_BINDINGS))
+def test_precheck_accepts_any_binding(tmp_path, how):
+    from volkit.course.grade import ExerciseResult, precheck
+
+    (tmp_path / "ex01_trilinear.py").write_text(_BINDINGS[how])
+    ex = ExerciseResult("01", "ex01_trilinear", "trilinear", ["trilinear"], [])
+    assert precheck(ex, tmp_path, ".py") == ""
+
+
+def test_precheck_still_names_a_renamed_function(tmp_path):
+    from volkit.course.grade import ExerciseResult, precheck
+
+    (tmp_path / "ex01_trilinear.py").write_text("def tri_linear(volume, points):\n    return 0\nif False:\n    pass\n")
+    ex = ExerciseResult("01", "ex01_trilinear", "trilinear", ["trilinear"], [])
+    msg = precheck(ex, tmp_path, ".py")
+    assert "does not define trilinear" in msg and "tri_linear" in msg
+
+
+# ---------------------------------------------------------------- where the submitted files are (issue 9 item 12)
+
+
+def test_submission_folder_is_found_below_a_top_level_folder(tmp_path):
+    from volkit.course.grade import find_submission_folder
+
+    (tmp_path / "__MACOSX" / "hw").mkdir(parents=True)
+    (tmp_path / "__MACOSX" / "hw" / "ex01_trilinear.py").write_text("")
+    (tmp_path / "hw" / "sub").mkdir(parents=True)
+    for name in ("ex01_trilinear.py", "ex02_classify.py"):
+        (tmp_path / "hw" / "sub" / name).write_text("")
+    (tmp_path / "hw" / "readme.txt").write_text("")
+    assert find_submission_folder(tmp_path) == tmp_path / "hw" / "sub"
+    (tmp_path / "ex03_raybox.py").write_text("")  # files at the top win
+    assert find_submission_folder(tmp_path) == tmp_path
+
+
+def test_a_submission_without_exercise_files_says_what_it_holds(tmp_path):
+    import volkit
+    from volkit.course.grade import find_submission_folder
+
+    (tmp_path / "hw").mkdir()
+    (tmp_path / "hw" / "Trilinear.py").write_text("")
+    with pytest.raises(volkit.VolkitError, match=r"no exercise file .*hw/Trilinear\.py"):
+        find_submission_folder(tmp_path)

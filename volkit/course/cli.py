@@ -36,7 +36,7 @@ def cmd_grade(args):
     from .grade import grade, summary
 
     report = grade(args.submission, root=args.root, hidden=not args.no_hidden, out=args.out, time_limit=args.time_limit,
-                   memory_mb=args.memory_limit, exercises=args.exercise, quiet=args.quiet)
+                   memory_mb=args.memory_limit, exercises=args.exercise, quiet=args.quiet, publish=args.publish)
     print(summary(report))
     if args.results:
         Path(args.results).parent.mkdir(parents=True, exist_ok=True)
@@ -50,7 +50,8 @@ def cmd_release(args):
 
     if args.autograder:
         out = autograder(args.out, root=args.root, force=args.force)
-        print(f"wrote the Gradescope autograder bundle to {out} (zip its contents: setup.sh, run_autograder, source/)")
+        print(f"wrote {out} (upload it as the Gradescope autograder: setup.sh, run_autograder, tests incl. hidden, "
+              f"volkit; no solutions)")
         return 0
     out = release(args.out, root=args.root, force=args.force)
     print(f"wrote the student pack to {out} (exercises, lessons, public tests, volkit; no solutions, no hidden tests)")
@@ -107,15 +108,20 @@ def register(sub):
     p.add_argument("--exercise", action="append", default=None, help="grade only this exercise number (repeatable)")
     p.add_argument("--time-limit", type=float, default=30.0, help="seconds per call into the student's code (default 30)")
     p.add_argument("--memory-limit", type=int, default=2048, help="MiB of address space for the student's code (default 2048)")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress lines while grading")
+    p.add_argument("--publish", action="store_true",
+                   help="show the hidden tests' results in the summary, report and results.json (instructors, after "
+                        "the deadline); without it students see public points only")
     p.set_defaults(func=cmd_grade)
 
-    p = sub.add_parser("release", help="build the student pack (no solutions, no hidden tests)")
-    p.add_argument("out", help="new folder for the pack")
-    p.add_argument("--root", default=None)
+    p = sub.add_parser("release", help="build the student pack (no solutions, no hidden tests)",
+                       description="Build the student pack from the git-tracked course files, or with --autograder "
+                                   "the .zip Gradescope takes.")
+    p.add_argument("out", help="new folder for the pack (with --autograder: the .zip to write)")
+    p.add_argument("--root", default=None, help="course folder (default: found from here)")
     p.add_argument("--force", action="store_true", help="replace an existing folder")
     p.add_argument("--autograder", action="store_true",
-                   help="build the Gradescope autograder bundle instead (tests incl. hidden, library; no solutions)")
+                   help="write the Gradescope autograder .zip instead (tests incl. hidden, library; no solutions)")
     p.set_defaults(func=cmd_release)
 
     p = sub.add_parser("lesson", help="run lesson N (or all) as a script, figures into --out; `lesson animate` for a GIF",

@@ -19,6 +19,11 @@ difference pictures), and ``results.json`` in the format of Gradescope's
 autograder (``score``, ``max_score``, ``tests`` with ``name``, ``score``,
 ``max_score``, ``status``, ``output``, ``visibility``; hidden tests are
 ``after_published``). The submission folder is never modified.
+
+Until the instructor publishes (``grade(publish=True)``, ``volkit grade --publish``), every output a student can
+see names public points only: no hidden test, hidden point or hidden count, so resubmitting is no oracle for the
+hidden tests. A failure message reaches the terminal whole (wrapped, never cut) and Gradescope as text (figure
+paths on the grading machine dropped; the tables of expected against actual values stay).
 """
 
 from __future__ import annotations
@@ -88,6 +93,18 @@ class ExerciseResult:
     def max_score(self) -> float:
         return sum(t.points for t in self.tests)
 
+    @property
+    def public_score(self) -> float:
+        return sum(t.score for t in self.tests if not t.hidden)
+
+    @property
+    def public_max_score(self) -> float:
+        return sum(t.points for t in self.tests if not t.hidden)
+
+    @property
+    def has_hidden(self) -> bool:
+        return any(t.hidden for t in self.tests)
+
 
 @dataclass
 class GradeReport:
@@ -95,6 +112,7 @@ class GradeReport:
     exercises: list
     seconds: float = 0.0
     paths: dict = field(default_factory=dict)
+    published: bool = False  # hidden results shown in the student-visible outputs (the instructor's choice)
 
     @property
     def score(self) -> float:
@@ -103,6 +121,14 @@ class GradeReport:
     @property
     def max_score(self) -> float:
         return sum(e.max_score for e in self.exercises)
+
+    @property
+    def public_score(self) -> float:
+        return sum(e.public_score for e in self.exercises)
+
+    @property
+    def public_max_score(self) -> float:
+        return sum(e.public_max_score for e in self.exercises)
 
 
 # ---------------------------------------------------------------- discovery
@@ -145,6 +171,50 @@ def discover(root: Path, hidden: bool = True) -> list[ExerciseResult]:
     return out
 
 
+_EXFILE = re.compile(r"^ex\d\d_[a-z0-9_]+\.(py|glsl)$")
+
+
+def find_submission_folder(submission: Path, depth: int = 3) -> Path:
+    """The folder of ``submission`` that holds the ``exNN_*`` files.
+
+    Gradescope unpacks a zip as it was made: with a top-level folder (``hw/ex01_trilinear.py``), or a whole pack
+    (``exercises/ex01_...``). The folder with the most exercise files, at most ``depth`` levels down, is graded
+    (the shallowest among equals); ``__MACOSX`` and hidden folders are skipped. With no exercise file anywhere, a
+    :class:`VolkitError` says what the upload holds.
+
+    Parameters
+    ----------
+    submission : the uploaded folder
+    depth : how many folder levels to search
+
+    Returns
+    -------
+    Path
+    """
+    def count(folder):
+        return sum(1 for p in folder.iterdir() if p.is_file() and _EXFILE.match(p.name))
+
+    best, best_n, level = submission, count(submission), [submission]
+    for _ in range(depth):
+        if best_n:
+            break  # files at this level win over deeper ones
+        nxt = [c for d in level for c in sorted(d.iterdir())
+               if c.is_dir() and not c.is_symlink() and c.name != "__MACOSX" and not c.name.startswith(".")]
+        for d in nxt:
+            n = count(d)
+            if n > best_n:
+                best, best_n = d, n
+        level = nxt
+    if best_n == 0:
+        seen = sorted(p.relative_to(submission).as_posix() for p in submission.rglob("*")
+                      if p.is_file() and "__MACOSX" not in p.parts)
+        listing = ", ".join(seen[:12]) + (f" and {len(seen) - 12} more" if len(seen) > 12 else "")
+        raise VolkitError(f"no exercise file (exNN_<topic>.py or .glsl) in {submission} or {depth} folder levels below "
+                          f"it; the upload holds: {listing or 'nothing'}. Upload your exNN_*.py files (zip them "
+                          f"directly, or the folder that holds them)")
+    return best
+
+
 def precheck(ex: ExerciseResult, submission: Path, suffix: str) -> str:
     """A message when the submission's file for ``ex`` cannot be graded, else ''. Never runs student code."""
     path = submission / f"{ex.name}{suffix}"
@@ -161,14 +231,95 @@ def precheck(ex: ExerciseResult, submission: Path, suffix: str) -> str:
         return f"{path.name} does not compile: {exc.msg} (line {exc.lineno}): {(exc.text or '').strip()}"
     except (OSError, ValueError) as exc:
         return f"{path.name} cannot be read: {exc}"
-    defined = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))}
-    defined |= {t.id for n in tree.body if isinstance(n, ast.Assign) for t in n.targets if isinstance(t, ast.Name)}
-    defined |= {a.asname or a.name for n in tree.body if isinstance(n, ast.ImportFrom) for a in n.names}
+    defined, dynamic = bound_names(tree)
     missing = [f for f in ex.functions if f not in defined]
-    if missing:
+    if missing and not dynamic:
         return (f"{path.name} does not define {', '.join(missing)} (renamed? keep the names and signatures of the "
                 f"exercise; top-level functions found: {', '.join(sorted(n for n in defined if not n.isupper())) or 'none'})")
+    # A name bound in a way this reading cannot follow (a star import, globals(), exec, a module __getattr__)
+    # is checked after import, in the sandbox: a missing function then fails each test with its own message.
     return ""
+
+
+_COMPOUND = (ast.If, ast.Try, ast.With, ast.AsyncWith, ast.For, ast.AsyncFor, ast.While) + (
+    (ast.TryStar,) if hasattr(ast, "TryStar") else ())
+_DYNAMIC_CALLS = {"globals", "exec", "setattr", "vars", "locals", "eval", "__import__"}
+
+
+def _target_names(target) -> set[str]:
+    if isinstance(target, ast.Name):
+        return {target.id}
+    if isinstance(target, (ast.Tuple, ast.List)):
+        return set().union(*(_target_names(e) for e in target.elts)) if target.elts else set()
+    if isinstance(target, ast.Starred):
+        return _target_names(target.value)
+    return set()
+
+
+def bound_names(tree: ast.Module) -> tuple[set[str], bool]:
+    """The names a module binds at its top level, and whether some binding cannot be read statically.
+
+    Follows every statement that runs at import: definitions, (annotated, augmented, tuple) assignments,
+    imports with or without ``as``, ``:=``, ``for`` targets, ``with ... as``, ``except ... as``, the bodies of
+    ``if``/``try``/``with``/loops (any branch counts). A star import, ``globals()``, ``exec``,
+    ``setattr``, ``sys.modules`` or a module ``__getattr__`` make it undecidable (second value True).
+
+    Parameters
+    ----------
+    tree : the parsed module
+
+    Returns
+    -------
+    names : set of str
+    dynamic : bool
+    """
+    names: set[str] = set()
+    dynamic = False
+    todo = list(tree.body)
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+            dynamic |= node.name == "__getattr__"
+            continue  # a body runs later (if at all); only the name is bound now
+        if isinstance(node, ast.Assign):
+            for t in node.targets:
+                names |= _target_names(t)
+        elif isinstance(node, (ast.AnnAssign, ast.AugAssign)) and (getattr(node, "value", None) is not None
+                                                                    or isinstance(node, ast.AugAssign)):
+            names |= _target_names(node.target)
+        elif isinstance(node, ast.Import):
+            names |= {a.asname or a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            dynamic |= any(a.name == "*" for a in node.names)
+            names |= {a.asname or a.name for a in node.names if a.name != "*"}
+        elif isinstance(node, (ast.For, ast.AsyncFor)):
+            names |= _target_names(node.target)
+        elif isinstance(node, (ast.With, ast.AsyncWith)):
+            for item in node.items:
+                if item.optional_vars is not None:
+                    names |= _target_names(item.optional_vars)
+        elif isinstance(node, ast.ExceptHandler) and node.name:
+            names.add(node.name)
+        if isinstance(node, _COMPOUND):
+            for fld in ("body", "orelse", "finalbody"):
+                todo.extend(getattr(node, fld, []) or [])
+            todo.extend(getattr(node, "handlers", []) or [])
+            for h in getattr(node, "handlers", []) or []:
+                todo.extend(h.body)
+        # Expressions that run at import: walrus bindings and dynamic namespace writes.
+        exprs = [node] if not isinstance(node, _COMPOUND + (ast.ExceptHandler,)) else [
+            getattr(node, a) for a in ("test", "iter") if getattr(node, a, None) is not None] + [
+            i.context_expr for i in getattr(node, "items", [])]
+        for e in exprs:
+            for sub in ast.walk(e):
+                if isinstance(sub, ast.NamedExpr):
+                    names |= _target_names(sub.target)
+                elif isinstance(sub, ast.Call) and isinstance(sub.func, ast.Name) and sub.func.id in _DYNAMIC_CALLS:
+                    dynamic = True
+                elif isinstance(sub, ast.Attribute) and sub.attr in ("modules", "__dict__"):
+                    dynamic = True
+    return names, dynamic
 
 
 # ---------------------------------------------------------------- running
@@ -281,7 +432,7 @@ def _tree_digest(folder: Path) -> str:
 
 
 def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", time_limit=30.0, memory_mb=2048,
-          runner_limit=None, quiet=False, exercises=None) -> GradeReport:
+          runner_limit=None, quiet=False, exercises=None, publish=False) -> GradeReport:
     """Grade ``submission`` (a folder of ``exNN_<topic>.py|.glsl`` files); see the module notes.
 
     Parameters
@@ -294,13 +445,14 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
     memory_mb : address-space limit of the student's process
     runner_limit : seconds for all tests of one exercise (default ``60 + 4 * time_limit * n_tests``)
     exercises : only these exercise numbers or names (default: all)
+    publish : show the hidden tests' results (points, counts, messages) in the summary, report and
+        results.json; until then those show public points only (the instructor publishes)
     """
     t0 = time.monotonic()
     submission = Path(submission).expanduser().resolve()
     if not submission.is_dir():
         raise VolkitError(f"submission {str(submission)!r} is not a folder; pass the folder holding your exNN_*.py files")
-    if not any(submission.glob("ex[0-9][0-9]_*")) and any((submission / "exercises").glob("ex[0-9][0-9]_*")):
-        submission = submission / "exercises"  # a whole pack uploaded: grade its exercises/ folder
+    submission = find_submission_folder(submission)  # a zip with a top-level folder, a whole pack uploaded
     root = Path(root).resolve() if root else repo_root()
     if not (root / "tests").is_dir():
         raise VolkitError(f"no tests/ folder in {root}; run volkit grade from the course folder or pass --root")
@@ -308,7 +460,7 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
     out.mkdir(parents=True, exist_ok=True)
     before = _tree_digest(submission)
     stubs = _stub_info(root / "exercises")
-    report = GradeReport(submission, discover(root, hidden=hidden))
+    report = GradeReport(submission, discover(root, hidden=hidden), published=publish)
     if exercises:
         wanted = {str(e) for e in exercises}
         report.exercises = [e for e in report.exercises if e.number in wanted or e.name in wanted or e.number.lstrip("0") in wanted]
@@ -320,7 +472,7 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
         # only; its tests are collected (for the points) but not run.
         _run_exercise(ex, submission, root, out, time_limit, memory_mb, limit, collect_only=bool(ex.problem))
         if not quiet:
-            print(f"  {ex.name:28s} {ex.score:5.1f} / {ex.max_score:5.1f}  ({ex.seconds:.1f} s)", file=sys.stderr)
+            print(progress_line(ex, publish), file=sys.stderr)
     report.seconds = time.monotonic() - t0
     if _tree_digest(submission) != before:  # the grader never writes there; a submission that does is flagged
         for ex in report.exercises:
@@ -348,24 +500,94 @@ def confinement_line(report: GradeReport) -> str:
             "grade untrusted code in a container.")
 
 
+HIDDEN_NOTE = "Hidden tests were run too; their results appear once the instructor publishes them."
+
+
+def _shown_tests(ex: ExerciseResult, published: bool) -> list:
+    """The tests of ``ex`` a student-visible output lists: the public ones, and the hidden ones once published."""
+    return [t for t in ex.tests if published or not t.hidden]
+
+
+def exercise_line(ex: ExerciseResult, published: bool) -> str:
+    """``01 (title): 7 / 7 points``: all points once published, else the public points only (no hidden count)."""
+    if published or not ex.has_hidden:
+        return f"{ex.score:g} / {ex.max_score:g} points"
+    return f"{ex.public_score:g} / {ex.public_max_score:g} public points"
+
+
+def total_line(report: GradeReport) -> str:
+    """The total of a student-visible output: all points once published, else the public ones."""
+    if report.published or not any(e.has_hidden for e in report.exercises):
+        return f"{report.score:g} / {report.max_score:g} points"
+    return f"{report.public_score:g} / {report.public_max_score:g} public points"
+
+
+def progress_line(ex: ExerciseResult, published: bool) -> str:
+    """The line printed as each exercise finishes (public points only until published)."""
+    return f"  {ex.name:28s} {exercise_line(ex, published)}" + (f"  ({ex.seconds:.1f} s)" if published or not ex.has_hidden else "")
+
+
+def _wrap(text: str, indent: str, width: int = 110) -> list[str]:
+    import textwrap
+
+    return textwrap.wrap(text, width=width, initial_indent=indent, subsequent_indent=indent + "  ",
+                         break_long_words=False, break_on_hyphens=False) or [indent]
+
+
+def message_lead(message: str) -> str:
+    """The first line of a failure message, whole (the hint at its end included)."""
+    text = message.strip()
+    return text.splitlines()[0] if text else ""
+
+
 def summary(report: GradeReport) -> str:
+    """The terminal summary: per exercise and test, the failure's first line in full (wrapped, never cut).
+
+    Until ``report.published``, hidden tests, their points and their count are left out (public totals only).
+    """
+    pub = report.published
     lines = [f"volkit grade: {report.submission}", ""]
     for ex in report.exercises:
-        lines.append(f"Exercise {ex.number} ({ex.title or ex.name}): {ex.score:g} / {ex.max_score:g} points ({ex.seconds:.1f} s)")
+        secs = f" ({ex.seconds:.1f} s)" if pub or not ex.has_hidden else ""
+        lines.append(f"Exercise {ex.number} ({ex.title or ex.name}): {exercise_line(ex, pub)}{secs}")
         if ex.problem:
-            lines.append(f"    ! {ex.problem}")
+            lines += _wrap(f"! {ex.problem}", "    ")
         lines += [f"    note: {n}" for n in ex.notes]
-        for t in ex.tests:
+        for t in _shown_tests(ex, pub):
             mark = {"passed": "PASS", "failed": "FAIL", "skipped": "SKIP"}.get(t.status, "----")
             lines.append(f"    {mark}  {t.score:g}/{t.points:g}  {t.name}{'  (hidden)' if t.hidden else ''}")
-            if t.status != "passed" and t.message and not t.hidden and not ex.problem:
-                first = t.message.strip().splitlines()[0] if t.message.strip() else ""
-                lines.append(f"          {first[:160]}")
-    lines += ["", f"Total: {report.score:g} / {report.max_score:g} points in {report.seconds:.1f} s", confinement_line(report)]
+            if t.status != "passed" and t.message and not ex.problem:
+                lines += _wrap(message_lead(t.message), "          ")
+    hidden = any(e.has_hidden for e in report.exercises)
+    lines += ["", f"Total: {total_line(report)} in {report.seconds:.1f} s", *([HIDDEN_NOTE] if hidden and not pub else []),
+              confinement_line(report)]
     return "\n".join(lines)
 
 
+def text_feedback(message: str, limit: int = 8000) -> str:
+    """A failure message as the student sees it on Gradescope: text only.
+
+    ``figure: PATH`` lines name files on the grading machine the student cannot open; they become a note that
+    the difference picture is in the HTML report. The tables (first diverging sample, worst entries, pixels
+    with expected and actual values) are text already and stay.
+    """
+    from .feedback import FIGURE_LINE
+
+    text = FIGURE_LINE.sub("(a difference picture of this failure is in the HTML report)", message)
+    if len(text) > limit:
+        text = text[: limit - 40].rstrip() + "\n... (message shortened)"
+    return text
+
+
 def gradescope_json(report: GradeReport) -> dict:
+    """Gradescope's ``results.json``.
+
+    Hidden tests carry ``visibility: after_published`` (Gradescope shows them when the assignment's grades are
+    published); the top-level ``output`` (always visible) names public points only, and the top-level default
+    visibility is ``after_published`` too while hidden results are unpublished, so no hidden score or count
+    reaches the student early. ``score`` is the full score: it is the grade Gradescope records.
+    """
+    pub = report.published
     tests = []
     for ex in report.exercises:
         for i, t in enumerate(ex.tests, 1):
@@ -375,16 +597,19 @@ def gradescope_json(report: GradeReport) -> dict:
                 "score": t.score,
                 "max_score": t.points,
                 "status": "passed" if t.status == "passed" else "failed",
-                "output": (t.message if t.status != "passed" else "") [:8000],
-                "visibility": "after_published" if t.hidden else "visible",
+                "output": text_feedback(t.message) if t.status != "passed" else "",
+                "visibility": "after_published" if t.hidden and not pub else "visible",
             })
+    hidden = any(e.has_hidden for e in report.exercises)
+    lines = [f"Exercise {e.number}: {exercise_line(e, pub)}" + "".join(f" -- {m}" for m in [e.problem, *e.notes] if m)
+             for e in report.exercises]
+    lines += [f"Total: {total_line(report)}", *([HIDDEN_NOTE] if hidden and not pub else []), confinement_line(report)]
     return {
         "score": report.score,
         "max_score": report.max_score,
         "execution_time": round(report.seconds, 2),
-        "output": "\n".join([*(f"Exercise {e.number}: {e.score:g}/{e.max_score:g}" + "".join(f" -- {m}" for m in [e.problem, *e.notes] if m)
-                               for e in report.exercises), confinement_line(report)]),
-        "visibility": "visible",
+        "output": "\n".join(lines),
+        "visibility": "after_published" if hidden and not pub else "visible",
         "stdout_visibility": "hidden",
         "tests": tests,
     }
@@ -406,21 +631,23 @@ def _embed_figures(message: str) -> str:
 
 
 def html_report(report: GradeReport) -> str:
+    pub = report.published
     rows = []
     for ex in report.exercises:
         rows.append(f'<h2>Exercise {ex.number}: {html.escape(ex.title or ex.name)} '
-                    f'<span class="score">{ex.score:g} / {ex.max_score:g}</span></h2>')
+                    f'<span class="score">{exercise_line(ex, pub)}</span></h2>')
         if ex.problem:
             rows.append(f'<p class="problem">{html.escape(ex.problem)}</p>')
         rows += [f'<p class="note">grader note: {html.escape(n)}</p>' for n in ex.notes]
         rows.append("<table><tr><th>test</th><th>points</th><th>result</th></tr>")
-        for t in ex.tests:
+        for t in _shown_tests(ex, pub):
             cls = "pass" if t.status == "passed" else "fail"
             detail = "" if t.status == "passed" or not t.message else f'<tr class="detail"><td colspan="3">{_embed_figures(t.message)}</td></tr>'
             rows.append(f'<tr class="{cls}"><td>{html.escape(t.name)}{" (hidden)" if t.hidden else ""}</td>'
                         f"<td>{t.score:g} / {t.points:g}</td><td>{html.escape(t.status)}</td></tr>{detail}")
         rows.append("</table>")
     body = "\n".join(rows)
+    hidden_note = (f'<p class="note">{HIDDEN_NOTE}</p>' if not pub and any(e.has_hidden for e in report.exercises) else "")
     return f"""<!doctype html>
 <html><head><meta charset="utf-8"><title>volkit grade report</title>
 <style>
@@ -429,9 +656,10 @@ table {{ border-collapse: collapse; width: 100%; }} td, th {{ border-bottom: 1px
 tr.pass td {{ color: #165e16; }} tr.fail td {{ color: #9b1c1c; }} tr.detail td {{ color: #222; background: #fafafa; }}
 pre {{ white-space: pre-wrap; font-size: 12px; }} img {{ max-width: 100%; }} .score {{ float: right; }} .problem {{ color: #9b1c1c; font-weight: bold; }}
 </style></head><body>
-<h1>volkit grade report <span class="score">{report.score:g} / {report.max_score:g}</span></h1>
+<h1>volkit grade report <span class="score">{total_line(report)}</span></h1>
 <p>Submission: <code>{html.escape(str(report.submission))}</code>, graded in {report.seconds:.1f} s.
 Passing a test is evidence, not proof, that your code is right.</p>
+{hidden_note}
 <p class="note">{html.escape(confinement_line(report))}</p>
 {body}
 </body></html>

@@ -7,7 +7,10 @@ The pack holds what a student needs and nothing of the solutions:
 * the volkit library (``volkit/``, with ``pyproject.toml``, ``Makefile`` and
   ``README.md``) so ``make demo``, ``pytest tests/exercises`` and
   ``volkit grade exercises`` work;
-* ``STUDENT.md``, how to work on and check the exercises.
+* ``STUDENT.md`` (also the pack's ``README.md``), how to work on and check the exercises;
+  the Makefile's ``make exercises`` runs the public tests there.
+
+Only files git tracks are copied (no converted notebooks, lesson outputs or caches of the working copy).
 
 Never ``solutions/``, never ``tests/hidden/``, never the library's own test
 suite (it reads ``solutions/``). After building, :func:`leaks` scans the
@@ -40,6 +43,7 @@ PACK_ITEMS = ["exercises", "lessons", "docs/course_map.md", "tests/conftest.py",
 AUTOGRADER_ITEMS = ["exercises", "tests/conftest.py", "tests/exercises", "tests/hidden", "volkit", "pyproject.toml", "README.md"]
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".pytest_cache", "*.egg-info", ".ipynb_checkpoints")
 _STUDENT_DIRS = ("exercises", "lessons", "tests", "docs")
+TEST_COMMAND = gen.TEST_COMMAND
 
 STUDENT_MD = """# volkit: the student pack
 
@@ -54,10 +58,15 @@ Write your code in `exercises/exNN_topic.py` where it raises `NotImplementedErro
 (in `exercises/ex06_composite.glsl`, where the `#error` line is). Keep the function
 names and signatures: the tests plug your functions into the real renderer.
 
+Then activate the environment in each new shell (or prefix the commands with `.venv/bin/`):
+
+    . .venv/bin/activate
+
 Check your work:
 
-    python -m pytest tests/exercises            # all public tests, your exercises/
-    python -m pytest tests/exercises/test_ex04_march.py -x
+    make exercises                              # the same as the next line
+    python -m pytest tests/exercises --impl exercises          # all public tests, your exercises/
+    python -m pytest tests/exercises/test_ex04_march.py --impl exercises -x
     volkit grade exercises                      # points, report in out/grade/report.html
 
 The grade report shows where you are wrong: the inputs with expected and actual
@@ -141,6 +150,9 @@ def release(out, root=None, force: bool = False) -> Path:
     try:
         _copy_items(PACK_ITEMS, root, tmp)
         (tmp / "STUDENT.md").write_text(STUDENT_MD)
+        (tmp / "README.md").write_text(STUDENT_MD)  # the developers' README speaks of solutions/ and tests/hidden
+        if (tmp / "Makefile").is_file():
+            (tmp / "Makefile").write_text(student_makefile((tmp / "Makefile").read_text()))
         found = leaks(tmp, root)
         if found:
             raise VolkitError("release: the pack would leak solutions or hidden tests:\n" + "\n".join(found[:20]))
@@ -153,24 +165,101 @@ def release(out, root=None, force: bool = False) -> Path:
     return out
 
 
+def student_makefile(text: str) -> str:
+    """The course Makefile as the pack needs it.
+
+    ``make exercises`` checks exercises/ against solutions/ in the course; the pack has no solutions/, so there it
+    runs the public tests on the student's exercises. Targets that need folders the pack does not ship
+    (``benchmarks/``) are dropped.
+    """
+    rule = re.compile(r"^exercises:[^\n]*\n(?:\t[^\n]*\n)+", re.MULTILINE)
+    if not rule.search(text):
+        raise VolkitError("release: the Makefile has no `exercises:` rule to adapt for the pack; update "
+                          "volkit.course.release.student_makefile")
+    text = rule.sub(f"exercises: $(VENV)/.installed-test\n\t$(BIN)/{TEST_COMMAND}\n", text, count=1)
+    for target in re.findall(r"^([\w-]+):[^\n]*benchmarks/", text, re.MULTILINE) + re.findall(
+            r"^([\w-]+):[^\n]*\n(?:\t[^\n]*\n)*?\t[^\n]*benchmarks/", text, re.MULTILINE):
+        text = re.sub(rf"^{re.escape(target)}:[^\n]*\n(?:\t[^\n]*\n)*\n?", "", text, flags=re.MULTILINE)
+        text = re.sub(rf"(^\.PHONY:.*?) {re.escape(target)}\b", r"\1", text, flags=re.MULTILINE)
+    return text
+
+
 SETUP_SH = """#!/usr/bin/env bash
-# Gradescope runs this once when it builds the autograder image.
+# Gradescope runs this once, as root, when it builds the autograder image. Any failure stops the build
+# with its message: a half-installed grader would score every submission 0.
 set -euo pipefail
-apt-get update -qq && apt-get install -y -qq python3 python3-pip python3-venv libegl1 libgl1 libosmesa6 > /dev/null || true
-cd /autograder/source
-python3 -m pip install -q -e '.[test]'
+AUTOGRADER="${AUTOGRADER:-/autograder}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends python3 python3-venv libegl1 libgl1 libgl1-mesa-dri
+# Gradescope's images refuse system-wide pip installs (PEP 668): volkit lives in its own virtual environment.
+python3 -m venv "$AUTOGRADER/venv"
+"$AUTOGRADER/venv/bin/python" -m pip install -q --upgrade pip
+"$AUTOGRADER/venv/bin/python" -m pip install -q -e "$AUTOGRADER/source[test]"
+"$AUTOGRADER/venv/bin/python" -c "import volkit, pytest; print('volkit', volkit.__version__, 'installed')"
 """
 
 RUN_AUTOGRADER = """#!/usr/bin/env bash
 # Gradescope runs this for every submission; the score file is results/results.json.
-cd /autograder/source
-mkdir -p /autograder/results
-python3 -m volkit.cli grade /autograder/submission --out /autograder/results/volkit \\
-    --results /autograder/results/results.json --quiet
+set -uo pipefail
+AUTOGRADER="${AUTOGRADER:-/autograder}"
+cd "$AUTOGRADER/source"
+mkdir -p "$AUTOGRADER/results"
+"$AUTOGRADER/venv/bin/python" -m volkit.cli grade "$AUTOGRADER/submission" --out "$AUTOGRADER/results/volkit" \\
+    --results "$AUTOGRADER/results/results.json" --quiet "$@" > "$AUTOGRADER/results/grade.log" 2>&1
+status=$?
+cat "$AUTOGRADER/results/grade.log"
+if [ ! -s "$AUTOGRADER/results/results.json" ]; then
+    # The grader itself failed: tell the student in results.json rather than leave Gradescope without a score.
+    "$AUTOGRADER/venv/bin/python" - "$AUTOGRADER/results" <<'PY'
+import json, pathlib, sys
+res = pathlib.Path(sys.argv[1])
+log = (res / "grade.log").read_text(errors="replace")[-3000:]
+(res / "results.json").write_text(json.dumps({"score": 0, "output": "The autograder could not grade this submission; "
+    "ask your instructor. Its last output:\\n" + log, "tests": []}))
+PY
+fi
+exit $status
 """
 
 
+def tracked_files(root: Path, items) -> list[Path] | None:
+    """The files under ``items`` that git tracks in ``root`` (relative paths), or None when ``root`` is no git work tree.
+
+    A pack is built from these only: notebooks converted from the lessons, lesson outputs, caches and
+    anything else lying untracked in the working copy stay out.
+
+    Parameters
+    ----------
+    root : the course folder
+    items : files and folders relative to ``root``
+
+    Returns
+    -------
+    list of Path, or None
+    """
+    import subprocess
+
+    try:
+        proc = subprocess.run(["git", "-C", str(root), "ls-files", "-z", "--cached", "--", *items], capture_output=True,
+                              timeout=60, check=False)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    if proc.returncode != 0:
+        return None
+    return [Path(n) for n in proc.stdout.decode().split("\0") if n]
+
+
 def _copy_items(items, root: Path, dst: Path):
+    """Copy ``items`` of ``root`` into ``dst``: the git-tracked files where ``root`` is a repository, else all files."""
+    tracked = tracked_files(root, items)
+    if tracked:  # None: no git; empty: a course folder git does not track (copied in, or nested in another repository)
+        for rel in tracked:
+            src = root / rel
+            if src.is_file():  # a tracked file deleted in the working copy is not shipped
+                (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(src, dst / rel)
+        return
     for item in items:
         src = root / item
         if not src.exists():
@@ -184,27 +273,50 @@ def _copy_items(items, root: Path, dst: Path):
 
 
 def autograder(out, root=None, force: bool = False) -> Path:
-    """Build the Gradescope autograder bundle in ``out``: ``setup.sh``, ``run_autograder`` and the sources they use.
+    """Build the Gradescope autograder: the ``.zip`` to upload as the assignment's autograder.
 
-    Zip the folder's contents and upload them as the assignment's autograder.
-    It holds the hidden tests (it never reaches students) but no solutions.
+    Gradescope unpacks the zip into ``/autograder/source`` and runs ``setup.sh`` (at the zip's root) once and
+    ``run_autograder`` (copied to ``/autograder``) for each submission, so the zip holds both at its root, beside
+    the course files they use: the exercise stubs, the tests (public and hidden: it never reaches students), the
+    library. Never the solutions.
+
+    Parameters
+    ----------
+    out : path of the zip (``.zip`` is appended when missing)
+    root : the course folder (default: found from here)
+    force : replace an existing zip
+
+    Returns
+    -------
+    Path of the zip written
     """
+    import zipfile
+
+    from .._io_util import atomic_path
+
     root = Path(root).resolve() if root else repo_root()
     out = Path(out).resolve()
-    if out.exists() and any(out.iterdir()) and not force:
-        raise VolkitError(f"autograder: {out} exists and is not empty; choose a new folder or pass --force")
-    if out.exists():
-        shutil.rmtree(out)
-    src = out / "source"
-    _copy_items(AUTOGRADER_ITEMS, root, src)
-    marked = [p for p in src.rglob("*") if p.is_file() and p.suffix in (".py", ".glsl")
-              and re.search(r"^\s*(#|//) BEGIN SOLUTION\s*$", p.read_text(errors="replace"), re.MULTILINE)]
-    if marked:  # AUTOGRADER_ITEMS holds no solutions; this guards against a change to it
-        shutil.rmtree(out)
-        raise VolkitError(f"autograder: solution regions would be bundled: {', '.join(str(p) for p in marked[:5])}")
-    for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER)):
-        path = out / name
-        path.write_text(text)
-        path.chmod(0o755)
-    shutil.copy2(out / "run_autograder", src / "run_autograder")
+    if out.suffix != ".zip":
+        out = out.with_name(out.name + ".zip")
+    if out.exists() and not force:
+        raise VolkitError(f"autograder: {out} exists; choose a new name or pass --force")
+    with tempfile.TemporaryDirectory(prefix="volkit-autograder-") as tmp:
+        src = Path(tmp)
+        _copy_items(AUTOGRADER_ITEMS, root, src)
+        marked = [p for p in src.rglob("*") if p.is_file() and p.suffix in (".py", ".glsl")
+                  and re.search(r"^\s*(#|//) BEGIN SOLUTION\s*$", p.read_text(errors="replace"), re.MULTILINE)]
+        if marked:  # AUTOGRADER_ITEMS holds no solutions; this guards against a change to it
+            raise VolkitError(f"autograder: solution regions would be bundled: {', '.join(str(p.relative_to(src)) for p in marked[:5])}")
+        for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER)):
+            (src / name).write_text(text)
+            (src / name).chmod(0o755)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(out) as part:
+            with zipfile.ZipFile(part, "w", compression=zipfile.ZIP_DEFLATED) as z:
+                for p in sorted(src.rglob("*")):
+                    if p.is_file():
+                        info = zipfile.ZipInfo.from_file(p, p.relative_to(src).as_posix())
+                        info.compress_type = zipfile.ZIP_DEFLATED
+                        with open(p, "rb") as f:
+                            z.writestr(info, f.read())
     return out
