@@ -13,6 +13,7 @@ from . import classify as _classify
 from . import march as _march
 from . import post as _post
 from . import reconstruct as _reconstruct
+from . import _validate
 from ._camera import Camera, check_image_size
 from ._errors import VolkitError, check_positive, check_seed
 from ._transfer import TransferFunction
@@ -211,9 +212,11 @@ def resolve_march(scene: Scene, march, reconstruct, classify):
 def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0):
     march = resolve_march(scene, march, reconstruct, classify)
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
+    classify_arg = classify
     reconstruct = _reconstruct.get_filter(reconstruct)
     classify = _classify.get_classifier(classify)
     march = _march.get_marcher(march)
+    _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg)
     if step is None:
         step = scene.options.get("step") or default_step(scene.volume)
     step = check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
@@ -361,6 +364,7 @@ def render(
         te, tx = _march.intersect_box(origins[sl], directions[sl], lower, upper)
         res = march_fn(field_fn, origins[sl], directions[sl], te, tx, step, scene.background,
                        threshold=threshold, jitter=None if jitter is None else jitter[sl])
+        _validate.check_march_result(res, sl.stop - sl.start, march_fn)
         L[sl], T[sl], samples[sl], depth[sl] = res.radiance, res.transmittance, res.samples, res.depth
         bar.update(sl.stop)
     bar.close()
