@@ -51,6 +51,22 @@ def test_terminates_where_T_drops_below_the_threshold(load_impl):
     assert_close(res.radiance[0], L, atol=1e-12, name="L of a terminated ray (no background)")
 
 
+@pytest.mark.points(1)
+def test_terminates_on_the_last_interval(load_impl):
+    mod = load_impl(EX)
+    scene = dense_scene()
+    # 20 intervals of 0.1 cross the cube (t from 2 to 4); T after k of them is exp(-0.8 k): exp(-15.2) = 2.5e-7
+    # after 19, exp(-16) = 1.1e-7 after 20. With threshold 2e-7 the ray terminates on its very last sample:
+    # terminated, no background, depth 4. Testing T before compositing (at the top of the loop) never sees it.
+    res = march_one(mod, scene, [-3.0, 0.0, 0.0], [1.0, 0.0, 0.0], step=0.1, threshold=2e-7)
+    T = np.exp(-16.0)
+    assert bool(res.terminated[0]), "T fell below the threshold on the last interval: the ray is terminated"
+    assert int(res.samples[0]) == 20, f"{int(res.samples[0])} samples, expected 20"
+    assert_close(res.depth[0], 4.0, atol=1e-12, name="depth (end of the terminating, last interval)")
+    assert_close(res.radiance[0], np.array([0.9, 0.6, 0.3]) * (1 - T), atol=1e-12,
+                 name="L of a ray terminated on its last interval (no background)")
+
+
 @pytest.mark.points(2)
 def test_one_ray_sample_by_sample(load_impl):
     mod = load_impl(EX)

@@ -21,9 +21,15 @@ def run(mod, scene, o, d, step):
 def test_chord_of_whole_steps_has_no_sliver_interval(load_impl):
     mod = load_impl(EX)
     scene = volkit.load_scene("constant")
-    res = run(mod, scene, [-3.0, 0.0, 0.0], [1.0, 0.0, 0.0], step=0.1)  # chord 2 = 20 steps of 0.1 in floating point
-    # Floating-point t += 0.1 ends a hair below t_exit; that remainder is rounding, not an interval.
-    assert int(res.samples[0]) == 20, f"{int(res.samples[0])} samples for a chord of exactly 20 steps, expected 20"
+    # The chord from t = 2 to 4 is 2 / step whole steps. In floating point, t += step from 2.0 ends a hair
+    # above 4 for step 0.1 (4.000000000000002) but a hair below it for 0.05 and 0.025: a loop without the
+    # 1e-9 * step guard then adds a sliver interval (41 samples instead of 40). That remainder is rounding.
+    for step in (0.1, 0.05, 0.025):
+        res = run(mod, scene, [-3.0, 0.0, 0.0], [1.0, 0.0, 0.0], step=step)
+        n = round(2.0 / step)
+        assert int(res.samples[0]) == n, f"step {step}: {int(res.samples[0])} samples for a chord of exactly {n} steps"
+        dt = np.asarray(res.record["dt"])
+        assert_close(dt, np.full(n, step), atol=1e-12, name=f"interval lengths for step {step} (no sliver at the end)")
 
 
 @pytest.mark.points(1)
