@@ -12,9 +12,30 @@ from pathlib import Path
 from .._errors import VolkitError
 
 
+def cmd_mutants(args):
+    from . import mutants as mut
+
+    done = []
+
+    def progress(m):
+        done.append(m)
+        if not args.quiet:
+            print(f"  [{len(done)}] {m.status:10s} {m.seconds:5.1f} s  {m.key}", file=sys.stderr, flush=True)
+
+    root = Path(args.src).resolve().parent
+    results = mut.run(root, exercises=args.exercise, seed=args.seed, limit=args.limit, jobs=args.jobs,
+                      timeout=args.timeout, progress=progress)
+    print(mut.score_table(results))
+    path = mut.write_report(results, Path(args.out) / "mutants.json")
+    print(f"\nwrote {path}")
+    return 0
+
+
 def cmd_exercises(args):
     from . import generate as gen
 
+    if args.mutants:
+        return cmd_mutants(args)
     if args.check:
         problems = gen.check(args.src, args.dst)
         for p in problems:
@@ -92,10 +113,22 @@ def cmd_lesson(args):
 def register(sub):
     from ..cli import parse_size
 
-    p = sub.add_parser("exercises", help="generate exercises/ from solutions/ (or --check that it is current)")
+    p = sub.add_parser("exercises", help="generate exercises/ from solutions/ (or --check that it is current)",
+                       description="Generate exercises/ from solutions/, check that it is current, or (--mutants) run "
+                                   "the mutation testing of the solution regions against each exercise's own tests.")
     p.add_argument("--check", action="store_true", help="exit 1 if exercises/ is stale (for CI)")
-    p.add_argument("--src", default="solutions")
-    p.add_argument("--dst", default="exercises")
+    p.add_argument("--src", default="solutions", help="the solutions folder (default solutions/)")
+    p.add_argument("--dst", default="exercises", help="the generated exercises folder (default exercises/)")
+    p.add_argument("--mutants", action="store_true",
+                   help="mutation testing: every small change of a solution region, run against the exercise's "
+                        "public and hidden tests; prints the score per exercise")
+    p.add_argument("--exercise", action="append", default=None, help="--mutants: only this exercise (repeatable)")
+    p.add_argument("--seed", type=int, default=0, help="--mutants: seed of the sample and the run order (default 0)")
+    p.add_argument("--limit", type=int, default=None, help="--mutants: at most this many mutants per exercise")
+    p.add_argument("-j", "--jobs", type=int, default=2, help="--mutants: mutants run at once (default 2)")
+    p.add_argument("--timeout", type=float, default=120.0, help="--mutants: seconds per mutant (default 120)")
+    p.add_argument("--out", default="out/mutants", help="--mutants: folder for mutants.json (default out/mutants/)")
+    p.add_argument("--quiet", action="store_true", help="--mutants: no line per mutant")
     p.set_defaults(func=cmd_exercises)
 
     p = sub.add_parser("grade", help="grade a folder of exercises: points, HTML report, Gradescope results.json",
