@@ -13,7 +13,7 @@ from . import classify as _classify
 from . import march as _march
 from . import post as _post
 from . import reconstruct as _reconstruct
-from . import _validate
+from . import _budget, _validate
 from ._camera import Camera, check_image_size
 from ._errors import VolkitError, check_positive, check_seed
 from ._transfer import TransferFunction
@@ -235,29 +235,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     return field, march, step
 
 
-class _Progress:
-    """Prints a one-line progress bar to stderr once a render has run for more than a second."""
-
-    def __init__(self, total: int, enabled):
-        self.total, self.enabled, self.start, self.shown = total, enabled, time.perf_counter(), False
-
-    def update(self, done: int):
-        if not self.enabled:
-            return
-        elapsed = time.perf_counter() - self.start
-        if elapsed < 1.0 and not self.shown:
-            return
-        self.shown = True
-        frac = done / self.total
-        bar = "#" * int(30 * frac)
-        eta = elapsed / max(frac, 1e-9) - elapsed
-        sys.stderr.write(f"\rrendering [{bar:<30}] {100 * frac:5.1f}%  {elapsed:5.1f}s elapsed, ~{eta:4.1f}s left")
-        sys.stderr.flush()
-
-    def close(self):
-        if self.shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+_Progress = _budget.Progress  # the progress bar (also used by volkit.montecarlo)
 
 
 def render(
@@ -277,6 +255,7 @@ def render(
     backend: str = "cpu",
     shadow=None,
     shadow_step: float | None = None,
+    max_samples: float | None = None,
     **gpu_options,
 ) -> Image:
     """Render a scene with the chosen pipeline stages.
@@ -314,6 +293,9 @@ def render(
         Shadow-ray stage of lit scenes (:func:`volkit.light.shadow_transmittance`).
     shadow_step : float, optional
         Sample distance of shadow rays (default: ``step``).
+    max_samples : float, optional
+        CPU budget: a render estimated (chord / step summed over the pixels) to take more samples is refused
+        before it starts, with the fix named. Default ``VOLKIT_MAX_SAMPLES`` or 1e9; ``float('inf')`` lifts it.
     **gpu_options
         Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
         ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
@@ -348,16 +330,20 @@ def render(
     if chunk < 1:
         raise VolkitError(f"chunk must be >= 1, got {chunk}")
 
+    _budget.check_image_memory(width, height, chunk)
     origins, directions = scene.camera.rays(width, height)
     origins, directions = origins.reshape(-1, 3), directions.reshape(-1, 3)
     jitter = None if seed is None else jitter_offsets(width, height, seed).reshape(-1)
     lower, upper = scene.volume.bounds
+    per_ray = _budget.ray_samples(origins, directions, lower, upper, step)
+    _budget.check_samples(per_ray, step, width, height, max_samples)
+    done = np.cumsum(per_ray)
     n = width * height
     L = np.zeros((n, 3))
     T = np.ones(n)
     samples = np.zeros(n, dtype=np.int64)
     depth = np.zeros(n)
-    bar = _Progress(n, sys.stderr.isatty() if progress is None else progress)
+    bar = _Progress(done[-1], sys.stderr.isatty() if progress is None else progress)
     t0 = time.perf_counter()
     for s in range(0, n, chunk):
         sl = slice(s, min(s + chunk, n))
@@ -366,7 +352,7 @@ def render(
                        threshold=threshold, jitter=None if jitter is None else jitter[sl])
         _validate.check_march_result(res, sl.stop - sl.start, march_fn)
         L[sl], T[sl], samples[sl], depth[sl] = res.radiance, res.transmittance, res.samples, res.depth
-        bar.update(sl.stop)
+        bar.update(done[sl.stop - 1])
     bar.close()
     elapsed = time.perf_counter() - t0
     if not (np.all(np.isfinite(L)) and np.all(np.isfinite(T))):

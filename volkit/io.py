@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._budget import available_memory
 from ._errors import VolkitError
 from ._io_util import atomic_path
 from ._volume import Volume
@@ -85,21 +86,6 @@ def _require(module, fmt, path):
         raise VolkitError(
             f"{path}: reading {fmt} files needs the Python package {module!r}; install it with "
             f"pip install 'volkit[{extra}]'") from None
-
-
-def available_memory() -> int:
-    """Bytes of memory available to a new allocation (``MemAvailable``; a fallback of 4 GiB if unknown)."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return 4 * 2**30
 
 
 def _check_memory(path, shape, itemsize, max_bytes):
