@@ -8,6 +8,7 @@ affine are exercised, not just the identity.
 from __future__ import annotations
 
 import gzip
+import io
 import os
 import warnings
 
@@ -486,3 +487,148 @@ def test_unwritable_output_gets_a_clear_error(tmp_path):
             atomic_write_text(target, "hello")
     finally:
         os.chmod(locked, 0o700)
+
+
+# ------------------------------------------------------------------ issue 11: boundaries of the loaders
+
+
+def test_a_loaded_volume_is_c_ordered(ref, tmp_path):
+    """The loaders' arrays are Fortran-ordered (x fastest in the files); the Volume stores them in C order."""
+    import nibabel as nib
+    nib.save(nib.Nifti1Image(ref.data.astype(np.float32), _affine()), tmp_path / "v.nii")
+    ref.data.astype("<f4").ravel(order="F").tofile(tmp_path / "v.raw")
+    for v in (vio.load(tmp_path / "v.nii"), vio.load(tmp_path / "v.raw", shape=SHAPE, dtype="<f4", spacing=1)):
+        assert v.data.flags.c_contiguous
+        np.testing.assert_array_equal(v.data, ref.data)
+
+
+@pytest.mark.parametrize("codes", ["sform", "qform"])
+def test_nifti_sform_or_qform_is_kept_when_pixdim_is_invalid(ref, tmp_path, codes):
+    # before: pixdim <= 0 threw the whole affine away, spacing (2, 1, 3) and origin -10 became 1 and 0
+    import nibabel as nib
+    affine = np.diag([2.0, 1.0, 3.0, 1.0])
+    affine[:3, 3] = -10.0
+    img = nib.Nifti1Image(ref.data.astype(np.float32), affine)
+    img.set_sform(affine, code=2)
+    img.set_qform(affine, code=1)
+    raw = img.to_bytes()  # nibabel rewrites pixdim from the affine on output: edit the stored header bytes after
+    hdr = nib.Nifti1Header.from_fileobj(io.BytesIO(raw), check=False)
+    if codes == "sform":
+        hdr["pixdim"][1:4] = [0.0, -1.0, 0.0]  # the sform's columns carry the spacing, pixdim is unused
+    else:
+        hdr["sform_code"] = 0
+        hdr["pixdim"][1:4] = [2.0, 1.0, 0.0]  # qform: spacing from pixdim; only axis z is unknown
+    path = tmp_path / "v.nii"
+    path.write_bytes(hdr.binaryblock + raw[len(hdr.binaryblock):])
+    nib_affine = nib.load(path).affine  # nibabel's own reading of the file
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        v = vio.load(path)
+    if codes == "sform":
+        np.testing.assert_allclose(nib_affine, affine)
+        assert not caught
+        assert_same_world(v, ref.data, affine)
+        np.testing.assert_allclose(v.spacing, [2.0, 1.0, 3.0])
+        np.testing.assert_allclose(v.origin, [-10.0, -10.0, -10.0])
+    else:
+        assert any("axis z" in str(w.message) for w in caught)
+        np.testing.assert_allclose(v.spacing, [2.0, 1.0, 1.0])  # x and y kept, only z assumed
+        np.testing.assert_allclose(v.origin, [-10.0, -10.0, -10.0])
+
+
+def test_a_zero_spacing_on_one_axis_keeps_the_other_axes_in_nrrd_and_vti(ref, tmp_path):
+    # before: one bad axis reset all three to spacing 1 and the direction matrix to the identity
+    import nrrd
+    import pyvista as pv
+    dirs = np.array([[0.0, 0.0, 0.0], [0.0, 0.75, 0.0], [0.0, 0.0, -1.25]])  # axis x unknown, z flipped
+    nrrd.write(str(tmp_path / "v.nrrd"), ref.data, {"space directions": dirs, "space origin": ORIGIN}, index_order="F")
+    with pytest.warns(UserWarning, match="no valid voxel spacing on array axis x"):
+        v = vio.load(tmp_path / "v.nrrd")
+    affine = np.eye(4)
+    affine[:3, :3], affine[:3, 3] = dirs.T, ORIGIN
+    affine[0, 0] = 1.0  # the unknown axis: spacing 1 along the world axis no other array axis uses
+    assert_same_world(v, ref.data, affine)
+    np.testing.assert_allclose(v.spacing, [1.0, 0.75, 1.25])
+    img = pv.ImageData(dimensions=SHAPE, spacing=(0.5, 0.0, 1.25), origin=tuple(ORIGIN))
+    img.point_data["density"] = ref.data.ravel(order="F")
+    img.save(tmp_path / "v.vti")
+    with pytest.warns(UserWarning, match="no valid voxel spacing on array axis y"):
+        v = vio.load(tmp_path / "v.vti")
+    np.testing.assert_allclose(v.spacing, [0.5, 1.0, 1.25])
+    np.testing.assert_allclose(v.origin, ORIGIN)
+    np.testing.assert_array_equal(v.data, ref.data)
+
+
+def test_a_4d_nifti_reads_only_the_requested_frame(ref, tmp_path):
+    # before: the frame's size was checked against max_bytes, the whole series read as float64
+    import tracemalloc
+
+    import nibabel as nib
+    frames = 24
+    four = np.stack([ref.data * (k + 1) for k in range(frames)], axis=-1).astype(np.float32)
+    nib.save(nib.Nifti1Image(four, _affine()), tmp_path / "t.nii")
+    one = 210 * (8 + 4)  # bytes one frame needs: float64 copy plus the file's float32 samples
+    v = vio.load(tmp_path / "t.nii", frame=5, max_bytes=2 * one)
+    np.testing.assert_array_equal(v.data, 6 * ref.data)
+    with pytest.raises(VolkitError, match=r"needs about .*max_bytes"):
+        vio.load(tmp_path / "t.nii", frame="channels", max_bytes=2 * one)  # all 24 frames: refused up front
+    big = np.zeros((40, 40, 40, frames), dtype=np.float32)
+    nib.save(nib.Nifti1Image(big, _affine()), tmp_path / "big.nii")
+    vio.load(tmp_path / "big.nii", frame=3)  # warm up
+    tracemalloc.start()
+    try:
+        vio.load(tmp_path / "big.nii", frame=3)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    frame_bytes = 40**3 * 8  # 512 kB as float64; the whole series as float64 is 24 times that
+    assert peak < 6 * frame_bytes, (peak, frame_bytes)
+    for bad in (1.7, "2", True):
+        with pytest.raises(VolkitError, match="frame must be a whole number"):
+            vio.load(tmp_path / "t.nii", frame=bad)
+
+
+def test_complex_samples_are_refused_with_an_abs_hint(tmp_path):
+    import nibabel as nib
+    data = np.ones((3, 3, 3), dtype=np.complex64) * (1 + 2j)
+    nib.save(nib.Nifti1Image(data, np.eye(4)), tmp_path / "c.nii")
+    np.save(tmp_path / "c.npy", data)
+    data.tofile(tmp_path / "c.raw")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's ComplexWarning would mean the imaginary part was dropped
+        for path, kw in ((tmp_path / "c.nii", {}), (tmp_path / "c.npy", {}),
+                         (tmp_path / "c.raw", dict(shape=(3, 3, 3), dtype="complex64"))):
+            with pytest.raises(VolkitError, match=r"complex.*np\.abs"):
+                vio.load(path, **kw)
+
+
+def test_misleading_loader_messages(ref, tmp_path, monkeypatch):
+    import nibabel as nib
+    nib.save(nib.Nifti1Image(ref.data.astype(np.float32), _affine()), tmp_path / "v.nii")
+
+    def denied(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(nib, "load", denied)
+    with pytest.raises(VolkitError, match="Permission denied") as info:
+        vio.load(tmp_path / "v.nii")
+    assert "truncated" not in str(info.value)
+    monkeypatch.undo()
+    (tmp_path / "out").mkdir()
+    with pytest.raises(VolkitError, match=r"is a folder; pass a file name ending in \.npz") as info:
+        vio.save(ref, tmp_path / "out")
+    assert "dicom" not in str(info.value)
+
+
+def test_rt_dose_is_named_not_called_invalid(ref, tmp_path):
+    import pydicom
+    path = _write_enhanced_dicom(tmp_path / "d" / "dose.dcm", np.round(ref.data) * 10.0, SPACING, ORIGIN)
+    ds = pydicom.dcmread(path)
+    ds.Modality = "RTDOSE"
+    ds.SOPClassUID = "1.2.840.10008.5.1.4.1.1.481.2"
+    del ds.PerFrameFunctionalGroupsSequence  # an RT Dose grid places its frames by GridFrameOffsetVector instead
+    ds.GridFrameOffsetVector = [float(k) for k in range(SHAPE[2])]
+    ds.save_as(path)
+    with pytest.raises(VolkitError, match="RT Dose is not supported") as info:
+        vio.load(path)
+    assert "not a valid enhanced" not in str(info.value)

@@ -23,7 +23,8 @@ away from the axes) is snapped to the nearest axes with a warning.
 Bad input gets a :class:`volkit.VolkitError` naming the file and the fix:
 unknown format, missing, truncated or corrupt file, a 4D file without
 ``frame=``, an inconsistent DICOM series, non-finite values (``nonfinite=``),
-a volume too large for memory. Missing spacing falls back to 1 with a
+a volume too large for memory, complex samples (use np.abs), RT Dose files. A 4D file is read one frame at a
+time (frame=k reads only that frame). Missing spacing falls back to 1, per axis, with a
 warning. Loading never writes anything next to the input.
 """
 
@@ -124,13 +125,23 @@ def _canonical(data, affine, path, info, spacing_known=True):
     info.affine = affine.copy()
     m = affine[:3, :3].copy()
     t = affine[:3, 3].copy()
-    spacing = np.linalg.norm(m, axis=0)
-    if not np.all(np.isfinite(m)) or np.any(spacing <= 0):
+    with np.errstate(over="ignore", invalid="ignore"):
+        spacing = np.linalg.norm(m, axis=0)
+    bad = ~np.all(np.isfinite(m), axis=0) | ~(spacing > 0)  # per array axis: no usable step vector
+    if bad.any():
         if spacing_known:
-            warnings.warn(f"{path}: the file has no valid voxel spacing ({spacing.tolist()}); using 1 on every axis. "
-                          "Pass spacing=(sx, sy, sz) to load() to set it.", stacklevel=3)
-            info.notes.append("missing spacing: 1 assumed")
-        m, spacing = np.eye(3), np.ones(3)
+            axes = ", ".join("xyz"[a] for a in np.flatnonzero(bad))
+            warnings.warn(f"{path}: the file has no valid voxel spacing on array axis {axes} ({spacing.tolist()}); "
+                          "using 1 there (the other axes keep theirs). Pass spacing=(sx, sy, sz) to load() to set it.",
+                          stacklevel=3)
+            info.notes.append(f"missing spacing on axis {axes}: 1 assumed")
+        m, spacing = m.copy(), spacing.copy()
+        good = np.flatnonzero(~bad)
+        used = set(np.argmax(np.abs(m[:, good]), axis=0).tolist()) if good.size else set()
+        free = [w for w in range(3) if w not in used]  # world axes no valid array axis runs along
+        for a, w in zip(np.flatnonzero(bad), free):
+            m[:, a] = np.eye(3)[w]
+            spacing[a] = 1.0
     dirs = m / spacing
     perm = np.argmax(np.abs(dirs), axis=0)  # the world axis each array axis runs along
     if sorted(perm.tolist()) != [0, 1, 2]:
@@ -154,6 +165,22 @@ def _canonical(data, affine, path, info, spacing_known=True):
     return data, spacing[order], t  # t: world position of the (new) first node
 
 
+def _frame_index(frame, n, path, shape):
+    """The frame ``frame`` of ``n`` as an int (None for a single-frame file), or a clear refusal."""
+    if frame is None:
+        if n == 1:
+            return 0
+        raise VolkitError(f"{path}: this is a 4D file with {n} frames (shape {tuple(shape)}); pass frame=k with "
+                          f"0 <= k < {n} to load one, or frame='channels' to keep them all as channels")
+    if isinstance(frame, (bool, np.bool_)) or not isinstance(frame, (int, np.integer, float, np.floating)) \
+            or frame != int(frame):
+        raise VolkitError(f"{path}: frame must be a whole number 0 <= k < {n} or 'channels', got {frame!r}")
+    k = int(frame)
+    if not 0 <= k < n:
+        raise VolkitError(f"{path}: frame={frame} is out of range; the file has frames 0 to {n - 1}")
+    return k
+
+
 def _pick_frame(data, frame, path, info, axis=3):
     if data.ndim == 3:
         return data
@@ -163,59 +190,90 @@ def _pick_frame(data, frame, path, info, axis=3):
     info.frames = n
     if frame == "channels":
         return np.moveaxis(data, axis, 3)
-    if frame is None:
-        if n == 1:
-            return np.take(data, 0, axis=axis)
-        raise VolkitError(f"{path}: this is a 4D file with {n} frames (shape {data.shape}); pass frame=k with "
-                          f"0 <= k < {n} to load one, or frame='channels' to keep them all as channels")
-    k = int(frame)
-    if not 0 <= k < n:
-        raise VolkitError(f"{path}: frame={frame} is out of range; the file has frames 0 to {n - 1}")
-    return np.take(data, k, axis=axis)
+    return np.take(data, _frame_index(frame, n, path, data.shape), axis=axis)
 
 
 # ----------------------------------------------------------------- readers
 
 
+def _refuse_complex(path, dtype):
+    if np.dtype(dtype).kind == "c":
+        raise VolkitError(f"{path}: the samples are complex ({np.dtype(dtype)}); a volume holds real values: load the "
+                          "array with its own library and pass np.abs(data) (the magnitude, e.g. of an MRI image) "
+                          "or data.real to volkit.Volume")
+
+
 def _read_nifti(path, opts, info):
     nib = _require("nibabel", "nifti", path)
+    import logging
+
+    log = logging.getLogger("nibabel.global")  # nibabel logs header fixes ("setting 0 dims to 1") as extra lines
+    level = log.level
+    log.setLevel(logging.ERROR)
     try:
         img = nib.load(str(path))
+    except OSError as exc:
+        raise VolkitError(f"{path}: cannot read the file ({exc.strerror or exc}); check that it exists and is readable") from None
     except Exception as exc:  # nibabel raises many types for corrupt headers
-        raise VolkitError(f"{path}: not a readable NIfTI file ({type(exc).__name__}: {exc}); is it truncated or another format?") from None
+        msg = " ".join(str(exc).split())  # nibabel's messages span lines
+        raise VolkitError(f"{path}: not a readable NIfTI file ({type(exc).__name__}: {msg}); is it truncated or another format?") from None
+    finally:
+        log.setLevel(level)
     info.space = "RAS"
-    shape = img.shape
+    _refuse_complex(path, img.get_data_dtype())
+    shape = tuple(img.shape)
     if len(shape) < 3:
-        shape = tuple(shape) + (1,) * (3 - len(shape))
-    _check_memory(path, shape[:3], img.get_data_dtype().itemsize, opts["max_bytes"])
+        shape = shape + (1,) * (3 - len(shape))
     if len(shape) > 4 and int(np.prod(shape[4:])) > 1:
         raise VolkitError(f"{path}: a {len(shape)}D NIfTI file {shape}; volkit loads 3D volumes and 4D series (frame=k)")
-    if str(path).lower().endswith(".nii"):  # a single uncompressed file: its size is known up front
-        need = int(hdr_offset(img)) + int(np.prod(shape)) * img.get_data_dtype().itemsize
+    frames = shape[3] if len(shape) > 3 else 1
+    itemsize = img.get_data_dtype().itemsize
+    if str(path).lower().endswith(".nii"):  # a single uncompressed file: its size is known up front, all frames
+        need = int(hdr_offset(img)) + int(np.prod(shape, dtype=np.float64)) * itemsize
         size = path.stat().st_size
         if size < need:
             raise VolkitError(f"{path}: the file has {size} bytes but its header describes {need}; it is truncated")
+    frame = opts["frame"]
+    one = frames > 1 and frame != "channels"
+    if one:
+        k = _frame_index(frame, frames, path, shape)
+    _check_memory(path, shape[:3] if one or frames == 1 else shape[:4], itemsize, opts["max_bytes"])
     try:
-        # the whole array, even for one frame: a truncated file fails here rather than silently
-        data = np.asarray(img.dataobj, dtype=np.float64)
+        # only the requested frame is read (nibabel's array proxy reads that slab of the file)
+        data = np.asarray(img.dataobj[..., k] if one else img.dataobj, dtype=np.float64)
     except Exception as exc:
         raise VolkitError(f"{path}: the NIfTI data could not be read ({type(exc).__name__}: {exc}); the file is probably truncated") from None
-    data = data.reshape(tuple(shape[:3]) + tuple(data.shape[3:4]))
-    data = _pick_frame(data, opts["frame"], path, info)
+    data = data.reshape(tuple(shape[:3]) + (() if one or frames == 1 else (frames,)))
+    info.frames = frames
+    if frames > 1 and not one:
+        data = _pick_frame(data, frame, path, info)
     hdr = img.header
     try:  # nibabel silently turns zero voxel sizes into 1 on load; read the header as stored
         from nibabel.openers import ImageOpener
 
-        with ImageOpener(str(path)) as fh:
+        header_file = getattr(img.file_map.get("header"), "filename", None) or str(path)  # .hdr of a pair
+        with ImageOpener(str(header_file)) as fh:
             stored = type(hdr).from_fileobj(fh, check=False)
-        zooms = np.asarray(stored["pixdim"][1:4], dtype=np.float64)
     except Exception:
-        zooms = np.asarray(hdr.get_zooms()[:3], dtype=np.float64)
+        stored = hdr
+    zooms = np.asarray(stored["pixdim"][1:4], dtype=np.float64)
     known = zooms.size == 3 and np.all(zooms > 0)
-    if int(hdr["qform_code"]) == 0 and int(hdr["sform_code"]) == 0:
+    if int(stored["sform_code"]) > 0:  # the sform's columns carry the spacing: pixdim does not enter it
+        affine = np.asarray(stored.get_sform(), dtype=np.float64)
+    elif int(stored["qform_code"]) > 0:  # rotation and offset from the quaternion, spacing from pixdim (per axis)
+        affine = np.asarray(hdr.get_qform(), dtype=np.float64)  # nibabel's: |pixdim|, a zero as 1
+        if np.any(zooms == 0):
+            axes = ", ".join("xyz"[a] for a in np.flatnonzero(zooms == 0))
+            warnings.warn(f"{path}: the file has no valid voxel spacing on array axis {axes} (pixdim {zooms.tolist()}); "
+                          "using 1 there (the other axes keep theirs). Pass spacing=(sx, sy, sz) to load() to set it.",
+                          stacklevel=3)
+            info.notes.append(f"missing spacing on axis {axes}: 1 assumed")
+    else:
         info.notes.append("no qform/sform: orientation from pixdim only")
-    return _canonical(data, img.affine, path, info, spacing_known=True) if known else _canonical(
-        data, np.diag([0.0, 0.0, 0.0, 1.0]), path, info)
+        affine = np.asarray(img.affine, dtype=np.float64) if known else np.diag(np.append(np.abs(zooms), 1.0))
+        if not known:
+            affine[:3, :3] = np.diag(np.where(zooms != 0, np.abs(zooms), 0.0))
+    return _canonical(data, affine, path, info)
 
 
 def hdr_offset(img):
@@ -314,6 +372,7 @@ def _read_raw(path, opts, info):
         dtype = np.dtype(dtype)
     except TypeError:
         raise VolkitError(f"{path}: dtype {dtype!r} is not a numpy dtype (e.g. 'uint8', '<i2', '>f4')") from None
+    _refuse_complex(path, dtype)
     offset = int(opts.get("offset") or 0)
     need = offset + int(np.prod(shape)) * dtype.itemsize
     size = path.stat().st_size
@@ -337,6 +396,7 @@ def _read_npy(path, opts, info):
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
     except Exception as exc:
         raise VolkitError(f"{path}: not a readable .npy file ({type(exc).__name__}: {exc}); is it truncated?") from None
+    _refuse_complex(path, arr.dtype)
     _check_memory(path, arr.shape, arr.dtype.itemsize, opts["max_bytes"])
     data = _pick_frame(np.array(arr, dtype=np.float64), opts["frame"], path, info)
     return data, None, np.zeros(3)
@@ -360,6 +420,7 @@ def _read_npz(path, opts, info):
         raise
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
         raise VolkitError(f"{path}: not a readable .npz archive ({type(exc).__name__}: {exc}); is it truncated?") from None
+    _refuse_complex(path, arr.dtype)
     _check_memory(path, arr.shape, arr.dtype.itemsize, opts["max_bytes"])
     data = _pick_frame(np.asarray(arr, dtype=np.float64), opts["frame"], path, info)
     return data, spacing, origin
@@ -438,9 +499,16 @@ def _dicom_tag(ds, name, where):
     return np.asarray([float(v) for v in ds[name].value], dtype=np.float64)
 
 
+_RT_DOSE = "1.2.840.10008.5.1.4.1.1.481.2"  # RT Dose Storage SOP class
+
+
 def _read_multiframe(pydicom, f, header, folder, opts, info):
     """An enhanced (multi-frame) DICOM image: the frames' geometry from the functional group sequences."""
     n = int(header.NumberOfFrames)
+    if str(getattr(header, "Modality", "")).upper() == "RTDOSE" or str(getattr(header, "SOPClassUID", "")) == _RT_DOSE:
+        raise VolkitError(f"{f}: an RT Dose file (a multi-frame dose grid); RT Dose is not supported by volkit.load: "
+                          "read it with pydicom (pixel_array * DoseGridScaling, GridFrameOffsetVector for the slice "
+                          "positions) and build a volkit.Volume")
     shared = header.SharedFunctionalGroupsSequence[0] if "SharedFunctionalGroupsSequence" in header else None
     per = list(header.PerFrameFunctionalGroupsSequence) if "PerFrameFunctionalGroupsSequence" in header else []
     if len(per) != n:
@@ -576,6 +644,13 @@ def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite=
     path = Path(path)
     if not path.exists():
         raise VolkitError(f"{path}: no such file or folder")
+    try:  # unreadable is not corrupt: say so before a reader guesses "truncated"
+        if path.is_dir():
+            os.listdir(path)
+        else:
+            open(path, "rb").close()
+    except PermissionError:
+        raise VolkitError(f"{path}: permission denied (cannot read it); check the file's permissions") from None
     fmt = _format_of(path, format)
     if fmt == "dicom" and not path.is_dir():
         path = path.parent
@@ -618,7 +693,12 @@ def save(volume: Volume, path, format=None) -> Path:
     matching ``space directions`` and ``space origin``.
     """
     path = Path(path)
+    if path.is_dir():
+        raise VolkitError(f"save: {path} is a folder; pass a file name ending in .npz, .npy, .nii, .nii.gz, .nrrd or .vti")
     fmt = _format_of(path, format)
+    if fmt not in ("npz", "npy", "nifti", "nrrd", "vti"):
+        raise VolkitError(f"save writes .npz, .npy, .nii/.nii.gz, .nrrd or .vti files, not {fmt} ({path}); "
+                          "choose one of those extensions")
     with atomic_path(path) as tmp:
         if fmt == "npz":
             with open(tmp, "wb") as fh:
