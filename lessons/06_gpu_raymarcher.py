@@ -78,9 +78,11 @@ def preprocess(text, defines):
 
 template = gpu.glsl("raymarch.glsl")
 start = template.index("    for (int k = k_first; k < n; ++k) {")
-end = template.index("    out_radiance = vec4(L, T);")
+end = template.index("    finish(L, T, taken, evaluated, stopped, depth, radiance, diag);")
 marchers = dict(MARCH_MIDPOINT=0, MARCH_LEFT=1, MARCH_TRAPEZOID=2, MARCH_CLOSED_FORM=3, VOLKIT_MARCH=0)
 loop = preprocess(template[start:end], marchers).splitlines()
+rule = gpu.glsl("march_midpoint.glsl")  # the midpoint rule's sample, which the loop calls
+loop += ["", "// march_midpoint.glsl"] + rule[rule.index("void rule_sample("):].splitlines()
 slides = """L = 0; T = 1; t = t_enter
 while t < t_exit:
     dt = min(t_step, t_exit - t)
@@ -95,7 +97,7 @@ while t < t_exit:
     t += t_step
 L += T * background"""
 fig, (a, b) = plt.subplots(1, 2, figsize=(15, 5.5), gridspec_kw=dict(width_ratios=[0.6, 1.4]))
-for ax, text, title in ((a, slides, "slide 36 (pseudo-code)"), (b, "\n".join(loop), "raymarch.glsl, main() (front-to-back, no skipping)")):
+for ax, text, title in ((a, slides, "slide 36 (pseudo-code)"), (b, "\n".join(loop), "raymarch.glsl, march_ray() (front-to-back, no skipping)")):
     ax.text(0.0, 1.0, text, family="monospace", fontsize=8.5, va="top", transform=ax.transAxes)
     ax.set_title(title)
     ax.set_axis_off()

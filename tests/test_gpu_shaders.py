@@ -71,10 +71,12 @@ def test_a_slot_may_include_a_shipped_file(gpu_context):
 def test_every_line_maps_back_to_its_file_and_line():
     """Follow the #line directives through a full shader: each line is the named file's line of that number."""
     snippets = gpu.Renderer.snippets("nearest", "pre")
-    src, origins = gpu.assemble(snippets, 0, defines=("VOLKIT_SKIP_EMPTY",))
+    src, origins = gpu.assemble(snippets, "front_to_back", defines=("VOLKIT_SKIP_EMPTY",))
     texts = {0: gpu.glsl("raymarch.glsl")}
     for number, label in origins.items():
-        if label.startswith("slot "):
+        if label.startswith("slot 'march' ("):  # the marcher's file, named by the dispatch table
+            texts[number] = gpu.glsl(label[len("slot 'march' ("):-1])
+        elif label.startswith("slot "):
             texts[number] = snippets[label.split("'")[1]]
         elif number:
             texts[number] = gpu.glsl(label)

@@ -53,6 +53,23 @@ def check_seed(seed, name: str = "seed") -> int:
     return value
 
 
+def check_threshold(threshold) -> float:
+    """The early-termination threshold on transmittance, in [0, 1) (0 disables early termination).
+
+    Parameters
+    ----------
+    threshold : float
+
+    Returns
+    -------
+    float
+    """
+    threshold = float(threshold)
+    if not (0.0 <= threshold < 1.0):
+        raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")
+    return threshold
+
+
 def check_points(points, name: str = "points") -> np.ndarray:
     try:
         pts = np.asarray(points, dtype=np.float64)

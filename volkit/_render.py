@@ -189,6 +189,24 @@ def default_step(volume: Volume) -> float:
     return 0.5 * float(volume.spacing.min())
 
 
+def resolve_step(scene: Scene, step=None) -> float:
+    """The render's sample distance: ``step``, else the scene file's ``step`` option, else :func:`default_step`.
+
+    Parameters
+    ----------
+    scene : Scene
+    step : float, optional
+
+    Returns
+    -------
+    float
+        A positive step in world units (shared by the CPU and the GPU engine).
+    """
+    if step is None:
+        step = scene.options.get("step") or default_step(scene.volume)
+    return check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
+
+
 def is_homogeneous(scene: Scene) -> bool:
     """True when every voxel has the same optical properties, so Beer's law holds in closed form."""
     d = scene.volume.data
@@ -217,9 +235,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     classify = _classify.get_classifier(classify)
     march = _march.get_marcher(march)
     _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg)
-    if step is None:
-        step = scene.options.get("step") or default_step(scene.volume)
-    step = check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
+    step = resolve_step(scene, step)
     volume, transfer = scene.volume, scene.transfer
 
     def field(points):

@@ -57,7 +57,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
-from ._errors import VolkitError, check_positive
+from ._errors import VolkitError, check_positive, check_threshold
 
 __all__ = [
     "intersect_box",
@@ -158,9 +158,7 @@ def _check_common(origins, directions, t_enter, t_exit, step, background, thresh
         raise VolkitError(f"march: origins, directions, t_enter, t_exit must describe the same rays ({len(o)}, {len(d)}, {len(te)}, {len(tx)})")
     step = check_positive(step, "step", "the sample distance along the ray, in world units (e.g. half the voxel spacing)")
     bg = np.broadcast_to(np.asarray(background, dtype=np.float64), (3,))
-    threshold = float(threshold)
-    if not (0.0 <= threshold < 1.0):
-        raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")
+    threshold = check_threshold(threshold)
     u = np.zeros(len(o)) if jitter is None else np.broadcast_to(np.asarray(jitter, dtype=np.float64), (len(o),))
     if np.any((u < 0) | (u >= 1)):
         raise VolkitError("jitter offsets must lie in [0, 1)")

@@ -11,12 +11,13 @@ import numpy as np
 
 from .. import post as _post
 from .._camera import check_image_size
-from .._errors import VolkitError, check_positive, check_seed
-from .._render import Image, Scene, default_step
+from .._errors import VolkitError, check_positive, check_seed, check_threshold
+from .._render import Image, Scene, is_homogeneous, resolve_march, resolve_step
 from .._volume import Volume
 from ..classify import classified_volume
 from ._context import GPUError, get_context
-from ._shaders import MARCH_RULES, SLOT_CHOICES, assemble, slot_source, user_snippets
+from ._marchers import LOOP_LIMIT, marcher_spec, param
+from ._shaders import MARCH_RULES, SLOT_CHOICES, assemble, glsl, slot_source, user_snippets
 
 __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "release"]
 
@@ -24,10 +25,6 @@ __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "releas
 VOLUME_FORMATS = {"float32": ("f4", None), "uint16": ("nu2", 16), "uint8": ("nu1", 8)}
 
 TABLE_SIZE = 256  # transfer-function texels (transfer.table(256))
-ISO_RULE = 4  # VOLKIT_MARCH of the ray-cast isosurface (volkit.iso.raycast_isosurface)
-PATH_RULE = 5  # VOLKIT_MARCH of the path tracer (volkit.montecarlo.path_trace(..., backend="gpu"))
-ADAPTIVE_RULE = 6  # VOLKIT_MARCH of volkit.accel.adaptive(...)
-STORED_RULE = 7  # VOLKIT_MARCH of volkit.accel.stored_steps(...)
 BRICK = 8  # cells per brick edge of the empty-space occupancy grid
 SKIP_MIN_EMPTY = 0.2  # skip_empty=None skips when at least this fraction of the bricks is empty
 _SKIP_SLOTS = ("reconstruct", "transfer", "classify", "composite")  # a custom one turns skipping off
@@ -167,16 +164,28 @@ class Renderer:
         self.vao_cache = {}
 
     # ---- GL objects --------------------------------------------------------------------------------------------
-    def program(self, snippets: dict, rule: int, defines=()):
-        key = (rule, tuple(sorted(snippets.items())), tuple(defines))
+    def program(self, snippets: dict, march="front_to_back", defines=()):
+        """The compiled ray-marching program and its vertex array for these slot sources, marcher and defines.
+
+        Parameters
+        ----------
+        snippets : dict
+            Slot -> GLSL source (:meth:`snippets`).
+        march : str or GPUMarcher
+            The dispatch table's row (or its name).
+        defines : tuple of str
+
+        Returns
+        -------
+        (program, vertex array)
+        """
+        key = (march, tuple(sorted(snippets.items())), tuple(defines))
         prog = self.programs.get(key)
         if prog is not None:
             return prog
-        frag, origins = assemble(snippets, rule, self.version, defines)
+        frag, origins = assemble(snippets, march, self.version, defines)
         if self.version < 400 and "VOLKIT_SNAP_NEAREST" in frag:
             frag = frag.replace("#define VOLKIT_SNAP_NEAREST 1", "")  # no doubles before GLSL 4.00
-        from ._shaders import glsl
-
         vert = f"#version {self.version} core\n" + glsl("fullscreen_vert.glsl")
         try:
             prog = self.ctx.program(vertex_shader=vert, fragment_shader=frag)
@@ -192,8 +201,6 @@ class Renderer:
         key = ("files", vertex, fragment)
         prog = self.programs.get(key)
         if prog is None:
-            from ._shaders import glsl
-
             head = f"#version {self.version} core\n"
             prog = self.programs.put(key, self.ctx.program(vertex_shader=head + glsl(vertex), fragment_shader=head + glsl(fragment)))
         return prog
@@ -315,7 +322,7 @@ class Renderer:
         tex.repeat_x = tex.repeat_y = False
         return self.tables.put(key, tex, (transfer,))
 
-    LOOP_LIMIT = 65535  # llvmpipe stops a shader loop after this many iterations per pixel
+    LOOP_LIMIT = LOOP_LIMIT  # llvmpipe stops a shader loop after this many iterations per pixel
 
     def check_loop_budget(self, scene, width, height, step, shadow_step):
         """Refuse a lit render whose shadow loop would exceed llvmpipe's per-pixel iteration cap.
@@ -346,10 +353,27 @@ class Renderer:
                               f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step (e.g. {1.1 * shadow_step * worst / self.LOOP_LIMIT:.3g}) "
                               "or step, or backend='cpu'")
 
+    def light_inputs(self, scene, step, shadow_step, reconstruct, classify):
+        """Uniforms and textures of a lit render (``VOLKIT_LIGHTS``, lights.glsl).
+
+        Parameters
+        ----------
+        scene : volkit.Scene
+        step : float
+        shadow_step : float or None
+            The shadow rays' step (default ``step``).
+        reconstruct, classify : str
+
+        Returns
+        -------
+        values, textures : dict
+        """
+        shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
+        return self.light_uniforms(scene, shadow_step, reconstruct, classify), {"u_albedo": self.albedo_texture(scene.transfer)}
+
     @staticmethod
     def light_uniforms(scene, shadow_step, reconstruct, classify):
         """Uniform values of the VOLKIT_LIGHTS block: the scene's lights, phase function and shadow step."""
-        from .. import _render
         from .. import light as _light
 
         sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)]
@@ -364,7 +388,7 @@ class Renderer:
         g = float(getattr(scene.phase, "g", 0.0)) if scene.phase is not None else 0.0
         if scene.phase is not None and scene.phase is not _light.isotropic and not hasattr(scene.phase, "g"):
             raise VolkitError("the GPU renderer knows the isotropic and Henyey-Greenstein phase functions only")
-        homogeneous = _render.is_homogeneous(scene) and isinstance(reconstruct, str) and isinstance(classify, str)
+        homogeneous = is_homogeneous(scene) and isinstance(reconstruct, str) and isinstance(classify, str)
         return {"u_n_lights": len(sources), "u_light_kind": kinds, "u_light_vec": vecs, "u_light_rgb": rgbs,
                 "u_ambient": tuple(float(c) for c in ambient), "u_phase_g": g, "u_shadow_step": float(shadow_step),
                 "u_homogeneous": int(homogeneous), "u_spacing": tuple(scene.volume.spacing)}
@@ -441,91 +465,139 @@ class Renderer:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
-        iso = getattr(march, "isosurface", None)  # volkit.iso.raycast_isosurface(level): the GPU has its twin
-        path = march if isinstance(march, dict) and march.get("kind") == "path_trace" else None
-        adaptive = getattr(march, "adaptive", None)  # volkit.accel.adaptive(...): the GPU has its twin
-        stored = getattr(march, "stored_steps", None)  # volkit.accel.stored_steps(...): so has this one
-        if adaptive is not None or stored is not None:
-            name = "adaptive" if adaptive is not None else "stored-steps"
-            if reconstruct == "nearest":
-                raise VolkitError(f"the GPU {name} marcher supports trilinear, catmull_rom and hardware reconstruction")
-            if stored is not None and seed is not None:
-                raise VolkitError("stored_steps does not jitter: its intervals follow the bricks (render without seed=)")
-            march = "adaptive" if adaptive is not None else "stored_steps"
-        elif path is not None:
-            march = "path_trace"
-            diagnostics = True  # the second render target carries the second moments
-        elif iso is not None:
-            if not iso["default_hit"]:
-                raise VolkitError("a custom isosurface hit function is Python and runs on the CPU only; use backend='cpu'")
-            march = "isosurface"
-        else:
-            march = _stage_name(march, "march")
-        if march == "auto":  # the CPU's rule: closed form where it is exact (a constant volume)
-            from .. import _render
-
-            resolve = getattr(_render, "resolve_march", None)
-            march = resolve(scene, march, reconstruct, classify) if resolve else "front_to_back"
-        if march not in MARCH_RULES and iso is None and path is None and adaptive is None and stored is None:
-            raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)} "
-                              "or volkit.iso.raycast_isosurface(level)")
-        lit = bool(getattr(scene, "lit", False)) and iso is None  # an isosurface is shaded, not lit by the medium
-        if lit and path is None:
-            bad = [f"{k}={v!r}" for k, v, ok in (("march", march, "front_to_back"), ("reconstruct", reconstruct, "trilinear"))
-                   if v != ok]
-            if classify not in ("post", "pre"):
-                bad.append(f"classify={classify!r}")
-            if hardware_filter:
-                bad.append("hardware_filter=True")
-            if bad:
-                raise VolkitError(f"GPU lighting supports front_to_back marching with trilinear reconstruction and "
-                                  f"post/pre classification; got {', '.join(bad)} (use backend='cpu')")
+        row, params = self.marcher(march, scene, reconstruct, classify, seed, hardware_filter)
+        lit = self.lighting(row, scene, reconstruct, classify, hardware_filter)
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
-        if step is None:  # as on the CPU: the scene file's step, else half a voxel
-            step = scene.options.get("step") or default_step(scene.volume)
-        step = check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
-        threshold = float(threshold)
-        if not (0.0 <= threshold < 1.0):
-            raise VolkitError(f"threshold must be in [0, 1) (0 disables early termination), got {threshold!r}")
-        if seed is not None:
-            seed = check_seed(seed)
-        if volume_format not in VOLUME_FORMATS:
-            raise VolkitError(f"unknown volume_format {volume_format!r}; choose one of {sorted(VOLUME_FORMATS)}")
+        step, threshold, seed = _options(scene, step, threshold, seed, volume_format)
         post_fn = _post.get_post(post)
-        volume, camera, transfer = scene.volume, scene.camera, scene.transfer
-        if volume.channels != 1:
-            raise VolkitError(f"the GPU renderer needs a scalar volume, got {volume.channels} channels")
-
-        custom = set(user_snippets(slots))
-        skip = (skip_empty is not False and march == "front_to_back" and reconstruct in ("nearest", "trilinear")
-                and not custom & set(_SKIP_SLOTS) and not lit and path is None)
-        if skip:
-            occ, bricks, empty = self.occupancy_texture(volume, transfer, classify, volume_format)
-            # "auto" (None): skip only where it pays; the occupancy fetch costs each sample a texture read
-            skip = skip_empty is True or empty >= SKIP_MIN_EMPTY
         t0 = time.perf_counter()
-        defines = (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
-        rule = (PATH_RULE if path is not None else ISO_RULE if iso is not None else
-                ADAPTIVE_RULE if adaptive is not None else STORED_RULE if stored is not None else MARCH_RULES[march])
-        prog, vao = self.program(snippets, rule, defines)
+        skip = self.skipping(row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit)
+        prog, vao = self.program(snippets, row, (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ()))
+        values, textures = self.inputs(prog, scene, width, height, step, threshold, seed, volume_format, skip)
+        for more in (row.uniforms(self, scene, params, step),
+                     self.light_inputs(scene, step, shadow_step, reconstruct, classify) if lit else ({}, {})):
+            values.update(more[0])
+            textures.update(more[1])
+        self.check_budgets(row, scene, width, height, step, values.get("u_shadow_step"))
+        second = bool(diagnostics) or row.moments  # the second target: diagnostics, or the path tracer's moments
+        t_setup = time.perf_counter()
+        rad, diag = self.draw(prog, vao, values, textures, width, height, second)
+        t_draw = time.perf_counter()
+        info = dict(step=step, setup_seconds=t_setup - t0, draw_seconds=t_draw - t_setup, skip_empty=skip is not None,
+                    backend="gpu", threshold=threshold, seed=seed, reconstruct=_label(reconstruct),
+                    classify=_label(classify), march=row.name, hardware_filter=bool(hardware_filter),
+                    volume_format=volume_format, table_size=TABLE_SIZE, renderer=self.ctx.info.get("GL_RENDERER", "?"),
+                    slots=sorted(user_snippets(slots)))
+        img = _image(rad, diag, row, params, bool(diagnostics), post_fn, info)
+        img.info.update(seconds=time.perf_counter() - t0, read_seconds=time.perf_counter() - t_draw)
+        return img
+
+    # ---- the steps of a render -----------------------------------------------------------------------------------
+    @staticmethod
+    def marcher(march, scene, reconstruct, classify, seed=None, hardware_filter=False):
+        """The dispatch-table row and parameters of ``march=``, after the row's own checks.
+
+        Parameters
+        ----------
+        march : str, marcher value or dict
+            As for :func:`volkit.gpu.render` (see :func:`volkit.gpu._marchers.marcher_spec`).
+        scene : volkit.Scene
+        reconstruct, classify : str
+        seed : int or None
+        hardware_filter : bool
+
+        Returns
+        -------
+        row : GPUMarcher
+        params : dict or spec
+        """
+        if isinstance(march, str) and march == "auto":  # the CPU's rule: the closed form where it is exact
+            march = resolve_march(scene, march, reconstruct, classify)
+        row, params = marcher_spec(march)
+        if row is None:
+            _stage_name(march, "march")  # a Python function: the error points to the slot mechanism
+        options = dict(reconstruct=reconstruct, classify=classify, seed=seed, hardware_filter=hardware_filter,
+                       lit=bool(getattr(scene, "lit", False)))
+        row.check(params, options)
+        return row, params
+
+    @staticmethod
+    def lighting(row, scene, reconstruct, classify, hardware_filter) -> bool:
+        """Whether the render is lit (``VOLKIT_LIGHTS``); refuses the lit configurations the GPU cannot light.
+
+        Parameters
+        ----------
+        row : GPUMarcher
+        scene : volkit.Scene
+        reconstruct, classify : str
+        hardware_filter : bool
+
+        Returns
+        -------
+        bool
+        """
+        lit = bool(getattr(scene, "lit", False)) and row.lights != "ignored"  # an isosurface is shaded, not lit
+        if not lit or row.lights == "own":
+            return lit
+        bad = [f"march={row.name!r}"] if row.lights != "medium" else []
+        bad += [f"reconstruct={reconstruct!r}"] if reconstruct != "trilinear" else []
+        bad += [f"classify={classify!r}"] if classify not in ("post", "pre") else []
+        bad += ["hardware_filter=True"] if hardware_filter else []
+        if bad:
+            raise VolkitError(f"GPU lighting supports front_to_back marching with trilinear reconstruction and "
+                              f"post/pre classification; got {', '.join(bad)} (use backend='cpu')")
+        return True
+
+    def skipping(self, row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit):
+        """Whether empty-space skipping is on: shipped stages, a row that allows it, enough empty bricks.
+
+        Parameters
+        ----------
+        row : GPUMarcher
+        scene : volkit.Scene
+        skip_empty : bool or None
+            As for :func:`volkit.gpu.render` (None: only where at least 20% of the bricks are empty).
+        reconstruct, classify, volume_format : str
+        slots : dict or None
+        lit : bool
+
+        Returns
+        -------
+        tuple or None
+            ``(occupancy texture, bricks per axis)`` when skipping, else None.
+        """
+        custom = set(user_snippets(slots))
+        if (skip_empty is False or not row.skip_empty or reconstruct not in ("nearest", "trilinear")
+                or custom & set(_SKIP_SLOTS) or lit):
+            return None
+        occ, bricks, empty = self.occupancy_texture(scene.volume, scene.transfer, classify, volume_format)
+        # "auto" (None): skip only where it pays; the occupancy fetch costs each sample a texture read
+        return (occ, bricks) if skip_empty is True or empty >= SKIP_MIN_EMPTY else None
+
+    def inputs(self, prog, scene, width, height, step, threshold, seed, volume_format, skip):
+        """The uniforms and textures every marcher reads (the template's), for this program.
+
+        ``skip`` is what :meth:`skipping` returned.
+
+        Returns
+        -------
+        values : dict
+            Uniform name -> value.
+        textures : dict
+            Uniform name -> texture.
+        """
+        volume, camera, transfer = scene.volume, scene.camera, scene.transfer
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         textures = {"u_transfer": self.table_texture(transfer)}
         if "u_volume" in prog:  # not needed when the reconstruct slot reads only the quad texture
             textures["u_volume"] = self.volume_texture(volume, volume_format)[0]
         if "u_volume_quad" in prog:
             textures["u_volume_quad"] = self.quad_texture(volume, volume_format)
-        if skip:
-            textures["u_occupancy"] = occ
+        bricks = (1, 1, 1)
+        if skip is not None:  # (occupancy texture, bricks) of skipping()
+            textures["u_occupancy"], bricks = skip[0], tuple(int(b) for b in skip[1])
         if "u_classified" in prog:
             textures["u_classified"] = self.classified_texture(volume, self.tabulated(transfer), volume_format)
-        if "llvmpipe" in self.ctx.info.get("GL_RENDERER", "") and path is None:
-            n_max = float(np.linalg.norm(volume.extent)) / step + 2  # samples of the longest possible chord
-            if n_max > self.LOOP_LIMIT:
-                raise VolkitError(f"step {step:g} gives up to {n_max:.0f} samples per ray, more than llvmpipe's loop "
-                                  f"limit of {self.LOOP_LIMIT} per pixel; use a larger step or backend='cpu'")
-        fbo = self.target(width, height, bool(diagnostics))
-        t_setup = time.perf_counter()
-
         lower, upper = volume.bounds
         hy = float(camera.half_extent)
         hx = hy * (width / height)
@@ -541,35 +613,45 @@ class Renderer:
             "u_up": tuple(camera.true_up), "u_half": (hx, hy), "u_ortho": int(camera.projection == "orthographic"),
             "u_size": (width, height), "u_step": step, "u_threshold": threshold,
             "u_background": tuple(scene.background), "u_brick": BRICK,
-            "u_bricks": tuple(int(b) for b in bricks) if skip else (1, 1, 1), "u_use_jitter": int(seed is not None),
+            "u_bricks": bricks, "u_use_jitter": int(seed is not None),
             "u_seed": 0 if seed is None else seed % 2**32,
             # double-precision twins for the exact nearest-neighbour decision
             "u_eye_d": tuple(camera.eye), "u_forward_d": tuple(camera.forward), "u_right_d": tuple(camera.right),
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
-        if stored is not None:
-            grid = stored["grid"]
-            textures["u_ss_steps"] = self.step_texture(grid)
-            values.update({"u_ss_bricks": tuple(int(b) for b in grid.steps.shape), "u_ss_origin": tuple(grid.macro.origin),
-                           "u_ss_inv_size": tuple(1.0 / grid.macro.spacing), "u_ss_cap": float(stored["max_factor"] * step)})
-        if adaptive is not None:
-            values.update({"u_ad_power": adaptive["power"], "u_ad_max": adaptive["max_factor"],
-                           "u_ad_block": int(adaptive["block"])})
-        if path is not None:
-            values.update({"u_spp": int(path["spp"]), "u_max_bounces": int(path["max_bounces"]),
-                           "u_sigma_max": float(path["sigma_max"]), "u_seed": int(path["seed"]) % 2**32})
-        if iso is not None:
-            light = iso["light_dir"]
-            values.update({"u_iso_level": iso["level"], "u_iso_color": iso["color"], "u_iso_ambient": iso["ambient"],
-                           "u_iso_headlight": int(light is None),
-                           "u_iso_light": (0.0, 0.0, 1.0) if light is None else tuple(np.asarray(light) / np.linalg.norm(light)),
-                           "u_grad_step": float(iso["gradient_step"] or 2.0 * step)})
-        if lit:
-            shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
+        return values, textures
+
+    def check_budgets(self, row, scene, width, height, step, shadow_step=None):
+        """Refuse renders that llvmpipe's loop cap could cut short: the row's camera loop, the lit shadow loop.
+
+        Parameters
+        ----------
+        row : GPUMarcher
+        scene : volkit.Scene
+        width, height : int
+        step : float
+        shadow_step : float or None
+            The shadow rays' step of a lit render (None: unlit).
+        """
+        if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
+            return
+        if row.budget is not None:
+            row.budget(scene, step)
+        if shadow_step is not None:
             self.check_loop_budget(scene, width, height, step, shadow_step)
-            values.update(self.light_uniforms(scene, shadow_step, reconstruct, classify))
-            textures["u_albedo"] = self.albedo_texture(transfer)
+
+    def draw(self, prog, vao, values, textures, width, height, second):
+        """Set the uniforms, bind the textures, draw the full-screen triangle and read the targets back.
+
+        Returns
+        -------
+        radiance : ndarray (height, width, 4) float32
+            Rows from the top: (L.r, L.g, L.b, T).
+        second : ndarray (height, width, 4) float32 or None
+            The second target (diagnostics or moments), when ``second``.
+        """
+        fbo = self.target(width, height, bool(second))
         for name, value in values.items():
             if name in prog:
                 prog[name].value = value
@@ -583,45 +665,73 @@ class Renderer:
 
         vao.render(mode=moderngl.TRIANGLES, vertices=3)
         self.ctx.finish()
-        t_draw = time.perf_counter()
-        rad = np.frombuffer(fbo[0].read(components=4, attachment=0, dtype="f4"), dtype=np.float32).reshape(height, width, 4)[::-1]
-        if diagnostics:
-            diag = np.frombuffer(fbo[0].read(components=4, attachment=1, dtype="f4"), dtype=np.float32).reshape(height, width, 4)[::-1]
-        t_read = time.perf_counter()
-        L = rad[..., :3].astype(np.float64)
-        T = rad[..., 3].astype(np.float64)
-        if not (np.all(np.isfinite(L)) and np.all(np.isfinite(T))):
-            bad = int(np.count_nonzero(~np.isfinite(L).all(axis=-1) | ~np.isfinite(T)))
-            raise VolkitError(f"GPU render produced {bad} non-finite pixel(s); a shader slot returned NaN or inf")
-        if path is not None:  # diag holds the per-pixel second moment of the path estimates
-            spp = int(path["spp"])
-            second = diag[..., :3].astype(np.float64)
-            var = np.maximum(second - L * L, 0.0) * spp / max(spp - 1, 1)
-            info_path = dict(spp=spp, max_bounces=int(path["max_bounces"]), seed=int(path["seed"]),
-                             sigma_max=float(path["sigma_max"]), stderr=np.sqrt(var / spp), second_moment=second,
-                             sigma_seen=float(diag[..., 3].max()))  # the largest sigma_t the trackers met
-            diagnostics = False
-        if diagnostics:
-            samples = diag[..., 0].astype(np.int64)
-            evaluated = int(diag[..., 3].astype(np.int64).sum())
-            depth = diag[..., 1].astype(np.float64)
-            terminated = diag[..., 2] > 0.5
-        else:
-            samples = np.zeros((height, width), dtype=np.int64)
-            depth = np.zeros((height, width))
-            terminated = np.zeros((height, width), dtype=bool)
-            evaluated = 0
-        name = lambda v: getattr(v, "__name__", v)
-        info = dict(step=step, seconds=t_read - t0, draw_seconds=t_draw - t_setup, setup_seconds=t_setup - t0,
-                    read_seconds=t_read - t_draw, samples=int(samples.sum()), evaluated=evaluated, skip_empty=skip, backend="gpu", threshold=threshold,
-                    seed=seed, reconstruct=name(reconstruct), classify=name(classify), march=march,
-                    hardware_filter=bool(hardware_filter), volume_format=volume_format,
-                    table_size=TABLE_SIZE, diagnostics=bool(diagnostics), terminated=terminated,
-                    renderer=self.ctx.info.get("GL_RENDERER", "?"), slots=sorted(user_snippets(slots)))
-        if path is not None:
-            info.update(info_path, backend="gpu-montecarlo")
-        return Image(np.ascontiguousarray(L), np.ascontiguousarray(T), np.ascontiguousarray(samples),
-                     np.ascontiguousarray(depth), post=post_fn, info=info)
+
+        def read(attachment):
+            data = fbo[0].read(components=4, attachment=attachment, dtype="f4")
+            return np.frombuffer(data, dtype=np.float32).reshape(height, width, 4)[::-1]
+
+        return read(0), (read(1) if second else None)
+
+
+def _options(scene, step, threshold, seed, volume_format):
+    """The CPU's validation of the shared options (step, threshold, seed) and the texture format."""
+    step = resolve_step(scene, step)
+    threshold = check_threshold(threshold)
+    if seed is not None:
+        seed = check_seed(seed)
+    if volume_format not in VOLUME_FORMATS:
+        raise VolkitError(f"unknown volume_format {volume_format!r}; choose one of {sorted(VOLUME_FORMATS)}")
+    if scene.volume.channels != 1:
+        raise VolkitError(f"the GPU renderer needs a scalar volume, got {scene.volume.channels} channels")
+    return step, threshold, seed
+
+
+def _label(value):
+    return getattr(value, "__name__", value)
+
+
+def _radiance(rad):
+    L = rad[..., :3].astype(np.float64)
+    T = rad[..., 3].astype(np.float64)
+    if not (np.all(np.isfinite(L)) and np.all(np.isfinite(T))):
+        bad = int(np.count_nonzero(~np.isfinite(L).all(axis=-1) | ~np.isfinite(T)))
+        raise VolkitError(f"GPU render produced {bad} non-finite pixel(s); a shader slot returned NaN or inf")
+    return L, T
+
+
+def _diagnostics(diag):
+    """(samples, depth, terminated, evaluated) from the second target."""
+    return (diag[..., 0].astype(np.int64), diag[..., 1].astype(np.float64), diag[..., 2] > 0.5,
+            int(diag[..., 3].astype(np.int64).sum()))
+
+
+def _image(rad, diag, row, params, diagnostics, post_fn, info) -> Image:
+    """The Image of the read-back targets (``info`` completed with what they hold)."""
+    L, T = _radiance(rad)
+    height, width = T.shape
+    if row.moments:
+        samples, depth, terminated, evaluated = _no_diagnostics(height, width)
+        info.update(_path_info(L, diag, params), backend="gpu-montecarlo", diagnostics=False)
+    else:
+        samples, depth, terminated, evaluated = _diagnostics(diag) if diagnostics else _no_diagnostics(height, width)
+        info.update(diagnostics=diagnostics)
+    info.update(samples=int(samples.sum()), evaluated=evaluated, terminated=terminated)
+    return Image(np.ascontiguousarray(L), np.ascontiguousarray(T), np.ascontiguousarray(samples),
+                 np.ascontiguousarray(depth), post=post_fn, info=info)
+
+
+def _no_diagnostics(height, width):
+    return np.zeros((height, width), dtype=np.int64), np.zeros((height, width)), np.zeros((height, width), dtype=bool), 0
+
+
+def _path_info(L, diag, path):
+    """The path tracer's info: the second target holds the per-pixel second moment of the path estimates."""
+    spp = int(param(path, "spp"))
+    second = diag[..., :3].astype(np.float64)
+    var = np.maximum(second - L * L, 0.0) * spp / max(spp - 1, 1)
+    return dict(spp=spp, max_bounces=int(param(path, "max_bounces")), seed=int(param(path, "seed")),
+                sigma_max=float(param(path, "sigma_max")), stderr=np.sqrt(var / spp), second_moment=second,
+                sigma_seen=float(diag[..., 3].max()))  # the largest sigma_t the trackers met
 
 
 def _explain(log: str, origins: dict, max_lines: int = 12) -> str:

@@ -8,6 +8,7 @@ from importlib import resources
 from pathlib import Path
 
 from .._errors import VolkitError
+from ._marchers import MARCHERS, GPUMarcher, string_marchers
 
 __all__ = ["SLOTS", "SLOT_CHOICES", "MARCH_RULES", "glsl", "slot_source", "assemble", "expand", "glsl_files"]
 
@@ -36,11 +37,12 @@ SLOT_CHOICES = {
     "terminate": {"threshold": "terminate_threshold.glsl"},
 }
 
-#: ``march=`` names and the template's VOLKIT_MARCH rule.
-MARCH_RULES = {"front_to_back": 0, "left_riemann": 1, "trapezoid": 2, "closed_form": 3}
+#: ``march=`` names the GPU takes as plain strings, each the name of its row in the
+#: dispatch table (:data:`volkit.gpu._marchers.MARCHERS`).
+MARCH_RULES = {name: name for name in string_marchers()}
 
 _DIRECTIVE = re.compile(r"^//@(slot|include) ([\w.]+)[ \t]*$", re.M)  # the newline is not part of it
-_CONTRACTS = SLOTS
+_CONTRACTS = dict(SLOTS, march="the marcher's rule hooks or march_ray (raymarch.glsl; volkit.gpu._marchers)")
 
 
 def glsl_files() -> list[str]:
@@ -141,15 +143,20 @@ def expand(text: str, snippets=None, *, name: str = "raymarch.glsl (template)", 
     return paste(text, 0, ()), origins
 
 
-def assemble(snippets: dict, march_rule: int, version: int = 400, defines=()) -> tuple[str, dict]:
+def assemble(snippets: dict, march="front_to_back", version: int = 400, defines=()) -> tuple[str, dict]:
     """The full fragment shader: the template with every slot filled and every include resolved.
 
     Parameters
     ----------
-    snippets : dict slot -> GLSL source (every slot of :data:`SLOTS`)
-    march_rule : the VOLKIT_MARCH value (:data:`MARCH_RULES`)
-    version : GLSL version for the ``#version`` line
-    defines : names to ``#define`` (``"VOLKIT_SKIP_EMPTY"``)
+    snippets : dict
+        Slot -> GLSL source (every slot of :data:`SLOTS`).
+    march : str or GPUMarcher
+        The marcher: a row of the dispatch table (:data:`volkit.gpu._marchers.MARCHERS`) or its
+        name. Its file fills the ``march`` slot and its defines come first.
+    version : int
+        GLSL version for the ``#version`` line.
+    defines : tuple of str
+        More names to ``#define`` (``"VOLKIT_SKIP_EMPTY"``, ``"VOLKIT_LIGHTS"``).
 
     Returns
     -------
@@ -158,10 +165,13 @@ def assemble(snippets: dict, march_rule: int, version: int = 400, defines=()) ->
         Block number -> what it is (``"raymarch.glsl (template)"``, ``"slot NAME"`` or an
         included file's name); see :func:`expand` for the line numbering.
     """
-    body, origins = expand(glsl("raymarch.glsl"), snippets)
-    extra = "".join(f"#define {name} 1\n" for name in defines)
-    header = f"#version {version} core\n#define VOLKIT_MARCH {int(march_rule)}\n{extra}#line 1\n"
-    return header + body, origins
+    row = march if isinstance(march, GPUMarcher) else MARCHERS.get(march)
+    if row is None:
+        raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCHERS)}")
+    body, origins = expand(glsl("raymarch.glsl"), dict(snippets, march=row.source(glsl)))
+    origins = {k: (f"{v} ({Path(str(row.glsl)).name})" if v == "slot 'march'" else v) for k, v in origins.items()}
+    extra = "".join(f"#define {name} 1\n" for name in (*row.defines, *defines))
+    return f"#version {version} core\n{extra}#line 1\n" + body, origins
 
 
 def user_snippets(slots) -> dict:

@@ -6,6 +6,7 @@
 // where albedo and sigma_t are > 0. Shadow rays march from the sample to the
 // box exit (or the light) with the camera rays' midpoint scheme and the same
 // early termination; a homogeneous volume uses the closed form.
+#ifdef VOLKIT_LIGHTS
 #define MAX_LIGHTS 4
 uniform int u_n_lights;
 uniform int u_light_kind[MAX_LIGHTS];  // 0 point light, 1 directional light
@@ -100,3 +101,4 @@ vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
     }
     return Lv + a * inscatter;
 }
+#endif

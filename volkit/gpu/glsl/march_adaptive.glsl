@@ -4,6 +4,9 @@
 //
 // Every u_ad_block intervals the step becomes step * min(max, T^-power) with the
 // ray's current T; midpoint samples, the last interval shortened to the exit.
+// A marcher with its own loop: it defines VOLKIT_MARCH_RAY and march_ray (raymarch.glsl).
+#define VOLKIT_MARCH_RAY 1
+//@include march_steps.glsl
 uniform float u_ad_power;
 uniform float u_ad_max;
 uniform int u_ad_block;
@@ -30,4 +33,13 @@ void march_adaptive(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out 
             }
         }
     }
+}
+
+void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
+    vec3 L;
+    float T, depth;
+    int taken;
+    bool stopped;
+    march_adaptive(o, d, t_enter, t_exit - t_enter, L, T, taken, stopped, depth);
+    finish(L, T, taken, taken, stopped, depth, radiance, diag);
 }

@@ -6,6 +6,8 @@
 // sides of the level brackets the hit, refined by 40 bisections; shaded with
 // the central-difference gradient of the reconstructed value (two-sided
 // Lambert, headlight or a fixed light, plus ambient).
+// A marcher with its own loop: it defines VOLKIT_MARCH_RAY and march_ray (raymarch.glsl).
+#define VOLKIT_MARCH_RAY 1
 uniform float u_iso_level;
 uniform vec3 u_iso_color;
 uniform float u_iso_ambient;
@@ -60,4 +62,13 @@ void isosurface(vec3 o, vec3 d, float t_enter, float t_exit, int n, out vec3 L, 
     float lambert = abs(dot(nrm, l));
     L = u_iso_color * (u_iso_ambient + (1.0 - u_iso_ambient) * lambert);
     T = 0.0;
+}
+
+void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
+    vec3 L;
+    float T, depth;
+    bool hit;
+    isosurface(o, d, t_enter, t_exit, interval_count(t_exit - t_enter, 0.0), L, T, depth, hit);
+    radiance = vec4(L, T);
+    diag = vec4(hit ? 1.0 : 0.0, depth, hit ? 1.0 : 0.0, hit ? 1.0 : 0.0);
 }

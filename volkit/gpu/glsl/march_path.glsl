@@ -7,6 +7,8 @@
 // rays, then Russian roulette on the mean albedo and a Henyey-Greenstein
 // direction. The background is seen by camera rays only. Random numbers: the
 // PCG hash chain, seeded per pixel. Statistically, not bitwise, the CPU's twin.
+// A marcher with its own loop: it defines VOLKIT_MARCH_RAY and march_ray (raymarch.glsl).
+#define VOLKIT_MARCH_RAY 1
 uniform int u_spp;
 uniform int u_max_bounces;
 uniform float u_sigma_max;
@@ -114,4 +116,13 @@ void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
     }
     mean = acc / float(u_spp);
     second = acc2 / float(u_spp);
+}
+
+void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
+    rng_key = pcg_hash(uint(py * u_size.x + px) + pcg_hash(u_seed));
+    rng_counter = 0u;
+    vec3 mean, second;
+    path_trace(o, d, mean, second);
+    radiance = vec4(mean, 1.0);
+    diag = vec4(second, g_sigma_seen);  // the second moments (standard error), the largest sigma_t met
 }

@@ -1,6 +1,6 @@
 // march_steps.glsl: one midpoint interval of any length, for marchers that choose their own steps.
 //
-// CPU twin: the per-interval step of volkit.accel.adaptive and volkit.accel.stored_steps.
+// CPU twin: volkit.accel.adaptive and volkit.accel.stored_steps (their per-interval step).
 //
 // The state of a ray before its first sample (depth: the chord's end unless it terminates).
 void march_begin(float t_enter, float chord, out vec3 L, out float T, out int taken, out bool stopped, out float depth) {

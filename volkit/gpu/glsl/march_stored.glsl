@@ -10,6 +10,9 @@
 // Rounding slivers of less than 1e-4 step are not marched (float32 positions; the
 // CPU uses 1e-9 in float64), which changes the optical depth by at most
 // sigma_t * 1e-4 step.
+// A marcher with its own loop: it defines VOLKIT_MARCH_RAY and march_ray (raymarch.glsl).
+#define VOLKIT_MARCH_RAY 1
+//@include march_steps.glsl
 uniform sampler3D u_ss_steps;  // stored step per brick (world units), -1 where empty, 0 where crossed in one
 uniform ivec3 u_ss_bricks;     // bricks per axis
 uniform vec3 u_ss_origin;      // world position of brick (0, 0, 0)'s corner
@@ -60,4 +63,13 @@ void march_stored(vec3 o, vec3 d, float t_enter, float chord, out vec3 L, out fl
         t_max[a] += t_delta[a];
         if (b[a] < 0 || b[a] >= u_ss_bricks[a]) break;
     }
+}
+
+void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
+    vec3 L;
+    float T, depth;
+    int taken;
+    bool stopped;
+    march_stored(o, d, t_enter, t_exit - t_enter, L, T, taken, stopped, depth);
+    finish(L, T, taken, taken, stopped, depth, radiance, diag);
 }

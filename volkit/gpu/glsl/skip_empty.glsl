@@ -7,6 +7,7 @@
 // one-voxel apron) classifies to sigma_t = 0. A sample there adds
 // T (1 - exp(0)) Lv = 0 and leaves T alone, so jumping over such samples
 // changes nothing but the work: they still count as samples taken.
+#ifdef VOLKIT_SKIP_EMPTY
 uniform sampler3D u_occupancy;
 uniform ivec3 u_bricks;
 uniform int u_brick;
@@ -26,3 +27,4 @@ int skip_empty(vec3 g, vec3 g_enter, vec3 dg, int k, int n, float uj) {
     float j = ceil(t_out / u_step + uj - 0.5);
     return int(clamp(j, float(k + 1), float(n)));
 }
+#endif

@@ -1,12 +1,15 @@
 // snap_nearest.glsl: exact sample positions for the nearest filter (VOLKIT_SNAP_NEAREST).
 //
-// CPU twin: the float64 positions of volkit.march.interval_edges and volkit.march.intersect_box.
+// CPU twin: volkit.march.interval_edges and volkit.march.intersect_box (their float64 positions).
 //
 // A float32 g within SNAP_BAND voxels of a cell boundary (or a face) is
 // re-derived in double precision with the very operations numpy performs
 // (camera ray, slab intersection, interval edges, o + t d, (p - origin) /
-// spacing), so the voxel chosen is the CPU's. float32 g is off by at most
+// spacing), so the voxel chosen is the CPU's. The marcher's shared loop calls
+// setup_exact once per ray and sets nd to its rule's interval count (1 for the
+// closed form, whose one interval then spans [ted, txd]). float32 g is off by at most
 // a few 1e-5 voxels for grids up to 2048, far inside the band.
+#ifdef VOLKIT_SNAP_NEAREST
 const float SNAP_BAND = 1e-3;
 uniform dvec3 u_eye_d, u_forward_d, u_right_d, u_up_d, u_lower_d, u_upper_d, u_origin_d, u_spacing_d;
 uniform dvec2 u_half_d;
@@ -55,10 +58,6 @@ vec3 snap_nearest(vec3 g, int k, int which) {
     precise double fk = double(k);
     precise double s = min(ted + max(fk - ud, 0.0LF) * u_step_d, txd);
     precise double e = (k + 1 == nd) ? txd : min(ted + (fk + 1.0LF - ud) * u_step_d, txd);
-#if VOLKIT_MARCH == MARCH_CLOSED_FORM
-    s = ted;
-    e = txd;
-#endif
     precise double t = which == 0 ? s + 0.5LF * (e - s) : (which == 1 ? s : e);
     precise dvec3 gd = (od + t * dd - u_origin_d) / u_spacing_d;
     dvec3 hi = dvec3(u_shape - 1);
@@ -66,3 +65,4 @@ vec3 snap_nearest(vec3 g, int k, int which) {
     dvec3 gc = clamp(gd, dvec3(0.0LF), hi);
     return vec3(min(ivec3(floor(gc + 0.5LF)), u_shape - 1));  // the CPU's node, as an exact float
 }
+#endif

@@ -1,0 +1,234 @@
+"""The GPU dispatch table: how each marcher runs in the fragment shader.
+
+One :class:`GPUMarcher` row per method: the ``.glsl`` file pasted into the
+template's ``march`` slot, the defines it needs, the uniforms and textures it
+reads, the llvmpipe loop budget it must respect, and the render options it
+cannot honour. The renderer (:mod:`volkit.gpu._renderer`) looks a render's
+marcher up here and runs the row; it has no branch per marcher. Adding a GPU
+marcher is one ``glsl/march_NAME.glsl`` file (an interval rule's ``rule_*``
+hooks, or its own ``march_ray``, see ``raymarch.glsl``) and one row.
+
+The rows are keyed by the marcher's name. :func:`marcher_spec` is the one place
+that reads a ``march=`` value (a name, or the attributes and dicts by which
+:mod:`volkit.iso`, :mod:`volkit.accel` and :mod:`volkit.montecarlo` describe
+their marchers) into that name and its parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .._errors import VolkitError
+
+__all__ = ["GPUMarcher", "MARCHERS", "marcher_spec", "string_marchers", "param", "chord_budget", "LOOP_LIMIT"]
+
+LOOP_LIMIT = 65535  # llvmpipe stops a shader loop after this many iterations per pixel
+
+
+def _no_uniforms(renderer, scene, params, step):
+    return {}, {}
+
+
+def _no_check(params, options):
+    return None
+
+
+def chord_budget(scene, step):
+    """Refuse a render whose camera-ray loop could pass llvmpipe's cap: the longest chord's samples.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    step : float
+        The render's sample distance.
+
+    Raises
+    ------
+    VolkitError
+        When the volume's diagonal holds more than :data:`LOOP_LIMIT` samples.
+    """
+    n_max = float(np.linalg.norm(scene.volume.extent)) / step + 2  # samples of the longest possible chord
+    if n_max > LOOP_LIMIT:
+        raise VolkitError(f"step {step:g} gives up to {n_max:.0f} samples per ray, more than llvmpipe's loop "
+                          f"limit of {LOOP_LIMIT} per pixel; use a larger step or backend='cpu'")
+
+
+@dataclass(frozen=True)
+class GPUMarcher:
+    """One row of the GPU dispatch table.
+
+    Parameters
+    ----------
+    name : str
+        The marcher's name (``info["march"]`` of its renders).
+    glsl : str or Path
+        The file pasted into the template's ``march`` slot: a shipped file name
+        (``volkit/gpu/glsl``) or a path.
+    cpu_twin : str
+        The Python function the GLSL mirrors (documentation and messages).
+    defines : tuple of str
+        Names ``#define``-d for it.
+    lights : str
+        How it meets a lit scene: ``"medium"`` single scattering in the medium
+        (``VOLKIT_LIGHTS``, with the lit loop's restrictions), ``"own"`` it uses the
+        lights itself (path tracing, ``VOLKIT_LIGHTS``), ``"ignored"`` it is shaded
+        its own way (isosurface), ``"refused"`` lit scenes are refused.
+    skip_empty : bool
+        Empty-space skipping applies (rules that sample interval midpoints).
+    uniforms : callable
+        ``(renderer, scene, params, step) -> (values, textures)``: its uniforms and textures.
+    check : callable
+        ``(params, options) -> None``, raising :class:`volkit.VolkitError` for options it
+        cannot honour (``options``: reconstruct, classify, seed, hardware_filter, lit: the scene has
+        lights and an albedo).
+    budget : callable or None
+        ``(scene, step)``, raising when llvmpipe's loop cap could cut its rays short;
+        None when the caller sizes the work (the path tracer's passes).
+    moments : bool
+        The second render target holds per-pixel second moments (path tracing), not the
+        sample diagnostics.
+    named : bool
+        Chosen by its name alone (``march="trapezoid"``); False for marchers that come with
+        parameters (a spec value or dict).
+    """
+
+    name: str
+    glsl: str | Path
+    cpu_twin: str
+    defines: tuple = ()
+    lights: str = "refused"
+    skip_empty: bool = False
+    uniforms: Callable = field(default=_no_uniforms, compare=False)
+    check: Callable = field(default=_no_check, compare=False)
+    budget: Callable | None = field(default=chord_budget, compare=False)
+    moments: bool = False
+    named: bool = True
+
+    def source(self, load) -> str:
+        """The GLSL of the ``march`` slot (``load``: shipped file name -> text)."""
+        if isinstance(self.glsl, Path):
+            return self.glsl.read_text()
+        return load(self.glsl)
+
+
+# ---- the rows' uniforms and checks ---------------------------------------------------------------------------
+def _smooth_filters_only(label):
+    def check(params, options):
+        if options["reconstruct"] == "nearest":
+            raise VolkitError(f"the GPU {label} marcher supports trilinear and catmull_rom reconstruction "
+                              "(also with hardware_filter=True), not 'nearest'")
+    return check
+
+
+def _check_stored(params, options):
+    _smooth_filters_only("stored-steps")(params, options)
+    if options["lit"] and np.any(param(params, "grid").bulk):
+        # the CPU's rule (volkit.accel.StepGrid): a bulk brick is exact for Beer's law only
+        raise VolkitError("bulk integration (StepGrid(bulk=True)) is exact only in an unlit scene: shadowing makes "
+                          "the in-scattered light vary inside a homogeneous brick; build the grid with bulk=False")
+    if options["seed"] is not None:
+        raise VolkitError("stored_steps does not jitter: its intervals follow the bricks (render without seed=)")
+
+
+def _check_isosurface(params, options):
+    if not param(params, "default_hit"):
+        raise VolkitError("a custom isosurface hit function is Python and runs on the CPU only; use backend='cpu'")
+
+
+def _isosurface_uniforms(renderer, scene, iso, step):
+    light = param(iso, "light_dir")
+    return {"u_iso_level": param(iso, "level"), "u_iso_color": param(iso, "color"), "u_iso_ambient": param(iso, "ambient"),
+            "u_iso_headlight": int(light is None),
+            "u_iso_light": (0.0, 0.0, 1.0) if light is None else tuple(np.asarray(light) / np.linalg.norm(light)),
+            "u_grad_step": float(param(iso, "gradient_step") or 2.0 * step)}, {}
+
+
+def _path_uniforms(renderer, scene, path, step):
+    return {"u_spp": int(param(path, "spp")), "u_max_bounces": int(param(path, "max_bounces")),
+            "u_sigma_max": float(param(path, "sigma_max")), "u_seed": int(param(path, "seed")) % 2**32}, {}
+
+
+def _adaptive_uniforms(renderer, scene, adaptive, step):
+    return {"u_ad_power": param(adaptive, "power"), "u_ad_max": param(adaptive, "max_factor"),
+            "u_ad_block": int(param(adaptive, "block"))}, {}
+
+
+def _stored_uniforms(renderer, scene, stored, step):
+    grid = param(stored, "grid")
+    values = {"u_ss_bricks": tuple(int(b) for b in grid.steps.shape), "u_ss_origin": tuple(grid.macro.origin),
+              "u_ss_inv_size": tuple(1.0 / grid.macro.spacing), "u_ss_cap": float(param(stored, "max_factor") * step)}
+    return values, {"u_ss_steps": renderer.step_texture(grid)}
+
+
+def _rows(*rows):
+    return {row.name: row for row in rows}
+
+
+#: The GPU's marchers by name; :func:`volkit.gpu.render` runs exactly these.
+MARCHERS = _rows(
+    GPUMarcher("front_to_back", "march_midpoint.glsl", "volkit.march.front_to_back", lights="medium", skip_empty=True),
+    GPUMarcher("left_riemann", "march_left_riemann.glsl", "volkit.march.left_riemann"),
+    GPUMarcher("trapezoid", "march_trapezoid.glsl", "volkit.march.trapezoid"),
+    GPUMarcher("closed_form", "march_closed_form.glsl", "volkit.march.closed_form"),
+    GPUMarcher("isosurface", "march_isosurface.glsl", "volkit.iso.raycast_isosurface", lights="ignored",
+               uniforms=_isosurface_uniforms, check=_check_isosurface, named=False),
+    GPUMarcher("path_trace", "march_path.glsl", "volkit.montecarlo.path_trace", lights="own",
+               uniforms=_path_uniforms, budget=None, moments=True, named=False),
+    GPUMarcher("adaptive", "march_adaptive.glsl", "volkit.accel.adaptive",
+               uniforms=_adaptive_uniforms, check=_smooth_filters_only("adaptive"), named=False),
+    GPUMarcher("stored_steps", "march_stored.glsl", "volkit.accel.stored_steps",
+               uniforms=_stored_uniforms, check=_check_stored, named=False),
+)
+
+def string_marchers() -> list[str]:
+    """The ``march=`` names the GPU takes as plain strings (besides ``"auto"``).
+
+    Returns
+    -------
+    list of str
+        The rows of :data:`MARCHERS` without parameters (``named=True``).
+    """
+    return [name for name, row in MARCHERS.items() if row.named]
+
+
+def param(params, key):
+    """A marcher parameter, from a dict or a spec object's attribute."""
+    return params[key] if isinstance(params, dict) else getattr(params, key)
+
+
+def marcher_spec(march):
+    """The table row and parameters of a ``march=`` value.
+
+    Parameters
+    ----------
+    march : str, callable or dict
+        A name (``"auto"`` resolved by the caller), a marcher built by
+        :func:`volkit.iso.raycast_isosurface`, :func:`volkit.accel.adaptive` or
+        :func:`volkit.accel.stored_steps`, or the path tracer's pass dict
+        (``kind="path_trace"``, from :func:`volkit.montecarlo.path_trace`).
+
+    Returns
+    -------
+    row : GPUMarcher
+    params : dict
+        The marcher's parameters (empty for a plain rule).
+    """
+    if isinstance(march, dict) and march.get("kind") == "path_trace":
+        return MARCHERS["path_trace"], march
+    kind = getattr(type(march), "kind", None)  # a marcher value (spec) names its family
+    if isinstance(kind, str) and kind in MARCHERS:
+        return MARCHERS[kind], march
+    for name in ("isosurface", "adaptive", "stored_steps"):  # the attributes the CPU marchers carry
+        params = getattr(march, name, None)
+        if params is not None:
+            return MARCHERS[name], params
+    if callable(march):
+        return None, None  # a Python marcher: the caller explains the slot mechanism
+    if not isinstance(march, str) or march not in string_marchers():
+        raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(string_marchers())} "
+                          "or volkit.iso.raycast_isosurface(level)")
+    return MARCHERS[march], {}
