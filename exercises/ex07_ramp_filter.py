@@ -56,9 +56,13 @@ def ramp_filter(projections, detector_spacing, window="ramp"):
     A direct convolution with the truncated kernel (``|n| < n_detector``) is
     correct but slow; through the FFT, zero-pad each row to a length ``size``
     of at least ``2 * n_detector`` so the circular convolution equals the
-    linear one, build ``h`` for the signed offsets ``np.fft.fftfreq(size) *
-    size``, multiply the spectra (``tau * real(fft(h)) * window``) and keep
-    the first ``n_detector`` samples of the inverse transform.
+    linear one, build ``h`` for the signed integer offsets
+    ``np.rint(np.fft.fftfreq(size) * size)`` (0, 1, ..., -1; without ``rint``
+    they are exact only for powers of two), multiply the spectra
+    (``tau * real(fft(h)) * window``) and keep the first ``n_detector``
+    samples of the inverse transform. Any ``size >= 2 * n_detector`` is right:
+    without a window the result does not depend on it, and a window is sampled
+    at the frequencies of the ``size`` you choose.
     """
     p = np.asarray(projections, dtype=np.float64)
     tau = float(detector_spacing)

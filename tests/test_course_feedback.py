@@ -84,3 +84,43 @@ def test_chi_square_accepts_the_right_density_and_rejects_another(tmp_path, monk
         fb.chi_square(uniform, probs, name="uniform instead of 2x")
     with pytest.raises(AssertionError, match="probability 0"):
         fb.chi_square([5, 5], [1.0, 0.0])
+
+
+def test_float32_results_are_named():
+    """Errors of float32 rounding's size say "float64 expected"; slips of the formula and float64 rounding do not."""
+    rng = np.random.default_rng(12)
+    expected = rng.uniform(0.5, 3.0, size=200)
+    as32 = expected.astype(np.float32)
+    with pytest.raises(AssertionError, match="float32: float64 expected"):
+        fb.assert_close(as32, expected, atol=1e-12)
+    # float32 rounding carried back into float64 (a float32 intermediate): errors ~ 6e-8 of the values
+    with pytest.raises(AssertionError, match="match float32 rounding: float64 expected"):
+        fb.assert_close(as32.astype(np.float64), expected, atol=1e-12)
+    wrong = expected.copy()
+    wrong[3] *= 1.01  # a real mistake: 1 % of the value
+    with pytest.raises(AssertionError) as info:
+        fb.assert_close(wrong, expected, atol=1e-12)
+    assert "float64 expected" not in str(info.value)
+    with pytest.raises(AssertionError) as info:  # 100 float64 ulps: far below float32's 2^-23
+        fb.assert_close(expected * (1 + 100 * np.finfo(float).eps), expected, atol=0.0)
+    assert "float64 expected" not in str(info.value)
+    image = rng.uniform(size=(8, 8, 3))
+    with pytest.raises(AssertionError, match="float64 expected"):
+        fb.assert_images_close(image.astype(np.float32).astype(np.float64), image, atol=1e-12, name="float32 image")
+
+
+def test_a_float32_trilinear_is_told_float64_expected(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "solutions" / "ex01_trilinear.py").read_text()
+    old = "    data = volume.data\n"
+    assert old in text
+    (tmp_path / "ex01_trilinear.py").write_text(text.replace(old, "    data = volume.data.astype(np.float32)\n"
+                                                                   "    points = points.astype(np.float32)\n", 1))
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                           f"--impl={tmp_path}", str(root / "tests" / "exercises" / "test_ex01_trilinear.py"),
+                           "-k", "affine"], cwd=root, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and "float64 expected" in proc.stdout, proc.stdout[-3000:]

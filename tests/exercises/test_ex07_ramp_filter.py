@@ -12,7 +12,7 @@ import pytest
 from volkit import Volume
 from volkit.acquire import ct
 from volkit.acquire.procedural import grid
-from volkit.course.feedback import assert_close
+from volkit.course.feedback import assert_close, assert_close_to_one_of
 
 EX = "ex07_ramp_filter"
 
@@ -70,11 +70,22 @@ def test_reconstructs_a_gaussian_cylinder(load_impl):
     assert_close(rec.data, f, atol=0.05, name="fbp(Gaussian cylinder)")
 
 
+def allowed_results(p, tau, window):
+    """The windowed filter for each padded length the exercise allows (>= 2 n), keyed by that length.
+
+    A window multiplies the response at the padded length's frequencies, so the result depends on the
+    length chosen; every length from 2 n to 8 n and every power of two up to 2^14 is accepted.
+    """
+    n = p.shape[1]
+    sizes = sorted(set(range(2 * n, 8 * n + 1)) | {2**k for k in range(6, 15) if 2**k >= 2 * n})
+    return {s: ct.ramp_filter(p, tau, window, size=s) for s in sizes}
+
+
 @pytest.mark.points(1)
 @pytest.mark.parametrize("window", ["shepp_logan", "hann", "hamming", "cosine"])
 def test_windows_match_the_reference(load_impl, window):
     mod = load_impl(EX)
     p = np.random.default_rng(7).random((4, 33, 3))
-    # the same response times the same window (rounding only)
-    assert_close(np.asarray(mod.ramp_filter(p, 0.7, window)), ct.ramp_filter(p, 0.7, window), atol=1e-12,
-                 name=f"ramp_filter(p, 0.7, {window!r})")
+    # the same response times the same window, for the padded length you chose (rounding only)
+    assert_close_to_one_of(np.asarray(mod.ramp_filter(p, 0.7, window)), allowed_results(p, 0.7, window), atol=1e-12,
+                           name=f"ramp_filter(p, 0.7, {window!r})", what="padded length")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from volkit.acquire import ct
-from volkit.course.feedback import assert_close
+from volkit.course.feedback import assert_close, assert_close_to_one_of
 
 EX = "ex07_ramp_filter"
 
@@ -24,6 +24,11 @@ def test_linear_in_the_projections(load_impl):
 def test_odd_detector_and_extra_axis_match_the_library(load_impl):
     mod = load_impl(EX)
     p = np.random.default_rng(32).normal(size=(4, 33, 3))  # slices stacked on a third axis
-    for window in ("ramp", "shepp-logan"):
-        assert_close(np.asarray(mod.ramp_filter(p, 0.3, window)), ct.ramp_filter(p, 0.3, window), atol=1e-10,
-                     name=f"ramp_filter with window {window!r}, 33 bins, 3 slices")
+    # Without a window every padded length >= 2 n gives the same linear convolution: rounding only.
+    assert_close(np.asarray(mod.ramp_filter(p, 0.3, "ramp")), ct.ramp_filter(p, 0.3, "ramp"), atol=1e-10,
+                 name="ramp_filter without a window, 33 bins, 3 slices")
+    # A window is sampled at the padded length's frequencies: any allowed length (2 n .. 8 n, powers of two).
+    sizes = sorted(set(range(66, 265)) | {2**k for k in range(7, 15)})
+    assert_close_to_one_of(np.asarray(mod.ramp_filter(p, 0.3, "shepp-logan")),
+                           {s: ct.ramp_filter(p, 0.3, "shepp-logan", size=s) for s in sizes}, atol=1e-10,
+                           name="ramp_filter with window 'shepp-logan', 33 bins, 3 slices", what="padded length")

@@ -343,7 +343,7 @@ def _window(name, f):
 FBP_FILTERS = ("ramp", "shepp_logan", "cosine", "hamming", "hann")
 
 
-def ramp_filter(projections, detector_spacing, window="ramp") -> np.ndarray:
+def ramp_filter(projections, detector_spacing, window="ramp", size=None) -> np.ndarray:
     """Convolve projections with the band-limited ramp filter along axis 1 (the detector).
 
     The filter is Kak & Slaney's spatial-domain ramp (eq. 3.61) for bin width ``tau``::
@@ -357,11 +357,17 @@ def ramp_filter(projections, detector_spacing, window="ramp") -> np.ndarray:
     ``window`` (``shepp_logan``: ``sinc(f)``, ``cosine``, ``hamming``, ``hann``)
     multiplies its frequency response to damp high-frequency noise.
 
+    Without a window any padded length ``size >= 2 n_detector`` gives the same
+    linear convolution (up to rounding); a window is sampled at the padded
+    length's frequencies, so the result depends on ``size`` slightly.
+
     Parameters
     ----------
     projections : ndarray, shape (n_angles, n_detector, ...)
     detector_spacing : float
     window : str
+    size : int, optional
+        The padded length (at least ``2 * n_detector``; default the next power of two, at least 64).
 
     Returns
     -------
@@ -372,8 +378,13 @@ def ramp_filter(projections, detector_spacing, window="ramp") -> np.ndarray:
         raise VolkitError(f"projections must have shape (n_angles, n_detector, ...), got {p.shape}")
     tau = check_positive(detector_spacing, "detector_spacing")
     n = p.shape[1]
-    size = max(64, int(2 ** np.ceil(np.log2(2 * n))))
-    k = np.fft.fftfreq(size) * size  # signed integer offsets 0, 1, ..., -1
+    if size is None:
+        size = max(64, int(2 ** np.ceil(np.log2(2 * n))))
+    elif int(size) < 2 * n:
+        raise VolkitError(f"size={size} is shorter than 2 * n_detector = {2 * n}: the convolution would wrap around; "
+                          f"pass size >= {2 * n} or leave it out")
+    size = int(size)
+    k = np.rint(np.fft.fftfreq(size) * size)  # signed integer offsets 0, 1, ..., -1 (exact for any size)
     h = np.zeros(size)
     h[0] = 1.0 / (4.0 * tau * tau)
     odd = (np.abs(k) % 2) == 1

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["assert_close", "assert_march_matches", "first_divergence", "divergence_table", "assert_images_close",
+__all__ = ["assert_close", "assert_close_to_one_of", "precision_hint", "assert_march_matches", "first_divergence", "divergence_table", "assert_images_close",
            "difference_figure", "t_test", "chi_square", "feedback_dir", "FIGURE_LINE"]
 
 FIGURE_LINE = re.compile(r"^figure: (.+\.png)\s*$", re.MULTILINE)
@@ -57,6 +57,47 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
     line = lambda cells: "  ".join(c.rjust(w) for c, w in zip(cells, widths))
     return "\n".join([line(header), line(["-" * w for w in widths])] + [line(r) for r in rows])
+
+
+_EPS32 = float(np.finfo(np.float32).eps)  # 1.19e-7
+
+
+def precision_hint(actual, expected, bad=None) -> str:
+    """A sentence for a failure whose size is that of float32 rounding ("float64 expected"), else ''.
+
+    Said when the result itself is float32 (or float16), or when the worst failing error lies between
+    ``eps32 / 16`` and ``64 eps32`` of the values' scale (``eps32 = 2^-23``, float32's spacing at 1: a few
+    roundings in float32 anywhere in the computation). A slip of the formula makes errors of the size of the
+    values, and float64 rounding errors ``1e-16`` of them, far outside that band.
+
+    Parameters
+    ----------
+    actual, expected : array_like
+    bad : boolean array of the entries outside the tolerance (default: all)
+
+    Returns
+    -------
+    str
+    """
+    raw = actual if hasattr(actual, "dtype") else np.asarray(actual)
+    if raw.dtype in (np.float32, np.float16, np.complex64):
+        return (f"Your result is {raw.dtype}: float64 expected (compute in float64; "
+                f"{raw.dtype} keeps only about {7 if raw.dtype != np.float16 else 3} significant digits).")
+    try:
+        a = np.asarray(actual, dtype=np.float64)
+        e = np.asarray(expected, dtype=np.float64)
+        err = np.abs(a - e)
+    except (TypeError, ValueError):
+        return ""
+    sel = np.isfinite(err) if bad is None else (np.asarray(bad) & np.isfinite(err))
+    scale = float(np.max(np.abs(e[np.isfinite(e)]), initial=0.0))
+    if not sel.any() or scale == 0.0:
+        return ""
+    worst = float(err[sel].max()) / scale
+    if _EPS32 / 16 <= worst <= 64 * _EPS32:
+        return (f"The errors (at most {worst:.2g} of the values' scale) match float32 rounding: float64 expected "
+                "(is something computed in float32, e.g. an array created with dtype=np.float32?).")
+    return ""
 
 
 def _as_array(actual, name):
@@ -109,10 +150,49 @@ def assert_close(actual, expected, *, atol=0.0, rtol=0.0, name="result", inputs=
             cells.append(_fmt(arr.reshape(nrows, -1)[i]) if arr.size and arr.size % nrows == 0 else _fmt(arr))
         cells += [_fmt(e_rows[i]), _fmt(a_rows[i]), f"{err_rows[i]:.3g}"]
         rows.append(cells)
+    hint = precision_hint(actual, e, bad)
     raise AssertionError(
         f"{name}: {int(bad_rows.sum())} of {len(bad_rows)} entries differ from the reference by more than "
         f"atol={atol:g} + rtol={rtol:g}*|expected| (first failing entry first, then the worst):\n" + _table(header, rows)
+        + (f"\n{hint}" if hint else "")
     )
+
+
+def assert_close_to_one_of(actual, candidates: dict, *, atol=0.0, rtol=0.0, name="result", what="choice"):
+    """Assert ``actual`` is close to at least one of several equally valid results.
+
+    Where the exercise leaves a choice open (a padded length, an ordering), the test lists the result of
+    each allowed choice in ``candidates`` (label -> array); on failure the message compares against the
+    closest one, with :func:`assert_close`'s table, and says which ``what`` it was.
+
+    Parameters
+    ----------
+    actual : array_like
+    candidates : dict of label -> array_like, each of ``actual``'s shape
+    atol, rtol : the tolerance, as in :func:`assert_close`
+    name : what the values are
+    what : what the labels name ("padded length")
+
+    Returns
+    -------
+    label of the candidate that matched
+    """
+    a = _as_array(actual, name)
+    best, best_err = None, np.inf
+    for label, cand in candidates.items():
+        e = np.asarray(cand, dtype=np.float64)
+        if e.shape != a.shape:
+            continue
+        excess = np.nanmax(np.where(np.isfinite(a), np.abs(a - e) - (atol + rtol * np.abs(e)), np.inf)) if a.size else -1.0
+        if excess <= 0:
+            return label
+        if excess < best_err:
+            best, best_err = label, excess
+    if best is None:
+        raise AssertionError(f"{name}: shape {a.shape}, expected {np.shape(next(iter(candidates.values())))}")
+    assert_close(a, candidates[best], atol=atol, rtol=rtol,
+                 name=f"{name} (matches no allowed {what}; compared with the closest, {what} {best})")
+    return best
 
 
 # ---------------------------------------------------------------- ray marching
@@ -171,10 +251,12 @@ def assert_march_matches(expected, actual, *, atol=1e-9, rtol=1e-9, name="march"
         what = f"{n_a} samples, expected {n_e}; " if n_e != n_a else ""
         if n_a == 0 and n_e > 0:
             what += "(no samples were recorded: does your loop run, and does it record each sample?) "
+        n = min(n_e, n_a)
+        hint = precision_hint(_rec(actual, "radiance")[:n], _rec(expected, "radiance")[:n]) if n and n_e == n_a else ""
         raise AssertionError(
             f"{name}: {what}the first sample that differs from the reference (atol={atol:g}, rtol={rtol:g}) is "
             f"sample {i} (marked <); T is the transmittance after the sample, L the radiance accumulated so far:\n"
-            + divergence_table(expected, actual, i)
+            + divergence_table(expected, actual, i) + (f"\n{hint}" if hint else "")
         )
     for key in ("L", "T"):
         try:
@@ -239,10 +321,11 @@ def assert_images_close(actual, expected, *, atol, name="image", max_fraction=0.
     y, x = np.unravel_index(int(np.argmax(per_pixel)), per_pixel.shape)
     fy, fx = np.unravel_index(int(np.argmax(bad)), bad.shape)
     path = difference_figure(e, a, title=name)
+    hint = precision_hint(actual, e)
     raise AssertionError(
         f"{name}: {int(bad.sum())} of {bad.size} pixels differ by more than {atol:g} "
         f"(first in reading order: pixel x={fx}, y={fy}; worst: pixel x={x}, y={y}, expected {_fmt(e[y, x])}, "
-        f"actual {_fmt(a[y, x])}, |error| {per_pixel[y, x]:.3g})\nfigure: {path}"
+        f"actual {_fmt(a[y, x])}, |error| {per_pixel[y, x]:.3g})" + (f"\n{hint}" if hint else "") + f"\nfigure: {path}"
     )
 
 
