@@ -21,14 +21,13 @@ MAX_TOL, MEAN_TOL = 2e-3, 1e-4
 W = H = 20
 
 
-@pytest.fixture(scope="module")
-def presets():
-    return {name: volkit.load_scene(name) for name in scene_names()}
+# presets whose acquisition is simulated (CT, PET, ultrasound) take seconds to load
+SLOW = {"ct_head", "pet_head", "ultrasound"}
 
 
-@pytest.mark.parametrize("name", scene_names())
-def test_preset_matches_its_cpu_twin(presets, name):
-    scene = presets[name]
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in scene_names()])
+def test_preset_matches_its_cpu_twin(name):
+    scene = volkit.load_scene(name)
     img = gpu.render(scene, W, H, seed=3)
     ref = volkit.render(gpu.cpu_twin(scene), W, H, seed=3)
     d = np.abs(img.radiance - ref.radiance)
@@ -38,8 +37,8 @@ def test_preset_matches_its_cpu_twin(presets, name):
 
 @pytest.mark.parametrize("march", ["front_to_back", "left_riemann", "trapezoid", "closed_form"])
 @pytest.mark.parametrize("reconstruct, classify", [("nearest", "pre"), ("catmull_rom", "post")])
-def test_interval_rules_match_the_cpu(presets, march, reconstruct, classify):
-    scene = presets["marschner_lobb"]
+def test_interval_rules_match_the_cpu(march, reconstruct, classify):
+    scene = volkit.load_scene("marschner_lobb")
     kw = dict(march=march, reconstruct=reconstruct, classify=classify, seed=5)
     img = gpu.render(scene, W, H, **kw)
     ref = volkit.render(gpu.cpu_twin(scene), W, H, **kw)
