@@ -60,6 +60,11 @@ class Camera:
             raise VolkitError(f"camera fov must be between 0 and 180 degrees, got {fov!r}")
         self.ortho_height = check_positive(ortho_height, "camera ortho_height")
         fwd = self.target - self.eye
+        with np.errstate(over="ignore", invalid="ignore"):
+            far = not np.isfinite(np.linalg.norm(fwd))
+        if far:
+            raise VolkitError(f"camera eye {self.eye.tolist()} is too far from the target {self.target.tolist()} "
+                              "(their distance overflows); use coordinates of a sensible size")
         if np.linalg.norm(fwd) == 0:
             raise VolkitError("camera eye and target coincide; move the eye away from the target")
         self.forward = fwd / np.linalg.norm(fwd)

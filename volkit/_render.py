@@ -293,7 +293,8 @@ def render(
         ``"front_to_back"``, ``"left_riemann"``, ``"trapezoid"``, ``"closed_form"``, or ``"auto"``
         (default): the closed form for a homogeneous volume, where it is exact and
         takes one sample per ray, front-to-back otherwise.
-    post : name or callable ``(radiance) -> display``, default sRGB encoding.
+    post : name or callable ``(radiance) -> display``
+        Default the scene's own (``scene.options["post"]``), else sRGB encoding.
     threshold : float
         Early-termination threshold on transmittance (0 disables it).
     seed : int, optional
@@ -322,6 +323,7 @@ def render(
     """
     if isinstance(scene, Scene):
         march = resolve_march(scene, march, reconstruct, classify)
+        post = scene.options.get("post") if post is None else post  # a scene file's [render] post
     if backend == "gpu":
         from . import gpu
 

@@ -221,17 +221,27 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    try:
-        return int(args.func(args) or 0)
-    except VolkitError as exc:
-        print(f"volkit: error: {exc}", file=sys.stderr)
-        return 2
-    except (OSError, MemoryError) as exc:
-        print(f"volkit: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("volkit: interrupted", file=sys.stderr)
-        return 130
+    import os
+    import warnings
+
+    from ._messages import one_line, show_warning
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning  # one line each, no source line
+        try:
+            return int(args.func(args) or 0)
+        except (VolkitError, OSError, MemoryError) as exc:
+            print(f"volkit: error: {one_line(exc)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("volkit: interrupted", file=sys.stderr)
+            return 130
+        except Exception as exc:  # an error no check anticipated: still one line (VOLKIT_TRACEBACK=1 shows it whole)
+            if os.environ.get("VOLKIT_TRACEBACK"):
+                raise
+            print(f"volkit: error: {type(exc).__name__}: {one_line(exc)} (an unexpected error; VOLKIT_TRACEBACK=1 "
+                  "shows the traceback)", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -165,6 +165,13 @@ def _canonical(data, affine, path, info, spacing_known=True):
     return data, spacing[order], t  # t: world position of the (new) first node
 
 
+def _whole(value) -> bool:
+    """True for a whole number >= 0 (an int, or a float without a fraction); False for bools, text, NaN."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)):
+        return False
+    return bool(np.isfinite(value)) and value == int(value) and value >= 0
+
+
 def _frame_index(frame, n, path, shape):
     """The frame ``frame`` of ``n`` as an int (None for a single-frame file), or a clear refusal."""
     if frame is None:
@@ -172,8 +179,7 @@ def _frame_index(frame, n, path, shape):
             return 0
         raise VolkitError(f"{path}: this is a 4D file with {n} frames (shape {tuple(shape)}); pass frame=k with "
                           f"0 <= k < {n} to load one, or frame='channels' to keep them all as channels")
-    if isinstance(frame, (bool, np.bool_)) or not isinstance(frame, (int, np.integer, float, np.floating)) \
-            or frame != int(frame):
+    if not _whole(frame):
         raise VolkitError(f"{path}: frame must be a whole number 0 <= k < {n} or 'channels', got {frame!r}")
     k = int(frame)
     if not 0 <= k < n:
@@ -655,6 +661,8 @@ def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite=
     if fmt == "dicom" and not path.is_dir():
         path = path.parent
     info = LoadInfo(path=str(path), format=fmt)
+    if frame is not None and not (isinstance(frame, str) and frame == "channels") and not _whole(frame):
+        raise VolkitError(f"{path}: frame must be a whole number k >= 0 or 'channels', got {frame!r}")
     opts = dict(frame=frame, shape=shape, dtype=dtype, order=order, offset=offset, key=key, array=array,
                 series=series, max_bytes=max_bytes)
     data, file_spacing, file_origin = _READERS[fmt](path, opts, info)

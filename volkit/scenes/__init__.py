@@ -19,7 +19,7 @@ A scene file has four tables::
     albedo = 0.8             # optional: scattering albedo (number or RGB), needed for lights
     # ... or control points: values = [...], sigma_t = [...], emission = [[r, g, b], ...]
 
-    [camera]
+    [camera]                 # no eye and no orbit: an orbit framing the volume's bounds
     eye = [3, 2, 1.5]
     target = [0, 0, 0]
     up = [0, 0, 1]
@@ -38,7 +38,11 @@ A scene file has four tables::
     step = 0.02
 
 A key with the wrong type, an unknown key or a missing required key raises
-:class:`volkit.VolkitError` naming the key and what was expected.
+:class:`volkit.VolkitError` naming the key and what was expected; every key
+is either honoured or refused (``[volume.options]`` are the keyword arguments
+of :func:`volkit.io.load`, ``[render]`` values are checked here, ``[render]
+post`` chooses the post-processing, ``[[lights]]`` need a ``[transfer]
+albedo``).
 """
 
 from __future__ import annotations
@@ -116,6 +120,38 @@ def _number(value, key, source):
     return float(value)
 
 
+def _integer(value, key, source, minimum=None):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+        raise VolkitError(f"{source}: {key} must be a whole number, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise VolkitError(f"{source}: {key} must be >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _positive(value, key, source, hint=""):
+    v = _number(value, key, source)
+    if not (0 < v < float("inf")):
+        raise VolkitError(f"{source}: {key} must be a positive finite number, got {value!r}" + (f"; {hint}" if hint else ""))
+    return v
+
+
+def _load_options(table, source):
+    """``[volume.options]``: keyword arguments of :func:`volkit.io.load`, checked against its signature."""
+    import inspect
+
+    from ..io import load
+
+    options = table.get("options", {})
+    if not isinstance(options, dict):
+        raise VolkitError(f"{source}: volume.options must be a table of volkit.io.load arguments")
+    allowed = set(inspect.signature(load).parameters) - {"path", "return_info", "spacing", "origin"}
+    unknown = set(options) - allowed
+    if unknown:
+        raise VolkitError(f"{source}: unknown key(s) {sorted(unknown)} in [volume.options]; allowed (volkit.io.load "
+                          f"arguments): {sorted(allowed)} (spacing and origin go in [volume])")
+    return dict(options)
+
+
 def _volume(table, base, source):
     from .. import acquire
     from .._volume import Volume
@@ -128,7 +164,7 @@ def _volume(table, base, source):
         if not isinstance(params, dict):
             raise VolkitError(f"{source}: volume.params must be a table of generator arguments")
         if "shape" in table:
-            params["shape"] = tuple(int(v) for v in _num_list(table["shape"], "volume.shape", 3, source))
+            params["shape"] = tuple(_integer(v, "volume.shape", source, 2) for v in _num_list(table["shape"], "volume.shape", 3, source))
         if "bounds" in table:
             b = table["bounds"]
             if not (isinstance(b, list) and len(b) == 2):
@@ -147,11 +183,14 @@ def _volume(table, base, source):
         from ..io import load  # provided by the loaders module
     except ImportError:  # pragma: no cover
         raise VolkitError(f"{source}: loading data files needs volkit.io, which is not available") from None
-    kwargs = dict(table.get("options", {}))
+    kwargs = _load_options(table, source)
     for key in ("spacing", "origin"):
         if key in table:
             kwargs[key] = _num_list(table[key], f"volume.{key}", 3, source)
-    vol = load(path, **kwargs)
+    try:
+        vol = load(path, **kwargs)
+    except VolkitError as exc:
+        raise VolkitError(f"{source}: [volume] {exc}") from None
     if not isinstance(vol, Volume):
         raise VolkitError(f"{source}: volume.file did not load as a Volume")
     return vol
@@ -191,6 +230,37 @@ def _transfer(table, volume, source):
         raise VolkitError(f"{source}: [transfer] {exc}") from None
 
 
+_ORBIT = {"distance", "azimuth", "elevation"}
+
+
+def framing_orbit(volume, fov=40.0, projection="perspective", up=(0.0, 0.0, 1.0), target=None, **kwargs):
+    """A camera on an orbit (azimuth 30, elevation 20 degrees) whose view holds the volume's bounding sphere.
+
+    Parameters
+    ----------
+    volume : Volume
+    fov : float
+        Vertical field of view in degrees (perspective).
+    projection, up, target, **kwargs
+        As for :class:`volkit.Camera` (target defaults to the volume's centre).
+
+    Returns
+    -------
+    Camera
+    """
+    import numpy as np
+
+    radius = 0.5 * float(np.linalg.norm(volume.extent))
+    target = volume.center if target is None else target
+    if projection == "orthographic":
+        kwargs.setdefault("ortho_height", 2.2 * radius)
+        distance = 3.0 * radius
+    else:  # the sphere of radius r fills the view at distance r / sin(fov / 2); 10 % margin
+        distance = 1.1 * radius / np.sin(np.radians(float(fov)) / 2.0)
+    return Camera.orbit(target=target, distance=distance, azimuth=30.0, elevation=20.0, up=up, fov=fov,
+                        projection=projection, **kwargs)
+
+
 def _camera(table, volume, source):
     _check_keys(table, _CAMERA, "camera", source)
     kwargs = {}
@@ -202,19 +272,62 @@ def _camera(table, volume, source):
             kwargs[key] = _number(table[key], f"camera.{key}", source)
     if "projection" in table:
         kwargs["projection"] = str(table["projection"])
-    kwargs.setdefault("target", volume.center.tolist())
     try:
         if "orbit" in table:
             orbit = table["orbit"]
-            if not isinstance(orbit, dict):
-                raise VolkitError("camera.orbit must be a table with distance, azimuth, elevation")
-            kwargs.pop("eye", None)
-            return Camera.orbit(**{k: float(v) for k, v in orbit.items()}, **kwargs)
+            _check_keys(orbit, _ORBIT, "camera.orbit", source)
+            if "eye" in kwargs:
+                raise VolkitError("give either camera.eye or [camera.orbit], not both")
+            kwargs.setdefault("target", volume.center.tolist())
+            return Camera.orbit(**{k: _number(v, f"camera.orbit.{k}", source) for k, v in orbit.items()}, **kwargs)
+        if "eye" not in kwargs:  # no eye: frame the volume (a fixed default eye may sit inside a large volume)
+            kwargs.setdefault("up", (0.0, 0.0, 1.0))
+            return framing_orbit(volume, **kwargs)
+        kwargs.setdefault("target", volume.center.tolist())
         return Camera(**kwargs)
     except VolkitError as exc:
+        if str(exc).startswith(source):
+            raise
         raise VolkitError(f"{source}: [camera] {exc}") from None
     except TypeError as exc:
         raise VolkitError(f"{source}: [camera] {exc}") from None
+
+
+def _render_options(options, source):
+    """``[render]``: every value checked here, so a bad one is refused by its key, not ignored or truncated."""
+    from .. import classify as _classify
+    from .. import march as _march
+    from .. import post as _post
+    from .. import reconstruct as _reconstruct
+
+    _check_keys(options, _RENDER, "render", source)
+    out = dict(options)
+    for key in ("width", "height"):
+        if key in out:
+            out[key] = _integer(out[key], f"render.{key}", source, 1)
+    if "step" in out:
+        out["step"] = _positive(out["step"], "render.step", source, "the sample distance in world units; leave it out "
+                                "for half the voxel spacing")
+    if "threshold" in out:
+        t = _number(out["threshold"], "render.threshold", source)
+        if not 0.0 <= t < 1.0:
+            raise VolkitError(f"{source}: render.threshold must be in [0, 1) (0 disables early termination), got {t!r}")
+        out["threshold"] = t
+    if "seed" in out:
+        out["seed"] = _integer(out["seed"], "render.seed", source, 0)
+    if "pixel" in out:
+        out["pixel"] = tuple(_integer(v, "render.pixel", source, 0) for v in _num_list(out["pixel"], "render.pixel", 2, source))
+    lookups = {"reconstruct": _reconstruct.get_filter, "classify": _classify.get_classifier, "post": _post.get_post,
+               "march": lambda name: name == "auto" or _march.get_marcher(name)}
+    for key, lookup in lookups.items():
+        if key in out:
+            if not isinstance(out[key], str):
+                raise VolkitError(f"{source}: render.{key} must be a name (a string), got {out[key]!r}")
+            try:
+                lookup(out[key])
+            except VolkitError as exc:
+                raise VolkitError(f"{source}: render.{key}: {exc}") from None
+    return out
 
 
 def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
@@ -228,8 +341,7 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
     volume = _volume(doc["volume"], base, source)
     transfer = _transfer(doc["transfer"], volume, source)
     camera = _camera(doc["camera"], volume, source)
-    options = dict(doc.get("render", {}))
-    _check_keys(options, _RENDER, "render", source)
+    options = _render_options(doc.get("render", {}), source)
     bg = doc.get("background", [0.0, 0.0, 0.0])
     bg = _num_list(bg, "background", 3, source)
     from .. import light as _light
@@ -245,6 +357,9 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
             lights.append(_light.parse_light(table, where=f"lights[{i}]"))
         except VolkitError as exc:
             raise VolkitError(f"{source}: {exc}") from None
+    if lights and not transfer.scatters:
+        raise VolkitError(f"{source}: [[lights]] light a scattering medium, and [transfer] has no albedo, so the lights "
+                          "would be ignored; add albedo = 0.8 (a number or RGB) to [transfer], or remove the lights")
     phase = None
     if "phase_g" in doc:
         try:
