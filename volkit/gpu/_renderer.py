@@ -87,6 +87,16 @@ def _quantized(volume: Volume, volume_format: str):
     return q, (lo, scale)
 
 
+#: The template's textures by sampler uniform, each built (and cached) only for a program that reads it:
+#: ``(renderer, scene, volume_format) -> texture``. A stage that reads a new texture adds one entry.
+SAMPLERS = {
+    "u_transfer": lambda r, scene, fmt: r.table_texture(scene.transfer),
+    "u_volume": lambda r, scene, fmt: r.volume_texture(scene.volume, fmt)[0],
+    "u_volume_quad": lambda r, scene, fmt: r.quad_texture(scene.volume, fmt),
+    "u_classified": lambda r, scene, fmt: r.classified_texture(scene.volume, r.tabulated(scene.transfer), fmt),
+}
+
+
 class _Cache:
     """A small LRU of GPU objects keyed by Python objects that may die (held by weak reference)."""
 
@@ -588,16 +598,11 @@ class Renderer:
         """
         volume, camera, transfer = scene.volume, scene.camera, scene.transfer
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
-        textures = {"u_transfer": self.table_texture(transfer)}
-        if "u_volume" in prog:  # not needed when the reconstruct slot reads only the quad texture
-            textures["u_volume"] = self.volume_texture(volume, volume_format)[0]
-        if "u_volume_quad" in prog:
-            textures["u_volume_quad"] = self.quad_texture(volume, volume_format)
+        # only what the program reads (trilinear reads the scalar volume through the quad texture alone)
+        textures = {name: make(self, scene, volume_format) for name, make in SAMPLERS.items() if name in prog}
         bricks = (1, 1, 1)
         if skip is not None:  # (occupancy texture, bricks) of skipping()
             textures["u_occupancy"], bricks = skip[0], tuple(int(b) for b in skip[1])
-        if "u_classified" in prog:
-            textures["u_classified"] = self.classified_texture(volume, self.tabulated(transfer), volume_format)
         lower, upper = volume.bounds
         hy = float(camera.half_extent)
         hx = hy * (width / height)
