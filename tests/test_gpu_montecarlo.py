@@ -97,3 +97,58 @@ def test_many_samples_per_pixel_stay_unbiased():
     ok = se > 1e-9
     z = (g.radiance[ok] - c.radiance[ok]) / se[ok]
     assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
+
+
+def _pass(scene, seed, first, n, smax):
+    """Samples first .. first + n - 1 of every pixel in one pass: their per-pixel sum of L."""
+    spec = dict(kind="path_trace", spp=first + n, max_bounces=4, seed=seed, sigma_max=smax, first=np.full((6, 6), first),
+                budget=gpu.default_renderer().loop_budget())
+    info = gpu.render(scene, 6, 6, march=spec).info
+    assert np.all(info["done"] == n)
+    return info["sums"]
+
+
+def test_neighbouring_seeds_do_not_share_random_streams():
+    # Regression: pass p of seed s was seeded with s * 7919 + p, so seed 0's pass 7919 drew
+    # exactly seed 1's pass-0 numbers (bitwise equal images). Streams now come from a
+    # bijective hash of (pixel, sample index, seed, counter): seed 0's samples 7919.. and
+    # seed 1's samples 0.. are different paths, and a sample is the same whichever pass runs it.
+    scene = _small_scene(True)
+    smax = MC.majorant(gpu.cpu_twin(scene))
+    a, b = _pass(scene, 0, 7919, 4, smax), _pass(scene, 1, 0, 4, smax)
+    np.testing.assert_array_equal(a, _pass(scene, 0, 7919, 4, smax))  # deterministic
+    backdrop = 4 * np.asarray(scene.background)  # four escaped camera rays: the same in any stream
+    seen = ~(np.isclose(a, backdrop) & np.isclose(b, backdrop)).all(axis=-1)
+    assert seen.sum() > 10 and np.mean((a != b).any(axis=-1)[seen]) > 0.9  # shared streams: 0
+    both = _pass(scene, 0, 7919, 2, smax) + _pass(scene, 0, 7921, 2, smax)  # the same samples in two passes
+    np.testing.assert_allclose(both, a, rtol=1e-5, atol=1e-6)  # float32 sums in another order
+
+
+def test_passes_cut_by_the_loop_budget_give_the_same_estimate():
+    # A pass stops a pixel when its loop budget is spent, drops the sample in flight and
+    # redoes it next pass from the same index and random stream: every sample is computed
+    # once, so a budget of 300 iterations (many passes) gives the one-pass image up to
+    # float32 summation order.
+    scene = _small_scene(True)
+    smax = MC.majorant(gpu.cpu_twin(scene))
+    one = MC._gpu_path_trace(scene, 5, 5, 64, 8, 3, "trilinear", "post", smax)
+    many = MC._gpu_path_trace(scene, 5, 5, 64, 8, 3, "trilinear", "post", smax, budget=300)
+    assert one.info["passes"] == 1 and many.info["passes"] > 3
+    np.testing.assert_allclose(many.radiance, one.radiance, rtol=1e-5, atol=1e-7)
+    with pytest.raises(VolkitError, match="lower max_bounces"):  # a budget no single path fits in
+        MC._gpu_path_trace(scene, 5, 5, 4, 8, 3, "trilinear", "post", smax, budget=2)
+
+
+@pytest.mark.slow
+def test_a_dense_scene_at_64_bounces_is_rendered_and_matches_the_cpu():
+    # Regression: passes were sized by a bound 600-1300x the measured loop count, so this
+    # scene (sigma_t up to 25, albedo 0.95) was refused at 64 bounces ("~34000 tracking
+    # steps per sample"). Now passes end where the shader's own iteration count reaches
+    # the driver's cap, and the estimate matches the CPU's (per-pixel chi-square).
+    base = _small_scene(True)
+    tf = volkit.TransferFunction.from_points([0, 1], [0, 25.0], [[0.0] * 3] * 2, albedo=[[0.95] * 3] * 2)
+    scene = volkit.Scene(base.volume, tf, base.camera, background=base.background, lights=base.lights, phase=base.phase)
+    g = MC.path_trace(scene, 3, 3, spp=512, max_bounces=64, seed=5, backend="gpu")
+    c = MC.path_trace(gpu.cpu_twin(scene), 3, 3, spp=512, max_bounces=64, seed=6)
+    z = (g.radiance - c.radiance) / np.sqrt(g.info["stderr"] ** 2 + c.info["stderr"] ** 2)
+    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA

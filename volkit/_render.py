@@ -227,6 +227,13 @@ def resolve_march(scene: Scene, march, reconstruct, classify):
     return "closed_form" if refs and is_homogeneous(scene) and not scene.lit else "front_to_back"
 
 
+def _thickest(scene) -> float:
+    """The scene's largest extinction over the voxel range (the trilinear majorant; an estimate for other filters)."""
+    from ._majorant import majorant
+
+    return majorant(scene)
+
+
 def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0):
     march = resolve_march(scene, march, reconstruct, classify)
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
@@ -245,6 +252,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
         from . import light as _light
 
         shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
+        _light.warn_thick_steps(_thickest(scene), step, shadow_step, stacklevel=4)
         field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,
                                  shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
                                  threshold=threshold, homogeneous=homogeneous and shadow is None)

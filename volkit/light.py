@@ -36,6 +36,7 @@ to the light (``inf`` for a directional light) and ``T`` of shape ``(M,)``.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +53,7 @@ __all__ = [
     "shadow_transmittance",
     "lit_field",
     "parse_light",
+    "warn_thick_steps",
 ]
 
 
@@ -201,6 +203,39 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
     lit.needs_direction = True
     lit.base = field  # the unlit classified field (for stages that need only values, e.g. isosurfaces)
     return lit
+
+
+def warn_thick_steps(sigma_max: float, step: float, shadow_step: float, stacklevel: int = 3) -> bool:
+    """Warn when a lit march takes optically thick steps: ``sigma_max * step > 1``.
+
+    The lit marcher holds the in-scattered light at its mid-interval value, and the
+    shadow rays take midpoint samples; where one step crosses more than one mean free
+    path the shadowing changes within it and a pixel can be off by tens of percent. In
+    a box lit from the camera's side each interval of optical depth ``x`` gets
+    ``1 / cosh(x / 2)`` of its share: 69 % off at ``x = 3.7``, 11 % at 1, 0.8 % at 1/4
+    (``tests/test_thick_steps.py``). The fix is a step below ``1 / sigma_max``.
+
+    Parameters
+    ----------
+    sigma_max : the largest extinction in the volume (:func:`volkit.montecarlo.majorant`)
+    step, shadow_step : the camera and shadow-ray steps
+    stacklevel : passed to :func:`warnings.warn`
+
+    Returns
+    -------
+    bool
+        True when it warned.
+    """
+    worst = max(step, shadow_step)
+    if not sigma_max * worst > 1.0:
+        return False
+    which = "step" if step >= shadow_step else "shadow_step"
+    warnings.warn(f"lit render: {which} = {worst:.3g} is optically thick where the medium is densest "
+                  f"(sigma_max * {which} = {sigma_max * worst:.2g} > 1), so its light can be off by tens of percent; "
+                  f"use step and shadow_step below 1 / sigma_max = {1.0 / sigma_max:.3g} (the error falls like "
+                  "(sigma_max * step)^2 / 8), or the path tracer (volkit.montecarlo.path_trace)",
+                  stacklevel=stacklevel)
+    return True
 
 
 def parse_light(table: dict, where: str = "light"):

@@ -43,6 +43,7 @@ from . import march as _march
 from . import reconstruct as _reconstruct
 from ._camera import check_image_size
 from ._errors import VolkitError, check_seed
+from ._majorant import majorant, reconstructed_range
 
 __all__ = [
     "majorant",
@@ -56,39 +57,6 @@ __all__ = [
 ]
 
 _MAX_ITER = 100000  # safety net against a zero majorant loop; never reached for valid input
-
-
-def majorant(scene, classify="post", reconstruct="trilinear") -> float:
-    """A constant ``sigma_max >= sigma_t(x)`` for every x in the volume: the grid maximum of the reconstructed extinction.
-
-    Post-classification: the field's values lie in :func:`reconstructed_range`
-    (the voxel range for nearest and trilinear, wider for Catmull-Rom's
-    overshoot); the bound is the transfer function's maximum over that range,
-    exact for piecewise-linear functions (their maximum lies at a control point
-    or an end), a dense sampling (4097 values) for analytic ones.
-    Pre-classification: the bound of the reconstructed per-voxel extinction
-    (clipped at 0 like :func:`volkit.classify.pre`).
-
-    Parameters
-    ----------
-    scene : volkit.Scene
-    classify : "post" or "pre" (or those functions; other classifiers are treated as post)
-    reconstruct : "nearest", "trilinear" or "catmull_rom" (or those functions)
-
-    Returns
-    -------
-    float
-    """
-    tf, vol = scene.transfer, scene.volume
-    if classify in ("pre", _classify.pre):
-        sigma = _classify.classified_volume(vol, tf).data[..., 0]
-        return max(reconstructed_range(sigma, reconstruct)[1], 0.0)
-    lo, hi = reconstructed_range(vol.data, reconstruct)
-    xs = [np.linspace(lo, hi, 4097)]
-    if tf.points is not None:
-        v = tf.points[0]
-        xs.append(v[(v >= lo) & (v <= hi)])
-    return float(tf(np.concatenate(xs))[0].max())
 
 
 def checked_majorant(scene, sigma_max=None, classify="post", reconstruct="trilinear") -> float:
@@ -141,63 +109,6 @@ def check_majorant_seen(sigma_seen: float, sigma_max: float, where: str = "the G
         raise VolkitError(f"{where} met sigma_t = {sigma_seen:.4g}, which exceeds the majorant sigma_max = {sigma_max:.4g}; "
                           f"the image would be biased: raise sigma_max to at least {sigma_seen:.4g} "
                           "(see volkit.montecarlo.majorant)")
-
-
-def _bezier_segments(a, axis):
-    """The four Bezier control arrays of each Catmull-Rom segment of ``a`` along ``axis``.
-
-    Segment ``i`` runs from node ``i`` to node ``i + 1`` with the clamped taps
-    ``p0 .. p3`` of :func:`volkit.reconstruct.catmull_rom`; as a cubic Bezier curve
-    its control points are ``p1, p1 + (p2 - p0) / 6, p2 - (p3 - p1) / 6, p2``.
-    """
-    n = a.shape[axis]
-    p = [np.take(a, np.clip(np.arange(n - 1) + k - 1, 0, n - 1), axis=axis) for k in range(4)]
-    return p[1], p[1] + (p[2] - p[0]) / 6.0, p[2] - (p[3] - p[1]) / 6.0, p[2]
-
-
-def reconstructed_range(data, reconstruct="trilinear", chunk=16) -> tuple[float, float]:
-    """Bounds ``(lo, hi)`` of the field a filter reconstructs from node samples ``data``, overshoot included.
-
-    Nearest and trilinear reconstruction stay within the samples' range (a convex
-    combination), so ``(min, max)`` of the data is exact. Catmull-Rom's negative lobes
-    overshoot it; on each cell the tricubic is a tensor-product Bezier patch whose 64
-    control values bound it (the convex-hull property), so their extremes over all
-    cells bound the field: a bound a little wider than the range the filter reaches.
-
-    Parameters
-    ----------
-    data : (nx, ny, nz) array of node samples
-    reconstruct : "nearest", "trilinear" or "catmull_rom" (or those functions)
-    chunk : cells along the first axis per block (memory)
-
-    Returns
-    -------
-    (float, float)
-
-    References
-    ----------
-    G. Farin, "Curves and Surfaces for CAGD", 5th ed., 2002 (the convex-hull property).
-    """
-    data = np.asarray(data, dtype=np.float64)
-    name = getattr(reconstruct, "__name__", reconstruct)
-    if name in ("nearest", "trilinear"):
-        return float(data.min()), float(data.max())
-    if name != "catmull_rom":
-        raise VolkitError(f"no bound on the overshoot of reconstruct={name!r}; use nearest, trilinear or "
-                          "catmull_rom, or pass sigma_max=... yourself")
-    if min(data.shape[:3]) < 2:
-        return float(data.min()), float(data.max())
-    lo, hi = np.inf, -np.inf
-    nx = data.shape[0]
-    for c0 in range(0, nx - 1, chunk):  # cells c0 .. c1-1 along x read nodes c0-1 .. c1+1
-        c1 = min(c0 + chunk, nx - 1)
-        rows = np.clip(np.arange(c0 - 1, c1 + 2), 0, nx - 1)
-        for bx in _bezier_segments(data[rows], 0):
-            bx = bx[1:-1]  # the cells c0 .. c1-1 (the block's own first and last segments are its neighbours')
-            for by in _bezier_segments(bx, 1):
-                for bz in _bezier_segments(by, 2):
-                    lo, hi = min(lo, float(bz.min())), max(hi, float(bz.max()))
-    return lo, hi
 
 
 def _check_rng(rng):
@@ -308,36 +219,43 @@ def sample_henyey_greenstein(directions, g: float, rng):
     return (sin * np.cos(phi))[:, None] * u + (sin * np.sin(phi))[:, None] * v + cos[:, None] * d
 
 
-def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax):
-    """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant."""
+def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None):
+    """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant.
+
+    Sample ``s`` of a pixel draws its random numbers from a hash of (seed, pixel, s)
+    (``glsl/march_path.glsl``), so its value does not depend on the pass computing it.
+    Each pass runs every pixel that is not done from its next sample index until the
+    shader's loop budget is spent (``budget``: the renderer's ``loop_budget()`` by
+    default, below llvmpipe's cap of 65535 iterations per pixel there); the sample in
+    flight then is dropped and redone in the next pass. Every sample index
+    ``0 .. spp - 1`` is computed exactly once, whatever the passes: the estimate is
+    the same as in one pass.
+    """
     from . import gpu
 
-    # Mesa's llvmpipe caps every shader loop at 65535 iterations per pixel and silently
-    # stops it there (measured: the image then darkens). So the samples are split into
-    # passes whose tracking steps stay well below the cap: a path has at most
-    # max_bounces segments, each ~ sigma_max * diagonal tentative collisions, plus as many
-    # shadow rays per light.
-    diag = float(np.linalg.norm(scene.volume.extent))
-    sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight)) if scene.lit else 0
-    per_sample = max_bounces * (1 + sources) * (3.0 * smax * diag + 8.0)  # 3x the mean: the tail of the count
-    per_pass = int(np.clip(30000 // per_sample, 1, spp))
-    if per_sample > 30000:
-        raise VolkitError(f"the GPU path tracer would exceed llvmpipe's loop limit (~{per_sample:.0f} tracking steps "
-                          "per sample); lower max_bounces or use backend='cpu' (a sigma_max below the majorant would bias the image)")
     t0 = time.perf_counter()
-    total, mean, second, done, p = spp, 0.0, 0.0, 0, 0
-    while done < total:
-        n = min(per_pass, total - done)
-        spec = dict(kind="path_trace", spp=n, max_bounces=max_bounces, seed=int(seed) * 7919 + p, sigma_max=smax)
+    budget = int(budget or gpu.default_renderer().loop_budget())
+    first = np.zeros((height, width), dtype=np.int64)
+    sums, sums2 = np.zeros((height, width, 3)), np.zeros((height, width, 3))
+    passes, seen = 0, 0.0
+    while np.any(first < spp):
+        spec = dict(kind="path_trace", spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=smax, first=first,
+                    budget=budget)
         img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
-        check_majorant_seen(img.info["sigma_seen"], smax)
-        mean = mean + img.radiance * n
-        second = second + img.info["second_moment"] * n
-        done, p = done + n, p + 1
-    mean, second = mean / total, second / total
-    var = np.maximum(second - mean * mean, 0.0) * total / max(total - 1, 1)
+        info = img.info
+        check_majorant_seen(info["sigma_seen"], smax)
+        seen = max(seen, info["sigma_seen"])
+        if np.any((info["done"] == 0) & (first < spp)):
+            raise VolkitError(f"one path of this scene needs more loop iterations than the GPU driver allows a pixel "
+                              f"({info['budget']}, llvmpipe's cap); lower max_bounces or use backend='cpu'")
+        sums, sums2, first, passes = sums + info["sums"], sums2 + info["sums2"], first + info["done"], passes + 1
+    mean = sums / spp
+    var = np.maximum(sums2 / spp - mean * mean, 0.0) * spp / max(spp - 1, 1)
     img.radiance = mean
-    img.info.update(spp=total, seed=seed, passes=p, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / total))
+    for key in ("sums", "sums2", "done"):
+        del img.info[key]
+    img.info.update(spp=spp, seed=seed, passes=passes, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / spp),
+                    sigma_seen=seen)
     return img
 
 

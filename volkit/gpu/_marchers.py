@@ -147,9 +147,10 @@ def _isosurface_uniforms(renderer, scene, iso, step):
             "u_grad_step": float(param(iso, "gradient_step") or 2.0 * step)}, {}
 
 
-def _path_uniforms(renderer, scene, path, step):
+def _path_uniforms(renderer, scene, path, step):  # one pass of volkit.montecarlo's GPU loop (march_path.glsl)
     return {"u_spp": int(param(path, "spp")), "u_max_bounces": int(param(path, "max_bounces")),
-            "u_sigma_max": float(param(path, "sigma_max")), "u_seed": int(param(path, "seed")) % 2**32}, {}
+            "u_sigma_max": float(param(path, "sigma_max")), "u_seed": int(param(path, "seed")) % 2**32,
+            "u_iter_budget": int(param(path, "budget"))}, {"u_first": renderer.first_sample_texture(param(path, "first"))}
 
 
 def _adaptive_uniforms(renderer, scene, adaptive, step):

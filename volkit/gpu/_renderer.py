@@ -332,7 +332,25 @@ class Renderer:
         tex.repeat_x = tex.repeat_y = False
         return self.tables.put(key, tex, (transfer,))
 
-    LOOP_LIMIT = LOOP_LIMIT  # llvmpipe stops a shader loop after this many iterations per pixel
+    LOOP_LIMIT = LOOP_LIMIT  # llvmpipe stops a shader's loops after this many iterations per pixel, all loops together
+
+    def loop_budget(self) -> int:
+        """Loop iterations a path-tracing pass lets one pixel take: below llvmpipe's cap there, 2**24 elsewhere."""
+        return self.LOOP_LIMIT - 512 if "llvmpipe" in self.ctx.info.get("GL_RENDERER", "") else 1 << 24
+
+    def first_sample_texture(self, first):
+        """The path tracer's per-pixel first sample index, ``(height, width)`` with row 0 at the top, as an integer texture."""
+        first = np.ascontiguousarray(first, dtype=np.int32)
+        height, width = first.shape
+        key = ("first", width, height)
+        tex = self.targets.get(key)
+        if tex is None:
+            import moderngl
+
+            tex = self.targets.put(key, self.ctx.texture((width, height), 1, dtype="i4"))
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        tex.write(first.tobytes())
+        return tex
 
     def check_loop_budget(self, scene, width, height, step, shadow_step):
         """Refuse a lit render whose shadow loop would exceed llvmpipe's per-pixel iteration cap.
@@ -639,6 +657,10 @@ class Renderer:
         shadow_step : float or None
             The shadow rays' step of a lit render (None: unlit).
         """
+        if shadow_step is not None and row.lights == "medium":  # the lit marcher: optically thick steps?
+            from .. import _render, light as _light
+
+            _light.warn_thick_steps(_render._thickest(scene), step, shadow_step, stacklevel=5)
         if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
             return
         if row.budget is not None:
@@ -714,9 +736,10 @@ def _image(rad, diag, row, params, diagnostics, post_fn, info) -> Image:
     """The Image of the read-back targets (``info`` completed with what they hold)."""
     L, T = _radiance(rad)
     height, width = T.shape
-    if row.moments:
+    if row.moments:  # the path tracer: the alpha channel counts the samples each pixel completed
         samples, depth, terminated, evaluated = _no_diagnostics(height, width)
-        info.update(_path_info(L, diag, params), backend="gpu-montecarlo", diagnostics=False)
+        info.update(_path_info(L, diag, params), done=T.astype(np.int64), backend="gpu-montecarlo", diagnostics=False)
+        T = np.ones_like(T)
     else:
         samples, depth, terminated, evaluated = _diagnostics(diag) if diagnostics else _no_diagnostics(height, width)
         info.update(diagnostics=diagnostics)
@@ -730,13 +753,10 @@ def _no_diagnostics(height, width):
 
 
 def _path_info(L, diag, path):
-    """The path tracer's info: the second target holds the per-pixel second moment of the path estimates."""
-    spp = int(param(path, "spp"))
-    second = diag[..., :3].astype(np.float64)
-    var = np.maximum(second - L * L, 0.0) * spp / max(spp - 1, 1)
-    return dict(spp=spp, max_bounces=int(param(path, "max_bounces")), seed=int(param(path, "seed")),
-                sigma_max=float(param(path, "sigma_max")), stderr=np.sqrt(var / spp), second_moment=second,
-                sigma_seen=float(diag[..., 3].max()))  # the largest sigma_t the trackers met
+    """One path-tracing pass: per pixel the sums of L (first target) and L^2 (second) over the samples it completed."""
+    return dict(spp=int(param(path, "spp")), max_bounces=int(param(path, "max_bounces")), seed=int(param(path, "seed")),
+                sigma_max=float(param(path, "sigma_max")), sums=L, sums2=diag[..., :3].astype(np.float64),
+                budget=int(param(path, "budget")), sigma_seen=float(diag[..., 3].max()))  # the largest sigma_t met
 
 
 def _explain(log: str, origins: dict, max_lines: int = 12) -> str:

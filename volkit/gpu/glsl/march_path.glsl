@@ -5,21 +5,53 @@
 // Delta tracking against the majorant u_sigma_max; at a real collision the
 // emission, then (lit scenes) next-event estimation with ratio-tracked shadow
 // rays, then Russian roulette on the mean albedo and a Henyey-Greenstein
-// direction. The background is seen by camera rays only. Random numbers: the
-// PCG hash chain, seeded per pixel. Statistically, not bitwise, the CPU's twin.
+// direction. The background is seen by camera rays only. Statistically, not
+// bitwise, the CPU's twin.
+//
+// Random numbers: sample s of pixel p draws its n-th number from the bijective
+// hash pcg4d(p, s, seed, n), so a sample's path depends on (seed, pixel, sample
+// index) only: not on the pass that computes it, and no two samples, pixels or
+// seeds share a stream.
+//
+// Passes: llvmpipe ends every loop of a fragment once all its loops together
+// have iterated 65535 times (one counter per shader, measured), silently. So each
+// loop iteration here counts against u_iter_budget (below that cap on llvmpipe,
+// unlimited elsewhere); when it is spent, the sample in flight is dropped and the
+// pixel reports how many samples it completed. Python runs the pixels that are
+// not done again from their next sample index (u_first), a pass at a time.
 // A marcher with its own loop: it defines VOLKIT_MARCH_RAY and march_ray (raymarch.glsl).
 #define VOLKIT_MARCH_RAY 1
-uniform int u_spp;
+uniform int u_spp;          // samples per pixel in all: indices u_first .. u_spp - 1 are left
 uniform int u_max_bounces;
 uniform float u_sigma_max;
-uint rng_key, rng_counter;
-float g_sigma_seen = 0.0;  // the largest sigma_t met at a tentative collision (Python refuses > u_sigma_max)
+uniform int u_iter_budget;  // loop iterations this pixel may take in this pass
+uniform isampler2D u_first; // per pixel (row 0 at the top): the first sample index of this pass
+uvec4 rng_state;            // (pixel, sample, seed, counter)
+float g_sigma_seen = 0.0;   // the largest sigma_t met at a tentative collision (Python refuses > u_sigma_max)
+int g_iters = 0;            // loop iterations so far in this pixel
+bool g_cut = false;         // the budget ran out (or a loop ended without finishing): drop the sample in flight
 
-// Counter-based: the n-th number of a pixel is pcg(pcg(n) ^ key). (A plain 32-bit
-// PCG stream per pixel drifted low after ~2^16 draws in a pixel, measurably.)
+// pcg4d of M. Jarzynski, M. Olano, "Hash Functions for GPU Rendering", JCGT 9(3), 2020:
+// each step is invertible, so distinct inputs give distinct outputs.
+uvec4 pcg4d(uvec4 v) {
+    v = v * 1664525u + 1013904223u;
+    v.x += v.y * v.w; v.y += v.z * v.x; v.z += v.x * v.y; v.w += v.y * v.z;
+    v ^= v >> 16u;
+    v.x += v.y * v.w; v.y += v.z * v.x; v.z += v.x * v.y; v.w += v.y * v.z;
+    return v;
+}
+
 float rnd() {
-    uint w = pcg_hash(pcg_hash(rng_counter++) ^ rng_key);
+    uint w = pcg4d(rng_state).x;
+    rng_state.w += 1u;
     return float(w >> 8u) * (1.0 / 16777216.0);
+}
+
+// Count one loop iteration; false once the pass's budget is spent.
+bool tick() {
+    g_iters += 1;
+    if (g_iters > u_iter_budget) g_cut = true;
+    return !g_cut;
 }
 
 void field_at(vec3 p, out float value, out float sigma_t, out vec3 Le) {
@@ -30,7 +62,8 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
     t = t_enter;
     value = 0.0;
     Le = vec3(0.0);
-    for (int i = 0; i < 100000; ++i) {
+    for (int i = 0; i < 1000000000; ++i) {
+        if (!tick()) return false;
         t -= log(1.0 - rnd()) / u_sigma_max;
         if (t >= t_exit) return false;
         float sigma_t;
@@ -38,22 +71,25 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
         g_sigma_seen = max(g_sigma_seen, sigma_t);
         if (rnd() < sigma_t / u_sigma_max) return true;
     }
+    g_cut = true;  // ended by the driver, not by the medium
     return false;
 }
 
 #ifdef VOLKIT_LIGHTS
 float ratio_tracking(vec3 o, vec3 d, float t_enter, float t_exit) {
     float t = t_enter, T = 1.0;
-    for (int i = 0; i < 100000; ++i) {
+    for (int i = 0; i < 1000000000; ++i) {
+        if (!tick()) return 0.0;
         t -= log(1.0 - rnd()) / u_sigma_max;
-        if (t >= t_exit) break;
+        if (t >= t_exit) return T;
         float value, sigma_t;
         vec3 Le;
         field_at(o + t * d, value, sigma_t, Le);
         g_sigma_seen = max(g_sigma_seen, sigma_t);
         T *= 1.0 - sigma_t / u_sigma_max;
     }
-    return T;
+    g_cut = true;  // ended by the driver, not by the medium
+    return 0.0;
 }
 
 vec3 sample_hg(vec3 d) {
@@ -74,17 +110,27 @@ vec3 sample_hg(vec3 d) {
 }
 #endif
 
-void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
-    vec3 acc = vec3(0.0), acc2 = vec3(0.0);
-    for (int s = 0; s < u_spp; ++s) {
+// Samples first .. u_spp - 1 of pixel `pixel` until the budget runs out: their sums of L
+// and L^2, and how many completed (the one in flight when the budget ran out is dropped).
+int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 sum2) {
+    sum = vec3(0.0);
+    sum2 = vec3(0.0);
+    int done = 0;
+    for (int s = first; s < u_spp; ++s) {
+        if (!tick()) break;
+        rng_state = uvec4(pixel, uint(s), u_seed, 0u);
         vec3 o = o0, d = d0, L = vec3(0.0), beta = vec3(1.0);
+        bool finished = false;
         for (int bounce = 0; bounce < u_max_bounces; ++bounce) {
+            if (!tick()) break;
             float te, tx, t, value;
             vec3 Le;
             intersect_box(o, d, te, tx);
             bool hit = tx > te && free_flight(o, d, te, tx, t, value, Le);
+            if (g_cut) break;
             if (!hit) {
                 if (bounce == 0) L += beta * u_background;  // the backdrop, seen directly
+                finished = true;
                 break;
             }
             vec3 x = o + t * d;
@@ -93,6 +139,7 @@ void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
             vec3 a = albedo_at(value);
             vec3 direct = u_ambient;
             for (int i = 0; i < u_n_lights; ++i) {
+                if (!tick()) break;
                 vec3 w, E;
                 float dist;
                 light_incident(i, x, w, dist, E);
@@ -100,29 +147,33 @@ void path_trace(vec3 o0, vec3 d0, out vec3 mean, out vec3 second) {
                 intersect_box(x, w, t0, t1);
                 direct += phase_hg(dot(w, d)) * ratio_tracking(x, w, t0, min(t1, dist)) * E;
             }
+            if (g_cut) break;
             L += beta * a * direct;
+            finished = true;
             if (bounce + 1 == u_max_bounces) break;
             float q = (a.r + a.g + a.b) / 3.0;  // Russian roulette on the mean albedo
             if (!(rnd() < q)) break;
+            finished = false;
             beta *= a / q;
             o = x;
             d = sample_hg(d);
 #else
+            finished = true;
             break;
 #endif
         }
-        acc += L;
-        acc2 += L * L;
+        if (!finished) g_cut = true;  // the budget (or the driver) ended the path early
+        if (g_cut) break;
+        sum += L;
+        sum2 += L * L;
+        done += 1;
     }
-    mean = acc / float(u_spp);
-    second = acc2 / float(u_spp);
+    return done;
 }
 
 void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
-    rng_key = pcg_hash(uint(py * u_size.x + px) + pcg_hash(u_seed));
-    rng_counter = 0u;
-    vec3 mean, second;
-    path_trace(o, d, mean, second);
-    radiance = vec4(mean, 1.0);
-    diag = vec4(second, g_sigma_seen);  // the second moments (standard error), the largest sigma_t met
+    vec3 sum, sum2;
+    int done = path_trace(o, d, uint(py * u_size.x + px), texelFetch(u_first, ivec2(px, py), 0).r, sum, sum2);
+    radiance = vec4(sum, float(done));
+    diag = vec4(sum2, g_sigma_seen);  // the sums of L^2 (standard error), the largest sigma_t met
 }
