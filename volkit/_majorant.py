@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import classify as _classify
+from .classify import classified_volume, pre
 from ._errors import VolkitError
 
 __all__ = ["majorant", "reconstructed_range"]
@@ -36,8 +36,8 @@ def majorant(scene, classify="post", reconstruct="trilinear") -> float:
     float
     """
     tf, vol = scene.transfer, scene.volume
-    if classify in ("pre", _classify.pre):
-        sigma = _classify.classified_volume(vol, tf).data[..., 0]
+    if classify in ("pre", pre):
+        sigma = classified_volume(vol, tf).data[..., 0]
         return max(reconstructed_range(sigma, reconstruct)[1], 0.0)
     lo, hi = reconstructed_range(vol.data, reconstruct)
     xs = [np.linspace(lo, hi, 4097)]
