@@ -160,9 +160,10 @@ def _volume(table, base, source):
     if ("generator" in table) == ("file" in table):
         raise VolkitError(f"{source}: [volume] needs exactly one of 'generator' (a procedural volume) or 'file' (a data file)")
     if "generator" in table:
-        params = dict(table.get("params", {}))
+        params = table.get("params", {})
         if not isinstance(params, dict):
-            raise VolkitError(f"{source}: volume.params must be a table of generator arguments")
+            raise VolkitError(f"{source}: volume.params must be a table of generator arguments, got {params!r}")
+        params = dict(params)
         if "shape" in table:
             params["shape"] = tuple(_integer(v, "volume.shape", source, 2) for v in _num_list(table["shape"], "volume.shape", 3, source))
         if "bounds" in table:
