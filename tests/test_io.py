@@ -632,3 +632,38 @@ def test_rt_dose_is_named_not_called_invalid(ref, tmp_path):
     with pytest.raises(VolkitError, match="RT Dose is not supported") as info:
         vio.load(path)
     assert "not a valid enhanced" not in str(info.value)
+
+
+def _rotation(az_deg, tilt_deg):
+    a, b = np.radians(az_deg), np.radians(tilt_deg)
+    rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
+    return rz @ rx
+
+
+@pytest.mark.parametrize("angles", [(3.0, 0.0), (30.0, 3.0), (-40.0, 12.0)])
+def test_an_oblique_nifti_keeps_its_direction_and_every_voxel_lands_at_nibabels_position(ref, tmp_path, angles):
+    # before: the grid was snapped to the axes ("world positions shift slightly": up to 18 mm on a 3-degree head)
+    import nibabel as nib
+    affine = _affine()
+    affine[:3, :3] = _rotation(*angles) @ np.diag(SPACING)
+    affine[:3, 0] *= -1  # and a flipped axis, as radiological files store it
+    img = nib.Nifti1Image(ref.data.astype(np.float32), affine)
+    img.set_sform(affine, code=1)
+    nib.save(img, tmp_path / "oblique.nii.gz")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no snapping warning
+        v, info = vio.load(tmp_path / "oblique.nii.gz", return_info=True)
+    assert v.oblique and info.direction is not None
+    file_affine = nib.load(tmp_path / "oblique.nii.gz").affine  # nibabel's (float32-stored) affine
+    # every sample of the volume sits where nibabel's affine puts the file voxel holding the same value;
+    # float32 storage of the affine rounds positions by ~1e-7 relative, far below the 1e-6 voxel tolerance
+    assert_same_world(v, ref.data, file_affine)
+    np.testing.assert_allclose(v.spacing, SPACING, rtol=1e-6)
+    back = vio.load(vio.save(v, tmp_path / "again.nii"))  # the direction survives a save
+    np.testing.assert_allclose(back.grid_points(), v.grid_points(), atol=1e-5)
+    npz = vio.load(vio.save(v, tmp_path / "again.npz"))
+    np.testing.assert_array_equal(npz.direction, v.direction)
+    with pytest.warns(UserWarning, match=r"snapped .* samples move by up to \d"):
+        snapped = vio.load(tmp_path / "oblique.nii.gz", oblique="snap")
+    assert not snapped.oblique

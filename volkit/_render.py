@@ -13,7 +13,7 @@ from . import classify as _classify
 from . import march as _march
 from . import post as _post
 from . import reconstruct as _reconstruct
-from . import _budget, _validate
+from . import _budget, _oblique, _validate
 from ._camera import Camera, check_image_size
 from ._errors import VolkitError, check_positive, check_seed
 from ._transfer import TransferFunction
@@ -335,6 +335,8 @@ def render(
     if backend == "gpu":
         from . import gpu
 
+        if isinstance(scene, Scene):
+            _oblique.require_axis_aligned(scene.volume, "the GPU renderer")
         if shadow is not None:
             raise VolkitError("a custom shadow stage is a Python function and runs on the CPU only; use backend='cpu'")
         allowed = {"slots", "hardware_filter", "volume_format", "diagnostics", "skip_empty"}
@@ -373,7 +375,7 @@ def render(
     t0 = time.perf_counter()
     for s in range(0, n, chunk):
         sl = slice(s, min(s + chunk, n))
-        te, tx = _march.intersect_box(origins[sl], directions[sl], lower, upper)
+        te, tx = _oblique.ray_interval(scene.volume, origins[sl], directions[sl])  # the rotated box, if oblique
         res = march_fn(field_fn, origins[sl], directions[sl], te, tx, step, scene.background,
                        threshold=threshold, jitter=None if jitter is None else jitter[sl])
         _validate.check_march_result(res, sl.stop - sl.start, march_fn)
@@ -421,7 +423,7 @@ def trace(
     if abs(norm - 1.0) > 1e-12:
         d = d / norm
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold)
-    te, tx = _march.intersect_box(o[None], d[None], *scene.volume.bounds)
+    te, tx = _oblique.ray_interval(scene.volume, o[None], d[None])
     res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background, threshold=threshold,
                    jitter=np.array([jitter], dtype=np.float64), record=True)
     r = res.record

@@ -9,6 +9,26 @@ from ._errors import VolkitError, check_finite
 __all__ = ["Volume"]
 
 
+def _as_direction(value) -> np.ndarray | None:
+    """A 3x3 rotation (orthonormal columns, determinant +1), or None for the identity."""
+    if value is None:
+        return None
+    try:
+        m = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise VolkitError(f"direction must be a 3x3 matrix of numbers, got {type(value).__name__}") from None
+    if m.shape != (3, 3) or not np.all(np.isfinite(m)):
+        raise VolkitError(f"direction must be a finite 3x3 matrix (its columns: the world directions of array axes 0, 1, 2), "
+                          f"got shape {m.shape}")
+    if np.abs(m.T @ m - np.eye(3)).max() > 1e-6 or np.linalg.det(m) < 0:
+        raise VolkitError("direction must be a rotation (orthonormal columns, determinant +1); flip or permute the array "
+                          "axes for mirrored grids (volkit.io.load does)")
+    if np.array_equal(m, np.eye(3)):
+        return None
+    m.setflags(write=False)
+    return m
+
+
 def _as_triple(value, name: str, *, positive: bool) -> np.ndarray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
@@ -26,7 +46,8 @@ class Volume:
     """A scalar (or multi-channel) field sampled on a rectilinear grid.
 
     ``data[i, j, k]`` is the sample at the world point
-    ``origin + (i, j, k) * spacing``: axis 0 is x, axis 1 is y, axis 2 is z.
+    ``origin + direction @ ((i, j, k) * spacing)``: axis 0 is x, axis 1 is y,
+    axis 2 is z (rotated by ``direction`` for an oblique grid, identity by default).
     Samples are *node-centred*: the world bounds of the volume run from
     ``origin`` to ``origin + (shape - 1) * spacing``. Each axis may have its
     own spacing (lecture slide 17: rectilinear grids "may have different
@@ -44,6 +65,11 @@ class Volume:
         World position of sample ``data[0, 0, 0]``.
     name : str, optional
         A label used in figures and error messages.
+    direction : (3, 3) rotation, optional
+        World directions of the array axes (its columns), for oblique grids such as a tilted MRI head
+        (VTK image data and ITK images store the same matrix). Default the identity: an axis-aligned grid.
+        The CPU renderer intersects rays with the rotated box and reconstructs in index space; stages that
+        need an axis-aligned grid (the GPU textures, bricks, splats) refuse an oblique volume by name.
 
     Notes
     -----
@@ -64,7 +90,7 @@ class Volume:
     ((4, 5, 6), [3.0, 2.0, 10.0])
     """
 
-    def __init__(self, data, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name: str = "volume"):
+    def __init__(self, data, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), name: str = "volume", direction=None):
         try:
             raw = np.asarray(data)
             if np.iscomplexobj(raw):
@@ -93,7 +119,9 @@ class Volume:
         origin = _as_triple(origin, "origin", positive=False)
         spacing.setflags(write=False)
         origin.setflags(write=False)
-        for key, value in (("data", arr), ("spacing", spacing), ("origin", origin), ("name", str(name))):
+        rotation = _as_direction(direction)
+        for key, value in (("data", arr), ("spacing", spacing), ("origin", origin), ("name", str(name)),
+                           ("_rotation", rotation)):
             object.__setattr__(self, key, value)
 
     def __setattr__(self, key, value):
@@ -106,15 +134,29 @@ class Volume:
         raise AttributeError(f"Volume is immutable: cannot delete {key!r}")
 
     def __reduce__(self):  # pickle and copy rebuild through __init__, so the copy is read-only too
-        return (type(self), (self.data, self.spacing, self.origin, self.name))
+        return (type(self), (self.data, self.spacing, self.origin, self.name, self._rotation))
+
+    @property
+    def direction(self) -> np.ndarray:
+        """World directions of the array axes (columns of a rotation); the identity for an axis-aligned grid."""
+        if self._rotation is None:
+            eye = np.eye(3)
+            eye.setflags(write=False)
+            return eye
+        return self._rotation
+
+    @property
+    def oblique(self) -> bool:
+        """True when the grid is rotated away from the world axes (a direction other than the identity)."""
+        return self._rotation is not None
 
     def replace(self, **changes) -> "Volume":
-        """A copy with some of ``data``, ``spacing``, ``origin``, ``name`` changed (the volume itself never changes).
+        """A copy with some of ``data``, ``spacing``, ``origin``, ``name``, ``direction`` changed (the volume itself never changes).
 
         Parameters
         ----------
         **changes
-            New values of any of ``data``, ``spacing``, ``origin``, ``name``.
+            New values of any of ``data``, ``spacing``, ``origin``, ``name``, ``direction``.
 
         Returns
         -------
@@ -129,7 +171,8 @@ class Volume:
         >>> v.replace(spacing=2.0).upper.tolist()
         [2.0, 2.0, 2.0]
         """
-        fields = {"data": self.data, "spacing": self.spacing, "origin": self.origin, "name": self.name}
+        fields = {"data": self.data, "spacing": self.spacing, "origin": self.origin, "name": self.name,
+                  "direction": self._rotation}
         unknown = set(changes) - set(fields)
         if unknown:
             raise VolkitError(f"Volume.replace: unknown field(s) {sorted(unknown)}; valid: {sorted(fields)}")
@@ -146,44 +189,61 @@ class Volume:
         """Number of values per sample (1 for a scalar volume)."""
         return 1 if self.data.ndim == 3 else int(self.data.shape[3])
 
+    def _corners(self) -> np.ndarray:
+        n = (np.asarray(self.shape) - 1) * self.spacing
+        local = np.array([[a, b, c] for a in (0, n[0]) for b in (0, n[1]) for c in (0, n[2])])
+        return self.origin + local @ self.direction.T
+
     @property
     def upper(self) -> np.ndarray:
-        """World position of the last sample, ``origin + (shape - 1) * spacing``."""
-        return self.origin + (np.asarray(self.shape) - 1) * self.spacing
+        """Upper corner of the world bounding box: ``origin + (shape - 1) * spacing`` for an axis-aligned grid."""
+        if self._rotation is None:
+            return self.origin + (np.asarray(self.shape) - 1) * self.spacing
+        return self._corners().max(axis=0)
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(lower, upper)`` corners of the world-space bounding box."""
-        return self.origin.copy(), self.upper
+        """``(lower, upper)`` corners of the world-space bounding box (of the rotated box, for an oblique grid)."""
+        if self._rotation is None:
+            return self.origin.copy(), self.upper
+        corners = self._corners()
+        return corners.min(axis=0), corners.max(axis=0)
 
     @property
     def center(self) -> np.ndarray:
-        return 0.5 * (self.origin + self.upper)
+        lower, upper = self.bounds
+        return 0.5 * (lower + upper)
 
     @property
     def extent(self) -> np.ndarray:
         """Size of the bounding box along x, y, z."""
-        return self.upper - self.origin
+        lower, upper = self.bounds
+        return upper - lower
 
     def world_to_index(self, points) -> np.ndarray:
-        """Continuous grid coordinates ``(p - origin) / spacing`` of world points ``(..., 3)``."""
+        """Continuous grid coordinates ``direction.T (p - origin) / spacing`` of world points ``(..., 3)``."""
         points = np.asarray(points, dtype=np.float64)
-        return (points - self.origin) / self.spacing
+        if self._rotation is None:
+            return (points - self.origin) / self.spacing
+        return ((points - self.origin) @ self._rotation) / self.spacing
 
     def index_to_world(self, index) -> np.ndarray:
-        return self.origin + np.asarray(index, dtype=np.float64) * self.spacing
+        """World points ``origin + direction (index * spacing)`` of continuous grid coordinates ``(..., 3)``."""
+        local = np.asarray(index, dtype=np.float64) * self.spacing
+        return self.origin + (local if self._rotation is None else local @ self._rotation.T)
 
     def grid_points(self) -> np.ndarray:
         """World positions of all samples, shape ``(nx, ny, nz, 3)``."""
-        axes = [self.origin[a] + np.arange(n) * self.spacing[a] for a, n in enumerate(self.shape)]
-        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+        axes = [np.arange(n) * self.spacing[a] for a, n in enumerate(self.shape)]
+        local = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+        return self.origin + (local if self._rotation is None else local @ self._rotation.T)
 
     def with_data(self, data, name: str | None = None) -> "Volume":
         """A volume on the same grid with other sample values (same spacing and origin)."""
         data = np.asarray(data)
         if data.shape[:3] != self.shape:
             raise VolkitError(f"with_data: data shape {data.shape[:3]} differs from the grid {self.shape}")
-        return Volume(data, self.spacing, self.origin, name or self.name)
+        return Volume(data, self.spacing, self.origin, name or self.name, direction=self._rotation)
 
     @property
     def range(self) -> tuple[float, float]:
@@ -191,6 +251,8 @@ class Volume:
 
     def __repr__(self) -> str:
         ch = "" if self.channels == 1 else f", channels={self.channels}"
+        if self._rotation is not None:
+            ch += f", direction={np.round(self._rotation, 6).tolist()}"
         return (
             f"Volume(name={self.name!r}, shape={self.shape}{ch}, spacing={self.spacing.tolist()}, "
             f"origin={self.origin.tolist()}, range=({self.range[0]:.4g}, {self.range[1]:.4g}))"

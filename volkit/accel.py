@@ -31,6 +31,7 @@ import numpy as np
 
 from . import march as _march
 from ._errors import VolkitError, check_positive
+from ._oblique import require_axis_aligned as _require_axis_aligned
 
 __all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "StepGrid", "stored_steps", "adaptive"]
 
@@ -59,6 +60,7 @@ class MacroGrid:
         if brick < 1:
             raise VolkitError(f"brick must be >= 1 cells, got {brick}")
         vol, tf = scene.volume, scene.transfer
+        _require_axis_aligned(vol, "bricks (volkit.accel)")
         self.brick, self.volume = brick, vol
         self.spacing = vol.spacing * brick
         self.origin = vol.origin

@@ -24,6 +24,7 @@ import dataclasses
 import numpy as np
 
 from ._errors import VolkitError, check_positive
+from ._oblique import require_axis_aligned as _require_axis_aligned
 from ._volume import Volume
 from .acquire.ct import WINDOWS
 
@@ -262,6 +263,7 @@ def resample(volume: Volume, spacing="isotropic", shape=None, reconstruct="trili
     from .reconstruct import get_filter
 
     _check_volume(volume, "resample")
+    _require_axis_aligned(volume, "resample")  # its grid is built along the world axes
     filt = get_filter(reconstruct)
     ext = volume.extent
     if shape is not None:
@@ -307,6 +309,7 @@ def crop(volume: Volume, lower=None, upper=None, return_report=False):
     The result is a sub-grid: same spacing, origin moved to the first kept node.
     """
     _check_volume(volume, "crop")
+    _require_axis_aligned(volume, "crop")  # its grid is built along the world axes
     lo, hi = _box_side(lower, volume.origin, "lower"), _box_side(upper, volume.upper, "upper")
     tol = 1e-9 * volume.spacing
     sl = []

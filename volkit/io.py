@@ -10,15 +10,17 @@ own library (nibabel, pydicom, pynrrd, pyvista: the ``volkit[io]`` and
 
 Orientation
 -----------
-A ``Volume`` is axis-aligned: ``data[i, j, k]`` sits at ``origin + (i, j, k) *
-spacing`` in world coordinates. Files store an index-to-world affine instead
+A ``Volume``'s ``data[i, j, k]`` sits at ``origin + direction @ ((i, j, k) *
+spacing)`` in world coordinates. Files store an index-to-world affine instead
 (possibly with flipped or permuted axes). The loader reorders and flips the
 array axes so that axis 0 runs along +x, axis 1 along +y and axis 2 along +z
 of the file's world space, which is kept as it is: RAS (right, anterior,
 superior) for NIfTI, LPS for DICOM, the ``space`` field for NRRD, plain
 x, y, z for the others. :class:`LoadInfo` (``return_info=True``) records the
 space, the original affine and what was flipped. An oblique affine (rotated
-away from the axes) is snapped to the nearest axes with a warning.
+away from the axes) keeps the rotation left after that as the volume's
+``direction`` (``oblique="snap"`` drops it, with a warning giving the shift
+in world units).
 
 Bad input gets a :class:`volkit.VolkitError` naming the file and the fix:
 unknown format, missing, truncated or corrupt file, a 4D file without
@@ -74,6 +76,7 @@ class LoadInfo:
     permutation: tuple = (0, 1, 2)
     frames: int = 1
     nonfinite: int = 0
+    direction: np.ndarray | None = None  # the volume's rotation, for an oblique grid
     notes: list = dataclasses.field(default_factory=list)
 
 
@@ -148,11 +151,7 @@ def _canonical(data, affine, path, info, spacing_known=True):
         raise VolkitError(f"{path}: the orientation matrix {dirs.round(3).tolist()} maps two array axes onto one world axis; "
                           "the file's affine is degenerate")
     cosines = np.abs(dirs[perm, np.arange(3)])
-    if np.any(cosines < 1 - 1e-6):
-        angle = float(np.degrees(np.arccos(np.clip(cosines.min(), -1, 1))))
-        warnings.warn(f"{path}: the grid is oblique ({angle:.2f} degrees off the world axes); volkit volumes are "
-                      "axis-aligned, so it is snapped to the nearest axes (world positions shift slightly)", stacklevel=3)
-        info.notes.append(f"oblique by {angle:.2f} degrees, snapped to axes")
+    oblique = bool(np.any(cosines < 1 - 1e-6))
     flipped = []
     for a in range(3):
         if dirs[perm[a], a] < 0:
@@ -162,7 +161,29 @@ def _canonical(data, affine, path, info, spacing_known=True):
     order = np.argsort(perm)  # array axis that runs along world x, y, z
     data = np.transpose(data, tuple(order) + tuple(range(3, data.ndim)))
     info.flipped, info.permutation = tuple(flipped), tuple(int(o) for o in order)
+    if oblique:
+        _oblique_direction(dirs, perm, order, spacing[order], data.shape[:3], path, info)
     return data, spacing[order], t  # t: world position of the (new) first node
+
+
+def _oblique_direction(dirs, perm, order, spacing, shape, path, info):
+    """The rotation left after flipping and permuting onto the nearest axes: kept (info.direction) or snapped."""
+    signs = np.where(dirs[perm, np.arange(3)] < 0, -1.0, 1.0)
+    r = (dirs * signs)[:, order]  # columns: world directions of the new array axes, each near +x, +y, +z
+    u, _, vt = np.linalg.svd(r)
+    rotation = u @ vt  # the nearest rotation (float32 affines are orthonormal to ~1e-7)
+    angle = float(np.degrees(np.arccos(np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0))))
+    if getattr(info, "_oblique", "keep") == "keep" and np.abs(r - rotation).max() < 1e-4 and np.linalg.det(rotation) > 0:
+        info.direction = rotation
+        info.notes.append(f"oblique by {angle:.2f} degrees: kept as the volume's direction")
+        return
+    n = (np.asarray(shape) - 1) * spacing
+    corners = np.array([[a, b, c] for a in (0, n[0]) for b in (0, n[1]) for c in (0, n[2])])
+    shift = float(np.linalg.norm(corners @ r.T - corners, axis=1).max())
+    why = "as asked (oblique='snap')" if getattr(info, "_oblique", "keep") == "snap" else "(its axes are sheared, not a rotation)"
+    warnings.warn(f"{path}: the grid is oblique ({angle:.2f} degrees off the world axes) and is snapped to the nearest "
+                  f"axes {why}: samples move by up to {shift:.4g} world units", stacklevel=4)
+    info.notes.append(f"oblique by {angle:.2f} degrees, snapped to axes (shift up to {shift:.4g})")
 
 
 def _whole(value) -> bool:
@@ -422,6 +443,9 @@ def _read_npz(path, opts, info):
             arr = z[key]
             spacing = np.asarray(z["spacing"], dtype=np.float64) if "spacing" in keys and key == "data" else None
             origin = np.asarray(z["origin"], dtype=np.float64) if "origin" in keys and key == "data" else np.zeros(3)
+            if "direction" in keys and key == "data":
+                direction = np.asarray(z["direction"], dtype=np.float64)
+                info.direction = None if np.array_equal(direction, np.eye(3)) else direction
     except VolkitError:
         raise
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
@@ -610,7 +634,8 @@ _READERS = {"nifti": _read_nifti, "nrrd": _read_nrrd, "vti": _read_vtk, "vtk": _
 
 
 def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite="error", shape=None, dtype=None,
-         order="F", offset=0, key=None, array=None, series=None, max_bytes=None, name=None, return_info=False):
+         order="F", offset=0, key=None, array=None, series=None, max_bytes=None, name=None, oblique="keep",
+         return_info=False):
     """Read a volume file into a :class:`volkit.Volume`.
 
     Parameters
@@ -640,6 +665,10 @@ def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite=
         Refuse volumes needing more memory than this (default 80 % of the available memory).
     name : str, optional
         The volume's name (default the file name).
+    oblique : {"keep", "snap"}
+        A grid rotated away from the world axes keeps its rotation as the volume's ``direction`` (default;
+        samples land exactly where the file's affine puts them), or is snapped onto the nearest axes with a
+        warning stating how far samples move, in world units.
     return_info : bool
         Also return a :class:`LoadInfo`.
 
@@ -661,6 +690,9 @@ def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite=
     if fmt == "dicom" and not path.is_dir():
         path = path.parent
     info = LoadInfo(path=str(path), format=fmt)
+    if oblique not in ("keep", "snap"):
+        raise VolkitError(f"oblique must be 'keep' (the volume's direction) or 'snap' (onto the axes), got {oblique!r}")
+    info._oblique = oblique
     if frame is not None and not (isinstance(frame, str) and frame == "channels") and not _whole(frame):
         raise VolkitError(f"{path}: frame must be a whole number k >= 0 or 'channels', got {frame!r}")
     opts = dict(frame=frame, shape=shape, dtype=dtype, order=order, offset=offset, key=key, array=array,
@@ -690,15 +722,15 @@ def load(path, format=None, *, spacing=None, origin=None, frame=None, nonfinite=
             file_spacing = np.ones(3)
         spacing = file_spacing
     vol = Volume(data, spacing=spacing, origin=file_origin if origin is None else origin,
-                 name=name or path.name)
+                 name=name or path.name, direction=info.direction)
     return (vol, info) if return_info else vol
 
 
 def save(volume: Volume, path, format=None) -> Path:
-    """Write a volume atomically as ``.npz`` (data, spacing, origin, name), NIfTI, NRRD or ``.vti``.
+    """Write a volume atomically as ``.npz`` (data, spacing, origin, name, direction), NIfTI, NRRD or ``.vti``.
 
-    NIfTI gets the affine ``diag(spacing)`` + ``origin`` (world = RAS); NRRD the
-    matching ``space directions`` and ``space origin``.
+    NIfTI gets the affine ``direction @ diag(spacing)`` + ``origin`` (world = RAS); NRRD the
+    matching ``space directions`` and ``space origin``; VTI the direction matrix.
     """
     path = Path(path)
     if path.is_dir():
@@ -710,14 +742,15 @@ def save(volume: Volume, path, format=None) -> Path:
     with atomic_path(path) as tmp:
         if fmt == "npz":
             with open(tmp, "wb") as fh:
-                np.savez(fh, data=volume.data, spacing=volume.spacing, origin=volume.origin, name=np.array(volume.name))
+                np.savez(fh, data=volume.data, spacing=volume.spacing, origin=volume.origin, name=np.array(volume.name),
+                         direction=volume.direction)
         elif fmt == "npy":
             with open(tmp, "wb") as fh:
                 np.save(fh, volume.data)
         elif fmt == "nifti":
             nib = _require("nibabel", "nifti", path)
             affine = np.eye(4)
-            affine[:3, :3], affine[:3, 3] = np.diag(volume.spacing), volume.origin
+            affine[:3, :3], affine[:3, 3] = volume.direction @ np.diag(volume.spacing), volume.origin
             img = nib.Nifti1Image(np.asarray(volume.data, dtype=np.float32), affine)
             img.set_qform(affine, code=1)
             img.set_sform(affine, code=1)
@@ -729,13 +762,16 @@ def save(volume: Volume, path, format=None) -> Path:
             Path(tmp).write_bytes(raw)
         elif fmt == "nrrd":
             nrrd = _require("nrrd", "nrrd", path)
-            header = {"space": "right-anterior-superior", "space directions": np.diag(volume.spacing),
+            header = {"space": "right-anterior-superior", "space directions": (volume.direction @ np.diag(volume.spacing)).T,
                       "space origin": volume.origin}
             nrrd.write(tmp, np.ascontiguousarray(volume.data), header, index_order="F")
         elif fmt == "vti":
             from .grids import to_pyvista
 
-            to_pyvista(volume).save(tmp)
+            ds = to_pyvista(volume)
+            if volume.oblique:
+                ds.direction_matrix = volume.direction
+            ds.save(tmp)
         else:
             raise VolkitError(f"save writes npz, npy, nifti, nrrd or vti, not {fmt!r} ({path})")
     return path

@@ -25,6 +25,7 @@ import numpy as np
 
 from . import march as _march
 from ._errors import VolkitError
+from ._oblique import require_axis_aligned as _require_axis_aligned
 
 __all__ = ["extract_isosurface", "isosurface_hit", "raycast_isosurface", "render_mesh", "shade"]
 
@@ -44,6 +45,7 @@ def extract_isosurface(volume, level: float, *, step_size: int = 1):
     data = volume.data
     if data.ndim != 3:
         raise VolkitError("extract_isosurface needs a scalar volume")
+    _require_axis_aligned(volume, "extract_isosurface")
     lo, hi = volume.range
     if not lo < level < hi:
         raise VolkitError(f"isovalue {level!r} is outside the data range ({lo:.4g}, {hi:.4g}); no surface to extract")

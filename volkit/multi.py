@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._errors import VolkitError
+from ._oblique import require_axis_aligned as _require_axis_aligned
 from ._render import Scene
 from ._transfer import TransferFunction
 from ._volume import Volume
@@ -35,6 +36,7 @@ def _check(layers):
         if not (isinstance(layer, (tuple, list)) and len(layer) == 2 and isinstance(layer[0], Volume)
                 and isinstance(layer[1], TransferFunction)):
             raise VolkitError(f"multi: layer {i} must be a (Volume, TransferFunction) pair")
+        _require_axis_aligned(layer[0], f"multi layer {i}")
     return layers
 
 

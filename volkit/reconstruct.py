@@ -205,8 +205,10 @@ def gradient_volume(volume: Volume) -> Volume:
         raise ValueError("gradient needs a scalar volume (no channel axis)")
     cached = _GRADIENT_CACHE.get(volume)
     if cached is None:
-        grads = np.gradient(volume.data, *volume.spacing, edge_order=1)
-        cached = Volume(np.stack(grads, axis=-1), volume.spacing, volume.origin, name=f"grad({volume.name})")
+        grads = np.stack(np.gradient(volume.data, *volume.spacing, edge_order=1), axis=-1)
+        if volume.oblique:  # derivatives along the array axes; the world gradient is direction @ them
+            grads = grads @ volume.direction.T
+        cached = volume.with_data(grads, name=f"grad({volume.name})")
         _GRADIENT_CACHE[volume] = cached
     return cached
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from ._camera import check_image_size
 from ._errors import VolkitError
+from ._oblique import require_axis_aligned as _require_axis_aligned
 from .classify import classified_volume
 
 __all__ = ["render", "project", "sheets"]
@@ -106,6 +107,7 @@ def _check(scene, width, height):
         raise VolkitError(f"splat.render expects a volkit.Scene, got {type(scene).__name__}")
     if scene.lit:
         raise VolkitError("splat.render does emission-absorption only; render lit scenes with volkit.render")
+    _require_axis_aligned(scene.volume, "splatting (volkit.splat)")
     return check_image_size(width, height)
 
 

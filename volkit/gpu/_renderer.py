@@ -482,6 +482,9 @@ class Renderer:
 
     def render(self, scene: Scene, width: int = 256, height: int = 256, **kwargs) -> Image:
         """Render like :func:`volkit.gpu.render` (which documents the arguments) with this renderer's objects."""
+        from .._oblique import require_axis_aligned
+
+        require_axis_aligned(scene.volume, "the GPU renderer")  # textures are axis-aligned (volkit/_oblique.py)
         # Make our context current for the call (another library, VTK for one, may have made its own current).
         with self.ctx:
             return self._render(scene, width, height, **kwargs)
