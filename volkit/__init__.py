@@ -16,21 +16,31 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.physical` -- physical mapping: soot optics, blackbody emission
 * :mod:`volkit.post` -- exposure, tone mapping, sRGB
 * :mod:`volkit.gpu` -- the moderngl fragment-shader twin of the renderer
+* :mod:`volkit.registry` -- the one table of stage names
 
-:func:`render` runs the stages over an image, :func:`trace` over one ray.
+:func:`render` runs the stages over an image (on the CPU or the GPU), :func:`trace` over one ray.
+``volkit.accel``, ``volkit.montecarlo``, ``volkit.iso``, ``volkit.gpu``, ``volkit.physical``,
+``volkit.splat`` and ``volkit.multi`` are imported on first access, so ``import volkit`` never
+loads the GPU engine or optional extras.
 """
 
-from . import acquire, classify, filters, grids, io, light, march, post, reconstruct
-from .io import load, save
+import importlib
+
+from . import acquire, classify, filters, grids, io, light, march, post, reconstruct, registry
 from ._camera import Camera
+from ._dispatch import render, trace, trace_pixel
 from ._errors import VolkitError
-from ._render import Image, RayRecord, Scene, render, trace, trace_pixel
+from ._scene import Image, RayRecord, Scene
 from ._transfer import PRESETS as TRANSFER_PRESETS
 from ._transfer import TransferFunction
 from ._volume import Volume
+from .io import load, save
 from .scenes import load_scene, scene_names
 
 __version__ = "0.1.0"
+
+#: Sub-modules imported on first attribute access (``volkit.gpu`` loads the GPU engine only then).
+LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi")
 
 __all__ = [
     "Volume",
@@ -57,4 +67,16 @@ __all__ = [
     "classify",
     "march",
     "post",
+    "registry",
 ]
+
+
+def __getattr__(name):
+    """``volkit.accel`` and the other :data:`LAZY_MODULES`: imported on first access."""
+    if name in LAZY_MODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module 'volkit' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(LAZY_MODULES))

@@ -27,13 +27,21 @@ opaque material. The other accelerations of slide 42 avoid work *in front*:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 
-from . import march as _march
+import volkit.classify as _classify
+import volkit.march as _march
+import volkit.reconstruct as _reconstruct
 from ._errors import VolkitError, check_positive
 from ._oblique import require_axis_aligned as _require_axis_aligned
+from ._scene import Scene
+from .registry import MarchSpec
 
-__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "StepGrid", "stored_steps", "adaptive"]
+__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "StepGrid", "stored_steps", "adaptive",
+           "SkipEmpty", "StoredSteps", "Adaptive"]
 
 
 class MacroGrid:
@@ -51,8 +59,6 @@ class MacroGrid:
     """
 
     def __init__(self, scene, brick: int = 8, classify: str = "post"):
-        from ._render import Scene
-
         if not isinstance(scene, Scene):
             raise VolkitError(f"MacroGrid and StepGrid bound a volkit.Scene (its volume and transfer function), "
                               f"got {type(scene).__name__}")
@@ -67,9 +73,7 @@ class MacroGrid:
         cells = np.asarray(vol.shape) - 1
         self.dims = tuple(int(d) for d in np.ceil(cells / brick))
         if classify == "pre":
-            from .classify import classified_volume
-
-            optical = classified_volume(vol, tf).data
+            optical = _classify.classified_volume(vol, tf).data
             lo, hi = self._node_ranges(optical[..., 0])
             self.sigma_min, self.sigma_max = lo, hi
             ranges = [self._node_ranges(optical[..., 1 + c]) for c in range(3)]
@@ -131,22 +135,52 @@ class MacroGrid:
         return self.sigma_max[i[..., 0], i[..., 1], i[..., 2]] > 0
 
 
-def skip_empty(grid: MacroGrid):
+@dataclass(frozen=True)
+class SkipEmpty(MarchSpec):
+    """Front-to-back marcher that skips samples in empty bricks; same image, less work (a marcher value).
+
+    Parameters
+    ----------
+    grid : MacroGrid
+        The per-brick bounds; samples in bricks whose bound is 0 are not evaluated.
+
+    GPU twin: ``VOLKIT_SKIP_EMPTY`` in ``glsl/raymarch.glsl`` (``volkit.gpu.render(skip_empty=True)``).
+    """
+
+    grid: MacroGrid
+    kind: ClassVar[str] = "skip_empty"
+
+    def __post_init__(self):
+        if not isinstance(self.grid, MacroGrid):
+            raise VolkitError(f"skip_empty expects a volkit.accel.MacroGrid, e.g. skip_empty(MacroGrid(scene)), "
+                              f"got {type(self.grid).__name__}")
+
+    @property
+    def __name__(self) -> str:
+        return f"skip_empty(brick={self.grid.brick})"
+
+    def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *,
+                 threshold=_march.DEFAULT_THRESHOLD, jitter=None, record=False):
+        return _march._march("midpoint", field, origins, directions, t_enter, t_exit, step, background, threshold,
+                             jitter, record, occupied=self.grid.occupied)
+
+
+def skip_empty(grid: MacroGrid) -> SkipEmpty:
     """Front-to-back marcher that skips samples in empty bricks; same image, less work.
 
     Use as ``volkit.render(scene, w, h, march=skip_empty(MacroGrid(scene)))``.
     ``MarchResult.evaluated`` counts the field evaluations actually made.
+
+    Parameters
+    ----------
+    grid : MacroGrid
+
+    Returns
+    -------
+    SkipEmpty
+        A marcher value (:class:`volkit.registry.MarchSpec`).
     """
-    if not isinstance(grid, MacroGrid):
-        raise VolkitError(f"skip_empty expects a volkit.accel.MacroGrid, e.g. skip_empty(MacroGrid(scene)), got {type(grid).__name__}")
-
-    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
-              jitter=None, record=False):
-        return _march._march("midpoint", field, origins, directions, t_enter, t_exit, step, background, threshold,
-                             jitter, record, occupied=grid.occupied)
-
-    march.__name__ = f"skip_empty(brick={grid.brick})"
-    return march
+    return SkipEmpty(grid)
 
 
 def dda(origin, direction, lower, cell, dims, t_enter, t_exit):
@@ -207,9 +241,6 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
     Returns ``(L, T, evaluations)``. Post-classification only. Educational:
     a per-ray loop; the lesson compares its evaluation count with plain marching.
     """
-    from . import classify as _classify
-    from . import reconstruct as _reconstruct
-
     grid = grid or MacroGrid(scene)
     step = check_positive(step, "step")
     recon = _reconstruct.get_filter(reconstruct)
@@ -302,6 +333,13 @@ class StepGrid:
         return np.maximum(tb.min(axis=-1), t)
 
 
+def _evaluator(field):
+    """``evaluate(points, directions)``: a lit field takes the ray directions, a plain one only points."""
+    if getattr(field, "needs_direction", False):
+        return lambda p, dirs: field(p, dirs)
+    return lambda p, dirs: field(p)
+
+
 def _record_arrays(rec: dict) -> dict:
     """The per-sample record of one ray from the lists a marcher appended to (``radiance`` added)."""
     r = {k: np.concatenate(parts) if parts else np.zeros((0,)) for k, parts in rec.items()}
@@ -311,31 +349,70 @@ def _record_arrays(rec: dict) -> dict:
     return r
 
 
-def stored_steps(grid: StepGrid, max_factor: float = 4.0):
-    """A marcher with the per-brick steps of a :class:`StepGrid`.
+@dataclass(frozen=True)
+class StoredSteps(MarchSpec):
+    """A marcher with the per-brick steps of a :class:`StepGrid` (a marcher value).
 
     Each ray walks brick by brick. In a brick with stored step ``h_b`` it takes
     intervals of ``min(h_b, max_factor * step)`` (``step`` is the render's),
     the last one ending at the brick's face, with one midpoint sample each as
-    in front-to-back; empty bricks are crossed without a sample. The cap keeps
-    thin but colourful bricks from being crossed in a single sample. Early
-    termination as in front-to-back; no jitter (the intervals follow the
-    bricks). ``MarchResult.evaluated`` counts the field evaluations.
-    """
-    if not isinstance(grid, StepGrid):
-        raise VolkitError(f"stored_steps expects a volkit.accel.StepGrid, e.g. stored_steps(StepGrid(scene, tau_max=0.1)), "
-                          f"got {type(grid).__name__}")
-    max_factor = float(max_factor)
-    if not max_factor >= 1.0:
-        raise VolkitError(f"stored_steps: max_factor must be >= 1 (the cap on the stored step, in render steps), got {max_factor!r}")
+    in front-to-back; empty bricks are crossed without a sample, bulk bricks
+    (``StepGrid(bulk=True)``) in one interval. The cap keeps thin but colourful
+    bricks from being crossed in a single sample. Early termination as in
+    front-to-back; no jitter (the intervals follow the bricks).
+    ``MarchResult.evaluated`` counts the field evaluations.
 
-    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
-              jitter=None, record=False):
+    GPU twin: ``VOLKIT_MARCH == 7`` (a brick DDA) in ``glsl/raymarch.glsl``.
+
+    Parameters
+    ----------
+    grid : StepGrid
+    max_factor : float
+        The cap on the stored step, in render steps (>= 1).
+    """
+
+    grid: StepGrid
+    max_factor: float = 4.0
+    kind: ClassVar[str] = "stored_steps"
+    jitters: ClassVar[bool] = False
+
+    def __post_init__(self):
+        if not isinstance(self.grid, StepGrid):
+            raise VolkitError(f"stored_steps expects a volkit.accel.StepGrid, e.g. stored_steps(StepGrid(scene, tau_max=0.1)), "
+                              f"got {type(self.grid).__name__}")
+        max_factor = float(self.max_factor)
+        if not max_factor >= 1.0:
+            raise VolkitError(f"stored_steps: max_factor must be >= 1 (the cap on the stored step, in render steps), got {max_factor!r}")
+        object.__setattr__(self, "max_factor", max_factor)
+
+    @classmethod
+    def preset(cls, scene, classify="post"):
+        """The explorer's stored steps: ``tau_max = 0.05`` on 8^3 bricks, cap 4 steps.
+
+        Parameters
+        ----------
+        scene : volkit.Scene
+        classify : "post" or "pre"
+
+        Returns
+        -------
+        StoredSteps
+        """
+        return cls(StepGrid(scene, tau_max=0.05, classify=classify), max_factor=4.0)
+
+    @property
+    def __name__(self) -> str:
+        bulk = ", bulk" if self.grid.bulk.any() else ""
+        return f"stored_steps(tau_max={self.grid.tau_max:g}, brick={self.grid.brick}, max_factor={self.max_factor:g}{bulk})"
+
+    def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *,
+                 threshold=_march.DEFAULT_THRESHOLD, jitter=None, record=False):
+        grid, max_factor = self.grid, self.max_factor
         if jitter is not None and np.any(np.asarray(jitter) != 0):
             raise VolkitError("stored_steps does not jitter: its intervals follow the bricks (render without seed=)")
         o, d, te, tx, step, bg, threshold, _ = _march._check_common(origins, directions, t_enter, t_exit, step,
                                                                      background, threshold, None)
-        evaluate = (lambda p, dirs: field(p, dirs)) if getattr(field, "needs_direction", False) else (lambda p, dirs: field(p))
+        evaluate = _evaluator(field)
         n = len(o)
         L, T = np.zeros((n, 3)), np.ones(n)
         taken = np.zeros(n, dtype=np.int64)
@@ -383,14 +460,27 @@ def stored_steps(grid: StepGrid, max_factor: float = 4.0):
             res.record = _record_arrays(rec)
         return res
 
-    bulk = ", bulk" if grid.bulk.any() else ""
-    march.__name__ = f"stored_steps(tau_max={grid.tau_max:g}, brick={grid.brick}, max_factor={max_factor:g}{bulk})"
-    march.stored_steps = dict(grid=grid, max_factor=max_factor)  # for the GPU twin (volkit.gpu)
-    return march
+
+def stored_steps(grid: StepGrid, max_factor: float = 4.0) -> StoredSteps:
+    """A marcher with the per-brick steps of a :class:`StepGrid` (see :class:`StoredSteps`).
+
+    Parameters
+    ----------
+    grid : StepGrid
+    max_factor : float
+        The cap on the stored step, in render steps (>= 1).
+
+    Returns
+    -------
+    StoredSteps
+        A marcher value: ``march.grid`` and ``march.max_factor`` are what the GPU twin reads.
+    """
+    return StoredSteps(grid, max_factor)
 
 
-def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
-    """A marcher whose step grows as the transmittance falls: ``step * min(max_factor, T**-power)``.
+@dataclass(frozen=True)
+class Adaptive(MarchSpec):
+    """A marcher whose step grows as the transmittance falls: ``step * min(max_factor, T**-power)`` (a value).
 
     Midpoint samples and ``b = exp(-sigma dt)`` as in front-to-back, but each
     ray's step is set from its own transmittance: every ``block`` intervals the
@@ -400,19 +490,58 @@ def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
     with steps up to ``max_factor`` times larger behind a transmittance below
     ``max_factor**(-1/power)`` -- small where it matters. Early termination as
     in front-to-back.
-    """
-    power, max_factor, block = float(power), float(max_factor), int(block)
-    if power < 0 or max_factor < 1 or block < 1:
-        raise VolkitError("adaptive: power must be >= 0, max_factor >= 1 and block >= 1")
 
-    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=_march.DEFAULT_THRESHOLD,
-              jitter=None, record=False):
+    GPU twin: ``VOLKIT_MARCH == 6`` in ``glsl/raymarch.glsl``.
+
+    Parameters
+    ----------
+    power : float
+        Growth exponent (>= 0).
+    max_factor : float
+        Cap on the growth (>= 1).
+    block : int
+        Intervals between step updates (>= 1).
+    """
+
+    power: float = 0.5
+    max_factor: float = 8.0
+    block: int = 8
+    kind: ClassVar[str] = "adaptive"
+
+    def __post_init__(self):
+        power, max_factor, block = float(self.power), float(self.max_factor), int(self.block)
+        if power < 0 or max_factor < 1 or block < 1:
+            raise VolkitError("adaptive: power must be >= 0, max_factor >= 1 and block >= 1")
+        for k, v in (("power", power), ("max_factor", max_factor), ("block", block)):
+            object.__setattr__(self, k, v)
+
+    @classmethod
+    def preset(cls, scene=None, classify="post"):
+        """The explorer's adaptive marcher: ``power = 1``, ``max_factor = 4``.
+
+        Parameters
+        ----------
+        scene, classify
+            Unused (the adaptive step needs no precomputation).
+
+        Returns
+        -------
+        Adaptive
+        """
+        return cls(power=1.0, max_factor=4.0)
+
+    def _label(self) -> dict:
+        return {"power": self.power, "max_factor": self.max_factor}
+
+    def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *,
+                 threshold=_march.DEFAULT_THRESHOLD, jitter=None, record=False):
+        power, max_factor, block = self.power, self.max_factor, self.block
         o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
         d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
         t = np.asarray(t_enter, dtype=np.float64).reshape(-1).copy()
         tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
         step = check_positive(step, "step")
-        evaluate = (lambda p, dirs: field(p, dirs)) if getattr(field, "needs_direction", False) else (lambda p, dirs: field(p))
+        evaluate = _evaluator(field)
         n = len(o)
         L, T = np.zeros((n, 3)), np.ones(n)
         taken = np.zeros(n, dtype=np.int64)
@@ -465,6 +594,18 @@ def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8):
             res.record = _record_arrays(rec)
         return res
 
-    march.__name__ = f"adaptive(power={power:g}, max_factor={max_factor:g})"
-    march.adaptive = dict(power=power, max_factor=max_factor, block=block)  # for the GPU twin (volkit.gpu)
-    return march
+
+def adaptive(power: float = 0.5, max_factor: float = 8.0, block: int = 8) -> Adaptive:
+    """A marcher whose step grows as the transmittance falls (see :class:`Adaptive`).
+
+    Parameters
+    ----------
+    power, max_factor, block
+        As for :class:`Adaptive`.
+
+    Returns
+    -------
+    Adaptive
+        A marcher value: ``march.power``, ``march.max_factor``, ``march.block``.
+    """
+    return Adaptive(power, max_factor, block)

@@ -27,6 +27,7 @@ import weakref
 
 import numpy as np
 
+import volkit.registry as registry
 from ._transfer import TransferFunction
 from ._volume import Volume
 
@@ -73,15 +74,20 @@ def pre(volume: Volume, transfer: TransferFunction, points, reconstruct):
     return value, optical[..., 0], optical[..., 1:4]
 
 
-CLASSIFIERS = {"post": post, "pre": pre}
+#: Name -> classifier, derived from :mod:`volkit.registry` (kind ``classify``).
+CLASSIFIERS = registry.table("classify")
 
 
 def get_classifier(name_or_func):
-    if callable(name_or_func):
-        return name_or_func
-    try:
-        return CLASSIFIERS[name_or_func]
-    except KeyError:
-        from ._errors import VolkitError
+    """Look a classification up by name, or pass a callable through.
 
-        raise VolkitError(f"unknown classification {name_or_func!r}; choose 'pre' or 'post' or pass a function") from None
+    Parameters
+    ----------
+    name_or_func : str or callable
+        ``"post"``, ``"pre"`` or a classifier ``f(volume, transfer, points, reconstruct)``.
+
+    Returns
+    -------
+    callable
+    """
+    return registry.get("classify", name_or_func)

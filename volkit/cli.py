@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from . import demo, load_scene, registry, render, scene_names
+from ._dispatch import BACKENDS
 from ._errors import VolkitError
+from ._outputs import save_image, write_trace
+
+__all__ = ["main", "build_parser", "parse_size", "parse_pixel", "save_image", "write_trace"]
 
 _PLUGINS = ["volkit.gpu.cli", "volkit.course.cli"]
 
@@ -42,14 +45,14 @@ def parse_pixel(text: str):
 
 def _stage_args(p, backend=True):
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default: scene's, else half a voxel)")
-    p.add_argument("--reconstruct", default=None, choices=["nearest", "trilinear", "catmull_rom"], help="reconstruction filter")
-    p.add_argument("--classify", default=None, choices=["pre", "post"], help="pre- or post-classification")
-    p.add_argument("--march", default=None, choices=["auto", "front_to_back", "left_riemann", "trapezoid", "closed_form"],
+    p.add_argument("--reconstruct", default=None, choices=registry.names("reconstruct"), help="reconstruction filter")
+    p.add_argument("--classify", default=None, choices=registry.names("classify"), help="pre- or post-classification")
+    p.add_argument("--march", default=None, choices=("auto",) + registry.names("march", factory=False),
                    help="integrator (default auto: closed form for a homogeneous volume, else front_to_back)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold on T (0 = off, default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter the sample grid per pixel with this seed")
     if backend:
-        p.add_argument("--backend", default="cpu", choices=["cpu", "gpu"], help="numpy reference or moderngl shader")
+        p.add_argument("--backend", default="cpu", choices=BACKENDS, help="numpy reference or moderngl shader")
 
 
 def _stage_kwargs(args, scene):
@@ -70,33 +73,7 @@ def _size(args, scene, default=(256, 256)):
     return int(scene.options.get("width", default[0])), int(scene.options.get("height", default[1]))
 
 
-def save_image(image, path) -> list[Path]:
-    """Write an image: ``.png`` (post-processed), ``.npy`` (linear radiance), ``.npz`` (all buffers). Atomic."""
-    from ._io_util import atomic_path
-
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".png":
-        import matplotlib.image as mpimg
-
-        with atomic_path(path) as tmp:
-            mpimg.imsave(tmp, image.to_uint8(), format="png")
-    elif suffix == ".npy":
-        with atomic_path(path) as tmp:
-            with open(tmp, "wb") as f:
-                np.save(f, image.radiance)
-    elif suffix == ".npz":
-        with atomic_path(path) as tmp:
-            with open(tmp, "wb") as f:
-                np.savez(f, radiance=image.radiance, transmittance=image.transmittance, samples=image.samples, depth=image.depth)
-    else:
-        raise VolkitError(f"output {str(path)!r}: unknown format {suffix or '(none)'}; use .png, .npy or .npz")
-    return [path]
-
-
 def cmd_render(args):
-    from . import load_scene, render
-
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
@@ -106,40 +83,7 @@ def cmd_render(args):
     return 0
 
 
-def write_trace(scene, image, pixel, out, stages, label="render", pixel_value=None):
-    """Trace ``pixel``, write the per-ray figure to ``out`` plus ``.csv`` and ``.json`` beside it."""
-    from . import trace_pixel
-    from ._io_util import atomic_write_text
-    from .figures import ray_figure
-
-    x, y = pixel
-    h, w = image.radiance.shape[:2]
-    if not (0 <= x < w and 0 <= y < h):
-        raise VolkitError(f"--pixel {x},{y} is outside the {w}x{h} image")
-    record = trace_pixel(scene, x, y, w, h, **stages)
-    out = Path(out)
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise VolkitError(f"trace output {str(out)!r} must end in .png, .pdf or .svg")
-    fig = ray_figure(image, record, (x, y), title=scene.name, label=label, pixel_value=pixel_value)
-    from ._io_util import atomic_path
-
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=110, format=out.suffix[1:])
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    csv, js = out.with_suffix(".csv"), out.with_suffix(".json")
-    atomic_write_text(csv, record.to_csv())
-    data = record.to_json()
-    data["pixel"] = [x, y]
-    data["pixel_radiance"] = np.asarray(image.radiance[y, x] if pixel_value is None else pixel_value).tolist()
-    atomic_write_text(js, json.dumps(data, indent=1))
-    return record, [out, csv, js]
-
-
 def cmd_trace(args):
-    from . import load_scene, render
-
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
@@ -155,16 +99,12 @@ def cmd_trace(args):
 
 def cmd_demo(args):
     """Default lecture demo; the GPU module replaces the render with its shader when a context is available."""
-    from . import demo
-
     for p in demo.run(args.out, scene=args.scene, size=args.size, backend=args.backend):
         print(f"wrote {p}")
     return 0
 
 
 def cmd_scenes(args):
-    from . import load_scene, scene_names
-
     for name in scene_names():
         s = load_scene(name)
         print(f"{name:16s} {s.volume.shape}  transfer={s.transfer.name}")
@@ -198,7 +138,7 @@ def build_parser():
     p.add_argument("--out", default="out", help="output folder (default out/)")
     p.add_argument("--scene", default="blobs")
     p.add_argument("--size", type=parse_size, default=None)
-    p.add_argument("--backend", default="auto", choices=["auto", "cpu", "gpu"], help="auto: GPU if an OpenGL context can be made")
+    p.add_argument("--backend", default="auto", choices=("auto",) + BACKENDS, help="auto: GPU if an OpenGL context can be made")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("scenes", help="list the scene presets")

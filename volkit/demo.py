@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from . import load_scene, render
-from .cli import save_image, write_trace
+from ._outputs import save_image, write_trace
 
 __all__ = ["run", "gpu_status"]
 

@@ -20,14 +20,17 @@ solves ``f(t) = level`` on the reconstructed field.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from . import march as _march
+import volkit.march as _march
 from ._errors import VolkitError
 from ._oblique import require_axis_aligned as _require_axis_aligned
+from .registry import MarchSpec
 
-__all__ = ["extract_isosurface", "isosurface_hit", "raycast_isosurface", "render_mesh", "shade"]
+__all__ = ["extract_isosurface", "isosurface_hit", "raycast_isosurface", "Isosurface", "render_mesh", "shade"]
 
 
 def extract_isosurface(volume, level: float, *, step_size: int = 1):
@@ -124,21 +127,53 @@ def shade(normals, view_dirs, color, ambient=0.15, light_dir=None):
     return np.asarray(color, float) * (ambient + (1 - ambient) * lambert)[:, None]
 
 
-def raycast_isosurface(level: float, *, color=(0.9, 0.85, 0.75), ambient=0.15, light_dir=None, hit=isosurface_hit,
-                       gradient_step=None):
-    """A marcher (see :mod:`volkit.march`) that renders the isosurface ``value = level`` opaquely.
+@dataclass(frozen=True)
+class Isosurface(MarchSpec):
+    """A marcher value that renders the isosurface ``value = level`` opaquely (see :func:`raycast_isosurface`).
 
-    Use as ``volkit.render(scene, w, h, march=raycast_isosurface(0.5))``. Hit
-    pixels get ``T = 0`` and a shaded colour, others the background and
-    ``T = 1``; ``Image.depth`` holds the hit distance. ``hit`` is the
-    crossing finder (:func:`isosurface_hit`, exercise 12). Normals are central
-    differences of the reconstructed field over ``gradient_step`` (default
-    twice the step, about one voxel at the default step: smaller spans see the
-    kinks of trilinear interpolation at cell faces and look noisy).
+    GPU twin: ``VOLKIT_MARCH == 4`` in ``glsl/raymarch.glsl`` (with the default ``hit``).
+
+    Parameters
+    ----------
+    level : float
+    color : RGB
+    ambient : float
+    light_dir : 3 floats or None
+        None: a headlight (the view direction).
+    hit : callable
+        The crossing finder, :func:`isosurface_hit` by default.
+    gradient_step : float or None
+        Span of the central differences (default twice the render's step).
     """
-    level = float(level)
 
-    def march(field, origins, directions, t_enter, t_exit, step, background, *, threshold=0.0, jitter=None, record=False):
+    level: float
+    color: tuple = (0.9, 0.85, 0.75)
+    ambient: float = 0.15
+    light_dir: tuple | None = None
+    hit: object = isosurface_hit
+    gradient_step: float | None = None
+    kind: ClassVar[str] = "isosurface"
+
+    def __post_init__(self):
+        object.__setattr__(self, "level", float(self.level))
+        object.__setattr__(self, "color", tuple(float(c) for c in self.color))
+        object.__setattr__(self, "ambient", float(self.ambient))
+        if self.light_dir is not None:
+            object.__setattr__(self, "light_dir", tuple(float(c) for c in self.light_dir))
+
+    @property
+    def __name__(self) -> str:
+        return f"isosurface({self.level:g})"
+
+    @property
+    def default_hit(self) -> bool:
+        """True when the crossing finder is the library's (the GPU twin implements only that one)."""
+        return self.hit is isosurface_hit
+
+    def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *, threshold=0.0, jitter=None,
+                 record=False):
+        level, color, ambient, light_dir, hit = self.level, self.color, self.ambient, self.light_dir, self.hit
+        gradient_step = self.gradient_step
         field = getattr(field, "base", field)  # a lit field: the isosurface needs only values
         o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
         d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
@@ -162,12 +197,40 @@ def raycast_isosurface(level: float, *, color=(0.9, 0.85, 0.75), ambient=0.15, l
                                  radiance=L[idx])
         return result
 
-    march.__name__ = f"isosurface({level:g})"
-    # what the GPU twin needs to render the same (volkit.gpu: march=raycast_isosurface(...) works there too)
-    march.isosurface = dict(level=level, color=tuple(float(c) for c in color), ambient=float(ambient),
-                            light_dir=None if light_dir is None else tuple(float(c) for c in light_dir),
-                            gradient_step=gradient_step, default_hit=hit is isosurface_hit)
-    return march
+
+def raycast_isosurface(level: float, *, color=(0.9, 0.85, 0.75), ambient=0.15, light_dir=None, hit=isosurface_hit,
+                       gradient_step=None) -> Isosurface:
+    """A marcher (see :mod:`volkit.march`) that renders the isosurface ``value = level`` opaquely.
+
+    Use as ``volkit.render(scene, w, h, march=raycast_isosurface(0.5))``. Hit
+    pixels get ``T = 0`` and a shaded colour, others the background and
+    ``T = 1``; ``Image.depth`` holds the hit distance. ``hit`` is the
+    crossing finder (:func:`isosurface_hit`, exercise 12). Normals are central
+    differences of the reconstructed field over ``gradient_step`` (default
+    twice the step, about one voxel at the default step: smaller spans see the
+    kinks of trilinear interpolation at cell faces and look noisy).
+
+    Parameters
+    ----------
+    level : float
+        The iso-value.
+    color : RGB
+        Surface colour.
+    ambient : float
+        Ambient fraction of the shading.
+    light_dir : 3 floats, optional
+        Direction the light travels; default a headlight.
+    hit : callable
+        ``hit(field, origins, directions, t_enter, t_exit, step, level) -> (found, t)``.
+    gradient_step : float, optional
+        Span of the normals' central differences.
+
+    Returns
+    -------
+    Isosurface
+        A marcher value (the GPU engine reads its fields).
+    """
+    return Isosurface(level, color, ambient, light_dir, hit, gradient_step)
 
 
 def render_mesh(mesh, camera, width: int, height: int, *, color=(0.9, 0.85, 0.75), background=(0.0, 0.0, 0.0)):

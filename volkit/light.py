@@ -36,13 +36,17 @@ to the light (``inf`` for a directional light) and ``T`` of shape ``(M,)``.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from . import march as _march
+import volkit.march as _march
+import volkit.registry as registry
 from ._errors import VolkitError
+from ._lights import AmbientLight, DirectionalLight, PointLight
 
 __all__ = [
     "PointLight",
@@ -50,77 +54,13 @@ __all__ = [
     "AmbientLight",
     "isotropic",
     "henyey_greenstein",
+    "HenyeyGreenstein",
     "shadow_transmittance",
     "lit_field",
+    "LitField",
     "parse_light",
     "warn_thick_steps",
 ]
-
-
-def _rgb(value, name):
-    a = np.asarray(value, dtype=np.float64)
-    if a.ndim == 0:
-        a = np.full(3, float(a))
-    if a.shape != (3,) or not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise VolkitError(f"{name} must be a number or an RGB triple of finite values >= 0, got {value!r}")
-    return a
-
-
-def _vec(value, name):
-    a = np.asarray(value, dtype=np.float64)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise VolkitError(f"{name} must be 3 finite numbers, got {value!r}")
-    return a
-
-
-@dataclass
-class PointLight:
-    """An isotropic point light of radiant intensity ``intensity`` (RGB, per steradian) at ``position``."""
-
-    position: tuple
-    intensity: tuple = (1.0, 1.0, 1.0)
-
-    def __post_init__(self):
-        self.position = _vec(self.position, "PointLight position")
-        self.intensity = _rgb(self.intensity, "PointLight intensity")
-
-    def incident(self, points):
-        """``(to_light, distance, E)``: unit directions towards the light, distances, unshadowed radiance ``I / d^2``."""
-        v = self.position - points
-        dist = np.linalg.norm(v, axis=-1)
-        dist = np.maximum(dist, 1e-12)  # a sample exactly at the light: avoid 0/0
-        return v / dist[:, None], dist, self.intensity / (dist * dist)[:, None]
-
-
-@dataclass
-class DirectionalLight:
-    """A distant light: parallel rays travelling along ``direction``, radiance ``irradiance`` (RGB)."""
-
-    direction: tuple = (0.0, 0.0, -1.0)
-    irradiance: tuple = (1.0, 1.0, 1.0)
-
-    def __post_init__(self):
-        d = _vec(self.direction, "DirectionalLight direction")
-        n = np.linalg.norm(d)
-        if n == 0:
-            raise VolkitError("DirectionalLight direction must be non-zero")
-        self.direction = d / n
-        self.irradiance = _rgb(self.irradiance, "DirectionalLight irradiance")
-
-    def incident(self, points):
-        m = len(points)
-        return (np.broadcast_to(-self.direction, (m, 3)).copy(), np.full(m, np.inf),
-                np.broadcast_to(self.irradiance, (m, 3)).copy())
-
-
-@dataclass
-class AmbientLight:
-    """Constant light from every direction, everywhere, never shadowed (slide 32)."""
-
-    radiance: tuple = (0.2, 0.2, 0.2)
-
-    def __post_init__(self):
-        self.radiance = _rgb(self.radiance, "AmbientLight radiance")
 
 
 def isotropic(cos_theta):
@@ -128,25 +68,57 @@ def isotropic(cos_theta):
     return np.full(np.shape(cos_theta), 1.0 / (4.0 * np.pi))
 
 
-def henyey_greenstein(g: float):
-    """The Henyey-Greenstein phase function with mean cosine ``g`` in (-1, 1).
+@dataclass(frozen=True)
+class HenyeyGreenstein:
+    """The Henyey-Greenstein phase function with mean cosine ``g`` in (-1, 1), a callable value.
 
     ``p(cos) = (1 - g^2) / (4 pi (1 + g^2 - 2 g cos)^(3/2))``; ``g > 0`` scatters
     forward, ``g < 0`` backward, ``g = 0`` is isotropic. It integrates to one
     over the sphere. Reference: L. G. Henyey, J. L. Greenstein, "Diffuse
     radiation in the Galaxy", Astrophysical Journal 93, 1941.
-    """
-    g = float(g)
-    if not -1.0 < g < 1.0:
-        raise VolkitError(f"Henyey-Greenstein g must lie in (-1, 1), got {g!r}")
 
-    def phase(cos_theta):
+    GPU twin: ``phase_hg`` in ``glsl/raymarch.glsl`` (uniform ``u_phase_g``).
+
+    Parameters
+    ----------
+    g : float
+        Mean cosine of the scattering angle, in (-1, 1).
+    """
+
+    g: float
+    kind: ClassVar[str] = "henyey_greenstein"
+
+    def __post_init__(self):
+        g = float(self.g)
+        if not -1.0 < g < 1.0:
+            raise VolkitError(f"Henyey-Greenstein g must lie in (-1, 1), got {g!r}")
+        object.__setattr__(self, "g", g)
+
+    @property
+    def __name__(self) -> str:
+        return f"henyey_greenstein({self.g:g})"
+
+    def __call__(self, cos_theta):
+        """The density per steradian at ``cos_theta`` (array)."""
+        g = self.g
         c = np.asarray(cos_theta, dtype=np.float64)
         return (1.0 - g * g) / (4.0 * np.pi * (1.0 + g * g - 2.0 * g * c) ** 1.5)
 
-    phase.__name__ = f"henyey_greenstein({g:g})"
-    phase.g = g
-    return phase
+
+def henyey_greenstein(g: float) -> HenyeyGreenstein:
+    """The Henyey-Greenstein phase function with mean cosine ``g`` (:class:`HenyeyGreenstein`).
+
+    Parameters
+    ----------
+    g : float
+        Mean cosine in (-1, 1).
+
+    Returns
+    -------
+    HenyeyGreenstein
+        ``phase(cos_theta) -> density``; ``phase.g`` is ``g``.
+    """
+    return HenyeyGreenstein(g)
 
 
 def shadow_transmittance(field, points, to_light, distance, lower, upper, step, threshold=0.0):
@@ -165,44 +137,110 @@ def shadow_transmittance(field, points, to_light, distance, lower, upper, step, 
     return res.transmittance
 
 
-def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=shadow_transmittance,
-              shadow_step=0.01, threshold=0.0, homogeneous=False):
-    """Wrap a classified field so its emission becomes the lit volume radiance (module notes).
+def _closed_form_shadow(f, p, w, d, lo, hi, step, thr):
+    """Beer's law along the shadow chord: the shadow ray of a homogeneous medium."""
+    te, tx = _march.intersect_box(p, w, lo, hi)
+    return _march.closed_form(f, p, w, te, np.minimum(tx, d), step, np.zeros(3)).transmittance
 
-    Returns ``lit(points, directions) -> (value, sigma_t, Lv)``, flagged with
-    ``lit.needs_direction = True`` so the reference marchers pass each sample's
-    ray direction (the phase function depends on it). Only samples with a
-    non-zero albedo and extinction get shadow rays. For a homogeneous medium
-    (``homogeneous=True``) the shadow rays use the closed form.
+
+@dataclass(frozen=True, eq=False)
+class LitField:
+    """A classified field whose emission is the lit volume radiance (module notes): a callable value.
+
+    ``lit(points, directions) -> (value, sigma_t, Lv)``. ``needs_direction`` is
+    True, so the reference marchers pass each sample's ray direction (the phase
+    function depends on it); ``base`` is the unlit field (for stages that need
+    only values, e.g. isosurfaces). Only samples with a non-zero albedo and
+    extinction get shadow rays.
+
+    GPU twin: the ``VOLKIT_LIGHTS`` block of ``glsl/raymarch.glsl``.
+
+    Parameters
+    ----------
+    base : callable
+        The unlit classified field ``field(points) -> (value, sigma_t, emission)``.
+    transfer : TransferFunction
+        Supplies the albedo.
+    lights : tuple
+        :mod:`volkit._lights` sources.
+    lower, upper : (3,) arrays
+        The volume's box (shadow rays end where they leave it).
+    phase, shadow, shadow_step, threshold
+        As for :func:`lit_field`.
     """
-    ambient = sum((l.radiance for l in lights if isinstance(l, AmbientLight)), np.zeros(3))
-    sources = [l for l in lights if not isinstance(l, AmbientLight)]
-    if homogeneous and shadow is shadow_transmittance:
-        def shadow(f, p, w, d, lo, hi, step, thr):  # Beer's law along the shadow chord
-            te, tx = _march.intersect_box(p, w, lo, hi)
-            return _march.closed_form(f, p, w, te, np.minimum(tx, d), step, np.zeros(3)).transmittance
 
-    def lit(points, directions):
-        value, sigma_t, emission = field(points)
-        albedo = transfer.albedo(value)
+    base: object
+    transfer: object
+    lights: tuple
+    lower: object
+    upper: object
+    phase: object = isotropic
+    shadow: object = shadow_transmittance
+    shadow_step: float = 0.01
+    threshold: float = 0.0
+    needs_direction: ClassVar[bool] = True
+
+    def __call__(self, points, directions):
+        """Lit ``(value, sigma_t, Lv)`` at ``points`` seen along ``directions`` (both ``(M, 3)``)."""
+        value, sigma_t, emission = self.base(points)
+        albedo = self.transfer.albedo(value)
         scatters = (albedo.max(axis=-1) > 0) & (sigma_t > 0)
         radiance = emission.copy()
         if not scatters.any():
             return value, sigma_t, radiance
         idx = np.flatnonzero(scatters)
         p, w_o = points[idx], directions[idx]
-        inscatter = np.broadcast_to(ambient, (len(idx), 3)).copy()
-        for light in sources:
+        inscatter = np.broadcast_to(self.ambient, (len(idx), 3)).copy()
+        for light in self.lights:
+            if isinstance(light, AmbientLight):
+                continue
             to_light, dist, E = light.incident(p)
-            T = shadow(field, p, to_light, dist, lower, upper, shadow_step, threshold)
+            T = self.shadow(self.base, p, to_light, dist, self.lower, self.upper, self.shadow_step, self.threshold)
             cos = np.sum(to_light * w_o, axis=-1)  # light travels along -to_light, reaches the eye along -w_o
-            inscatter += (phase(cos) * T)[:, None] * E
+            inscatter += (self.phase(cos) * T)[:, None] * E
         radiance[idx] += albedo[idx] * inscatter
         return value, sigma_t, radiance
 
-    lit.needs_direction = True
-    lit.base = field  # the unlit classified field (for stages that need only values, e.g. isosurfaces)
-    return lit
+    @property
+    def ambient(self) -> np.ndarray:
+        """The summed radiance of the ambient lights (RGB)."""
+        return sum((l.radiance for l in self.lights if isinstance(l, AmbientLight)), np.zeros(3))
+
+
+def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=shadow_transmittance,
+              shadow_step=0.01, threshold=0.0, homogeneous=False) -> LitField:
+    """Wrap a classified field so its emission becomes the lit volume radiance (module notes).
+
+    Parameters
+    ----------
+    field : callable
+        ``field(points) -> (value, sigma_t, emission)``, the unlit classified volume.
+    transfer : TransferFunction
+        Supplies the albedo.
+    lights : sequence
+        Light sources (:class:`PointLight`, :class:`DirectionalLight`, :class:`AmbientLight`).
+    lower, upper : (3,) arrays
+        The volume's box.
+    phase : callable
+        Phase function of ``cos theta`` (default :func:`isotropic`).
+    shadow : callable
+        Shadow-ray stage (default :func:`shadow_transmittance`).
+    shadow_step : float
+        Sample distance of the shadow rays.
+    threshold : float
+        Early termination of shadow rays.
+    homogeneous : bool
+        The medium is constant: shadow rays use the closed form (with the default ``shadow``).
+
+    Returns
+    -------
+    LitField
+        ``lit(points, directions) -> (value, sigma_t, Lv)``; ``lit.needs_direction`` is True
+        and ``lit.base`` is ``field``.
+    """
+    if homogeneous and shadow is shadow_transmittance:
+        shadow = _closed_form_shadow
+    return LitField(field, transfer, tuple(lights), lower, upper, phase, shadow, shadow_step, threshold)
 
 
 def warn_thick_steps(sigma_max: float, step: float, shadow_step: float, stacklevel: int = 3) -> bool:
@@ -239,13 +277,25 @@ def warn_thick_steps(sigma_max: float, step: float, shadow_step: float, stacklev
 
 
 def parse_light(table: dict, where: str = "light"):
-    """Build a light from a scene-file table: ``type = "point" | "directional" | "ambient"`` plus its fields."""
-    kinds = {"point": (PointLight, {"position", "intensity"}), "directional": (DirectionalLight, {"direction", "irradiance"}),
-             "ambient": (AmbientLight, {"radiance"})}
+    """Build a light from a scene-file table: ``type`` (a ``light`` name of :mod:`volkit.registry`) plus its fields.
+
+    Parameters
+    ----------
+    table : dict
+        ``{"type": "point", "position": [...], ...}``.
+    where : str
+        Where the table came from, for error messages.
+
+    Returns
+    -------
+    PointLight, DirectionalLight or AmbientLight
+    """
+    kinds = registry.names("light")
     kind = table.get("type")
     if kind not in kinds:
         raise VolkitError(f"{where}: type must be one of {sorted(kinds)}, got {kind!r}")
-    cls, allowed = kinds[kind]
+    cls = registry.entry("light", kind).load()
+    allowed = {f.name for f in dataclasses.fields(cls)}
     extra = set(table) - allowed - {"type"}
     if extra:
         raise VolkitError(f"{where}: unknown key(s) {sorted(extra)} for a {kind} light; allowed: {sorted(allowed)}")

@@ -57,6 +57,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
+import volkit.registry as registry
 from ._errors import VolkitError, check_positive, check_threshold
 
 __all__ = [
@@ -312,13 +313,20 @@ def closed_form(field, origins, directions, t_enter, t_exit, step, background, *
     return _march("single", field, origins, directions, t_enter, t_exit, step, background, 0.0, None, record)
 
 
-MARCHERS = {"front_to_back": front_to_back, "left_riemann": left_riemann, "trapezoid": trapezoid, "closed_form": closed_form}
+#: Name -> marcher for the plain marchers, derived from :mod:`volkit.registry` (kind ``march``).
+MARCHERS = registry.table("march")
 
 
 def get_marcher(name_or_func):
-    if callable(name_or_func):
-        return name_or_func
-    try:
-        return MARCHERS[name_or_func]
-    except KeyError:
-        raise VolkitError(f"unknown marcher {name_or_func!r}; choose one of {sorted(MARCHERS)} or pass a function") from None
+    """Look a marcher up by name, or pass a callable (a function or a spec value) through.
+
+    Parameters
+    ----------
+    name_or_func : str or callable
+        A plain ``march`` name of :mod:`volkit.registry`, or a marcher.
+
+    Returns
+    -------
+    callable
+    """
+    return registry.get("march", name_or_func)

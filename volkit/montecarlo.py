@@ -37,13 +37,17 @@ import time
 
 import numpy as np
 
-from . import classify as _classify
-from . import light as _light
-from . import march as _march
-from . import reconstruct as _reconstruct
+import volkit.classify as _classify
+import volkit.light as _light
+import volkit.march as _march
+import volkit.post as _post
+import volkit.reconstruct as _reconstruct
+import volkit.registry as registry
+from ._budget import Progress as _Progress
 from ._camera import check_image_size
 from ._errors import VolkitError, check_seed
 from ._majorant import majorant, reconstructed_range
+from ._scene import Image, Scene
 
 __all__ = [
     "majorant",
@@ -231,8 +235,7 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     ``0 .. spp - 1`` is computed exactly once, whatever the passes: the estimate is
     the same as in one pass.
     """
-    from . import gpu
-
+    gpu = registry.engine("gpu")  # by name: a stage module imports no engine
     t0 = time.perf_counter()
     budget = int(budget or gpu.default_renderer().loop_budget())
     first = np.zeros((height, width), dtype=np.int64)
@@ -279,9 +282,6 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         ``radiance`` is the per-pixel mean; ``info["stderr"]`` (H, W, 3) the
         standard error of that mean (sample standard deviation / sqrt(spp)).
     """
-    from ._render import Image, Scene, _Progress
-    from . import post as _post
-
     if not isinstance(scene, Scene):
         raise VolkitError(f"path_trace expects a volkit.Scene, got {type(scene).__name__}")
     width, height = check_image_size(width, height)
@@ -290,7 +290,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         raise VolkitError("spp and max_bounces must be >= 1")
     seed = check_seed(seed)
     if backend == "gpu":
-        from . import gpu
+        gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 
         if not (isinstance(reconstruct, str) and isinstance(classify, str)):
             raise VolkitError("the GPU path tracer takes stage names (reconstruct, classify), not Python functions")

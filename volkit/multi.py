@@ -22,6 +22,8 @@ import numpy as np
 from ._errors import VolkitError
 from ._oblique import require_axis_aligned as _require_axis_aligned
 from ._render import Scene
+from ._scene import Scene
+from .classify import get_classifier
 from ._transfer import TransferFunction
 from ._volume import Volume
 
@@ -65,8 +67,6 @@ def classifier(layers, classify="post"):
     The returned ``value`` is the total extinction (the layers' values have
     different meanings, their sum would not).
     """
-    from .classify import get_classifier
-
     layers = _check(layers)
     per_layer = get_classifier(classify)
 

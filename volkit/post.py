@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+import volkit.registry as registry
 from ._errors import VolkitError
 
 __all__ = ["exposure", "reinhard", "clamp", "gamma", "srgb", "chain", "default", "to_uint8", "POSTS", "get_post"]
@@ -86,18 +87,28 @@ def identity(radiance):
 
 default = srgb
 
-POSTS = {"srgb": srgb, "reinhard": chain(reinhard, srgb), "clamp": clamp, "gamma": gamma(2.2), "linear": identity}
+reinhard_srgb = chain(reinhard, srgb)
+gamma22 = gamma(2.2)
+
+#: Name -> post-processing, derived from :mod:`volkit.registry` (kind ``post``).
+POSTS = registry.table("post")
 
 
 def get_post(name_or_func):
+    """Look a post-processing stage up by name, pass a callable through; None gives :data:`default`.
+
+    Parameters
+    ----------
+    name_or_func : str, callable or None
+
+    Returns
+    -------
+    callable
+        ``f(radiance) -> display``.
+    """
     if name_or_func is None:
         return default
-    if callable(name_or_func):
-        return name_or_func
-    try:
-        return POSTS[name_or_func]
-    except KeyError:
-        raise VolkitError(f"unknown post-processing {name_or_func!r}; choose one of {sorted(POSTS)} or pass a function") from None
+    return registry.get("post", name_or_func)
 
 
 def to_uint8(display) -> np.ndarray:

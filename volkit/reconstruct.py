@@ -32,6 +32,7 @@ import weakref
 
 import numpy as np
 
+import volkit.registry as registry
 from ._errors import check_points
 from ._volume import Volume
 
@@ -222,18 +223,20 @@ def gradient(volume: Volume, points, reconstruct=trilinear) -> np.ndarray:
     return reconstruct(gradient_volume(volume), points)
 
 
-FILTERS = {"nearest": nearest, "trilinear": trilinear, "catmull_rom": catmull_rom}
+#: Name -> filter, derived from :mod:`volkit.registry` (kind ``reconstruct``).
+FILTERS = registry.table("reconstruct")
 
 
 def get_filter(name_or_func):
-    """Look a reconstruction filter up by name, or pass a callable through."""
-    if callable(name_or_func):
-        return name_or_func
-    try:
-        return FILTERS[name_or_func]
-    except KeyError:
-        from ._errors import VolkitError
+    """Look a reconstruction filter up by name, or pass a callable through.
 
-        raise VolkitError(
-            f"unknown reconstruction filter {name_or_func!r}; choose one of {sorted(FILTERS)} or pass a function"
-        ) from None
+    Parameters
+    ----------
+    name_or_func : str or callable
+        A ``reconstruct`` name of :mod:`volkit.registry`, or a filter ``f(volume, points)``.
+
+    Returns
+    -------
+    callable
+    """
+    return registry.get("reconstruct", name_or_func)

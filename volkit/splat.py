@@ -28,9 +28,12 @@ import time
 
 import numpy as np
 
+import volkit.post as _post
+import volkit.registry as registry
 from ._camera import check_image_size
 from ._errors import VolkitError
 from ._oblique import require_axis_aligned as _require_axis_aligned
+from ._scene import Image, Scene
 from .classify import classified_volume
 
 __all__ = ["render", "project", "sheets"]
@@ -101,8 +104,6 @@ def sheets(scene, width, height, footprint=FOOTPRINT_SIGMA):
 
 
 def _check(scene, width, height):
-    from ._render import Scene
-
     if not isinstance(scene, Scene):
         raise VolkitError(f"splat.render expects a volkit.Scene, got {type(scene).__name__}")
     if scene.lit:
@@ -121,13 +122,8 @@ def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA, backend="
     quads, additive blending into a float sheet buffer, then the front-to-back
     "under" blend), the twin of this numpy loop (:func:`volkit.gpu.splat`).
     """
-    from ._render import Image
-    from . import post as _post
-
-    if backend == "gpu":
-        from .gpu import splat as gpu_splat
-
-        return gpu_splat(scene, width, height, footprint=footprint)
+    if backend == "gpu":  # the GPU engine, by name: a stage module imports no engine
+        return registry.engine("gpu").splat(scene, width, height, footprint=footprint)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     width, height = _check(scene, width, height)

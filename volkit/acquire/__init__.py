@@ -17,7 +17,6 @@ file uses (``[volume] generator = "shepp_logan"``) to the functions.
 from . import ct, microscopy, mri, noise, pet, simulation, ultrasound
 from .procedural import (
     GENERATORS,
-    _register_scanners,
     constant,
     exponential_fog,
     gaussian_blobs,
@@ -26,15 +25,12 @@ from .procedural import (
     marschner_lobb,
     perlin_fog,
 )
-
-_register_scanners()
-
-from .ct import ct_scan, shepp_logan  # noqa: E402
-from .microscopy import confocal_beads  # noqa: E402
-from .mri import mri_spin_echo  # noqa: E402
-from .pet import pet_mlem  # noqa: E402
-from .ultrasound import bmode  # noqa: E402
-from .simulation import smoke_plume  # noqa: E402
+from .ct import ct_scan, shepp_logan
+from .microscopy import confocal_beads
+from .mri import mri_spin_echo
+from .pet import pet_mlem
+from .simulation import smoke_plume
+from .ultrasound import bmode
 
 __all__ = [
     "GENERATORS",

@@ -28,6 +28,7 @@ import numpy as np
 
 from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
+import volkit.acquire.ct as ct
 from .procedural import grid
 
 __all__ = ["confocal_psf_sigma", "blur_psf", "confocal", "fluorescent_beads", "tilt_angles", "electron_tomography"]
@@ -139,8 +140,6 @@ def electron_tomography(volume: Volume, max_tilt=60.0, step=2.0, dose=None, seed
 
     Returns ``(sinogram, reconstruction)``; ``dose`` adds photon-like noise as in CT (None: noise-free).
     """
-    from . import ct
-
     sino = ct.radon(volume, tilt_angles(max_tilt, step))
     if dose is not None:
         sino = ct.add_photon_noise(sino, dose, seed=seed)

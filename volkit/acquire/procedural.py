@@ -10,8 +10,11 @@ consistent (a transfer function's sigma_t is per world unit).
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
+import volkit.registry as registry
 from .._errors import VolkitError
 from .._volume import Volume
 
@@ -184,29 +187,8 @@ exponential_fog.field = _fog_field
 marschner_lobb.field = _ml_field
 perlin_fog.field = _perlin_fog_field
 
-GENERATORS = {
-    "constant": constant,
-    "linear_ramp": linear_ramp,
-    "gaussian_blobs": gaussian_blobs,
-    "exponential_fog": exponential_fog,
-    "marschner_lobb": marschner_lobb,
-    "perlin_fog": perlin_fog,
-}
-
-
-def _register_scanners():
-    """Simulated acquisitions (CT, MRI, PET, ultrasound, microscopy, simulation) join the table under short names."""
-    from .ct import ct_scan, shepp_logan
-    from .microscopy import confocal_beads
-    from .mri import mri_spin_echo
-    from .pet import pet_mlem
-    from .ultrasound import bmode
-    from .simulation import smoke_plume
-
-    GENERATORS.update(
-        shepp_logan=shepp_logan, ct_scan=ct_scan, mri_spin_echo=mri_spin_echo, pet_mlem=pet_mlem, bmode=bmode, confocal_beads=confocal_beads,
-        smoke_plume=smoke_plume
-    )
+#: Name -> generator for scene files (``[volume] generator = "..."``), derived from :mod:`volkit.registry`.
+GENERATORS = registry.table("generator")
 
 
 def generate(name: str, **params) -> Volume:
@@ -215,8 +197,6 @@ def generate(name: str, **params) -> Volume:
         fn = GENERATORS[name]
     except KeyError:
         raise VolkitError(f"unknown volume generator {name!r}; valid generators: {', '.join(sorted(GENERATORS))}") from None
-    import inspect
-
     valid = set(inspect.signature(fn).parameters)
     unknown = set(params) - valid
     if unknown:

@@ -87,7 +87,7 @@ Empty-space skipping
     reconstruct, transfer, classify or composite slot turns it off too.
 
 Explorer
-    ``volkit explore SCENE`` or :func:`explorer` (module :mod:`volkit.gpu.explore`):
+    ``volkit explore SCENE`` or :func:`volkit.gpu.explore.explore` (an application above this engine):
     the GPU render in a matplotlib window; click a pixel for its ray's
     per-sample plots, step through the march, change step, filter,
     classification and transfer-function preset.
@@ -123,9 +123,15 @@ J. Krueger, R. Westermann, "Acceleration Techniques for GPU-based Volume Renderi
 K. Engel et al., "Real-Time Volume Graphics", A K Peters, 2006, chapters 5 (ray casting on the GPU) and 9.
 """
 
+import difflib
+import inspect
+
+import volkit.registry as registry
 from .._errors import VolkitError
-from ._context import GPUError, available, get_context
+from .._scene import Scene
+from ._context import GPUError, available, get_context, release_context
 from ._renderer import TABLE_SIZE, VOLUME_FORMATS, Renderer, default_renderer, quantize
+from ._renderer import _stage_name
 from ._renderer import release as _release_renderer
 from ._shaders import MARCH_RULES, SLOT_CHOICES, SLOTS, assemble, glsl, glsl_files, slot_source
 from ._splat import splat
@@ -149,7 +155,6 @@ __all__ = [
     "VOLUME_FORMATS",
     "TABLE_SIZE",
     "cpu_twin",
-    "explorer",
 ]
 
 
@@ -220,9 +225,6 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     """
     unknown = set(ignored) - {"chunk", "progress"}
     if unknown:
-        import difflib
-        import inspect
-
         known = [p for p in inspect.signature(render).parameters if p not in ("scene", "width", "height", "ignored")]
         hints = [f"{u!r} (did you mean {m[0]!r}?)" if (m := difflib.get_close_matches(u, known, 1)) else repr(u) for u in sorted(unknown)]
         raise VolkitError(f"gpu.render: unknown option(s) {', '.join(hints)}; options: {', '.join(known)}")
@@ -233,14 +235,24 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
 
 
 def shader_source(reconstruct="trilinear", classify="post", march="front_to_back", hardware_filter=False, slots=None) -> str:
-    """The complete fragment shader a render with these choices compiles (for reading and lessons)."""
-    from ._renderer import _stage_name
+    """The complete fragment shader a render with these choices compiles (for reading and lessons).
 
+    Parameters
+    ----------
+    reconstruct, classify, march : str
+        Stage names with a GPU twin (:func:`volkit.registry.names` with ``gpu=True``).
+    hardware_filter : bool
+    slots : dict, optional
+        Slot name -> GLSL source, as for :func:`render`.
+
+    Returns
+    -------
+    str
+        The GLSL source.
+    """
     march = _stage_name(march, "march")
     if march not in MARCH_RULES:
-        from .._errors import VolkitError
-
-        raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(MARCH_RULES)}")
+        raise VolkitError(registry.unknown("march", march, sorted(MARCH_RULES)) + " (for the GPU)")
     snippets = Renderer.snippets(reconstruct, classify, hardware_filter, slots)
     return assemble(snippets, MARCH_RULES[march])[0]
 
@@ -251,26 +263,21 @@ def cpu_twin(scene, volume_format: str = "float32"):
     Its transfer function is ``scene.transfer.tabulate(TABLE_SIZE)`` (what the
     lookup table computes) and its volume is :func:`quantize` d for 8/16-bit
     formats; everything else is shared.
-    """
-    from .._render import Scene
 
+    Parameters
+    ----------
+    scene : volkit.Scene
+    volume_format : "float32", "uint16" or "uint8"
+
+    Returns
+    -------
+    volkit.Scene
+    """
     return Scene(quantize(scene.volume, volume_format), scene.transfer.tabulate(TABLE_SIZE), scene.camera,
                  scene.background, name=scene.name, options=dict(scene.options), lights=scene.lights, phase=scene.phase)
 
 
-def explorer(scene, width: int = 384, height: int = 384, **kwargs):
-    """The interactive explorer (:class:`volkit.gpu.explore.Explorer`) on a scene, preset name or TOML path.
-
-    In a notebook, select an interactive matplotlib backend first (``%matplotlib widget``).
-    """
-    from .explore import explore as _explore
-
-    return _explore(scene, width, height, **kwargs)
-
-
 def close():
     """Release every GL object and the context (a later render creates them again)."""
-    from ._context import release_context
-
     _release_renderer()
     release_context()

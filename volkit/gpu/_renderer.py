@@ -9,12 +9,17 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .. import post as _post
+import volkit.light as _light
+import volkit.post as _post
+import volkit.registry as registry
 from .._camera import check_image_size
+from .._oblique import require_axis_aligned
 from .._errors import VolkitError, check_positive, check_seed, check_threshold
-from .._render import Image, Scene, is_homogeneous, resolve_march, resolve_step
+from .._render import is_homogeneous, resolve_march, resolve_step
+from .._scene import Image, Scene
 from .._volume import Volume
 from ..classify import classified_volume
+from ..march import intersect_box
 from ._context import GPUError, get_context
 from ._marchers import LOOP_LIMIT, marcher_spec, param
 from ._shaders import MARCH_RULES, SLOT_CHOICES, assemble, glsl, slot_source, user_snippets
@@ -363,9 +368,6 @@ class Renderer:
         """
         if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
             return
-        from .. import light as _light
-        from ..march import intersect_box
-
         diagonal = float(np.linalg.norm(scene.volume.extent))
         n_shadow = int(np.ceil(diagonal / shadow_step)) + 1
         sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
@@ -402,8 +404,6 @@ class Renderer:
     @staticmethod
     def light_uniforms(scene, shadow_step, reconstruct, classify):
         """Uniform values of the VOLKIT_LIGHTS block: the scene's lights, phase function and shadow step."""
-        from .. import light as _light
-
         sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)]
         if len(sources) > 4:
             raise VolkitError(f"the GPU renderer takes at most 4 point/directional lights, the scene has {len(sources)}")
@@ -464,8 +464,8 @@ class Renderer:
         """The slot sources a render with these stage choices uses (``slots`` override them)."""
         reconstruct = _stage_name(reconstruct, "reconstruct")
         classify = _stage_name(classify, "classify")
-        if reconstruct not in ("nearest", "trilinear", "catmull_rom"):
-            raise VolkitError(f"unknown reconstruction filter {reconstruct!r} for the GPU; choose 'nearest', 'trilinear' or 'catmull_rom'")
+        if reconstruct not in registry.names("reconstruct", gpu=True):
+            raise VolkitError(registry.unknown("reconstruct", reconstruct, registry.names("reconstruct", gpu=True)) + " (for the GPU)")
         if classify not in SLOT_CHOICES["classify"]:
             raise VolkitError(f"unknown classification {classify!r}; choose 'pre' or 'post'")
         hw = bool(hardware_filter) and reconstruct == "trilinear"
@@ -482,8 +482,6 @@ class Renderer:
 
     def render(self, scene: Scene, width: int = 256, height: int = 256, **kwargs) -> Image:
         """Render like :func:`volkit.gpu.render` (which documents the arguments) with this renderer's objects."""
-        from .._oblique import require_axis_aligned
-
         require_axis_aligned(scene.volume, "the GPU renderer")  # textures are axis-aligned (volkit/_oblique.py)
         # Make our context current for the call (another library, VTK for one, may have made its own current).
         with self.ctx:

@@ -16,7 +16,10 @@ import time
 
 import numpy as np
 
+import volkit.post as _post
+import volkit.splat as _cpu
 from .._errors import VolkitError
+from .._scene import Image
 from ._renderer import default_renderer
 
 __all__ = ["splat"]
@@ -25,10 +28,6 @@ __all__ = ["splat"]
 def splat(scene, width=128, height=128, *, footprint=None):
     """Splat ``scene`` on the GPU; the same arguments and result as :func:`volkit.splat.render` (``backend="gpu"``)."""
     import moderngl
-
-    from .. import post as _post
-    from .. import splat as _cpu
-    from .._render import Image
 
     footprint = _cpu.FOOTPRINT_SIGMA if footprint is None else float(footprint)
     if not footprint > 0:

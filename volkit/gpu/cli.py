@@ -4,21 +4,22 @@ from __future__ import annotations
 
 import sys
 
+from .. import load_scene
+from .._errors import VolkitError
+from .._io_util import atomic_path
+from ..cli import parse_pixel, parse_size
+from ._context import get_context
+from .explore import CLASSIFIERS, FILTERS, MARCHERS, Explorer
+
 __all__ = ["register", "cmd_explore"]
 
 
 def cmd_explore(args):
     import matplotlib
 
-    from .. import load_scene
-    from .._errors import VolkitError
-
     if args.save:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ._context import get_context
-    from .explore import Explorer
 
     if args.save and not str(args.save).lower().endswith((".png", ".pdf", ".svg")):
         raise VolkitError(f"--save {args.save!r} must end in .png, .pdf or .svg")
@@ -37,8 +38,6 @@ def cmd_explore(args):
         if args.sample is not None:
             ex.set_sample(args.sample)
     if args.save:
-        from .._io_util import atomic_path
-
         with atomic_path(args.save) as tmp:
             ex.fig.savefig(tmp, dpi=100, format=str(args.save).rsplit(".", 1)[-1])
         print(f"wrote {args.save}")
@@ -52,8 +51,6 @@ def cmd_explore(args):
 
 
 def register(subparsers):
-    from ..cli import parse_pixel, parse_size
-
     p = subparsers.add_parser(
         "explore", help="interactive explorer: GPU render, click a pixel to see its ray sample by sample",
         description="Open a matplotlib window with the GPU render of SCENE; click a pixel for its per-sample plots, "
@@ -61,9 +58,9 @@ def register(subparsers):
     p.add_argument("scene", help="TOML scene file or preset name (see `volkit scenes`)")
     p.add_argument("--size", type=parse_size, default=None, help="WxH (default 384x384)")
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default half a voxel)")
-    p.add_argument("--reconstruct", default=None, choices=["nearest", "trilinear", "catmull_rom"])
-    p.add_argument("--classify", default=None, choices=["pre", "post"])
-    p.add_argument("--march", default="front_to_back", choices=["front_to_back", "adaptive", "stored_steps"],
+    p.add_argument("--reconstruct", default=None, choices=FILTERS)
+    p.add_argument("--classify", default=None, choices=CLASSIFIERS)
+    p.add_argument("--march", default="front_to_back", choices=MARCHERS,
                    help="the marcher (slide 42's adaptive and stored steps have GPU twins; default front_to_back)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold (default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter seed (shared by render and traces)")

@@ -29,16 +29,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import TransferFunction, trace_pixel
+from .. import TransferFunction, load_scene, registry, trace_pixel
 from .._errors import VolkitError
 from .._render import Scene, default_step
 from .._transfer import PRESETS
+from . import cpu_twin, render
 
-__all__ = ["Explorer", "explore", "FILTERS", "MARCHERS"]
+__all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS"]
 
-FILTERS = ("nearest", "trilinear", "catmull_rom")
-#: The marchers the explorer offers (all have GPU twins); see :meth:`Explorer.set_march`.
-MARCHERS = ("front_to_back", "adaptive", "stored_steps")
+#: The explorer's buttons, from :mod:`volkit.registry`: the stages with a GPU twin.
+FILTERS = registry.names("reconstruct", gpu=True)
+CLASSIFIERS = registry.names("classify", gpu=True)
+#: The marchers the explorer offers (GPU twins with default parameters); see :meth:`Explorer.set_march`.
+MARCHERS = registry.names("march", explore=True)
 
 
 def _project(camera, point, width, height):
@@ -89,9 +92,9 @@ class Explorer:
         if not isinstance(scene, Scene):
             raise VolkitError(f"explore expects a volkit.Scene, got {type(scene).__name__}")
         if reconstruct not in FILTERS:
-            raise VolkitError(f"unknown reconstruction filter {reconstruct!r}; choose one of {list(FILTERS)}")
-        if classify not in ("pre", "post"):
-            raise VolkitError(f"unknown classification {classify!r}; choose 'pre' or 'post'")
+            raise VolkitError(registry.unknown("reconstruct", reconstruct, FILTERS))
+        if classify not in CLASSIFIERS:
+            raise VolkitError(registry.unknown("classify", classify, CLASSIFIERS))
         self._check_march(march, reconstruct)
         self.march = march
         self._marcher = None
@@ -201,27 +204,19 @@ class Explorer:
     @property
     def ray_seed(self):
         """The jitter seed of the render and the traced rays (None with stored steps, which do not jitter)."""
-        return None if self.march == "stored_steps" else self.seed
+        return self.seed if getattr(self._march_stage(), "jitters", True) else None
 
     def _march_stage(self):
-        from .. import accel
-
-        if self.march == "front_to_back":
-            return "front_to_back"
-        if self._marcher is None:
-            if self.march == "adaptive":
-                self._marcher = accel.adaptive(power=1.0, max_factor=4.0)
-            else:  # one grid for the GPU render and the CPU trace: bounds of the GPU's tabulated transfer function
-                from . import cpu_twin
-
-                grid = accel.StepGrid(cpu_twin(self.render_scene), tau_max=0.05, classify=self.classify)
-                self._marcher = accel.stored_steps(grid, max_factor=4.0)
+        if not registry.entry("march", self.march).factory:
+            return self.march
+        if self._marcher is None:  # one stage for the GPU render and the CPU trace: the preset on the GPU's scene
+            self._marcher = registry.build("march", self.march, cpu_twin(self.render_scene), self.classify)
         return self._marcher
 
     @staticmethod
     def _check_march(march, reconstruct):
         if march not in MARCHERS:
-            raise VolkitError(f"unknown marcher {march!r}; choose one of {list(MARCHERS)}")
+            raise VolkitError(registry.unknown("march", march, MARCHERS))
         if march != "front_to_back" and reconstruct == "nearest":
             raise VolkitError(f"the GPU {march} marcher needs a continuous filter (trilinear or catmull_rom), not nearest")
 
@@ -237,8 +232,6 @@ class Explorer:
 
     def rerender(self):
         """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel."""
-        from . import cpu_twin, render
-
         scene = self.render_scene
         self.image = render(scene, self.width, self.height, hardware_filter=self.hardware_filter, seed=self.ray_seed,
                             diagnostics=False, **self.stages)
@@ -288,14 +281,14 @@ class Explorer:
 
     def set_reconstruct(self, name: str):
         if name not in FILTERS:
-            raise VolkitError(f"unknown reconstruction filter {name!r}; choose one of {list(FILTERS)}")
+            raise VolkitError(registry.unknown("reconstruct", name, FILTERS))
         self._check_march(self.march, name)
         self.reconstruct = name
         return self.rerender()
 
     def set_classify(self, name: str):
-        if name not in ("pre", "post"):
-            raise VolkitError(f"unknown classification {name!r}; choose 'pre' or 'post'")
+        if name not in CLASSIFIERS:
+            raise VolkitError(registry.unknown("classify", name, CLASSIFIERS))
         self.classify = name
         self._marcher = None  # the stored steps bound the classified volume
         return self.rerender()
@@ -401,9 +394,24 @@ class Explorer:
 
 
 def explore(scene, width: int = 384, height: int = 384, **kwargs) -> Explorer:
-    """Open the explorer on ``scene`` (a :class:`volkit.Scene`, a preset name or a TOML path)."""
-    if not isinstance(scene, Scene):
-        from .. import load_scene
+    """Open the explorer on ``scene`` (a :class:`volkit.Scene`, a preset name or a TOML path).
 
+    In a notebook, select an interactive matplotlib backend first (``%matplotlib widget``).
+
+    Parameters
+    ----------
+    scene : volkit.Scene, preset name or TOML path
+    width, height : int
+    **kwargs
+        As for :class:`Explorer`.
+
+    Returns
+    -------
+    Explorer
+    """
+    if not isinstance(scene, Scene):
         scene = load_scene(scene)
     return Explorer(scene, width, height, **kwargs)
+
+
+explorer = explore  # the former volkit.gpu.explorer

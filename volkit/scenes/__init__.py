@@ -47,13 +47,25 @@ albedo``).
 
 from __future__ import annotations
 
+import inspect
 import sys
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
+import volkit.acquire as acquire
+import volkit.classify as _classify
+import volkit.light as _light
+import volkit.march as _march
+import volkit.post as _post
+import volkit.reconstruct as _reconstruct
 from .._camera import Camera
 from .._errors import VolkitError
+from .._scene import Scene
 from .._transfer import TransferFunction
+from .._volume import Volume
+from ..io import load
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -137,10 +149,6 @@ def _positive(value, key, source, hint=""):
 
 def _load_options(table, source):
     """``[volume.options]``: keyword arguments of :func:`volkit.io.load`, checked against its signature."""
-    import inspect
-
-    from ..io import load
-
     options = table.get("options", {})
     if not isinstance(options, dict):
         raise VolkitError(f"{source}: volume.options must be a table of volkit.io.load arguments")
@@ -153,9 +161,6 @@ def _load_options(table, source):
 
 
 def _volume(table, base, source):
-    from .. import acquire
-    from .._volume import Volume
-
     _check_keys(table, _VOLUME, "volume", source)
     if ("generator" in table) == ("file" in table):
         raise VolkitError(f"{source}: [volume] needs exactly one of 'generator' (a procedural volume) or 'file' (a data file)")
@@ -180,10 +185,6 @@ def _volume(table, base, source):
     path = Path(table["file"])
     if not path.is_absolute():
         path = base / path
-    try:
-        from ..io import load  # provided by the loaders module
-    except ImportError:  # pragma: no cover
-        raise VolkitError(f"{source}: loading data files needs volkit.io, which is not available") from None
     kwargs = _load_options(table, source)
     for key in ("spacing", "origin"):
         if key in table:
@@ -249,8 +250,6 @@ def framing_orbit(volume, fov=40.0, projection="perspective", up=(0.0, 0.0, 1.0)
     -------
     Camera
     """
-    import numpy as np
-
     radius = 0.5 * float(np.linalg.norm(volume.extent))
     target = volume.center if target is None else target
     if projection == "orthographic":
@@ -296,11 +295,6 @@ def _camera(table, volume, source):
 
 def _render_options(options, source):
     """``[render]``: every value checked here, so a bad one is refused by its key, not ignored or truncated."""
-    from .. import classify as _classify
-    from .. import march as _march
-    from .. import post as _post
-    from .. import reconstruct as _reconstruct
-
     _check_keys(options, _RENDER, "render", source)
     out = dict(options)
     for key in ("width", "height"):
@@ -333,8 +327,6 @@ def _render_options(options, source):
 
 def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
     """Build a :class:`volkit.Scene` from a parsed TOML document."""
-    from .._render import Scene
-
     _check_keys(doc, _TOP, "top level", source)
     for key in ("volume", "transfer", "camera"):
         if key not in doc:
@@ -345,8 +337,6 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
     options = _render_options(doc.get("render", {}), source)
     bg = doc.get("background", [0.0, 0.0, 0.0])
     bg = _num_list(bg, "background", 3, source)
-    from .. import light as _light
-
     lights_doc = doc.get("lights", [])
     if not isinstance(lights_doc, list):
         raise VolkitError(f"{source}: lights must be an array of tables ([[lights]])")

@@ -1,0 +1,128 @@
+"""The dispatcher: one :func:`render` that picks the engine (``backend="cpu"`` or ``"gpu"``).
+
+The CPU engine (:mod:`volkit._cpu`) and the GPU engine (:mod:`volkit.gpu`) sit
+side by side below this module and never import each other. The GPU package
+is imported only when a GPU render is asked for.
+"""
+
+from __future__ import annotations
+
+import difflib
+
+import volkit._oblique as _oblique
+import volkit.march as _march
+from ._cpu import render as _cpu_render
+from ._cpu import trace, trace_pixel
+from ._errors import VolkitError
+from ._render import resolve_march
+from ._scene import Image, Scene
+
+__all__ = ["render", "trace", "trace_pixel", "BACKENDS", "GPU_OPTIONS"]
+
+#: The engines :func:`render` can run.
+BACKENDS = ("cpu", "gpu")
+#: Options only the GPU engine takes (see :func:`volkit.gpu.render`).
+GPU_OPTIONS = ("slots", "hardware_filter", "volume_format", "diagnostics", "skip_empty")
+
+
+def render(
+    scene: Scene,
+    width: int = 256,
+    height: int = 256,
+    *,
+    step: float | None = None,
+    reconstruct="trilinear",
+    classify="post",
+    march="auto",
+    post=None,
+    threshold: float = _march.DEFAULT_THRESHOLD,
+    seed: int | None = None,
+    chunk: int = 8192,
+    progress=None,
+    backend: str = "cpu",
+    shadow=None,
+    shadow_step: float | None = None,
+    max_samples: float | None = None,
+    **gpu_options,
+) -> Image:
+    """Render a scene with the chosen pipeline stages, on the CPU (numpy reference) or the GPU.
+
+    Parameters
+    ----------
+    scene : Scene
+    width, height : int
+        Image size in pixels.
+    step : float, optional
+        Sample distance along each ray in world units; default the scene's
+        own (``scene.options["step"]``, e.g. from its file), else half the
+        smallest voxel spacing (:func:`volkit._render.default_step`).
+    reconstruct : name or callable ``(volume, points) -> values``
+        A ``reconstruct`` name of :mod:`volkit.registry` (``"nearest"``, ``"trilinear"``
+        (default), ``"catmull_rom"``), or a function.
+    classify : name or callable ``(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)``
+        ``"post"`` (default) or ``"pre"``.
+    march : name, spec value or callable, see :mod:`volkit.march`
+        ``"front_to_back"``, ``"left_riemann"``, ``"trapezoid"``, ``"closed_form"``, a spec
+        value (``volkit.accel.adaptive(...)``, ``volkit.accel.stored_steps(...)``,
+        ``volkit.iso.raycast_isosurface(...)``), or ``"auto"`` (default): the closed form for
+        a homogeneous volume, where it is exact and takes one sample per ray, front-to-back otherwise.
+    post : name or callable ``(radiance) -> display``
+        Default the scene's own (``scene.options["post"]``), else sRGB encoding.
+    threshold : float
+        Early-termination threshold on transmittance (0 disables it).
+    seed : int, optional
+        Jitter each pixel's sample grid by a hashed offset (reproducible).
+    chunk : int
+        CPU: rays marched together; bounds the memory (about ``chunk * 32 * 200`` bytes).
+    progress : bool, optional
+        CPU: show a progress bar on stderr for renders longer than a second
+        (default: only when stderr is a terminal).
+    backend : "cpu" or "gpu"
+        ``"gpu"`` renders with the moderngl fragment-shader twin (:mod:`volkit.gpu`).
+    shadow : callable, optional
+        CPU: shadow-ray stage of lit scenes (:func:`volkit.light.shadow_transmittance`).
+    shadow_step : float, optional
+        Sample distance of shadow rays (default: ``step``).
+    max_samples : float, optional
+        CPU budget: a render estimated (chord / step summed over the pixels) to take more samples is refused
+        before it starts, with the fix named. Default ``VOLKIT_MAX_SAMPLES`` or 1e9; ``float('inf')`` lifts it.
+    **gpu_options
+        Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
+        ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
+
+    Returns
+    -------
+    Image
+        Linear ``radiance`` (H, W, 3), ``transmittance``, ``samples``, ``depth`` and ``info``.
+
+    Examples
+    --------
+    >>> import volkit
+    >>> image = volkit.render(volkit.load_scene("blobs"), 8, 8)
+    >>> image.radiance.shape
+    (8, 8, 3)
+    """
+    if isinstance(scene, Scene):
+        march = resolve_march(scene, march, reconstruct, classify)
+        post = scene.options.get("post") if post is None else post  # a scene file's [render] post
+    if backend == "gpu":
+        import volkit.gpu as gpu  # only now: importing the GPU engine is not free
+
+        if isinstance(scene, Scene):
+            _oblique.require_axis_aligned(scene.volume, "the GPU renderer")
+        if shadow is not None:
+            raise VolkitError("a custom shadow stage is a Python function and runs on the CPU only; use backend='cpu'")
+        unknown = set(gpu_options) - set(GPU_OPTIONS)
+        if unknown:
+            raise VolkitError(f"render: unknown option(s) {sorted(unknown)} for the GPU backend; valid: {sorted(GPU_OPTIONS)}")
+        return gpu.render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
+                          post=post, threshold=threshold, seed=seed, shadow_step=shadow_step, **gpu_options)
+    if backend != "cpu":
+        close = difflib.get_close_matches(str(backend), BACKENDS, 1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise VolkitError(f"unknown backend {backend!r}{hint}; choose 'cpu' or 'gpu'")
+    if gpu_options:
+        raise VolkitError(f"render: {sorted(gpu_options)} only apply to backend='gpu' (or the option name is misspelt)")
+    return _cpu_render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
+                       post=post, threshold=threshold, seed=seed, chunk=chunk, progress=progress, shadow=shadow,
+                       shadow_step=shadow_step, max_samples=max_samples)

@@ -1,0 +1,408 @@
+"""The one registry of swappable stages: every method's name is written here once.
+
+Each :class:`Entry` names a stage by ``(kind, name)`` and points at its CPU
+reference by address (``"module:attribute"``), resolved on first use, so this
+module sits below every stage and imports none of them. Everything that lists
+stage names derives the list from here: the command line's ``choices``, the
+explorer's buttons, the GPU engine's supported set and the "unknown ...; did
+you mean ...?" errors of :func:`get`.
+
+Kinds (the stage signatures are in ``docs/ARCHITECTURE.md``):
+
+``reconstruct``  ``f(volume, points) -> values`` (:mod:`volkit.reconstruct`)
+``classify``     ``f(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)``
+``march``        ``f(field, origins, directions, t_enter, t_exit, step, background, *, threshold, jitter, record)``
+``light``        light sources (:mod:`volkit.light`)
+``phase``        ``f(cos_theta) -> density`` per steradian
+``shadow``       ``f(field, points, to_light, distance, lower, upper, step, threshold) -> T``
+``post``         ``f(radiance) -> display`` (:mod:`volkit.post`)
+``generator``    volume generators of scene files (:mod:`volkit.acquire`)
+
+A *plain* entry is the stage itself (``march="front_to_back"``). A *factory*
+entry takes parameters and returns a stage value, a small frozen dataclass
+(:class:`MarchSpec`: ``volkit.accel.adaptive(power=1)`` is an
+``Adaptive(power=1.0, ...)``); its ``preset`` is the builder of a default
+instance for a scene, which the explorer uses.
+
+Adding a method: its CPU module (a function, or a spec class with ``kind``
+and ``__call__``), its GLSL file, one line below, its tests.
+
+Examples
+--------
+>>> from volkit import registry
+>>> registry.names("reconstruct")
+('nearest', 'trilinear', 'catmull_rom')
+>>> registry.get("reconstruct", "trilinear").__name__
+'trilinear'
+>>> registry.get("march", "front_to_bak")
+Traceback (most recent call last):
+...
+volkit._errors.VolkitError: unknown marcher 'front_to_bak' (did you mean 'front_to_back'?); choose one of ...
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+from ._errors import VolkitError
+
+__all__ = ["Entry", "MarchSpec", "KINDS", "ENTRIES", "ENGINES", "entry", "entries", "names", "get", "table", "build",
+           "kind_of", "unknown", "engine"]
+
+#: The stage kinds and how an error names each.
+KINDS = {
+    "reconstruct": "reconstruction filter",
+    "classify": "classification",
+    "march": "marcher",
+    "light": "light",
+    "phase": "phase function",
+    "shadow": "shadow-ray stage",
+    "post": "post-processing",
+    "generator": "volume generator",
+}
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One registered stage.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    name : str
+        The name a user writes (``render(march=name)``, a scene file, a CLI option).
+    target : str
+        ``"module:attribute"`` of the CPU reference (a stage, or a factory of stage values).
+    glsl : str or None
+        The GPU twin (file in ``volkit/gpu/glsl``), None where there is none.
+    factory : bool
+        True when ``target`` builds stage values from parameters (not a stage itself).
+    preset : str or None
+        ``"module:attribute"`` of ``f(scene, classify) -> stage``: a default instance for a scene.
+    explore : bool
+        Offered as a button in the explorer (:mod:`volkit.gpu.explore`; a GPU twin and, for a factory, a preset).
+    summary : str
+        One line for help texts.
+    """
+
+    kind: str
+    name: str
+    target: str
+    glsl: str | None = None
+    factory: bool = False
+    preset: str | None = None
+    explore: bool = False
+    summary: str = ""
+
+    def load(self):
+        """The object at :attr:`target` (imported on first use).
+
+        Returns
+        -------
+        object
+            The stage function, or the factory for factory entries.
+        """
+        return _resolve(self.target)
+
+
+class MarchSpec:
+    """Base of marcher values: a frozen dataclass with the parameters, callable as a marcher.
+
+    Subclasses set ``kind`` (their registry name, which the GPU engine dispatches on)
+    and implement ``__call__`` with the marcher signature. ``jitters`` says whether
+    the marcher honours per-pixel jitter offsets.
+    """
+
+    kind: ClassVar[str] = ""
+    jitters: ClassVar[bool] = True
+
+    @property
+    def __name__(self) -> str:  # what Image.info["march"] shows
+        args = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v!r}" for k, v in self._label().items())
+        return f"{self.kind}({args})"
+
+    def _label(self) -> dict:
+        return {}
+
+
+def kind_of(stage) -> str | None:
+    """The registry name of a stage value's family (``"adaptive"`` for ``accel.adaptive(...)``), else None.
+
+    Parameters
+    ----------
+    stage : object
+        A stage name, function or spec value.
+
+    Returns
+    -------
+    str or None
+    """
+    kind = getattr(type(stage), "kind", None)
+    return kind if isinstance(kind, str) and kind else None
+
+
+def _e(kind, name, target, glsl=None, **kw):
+    return Entry(kind, name, target, glsl, **kw)
+
+
+#: Every swappable stage, in the order lists show them.
+ENTRIES = (
+    _e("reconstruct", "nearest", "volkit.reconstruct:nearest", "reconstruct_nearest.glsl", summary="nearest node"),
+    _e("reconstruct", "trilinear", "volkit.reconstruct:trilinear", "reconstruct_trilinear.glsl", summary="trilinear interpolation"),
+    _e("reconstruct", "catmull_rom", "volkit.reconstruct:catmull_rom", "reconstruct_catmull_rom.glsl", summary="Catmull-Rom cubic"),
+    _e("classify", "post", "volkit.classify:post", "classify_post.glsl", summary="reconstruct, then classify"),
+    _e("classify", "pre", "volkit.classify:pre", "classify_pre.glsl", summary="classify the voxels, then reconstruct"),
+    _e("march", "front_to_back", "volkit.march:front_to_back", "raymarch.glsl", explore=True, summary="midpoint rule (slide 36)"),
+    _e("march", "left_riemann", "volkit.march:left_riemann", "raymarch.glsl", summary="left Riemann sum"),
+    _e("march", "trapezoid", "volkit.march:trapezoid", "raymarch.glsl", summary="trapezoid rule"),
+    _e("march", "closed_form", "volkit.march:closed_form", "raymarch.glsl", summary="Beer's law over the chord"),
+    _e("march", "adaptive", "volkit.accel:Adaptive", "raymarch.glsl", factory=True, preset="volkit.accel:Adaptive.preset", explore=True,
+       summary="step grows as T falls"),
+    _e("march", "stored_steps", "volkit.accel:StoredSteps", "raymarch.glsl", factory=True,
+       preset="volkit.accel:StoredSteps.preset", explore=True, summary="per-brick stored steps"),
+    _e("march", "skip_empty", "volkit.accel:SkipEmpty", None, factory=True, summary="front-to-back, empty bricks skipped"),
+    _e("march", "isosurface", "volkit.iso:Isosurface", "raymarch.glsl", factory=True, summary="ray-cast isosurface"),
+    _e("light", "point", "volkit._lights:PointLight", "raymarch.glsl", factory=True, summary="inverse-square point light"),
+    _e("light", "directional", "volkit._lights:DirectionalLight", "raymarch.glsl", factory=True, summary="parallel light"),
+    _e("light", "ambient", "volkit._lights:AmbientLight", "raymarch.glsl", factory=True, summary="constant in-scattered radiance"),
+    _e("phase", "isotropic", "volkit.light:isotropic", "raymarch.glsl", summary="1 / (4 pi)"),
+    _e("phase", "henyey_greenstein", "volkit.light:HenyeyGreenstein", "raymarch.glsl", factory=True, summary="Henyey-Greenstein, parameter g"),
+    _e("shadow", "ray_march", "volkit.light:shadow_transmittance", "raymarch.glsl", summary="midpoint-marched shadow ray"),
+    _e("post", "srgb", "volkit.post:srgb", summary="sRGB encoding (default)"),
+    _e("post", "reinhard", "volkit.post:reinhard_srgb", summary="Reinhard tone map, then sRGB"),
+    _e("post", "clamp", "volkit.post:clamp", summary="clip to [0, 1]"),
+    _e("post", "gamma", "volkit.post:gamma22", summary="gamma 2.2"),
+    _e("post", "linear", "volkit.post:identity", summary="linear radiance"),
+    _e("generator", "constant", "volkit.acquire.procedural:constant"),
+    _e("generator", "linear_ramp", "volkit.acquire.procedural:linear_ramp"),
+    _e("generator", "gaussian_blobs", "volkit.acquire.procedural:gaussian_blobs"),
+    _e("generator", "exponential_fog", "volkit.acquire.procedural:exponential_fog"),
+    _e("generator", "marschner_lobb", "volkit.acquire.procedural:marschner_lobb"),
+    _e("generator", "perlin_fog", "volkit.acquire.procedural:perlin_fog"),
+    _e("generator", "shepp_logan", "volkit.acquire.ct:shepp_logan"),
+    _e("generator", "ct_scan", "volkit.acquire.ct:ct_scan"),
+    _e("generator", "mri_spin_echo", "volkit.acquire.mri:mri_spin_echo"),
+    _e("generator", "pet_mlem", "volkit.acquire.pet:pet_mlem"),
+    _e("generator", "bmode", "volkit.acquire.ultrasound:bmode"),
+    _e("generator", "confocal_beads", "volkit.acquire.microscopy:confocal_beads"),
+    _e("generator", "smoke_plume", "volkit.acquire.simulation:smoke_plume"),
+)
+
+_BY_KEY = {(e.kind, e.name): e for e in ENTRIES}
+assert len(_BY_KEY) == len(ENTRIES), "a registry name is written twice"
+
+
+def _resolve(address: str):
+    module, _, attr = address.partition(":")
+    obj = importlib.import_module(module)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _check_kind(kind: str):
+    if kind not in KINDS:
+        raise VolkitError(f"unknown stage kind {kind!r}; choose one of {', '.join(KINDS)}")
+
+
+def entries(kind: str, *, gpu: bool | None = None, **match) -> tuple:
+    """The entries of one kind, in registry order.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    gpu : bool, optional
+        True: only entries with a GLSL twin; False: only those without.
+    **match
+        Entry fields and the values they must have, e.g. ``factory=False``, ``explore=True``.
+
+    Returns
+    -------
+    tuple of Entry
+    """
+    _check_kind(kind)
+    fields = set(Entry.__dataclass_fields__)
+    bad = set(match) - fields
+    if bad:
+        raise VolkitError(f"registry.entries: unknown field(s) {sorted(bad)}; fields: {sorted(fields)}")
+    return tuple(e for e in ENTRIES if e.kind == kind and (gpu is None or (e.glsl is not None) == gpu)
+                 and all(getattr(e, k) == v for k, v in match.items()))
+
+
+def names(kind: str, **filters) -> tuple:
+    """The registered names of one kind (filters as in :func:`entries`).
+
+    Parameters
+    ----------
+    kind : str
+    **filters
+        ``gpu=`` and the field matches of :func:`entries`.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return tuple(e.name for e in entries(kind, **filters))
+
+
+def entry(kind: str, name: str) -> Entry:
+    """The entry ``(kind, name)``; an unknown name raises an error with the closest names.
+
+    Parameters
+    ----------
+    kind, name : str
+
+    Returns
+    -------
+    Entry
+
+    Raises
+    ------
+    VolkitError
+        Unknown name: says which names exist and the closest match.
+    """
+    _check_kind(kind)
+    hit = _BY_KEY.get((kind, name)) if isinstance(name, str) else None
+    if hit is None:
+        raise VolkitError(unknown(kind, name))
+    return hit
+
+
+def unknown(kind: str, name, valid=None) -> str:
+    """The message for an unknown stage name: the valid names and the closest one.
+
+    Parameters
+    ----------
+    kind : str
+    name : object
+        What the user passed.
+    valid : sequence of str, optional
+        The names valid here (default: every name of ``kind``).
+
+    Returns
+    -------
+    str
+    """
+    valid = list(names(kind) if valid is None else valid)
+    close = difflib.get_close_matches(str(name), valid, 1) if isinstance(name, str) else []
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown {KINDS[kind]} {name!r}{hint}; choose one of {', '.join(valid)} or pass a function"
+
+
+def get(kind: str, name_or_stage):
+    """The stage for a name, or a stage (function or spec value) passed through.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    name_or_stage : str or callable
+        A registered plain name, or the stage itself.
+
+    Returns
+    -------
+    callable
+
+    Raises
+    ------
+    VolkitError
+        An unknown name (with the closest valid one), or a factory's name (it needs parameters).
+    """
+    if callable(name_or_stage):
+        return name_or_stage
+    e = entry(kind, name_or_stage)
+    if e.factory:
+        raise VolkitError(f"{KINDS[kind]} {e.name!r} takes parameters: build it with {e.target.replace(':', '.')}(...) "
+                          f"and pass the value")
+    return e.load()
+
+
+def build(kind: str, name: str, scene, classify: str = "post"):
+    """A default instance of a stage for ``scene``: the plain stage, or the factory entry's ``preset``.
+
+    Parameters
+    ----------
+    kind, name : str
+    scene : volkit.Scene
+        The scene a preset may bound (stored steps read its volume and transfer function).
+    classify : str
+        The classification the render uses (a preset may depend on it).
+
+    Returns
+    -------
+    callable
+    """
+    e = entry(kind, name)
+    if not e.factory:
+        return e.load()
+    if e.preset is None:
+        raise VolkitError(f"{KINDS[kind]} {name!r} has no default parameters; build it with {e.target.replace(':', '.')}(...)")
+    return _resolve(e.preset)(scene, classify)
+
+
+class _Table(Mapping):
+    """A read-only name -> stage view of one kind's plain entries (the legacy ``MARCHERS``-style dicts)."""
+
+    def __init__(self, kind: str):
+        self.kind = kind
+
+    def __getitem__(self, name):
+        e = _BY_KEY.get((self.kind, name))
+        if e is None or e.factory:
+            raise KeyError(name)
+        return e.load()
+
+    def __iter__(self):
+        return iter(names(self.kind, factory=False))
+
+    def __len__(self):
+        return len(names(self.kind, factory=False))
+
+    def __repr__(self):
+        return f"registry.table({self.kind!r}): {list(self)}"
+
+
+def table(kind: str) -> Mapping:
+    """Name -> stage for the plain entries of ``kind`` (resolved on access).
+
+    Parameters
+    ----------
+    kind : str
+
+    Returns
+    -------
+    Mapping
+    """
+    _check_kind(kind)
+    return _Table(kind)
+
+
+#: The engines by backend name. A stage function that offers ``backend="gpu"``
+#: (``montecarlo.path_trace``, ``splat.render``) reaches the GPU engine through
+#: :func:`engine`, by name, so no stage module imports an engine.
+ENGINES = {"cpu": "volkit._cpu", "gpu": "volkit.gpu"}
+
+
+def engine(backend: str):
+    """The engine module for a backend name (imported on first use).
+
+    Parameters
+    ----------
+    backend : "cpu" or "gpu"
+
+    Returns
+    -------
+    module
+        :mod:`volkit._cpu` or :mod:`volkit.gpu`.
+    """
+    if backend not in ENGINES:
+        close = difflib.get_close_matches(str(backend), list(ENGINES), 1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise VolkitError(f"unknown backend {backend!r}{hint}; choose 'cpu' or 'gpu'")
+    return importlib.import_module(ENGINES[backend])
