@@ -38,8 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
+import volkit.accel as accel
+import volkit.montecarlo as montecarlo
 from . import Camera, Scene, TransferFunction, load_scene, render
-from .acquire import gaussian_blobs
+from ._io_util import atomic_path, atomic_write_text
+from .acquire import ct, gaussian_blobs, mri, pet
+from .io import load
+from .march import intersect_box, interval_count
 
 
 def throughput_scene(n=128):
@@ -56,7 +61,6 @@ def naive_render(scene, width, height, step):
     kept only as the speed baseline.
     """
     vol, tf = scene.volume, scene.transfer
-    from .march import intersect_box, interval_count
 
     o, d = scene.camera.rays(width, height)
     o, d = o.reshape(-1, 3), d.reshape(-1, 3)
@@ -121,8 +125,6 @@ def bench_loaded(size=64, n=256, repeat=3):
     """Render time of a loaded volume over that of the same array built in memory (same scene, same run)."""
     import tempfile
 
-    from .io import load
-
     scene = throughput_scene(n)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "blobs.raw"
@@ -180,14 +182,10 @@ def bench_accuracy(size=48, quick=False):
 
 def bench_acceleration(size=64):
     """Front-to-back versus skipping, adaptive steps and early termination on a sparse scene."""
-    from . import accel
-    from .acquire import gaussian_blobs
-
     vol = gaussian_blobs(shape=(64, 64, 64), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
     tf = TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
-    from . import Camera as _Camera
 
-    scene = Scene(vol, tf, _Camera.orbit(distance=4.0, azimuth=30, elevation=20))
+    scene = Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=20))
     ref = render(scene, size, size, step=0.0025, threshold=0.0).radiance
     grid = accel.MacroGrid(scene, brick=8)
     methods = {"front_to_back": dict(threshold=0.0), "skip_empty": dict(threshold=0.0, march=accel.skip_empty(grid)),
@@ -202,8 +200,6 @@ def bench_acceleration(size=64):
 
 def bench_lit(size=32, quick=False):
     """A lit scene two ways: ray marching with shadow rays, and path tracing with one bounce."""
-    from . import montecarlo
-
     scene = load_scene("smoke_lit")
     ref = render(scene, size, size, step=0.005, shadow_step=0.005, threshold=0.0).radiance
     rows = []
@@ -224,8 +220,6 @@ def bench_acquisition(n=64, quick=False):
     Errors are RMSEs against each phantom, relative to its maximum (so the three share one axis).
     PET uses noisy counts (1e6): its error first falls, then rises as MLEM fits the noise.
     """
-    from .acquire import ct, mri, pet
-
     slab = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
     rows = []
     rel = lambda rec, truth: float(np.sqrt(np.mean((rec - truth) ** 2)) / np.abs(truth).max())
@@ -258,8 +252,6 @@ def bench_gridding(n=128, quick=False):
 
     Error: the relative difference from the exact adjoint (which is 0 up to rounding; charted at 1e-16).
     """
-    from .acquire import mri
-
     nu = mri.radial_trajectory(int(np.pi / 2 * n), 2 * n).reshape(-1, 2)
     rng = np.random.default_rng(0)
     y = rng.standard_normal((nu.shape[0], 1)) + 1j * rng.standard_normal((nu.shape[0], 1))
@@ -277,8 +269,6 @@ def _chart_rows(rows, key, path, title, xlabel, ylabel="RMSE vs converged refere
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ._io_util import atomic_path
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for name in dict.fromkeys(r[key] for r in rows):
@@ -299,8 +289,6 @@ def chart(acc, path):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ._io_util import atomic_path
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for key in sorted({(r["march"], r["reconstruct"]) for r in acc}):
@@ -374,7 +362,6 @@ def main(argv=None):
     _report(acq_rows, "acquisition: reconstruction time against error (RMSE / phantom maximum)", "rel. RMSE", 30, 14)
     _chart_rows(acq_rows, "method", out / "acquisition_speed_accuracy.png", "reconstruction: time against error",
                 "time [s]", "RMSE against the phantom / its maximum")
-    from ._io_util import atomic_write_text
 
     atomic_write_text(out / "cpu_bench.json", json.dumps({"throughput": thr, "loaded": ld, "memory": mem, "accuracy": acc,
                                                           "acceleration": acc_rows, "lit": lit_rows,

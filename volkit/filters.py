@@ -27,6 +27,7 @@ from ._errors import VolkitError, check_positive
 from ._oblique import require_axis_aligned as _require_axis_aligned
 from ._volume import Volume
 from .acquire.ct import WINDOWS
+from .reconstruct import get_filter
 
 __all__ = ["Report", "clean_nonfinite", "gaussian", "median", "bilateral", "window_level", "normalize",
            "resample", "crop", "WINDOWS"]
@@ -260,8 +261,6 @@ def resample(volume: Volume, spacing="isotropic", shape=None, reconstruct="trili
     reconstruct : str or callable
         A reconstruction stage ``f(volume, points)`` (``nearest``, ``trilinear``, ``catmull_rom`` or your own).
     """
-    from .reconstruct import get_filter
-
     _check_volume(volume, "resample")
     _require_axis_aligned(volume, "resample")  # its grid is built along the world axes
     filt = get_filter(reconstruct)

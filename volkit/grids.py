@@ -28,6 +28,7 @@ import numpy as np
 
 from ._errors import VolkitError, check_points
 from ._volume import Volume
+from .acquire.procedural import grid
 
 __all__ = ["barycentric", "TetMesh", "CurvilinearGrid", "PointCloud", "resample_tetrahedra", "resample_points",
            "warped_grid", "tetrahedralize", "to_pyvista", "from_pyvista", "ResampleReport"]
@@ -87,8 +88,6 @@ def barycentric(vertices, points) -> np.ndarray:
 
 
 def _target_grid(shape, bounds, default_bounds):
-    from .acquire.procedural import grid
-
     if bounds is None:
         bounds = default_bounds
     pts, spacing, origin = grid(shape, bounds)
@@ -339,8 +338,6 @@ def warped_grid(field, shape=(12, 12, 12), bounds=((-1, -1, -1), (1, 1, 1)), amp
     (coordinates and displacement in units of the half-extent) has no normal component on the box
     faces, so the warped grid fills the same box. Keep ``amplitude`` below 1/pi so no cell folds over.
     """
-    from .acquire.procedural import grid
-
     pts, _, _ = grid(shape, bounds)
     lo, hi = (np.asarray(b, float) for b in bounds)
     c, h = 0.5 * (lo + hi), 0.5 * (hi - lo)

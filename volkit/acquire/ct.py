@@ -31,6 +31,7 @@ import numpy as np
 
 from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
+from .noise import PERLIN_BOUND, fbm
 from .procedural import grid
 
 __all__ = [
@@ -172,8 +173,6 @@ def shepp_logan(shape=(64, 64, 64), bounds=HEAD_BOUNDS, scale=10.0, units="mu", 
                     hu += _shepp_logan_hu(pts + spacing * np.array([ox, oy, oz]), scale)
         hu /= s**3
     if texture:
-        from .noise import PERLIN_BOUND, fbm
-
         head = hu > -500.0
         hu = hu + head * float(texture) * fbm(pts / float(scale), frequency=8.0, octaves=3, seed=seed) / PERLIN_BOUND
     data = hu if units == "hu" else hu_to_mu(hu, mu_water)

@@ -36,6 +36,7 @@ import numpy as np
 
 from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
+from .noise import PERLIN_BOUND, fbm
 from .ct import HEAD_BOUNDS, _ellipsoid_masks
 from .procedural import grid
 
@@ -91,8 +92,6 @@ def mri_phantom(shape=(64, 64, 64), bounds=HEAD_BOUNDS, scale=10.0, seed=0, text
     table = np.array([TISSUES[n] for n in names])
     pd, t1, t2 = (table[label, i] for i in range(3))
     if texture:
-        from .noise import PERLIN_BOUND, fbm
-
         pd = pd * np.clip(1.0 + float(texture) * fbm(p, frequency=8.0, octaves=3, seed=seed) / PERLIN_BOUND, 0.0, None)
     mk = lambda d, n: Volume(d, spacing=spacing, origin=origin, name=n)  # noqa: E731
     return MRIPhantom(mk(pd, "proton_density"), mk(t1, "T1_ms"), mk(t2, "T2_ms"))

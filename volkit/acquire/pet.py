@@ -39,7 +39,7 @@ import numpy as np
 
 from .._errors import VolkitError, check_positive, check_seed
 from .._volume import Volume
-from .ct import HEAD_BOUNDS, MU_WATER, _angles, _ellipsoid_masks
+from .ct import HEAD_BOUNDS, MU_WATER, _angles, _ellipsoid_masks, shepp_logan
 from .procedural import grid
 
 __all__ = ["UPTAKE", "activity_phantom", "system_matrix", "PETScan", "pet_scan", "mu_511_from_ct", "mlem_update", "mlem",
@@ -300,8 +300,6 @@ def pet_mlem(shape=(48, 48, 16), bounds=HEAD_BOUNDS, counts=1e6, iterations=20, 
     act = activity_phantom(shape, bounds)
     mu = None
     if attenuation:
-        from .ct import shepp_logan
-
         mu = mu_511_from_ct(shepp_logan(shape, bounds))
     rec = mlem(pet_scan(act, mu, counts=counts, angles=angles, seed=seed), iterations)
     rec = rec.replace(name="pet_mlem")

@@ -17,6 +17,7 @@ import numpy as np
 import volkit.registry as registry
 from .._errors import VolkitError
 from .._volume import Volume
+from .noise import PERLIN_BOUND, fbm
 
 __all__ = [
     "grid",
@@ -152,8 +153,6 @@ def marschner_lobb(shape=(41, 41, 41), bounds=DEFAULT_BOUNDS, f_m=6.0, alpha=0.2
 
 
 def _perlin_fog_field(points, density=1.0, contrast=0.8, frequency=2.0, octaves=4, persistence=0.5, seed=0):
-    from .noise import PERLIN_BOUND, fbm
-
     n = fbm(points, frequency=frequency, octaves=octaves, persistence=persistence, seed=seed) / PERLIN_BOUND
     return float(density) * np.maximum(0.0, 1.0 + float(contrast) * n)
 

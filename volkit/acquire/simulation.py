@@ -28,6 +28,7 @@ import numpy as np
 
 from .._errors import VolkitError, check_positive
 from .._volume import Volume
+from .noise import PERLIN_BOUND, fbm
 from .procedural import grid
 
 __all__ = ["plume_fields", "smoke_plume", "PLUME_BOUNDS"]
@@ -92,8 +93,6 @@ def plume_fields(shape=(40, 40, 56), bounds=PLUME_BOUNDS, heat_release=20e3, alp
     shape_r = np.exp(-(pts[..., 0] ** 2 + pts[..., 1] ** 2) / (b * b))
     mod = 1.0
     if turbulence:
-        from .noise import PERLIN_BOUND, fbm
-
         # eddies scale with the plume width: noise frequency in units of the local radius
         q = pts / np.maximum(b, 1e-6)[..., None] * 0.5
         q[..., 2] = pts[..., 2] * 4.0

@@ -33,6 +33,7 @@ from .. import TransferFunction, load_scene, registry, trace_pixel
 from .._errors import VolkitError
 from .._render import Scene, default_step
 from .._transfer import PRESETS
+from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
 
 __all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS"]
@@ -315,8 +316,6 @@ class Explorer:
     # ---- drawing -----------------------------------------------------------------------------------------------
     def _draw(self, plots=True):
         """Refresh the artists; ``plots=False`` (a sample step) only moves the highlight, fast."""
-        from ..figures import plot_ray
-
         rec = self.record
         if rec is None or self.pixel is None:
             self._redraw()
@@ -361,8 +360,6 @@ class Explorer:
 
         Returns False when the axes do not hold plot_ray's lines (then the caller re-plots).
         """
-        from ..figures import background_step, ray_xlim
-
         ax_s, ax_t, ax_c, ax_l = self.axes
         if [len(ax.lines) for ax in self.axes] != [2, 3, 4, 10] or not ax_s.get_visible():
             return False
