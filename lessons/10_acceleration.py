@@ -137,10 +137,18 @@ for label, dt, err, s in rows:
 # ## Bulk integration over homogeneous bricks
 #
 # In segmented or piecewise-constant data, whole bricks have one extinction
-# and one colour. There the midpoint rule is Beer's law, exact for an
-# interval of any length, so `StepGrid(..., bulk=True)` crosses such a brick
-# in a single interval (the vectorized, GPU-ready form of `march_bricks`).
-# The image is the same to rounding; the samples are fewer.
+# and one colour. Without lights (or with ambient light only) the volume
+# radiance is then constant in the brick and the midpoint rule is Beer's law,
+# exact for an interval of any length, so `StepGrid(..., bulk=True)` crosses
+# such a brick in a single interval (the vectorized, GPU-ready form of
+# `march_bricks`). The image is the same to rounding; the samples are fewer.
+#
+# Under a point or directional light it is not exact: the shadow ray from a
+# point deep in the brick crosses more of it than one near the lit face, so
+# the in-scattered light varies inside a brick of constant sigma_t, and one
+# midpoint sample cannot stand for it (on a lit cube of sigma_t 10: 12% of the
+# peak radiance off). volkit refuses bulk bricks with such a lit field, on the
+# CPU and the GPU; `march_bricks` marches a lit scene's homogeneous bricks.
 
 # %%
 m = lesson.size(65, 33)

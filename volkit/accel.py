@@ -11,9 +11,13 @@ opaque material. The other accelerations of slide 42 avoid work *in front*:
   sigma_t; samples in bricks whose bound is 0 cannot contribute, so the
   marcher does not reconstruct or classify them. The image is *identical* to
   front-to-back marching; only the work changes.
-* **Bulk integration over homogeneous bricks** (:func:`march_bricks`): walk the
-  bricks with the DDA; skip empty ones, integrate homogeneous ones (bound
-  equals the lower bound) in closed form, ray-march the rest.
+* **Bulk integration over homogeneous bricks** (:func:`march_bricks`,
+  ``StepGrid(bulk=True)``): walk the bricks with the DDA; skip empty ones,
+  integrate homogeneous ones (bound equals the lower bound) in closed form,
+  ray-march the rest. Exact only where the volume radiance is constant in a
+  homogeneous brick: unlit, or lit by ambient light alone; under a point or
+  directional light (:func:`shadowed`) shadowing varies inside the brick, so
+  :func:`march_bricks` marches it and :func:`stored_steps` refuses a bulk grid.
 * **Stored maximum step sizes** (:class:`StepGrid`, :func:`stored_steps`):
   precompute, per brick, the largest step whose optical depth cannot exceed
   ``tau_max`` (``tau_max / sigma_max`` from the brick's bound) and store it
@@ -33,6 +37,7 @@ from typing import ClassVar
 import numpy as np
 
 import volkit.classify as _classify
+import volkit.light as _light
 import volkit.march as _march
 import volkit.reconstruct as _reconstruct
 from ._errors import VolkitError, check_positive
@@ -40,7 +45,7 @@ from ._oblique import require_axis_aligned as _require_axis_aligned
 from ._scene import Scene
 from .registry import MarchSpec
 
-__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "StepGrid", "stored_steps", "adaptive",
+__all__ = ["MacroGrid", "dda", "skip_empty", "march_bricks", "shadowed", "StepGrid", "stored_steps", "adaptive",
            "SkipEmpty", "StoredSteps", "Adaptive"]
 
 
@@ -235,11 +240,60 @@ def dda(origin, direction, lower, cell, dims, t_enter, t_exit):
     return np.array(cells, dtype=np.int64).reshape(-1, 3), np.array(t0s), np.array(t1s)
 
 
+def shadowed(scene) -> bool:
+    """True when the scene's volume radiance varies inside a homogeneous brick: it is lit by a point or directional light.
+
+    Shadowing (the transmittance towards the light) changes along every ray
+    through the medium, so one constant-sigma, constant-emission brick still has
+    a varying in-scattered radiance. Unlit scenes and scenes lit only by ambient
+    light (``Lv = Le + albedo * L_ambient``, constant where the value is) are not.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+
+    Returns
+    -------
+    bool
+    """
+    return scene.lit and any(not isinstance(lt, _light.AmbientLight) for lt in scene.lights)
+
+
+def _constant_source(field) -> bool:
+    """True when a field's volume radiance is a function of the data value alone (unlit, or ambient light only)."""
+    if not getattr(field, "needs_direction", False):
+        return True
+    return isinstance(field, _light.LitField) and all(isinstance(lt, _light.AmbientLight) for lt in field.lights)
+
+
 def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = None, reconstruct="trilinear"):
     """One ray, brick by brick (3D DDA): skip empty bricks, closed form in homogeneous ones, march the rest.
 
-    Returns ``(L, T, evaluations)``. Post-classification only. Educational:
-    a per-ray loop; the lesson compares its evaluation count with plain marching.
+    Post-classification only. Educational: a per-ray loop; the lesson compares
+    its evaluation count with plain marching. A lit scene's bricks are marched
+    with the lit field (single scattering, shadow rays of step ``step``, as
+    :func:`volkit.render`); the closed form is used in homogeneous bricks only
+    where it is exact, i.e. unless :func:`shadowed`.
+
+    GPU twin: the brick DDA of ``glsl/march_stored.glsl`` (with ``StepGrid(bulk=True)``).
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    origin, direction : (3,)
+        The ray (``direction`` is normalised).
+    step : float
+        Sample distance in marched bricks.
+    grid : MacroGrid, optional
+        The brick bounds (default ``MacroGrid(scene)``).
+    reconstruct : str or callable
+
+    Returns
+    -------
+    L : (3,) radiance, background included
+    T : float transmittance
+    evaluations : int
+        Field evaluations made (one per homogeneous brick crossed in closed form).
     """
     grid = grid or MacroGrid(scene)
     step = check_positive(step, "step")
@@ -255,10 +309,14 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
     def field(p):
         return _classify.post(vol, tf, p, recon)
 
+    if scene.lit:
+        field = _light.lit_field(field, tf, scene.lights, *vol.bounds, phase=scene.phase or _light.isotropic,
+                                 shadow_step=step)
+    bulk = not shadowed(scene)  # Beer's law over a homogeneous brick is exact only with a constant source
     for c, a, b in zip(cells, t0, t1):
         if grid.sigma_max[tuple(c)] == 0:
             continue  # empty: nothing to integrate
-        if grid.homogeneous[tuple(c)]:  # constant sigma_t and emission: Beer's law over the whole brick segment
+        if bulk and grid.homogeneous[tuple(c)]:  # constant sigma_t and Lv: Beer's law over the whole brick segment
             res = _march.closed_form(field, o[None], d[None], [a], [b], step, np.zeros(3))
             evals += 1
         else:
@@ -267,6 +325,11 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
         L = L + T * res.radiance[0]
         T = T * float(res.transmittance[0])
     return L + T * np.asarray(scene.background), T, evals
+
+
+_BULK_LIT = ("bulk integration (StepGrid(bulk=True)) is exact only where the volume radiance is constant in a brick "
+             "(unlit, or ambient light only): shadowing from point and directional lights varies inside a homogeneous "
+             "brick; build the grid with bulk=False")
 
 
 class StepGrid:
@@ -289,9 +352,14 @@ class StepGrid:
     classify : "post" or "pre", as for :class:`MacroGrid`.
     bulk : bool
         Bulk integration: cross homogeneous bricks (constant sigma_t and
-        emission, :attr:`MacroGrid.homogeneous`) in one interval, where the
-        midpoint rule is Beer's law and exact (slide 42, "bulk integration over
-        homogeneous regions"; :func:`march_bricks` per ray).
+        emission, :attr:`MacroGrid.homogeneous`) in one interval (slide 42,
+        "bulk integration over homogeneous regions"; :func:`march_bricks` per
+        ray). Exact when the volume radiance is constant in such a brick: in an
+        unlit scene, or one lit by ambient light only, the midpoint rule is then
+        Beer's law. Under a point or directional light it is not (shadowing makes
+        the in-scattered radiance vary inside the brick, and one midpoint sample
+        stands for all of it): :func:`stored_steps` refuses a bulk grid with
+        such a lit field (:func:`shadowed` scenes), on the CPU and the GPU.
 
     Attributes
     ----------
@@ -408,6 +476,8 @@ class StoredSteps(MarchSpec):
     def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *,
                  threshold=_march.DEFAULT_THRESHOLD, jitter=None, record=False):
         grid, max_factor = self.grid, self.max_factor
+        if grid.bulk.any() and not _constant_source(field):
+            raise VolkitError(_BULK_LIT)
         if jitter is not None and np.any(np.asarray(jitter) != 0):
             raise VolkitError("stored_steps does not jitter: its intervals follow the bricks (render without seed=)")
         o, d, te, tx, step, bg, threshold, _ = _march._check_common(origins, directions, t_enter, t_exit, step,
