@@ -15,7 +15,7 @@ import volkit.registry as registry
 from .._camera import check_image_size
 from .._oblique import require_axis_aligned
 from .._errors import VolkitError, check_positive, check_seed, check_threshold
-from .._render import is_homogeneous, resolve_march, resolve_step
+from .._render import _thickest, is_homogeneous, resolve_march, resolve_step
 from .._scene import Image, Scene
 from .._volume import Volume
 from ..classify import classified_volume
@@ -659,9 +659,7 @@ class Renderer:
             The shadow rays' step of a lit render (None: unlit).
         """
         if shadow_step is not None and row.lights == "medium":  # the lit marcher: optically thick steps?
-            from .. import _render, light as _light
-
-            _light.warn_thick_steps(_render._thickest(scene), step, shadow_step, stacklevel=5)
+            _light.warn_thick_steps(_thickest(scene), step, shadow_step, stacklevel=5)
         if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
             return
         if row.budget is not None:
