@@ -14,6 +14,9 @@ import sys
 
 import numpy as np
 
+#: Equal "to float rounding": a refactoring that reorders float64 operations may change the last bits.
+TOLERANCE = 1e-12
+
 
 def renders(gpu: bool = True):
     """Yield ``(name, array)`` for every render of the set."""
@@ -72,9 +75,9 @@ def main(argv):
         diff = float(np.max(np.abs(arr - ref[name]))) if arr.shape == ref[name].shape else np.inf
         worst = max(worst, diff)
         print(f"{diff:10.3g}  {name}")
-    missing += [n for n in ref.files if n not in seen]
+    missing += [n for n in ref.files if n not in seen and (gpu or "/gpu/" not in n)]
     print(f"max |difference| {worst:.3g} over {len(seen)} renders; missing: {missing or 'none'}")
-    return 0 if worst <= 1e-12 * 0 + 1e-9 and not missing else 1
+    return 0 if worst <= TOLERANCE and not missing else 1
 
 
 if __name__ == "__main__":

@@ -46,6 +46,8 @@ def render(
 ) -> Image:
     """Render a scene with the chosen pipeline stages: the CPU engine (numpy reference).
 
+    GPU twin: :func:`volkit.gpu.render` (``glsl/raymarch.glsl`` and its slots).
+
     :func:`volkit.render` dispatches here for ``backend="cpu"``; it documents the arguments.
 
     Parameters
@@ -125,6 +127,19 @@ def trace(
     Uses exactly the sample positions :func:`render` uses for a pixel whose
     ray is ``(origin, direction)`` and whose jitter offset is ``jitter``, so
     ``trace(...).L`` equals that pixel's radiance. ``direction`` is normalised.
+
+    Parameters
+    ----------
+    scene : Scene
+    origin, direction : (3,)
+    step, reconstruct, classify, march, threshold, shadow, shadow_step
+        As for :func:`volkit.render`.
+    jitter : float in [0, 1)
+        The pixel's jitter offset (:func:`volkit._render.jitter_offsets`).
+
+    Returns
+    -------
+    RayRecord
     """
     if not isinstance(scene, Scene):
         raise VolkitError(f"trace expects a volkit.Scene, got {type(scene).__name__}")
@@ -150,7 +165,22 @@ def trace(
 
 
 def trace_pixel(scene: Scene, x: int, y: int, width: int, height: int, *, seed: int | None = None, **stages) -> RayRecord:
-    """:func:`trace` the ray of pixel ``(x, y)`` (column, row from the top) of a ``width x height`` render."""
+    """:func:`trace` the ray of pixel ``(x, y)`` (column, row from the top) of a ``width x height`` render.
+
+    Parameters
+    ----------
+    scene : Scene
+    x, y : int
+    width, height : int
+    seed : int, optional
+        The render's jitter seed.
+    **stages
+        As for :func:`trace`.
+
+    Returns
+    -------
+    RayRecord
+    """
     o, d = scene.camera.ray(x, y, width, height)
     jitter = 0.0 if seed is None else float(jitter_offsets(width, height, seed)[y, x])
     return trace(scene, o, d, jitter=jitter, **stages)

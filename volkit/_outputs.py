@@ -19,7 +19,18 @@ __all__ = ["save_image", "write_trace"]
 
 
 def save_image(image, path) -> list[Path]:
-    """Write an image: ``.png`` (post-processed), ``.npy`` (linear radiance), ``.npz`` (all buffers). Atomic."""
+    """Write an image: ``.png`` (post-processed), ``.npy`` (linear radiance), ``.npz`` (all buffers). Atomic.
+
+    Parameters
+    ----------
+    image : Image
+    path : str or Path
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".png":
@@ -41,7 +52,27 @@ def save_image(image, path) -> list[Path]:
 
 
 def write_trace(scene, image, pixel, out, stages, label="render", pixel_value=None):
-    """Trace ``pixel``, write the per-ray figure to ``out`` plus ``.csv`` and ``.json`` beside it."""
+    """Trace ``pixel``, write the per-ray figure to ``out`` plus ``.csv`` and ``.json`` beside it.
+
+    Parameters
+    ----------
+    scene : Scene
+    image : Image
+        The render the pixel belongs to.
+    pixel : (x, y)
+    out : str or Path
+        The figure (.png, .pdf or .svg).
+    stages : dict
+        Stage keyword arguments of the trace.
+    label : str
+    pixel_value : (3,), optional
+        The pixel's radiance to show (default the image's).
+
+    Returns
+    -------
+    record : RayRecord
+    paths : list of Path
+    """
     x, y = pixel
     h, w = image.radiance.shape[:2]
     if not (0 <= x < w and 0 <= y < h):

@@ -30,7 +30,17 @@ _Progress = Progress  # the progress bar (volkit._budget), under its former name
 def pcg_hash(x):
     """The PCG-RXS-M-XS 32-bit hash (Jarzynski and Olano, "Hash Functions for GPU Rendering", JCGT 2020).
 
+    GPU twin: ``glsl/jitter_pcg.glsl``.
+
     Integer arithmetic modulo 2**32, so the GLSL twin produces identical bits.
+
+    Parameters
+    ----------
+    x : integer array (taken modulo 2**32)
+
+    Returns
+    -------
+    uint32 array
     """
     x = np.asarray(x, dtype=np.uint32)
     with np.errstate(over="ignore"):
@@ -42,9 +52,20 @@ def pcg_hash(x):
 def jitter_offsets(width: int, height: int, seed: int) -> np.ndarray:
     """Per-pixel start offsets ``u`` in [0, 1) for jittered sampling, shape ``(H, W)``.
 
+    GPU twin: ``glsl/jitter_pcg.glsl`` (bit for bit).
+
     ``u = (pcg(pixel_index + pcg(seed)) >> 8) / 2**24`` with
     ``pixel_index = y * W + x``: 24-bit values, exact in float32, so the GPU
     renderer reproduces them bit for bit.
+
+    Parameters
+    ----------
+    width, height : int
+    seed : int
+
+    Returns
+    -------
+    (height, width) float64 array
     """
     seed = check_seed(seed)
     idx = np.arange(width * height, dtype=np.uint64).astype(np.uint32)
@@ -54,7 +75,16 @@ def jitter_offsets(width: int, height: int, seed: int) -> np.ndarray:
 
 
 def default_step(volume: Volume) -> float:
-    """Half the smallest voxel spacing: the Nyquist rate of trilinear reconstruction along any direction."""
+    """Half the smallest voxel spacing: the Nyquist rate of trilinear reconstruction along any direction.
+
+    Parameters
+    ----------
+    volume : Volume
+
+    Returns
+    -------
+    float
+    """
     return 0.5 * float(volume.spacing.min())
 
 
@@ -77,7 +107,16 @@ def resolve_step(scene: Scene, step=None) -> float:
 
 
 def is_homogeneous(scene: Scene) -> bool:
-    """True when every voxel has the same optical properties, so Beer's law holds in closed form."""
+    """True when every voxel has the same optical properties, so Beer's law holds in closed form.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    bool
+    """
     d = scene.volume.data
     return d.ndim == 3 and d.min() == d.max()
 
@@ -88,6 +127,16 @@ def resolve_march(scene: Scene, march, reconstruct, classify):
     The closed form is chosen only when the volume is constant and the
     reconstruction and classification are library references (any of them
     reproduces a constant), so the shortcut cannot change the image.
+
+    Parameters
+    ----------
+    scene : Scene
+    march : name, spec value or callable
+    reconstruct, classify : names or callables
+
+    Returns
+    -------
+    The marcher to use: ``march`` itself unless it is ``"auto"``.
     """
     if march != "auto":
         return march

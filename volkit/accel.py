@@ -149,7 +149,7 @@ class SkipEmpty(MarchSpec):
     grid : MacroGrid
         The per-brick bounds; samples in bricks whose bound is 0 are not evaluated.
 
-    GPU twin: ``VOLKIT_SKIP_EMPTY`` in ``glsl/raymarch.glsl`` (``volkit.gpu.render(skip_empty=True)``).
+    GPU twin: ``glsl/skip_empty.glsl`` (``VOLKIT_SKIP_EMPTY``; ``volkit.gpu.render(skip_empty=True)``).
     """
 
     grid: MacroGrid
@@ -275,7 +275,7 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
     :func:`volkit.render`); the closed form is used in homogeneous bricks only
     where it is exact, i.e. unless :func:`shadowed`.
 
-    GPU twin: the brick DDA of ``glsl/march_stored.glsl`` (with ``StepGrid(bulk=True)``).
+    GPU twin: none per ray; the vectorized form ``stored_steps(StepGrid(..., bulk=True))`` has ``glsl/march_stored.glsl``.
 
     Parameters
     ----------
@@ -430,7 +430,7 @@ class StoredSteps(MarchSpec):
     front-to-back; no jitter (the intervals follow the bricks).
     ``MarchResult.evaluated`` counts the field evaluations.
 
-    GPU twin: ``VOLKIT_MARCH == 7`` (a brick DDA) in ``glsl/raymarch.glsl``.
+    GPU twin: ``glsl/march_stored.glsl`` (a brick DDA).
 
     Parameters
     ----------
@@ -561,7 +561,7 @@ class Adaptive(MarchSpec):
     ``max_factor**(-1/power)`` -- small where it matters. Early termination as
     in front-to-back.
 
-    GPU twin: ``VOLKIT_MARCH == 6`` in ``glsl/raymarch.glsl``.
+    GPU twin: ``glsl/march_adaptive.glsl``.
 
     Parameters
     ----------

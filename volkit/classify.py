@@ -35,7 +35,23 @@ __all__ = ["pre", "post", "classified_volume", "CLASSIFIERS", "get_classifier"]
 
 
 def post(volume: Volume, transfer: TransferFunction, points, reconstruct):
-    """Post-classification: interpolate the value, then classify it."""
+    """Post-classification: interpolate the value, then classify it.
+
+    GPU twin: ``glsl/classify_post.glsl`` with ``glsl/transfer_table.glsl`` (the 256-entry table, :func:`volkit.gpu.cpu_twin`).
+
+    Parameters
+    ----------
+    volume : Volume
+    transfer : TransferFunction
+    points : (M, 3) world coordinates
+    reconstruct : callable ``f(volume, points)``
+
+    Returns
+    -------
+    value : (M,) reconstructed data value
+    sigma_t : (M,) extinction
+    emission : (M, 3) volume radiance ``Lv``
+    """
     value = reconstruct(volume, points)
     sigma_t, emission = transfer(value)
     return value, sigma_t, emission
@@ -49,6 +65,16 @@ def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
 
     Cached per (volume, transfer function) pair, so a render classifies the
     voxels once, not once per chunk of rays.
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+    transfer : TransferFunction
+
+    Returns
+    -------
+    Volume
+        Four channels ``(sigma_t, r, g, b)`` per node (cached per volume and transfer function).
     """
     per_volume = _CLASSIFIED.setdefault(volume, {})
     key = id(transfer)
@@ -64,10 +90,25 @@ def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
 def pre(volume: Volume, transfer: TransferFunction, points, reconstruct):
     """Pre-classification: classify the voxels, then interpolate optical properties.
 
+    GPU twin: ``glsl/classify_pre.glsl`` (the classified 4-channel texture).
+
     Extinction and radiance are clipped at 0 after reconstruction: a filter with
     negative lobes (Catmull-Rom) overshoots below the smallest voxel value, and a
     negative sigma_t would make the transmittance grow above 1. Linear filters
     (nearest, trilinear) never need the clip.
+
+    Parameters
+    ----------
+    volume : Volume
+    transfer : TransferFunction
+    points : (M, 3) world coordinates
+    reconstruct : callable ``f(volume, points)``
+
+    Returns
+    -------
+    value : (M,) reconstructed data value
+    sigma_t : (M,) extinction
+    emission : (M, 3) volume radiance ``Lv``
     """
     optical = np.maximum(reconstruct(classified_volume(volume, transfer), points), 0.0)
     value = reconstruct(volume, points)

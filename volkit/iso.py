@@ -59,6 +59,8 @@ def extract_isosurface(volume, level: float, *, step_size: int = 1):
 def isosurface_hit(field, origins, directions, t_enter, t_exit, step, level, *, iterations: int = 40):
     """First crossing of ``value = level`` along each ray, refined by bisection.
 
+    GPU twin: ``glsl/march_isosurface.glsl`` (the first sign change between samples, 40 bisections).
+
     The ray is sampled at ``t_enter + k * step`` (and at ``t_exit``); the first
     pair of consecutive samples on opposite sides of the level brackets the
     hit, and ``iterations`` bisection steps shrink the bracket by ``2**-iterations``.
@@ -131,7 +133,7 @@ def shade(normals, view_dirs, color, ambient=0.15, light_dir=None):
 class Isosurface(MarchSpec):
     """A marcher value that renders the isosurface ``value = level`` opaquely (see :func:`raycast_isosurface`).
 
-    GPU twin: ``VOLKIT_MARCH == 4`` in ``glsl/raymarch.glsl`` (with the default ``hit``).
+    GPU twin: ``glsl/march_isosurface.glsl`` (with the default ``hit``).
 
     Parameters
     ----------

@@ -64,7 +64,18 @@ __all__ = [
 
 
 def isotropic(cos_theta):
-    """The isotropic phase function ``1 / (4 pi)`` (slide 37)."""
+    """The isotropic phase function ``1 / (4 pi)`` (slide 37).
+
+    GPU twin: ``glsl/lights.glsl`` (``u_phase_g = 0``).
+
+    Parameters
+    ----------
+    cos_theta : array
+
+    Returns
+    -------
+    array of the same shape, ``1 / (4 pi)``
+    """
     return np.full(np.shape(cos_theta), 1.0 / (4.0 * np.pi))
 
 
@@ -77,7 +88,7 @@ class HenyeyGreenstein:
     over the sphere. Reference: L. G. Henyey, J. L. Greenstein, "Diffuse
     radiation in the Galaxy", Astrophysical Journal 93, 1941.
 
-    GPU twin: ``phase_hg`` in ``glsl/raymarch.glsl`` (uniform ``u_phase_g``).
+    GPU twin: ``phase_hg`` in ``glsl/lights.glsl`` (uniform ``u_phase_g``).
 
     Parameters
     ----------
@@ -124,11 +135,26 @@ def henyey_greenstein(g: float) -> HenyeyGreenstein:
 def shadow_transmittance(field, points, to_light, distance, lower, upper, step, threshold=0.0):
     """Transmittance from each point towards its light through the volume (slide 40).
 
+    GPU twin: ``glsl/lights.glsl`` (the shadow loop, unrolled four times).
+
     The shadow ray runs from the point to where it leaves the volume's box,
     or to the light if that is nearer, and is marched with the same midpoint
     scheme as the camera rays: ``T = prod_j exp(-sigma_t(x_j) dt_j)``. With a
     ``threshold`` > 0 a shadow ray stops once ``T < threshold`` (reported T
     is then below the threshold, an error of at most ``threshold``).
+
+    Parameters
+    ----------
+    field : callable ``field(points) -> (value, sigma_t, emission)``
+    points, to_light : (M, 3)
+    distance : (M,) to the light (``inf`` for a directional light)
+    lower, upper : (3,) the volume's box
+    step : float
+    threshold : float
+
+    Returns
+    -------
+    (M,) transmittance towards each light
     """
     points = np.asarray(points, dtype=np.float64)
     te, tx = _march.intersect_box(points, to_light, lower, upper)
@@ -153,7 +179,7 @@ class LitField:
     only values, e.g. isosurfaces). Only samples with a non-zero albedo and
     extinction get shadow rays.
 
-    GPU twin: the ``VOLKIT_LIGHTS`` block of ``glsl/raymarch.glsl``.
+    GPU twin: ``glsl/lights.glsl`` (``VOLKIT_LIGHTS``).
 
     Parameters
     ----------

@@ -64,6 +64,8 @@ __all__ = [
     "intersect_box",
     "interval_count",
     "interval_edges",
+    "composite",
+    "terminate",
     "front_to_back",
     "left_riemann",
     "trapezoid",
@@ -81,6 +83,8 @@ _BLOCK = 32  # steps evaluated together per vectorized block
 
 def intersect_box(origins, directions, lower, upper):
     """Slab-method ray/box intersection, robust to zero direction components.
+
+    GPU twin: ``glsl/intersect_box.glsl``.
 
     Parameters
     ----------
@@ -118,7 +122,20 @@ def intersect_box(origins, directions, lower, upper):
 
 
 def interval_count(t_enter, t_exit, step, jitter=None):
-    """Number of sample intervals of each ray (0 for a miss); see the module notes."""
+    """Number of sample intervals of each ray (0 for a miss); see the module notes.
+
+    Parameters
+    ----------
+    t_enter, t_exit : (N,) or scalars
+        The chord of each ray.
+    step : float
+    jitter : (N,) offsets in [0, 1), optional
+
+    Returns
+    -------
+    (N,) int64
+        ``ceil(length / step + u)`` (a sliver remainder absorbed), 0 where ``t_exit <= t_enter``.
+    """
     t_enter = np.asarray(t_enter, dtype=np.float64)
     length = np.asarray(t_exit, dtype=np.float64) - t_enter
     u = 0.0 if jitter is None else np.asarray(jitter, dtype=np.float64)
@@ -127,7 +144,18 @@ def interval_count(t_enter, t_exit, step, jitter=None):
 
 
 def interval_edges(t_enter, t_exit, step, jitter=0.0):
-    """All interval edges ``e_0 .. e_n`` of one ray (a 1-D array of length n + 1)."""
+    """All interval edges ``e_0 .. e_n`` of one ray (a 1-D array of length n + 1).
+
+    Parameters
+    ----------
+    t_enter, t_exit, step : float
+    jitter : float in [0, 1)
+
+    Returns
+    -------
+    (n + 1,) array
+        ``e_0 = t_enter``, ``e_k = min(t_enter + (k - u) step, t_exit)``, ``e_n = t_exit``.
+    """
     n = int(interval_count(t_enter, t_exit, step, jitter))
     if n == 0:
         return np.array([float(t_enter)])
@@ -164,6 +192,65 @@ def _check_common(origins, directions, t_enter, t_exit, step, background, thresh
     if np.any((u < 0) | (u >= 1)):
         raise VolkitError("jitter offsets must lie in [0, 1)")
     return o, d, te, tx, step, bg, threshold, u
+
+
+def composite(T, sigma_t, dt):
+    """Slide 36's composite step, ``L += T (1 - b) Lv; T *= b`` with ``b = exp(-sigma_t dt)``, over a block of samples.
+
+    Vectorized over rays (rows) and consecutive intervals (columns): the
+    recurrence ``T *= b`` is a cumulative product along each row, which gives
+    the numbers of the sequential loop. The caller adds ``weight @ Lv`` to
+    ``L`` for the samples :func:`terminate` keeps.
+
+    GPU twin: ``glsl/composite_front_to_back.glsl`` (the ``composite`` slot).
+
+    Parameters
+    ----------
+    T : (N,) transmittance in front of the block
+    sigma_t : (N, K) extinction of each sample
+    dt : (N, K) interval lengths (0 past a ray's last interval)
+
+    Returns
+    -------
+    weight : (N, K)
+        ``T_before (1 - b)`` of each sample: its share of the radiance ``Lv``.
+    t_after : (N, K)
+        The transmittance after each sample.
+    """
+    b = np.exp(-(sigma_t * dt))
+    t_after = T[:, None] * np.cumprod(b, axis=1)
+    t_before = np.concatenate([T[:, None], t_after[:, :-1]], axis=1)
+    return t_before * (1.0 - b), t_after
+
+
+def terminate(t_after, valid, threshold):
+    """Early ray termination (slide 42): a ray stops at its first sample after which ``T < threshold``.
+
+    That sample is still composited; the ones after it, the rest of the volume
+    and the background are not (the bias bound is in the module notes).
+
+    GPU twin: ``glsl/terminate_threshold.glsl`` (the ``terminate`` slot).
+
+    Parameters
+    ----------
+    t_after : (N, K) transmittance after each sample (:func:`composite`)
+    valid : (N, K) bool, the samples that exist (inside each ray's intervals)
+    threshold : float, 0 disables termination
+
+    Returns
+    -------
+    include : (N, K) bool
+        The samples composited.
+    stop : (N,) bool
+        Rays that terminated in this block.
+    first : (N,) int
+        Index of the terminating sample (0 where ``stop`` is False).
+    """
+    if not threshold > 0.0:
+        return valid, np.zeros(len(t_after), dtype=bool), np.zeros(len(t_after), dtype=np.int64)
+    below = (t_after < threshold) & valid
+    earlier = (np.cumsum(below, axis=1) - below) > 0
+    return valid & ~earlier, below.any(axis=1), np.argmax(below, axis=1)
 
 
 def _march(rule, field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record, occupied=None):
@@ -240,21 +327,11 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
         else:
             v_, s_, e_ = evaluate(pts.reshape(-1, 3), da, kb)
             val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
-        tau = sig * dt
-        b = np.exp(-tau)
-        t_after = T[active, None] * np.cumprod(b, axis=1)
-        t_before = np.concatenate([T[active, None], t_after[:, :-1]], axis=1)
-        include = valid
-        stop = np.zeros(len(active), dtype=bool)
-        if threshold > 0.0:
-            below = (t_after < threshold) & valid
-            earlier = (np.cumsum(below, axis=1) - below) > 0
-            include = valid & ~earlier
-            stop = below.any(axis=1)
-        weight = np.where(include, t_before * (1.0 - b), 0.0)  # T (1 - b) of each sample
+        weight, t_after = composite(T[active], sig, dt)
+        include, stop, first = terminate(t_after, valid, threshold)
+        weight = np.where(include, weight, 0.0)  # T (1 - b) of each sample up to the terminating one
         L[active] += np.matmul(weight[:, None, :], emi)[:, 0, :]  # sum_k weight_k Lv_k, per channel
         taken[active] += include.sum(axis=1)
-        first = np.argmax(below, axis=1) if threshold > 0.0 else np.zeros(len(active), dtype=np.int64)
         rows = np.arange(len(active))
         T[active] = np.where(stop, t_after[rows, first], t_after[:, -1])
         if stop.any():
@@ -288,27 +365,98 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
 
 
 def front_to_back(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
-    """Front-to-back emission-absorption with midpoint samples (slide 36). See the module notes."""
+    """Front-to-back emission-absorption with midpoint samples (slide 36). See the module notes.
+
+    GPU twin: ``glsl/march_midpoint.glsl`` (and ``march_interior.glsl``, four samples per iteration), with :func:`composite` and :func:`terminate` in their slots.
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, step, background
+        The marcher signature (module notes): the classified field, ``(N, 3)`` rays,
+        ``(N,)`` chord ends, the sample distance and the RGB background.
+    threshold : float
+        Early-termination threshold on T (0 disables it).
+    jitter : (N,) offsets in [0, 1), optional
+    record : bool
+        Keep every sample of a single ray (``MarchResult.record``).
+
+    Returns
+    -------
+    MarchResult
+    """
     return _march("midpoint", field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record)
 
 
 def left_riemann(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
-    """Front-to-back compositing sampled at the start of each interval (first-order accurate)."""
+    """Front-to-back compositing sampled at the start of each interval (first-order accurate).
+
+    GPU twin: ``glsl/march_left_riemann.glsl``.
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, step, background
+        The marcher signature (module notes): the classified field, ``(N, 3)`` rays,
+        ``(N,)`` chord ends, the sample distance and the RGB background.
+    threshold : float
+        Early-termination threshold on T (0 disables it).
+    jitter : (N,) offsets in [0, 1), optional
+    record : bool
+        Keep every sample of a single ray (``MarchResult.record``).
+
+    Returns
+    -------
+    MarchResult
+    """
     return _march("left", field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record)
 
 
 def trapezoid(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
-    """Front-to-back compositing with trapezoid-averaged intervals (two field evaluations per interval)."""
+    """Front-to-back compositing with trapezoid-averaged intervals (two field evaluations per interval).
+
+    GPU twin: ``glsl/march_trapezoid.glsl``.
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, step, background
+        The marcher signature (module notes): the classified field, ``(N, 3)`` rays,
+        ``(N,)`` chord ends, the sample distance and the RGB background.
+    threshold : float
+        Early-termination threshold on T (0 disables it).
+    jitter : (N,) offsets in [0, 1), optional
+    record : bool
+        Keep every sample of a single ray (``MarchResult.record``).
+
+    Returns
+    -------
+    MarchResult
+    """
     return _march("trapezoid", field, origins, directions, t_enter, t_exit, step, background, threshold, jitter, record)
 
 
 def closed_form(field, origins, directions, t_enter, t_exit, step, background, *, threshold=DEFAULT_THRESHOLD, jitter=None, record=False):
     """Beer's law over the whole chord, evaluated once at its midpoint.
 
+    GPU twin: ``glsl/march_closed_form.glsl``.
+
     ``L = Lv (1 - exp(-sigma l)) + exp(-sigma l) L_bg`` with ``l = t_exit - t_enter``:
     exact for a homogeneous medium (slide 31), one field evaluation per ray.
     ``step``, ``threshold`` and ``jitter`` are accepted for a uniform signature
     and ignored (``step`` must still be positive).
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, step, background
+        The marcher signature (module notes): the classified field, ``(N, 3)`` rays,
+        ``(N,)`` chord ends, the sample distance and the RGB background.
+    threshold : float
+        Early-termination threshold on T (0 disables it).
+    jitter : (N,) offsets in [0, 1), optional
+    record : bool
+        Keep every sample of a single ray (``MarchResult.record``).
+
+    Returns
+    -------
+    MarchResult
     """
     return _march("single", field, origins, directions, t_enter, t_exit, step, background, 0.0, None, record)
 

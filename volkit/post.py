@@ -38,6 +38,14 @@ def reinhard(radiance, white: float | None = None):
 
     Reference: E. Reinhard et al., "Photographic tone reproduction for digital
     images", SIGGRAPH 2002, eq. 3 and 4.
+
+    Parameters
+    ----------
+    radiance : array (..., 3), linear
+
+    Returns
+    -------
+    array of the same shape
     """
     x = np.maximum(np.asarray(radiance, dtype=np.float64), 0.0)
     if white is None:
@@ -46,7 +54,16 @@ def reinhard(radiance, white: float | None = None):
 
 
 def clamp(radiance):
-    """Clip to ``[0, 1]``."""
+    """Clip to ``[0, 1]``.
+
+    Parameters
+    ----------
+    radiance : array (..., 3), linear
+
+    Returns
+    -------
+    array of the same shape
+    """
     return np.clip(np.asarray(radiance, dtype=np.float64), 0.0, 1.0)
 
 
@@ -64,13 +81,32 @@ def gamma(g: float = 2.2) -> Callable:
 
 
 def srgb(radiance):
-    """The sRGB transfer curve (IEC 61966-2-1) after clipping to ``[0, 1]``."""
+    """The sRGB transfer curve (IEC 61966-2-1) after clipping to ``[0, 1]``.
+
+    Parameters
+    ----------
+    radiance : array (..., 3), linear
+
+    Returns
+    -------
+    array of the same shape
+    """
     x = clamp(radiance)
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
 
 
 def chain(*stages: Callable) -> Callable:
-    """Compose post-processing stages left to right."""
+    """Compose post-processing stages left to right.
+
+    Parameters
+    ----------
+    *stages : callables ``f(radiance) -> radiance``
+
+    Returns
+    -------
+    callable
+        Their composition, named ``"a -> b"``.
+    """
 
     def apply(radiance):
         for stage in stages:
@@ -82,6 +118,16 @@ def chain(*stages: Callable) -> Callable:
 
 
 def identity(radiance):
+    """Linear radiance unchanged (as float64): ``post="linear"``.
+
+    Parameters
+    ----------
+    radiance : array (..., 3), linear
+
+    Returns
+    -------
+    array of the same shape
+    """
     return np.asarray(radiance, dtype=np.float64)
 
 
@@ -112,6 +158,15 @@ def get_post(name_or_func):
 
 
 def to_uint8(display) -> np.ndarray:
-    """Quantise display values in ``[0, 1]`` to 8-bit (round half up); NaN becomes 0."""
+    """Quantise display values in ``[0, 1]`` to 8-bit (round half up); NaN becomes 0.
+
+    Parameters
+    ----------
+    display : array, values in [0, 1]
+
+    Returns
+    -------
+    uint8 array of the same shape
+    """
     x = np.nan_to_num(np.asarray(display, dtype=np.float64), nan=0.0)
     return np.clip(np.floor(x * 255.0 + 0.5), 0, 255).astype(np.uint8)

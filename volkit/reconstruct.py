@@ -84,6 +84,8 @@ def _finish(volume: Volume, values: np.ndarray, inside: np.ndarray) -> np.ndarra
 def nearest(volume: Volume, points) -> np.ndarray:
     """Nearest-neighbour reconstruction (cell-centred sample values, slide 18).
 
+    GPU twin: ``glsl/reconstruct_nearest.glsl`` (the ``reconstruct`` slot; ``snap_nearest.glsl`` re-derives boundary cases in double precision).
+
     The value at a point is the sample of the closest grid node, so each node
     owns the box ``node +- spacing / 2``, clipped to the volume bounds. A point
     exactly halfway between two nodes takes the upper one.
@@ -96,6 +98,16 @@ def nearest(volume: Volume, points) -> np.ndarray:
     >>> v = Volume(np.arange(8.0).reshape(2, 2, 2))
     >>> float(nearest(v, [0.4, 0.0, 0.6]))
     1.0
+
+    Parameters
+    ----------
+    volume : Volume
+    points : (..., 3) world coordinates
+
+    Returns
+    -------
+    (...) array, or (..., C) for a volume with C channels
+        The reconstructed values; 0 outside the volume.
     """
     points = check_points(points)
     g, inside = _grid_coordinates(volume, points)
@@ -107,6 +119,8 @@ def nearest(volume: Volume, points) -> np.ndarray:
 
 def trilinear(volume: Volume, points) -> np.ndarray:
     """Trilinear interpolation of node-centred samples (slides 19-20).
+
+    GPU twin: ``glsl/reconstruct_trilinear.glsl`` (manual, exact; ``reconstruct_hardware.glsl`` with ``hardware_filter=True``).
 
     With ``(x0, y0, z0)`` the lower corner of the cell containing the point
     and ``w = (p - p0) / spacing`` the fractional position in it, the value is
@@ -128,6 +142,16 @@ def trilinear(volume: Volume, points) -> np.ndarray:
     >>> v = Volume(np.arange(8.0).reshape(2, 2, 2))
     >>> float(trilinear(v, [0.5, 0.5, 0.5]))
     3.5
+
+    Parameters
+    ----------
+    volume : Volume
+    points : (..., 3) world coordinates
+
+    Returns
+    -------
+    (...) array, or (..., C) for a volume with C channels
+        The reconstructed values; 0 outside the volume.
     """
     points = check_points(points)
     g, inside = _grid_coordinates(volume, points)
@@ -168,11 +192,23 @@ def catmull_rom_weights(t):
 def catmull_rom(volume: Volume, points) -> np.ndarray:
     """Tricubic Catmull-Rom interpolation (4 x 4 x 4 samples per point).
 
+    GPU twin: ``glsl/reconstruct_catmull_rom.glsl`` (64 fetches, clamp-to-edge).
+
     Higher order than trilinear: the reconstruction error on a smooth field
     falls like ``h**3`` instead of ``h**2``. At the border, samples beyond the
     grid are replaced by the nearest edge sample (clamp-to-edge), which
     lowers the order in the outermost cell. Unlike trilinear, the result can
     overshoot the range of the samples (negative lobes).
+
+    Parameters
+    ----------
+    volume : Volume
+    points : (..., 3) world coordinates
+
+    Returns
+    -------
+    (...) array, or (..., C) for a volume with C channels
+        The reconstructed values; 0 outside the volume.
     """
     points = check_points(points)
     g, inside = _grid_coordinates(volume, points)
@@ -219,6 +255,17 @@ def gradient(volume: Volume, points, reconstruct=trilinear) -> np.ndarray:
 
     Central differences on the grid (:func:`gradient_volume`), reconstructed
     at the points with ``reconstruct``. Exact for linear fields.
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+    points : (..., 3) world coordinates
+    reconstruct : callable
+        The filter applied to the gradient volume.
+
+    Returns
+    -------
+    (..., 3) array
     """
     return reconstruct(gradient_volume(volume), points)
 

@@ -115,6 +115,8 @@ def _check(scene, width, height):
 def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA, backend="cpu"):
     """Splat the pre-classified voxels of ``scene`` into an image (see the module notes).
 
+    GPU twin: ``volkit.gpu.splat`` with ``glsl/splat_vert.glsl``, ``splat_frag.glsl`` and ``splat_under.glsl``.
+
     Returns a :class:`volkit.Image`; ``info["splats"]`` counts the voxels splatted
     (empty voxels, sigma_t = 0, are skipped: object order visits only matter).
     Lights are not supported (emission-absorption only). ``backend="gpu"``

@@ -278,6 +278,11 @@ def cpu_twin(scene, volume_format: str = "float32"):
 
 
 def close():
-    """Release every GL object and the context (a later render creates them again)."""
+    """Release every GL object and the context (a later render creates them again).
+
+    Returns
+    -------
+    None
+    """
     _release_renderer()
     release_context()
