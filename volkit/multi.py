@@ -21,11 +21,10 @@ import numpy as np
 
 from ._errors import VolkitError
 from ._oblique import require_axis_aligned as _require_axis_aligned
-from ._render import Scene
 from ._scene import Scene
-from .classify import get_classifier
 from ._transfer import TransferFunction
 from ._volume import Volume
+from .classify import get_classifier
 
 __all__ = ["scene", "classifier", "union_bounds"]
 
