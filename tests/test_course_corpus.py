@@ -30,9 +30,13 @@ def build(variant) -> str:
 def test_the_corpus_covers_the_named_freedoms():
     names = {f"{v['exercise']}/{v['name']}" for v in VARIANTS}
     assert {"ex01_trilinear/try_except_binding", "ex07_ramp_filter/pad_exactly_2n", "ex07_ramp_filter/integer_offsets"} <= names
+    from volkit.course.locked import locked_changes
+
     for v in VARIANTS:
         assert len(v["doc"]) > 20, f"{v['name']}: say what differs"
         compile(build(v), v["name"], "exec")
+        # A valid variant changes only what the student writes: the given code stays the stub's.
+        assert locked_changes((ROOT / "exercises" / f"{v['exercise']}.py").read_text(), build(v)) == [], v["name"]
 
 
 @pytest.mark.slow

@@ -130,7 +130,7 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatc
     (sub / "ex05_early_termination.py").write_text((sub / "ex05_early_termination.py").read_text().replace(
         "    L = np.zeros(3)\n", "    L = np.zeros(3)\n    while True:\n        print('x' * 1000000)\n", 1))
     # ex04 never finishes importing.
-    (sub / "ex04_march.py").write_text((sub / "ex04_march.py").read_text().replace("import numpy as np\n", "while True:\n    pass\n", 1))
+    (sub / "ex04_march.py").write_text((sub / "ex04_march.py").read_text().replace("import numpy as np\n", "import numpy as np\nwhile True:\n    pass\n", 1))
     before = digest(sub)
     report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3", "4", "5"])
     ex = by_number(report)
@@ -373,3 +373,75 @@ def test_a_submission_without_exercise_files_says_what_it_holds(tmp_path):
     (tmp_path / "hw" / "Trilinear.py").write_text("")
     with pytest.raises(volkit.VolkitError, match=r"no exercise file .*hw/Trilinear\.py"):
         find_submission_folder(tmp_path)
+
+
+# ---------------------------------------------------------------- locked code and the reference (issue 9 item 3)
+
+GIVEN_CALL = '''    return march_rays(march_ray, field, origins, directions, t_enter, t_exit, step, background, threshold=None,
+                      jitter=jitter, record=record)'''
+SWAPPED = '''    import volkit.march
+    return volkit.march.front_to_back(field, origins, directions, t_enter, t_exit, step, background,
+                                      threshold=0.0, jitter=jitter, record=record)'''
+
+
+def _ex04(text_edit=None, append=""):
+    text = (SOLUTIONS / "ex04_march.py").read_text()
+    if text_edit:
+        assert text_edit[0] in text
+        text = text.replace(*text_edit, 1)
+    return text + append
+
+
+def test_locked_code_must_match_the_stub():
+    from volkit.course.locked import locked_changes
+
+    for sol in sorted(SOLUTIONS.glob("ex*.py")):  # every solution keeps its stub's given code
+        assert locked_changes((ROOT / "exercises" / sol.name).read_text(), sol.read_text()) == [], sol.name
+    stub = (ROOT / "exercises" / "ex04_march.py").read_text()
+    # Harmless: comments, docstrings, blank lines, an added helper and import.
+    relaxed = _ex04(('    """The N-ray marcher of', '    # my notes\n\n    """My own docstring. The N-ray marcher of'),
+                    append="\n\nimport math\n\n\ndef helper(x):\n    return math.sqrt(x)\n")
+    assert locked_changes(stub, relaxed) == []
+    # The given marcher swapped for the library's (the attack of issue 9: it scored full marks).
+    changed = locked_changes(stub, _ex04((GIVEN_CALL, SWAPPED)))
+    assert len(changed) == 1 and "the given front_to_back() changed" in changed[0] and "stub lines 67-68" in changed[0], changed
+    rebound = locked_changes(stub, _ex04(append="\nimport volkit.march\nfront_to_back = volkit.march.front_to_back\n"))
+    assert rebound and "front_to_back" in rebound[0] and "bound again" in rebound[0], rebound
+    renamed_arg = locked_changes(stub, _ex04(("def march_ray(field, origin,", "def march_ray(fld, origin,")))
+    assert renamed_arg and "signature of march_ray()" in renamed_arg[0], renamed_arg
+
+
+def test_changed_given_code_scores_zero_with_the_lines_named(tmp_path):
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "ex04_march.py").write_text(_ex04((GIVEN_CALL, SWAPPED)))
+    report = grade(sub, out=tmp_path / "out", time_limit=10, quiet=True, exercises=["4"])
+    ex = report.exercises[0]
+    assert ex.score == 0 and ex.max_score > 0 and "restore it from exercises/ex04_march.py" in ex.problem, summary(report)
+    assert "stub lines 67-68" in " ".join(summary(report).split())  # wrapped, never cut
+
+
+def test_use_and_near_copies_of_the_reference_are_flagged_for_review():
+    import inspect
+
+    import volkit.reconstruct
+    from volkit.course.locked import reference_notes, similarity
+
+    stub = (ROOT / "exercises" / "ex01_trilinear.py").read_text()
+    solution = (SOLUTIONS / "ex01_trilinear.py").read_text()
+    assert reference_notes(stub, solution, ["trilinear"]) == []  # the solution is its own code (34 % shared 5-grams)
+    one_line = solution.replace("import numpy as np\n", "import numpy as np\nfrom volkit.reconstruct import trilinear as _ref\n", 1)
+    one_line = one_line.replace("    data = volume.data\n", "    return _ref(volume, points)\n    data = volume.data\n", 1)
+    notes = reference_notes(stub, one_line, ["trilinear"])
+    assert any("uses the library's volkit.reconstruct.trilinear" in n for n in notes), notes
+    # The library's body pasted in, every name changed: still a near-copy (identifiers are normalized).
+    src = inspect.getsource(volkit.reconstruct.trilinear)
+    body = src[src.index('"""', src.index('"""') + 3) + 3:]
+    renamed = body
+    for a, b in (("points", "pts"), ("volume", "vol"), ("data", "arr")):
+        renamed = renamed.replace(a, b)
+    pasted = stub[:stub.index("    # YOUR CODE HERE")].replace("def trilinear(volume, points):", "def trilinear(vol, pts):")
+    copy = pasted + renamed
+    assert similarity(renamed, body) == 1.0
+    notes = reference_notes(stub, copy, ["trilinear"])
+    assert any("near-copy of the library's volkit.reconstruct.trilinear" in n for n in notes), notes

@@ -84,6 +84,7 @@ class ExerciseResult:
     tests: list = field(default_factory=list)
     seconds: float = 0.0
     confinement: list = field(default_factory=list)  # the Landlock status of each worker that ran student code
+    review: list = field(default_factory=list)  # for the instructor only: use or near-copies of the library's reference
 
     @property
     def score(self) -> float:
@@ -322,6 +323,36 @@ def bound_names(tree: ast.Module) -> tuple[set[str], bool]:
     return names, dynamic
 
 
+def integrity_check(ex: ExerciseResult, submission: Path, root: Path, suffix: str) -> tuple[str, list]:
+    """Locked code and the shipped reference (:mod:`volkit.course.locked`); never runs student code.
+
+    Returns
+    -------
+    problem : str
+        Given code (outside the solution regions) that the submission changed: the exercise scores zero
+        with this message, which names the stub's lines to restore ('' when none)
+    review : list of str
+        Notes for the instructor: imports or calls of the reference the exercise re-implements, and
+        exercise functions that are near-copies of it (token 5-gram similarity)
+    """
+    from . import locked
+
+    stub_path = root / "exercises" / f"{ex.name}{suffix}"
+    if suffix != ".py" or not stub_path.is_file():
+        return "", []
+    stub, mine = stub_path.read_text(), (submission / f"{ex.name}{suffix}").read_text(errors="replace")
+    try:
+        changes = locked.locked_changes(stub, mine)
+        review = locked.reference_notes(stub, mine, ex.functions)
+    except SyntaxError:  # the precheck compiled it; a stub that does not parse is the course's problem, not the student's
+        return "", []
+    problem = ""
+    if changes:
+        problem = (f"{ex.name}{suffix} changes the given code outside the places you write (restore it from "
+                   f"exercises/{ex.name}{suffix}): " + "; ".join(changes))
+    return problem, review
+
+
 # ---------------------------------------------------------------- running
 
 
@@ -467,6 +498,8 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
     for ex in report.exercises:
         suffix = stubs.get(ex.number, (None, None, None, ".py"))[3]
         ex.problem = precheck(ex, submission, suffix)
+        if not ex.problem:
+            ex.problem, ex.review = integrity_check(ex, submission, root, suffix)
         limit = runner_limit or 60.0 + 4.0 * time_limit * 10
         # A file that is missing, does not compile or lacks a function scores zero for this exercise
         # only; its tests are collected (for the points) but not run.
@@ -553,6 +586,7 @@ def summary(report: GradeReport) -> str:
         if ex.problem:
             lines += _wrap(f"! {ex.problem}", "    ")
         lines += [f"    note: {n}" for n in ex.notes]
+        lines += [f"    review: {n}" for n in (ex.review if pub else [])]
         for t in _shown_tests(ex, pub):
             mark = {"passed": "PASS", "failed": "FAIL", "skipped": "SKIP"}.get(t.status, "----")
             lines.append(f"    {mark}  {t.score:g}/{t.points:g}  {t.name}{'  (hidden)' if t.hidden else ''}")
@@ -600,6 +634,11 @@ def gradescope_json(report: GradeReport) -> dict:
                 "output": text_feedback(t.message) if t.status != "passed" else "",
                 "visibility": "after_published" if t.hidden and not pub else "visible",
             })
+    for ex in report.exercises:
+        if ex.review:  # for the instructor: a 0-point entry students never see
+            tests.append({"name": f"Exercise {ex.number}: review (instructor only)", "number": f"{int(ex.number)}.99",
+                          "score": 0.0, "max_score": 0.0, "status": "passed", "output": "\n".join(ex.review),
+                          "visibility": "hidden"})
     hidden = any(e.has_hidden for e in report.exercises)
     lines = [f"Exercise {e.number}: {exercise_line(e, pub)}" + "".join(f" -- {m}" for m in [e.problem, *e.notes] if m)
              for e in report.exercises]
@@ -639,6 +678,7 @@ def html_report(report: GradeReport) -> str:
         if ex.problem:
             rows.append(f'<p class="problem">{html.escape(ex.problem)}</p>')
         rows += [f'<p class="note">grader note: {html.escape(n)}</p>' for n in ex.notes]
+        rows += [f'<p class="note">review (instructor): {html.escape(n)}</p>' for n in (ex.review if pub else [])]
         rows.append("<table><tr><th>test</th><th>points</th><th>result</th></tr>")
         for t in _shown_tests(ex, pub):
             cls = "pass" if t.status == "passed" else "fail"
