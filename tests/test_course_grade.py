@@ -407,6 +407,11 @@ def test_locked_code_must_match_the_stub():
     assert len(changed) == 1 and "the given front_to_back() changed" in changed[0] and "stub lines 67-68" in changed[0], changed
     rebound = locked_changes(stub, _ex04(append="\nimport volkit.march\nfront_to_back = volkit.march.front_to_back\n"))
     assert rebound and "front_to_back" in rebound[0] and "bound again" in rebound[0], rebound
+    imports = _ex04(("import numpy as np\n\nfrom volkit.course.stages import march_rays\n",
+                     "from volkit.course.stages import march_rays\nimport math\nimport numpy as np\n"))
+    assert locked_changes(stub, imports) == []  # imports reordered or rewritten: fine
+    hijacked = locked_changes(stub, _ex04(append="\n\ndef march_rays(*args, **kwargs):\n    return None\n"))
+    assert hijacked and "march_rays" in hijacked[0] and "bound to something else" in hijacked[0], hijacked
     renamed_arg = locked_changes(stub, _ex04(("def march_ray(field, origin,", "def march_ray(fld, origin,")))
     assert renamed_arg and "signature of march_ray()" in renamed_arg[0], renamed_arg
 

@@ -344,8 +344,8 @@ def integrity_check(ex: ExerciseResult, submission: Path, root: Path, suffix: st
     try:
         changes = locked.locked_changes(stub, mine)
         review = locked.reference_notes(stub, mine, ex.functions)
-    except SyntaxError:  # the precheck compiled it; a stub that does not parse is the course's problem, not the student's
-        return "", []
+    except (SyntaxError, ValueError, RecursionError):  # the precheck compiled it: a stub that does not parse, or
+        return "", []  # code nested too deep to compare, is left to the tests
     problem = ""
     if changes:
         problem = (f"{ex.name}{suffix} changes the given code outside the places you write (restore it from "

@@ -6,7 +6,8 @@
   and formatting do not count): every top-level statement of the stub that holds no region must be
   in the submission unchanged and not bound again later (``front_to_back = volkit.march.front_to_back``
   after the given ``def``), and in a function with a region the signature and the statements before
-  and after the one holding the region must be the stub's. Students may add code (helpers, imports).
+  and after the one holding the region must be the stub's. Students may add code (helpers, imports)
+  and drop or reorder the stub's imports, but not bind an imported name to something else.
 * **The shipped reference**: each exercise re-implements the library functions its module docstring
   names (``:func:`volkit.reconstruct.trilinear```). :func:`reference_notes` reports a submission that
   imports or calls one of them, and one whose exercise functions are near-copies of one: the share of
@@ -111,6 +112,15 @@ def locked_changes(stub_source: str, submission_source: str) -> list[str]:
         if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
             continue  # the module docstring
         names = _bound(node)
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            # An import is a convenience: dropping or reordering it is fine, binding its names to something
+            # else is not (the given code calls them: march_rays = my_own_marcher).
+            d = _dump(node)
+            other = sorted({n for s, ds in zip(sub_top, dumps) if ds != d for n in _bound(s) & names
+                            if not isinstance(s, (ast.Import, ast.ImportFrom))})
+            if other:
+                problems.append(f"given {', '.join(other)} (imported on stub {_where(node)}) is bound to something else")
+            continue
         if not _is_region(node):
             d = _dump(node)
             if d not in dumps:
