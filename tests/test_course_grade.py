@@ -426,6 +426,17 @@ def test_changed_given_code_scores_zero_with_the_lines_named(tmp_path):
     assert "stub lines 67-68" in " ".join(summary(report).split())  # wrapped, never cut
 
 
+def test_dynamic_rebinding_of_given_code_is_flagged_for_review(tmp_path):
+    from volkit.course.grade import ExerciseResult, integrity_check
+
+    (tmp_path / "ex04_march.py").write_text(_ex04(append="\nimport volkit.march\nglobals()['front_to_' + 'back'] = volkit.march.front_to_back\n"))
+    ex = ExerciseResult("04", "ex04_march", "march", ["march_ray"], [])
+    problem, review = integrity_check(ex, tmp_path, ROOT, ".py")
+    assert problem == "" and any("binds names dynamically" in r for r in review), review
+    (tmp_path / "ex04_march.py").write_text(_ex04())
+    assert integrity_check(ex, tmp_path, ROOT, ".py") == ("", [])
+
+
 def test_use_and_near_copies_of_the_reference_are_flagged_for_review():
     import inspect
 

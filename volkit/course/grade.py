@@ -346,6 +346,9 @@ def integrity_check(ex: ExerciseResult, submission: Path, root: Path, suffix: st
         review = locked.reference_notes(stub, mine, ex.functions)
     except (SyntaxError, ValueError, RecursionError):  # the precheck compiled it: a stub that does not parse, or
         return "", []  # code nested too deep to compare, is left to the tests
+    if bound_names(ast.parse(mine))[1]:  # globals(), setattr, exec, a star import: the lock cannot see those bindings
+        review.append("binds names dynamically (globals(), setattr, exec, a star import or a module __getattr__): "
+                      "check that the given code is not replaced that way")
     problem = ""
     if changes:
         problem = (f"{ex.name}{suffix} changes the given code outside the places you write (restore it from "
