@@ -50,7 +50,10 @@ if not ok:
 # main loop is slide 36 with the sample positions of `volkit.march`
 # (edges `e_k = min(t_enter + (k - u) step, t_exit)`, a sample at each
 # interval's midpoint). The stages are **slots**: small `.glsl` files with
-# one function each, pasted into the template by name.
+# one function each, pasted into the template by name. The marcher is one
+# too: `march_midpoint.glsl` says where an interval is sampled
+# (`rule_sample`), `march_trapezoid.glsl` averages its two ends, and so on;
+# `volkit.gpu._marchers.MARCHERS` says which file each marcher uses.
 
 # %%
 def preprocess(text, defines):
@@ -79,8 +82,7 @@ def preprocess(text, defines):
 template = gpu.glsl("raymarch.glsl")
 start = template.index("    for (int k = k_first; k < n; ++k) {")
 end = template.index("    finish(L, T, taken, evaluated, stopped, depth, radiance, diag);")
-marchers = dict(MARCH_MIDPOINT=0, MARCH_LEFT=1, MARCH_TRAPEZOID=2, MARCH_CLOSED_FORM=3, VOLKIT_MARCH=0)
-loop = preprocess(template[start:end], marchers).splitlines()
+loop = preprocess(template[start:end], {}).splitlines()  # without empty-space skipping
 rule = gpu.glsl("march_midpoint.glsl")  # the midpoint rule's sample, which the loop calls
 loop += ["", "// march_midpoint.glsl"] + rule[rule.index("void rule_sample("):].splitlines()
 slides = """L = 0; T = 1; t = t_enter
