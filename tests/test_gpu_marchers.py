@@ -164,3 +164,26 @@ def test_bulk_integration_is_refused_on_a_lit_scene(gpu_context, lit_cube):
     # unlit, the same bulk grid renders (tests/test_gpu_accel.py checks it against the CPU)
     unlit = volkit.Scene(lit_cube.volume, lit_cube.transfer, lit_cube.camera)
     assert gpu.render(unlit, 8, 8, march=bulk, threshold=0.0, step=0.02).info["march"] == "stored_steps"
+
+
+def test_the_table_and_the_registry_name_the_same_files():
+    """Each registry marcher with a GLSL twin has its row, and the row's file is the registry's."""
+    from volkit import registry
+
+    for entry in registry.entries("march"):
+        if entry.glsl is None or entry.name == "skip_empty":  # skipping: a define of front_to_back, not a row
+            continue
+        assert MARCHERS[entry.name].glsl == entry.glsl, entry
+    named = set(registry.names("march"))
+    for name, row in MARCHERS.items():
+        assert name in named or name == "path_trace", name  # the path tracer is volkit.montecarlo's, not a march=
+
+
+@pytest.mark.gpu
+def test_spec_values_dispatch_on_their_registry_kind(gpu_context):
+    """A marcher value finds its row by its kind; a marcher the GPU has no twin of says so."""
+    scene = volkit.load_scene("blobs")
+    img = gpu.render(scene, 8, 8, march=A.adaptive(power=1.0, max_factor=2.0))
+    assert img.info["march"] == "adaptive"
+    with pytest.raises(volkit.VolkitError, match="did you mean 'trapezoid'"):
+        gpu.render(scene, 8, 8, march="trapezium")

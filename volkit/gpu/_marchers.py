@@ -8,20 +8,23 @@ marcher up here and runs the row; it has no branch per marcher. Adding a GPU
 marcher is one ``glsl/march_NAME.glsl`` file (an interval rule's ``rule_*``
 hooks, or its own ``march_ray``, see ``raymarch.glsl``) and one row.
 
-The rows are keyed by the marcher's name. :func:`marcher_spec` is the one place
-that reads a ``march=`` value (a name, or the attributes and dicts by which
-:mod:`volkit.iso`, :mod:`volkit.accel` and :mod:`volkit.montecarlo` describe
-their marchers) into that name and its parameters.
+The rows are keyed by the marcher's registry name (:mod:`volkit.registry`: a
+plain entry's name, or the ``kind`` of a spec value such as
+``volkit.accel.adaptive(...)``); the registry entry's ``glsl`` is the row's file
+(tests/test_gpu_marchers.py checks both ways). :func:`marcher_spec` is the one
+place that reads a ``march=`` value into its row and parameters.
 """
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
+import volkit.registry as registry
 from .._errors import VolkitError
 
 __all__ = ["GPUMarcher", "MARCHERS", "marcher_spec", "string_marchers", "param", "chord_budget", "LOOP_LIMIT"]
@@ -206,30 +209,32 @@ def marcher_spec(march):
 
     Parameters
     ----------
-    march : str, callable or dict
-        A name (``"auto"`` resolved by the caller), a marcher built by
-        :func:`volkit.iso.raycast_isosurface`, :func:`volkit.accel.adaptive` or
-        :func:`volkit.accel.stored_steps`, or the path tracer's pass dict
-        (``kind="path_trace"``, from :func:`volkit.montecarlo.path_trace`).
+    march : str, spec, callable or dict
+        A name (``"auto"`` resolved by the caller), a marcher spec value (its registry
+        ``kind`` names the row: :func:`volkit.iso.raycast_isosurface`,
+        :func:`volkit.accel.adaptive`, :func:`volkit.accel.stored_steps`), or the path
+        tracer's pass dict (``kind="path_trace"``, from :func:`volkit.montecarlo.path_trace`).
 
     Returns
     -------
-    row : GPUMarcher
-    params : dict
-        The marcher's parameters (empty for a plain rule).
+    row : GPUMarcher or None
+        None for a Python function (the caller explains the slot mechanism).
+    params : dict or spec
+        The marcher's parameters (the spec value itself; empty for a plain rule).
     """
     if isinstance(march, dict) and march.get("kind") == "path_trace":
         return MARCHERS["path_trace"], march
-    kind = getattr(type(march), "kind", None)  # a marcher value (spec) names its family
-    if isinstance(kind, str) and kind in MARCHERS:
+    kind = registry.kind_of(march)  # a spec value names its family
+    if kind is not None:
+        if kind not in MARCHERS:
+            raise VolkitError(f"the GPU has no twin of the {kind!r} marcher; GPU marchers: {', '.join(MARCHERS)} "
+                              "(or use backend='cpu')")
         return MARCHERS[kind], march
-    for name in ("isosurface", "adaptive", "stored_steps"):  # the attributes the CPU marchers carry
-        params = getattr(march, name, None)
-        if params is not None:
-            return MARCHERS[name], params
     if callable(march):
         return None, None  # a Python marcher: the caller explains the slot mechanism
     if not isinstance(march, str) or march not in string_marchers():
-        raise VolkitError(f"unknown marcher {march!r} for the GPU; choose one of {sorted(string_marchers())} "
-                          "or volkit.iso.raycast_isosurface(level)")
+        close = difflib.get_close_matches(march, string_marchers(), 1) if isinstance(march, str) else []
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise VolkitError(f"unknown marcher {march!r}{hint} for the GPU; choose one of {', '.join(string_marchers())} "
+                          "or a marcher value such as volkit.iso.raycast_isosurface(level)")
     return MARCHERS[march], {}
