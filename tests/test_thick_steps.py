@@ -59,3 +59,29 @@ def test_the_warning_threshold():
     assert not Lt.warn_thick_steps(2.0, 0.5, 0.5)
     with pytest.warns(UserWarning, match=r"sigma_max \* step = 1\.2"):
         assert Lt.warn_thick_steps(2.0, 0.6, 0.1)
+
+
+def test_thickest_handles_multichannel_and_user_classifiers():
+    """The warning's extinction estimate works where no majorant is known (lesson 11's lit soot).
+
+    A two-channel soot/temperature volume under volkit.physical.classify used to crash the
+    lit render inside the majorant (a 4D array handed to the transfer function as values).
+    The estimate is the field's largest sigma_t at the voxel nodes; for a constant soot
+    field it equals the exact extinction of the material.
+    """
+    from volkit import physical as P
+    from volkit._render import _thickest
+
+    soot, temp = 1e-3, 1200.0  # kg/m^3 and K, constant over the grid
+    grid = constant(shape=(6, 6, 6), value=0.0)
+    data = np.stack([np.full(grid.shape, soot), np.full(grid.shape, temp)], axis=-1)
+    vol = grid.with_data(data)
+    mat = P.SmokeMaterial()
+    cam = Camera(eye=(0, -4, 0), target=(0, 0, 0), up=(0, 0, 1))
+    scene = Scene(vol, mat, cam, lights=(Lt.DirectionalLight(direction=(0, 1, 0), irradiance=(1.0,) * 3),))
+    exact = float(np.max(P.classify(vol, mat, np.zeros((1, 3)), volkit.reconstruct.trilinear)[1]))
+    assert _thickest(scene, P.classify, "trilinear") == pytest.approx(exact, rel=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error" if exact * 0.05 <= 1 else "ignore")
+        img = volkit.render(scene, 4, 4, classify=P.classify, step=0.05)
+    assert np.all(np.isfinite(img.radiance))

@@ -145,15 +145,31 @@ def resolve_march(scene: Scene, march, reconstruct, classify):
     return "closed_form" if refs and is_homogeneous(scene) and not scene.lit else "front_to_back"
 
 
-def _thickest(scene) -> float:
-    """The scene's largest extinction over the voxel range (the trilinear majorant; an estimate for other filters)."""
-    return majorant(scene)
+def _thickest(scene, classify="post", reconstruct="trilinear") -> float:
+    """The scene's largest extinction, for the thick-step warning.
+
+    The majorant (:func:`volkit.montecarlo.majorant`) where it is known: a scalar
+    volume under the reference classifiers. Otherwise (a multi-channel volume,
+    a classifier of the user's) the largest ``sigma_t`` the field takes at the
+    voxel nodes, at most about 32^3 of them: an estimate, enough for a warning.
+    """
+    volume = scene.volume
+    classify_fn = registry.get("classify", classify)
+    reconstruct_fn = registry.get("reconstruct", reconstruct)
+    reference = (classify_fn in (registry.get("classify", n) for n in ("post", "pre"))
+                 and reconstruct_fn in (registry.get("reconstruct", n) for n in ("nearest", "trilinear", "catmull_rom")))
+    if volume.data.ndim == 3 and reference:
+        return majorant(scene, classify_fn, reconstruct_fn)
+    stride = max(1, int(np.ceil(max(volume.shape) / 32)))
+    nodes = volume.grid_points()[::stride, ::stride, ::stride].reshape(-1, 3)
+    sigma_t = np.asarray(classify_fn(volume, scene.transfer, nodes, reconstruct_fn)[1], dtype=np.float64)
+    return float(np.max(sigma_t, initial=0.0))
 
 
 def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0, stacklevel=4):
     march = resolve_march(scene, march, reconstruct, classify)
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
-    classify_arg = classify
+    classify_arg, reconstruct_arg = classify, reconstruct
     reconstruct = registry.get("reconstruct", reconstruct)
     classify = registry.get("classify", classify)
     march = registry.get("march", march)
@@ -166,7 +182,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
 
     if scene.lit:  # only then: no shadow rays without lights, no scattering without albedo
         shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
-        _light.warn_thick_steps(_thickest(scene), step, shadow_step, stacklevel=stacklevel)
+        _light.warn_thick_steps(_thickest(scene, classify_arg, reconstruct_arg), step, shadow_step, stacklevel=stacklevel)
         field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,
                                  shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
                                  threshold=threshold, homogeneous=homogeneous and shadow is None)
