@@ -99,7 +99,7 @@ def test_every_row_names_its_glsl_file_and_cpu_twin():
     """Each row's file is shipped, says in its header which Python function it mirrors, and that function exists."""
     for name, row in MARCHERS.items():
         assert row.name == name
-        src = gpu.glsl(row.glsl)
+        src = gpu.glsl("skip_empty.glsl" if row.skip_empty == "always" else row.glsl)  # skipping's twin: its file
         header = "\n".join(line for line in src.splitlines()[:8] if line.startswith("//"))
         assert f"CPU twin: {row.cpu_twin}" in header, (row.glsl, header)
         assert callable(_twin(row.cpu_twin))
@@ -171,12 +171,32 @@ def test_the_table_and_the_registry_name_the_same_files():
     from volkit import registry
 
     for entry in registry.entries("march"):
-        if entry.glsl is None or entry.name == "skip_empty":  # skipping: a define of front_to_back, not a row
+        if entry.glsl is None:
             continue
-        assert MARCHERS[entry.name].glsl == entry.glsl, entry
+        row = MARCHERS[entry.name]
+        # skip_empty: the midpoint rule with skip_empty.glsl switched on
+        assert row.glsl == entry.glsl or (row.skip_empty == "always" and entry.glsl == "skip_empty.glsl"), entry
     named = set(registry.names("march"))
     for name, row in MARCHERS.items():
         assert name in named or name == "path_trace", name  # the path tracer is volkit.montecarlo's, not a march=
+
+
+@pytest.mark.gpu
+def test_the_skip_empty_marcher_skips_on_the_gpu(gpu_context):
+    """accel.skip_empty(grid) on the GPU: front-to-back with skipping on, the CPU's image (skipping is exact:
+    an empty sample adds T (1 - exp(0)) Lv = 0), fewer samples evaluated than taken."""
+    vol = volkit.acquire.gaussian_blobs(shape=(40, 40, 40), centers=[[-0.4, -0.3, 0.0]], sigmas=[0.15])
+    tf = volkit.TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
+    scene = volkit.Scene(vol, tf, volkit.Camera.orbit(distance=4.0, azimuth=30, elevation=20), background=(0.1, 0.1, 0.2))
+    march = A.skip_empty(A.MacroGrid(scene))
+    img = gpu.render(scene, 24, 24, march=march, seed=2)
+    ref = volkit.render(gpu.cpu_twin(scene), 24, 24, march=march, seed=2)
+    assert img.info["skip_empty"] and img.info["march"] == "skip_empty"
+    assert img.info["evaluated"] < 0.8 * img.info["samples"]
+    plain = gpu.render(scene, 24, 24, seed=2, skip_empty=False)
+    assert np.array_equal(img.radiance, plain.radiance) and np.array_equal(img.samples, plain.samples)
+    d = np.abs(img.radiance - ref.radiance)  # tolerances of test_gpu.py (float32 rounding, termination ties)
+    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
 
 
 @pytest.mark.gpu

@@ -80,8 +80,9 @@ class GPUMarcher:
         (``VOLKIT_LIGHTS``, with the lit loop's restrictions), ``"own"`` it uses the
         lights itself (path tracing, ``VOLKIT_LIGHTS``), ``"ignored"`` it is shaded
         its own way (isosurface), ``"refused"`` lit scenes are refused.
-    skip_empty : bool
-        Empty-space skipping applies (rules that sample interval midpoints).
+    skip_empty : bool or "always"
+        Empty-space skipping applies (rules that sample interval midpoints); ``"always"``:
+        on unless the render says ``skip_empty=False`` (the marcher asks for it).
     uniforms : callable
         ``(renderer, scene, params, step) -> (values, textures)``: its uniforms and textures.
     check : callable
@@ -104,7 +105,7 @@ class GPUMarcher:
     cpu_twin: str
     defines: tuple = ()
     lights: str = "refused"
-    skip_empty: bool = False
+    skip_empty: bool | str = False
     uniforms: Callable = field(default=_no_uniforms, compare=False)
     check: Callable = field(default=_no_check, compare=False)
     budget: Callable | None = field(default=chord_budget, compare=False)
@@ -175,6 +176,9 @@ def _rows(*rows):
 #: The GPU's marchers by name; :func:`volkit.gpu.render` runs exactly these.
 MARCHERS = _rows(
     GPUMarcher("front_to_back", "march_midpoint.glsl", "volkit.march.front_to_back", lights="medium", skip_empty=True),
+    # the GPU skips with its own exact 8^3-brick occupancy (skip_empty.glsl), the image is the same as without
+    GPUMarcher("skip_empty", "march_midpoint.glsl", "volkit.accel.skip_empty", lights="medium", skip_empty="always",
+               named=False),
     GPUMarcher("left_riemann", "march_left_riemann.glsl", "volkit.march.left_riemann"),
     GPUMarcher("trapezoid", "march_trapezoid.glsl", "volkit.march.trapezoid"),
     GPUMarcher("closed_form", "march_closed_form.glsl", "volkit.march.closed_form"),

@@ -596,6 +596,8 @@ class Renderer:
             ``(occupancy texture, bricks per axis)`` when skipping, else None.
         """
         custom = set(user_snippets(slots))
+        if skip_empty is None and row.skip_empty == "always":  # a marcher that asks for skipping (accel.skip_empty)
+            skip_empty = True
         if (skip_empty is False or not row.skip_empty or reconstruct not in ("nearest", "trilinear")
                 or custom & set(_SKIP_SLOTS) or lit):
             return None
