@@ -192,6 +192,7 @@ MARCHERS = _rows(
                uniforms=_stored_uniforms, check=_check_stored, named=False),
 )
 
+
 def string_marchers() -> list[str]:
     """The ``march=`` names the GPU takes as plain strings (besides ``"auto"``).
 
