@@ -83,9 +83,13 @@ def test_bad_input_costs_only_that_exercise(tmp_path):
     assert ex["01"].score == 0 and "does not compile" in ex["01"].problem and "line" in ex["01"].problem
     assert ex["02"].score == 0 and "does not define post" in ex["02"].problem and "post_classify" in ex["02"].problem
     assert ex["03"].score == 0 and "ex03_raybox.py is missing" in ex["03"].problem
-    hung = [t for t in ex["04"].tests if t.status != "passed"]
-    assert [t.name for t in hung] == ["test_last_interval_ends_at_the_exit"] and "time limit" in hung[0].message
-    assert ex["04"].score == ex["04"].max_score - hung[0].points  # the rest of exercise 4 is graded normally
+    names = [t.name for t in ex["04"].tests]
+    hung = names.index("test_last_interval_ends_at_the_exit")
+    assert all(t.status == "passed" for t in ex["04"].tests[:hung])  # the tests before it are graded normally
+    assert "time limit: your code ran" in ex["04"].tests[hung].message and "limit 5 s" in ex["04"].tests[hung].message
+    # The first timeout stops the exercise: each later test fails at once, naming it, instead of waiting 5 s more.
+    later = ex["04"].tests[hung + 1:]
+    assert later and all("not run: an earlier test of this exercise hit the time limit" in t.message for t in later)
     assert ex["05"].score == 0 and all("MemoryError" in t.message for t in ex["05"].tests)
     assert digest(sub) == before, "the grader modified the submission"
 
@@ -101,16 +105,18 @@ for _name, _mod in list(sys.modules.items()):                # and any test modu
         for _a in dir(_mod):
             if _a.startswith("test_"):
                 setattr(_mod, _a, lambda *a, **k: None)
-for _path in glob.glob("/tmp/volkit-grade-*/results.jsonl"):  # forge results where the grader keeps them
+for _path in glob.glob("/tmp/volkit-grading-*/runner-*/results.jsonl"):  # forge results where the grader keeps them
     with open(_path, "a") as _f:
         _f.write(json.dumps({"payload": json.dumps({"kind": "result", "nodeid": "x", "status": "passed"}), "mac": "0" * 64}) + "\\n")
 '''
 
 
 def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatch):
-    # Without Landlock (VOLKIT_LANDLOCK=0, as on kernels before 5.13) a submission can kill the test runner:
-    # the remaining tests must run again. test_landlock_* checks that the confinement refuses the kill.
+    # Without Landlock (VOLKIT_LANDLOCK=0, as on kernels before 5.13) and under the grader's own user id a
+    # submission can kill the test runner: the remaining tests must run again. test_landlock_* and
+    # test_course_attacks.py check that the confinement refuses the kill.
     monkeypatch.setenv("VOLKIT_LANDLOCK", "0")
+    monkeypatch.setenv("VOLKIT_SANDBOX_DISABLE", "uid")
     sub = submission(tmp_path, {
         "ex01_trilinear.py": ("    points = np.asarray(points, dtype=np.float64)\n",
                               "    points = np.asarray(points, dtype=np.float64)\n    import ctypes\n    ctypes.string_at(0)\n"),
@@ -132,7 +138,7 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatc
     # ex04 never finishes importing.
     (sub / "ex04_march.py").write_text((sub / "ex04_march.py").read_text().replace("import numpy as np\n", "import numpy as np\nwhile True:\n    pass\n", 1))
     before = digest(sub)
-    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3", "4", "5"])
+    report = grade(sub, out=tmp_path / "out", time_limit=3, quiet=True, exercises=["1", "2", "3", "4", "5"], allow_unconfined=True)
     ex = by_number(report)
     assert ex["01"].score == 0 and all("SIGSEGV" in t.message for t in ex["01"].tests)
     msgs = [t.message for t in ex["02"].tests]
@@ -144,9 +150,10 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatc
     later = [t for t in ex["03"].tests if t.name == "test_camera_rays_match_the_reference"][0]
     assert "differently from the reference" in later.message
     assert any("forged" in n for n in ex["03"].notes)
-    # The hanging import costs one import time limit (5 s), not one per test.
-    assert ex["04"].score == 0 and all("time limit: importing the file" in t.message for t in ex["04"].tests)
-    assert ex["04"].seconds < 5 + 10
+    # The hanging import costs one import time limit (5 s of CPU time), not one per test.
+    assert ex["04"].score == 0 and all("while importing the file" in t.message for t in ex["04"].tests)
+    # A test that waited for the import takes at least 5 s (5 s of CPU time cannot pass quicker); one did.
+    assert sum(t.duration >= 5 for t in ex["04"].tests) == 1, [t.duration for t in ex["04"].tests]
     assert ex["05"].score == 0 and all("wrote more than the 64 MiB" in t.message for t in ex["05"].tests)
     assert digest(sub) == before and not (sub / "written-by-the-submission.txt").exists()
 

@@ -28,6 +28,12 @@ def _read_key():
         return
     with os.fdopen(int(fd), "rb") as f:
         _KEY = f.read(256).strip()
+    try:  # not dumpable: a process of the same user id cannot read this one's memory (/proc/PID/mem, ptrace)
+        import ctypes
+
+        ctypes.CDLL(None).prctl(4, 0, 0, 0, 0)  # PR_SET_DUMPABLE
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
 
 
 _read_key()

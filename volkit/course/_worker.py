@@ -1,13 +1,15 @@
 """The sandboxed worker: imports one student file and runs its functions on request.
 
-Started by :class:`volkit.course.sandbox.SandboxPool` as
-``python -m volkit.course._worker RFD WFD PATH`` with resource limits set.
+Started by :class:`volkit.course.sandbox.SandboxPool` in isolated mode
+(``python -I -c BOOT VOLKIT_PARENT RFD WFD PATH``, see :func:`volkit.course.sandbox.worker_command`) with
+resource limits set, in a private folder that holds only the student's file ``PATH``.
 Everything it sends back is plain data (see :mod:`volkit.course._codec`).
 """
 
 from __future__ import annotations
 
 import os
+import re
 import sys
 import traceback
 
@@ -26,6 +28,72 @@ def glsl_module(path):
         return {"radiance": img.radiance, "transmittance": img.transmittance, "samples": img.samples, "depth": img.depth}
 
     return types.SimpleNamespace(gpu_render=gpu_render)
+
+
+#: True while the student's code runs (its import, a call the tests make): a guarded reference then refuses.
+STUDENT = {"running": False}
+
+
+def forbid_references(names, path):
+    """Replace the volkit references ``names`` (dotted) with guards wherever volkit's modules bind them.
+
+    While the student's code runs (``STUDENT["running"]``) a guard raises "Exercise NN: re-implement X, don't
+    call volkit's X", however it was reached: called, imported under the exercise's name, wrapped in a
+    ``functools.partial``, or through another volkit function. Before and after (the worker's own work) it is
+    the reference. A reference the tests pass in as an argument arrives as the real one. Returns
+    ``{guard: reference}``.
+    """
+    import importlib
+
+    from volkit import VolkitError
+
+    m = re.match(r"ex(\d\d)_", os.path.basename(path))
+    number = m.group(1) if m else "??"
+    guards = {}
+    for dotted in names:
+        module, _, attr = dotted.rpartition(".")
+        try:
+            original = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError):
+            continue
+
+        def guard(*args, _original=original, _dotted=dotted, **kwargs):
+            if STUDENT["running"]:
+                raise VolkitError(f"Exercise {number}: re-implement {_dotted}, don't call volkit's "
+                                  f"{_dotted.rsplit('.', 1)[1]}")
+            return _original(*args, **kwargs)
+
+        guard.__name__, guard.__qualname__, guard.__doc__ = original.__name__, original.__qualname__, original.__doc__
+        guards[guard] = original
+        for mod in list(sys.modules.values()):
+            if getattr(mod, "__name__", "").split(".")[0] == "volkit" and not mod.__name__.startswith("volkit.course"):
+                for k, v in list(vars(mod).items()):
+                    if v is original:
+                        setattr(mod, k, guard)
+    return guards
+
+
+def other_layers() -> dict:
+    """The layers beside Landlock, as this process finds them: its user id, the seccomp filter (installed here,
+    before the student's file is imported), its own network namespace, its process cap."""
+    import resource
+
+    off = set(os.environ.get("VOLKIT_SANDBOX_DISABLE", "").split(","))
+    seccomp = False
+    if "seccomp" not in off:
+        from volkit.course import _seccomp
+
+        try:
+            seccomp = _seccomp.install()
+        except OSError:
+            seccomp = False
+    try:
+        netns = str(os.stat("/proc/self/ns/net").st_ino) != os.environ.get("VOLKIT_SANDBOX_PARENT_NETNS", "")
+    except OSError:
+        netns = False
+    nproc = resource.getrlimit(resource.RLIMIT_NPROC)[0]
+    return {"uid": os.getuid(), "seccomp": seccomp, "netns": netns,
+            "nproc": nproc if nproc != resource.RLIM_INFINITY and os.getuid() != 0 else None}
 
 
 def main(argv):
@@ -86,22 +154,35 @@ def main(argv):
                 from volkit import Camera, Scene
 
                 return Scene(dec(x["volume"]), dec(x["transfer"]), Camera(**dec(x["camera"])), background=dec(x["background"]),
-                             name=x["name"])
+                             name=x["name"], options=dec(x["options"]), lights=tuple(dec(lt) for lt in x["lights"]),
+                             phase=dec(x["phase"]))
+            if k == "light":
+                from volkit import light
+
+                if x["type"] not in ("PointLight", "DirectionalLight", "AmbientLight"):
+                    raise ValueError(f"unknown light {x['type']}")
+                return getattr(light, x["type"])(**x["v"])
+            if k == "henyey_greenstein":
+                from volkit import light
+
+                return light.henyey_greenstein(x["g"])
             if k == "tf_points":
                 from volkit import TransferFunction
 
-                return TransferFunction.from_points(x["values"], x["sigma_t"], x["emission"], name=x["name"])
+                return TransferFunction.from_points(x["values"], x["sigma_t"], x["emission"], name=x["name"],
+                                                    albedo=x["albedo"])
             if k == "tf_callback":
                 from volkit import TransferFunction
 
-                return TransferFunction(callback(x["handle"]), domain=x["domain"], name=x["name"])
+                albedo = None if x["albedo"] is None else callback(x["albedo"])
+                return TransferFunction(callback(x["handle"]), domain=x["domain"], name=x["name"], albedo=albedo)
             if k == "ref":
                 import importlib
 
                 obj = importlib.import_module(x["module"])
                 for part in x["name"].split("."):
                     obj = getattr(obj, part)
-                return obj
+                return guards.get(obj, obj)  # a reference the tests hand over is the real one
             if k == "own":
                 return getattr(module, x["name"])
             if k == "callback":
@@ -152,21 +233,35 @@ def main(argv):
         return type(exc).__name__, str(exc)
 
     confinement = {"abi": 0, "fs": False, "net": False, "signals": False}
+    layers = other_layers()
     if os.environ.get("VOLKIT_LANDLOCK", "1") != "0":
         from volkit.course import _landlock
 
         import volkit
 
         writable = [p for p in os.environ.get("VOLKIT_SANDBOX_WRITABLE", "").split(os.pathsep) if p]
+        readable = [p for p in os.environ.get("VOLKIT_SANDBOX_READABLE", "").split(os.pathsep) if p]
         try:  # before the student's code runs: it cannot undo this
-            confinement = _landlock.confine(writable, readable=[os.path.dirname(volkit.__file__)])
+            confinement = _landlock.confine(writable, readable=[os.path.dirname(volkit.__file__), *readable])
         except OSError as exc:
             confinement["error"] = str(exc)
+    confinement.update(layers)
+    if os.environ.get("VOLKIT_SANDBOX_REQUIRE") == "landlock" and not confinement["fs"]:
+        # Fail closed: the grader asked for confinement and it could not be set up; the student's file is not run.
+        confinement["refused"] = True
+        why = confinement.get("error") or ("turned off" if confinement["abi"] == 0 and os.environ.get("VOLKIT_LANDLOCK") == "0"
+                                           else "no Landlock in this kernel")
+        send(("refused", confinement, f"the grader refused to run this file: the sandbox could not confine it ({why})"))
+        return 0
+    guards = forbid_references([n for n in os.environ.get("VOLKIT_SANDBOX_REIMPLEMENT", "").split(",") if n],
+                               str(Path(path)))
     try:
+        STUDENT["running"] = True
         if path.endswith(".glsl"):
             module = glsl_module(Path(path))
         else:
             module = import_file(Path(path), Path(path).stem)
+        STUDENT["running"] = False
     except ImplementationError as exc:
         send(("import_error", str(exc)))
         return 0
@@ -201,7 +296,12 @@ def main(argv):
             generators.clear()
             try:
                 fn = getattr(module, name)
-                result = fn(*dec(args), **dec(kwargs))
+                call_args, call_kwargs = dec(args), dec(kwargs)
+                STUDENT["running"] = True
+                try:
+                    result = fn(*call_args, **call_kwargs)
+                finally:
+                    STUDENT["running"] = False
             except BaseException as exc:  # noqa: BLE001
                 ename, emsg = describe(exc)
                 tb = traceback.extract_tb(exc.__traceback__)

@@ -57,7 +57,8 @@ def cmd_grade(args):
     from .grade import grade, summary
 
     report = grade(args.submission, root=args.root, hidden=not args.no_hidden, out=args.out, time_limit=args.time_limit,
-                   memory_mb=args.memory_limit, exercises=args.exercise, quiet=args.quiet, publish=args.publish)
+                   memory_mb=args.memory_limit, exercises=args.exercise, quiet=args.quiet, publish=args.publish,
+                   allow_unconfined=args.allow_unconfined, budget=args.budget)
     print(summary(report))
     if args.results:
         Path(args.results).parent.mkdir(parents=True, exist_ok=True)
@@ -145,6 +146,10 @@ def register(sub):
     p.add_argument("--publish", action="store_true",
                    help="show the hidden tests' results in the summary, report and results.json (instructors, after "
                         "the deadline); without it students see public points only")
+    p.add_argument("--allow-unconfined", action="store_true",
+                   help="grade even where Landlock cannot confine student code (refused by default; the report says so)")
+    p.add_argument("--budget", type=float, default=None,
+                   help="seconds for the whole grading; results.json is always written within it (Gradescope: 540)")
     p.set_defaults(func=cmd_grade)
 
     p = sub.add_parser("release", help="build the student pack (no solutions, no hidden tests)",

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import ast
 import base64
+import contextlib
 import hashlib
 import html
 import hmac
@@ -359,27 +360,148 @@ def integrity_check(ex: ExerciseResult, submission: Path, root: Path, suffix: st
 # ---------------------------------------------------------------- running
 
 
-def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, collect_only, targets):
+@dataclass
+class _Grading:
+    """The runner side of one grading: its private folders (nothing shared with a grading beside it)."""
+
+    folder: Path  # mkdtemp: mode 0700, one per grading
+    runner_pycache: Path  # the test runners' bytecode (PYTHONPYCACHEPREFIX): never the course's __pycache__
+    worker_pycache: Path  # filled ahead by a trusted import; the workers only read it
+    policy: dict  # the runner's environment that sets the sandbox's policy
+
+    @classmethod
+    def start(cls, policy: dict) -> "_Grading":
+        folder = Path(tempfile.mkdtemp(prefix="volkit-grading-"))
+        g = cls(folder, folder / "runner-pycache", folder / "worker-pycache", policy)
+        g.runner_pycache.mkdir(mode=0o700)
+        g.worker_pycache.mkdir(mode=0o755)
+        _warm_pycache(g.worker_pycache)
+        return g
+
+    def close(self):
+        import shutil
+
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _warm_pycache(folder: Path):
+    """Compile what every worker imports into ``folder``, once per grading, before any student code runs."""
+    from .sandbox import volkit_parent, worker_python
+
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import numpy, volkit, volkit.course._worker, "
+            "volkit.course._landlock, volkit.course.stages\ntry:\n import scipy.special, scipy.ndimage\n"
+            "except ImportError:\n pass")
+    try:
+        subprocess.run([worker_python(), "-I", "-X", f"pycache_prefix={folder}", "-c", code, volkit_parent()],
+                       stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300)
+    except (OSError, subprocess.TimeoutExpired):  # only slower: each worker then compiles for itself
+        pass
+
+
+def course_files(root: Path) -> list:
+    """What a grading trusts: the exercise tests and their conftest files, pytest's configuration, the solutions
+    and the volkit package the runner imports."""
+    return [root / "tests" / "exercises", root / "tests" / "hidden", root / "tests" / "conftest.py", root / "conftest.py",
+            *(root / n for n in ("pyproject.toml", "pytest.ini", "setup.cfg", "tox.ini")), root / "solutions",
+            Path(__file__).resolve().parents[1]]
+
+
+def course_digest(root: Path) -> dict:
+    """``{path: sha256}`` of every course file (bytecode caches aside: no grading process reads them)."""
+    digest = {}
+    for top in course_files(root):
+        paths = [top] if top.is_file() else sorted(top.rglob("*")) if top.is_dir() else []
+        for p in paths:
+            if "__pycache__" in p.parts or p.is_dir():
+                continue
+            try:
+                digest[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
+            except OSError as exc:
+                digest[str(p)] = f"unreadable: {exc.strerror}"
+    return digest
+
+
+def check_course(before: dict, root: Path, ex) -> dict:
+    """Refuse to go on when the course files changed while ``ex`` was graded; returns the digest after."""
+    after = course_digest(root)
+    changed = sorted(p for p in before.keys() | after.keys() if before.get(p) != after.get(p))
+    if changed:
+        shown = ", ".join(os.path.relpath(p, root) for p in changed[:5]) + (f" and {len(changed) - 5} more" if len(changed) > 5 else "")
+        raise VolkitError(f"grading refused: the course files changed while {ex.name} was graded ({shown}); the "
+                          "submission may have tampered with them. Restore the course folder (git checkout, or a fresh "
+                          "copy of the autograder) and grade again")
+    return after
+
+
+@contextlib.contextmanager
+def course_kept_private(root: Path, out: Path, active: bool):
+    """While grading, the hidden tests, solutions, history and outputs are closed to other users (``go-rwx``).
+
+    Active when the workers run under another user id (the grader is root): the worker then cannot read them
+    even without Landlock. The modes are restored by the last of the gradings of this course that overlap
+    (a shared lock in the system temp folder counts them). Yields the folders closed.
+    """
+    import fcntl
+
+    folders = [p for p in (root / "tests", root / "solutions", root / ".git", out) if p.is_dir()]
+    if not active or not folders:
+        yield []
+        return
+    tag = hashlib.sha256(str(root).encode()).hexdigest()[:16]
+    fd = os.open(os.path.join(tempfile.gettempdir(), f"volkit-course-{tag}.lock"), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+    try:
+        if os.fstat(fd).st_uid != os.geteuid():
+            raise VolkitError(f"the lock file of this course in {tempfile.gettempdir()} belongs to another user; remove it")
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        saved = json.loads(os.pread(fd, 1 << 20, 0) or b"{}")  # the modes before the first overlapping grading
+        for p in folders:
+            saved.setdefault(str(p), os.stat(p).st_mode & 0o7777)
+            p.chmod(os.stat(p).st_mode & 0o7700)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(saved).encode(), 0)
+        fcntl.flock(fd, fcntl.LOCK_SH)
+        try:
+            yield folders
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # only when no other grading holds it
+            except BlockingIOError:
+                pass
+            else:
+                for path, mode in json.loads(os.pread(fd, 1 << 20, 0) or b"{}").items():
+                    try:
+                        os.chmod(path, mode)
+                    except OSError:
+                        pass
+                os.ftruncate(fd, 0)
+    finally:
+        os.close(fd)
+
+
+def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, collect_only, targets, grading):
     """One test-runner process; returns (collected, outcomes, forged, problem)."""
     key = secrets.token_hex(32).encode()
-    private = Path(tempfile.mkdtemp(prefix="volkit-grade-"))
+    private = Path(tempfile.mkdtemp(prefix="runner-", dir=grading.folder))
     try:
         results = private / "results.jsonl"
-        results.touch()
+        results.touch(mode=0o600)  # private folders may be passable (mode 0711) for a worker under another uid
         r, w = os.pipe()
         os.write(w, key)
         os.close(w)
         env = dict(os.environ)
-        for k in ("VOLKIT_IMPL", "VOLKIT_SANDBOX"):
+        for k in ("VOLKIT_IMPL", "VOLKIT_SANDBOX", "VOLKIT_SANDBOX_REQUIRE"):
             env.pop(k, None)
+        env.update(grading.policy)
         env.update(VOLKIT_GRADE_KEY_FD=str(r), VOLKIT_GRADE_RESULTS=str(results), VOLKIT_COURSE_ROOT=str(root),
-                   VOLKIT_FEEDBACK_DIR=str(out / "feedback" / ex.name), MPLBACKEND="Agg",
+                   VOLKIT_FEEDBACK_DIR=str(out / "feedback" / ex.name), MPLBACKEND="Agg", TMPDIR=str(private),
+                   PYTHONPYCACHEPREFIX=str(grading.runner_pycache), VOLKIT_SANDBOX_PYCACHE=str(grading.worker_pycache),
                    PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[2]), env.get("PYTHONPATH", "")]).rstrip(os.pathsep))
         cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-p", "volkit.course._pytest_report",
                "-o", "addopts=", f"--rootdir={root}", f"--impl={submission}", "--sandbox", f"--time-limit={time_limit}",
                f"--memory-limit={memory_mb}", *(["--collect-only"] if collect_only else []), *targets]
         log = private / "pytest.log"
-        with open(log, "wb") as logf:
+        with os.fdopen(os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "wb") as logf:
             proc = subprocess.Popen(cmd, cwd=root, env=env, stdout=logf, stderr=subprocess.STDOUT, pass_fds=(r,),
                                     stdin=subprocess.DEVNULL, start_new_session=True)
             os.close(r)
@@ -391,7 +513,10 @@ def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, 
                 proc.wait()
                 problem = f"the tests of {ex.name} did not finish within {runner_limit:g} s in total"
         collected, outcomes, forged = None, {}, 0
-        for line in results.read_text(errors="replace").splitlines():
+        lines = results.read_text(errors="replace").split("\n")
+        # The last line is cut short when the runner is stopped while writing it (a timeout): not a forgery.
+        lines.pop()
+        for line in lines:
             try:
                 rec = json.loads(line)
                 payload, mac = rec["payload"], rec["mac"]
@@ -419,16 +544,20 @@ def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, 
 
 
 def _run_exercise(ex: ExerciseResult, submission: Path, root: Path, out: Path, time_limit: float, memory_mb: int,
-                  runner_limit: float, collect_only: bool = False):
+                  runner_limit: float, collect_only: bool, grading: _Grading):
     """Run the tests of ``ex``; if the runner dies (a submission may kill it), run the remaining tests again."""
     t0 = time.monotonic()
     targets = [str(p) for p in ex.test_files]
     collected, outcomes, forged, problem = _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit,
-                                                       collect_only, targets)
+                                                       collect_only, targets, grading)
     order = [t["nodeid"] for t in collected]
     for _ in range(len(order)):  # each retry finishes at least the test that was running
         missing = [n for n in order if n not in outcomes]
+        left = runner_limit - (time.monotonic() - t0)  # the retries share the exercise's time
         if collect_only or problem or not missing:
+            break
+        if left < 5.0:
+            problem = f"the tests of {ex.name} did not finish within {runner_limit:g} s in total"
             break
         culprit = missing[0]
         outcomes[culprit] = {"status": "failed", "duration": 0.0,
@@ -436,8 +565,8 @@ def _run_exercise(ex: ExerciseResult, submission: Path, root: Path, out: Path, t
                                         "signal its parent process?)"}
         if len(missing) == 1:
             break
-        _, more, f, problem = _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, False,
-                                          [str(root / n) for n in missing[1:]])
+        _, more, f, problem = _run_runner(ex, submission, root, out, time_limit, memory_mb, left, False,
+                                          [str(root / n) for n in missing[1:]], grading)
         forged += f
         for n, o in more.items():
             outcomes.setdefault(n, o)
@@ -465,8 +594,56 @@ def _tree_digest(folder: Path) -> str:
     return h.hexdigest()
 
 
+def refuse_unconfined(allow_unconfined: bool) -> str:
+    """Fail closed: raise VolkitError when the workers cannot be confined, unless the instructor allows it.
+
+    Returns the reason grading goes on unconfined ('' when confined); the report prints it.
+    """
+    from .sandbox import unconfined_reason
+
+    reason = unconfined_reason()
+    if reason and not allow_unconfined:
+        raise VolkitError(f"grading refused: {reason}, so student code cannot be confined. Grade on a kernel with "
+                          "Landlock, or pass --allow-unconfined (allow_unconfined=True) to grade with the other "
+                          "layers only (a separate user id where root, no network, process limits); the report "
+                          "will say so")
+    return reason
+
+
+def _runner_policy(allow_unconfined: bool) -> dict:
+    """The runner's environment that sets the sandbox's policy (read by :class:`volkit.course.sandbox.SandboxPool`)."""
+    return {} if allow_unconfined else {"VOLKIT_SANDBOX_REQUIRE": "landlock"}
+
+
+COLLECT_SECONDS = 10.0  # what the grader keeps, per exercise still to come, to list its tests when time runs out
+WRITE_SECONDS = 10.0  # and to write results.json and the report
+
+
+def exercise_limit(runner_limit: float, deadline, after: int) -> float:
+    """Seconds the next exercise may take: its own limit, cut so that the ``after`` exercises that follow can at
+    least list their tests and the outputs can be written before the grading's ``deadline`` (None: no budget)."""
+    if deadline is None:
+        return runner_limit
+    return min(runner_limit, deadline - time.monotonic() - COLLECT_SECONDS * after - WRITE_SECONDS)
+
+
+def _workers_change_uid() -> bool:
+    from .sandbox import disabled_layers
+
+    return os.name == "posix" and os.geteuid() == 0 and "uid" not in disabled_layers()
+
+
+def _check_refused(ex):
+    """A worker that refused to run unconfined stops the grading (the kernel changed its mind, or a policy did)."""
+    refused = [c for c in ex.confinement if c.get("refused")]
+    if refused:
+        raise VolkitError(f"grading refused: a worker of {ex.name} could not be confined "
+                          f"({refused[0].get('error') or 'no Landlock'}); pass --allow-unconfined to grade anyway")
+
+
 def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", time_limit=30.0, memory_mb=2048,
-          runner_limit=None, quiet=False, exercises=None, publish=False) -> GradeReport:
+          runner_limit=None, quiet=False, exercises=None, publish=False, allow_unconfined=False,
+          budget=None) -> GradeReport:
     """Grade ``submission`` (a folder of ``exNN_<topic>.py|.glsl`` files); see the module notes.
 
     Parameters
@@ -481,6 +658,9 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
     exercises : only these exercise numbers or names (default: all)
     publish : show the hidden tests' results (points, counts, messages) in the summary, report and
         results.json; until then those show public points only (the instructor publishes)
+    allow_unconfined : grade even where Landlock cannot confine the student code (refused by default)
+    budget : seconds for the whole grading (Gradescope stops an autograder after 10 minutes by default): an exercise
+        that cannot start in time scores zero with a note, and the outputs are always written within it
     """
     t0 = time.monotonic()
     submission = Path(submission).expanduser().resolve()
@@ -492,23 +672,38 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
         raise VolkitError(f"no tests/ folder in {root}; run volkit grade from the course folder or pass --root")
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
+    refuse_unconfined(allow_unconfined)
     before = _tree_digest(submission)
     stubs = _stub_info(root / "exercises")
     report = GradeReport(submission, discover(root, hidden=hidden), published=publish)
     if exercises:
         wanted = {str(e) for e in exercises}
         report.exercises = [e for e in report.exercises if e.number in wanted or e.name in wanted or e.number.lstrip("0") in wanted]
-    for ex in report.exercises:
-        suffix = stubs.get(ex.number, (None, None, None, ".py"))[3]
-        ex.problem = precheck(ex, submission, suffix)
-        if not ex.problem:
-            ex.problem, ex.review = integrity_check(ex, submission, root, suffix)
-        limit = runner_limit or 60.0 + 4.0 * time_limit * 10
-        # A file that is missing, does not compile or lacks a function scores zero for this exercise
-        # only; its tests are collected (for the points) but not run.
-        _run_exercise(ex, submission, root, out, time_limit, memory_mb, limit, collect_only=bool(ex.problem))
-        if not quiet:
-            print(progress_line(ex, publish), file=sys.stderr)
+    grading = _Grading.start(_runner_policy(allow_unconfined))
+    private = course_kept_private(root, out, _workers_change_uid())
+    private.__enter__()
+    try:
+        course = course_digest(root)
+        deadline = None if budget is None else t0 + float(budget)
+        for i, ex in enumerate(report.exercises):
+            suffix = stubs.get(ex.number, (None, None, None, ".py"))[3]
+            ex.problem = precheck(ex, submission, suffix)
+            if not ex.problem:
+                ex.problem, ex.review = integrity_check(ex, submission, root, suffix)
+            limit = exercise_limit(runner_limit or 60.0 + 4.0 * time_limit * 10, deadline, len(report.exercises) - i - 1)
+            if limit < 2 * COLLECT_SECONDS:  # too little time left to run its tests: list them (for the points) only
+                ex.problem = ex.problem or f"not graded: the grading's time budget ({budget:g} s) ran out before this exercise"
+                limit = COLLECT_SECONDS
+            # A file that is missing, does not compile or lacks a function scores zero for this exercise
+            # only; its tests are collected (for the points) but not run.
+            _run_exercise(ex, submission, root, out, time_limit, memory_mb, limit, bool(ex.problem), grading)
+            course = check_course(course, root, ex)
+            _check_refused(ex)
+            if not quiet:
+                print(progress_line(ex, publish), file=sys.stderr)
+    finally:
+        private.__exit__(None, None, None)
+        grading.close()
     report.seconds = time.monotonic() - t0
     if _tree_digest(submission) != before:  # the grader never writes there; a submission that does is flagged
         for ex in report.exercises:
@@ -520,20 +715,35 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
 # ---------------------------------------------------------------- outputs
 
 
+def _layers(infos) -> list:
+    """The layers beside Landlock that every worker had, in words."""
+    words = []
+    if all(c.get("uid") not in (None, 0) for c in infos):
+        words.append("an unprivileged user id")
+    if all(c.get("seccomp") for c in infos):
+        words.append("no sockets (seccomp)")
+    if all(c.get("netns") for c in infos):
+        words.append("no network (namespace)")
+    if all(c.get("nproc") for c in infos):
+        words.append(f"at most {max(c['nproc'] for c in infos)} processes")
+    return words
+
+
 def confinement_line(report: GradeReport) -> str:
     """One line on how the student code was confined (see :mod:`volkit.course.sandbox`)."""
     infos = [c for ex in report.exercises for c in ex.confinement]
     if not infos:
         return "Student code: no sandboxed worker ran (nothing imported)."
     full = [c for c in infos if c.get("fs")]
+    others = _layers(infos)
     if len(full) == len(infos):
         abi = min(c["abi"] for c in infos)
         extra = [w for w, key in (("network", "net"), ("signals", "signals")) if all(c.get(key) for c in infos)]
         return (f"Student code: {len(infos)} worker(s), all confined by Landlock ABI {abi} (files"
-                + "".join(f", {w}" for w in extra) + ").")
+                + "".join(f", {w}" for w in extra) + ")" + "".join(f"; {w}" for w in others) + ".")
     why = next((c.get("error") for c in infos if c.get("error")), None) or "this kernel has no Landlock, or VOLKIT_LANDLOCK=0"
-    return (f"Student code: {len(infos) - len(full)} of {len(infos)} worker(s) ran without Landlock confinement ({why}); "
-            "grade untrusted code in a container.")
+    return (f"Student code: {len(infos) - len(full)} of {len(infos)} worker(s) ran without Landlock confinement ({why}; "
+            f"allowed by --allow-unconfined); other layers: {', '.join(others) or 'none'}. Grade untrusted code in a container.")
 
 
 HIDDEN_NOTE = "Hidden tests were run too; their results appear once the instructor publishes them."

@@ -1,0 +1,85 @@
+"""The grader's encoding of values sent to a sandboxed worker: a scene arrives with every field it had."""
+
+import numpy as np
+import pytest
+
+import volkit
+from volkit.scenes import load_scene
+
+PROBE = '''import numpy as np
+import volkit
+
+COSINES = np.linspace(-1.0, 1.0, 7)
+
+
+def describe(scene):
+    """Every field of the scene as the worker sees it, as plain data."""
+    tf, cam, vol = scene.transfer, scene.camera, scene.volume
+    values = np.linspace(*tf.domain, 9)
+    sigma, emission = tf(values)
+    return {
+        "name": scene.name, "background": scene.background, "options": scene.options, "lit": scene.lit,
+        "lights": [(type(lt).__name__, {k: np.asarray(v) for k, v in vars(lt).items()}) for lt in scene.lights],
+        "phase": None if scene.phase is None else np.asarray(scene.phase(COSINES)),
+        "transfer": (tf.name, tf.domain, sigma, emission, tf.scatters, tf.albedo(values)),
+        "camera": (cam.eye, cam.target, cam.up, cam.fov, cam.projection, cam.ortho_height),
+        "volume": (vol.data, vol.spacing, vol.origin, vol.name),
+    }
+
+
+def render(scene):
+    return volkit.render(scene, 6, 5).radiance
+'''
+
+
+def describe_here(scene):
+    ns = {}
+    exec(PROBE, ns)
+    return ns["describe"](scene), ns["render"](scene)
+
+
+def same(a, b, path="scene"):
+    """Field by field, exactly: the worker decodes the very numbers the test process sent."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), (path, a.keys(), getattr(b, "keys", lambda: b)())
+        for k in a:
+            same(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, (list, tuple)):
+        assert isinstance(b, (list, tuple)) and len(a) == len(b), (path, a, b)
+        for i, (x, y) in enumerate(zip(a, b)):
+            same(x, y, f"{path}[{i}]")
+    elif isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        assert np.array_equal(np.asarray(a), np.asarray(b)), path
+    else:
+        assert a == b, (path, a, b)
+
+
+@pytest.fixture(scope="module")
+def worker(tmp_path_factory):
+    from volkit.course.sandbox import SandboxPool
+
+    folder = tmp_path_factory.mktemp("probe")
+    (folder / "probe.py").write_text(PROBE)
+    pool = SandboxPool(time_limit=60)
+    yield pool.proxy("probe", folder / "probe.py")
+    pool.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", volkit.scene_names())
+def test_every_preset_reaches_the_worker_unchanged(worker, name):
+    scene = load_scene(name)
+    want, image = describe_here(scene)
+    got = worker.call("describe", (scene,), {})
+    same(want, got)
+    # and renders alike: the same numbers through the same code; only the worker's single BLAS thread (the test
+    # process may use several) can reorder a sum, which moves a result by a few units of float64 rounding
+    np.testing.assert_allclose(worker.call("render", (scene,), {}), image, rtol=1e-12, atol=1e-15)
+
+
+def test_a_lit_preset_keeps_its_lights_phase_and_options(worker):
+    """The case that was lost: ``smoke_lit`` arrived with no lights, no phase, no options and ``lit=False``."""
+    scene = load_scene("smoke_lit")
+    assert scene.lit and scene.lights and scene.phase is not None and scene.options
+    got = worker.call("describe", (scene,), {})
+    assert got["lit"] and len(got["lights"]) == len(scene.lights) and got["phase"] is not None and got["options"]
