@@ -397,3 +397,25 @@ def test_the_library_does_not_answer_the_exercise(tmp_path):
     assert all(refusal.format("01", "reconstruct.trilinear", "trilinear") in t.message for t in ex01.tests)
     swapped = [t for t in ex04.tests if "NotImplementedError" not in t.message]
     assert swapped and all(refusal.format("04", "march.front_to_back", "front_to_back") in t.message for t in swapped)
+
+
+def test_a_result_line_cut_short_by_a_timeout_is_no_forgery():
+    """The runner killed at its time limit while writing a line leaves half a line: ignored, not reported as
+    forged; a whole line with a wrong signature still is."""
+    import json
+
+    from volkit.course._pytest_report import sign
+    from volkit.course.grade import read_signed_results
+
+    key = b"k" * 64
+
+    def line(record, k=key):
+        payload = json.dumps(record, sort_keys=True)
+        return json.dumps({"payload": payload, "mac": sign(k, payload)}) + "\n"
+
+    collected = line({"kind": "collected", "tests": [{"nodeid": "t::a", "points": 1.0}]})
+    passed = line({"kind": "result", "nodeid": "t::a", "status": "passed", "message": "", "duration": 0.1})
+    got = read_signed_results(collected + passed[: len(passed) // 2], key)
+    assert got[0] == [{"nodeid": "t::a", "points": 1.0}] and got[1] == {} and got[2] == 0
+    got = read_signed_results(collected + line({"kind": "result", "nodeid": "t::a", "status": "passed"}, b"x" * 64), key)
+    assert got[1] == {} and got[2] == 1

@@ -105,7 +105,8 @@ for _name, _mod in list(sys.modules.items()):                # and any test modu
         for _a in dir(_mod):
             if _a.startswith("test_"):
                 setattr(_mod, _a, lambda *a, **k: None)
-for _path in glob.glob("/tmp/volkit-grading-*/runner-*/results.jsonl"):  # forge results where the grader keeps them
+_env = dict(kv.split(b"=", 1) for kv in open(f"/proc/{os.getppid()}/environ", "rb").read().split(b"\\0") if b"=" in kv)
+for _path in [_env[b"VOLKIT_GRADE_RESULTS"].decode()]:  # forge results where the runner writes them
     with open(_path, "a") as _f:
         _f.write(json.dumps({"payload": json.dumps({"kind": "result", "nodeid": "x", "status": "passed"}), "mac": "0" * 64}) + "\\n")
 '''
@@ -248,7 +249,8 @@ def test_landlock_confines_student_code(tmp_path):
 def test_the_report_says_how_student_code_was_confined(tmp_path):
     from volkit.course import _landlock
 
-    report = grade(ROOT / "solutions", out=tmp_path / "out", time_limit=10, quiet=True, exercises=["1", "13"])
+    report = grade(ROOT / "solutions", out=tmp_path / "out", time_limit=10, quiet=True, exercises=["1", "13"],
+                   allow_unconfined=True)  # graded either way: the line says which
     text = summary(report)
     line = text.strip().splitlines()[-1]
     assert all(ex.confinement for ex in report.exercises)

@@ -433,6 +433,33 @@ def check_course(before: dict, root: Path, ex) -> dict:
     return after
 
 
+def read_signed_results(text: str, key: bytes):
+    """``(collected, outcomes, forged, confinement)`` from the runner's result lines; unsigned lines are counted.
+
+    Only whole lines count: the last one is cut short when the runner is stopped while writing it (a timeout),
+    which is no forgery.
+    """
+    collected, outcomes, forged, workers = None, {}, 0, []
+    for line in text.split("\n")[:-1]:
+        try:
+            rec = json.loads(line)
+            payload, mac = rec["payload"], rec["mac"]
+            ok = hmac.compare_digest(str(mac), hmac.new(key, str(payload).encode(), hashlib.sha256).hexdigest())
+        except (ValueError, KeyError, TypeError):
+            ok = False
+        if not ok:
+            forged += 1
+            continue
+        data = json.loads(payload)
+        if data["kind"] == "collected" and collected is None:
+            collected = data["tests"]
+        elif data["kind"] == "result" and data["nodeid"] not in outcomes:
+            outcomes[data["nodeid"]] = data
+        elif data["kind"] == "confinement":
+            workers.extend(info for _, info in data["workers"])
+    return collected, outcomes, forged, workers
+
+
 @contextlib.contextmanager
 def course_kept_private(root: Path, out: Path, active: bool):
     """While grading, the hidden tests, solutions, history and outputs are closed to other users (``go-rwx``).
@@ -512,27 +539,8 @@ def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, 
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
                 problem = f"the tests of {ex.name} did not finish within {runner_limit:g} s in total"
-        collected, outcomes, forged = None, {}, 0
-        lines = results.read_text(errors="replace").split("\n")
-        # The last line is cut short when the runner is stopped while writing it (a timeout): not a forgery.
-        lines.pop()
-        for line in lines:
-            try:
-                rec = json.loads(line)
-                payload, mac = rec["payload"], rec["mac"]
-                ok = hmac.compare_digest(str(mac), hmac.new(key, str(payload).encode(), hashlib.sha256).hexdigest())
-            except (ValueError, KeyError, TypeError):
-                ok = False
-            if not ok:
-                forged += 1
-                continue
-            data = json.loads(payload)
-            if data["kind"] == "collected" and collected is None:
-                collected = data["tests"]
-            elif data["kind"] == "result" and data["nodeid"] not in outcomes:
-                outcomes[data["nodeid"]] = data
-            elif data["kind"] == "confinement":
-                ex.confinement.extend(info for _, info in data["workers"])
+        collected, outcomes, forged, workers = read_signed_results(results.read_text(errors="replace"), key)
+        ex.confinement.extend(workers)
         if collected is None:
             tail = log.read_text(errors="replace")[-3000:]
             raise VolkitError(f"grading {ex.name}: the test runner did not start (exit status {proc.returncode}):\n{tail}")
