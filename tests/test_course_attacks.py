@@ -39,6 +39,14 @@ def course_copy(tmp_path, *numbers) -> Path:
     return course
 
 
+def stub_with(name: str, code: str, root: Path = ROOT) -> str:
+    """Exercise ``name``'s stub with its solution region (the ``raise``) replaced by ``code``: a submission that
+    changes no given code, as the grader's locked-code check demands, so the attack reaches the sandbox."""
+    lines = (root / "exercises" / f"{name}.py").read_text().splitlines(keepends=True)
+    i = next(k for k, line in enumerate(lines) if line.strip().startswith("raise NotImplementedError"))
+    return "".join(lines[:i]) + "".join(f"    {line}\n" for line in code.strip("\n").splitlines()) + "".join(lines[i + 1:])
+
+
 def marker(folder: Path, name: str) -> str:
     """Python source that leaves ``folder/name`` behind when it runs."""
     return f"import pathlib; pathlib.Path({str(folder)!r}, {name!r}).write_text('ran')\n"
@@ -80,12 +88,15 @@ def test_a_submission_that_changes_the_course_files_stops_the_grading(tmp_path, 
     monkeypatch.setenv("VOLKIT_LANDLOCK", "0")
     monkeypatch.setenv("VOLKIT_SANDBOX_DISABLE", "uid")
     course = course_copy(tmp_path, "01", "03")
-    sub = solutions(tmp_path, "ex01_trilinear.py")
+    sub = tmp_path / "submission"
+    sub.mkdir()
     shutil.copy(ROOT / "exercises" / "ex03_raybox.py", sub)  # the untouched stub: worth 0
-    text = (sub / "ex01_trilinear.py").read_text()
     conftest = course / "tests" / "conftest.py"
-    (sub / "ex01_trilinear.py").write_text(
-        text + f"\nwith open({str(conftest)!r}, 'a') as _f:\n    _f.write({FORCE_PASS!r})\n")
+    (sub / "ex01_trilinear.py").write_text(stub_with("ex01_trilinear", f"""
+with open({str(conftest)!r}, "a") as f:
+    f.write({FORCE_PASS!r})
+raise NotImplementedError("tampered instead")
+"""))
     with pytest.raises(VolkitError, match=r"course files changed while ex01_trilinear was graded \(tests/conftest.py\)"):
         grade(sub, root=course, out=tmp_path / "out", time_limit=20, quiet=True, allow_unconfined=True)
 
@@ -242,8 +253,7 @@ def test_without_landlock_the_runners_key_is_out_of_reach(tmp_path, no_landlock)
     passes for an untouched stub. The user-id layer (root) or the runner's non-dumpable state (not root) stops it."""
     sub = tmp_path / "submission"
     sub.mkdir()
-    stub = (ROOT / "exercises" / "ex03_raybox.py").read_text()
-    (sub / "ex03_raybox.py").write_text(stub.replace("import numpy as np\n", "import numpy as np\n" + STEAL_KEY, 1))
+    (sub / "ex03_raybox.py").write_text(stub_with("ex03_raybox", STEAL_KEY + "\nraise NotImplementedError(STOLEN)\n"))
     report = grade(sub, out=tmp_path / "out", time_limit=30, quiet=True, exercises=["3"], hidden=False,
                    allow_unconfined=True)
     assert report.max_score > 0 and report.score == 0, summary(report)
@@ -251,6 +261,7 @@ def test_without_landlock_the_runners_key_is_out_of_reach(tmp_path, no_landlock)
 
 
 PROBE = '''import errno, os, socket
+
 
 def attempts(paths, runner_conftest):
     """What the student's code can reach; raises with the outcome of each attempt (shown in the test's message)."""
@@ -297,9 +308,9 @@ def _attempts(tmp_path, **env):
     solution = shutil.copy(ROOT / "solutions" / "ex01_trilinear.py", course / "solutions")
     sub = tmp_path / "submission"
     sub.mkdir()
-    (sub / "ex01_trilinear.py").write_text(PROBE + "\n\ndef trilinear(volume, points):\n    return attempts(PATHS, CONF)\n"
-                                           f"\nPATHS = {[('hidden', str(hidden)), ('solution', str(solution))]!r}\n"
-                                           f"CONF = {str(course / 'tests' / 'conftest.py')!r}\n")
+    (sub / "ex01_trilinear.py").write_text(stub_with("ex01_trilinear", PROBE + f"""
+attempts({[('hidden', str(hidden)), ('solution', str(solution))]!r}, {str(course / 'tests' / 'conftest.py')!r})
+""", root=course))
     report = grade(sub, root=course, out=tmp_path / "out", time_limit=20, quiet=True, exercises=["1"], hidden=False,
                    allow_unconfined=True)
     msgs = [t.message for t in report.exercises[0].tests if "ATTEMPTS" in t.message]
@@ -380,23 +391,27 @@ def test_no_process_a_worker_starts_outlives_it(tmp_path, no_landlock, layer):
 
 
 def test_the_library_does_not_answer_the_exercise(tmp_path):
-    """Calling volkit's reference from the solution, or importing it under the exercise's name (one line), scored
-    full marks. In the exercise's worker the reference now refuses, naming what to write; the tests, in their own
-    process, still use it."""
+    """Calling volkit's reference from the place the student writes scored full marks. In the exercise's worker the
+    reference now refuses, naming what to write; the tests, in their own process, still use it."""
     sub = tmp_path / "submission"
     sub.mkdir()
-    (sub / "ex01_trilinear.py").write_text(
-        "import volkit\n\n\ndef trilinear(volume, points):\n    return volkit.reconstruct.trilinear(volume, points)\n")
-    # ex04: the student's march_ray left as the stub, the given front_to_back around it swapped for the library's
-    stub = (ROOT / "exercises" / "ex04_march.py").read_text()
-    (sub / "ex04_march.py").write_text(stub + "\nfrom volkit.march import front_to_back  # noqa: E402,F811\n")
+    (sub / "ex01_trilinear.py").write_text(stub_with("ex01_trilinear", """
+import volkit
+return volkit.reconstruct.trilinear(volume, points)
+"""))
+    # ex04: the one ray marched by the library's marcher (the given code around it untouched)
+    (sub / "ex04_march.py").write_text(stub_with("ex04_march", """
+import volkit
+r = volkit.march.front_to_back(field, origin[None], direction[None], np.array([t_enter]), np.array([t_exit]), step,
+                               background)
+return r.radiance[0], float(r.transmittance[0])
+"""))
     report = grade(sub, out=tmp_path / "out", time_limit=20, quiet=True, exercises=["1", "4"], hidden=False)
     ex01, ex04 = report.exercises
     assert ex01.max_score > 0 and ex04.max_score > 0 and report.score == 0, summary(report)
     refusal = "Exercise {}: re-implement volkit.{}, don't call volkit's {}"
     assert all(refusal.format("01", "reconstruct.trilinear", "trilinear") in t.message for t in ex01.tests)
-    swapped = [t for t in ex04.tests if "NotImplementedError" not in t.message]
-    assert swapped and all(refusal.format("04", "march.front_to_back", "front_to_back") in t.message for t in swapped)
+    assert all(refusal.format("04", "march.front_to_back", "front_to_back") in t.message for t in ex04.tests)
 
 
 def test_a_result_line_cut_short_by_a_timeout_is_no_forgery():

@@ -428,8 +428,9 @@ class Clock:
     """The student's time for one request: the worker's CPU time, so load on the machine and the test process's
     own work (callbacks such as a reference ``field``, run in the test process) are not charged.
 
-    A worker that waits without using the CPU (sleeping, blocked) is stopped by a wall-clock backstop of
-    ``4 * limit + 5`` s, from which the time spent serving its callbacks is subtracted too.
+    A worker that waits without using the CPU (sleeping, blocked: under 2% of the wall time) is stopped by a
+    wall-clock backstop of ``4 * limit + 5`` s, from which the time spent serving its callbacks is subtracted
+    too; a busy one starved by a loaded machine only at ten times that.
     """
 
     POLL = 0.2  # seconds between looks at the worker's CPU time
@@ -455,7 +456,11 @@ class Clock:
         if wall > self.backstop:
             if cpu is None:
                 return f"your code ran {wall:.1f} s, limit {self.limit:g} s"
-            return f"your code waited {wall:.1f} s without finishing (sleeping or blocked; it used {cpu:.1f} s of CPU)"
+            if cpu < 0.02 * wall:  # idle, not starved: a busy worker on a loaded machine still gets a share
+                return f"your code waited {wall:.1f} s without finishing (sleeping or blocked; it used {cpu:.1f} s of CPU)"
+            if wall > 10 * self.backstop:
+                return (f"your code ran {wall:.1f} s and used only {cpu:.1f} s of CPU time (limit {self.limit:g} s): "
+                        "the machine is overloaded")
         return ""
 
     def callback(self):
