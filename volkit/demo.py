@@ -18,7 +18,13 @@ __all__ = ["run", "gpu_status"]
 
 
 def gpu_status():
-    """``(available, reason)`` for the GPU renderer."""
+    """``(available, reason)`` for the GPU renderer.
+
+    Returns
+    -------
+    available : bool
+    reason : str
+    """
     try:
         from . import gpu
     except ImportError as exc:  # the GPU module itself is missing
@@ -27,6 +33,20 @@ def gpu_status():
 
 
 def run(out="out", scene="blobs", size=None, backend="auto"):
+    """Render ``scene``, trace one pixel's ray and write the render and the per-ray figure into ``out``.
+
+    Parameters
+    ----------
+    out : folder
+    scene : preset name or TOML path
+    size : (width, height), optional
+    backend : "auto", "cpu" or "gpu"
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sc = load_scene(scene)

@@ -39,6 +39,17 @@ def extract_isosurface(volume, level: float, *, step_size: int = 1):
     Returns a :class:`trimesh.Trimesh` whose vertices are world points
     (spacing and origin applied) and whose normals point towards decreasing
     values. Needs scikit-image and trimesh (``pip install volkit[mesh]``).
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+    level : float
+    step_size : int
+        Marching-cubes step in voxels (larger: coarser, faster).
+
+    Returns
+    -------
+    trimesh.Trimesh
     """
     try:
         from skimage.measure import marching_cubes
@@ -122,7 +133,19 @@ def _field_gradient(field, points, h):
 
 
 def shade(normals, view_dirs, color, ambient=0.15, light_dir=None):
-    """Two-sided Lambert shading with a headlight (or a fixed ``light_dir``), plus ambient."""
+    """Two-sided Lambert shading with a headlight (or a fixed ``light_dir``), plus ambient.
+
+    Parameters
+    ----------
+    normals, view_dirs : (M, 3)
+    color : RGB
+    ambient : float
+    light_dir : 3 floats, optional (default: a headlight)
+
+    Returns
+    -------
+    (M, 3) linear colour
+    """
     n = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
     l = -view_dirs if light_dir is None else np.broadcast_to(-np.asarray(light_dir, float) / np.linalg.norm(light_dir), view_dirs.shape)
     lambert = np.abs(np.sum(n * l, axis=1))
@@ -241,6 +264,18 @@ def render_mesh(mesh, camera, width: int, height: int, *, color=(0.9, 0.85, 0.75
     Returns ``(rgb, t)``: linear colours ``(H, W, 3)`` and the distance ``t``
     along each pixel's ray to the surface (``inf`` where nothing was drawn),
     converted from the z-buffer so it compares with ray-cast hit distances.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    camera : Camera
+    width, height : int
+    color, background : RGB
+
+    Returns
+    -------
+    rgb : (H, W, 3)
+    t : (H, W) distance along each pixel's ray (``inf`` where nothing was drawn)
     """
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     try:

@@ -42,6 +42,16 @@ def _check(layers):
 
 
 def union_bounds(layers):
+    """The box holding every layer's volume: ``(lower, upper)`` corners, each ``(3,)``.
+
+    Parameters
+    ----------
+    layers : sequence of (Volume, TransferFunction)
+
+    Returns
+    -------
+    lower, upper : (3,) arrays
+    """
     lows = np.array([v.origin for v, _ in _check(layers)])
     highs = np.array([v.upper for v, _ in layers])
     return lows.min(axis=0), highs.max(axis=0)
@@ -51,6 +61,17 @@ def scene(layers, camera, background=(0.0, 0.0, 0.0), name="multi-volume"):
     """A scene whose (placeholder) volume spans the union of the layers' boxes; render it with :func:`classifier`.
 
     Its default step is half the finest spacing of any layer.
+
+    Parameters
+    ----------
+    layers : sequence of (Volume, TransferFunction)
+    camera : Camera
+    background : RGB
+    name : str
+
+    Returns
+    -------
+    Scene
     """
     lo, hi = union_bounds(layers)
     box = Volume(np.zeros((2, 2, 2)), spacing=hi - lo, origin=lo, name="bounds of the layers")
@@ -65,6 +86,16 @@ def classifier(layers, classify="post"):
     reconstruction filter; points outside a layer's box get nothing from it.
     The returned ``value`` is the total extinction (the layers' values have
     different meanings, their sum would not).
+
+    Parameters
+    ----------
+    layers : sequence of (Volume, TransferFunction)
+    classify : "post" or "pre"
+
+    Returns
+    -------
+    callable
+        A classification stage ``f(volume, transfer, points, reconstruct)``.
     """
     layers = _check(layers)
     per_layer = get_classifier(classify)

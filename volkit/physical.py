@@ -36,7 +36,16 @@ WAVELENGTHS = np.arange(360.0, 831.0, 1.0)  # nm, the visible range of the CIE t
 
 
 def planck(wavelength_nm, temperature):
-    """Spectral radiance of a black body, W / (sr m^2 nm), at wavelengths in nm and temperatures in K."""
+    """Spectral radiance of a black body, W / (sr m^2 nm), at wavelengths in nm and temperatures in K.
+
+    Parameters
+    ----------
+    wavelength_nm, temperature : arrays (broadcast)
+
+    Returns
+    -------
+    array
+    """
     lam = np.asarray(wavelength_nm, dtype=np.float64) * 1e-9
     T = np.asarray(temperature, dtype=np.float64)
     if np.any(T <= 0):
@@ -56,6 +65,14 @@ def cie_xyz(wavelength_nm):
 
     Multi-lobe analytic fit of Wyman, Sloan and Shirley, "Simple analytic
     approximations to the CIE XYZ color matching functions", JCGT 2(2), 2013.
+
+    Parameters
+    ----------
+    wavelength_nm : array
+
+    Returns
+    -------
+    (..., 3) array
     """
     x = np.asarray(wavelength_nm, dtype=np.float64)
     xb = 1.056 * _g(x, 599.8, 37.9, 31.0) + 0.362 * _g(x, 442.0, 16.0, 26.7) - 0.065 * _g(x, 501.1, 20.4, 26.2)
@@ -65,7 +82,16 @@ def cie_xyz(wavelength_nm):
 
 
 def blackbody_xyz(temperature):
-    """CIE XYZ of blackbody radiance, ``int B(lambda, T) cmf(lambda) dlambda`` (1 nm steps), shape (..., 3)."""
+    """CIE XYZ of blackbody radiance, ``int B(lambda, T) cmf(lambda) dlambda`` (1 nm steps), shape (..., 3).
+
+    Parameters
+    ----------
+    temperature : array, K
+
+    Returns
+    -------
+    (..., 3) array
+    """
     T = np.asarray(temperature, dtype=np.float64)
     spec = planck(WAVELENGTHS, T[..., None])  # (..., n)
     return spec @ cie_xyz(WAVELENGTHS) * 1.0  # rectangle rule, 1 nm
@@ -75,12 +101,30 @@ _XYZ_TO_SRGB = np.array([[3.2406, -1.5372, -0.4986], [-0.9689, 1.8758, 0.0415], 
 
 
 def xyz_to_linear_srgb(xyz):
-    """Linear sRGB (D65) from CIE XYZ (IEC 61966-2-1); out-of-gamut negatives are clipped to 0."""
+    """Linear sRGB (D65) from CIE XYZ (IEC 61966-2-1); out-of-gamut negatives are clipped to 0.
+
+    Parameters
+    ----------
+    xyz : (..., 3)
+
+    Returns
+    -------
+    (..., 3) array
+    """
     return np.maximum(np.asarray(xyz, dtype=np.float64) @ _XYZ_TO_SRGB.T, 0.0)
 
 
 def blackbody_rgb(temperature):
-    """Linear sRGB radiance of a black body (same units as :func:`blackbody_xyz`)."""
+    """Linear sRGB radiance of a black body (same units as :func:`blackbody_xyz`).
+
+    Parameters
+    ----------
+    temperature : array, K
+
+    Returns
+    -------
+    (..., 3) array
+    """
     return xyz_to_linear_srgb(blackbody_xyz(temperature))
 
 
@@ -130,7 +174,21 @@ class SmokeMaterial(TransferFunction):
 
 
 def classify(volume, transfer, points, reconstruct):
-    """Classification stage for two-channel (soot, temperature) volumes: ``value`` is the soot concentration."""
+    """Classification stage for two-channel (soot, temperature) volumes: ``value`` is the soot concentration.
+
+    Parameters
+    ----------
+    volume : Volume with channels (soot, temperature)
+    transfer : SmokeMaterial
+        Maps (soot, temperature) to ``sigma_t`` and emission.
+    points : (M, 3)
+    reconstruct : callable
+
+    Returns
+    -------
+    value, sigma_t, emission
+        As for every classification stage.
+    """
     both = reconstruct(volume, points)
     if both.shape[-1:] != (2,):
         raise VolkitError("volkit.physical.classify needs a two-channel volume (soot, temperature); see smoke_volume")
@@ -139,7 +197,16 @@ def classify(volume, transfer, points, reconstruct):
 
 
 def smoke_volume(fields) -> Volume:
-    """Stack the ``soot`` and ``temperature`` Volumes of :func:`volkit.acquire.simulation.plume_fields` into one."""
+    """Stack the ``soot`` and ``temperature`` Volumes of :func:`volkit.acquire.simulation.plume_fields` into one.
+
+    Parameters
+    ----------
+    fields : dict with Volumes ``soot`` and ``temperature``
+
+    Returns
+    -------
+    Volume (two channels)
+    """
     soot, temp = fields["soot"], fields["temperature"]
     if soot.shape != temp.shape:
         raise VolkitError("soot and temperature must share one grid")

@@ -21,7 +21,19 @@ __all__ = ["exposure", "reinhard", "clamp", "gamma", "srgb", "chain", "default",
 
 
 def exposure(stops_or_scale: float = 1.0, *, stops: bool = False) -> Callable:
-    """Multiply radiance by a scale (or by ``2 ** stops`` with ``stops=True``)."""
+    """Multiply radiance by a scale (or by ``2 ** stops`` with ``stops=True``).
+
+    Parameters
+    ----------
+    stops_or_scale : float
+    stops : bool
+        Read the number as photographic stops.
+
+    Returns
+    -------
+    callable
+        A post-processing stage.
+    """
     scale = 2.0 ** float(stops_or_scale) if stops else float(stops_or_scale)
     if not np.isfinite(scale) or scale < 0:
         raise VolkitError(f"exposure scale must be a finite number >= 0, got {stops_or_scale!r}")
@@ -68,7 +80,17 @@ def clamp(radiance):
 
 
 def gamma(g: float = 2.2) -> Callable:
-    """Plain power-law encoding ``x ** (1 / g)`` after clipping to ``[0, 1]``."""
+    """Plain power-law encoding ``x ** (1 / g)`` after clipping to ``[0, 1]``.
+
+    Parameters
+    ----------
+    g : float > 0
+
+    Returns
+    -------
+    callable
+        A post-processing stage.
+    """
     g = float(g)
     if not g > 0:
         raise VolkitError(f"gamma must be > 0, got {g!r}")

@@ -47,6 +47,14 @@ def lerp(a, b, w):
     """Linear interpolation ``(1 - w) a + w b`` (the building block of slide 20).
 
     Computed as ``a + w (b - a)``, the same value with one multiplication fewer.
+
+    Parameters
+    ----------
+    a, b, w : arrays (broadcast)
+
+    Returns
+    -------
+    array
     """
     return a + w * (b - a)
 
@@ -179,6 +187,14 @@ def catmull_rom_weights(t):
 
     They sum to one and reproduce polynomials up to degree two.
     Reference: E. Catmull, R. Rom, "A class of local interpolating splines", 1974.
+
+    Parameters
+    ----------
+    t : array of fractions in [0, 1)
+
+    Returns
+    -------
+    (..., 4) array
     """
     t2, t3 = t * t, t * t * t
     return (
@@ -237,6 +253,14 @@ def gradient_volume(volume: Volume) -> Volume:
 
     Interior nodes use ``(f[i+1] - f[i-1]) / (2 h)`` (second order); the
     boundary nodes use one-sided differences (first order). Cached per volume.
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+
+    Returns
+    -------
+    Volume (three channels, world axes)
     """
     if volume.data.ndim != 3:
         raise ValueError("gradient needs a scalar volume (no channel axis)")

@@ -42,7 +42,19 @@ FOOTPRINT_SIGMA = 0.7  # in projected voxel spacings
 
 
 def project(camera, points, width, height):
-    """Pixel coordinates ``(x, y)`` (column, row from the top, pixel centres at integers) and depth of world points."""
+    """Pixel coordinates ``(x, y)`` (column, row from the top, pixel centres at integers) and depth of world points.
+
+    Parameters
+    ----------
+    camera : Camera
+    points : (M, 3) world points
+    width, height : int
+
+    Returns
+    -------
+    x, y : (M,) pixel coordinates
+    z : (M,) depth along the view axis
+    """
     p = np.asarray(points, dtype=np.float64) - camera.eye
     z = p @ camera.forward
     aspect = width / height
@@ -64,6 +76,18 @@ def sheets(scene, width, height, footprint=FOOTPRINT_SIGMA):
     Yields ``(x, y, s, r, alpha, rgb)`` per sheet with at least one visible voxel of extinction > 0:
     projected centres (pixels, rows from the top), footprint standard deviations ``s`` (pixels), the
     sheet's window half-width ``r`` (pixels, ``ceil(4 max s)``), opacities and colours.
+
+    Parameters
+    ----------
+    scene : Scene
+    width, height : int
+    footprint : float
+        Footprint standard deviation in projected voxel spacings.
+
+    Yields
+    ------
+    x, y, s, r, alpha, rgb
+        One sheet's splats, as described above.
     """
     cam, vol = scene.camera, scene.volume
     optical = classified_volume(vol, scene.transfer).data  # (nx, ny, nz, 4): sigma_t, r, g, b
@@ -123,6 +147,18 @@ def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA, backend="
     evaluates the footprints and composites the sheets in OpenGL (instanced
     quads, additive blending into a float sheet buffer, then the front-to-back
     "under" blend), the twin of this numpy loop (:func:`volkit.gpu.splat`).
+
+    Parameters
+    ----------
+    scene : Scene (unlit, axis-aligned)
+    width, height : int
+    footprint : float
+        Footprint standard deviation in projected voxel spacings.
+    backend : "cpu" or "gpu"
+
+    Returns
+    -------
+    Image
     """
     if backend == "gpu":  # the GPU engine, by name: a stage module imports no engine
         return registry.engine("gpu").splat(scene, width, height, footprint=footprint)

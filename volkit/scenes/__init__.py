@@ -82,11 +82,26 @@ _RENDER = {"width", "height", "step", "threshold", "reconstruct", "classify", "m
 
 
 def scene_names() -> list[str]:
-    """Names of the scene presets shipped with volkit."""
+    """Names of the scene presets shipped with volkit.
+
+    Returns
+    -------
+    list of str
+    """
     return sorted(p.name[:-5] for p in resources.files(__name__).iterdir() if p.name.endswith(".toml"))
 
 
 def scene_path(name_or_path) -> Path:
+    """The TOML file of a preset name, or ``name_or_path`` itself when it is a file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+
+    Returns
+    -------
+    Path
+    """
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.exists():
@@ -99,7 +114,17 @@ def scene_path(name_or_path) -> Path:
 
 
 def load_scene(name_or_path):
-    """Load a :class:`volkit.Scene` from a TOML file or a preset name (see :func:`scene_names`)."""
+    """Load a :class:`volkit.Scene` from a TOML file or a preset name (see :func:`scene_names`).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A preset name (:func:`scene_names`) or a TOML scene file.
+
+    Returns
+    -------
+    Scene
+    """
     path = scene_path(name_or_path)
     try:
         text = path.read_text()
