@@ -25,6 +25,17 @@ _PLUGINS = ["volkit.gpu.cli", "volkit.course.cli"]
 
 
 def parse_size(text: str):
+    """The ``--size`` argument: ``WxH`` as two positive integers.
+
+    Parameters
+    ----------
+    text : str
+        ``WxH``, e.g. ``256x256``.
+
+    Returns
+    -------
+    (int, int)
+    """
     try:
         w, h = text.lower().split("x")
         w, h = int(w), int(h)
@@ -36,6 +47,17 @@ def parse_size(text: str):
 
 
 def parse_pixel(text: str):
+    """The ``--pixel`` argument: ``X,Y`` as two integers.
+
+    Parameters
+    ----------
+    text : str
+        ``X,Y``: column and row from the top.
+
+    Returns
+    -------
+    (int, int)
+    """
     try:
         x, y = (int(v) for v in text.split(","))
     except ValueError:
@@ -112,6 +134,13 @@ def cmd_scenes(args):
 
 
 def build_parser():
+    """The ``volkit`` argument parser.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        With the sub-commands of this module and of the plugins in ``_PLUGINS``.
+    """
     parser = argparse.ArgumentParser(prog="volkit", description="volkit: an interactive course toolkit for volume rendering")
     parser.add_argument("--version", action="version", version="volkit 0.1.0")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -156,6 +185,17 @@ def build_parser():
 
 
 def main(argv=None) -> int:
+    """Run the ``volkit`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional (default ``sys.argv[1:]``)
+
+    Returns
+    -------
+    int
+        The exit status: 0, 2 for an error (one line on stderr), 130 when interrupted.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

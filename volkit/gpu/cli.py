@@ -15,6 +15,17 @@ __all__ = ["register", "cmd_explore"]
 
 
 def cmd_explore(args):
+    """``volkit explore``: open the explorer (or save a snapshot with ``--save``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     import matplotlib
 
     if args.save:
@@ -51,6 +62,17 @@ def cmd_explore(args):
 
 
 def register(subparsers):
+    """Add the ``explore`` sub-command to the ``volkit`` parser.
+
+    Parameters
+    ----------
+    subparsers : the ``add_subparsers()`` object of :func:`volkit.cli.build_parser`
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``explore`` sub-command.
+    """
     p = subparsers.add_parser(
         "explore", help="interactive explorer: GPU render, click a pixel to see its ray sample by sample",
         description="Open a matplotlib window with the GPU render of SCENE; click a pixel for its per-sample plots, "

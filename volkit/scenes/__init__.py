@@ -351,7 +351,21 @@ def _render_options(options, source):
 
 
 def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
-    """Build a :class:`volkit.Scene` from a parsed TOML document."""
+    """Build a :class:`volkit.Scene` from a parsed TOML document.
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed TOML document.
+    base : Path
+        Folder that relative data-file paths start from.
+    source : str
+        Where the document came from, for error messages.
+
+    Returns
+    -------
+    Scene
+    """
     _check_keys(doc, _TOP, "top level", source)
     for key in ("volume", "transfer", "camera"):
         if key not in doc:
