@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import warnings
 
 import numpy as np
 
 from . import demo, load_scene, registry, render, scene_names
 from ._dispatch import BACKENDS
 from ._errors import VolkitError
+from ._messages import one_line, show_warning
 from ._outputs import save_image, write_trace
 
 __all__ = ["main", "build_parser", "parse_size", "parse_pixel", "save_image", "write_trace"]
@@ -201,11 +204,6 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    import os
-    import warnings
-
-    from ._messages import one_line, show_warning
-
     with warnings.catch_warnings():
         warnings.showwarning = show_warning  # one line each, no source line
         try:

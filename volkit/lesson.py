@@ -25,6 +25,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from ._io_util import atomic_path
+
 __all__ = ["setup", "Lesson"]
 
 
@@ -48,8 +50,6 @@ class Lesson:
     def save(self, fig, name: str) -> Path:
         """Save a matplotlib figure as ``<out>/<name>.png`` (atomically) and close it unless showing."""
         import matplotlib.pyplot as plt
-
-        from ._io_util import atomic_path
 
         path = self.out / f"{name}.png"
         with atomic_path(path) as tmp:
