@@ -86,6 +86,18 @@ def fbm(points, frequency=1.0, octaves=4, persistence=0.5, lacunarity=2.0, seed=
     Each octave uses its own seed (``seed + o``) so octaves are uncorrelated.
     The result is normalised by ``sum_o persistence**o``, so it stays within
     ``[-sqrt(3)/2, sqrt(3)/2]`` like a single octave.
+
+    Parameters
+    ----------
+    points : (..., 3)
+    frequency : float
+    octaves : int
+    persistence, lacunarity : float
+    seed : int
+
+    Returns
+    -------
+    (...) array
     """
     octaves = int(octaves)
     if octaves < 1:

@@ -36,7 +36,19 @@ DEFAULT_BOUNDS = ((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
 
 
 def grid(shape=(64, 64, 64), bounds=DEFAULT_BOUNDS):
-    """``(points (nx, ny, nz, 3), spacing, origin)`` of a grid whose first and last nodes lie on ``bounds``."""
+    """``(points (nx, ny, nz, 3), spacing, origin)`` of a grid whose first and last nodes lie on ``bounds``.
+
+    Parameters
+    ----------
+    shape : 3 ints
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+
+    Returns
+    -------
+    points : (nx, ny, nz, 3)
+    spacing : (3,)
+    origin : (3,)
+    """
     try:
         shape = tuple(int(s) for s in shape)
     except TypeError:
@@ -62,7 +74,20 @@ def _constant_field(points, value=1.0):
 
 
 def constant(shape=(8, 8, 8), bounds=DEFAULT_BOUNDS, value=1.0):
-    """The same value everywhere: the homogeneous medium of Beer's law (slide 30)."""
+    """The same value everywhere: the homogeneous medium of Beer's law (slide 30).
+
+    Parameters
+    ----------
+    shape : 3 ints
+        Nodes per axis.
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The first and last nodes' positions.
+    value : float
+
+    Returns
+    -------
+    Volume
+    """
     return _sampled(_constant_field, shape, bounds, "constant", value=value)
 
 
@@ -71,7 +96,21 @@ def _ramp_field(points, gradient=(1.0, 0.0, 0.0), offset=0.0):
 
 
 def linear_ramp(shape=(16, 16, 16), bounds=DEFAULT_BOUNDS, gradient=(1.0, 0.0, 0.0), offset=0.0):
-    """``offset + gradient . p``: a linear field, reproduced exactly by trilinear interpolation."""
+    """``offset + gradient . p``: a linear field, reproduced exactly by trilinear interpolation.
+
+    Parameters
+    ----------
+    shape : 3 ints
+        Nodes per axis.
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The first and last nodes' positions.
+    gradient : 3 floats
+    offset : float
+
+    Returns
+    -------
+    Volume
+    """
     return _sampled(_ramp_field, shape, bounds, "linear_ramp", gradient=gradient, offset=offset)
 
 
@@ -99,6 +138,17 @@ def gaussian_optical_depth(origins, directions, t0, t1, center=(0.0, 0.0, 0.0), 
     and ``r`` the distance of the line from ``c``,
     ``tau = density a exp(-r^2 / (2 s^2)) s sqrt(pi / 2) [erf((t1 - t_c) / (s sqrt 2)) - erf((t0 - t_c) / (s sqrt 2))]``.
     The reference the marching and Monte Carlo tests compare against.
+
+    Parameters
+    ----------
+    origins, directions : (N, 3), unit directions
+    t0, t1 : (N,)
+    center : 3 floats
+    sigma, amplitude, density : float
+
+    Returns
+    -------
+    (N,) optical depth
     """
     from scipy.special import erf
 
@@ -118,6 +168,19 @@ def gaussian_blobs(shape=(64, 64, 64), bounds=DEFAULT_BOUNDS, centers=((0.0, 0.0
 
     Along a ray through a single blob the optical depth has a closed form in
     terms of the error function, which the accuracy tests use.
+
+    Parameters
+    ----------
+    shape : 3 ints
+        Nodes per axis.
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The first and last nodes' positions.
+    centers : (k, 3)
+    sigmas, amplitudes : (k,)
+
+    Returns
+    -------
+    Volume
     """
     return _sampled(_blobs_field, shape, bounds, "gaussian_blobs", centers=centers, sigmas=sigmas, amplitudes=amplitudes)
 
@@ -128,7 +191,24 @@ def _fog_field(points, density=1.0, height_scale=0.5, axis=2, base=-1.0):
 
 
 def exponential_fog(shape=(32, 32, 32), bounds=DEFAULT_BOUNDS, density=1.0, height_scale=0.5, axis=2, base=-1.0):
-    """Height fog ``density * exp(-(z - base) / height_scale)``: smooth, so it shows a marcher's true order."""
+    """Height fog ``density * exp(-(z - base) / height_scale)``: smooth, so it shows a marcher's true order.
+
+    Parameters
+    ----------
+    shape : 3 ints
+        Nodes per axis.
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The first and last nodes' positions.
+    density, height_scale : float
+    axis : int
+        The height axis.
+    base : float
+        Height where the density is ``density``.
+
+    Returns
+    -------
+    Volume
+    """
     if height_scale <= 0:
         raise VolkitError("exponential_fog height_scale must be > 0")
     return _sampled(_fog_field, shape, bounds, "exponential_fog", density=density, height_scale=height_scale, axis=axis, base=base)
@@ -148,6 +228,19 @@ def marschner_lobb(shape=(41, 41, 41), bounds=DEFAULT_BOUNDS, f_m=6.0, alpha=0.2
     Reference: S. Marschner, R. Lobb, "An evaluation of reconstruction
     filters for volume rendering", IEEE Visualization 1994. Near the Nyquist
     limit at the classic 41^3 resolution, so filter differences are obvious.
+
+    Parameters
+    ----------
+    shape : 3 ints
+        Nodes per axis.
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The first and last nodes' positions.
+    f_m, alpha : float
+        The signal's parameters (the paper's 6 and 0.25).
+
+    Returns
+    -------
+    Volume
     """
     return _sampled(_ml_field, shape, bounds, "marschner_lobb", f_m=f_m, alpha=alpha)
 
@@ -172,6 +265,10 @@ def perlin_fog(shape=(48, 48, 48), bounds=DEFAULT_BOUNDS, density=1.0, contrast=
         per world unit, number of octaves, amplitude ratio between octaves.
     seed : int
         Seed of the noise tables; the same seed gives the same fog.
+
+    Returns
+    -------
+    Volume
     """
     if density < 0 or contrast < 0:
         raise VolkitError(f"perlin_fog density and contrast must be >= 0, got {density}, {contrast}")
@@ -191,7 +288,19 @@ GENERATORS = registry.table("generator")
 
 
 def generate(name: str, **params) -> Volume:
-    """Call a generator by name; an unknown name or parameter gets an error listing the valid ones."""
+    """Call a generator by name; an unknown name or parameter gets an error listing the valid ones.
+
+    Parameters
+    ----------
+    name : str
+        A ``generator`` name of :mod:`volkit.registry`.
+    **params
+        The generator's keyword arguments.
+
+    Returns
+    -------
+    Volume
+    """
     try:
         fn = GENERATORS[name]
     except KeyError:

@@ -107,7 +107,22 @@ def plume_fields(shape=(40, 40, 56), bounds=PLUME_BOUNDS, heat_release=20e3, alp
 
 def smoke_plume(shape=(40, 40, 56), bounds=PLUME_BOUNDS, quantity="soot", heat_release=20e3, alpha=0.1,
                 virtual_origin=-0.5, ambient=293.0, soot_rate=2e-4, turbulence=0.35, seed=0) -> Volume:
-    """Generator: one field of :func:`plume_fields` (``quantity`` = soot kg/m^3, temperature K or velocity m/s)."""
+    """Generator: one field of :func:`plume_fields` (``quantity`` = soot kg/m^3, temperature K or velocity m/s).
+
+    Parameters
+    ----------
+    shape : 3 ints
+        Nodes per axis.
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The first and last nodes' positions.
+    quantity : "soot", "temperature" or "velocity"
+    heat_release, alpha, virtual_origin, ambient, soot_rate, turbulence, seed
+        As for :func:`plume_fields`.
+
+    Returns
+    -------
+    Volume
+    """
     fields = plume_fields(shape, bounds, heat_release, alpha, virtual_origin, ambient, soot_rate, turbulence, seed)
     if quantity not in fields:
         raise VolkitError(f"smoke_plume quantity must be one of {sorted(fields)}, got {quantity!r}")
