@@ -17,6 +17,16 @@ def _vec3(v, name):
 
 
 def check_image_size(width, height):
+    """Width and height as positive ints, else a :class:`volkit.VolkitError`.
+
+    Parameters
+    ----------
+    width, height : numbers
+
+    Returns
+    -------
+    (int, int)
+    """
     try:
         w, h = int(width), int(height)
     except (TypeError, ValueError):

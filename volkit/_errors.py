@@ -16,6 +16,18 @@ class VolkitError(ValueError):
 
 
 def check_finite(arr: np.ndarray, name: str) -> None:
+    """Refuse NaN and inf in ``arr`` (named ``name`` in the message).
+
+    Parameters
+    ----------
+    arr : array
+    name : str
+
+    Returns
+    -------
+    None
+        Raises :class:`VolkitError` naming the count and the fix.
+    """
     if not np.all(np.isfinite(arr)):
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise VolkitError(
@@ -25,12 +37,36 @@ def check_finite(arr: np.ndarray, name: str) -> None:
 
 
 def check_nonnegative(arr: np.ndarray, name: str) -> None:
+    """Refuse non-finite and negative values in ``arr`` (a density).
+
+    Parameters
+    ----------
+    arr : array
+    name : str
+
+    Returns
+    -------
+    None
+    """
     check_finite(arr, name)
     if np.any(arr < 0):
         raise VolkitError(f"{name} must be >= 0 (it is a density), got a minimum of {float(np.min(arr)):.6g}")
 
 
 def check_positive(value, name: str, hint: str = "") -> float:
+    """``value`` as a positive finite float, else a :class:`VolkitError` naming ``name`` (and ``hint``).
+
+    Parameters
+    ----------
+    value : number
+    name : str
+    hint : str
+        Appended to the message: what a good value looks like.
+
+    Returns
+    -------
+    float
+    """
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -71,6 +107,17 @@ def check_threshold(threshold) -> float:
 
 
 def check_points(points, name: str = "points") -> np.ndarray:
+    """``points`` as a float64 array of shape ``(..., 3)``, else a :class:`VolkitError`.
+
+    Parameters
+    ----------
+    points : array-like
+    name : str
+
+    Returns
+    -------
+    ndarray
+    """
     try:
         pts = np.asarray(points, dtype=np.float64)
     except (TypeError, ValueError):

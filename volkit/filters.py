@@ -115,6 +115,17 @@ def gaussian(volume: Volume, sigma=1.0, return_report=False):
     The kernel is truncated at 4 sigma and the border repeats the edge sample
     (``mode="nearest"``), so a constant volume is unchanged. Reduces white
     noise variance by about ``(2 sqrt(pi) sigma / h)**-3`` but blurs edges.
+
+    Parameters
+    ----------
+    volume : Volume
+    sigma : float or 3 floats, world units
+    return_report : bool
+        Also return the :class:`Report` of what changed.
+
+    Returns
+    -------
+    Volume, or ``(Volume, Report)`` with ``return_report=True``
     """
     from scipy.ndimage import gaussian_filter
 
@@ -129,7 +140,19 @@ def gaussian(volume: Volume, sigma=1.0, return_report=False):
 
 
 def median(volume: Volume, size=3, return_report=False):
-    """Median of the ``size``^3 neighbourhood (voxels): removes impulse noise, keeps step edges."""
+    """Median of the ``size``^3 neighbourhood (voxels): removes impulse noise, keeps step edges.
+
+    Parameters
+    ----------
+    volume : Volume
+    size : int, voxels per edge of the neighbourhood
+    return_report : bool
+        Also return the :class:`Report` of what changed.
+
+    Returns
+    -------
+    Volume, or ``(Volume, Report)`` with ``return_report=True``
+    """
     from scipy.ndimage import median_filter
 
     _check_volume(volume, "median")
@@ -164,6 +187,10 @@ def bilateral(volume: Volume, sigma_spatial=1.0, sigma_range=0.1):
     sigma_range : float
         Value standard deviation, in the units of the data (about the noise level to remove,
         well below the contrast of the edges to keep).
+
+    Returns
+    -------
+    Volume
     """
     _check_volume(volume, "bilateral")
     if volume.channels > 1:
@@ -223,7 +250,20 @@ def window_level(volume: Volume, window=None, level=None, preset=None, return_re
 
 def normalize(volume: Volume, method="minmax", percentiles=(1.0, 99.0), return_report=False):
     """Rescale values: ``minmax`` to [0, 1], ``percentile`` (robust: the given percentiles to 0 and 1,
-    clipping outside) or ``zscore`` (zero mean, unit standard deviation)."""
+    clipping outside) or ``zscore`` (zero mean, unit standard deviation).
+
+    Parameters
+    ----------
+    volume : Volume
+    method : "minmax", "percentile" or "zscore"
+    percentiles : (low, high), for "percentile"
+    return_report : bool
+        Also return the :class:`Report` of what changed.
+
+    Returns
+    -------
+    Volume, or ``(Volume, Report)`` with ``return_report=True``
+    """
     _check_volume(volume, "normalize")
     d = volume.data
     clipped = 0
@@ -260,6 +300,10 @@ def resample(volume: Volume, spacing="isotropic", shape=None, reconstruct="trili
         Instead of ``spacing``: this many nodes spanning exactly the old bounds.
     reconstruct : str or callable
         A reconstruction stage ``f(volume, points)`` (``nearest``, ``trilinear``, ``catmull_rom`` or your own).
+
+    Returns
+    -------
+    Volume, or ``(Volume, Report)`` with ``return_report=True``
     """
     _check_volume(volume, "resample")
     _require_axis_aligned(volume, "resample")  # its grid is built along the world axes
@@ -306,6 +350,17 @@ def crop(volume: Volume, lower=None, upper=None, return_report=False):
     """Keep the nodes inside the world box ``[lower, upper]`` (``None``, whole or per axis: no limit).
 
     The result is a sub-grid: same spacing, origin moved to the first kept node.
+
+    Parameters
+    ----------
+    volume : Volume
+    lower, upper : None, a number or 3 numbers (world units)
+    return_report : bool
+        Also return the :class:`Report` of what changed.
+
+    Returns
+    -------
+    Volume, or ``(Volume, Report)`` with ``return_report=True``
     """
     _check_volume(volume, "crop")
     _require_axis_aligned(volume, "crop")  # its grid is built along the world axes
