@@ -60,6 +60,10 @@ def imports(module: str, path: Path):
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
+        elif (isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", "")) in
+              ("import_module", "__import__") and node.args and isinstance(node.args[0], ast.Constant)
+              and str(node.args[0].value).startswith("volkit")):
+            targets = [node.args[0].value]  # importlib.import_module("volkit.gpu") is an import too
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")[: len(package.split(".")) - (node.level - 1)]
@@ -137,9 +141,11 @@ def _probe(source: str) -> list:
 
 
 @pytest.mark.parametrize("source", ["from .gpu import render\n", "def f():\n    from . import gpu\n",
-                                    "def f():\n    import volkit.gpu as g\n", "from . import _dispatch\n"])
+                                    "def f():\n    import volkit.gpu as g\n", "from . import _dispatch\n",
+                                    "import importlib\ndef f():\n    return importlib.import_module('volkit.gpu')\n"])
 def test_the_check_sees_upward_imports_also_inside_functions(source):
-    """The checker itself: an upward import written at the top or inside a function, relative or absolute, is found."""
+    """The checker itself: an upward import written at the top or inside a function, relative or absolute, or by a
+    literal module name through importlib, is found."""
     found = _probe(source)
     assert found and all(layer_of(t) > layer_of("volkit.march") for _, t in found), found
 
