@@ -113,7 +113,9 @@ def test_glsl_headers_name_callable_cpu_twins():
                 for address in re.findall(r"volkit(?:\.\w+)+", line):
                     assert callable(_twin(address)), (name, address)
     for name in gpu.glsl_files():
-        if name.startswith("march_") or name in ("lights.glsl", "skip_empty.glsl", "snap_nearest.glsl", "intersect_box.glsl"):
+        slot = name.startswith(("march_", "reconstruct_", "classify_", "composite_", "terminate_", "jitter_"))
+        if (slot and name != "reconstruct_hardware.glsl") or name in ("lights.glsl", "skip_empty.glsl", "snap_nearest.glsl",
+                                                                     "intersect_box.glsl"):
             assert "// CPU twin: volkit." in gpu.glsl(name), name
 
 

@@ -9,7 +9,7 @@
 //     float b = exp(-sigma_t * dt);  L += T * (1.0 - b) * Lv;  T *= b;
 // Early termination is NOT done here: the template calls the "terminate"
 // slot right after, and adds the background after the loop.
-// CPU twin: volkit.march.front_to_back.
+// CPU twin: volkit.march.composite (the step inside volkit.march.front_to_back).
 void composite(inout vec3 L, inout float T, float sigma_t, vec3 Lv, float dt) {
     float b = exp(-sigma_t * dt);
     L += T * (1.0 - b) * Lv;

@@ -11,6 +11,7 @@
 // (Jarzynski and Olano, "Hash Functions for GPU Rendering", JCGT 2020) in
 // 32-bit unsigned arithmetic, keeping the top 24 bits so the result is an
 // exact float32.
+// CPU twin: volkit._render.jitter_offsets.
 uint pcg_hash(uint x) {
     uint state = x * 747796405u + 2891336453u;
     uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;

@@ -5,6 +5,7 @@
 // volkit.reconstruct.catmull_rom_weights (E. Catmull, R. Rom, "A class of
 // local interpolating splines", 1974). Interpolating, C1, exact for
 // quadratics; may overshoot the sample range.
+// CPU twin: volkit.reconstruct.catmull_rom.
 vec4 catmull_rom_weights(float t) {
     float t2 = t * t, t3 = t2 * t;
     return 0.5 * vec4(-t3 + 2.0 * t2 - t, 3.0 * t3 - 5.0 * t2 + 2.0, -3.0 * t3 + 4.0 * t2 + t, t3 - t2);

@@ -9,6 +9,7 @@
 // re-derive, in double precision and with the CPU's exact operations, any
 // sample that lies within 1e-3 voxel of a cell boundary or a face; g then
 // arrives here already snapped to the CPU's node (see raymarch.glsl).
+// CPU twin: volkit.reconstruct.nearest.
 #define VOLKIT_SNAP_NEAREST 1
 vec4 reconstruct(sampler3D tex, vec3 g) {
     if (!inside_grid(g)) return vec4(0.0);

@@ -22,6 +22,7 @@
 // reads u_volume_quad, whose texel (i, j, k) holds the four nodes
 // (i, j, k), (i+1, j, k), (i, j+1, k), (i+1, j+1, k) (clamped at the edge):
 // two texelFetch instead of eight, the same lerps, the same bits.
+// CPU twin: volkit.reconstruct.trilinear.
 vec4 reconstruct(sampler3D tex, vec3 g) {
     if (!inside_grid(g)) return vec4(0.0);
     vec3 gc = clamp(g, vec3(0.0), vec3(u_shape - 1));
