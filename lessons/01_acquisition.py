@@ -327,7 +327,7 @@ lesson.save(fig, "ultrasound")
 
 # %%
 plume = simulation.plume_fields(shape=(40, 40, 56) if lesson.quick else (64, 64, 96), seed=6)
-fig, axes = plt.subplots(1, 2, figsize=(7, 4))
+fig, axes = plt.subplots(1, 2, figsize=(7.5, 4), constrained_layout=True)
 for ax, key, unit in ((axes[0], "soot", "kg/m^3"), (axes[1], "temperature", "K")):
     v = plume[key]
     lo, hi = v.bounds

@@ -50,10 +50,12 @@ x = np.linspace(0, 1, 512)
 for ax, name in zip(axes, names):
     tf = TransferFunction.preset(name)
     s, e = tf(x)
-    ax.imshow(np.clip(e, 0, 1)[None], extent=(0, 1, 0, 0.25 * max(s.max(), 1e-9)), aspect="auto")
+    top = max(s.max(), 1e-9)
+    ax.set_facecolor("0.88")  # a white radiance strip (the uniform preset) shows against grey
+    ax.imshow(np.clip(e, 0, 1)[None], extent=(0, 1, 0, 0.25 * top), aspect="auto")
     ax.plot(x, s, "k", lw=1.5)
     ax.set_ylabel(name, rotation=0, ha="right", va="center")
-    ax.set_ylim(0, 1.05 * max(s.max(), 1e-9))
+    ax.set_ylim(0, 1.15 * top)  # a constant sigma_t (uniform) stays off the frame
 axes[-1].set_xlabel("data value (normalised)")
 fig.suptitle("transfer-function presets: sigma_t (line) and radiance Lv (colour)")
 lesson.save(fig, "presets")

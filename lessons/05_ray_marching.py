@@ -141,7 +141,11 @@ lesson.save(fig, "jitter")
 #
 # Once T < epsilon the rest of the ray can add at most epsilon times the
 # brightest radiance behind it: stop there. That is a *bias* bounded by
-# epsilon * max(Lv, L_bg) -- and a large saving in dense volumes.
+# epsilon * max(Lv, L_bg). It saves only the samples behind the point where T
+# drops below epsilon, so the saving depends on the scene: large where most
+# rays turn opaque early, small where many rays cross thin edges or miss the
+# dense part. The printout measures it here (the fraction of samples kept and
+# the saving); the right panel shows the error against its bound.
 
 # %%
 dense = volkit.Scene(scene.volume, volkit.TransferFunction.preset("fire", density=20.0), scene.camera, scene.background)
@@ -151,18 +155,26 @@ rows = []
 for eps in (1e-4, 1e-3, 1e-2, 5e-2):
     cut = volkit.render(dense, s, s, threshold=eps)
     rows.append((eps, cut.info["samples"] / full.info["samples"], np.abs(cut.radiance - full.radiance).max()))
-    print(f"epsilon {eps:7.0e}: {100 * rows[-1][1]:5.1f}% of the samples, max error {rows[-1][2]:.2e} (bound {eps:.0e})")
-fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    print(f"epsilon {eps:7.0e}: {100 * rows[-1][1]:5.1f}% of the samples (saves {100 * (1 - rows[-1][1]):4.1f}%), "
+          f"max error {rows[-1][2]:.2e} (bound {eps:.0e})")
+fig, axes = plt.subplots(1, 3, figsize=(14, 4), constrained_layout=True)
 im = axes[0].imshow(volkit.render(dense, s, s, threshold=1e-3).samples, cmap="viridis")
 axes[0].set_title("samples per pixel, epsilon = 1e-3")
 fig.colorbar(im, ax=axes[0])
 axes[0].set_axis_off()
 e = np.array(rows)
-axes[1].loglog(e[:, 0], e[:, 2], "o-", label="max error")
-axes[1].loglog(e[:, 0], e[:, 0], "k--", label="bound epsilon")
+# The error divided by its bound: at most 1 (the shaded region), so it cannot hide under the bound line.
+axes[1].axhspan(0, 1, color="0.9", label=r"allowed: error $\leq$ epsilon")
+axes[1].semilogx(e[:, 0], e[:, 2] / e[:, 0], "o-", color="tab:red", label="max error / epsilon")
+axes[1].set_ylim(0, 1.2)
 axes[1].set_xlabel("epsilon")
-axes[1].legend()
-axes[1].set_title("termination bias")
+axes[1].legend(loc="lower right", fontsize=8)
+axes[1].set_title("termination bias against its bound")
+axes[2].semilogx(e[:, 0], 100 * (1 - e[:, 1]), "o-", color="tab:blue")
+axes[2].set_ylim(0, 100)
+axes[2].set_xlabel("epsilon")
+axes[2].set_ylabel("samples saved [%]")
+axes[2].set_title("the saving, on this scene")
 lesson.save(fig, "early_termination")
 
 # %% [markdown]

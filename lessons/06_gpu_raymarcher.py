@@ -25,8 +25,6 @@
 # comes from Mesa's *llvmpipe*, which compiles the shader to SIMD code for the CPU.
 
 # %%
-import time
-
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -258,17 +256,12 @@ for name, fn in {
     "GPU exact (manual filtering)": lambda: gpu.render(scene, size, size),
     "GPU hardware filtering": lambda: gpu.render(scene, size, size, hardware_filter=True),
 }.items():
-    fn()
-    best = float("inf")
-    for _ in range(lesson.size(3, 2)):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    timings[name] = (best, out.info["samples"])
+    seconds, out = lesson.timed(fn)  # the median of repeats, after a warm-up call
+    timings[name] = (seconds, out.info["samples"])
 fig, ax = plt.subplots(figsize=(8, 3))
 names = list(timings)
 ax.barh(names, [timings[n][1] / timings[n][0] / 1e6 for n in names], color=["tab:gray", "tab:blue", "tab:orange"])
-ax.set_xlabel(f"million samples per second ({size}x{size}, {scene.volume.shape[0]}^3, {device.split(',')[0]})")
+ax.set_xlabel(f"million samples per second ({size}x{size}, {scene.volume.shape[0]}^3, {device.split(' (')[0]}; median of {lesson.size(5, 3)} runs)")
 ax.grid(axis="x", alpha=0.3)
 lesson.save(fig, "speed")
 for n in names:

@@ -25,10 +25,9 @@
 # probability sigma_t(x) / sigma_max.
 
 # %%
-import time
-
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import NullFormatter
 
 import volkit
 from volkit import montecarlo as MC
@@ -36,6 +35,91 @@ from volkit.acquire.procedural import gaussian_optical_depth
 from volkit.lesson import setup
 
 lesson = setup("08_monte_carlo")
+
+# %% [markdown]
+# ## The physics the slides assume: the radiative transfer equation (slide 29)
+#
+# Four things happen to light travelling along a ray through a participating
+# medium ("scattering in a volume", slide 29):
+#
+# * **absorption**: photons turn into heat, at the rate sigma_a (per unit length);
+# * **out-scattering**: photons are deflected out of the ray's direction, at the rate sigma_s;
+# * **emission**: the medium glows (a flame, or the colour a transfer function gives it);
+# * **in-scattering**: light arriving from other directions is deflected into the
+#   ray, weighted by the phase function p (lesson 7).
+#
+# Absorption and out-scattering both remove light from the ray, so they add up
+# to the **extinction coefficient** `sigma_t = sigma_a + sigma_s` (lesson 5's
+# sigma_t). The **single-scattering albedo** `a = sigma_s / sigma_t` is the
+# probability that a collision scatters the photon rather than absorbs it.
+# Together they make the radiative transfer equation (Chandrasekhar,
+# *Radiative Transfer*, 1950; for volume rendering Kajiya and Von Herzen,
+# "Ray tracing volume densities", SIGGRAPH 1984, and Max, "Optical models for
+# direct volume rendering", IEEE TVCG 1995):
+#
+#     (w . grad) L(x, w) = - sigma_t L(x, w)                     absorption + out-scattering
+#                          + sigma_a L_e(x, w)                   emission
+#                          + sigma_s  int p(w, w') L(x, w') dw'  in-scattering
+#
+# Integrated along the ray from the eye (t = 0) to where it leaves the medium (t = d):
+#
+#     L(0) = int_0^d T(t) sigma_t(t) Lv(t) dt + T(d) L_background,   T(t) = exp(-int_0^t sigma_t)
+#     sigma_t Lv = sigma_a L_e + sigma_s int p L dw'
+#
+# with Lv the volume radiance of slides 31-36. Slides 34-44 discretise this
+# integral: lesson 5 takes Lv from the transfer function (emission and
+# absorption, no scattering) and sums piecewise-constant intervals, slide 35's
+# `L(x0) = (1 - T) Lv + T L(x1)`; lesson 7 adds single scattering, the light of
+# each lamp reaching the sample through a shadow ray, `a p T_light E`; the path
+# tracer of this lesson estimates the in-scattering integral itself by
+# following paths through many collisions. (In volkit the transfer function's
+# emission e is the emitted part of Lv: `sigma_t e` stands for `sigma_a L_e`.)
+#
+# **A closed form for multiple scattering.** In a homogeneous medium filling
+# all space, lit from every direction by the uniform light E (slide 32's
+# ambient light) and emitting e, the radiance is the same everywhere and in
+# every direction, so the left side vanishes and the in-scattered light is L
+# itself: `0 = -sigma_t L + sigma_t e + sigma_s (E + L)`, that is
+#
+#     L = (e + a E) / (1 - a) = (e + a E) (1 + a + a^2 + a^3 + ...)
+#
+# The k-th term is the light that collided k + 1 times before reaching the
+# eye. A path tracer that stops after K collisions sums the first K terms.
+# Below, the camera sits inside a box so optically thick (optical half-width
+# 400) that no path reaches its walls; `tests/test_multiple_scattering.py`
+# checks the same with a z-test.
+
+# %%
+from volkit import Camera, Scene, TransferFunction, Volume
+from volkit import light as Lt
+
+a_inf, e_inf, E_inf = 0.8, 0.05, 0.5
+infinite = Scene(Volume(np.full((4, 4, 4), 0.5), spacing=2 / 3, origin=(-1, -1, -1)),
+                 TransferFunction.from_points([0, 1], [400.0, 400.0], [[e_inf] * 3] * 2, albedo=[[a_inf] * 3] * 2),
+                 Camera(eye=(0, 0, 0), target=(0, 0, -1)), lights=(Lt.AmbientLight(radiance=(E_inf,) * 3),))
+orders = np.array([1, 2, 3, 4, 6, 8, 12, 16, 24, 32])
+est, err = [], []
+for K in orders:
+    img = MC.path_trace(infinite, lesson.size(16, 8), lesson.size(16, 8), spp=8, max_bounces=int(K), seed=int(K))
+    means = img.radiance[..., 0].ravel()  # every pixel has the same expectation: pixel means are batch means
+    est.append(means.mean())
+    err.append(means.std(ddof=1) / np.sqrt(means.size))
+partial = (e_inf + a_inf * E_inf) * (1 - a_inf ** orders) / (1 - a_inf)
+fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+ax.plot(orders, partial, "k-", lw=1, label=r"$(e + aE)\,\sum_{k<K} a^k$")
+ax.errorbar(orders, est, yerr=2 * np.array(err), fmt="o", color="tab:red", ms=4, capsize=3,
+            label="path tracer (2 standard errors)")
+ax.axhline((e_inf + a_inf * E_inf) / (1 - a_inf), color="tab:blue", ls=":", label=r"$(e + aE) / (1 - a)$")
+ax.set_xscale("log")
+ax.set_xlabel("K, collisions per path")
+ax.set_ylabel("radiance L")
+ax.legend(fontsize=8, loc="lower right")
+ax.set_title(f"an infinite medium, albedo a = {a_inf}: the geometric series")
+lesson.save(fig, "infinite_medium")
+# With K = 1 every path scores exactly e + a E (no variance); beyond, z = (estimate - partial sum) / standard error.
+z = [f"{(m - p_) / se:6.2f}" if se > 1e-9 * p_ else " exact" for m, p_, se in zip(est, partial, err)]
+print("K:", " ".join(f"{k:6d}" for k in orders))
+print("z:", " ".join(z))
 
 # %% [markdown]
 # ## Free-flight distances through a Gaussian blob
@@ -87,16 +171,18 @@ for name, fn in (("delta tracking", MC.delta_tracking_transmittance), ("ratio tr
     for smax in (k, 2 * k):
         errs, times = [], []
         for m in (100, 1000, lesson.size(30000, 5000)):
-            t0 = time.perf_counter()
-            est = fn(blob, O[:m], D[:m], np.full(m, te), np.full(m, tx), smax, np.random.default_rng(m))
-            times.append(time.perf_counter() - t0)
+            # The median time of repeated runs (each with the same seed), so the time axis does not zig-zag.
+            seconds, est = lesson.timed(lambda: fn(blob, O[:m], D[:m], np.full(m, te), np.full(m, tx), smax,
+                                                   np.random.default_rng(m)))
+            times.append(seconds)
             errs.append(np.std(est) / np.sqrt(m))  # standard error of the mean
         rows.append((f"{name}, sigma_max = {smax:g}", times, errs))
 fig, ax = plt.subplots(figsize=(6.5, 4.5))
 for label, times, errs in rows:
     ax.loglog(times, errs, "o-", label=label)
-ax.set_xlabel("time [s]")
+ax.set_xlabel(f"time [s] (median of {lesson.size(5, 3)} runs)")
 ax.set_ylabel("standard error of T")
+ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels like 3x10^-3 collide side by side
 ax.grid(alpha=0.3, which="both")
 ax.legend(fontsize=8)
 ax.set_title(f"estimating T = {T_exact:.4f}")
@@ -197,6 +283,7 @@ ax.loglog(spps, rmse, "o-", label="path tracer vs converged marcher")
 ax.loglog(spps, rmse[0] * np.sqrt(spps[0] / np.array(spps)), "k--", label=r"$\propto 1/\sqrt{N}$")
 ax.set_xlabel("samples per pixel")
 ax.set_ylabel("RMSE")
+ax.xaxis.set_minor_formatter(NullFormatter())
 ax.legend()
 lesson.save(fig, "convergence")
 

@@ -92,11 +92,11 @@ if gpu.available()[0]:  # the fragment shader has the same isosurface ray caster
     hit = (g_cast.transmittance == 0) & (cast.transmittance == 0)
     print(f"GPU isosurface {g_cast.info['seconds']:.3f} s (CPU {t_cast:.2f} s); "
           f"max |depth GPU - CPU| = {np.abs(g_cast.depth - cast.depth)[hit].max():.1e} cm")
-diff = np.where(both, t_mesh - cast.depth, np.nan)
+diff = np.ma.masked_where(~both, np.where(both, t_mesh - cast.depth, 0.0))  # masked where either misses
 fig, ax = plt.subplots(figsize=(5.5, 4.5))
 im = ax.imshow(diff, cmap="coolwarm", vmin=-0.5, vmax=0.5)
 fig.colorbar(im, ax=ax, label="mesh depth - ray-cast depth [cm]")
-ax.set_title(f"median |diff| {np.nanmedian(np.abs(diff)):.3f} cm (voxel {head.spacing[0]:.2f} cm)")
+ax.set_title(f"median |diff| {np.ma.median(np.abs(diff)):.3f} cm (voxel {head.spacing[0]:.2f} cm)")
 ax.set_axis_off()
 lesson.save(fig, "depth_agreement")
 

@@ -24,8 +24,6 @@
 # bricks costs none; a growing step costs some.
 
 # %%
-import time
-
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -84,9 +82,8 @@ rows = []
 
 
 def run(label, **kw):
-    t0 = time.perf_counter()
-    img = volkit.render(scene, size, size, **kw)
-    dt = time.perf_counter() - t0
+    # The median of repeats (one in quick mode, where only the errors are looked at).
+    dt, img = lesson.timed(lambda: volkit.render(scene, size, size, **kw), repeats=lesson.size(3, 1))
     err = float(np.sqrt(np.mean((img.radiance - ref.radiance) ** 2)))
     rows.append((label, dt, err, int(img.samples.sum())))
     return img
@@ -116,7 +113,8 @@ for h in steps:
 # %%
 grid = A.StepGrid(scene, tau_max=0.05, brick=8)
 mid = grid.steps.shape[2] // 2
-shown = np.where(np.isinf(grid.steps[:, :, mid]), np.nan, np.minimum(grid.steps[:, :, mid], 4 * 0.01))
+empty = np.isinf(grid.steps[:, :, mid])  # masked (drawn white), not NaN
+shown = np.ma.masked_where(empty, np.minimum(np.where(empty, 0.0, grid.steps[:, :, mid]), 4 * 0.01))
 fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
 a.imshow(vol.data[:, :, vol.shape[2] // 2].T, origin="lower", cmap="gray")
 a.set_title("the volume, middle slice")
@@ -211,7 +209,7 @@ lesson.save(fig, "speed_vs_error")
 # `volkit.gpu` has twins of these marchers (`march=A.stored_steps(...)` with
 # `backend="gpu"`). The shader walks the bricks with a 3D DDA. Plain marching
 # there already skips empty bricks by itself (`skip_empty`, on by default when
-# a fifth of the bricks are empty). Timings are per frame, the best of three.
+# a fifth of the bricks are empty). Timings are per frame, the median of repeated draws.
 # On the development machine (llvmpipe, 128^3, 384x384) stored steps at
 # `tau_max` 0.2 and 0.05 took half to two thirds of the time of front-to-back
 # at step 0.02 (18-27 ms against 35-42 ms over two runs), for 1.5-3x its
@@ -232,16 +230,17 @@ if ok:
                       *[(f"stored steps, tau_max {tau}", dict(step=0.01, march=A.stored_steps(A.StepGrid(scene, tau_max=tau, brick=8),
                                                                                                 max_factor=4.0)))
                         for tau in (0.2, 0.05, 0.0125)]]:
-        gpu.render(scene, gsize, gsize, threshold=0.0, **kw)  # compile and upload once
-        img = min((gpu.render(scene, gsize, gsize, threshold=0.0, **kw) for _ in range(3)), key=lambda im: im.info["draw_seconds"])
+        # The median draw time of repeats, after a call that compiles and uploads.
+        draw, img = lesson.timed(lambda: gpu.render(scene, gsize, gsize, threshold=0.0, **kw),
+                                 seconds=lambda im: im.info["draw_seconds"])
         err = float(np.sqrt(np.mean((img.radiance - gref.radiance) ** 2)))
-        grows.append((label, img.info["draw_seconds"], err, int(img.samples.sum())))
-        print(f"{label:38s} {1e3 * img.info['draw_seconds']:8.1f} ms {err:10.2e} {img.samples.sum():10d} samples")
+        grows.append((label, draw, err, int(img.samples.sum())))
+        print(f"{label:38s} {1e3 * draw:8.1f} ms {err:10.2e} {img.samples.sum():10d} samples")
     fig, ax = plt.subplots(figsize=(7, 5))
     for method in ("front-to-back", "stored steps"):
         pts = [(1e3 * dt, err) for label, dt, err, _ in grows if label.startswith(method)]
         ax.loglog(*zip(*pts), "o-", label=method)
-    ax.set_xlabel(f"ms per frame ({gsize}x{gsize}, {device.split(',')[0]})")
+    ax.set_xlabel(f"ms per frame ({gsize}x{gsize}, {device.split(' (')[0]}; median of {lesson.size(5, 3)} draws)")
     ax.set_ylabel("RMSE vs a fine GPU render")
     ax.grid(alpha=0.3, which="both")
     ax.legend()

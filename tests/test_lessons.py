@@ -1,6 +1,7 @@
 """Every lesson runs top to bottom as a script in quick mode and writes figures; each opens as a notebook."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,13 +14,58 @@ ROOT = Path(__file__).resolve().parents[1]
 LESSONS = find_lessons(ROOT)
 
 
+# This lesson runs as a notebook (jupytext -> nbclient, a real Jupyter kernel) instead of as a script: the same
+# quick-mode run also proves a lesson opened as a notebook shows its figures inline (volkit.lesson leaves the
+# kernel's inline backend alone).
+NOTEBOOK_LESSON = "00_overview"
+
+
+def run_as_notebook(path, out):
+    """Convert ``path`` with jupytext and execute it in a Jupyter kernel in quick mode; like run_lesson's result."""
+    import jupytext
+    import nbformat
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    folder = out / path.stem
+    folder.mkdir(parents=True, exist_ok=True)
+    nb = jupytext.read(path)
+    client = NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}})
+    try:
+        client.execute(env=dict(os.environ, VOLKIT_QUICK="1", VOLKIT_OUT=str(folder)))
+        code, err = 0, ""
+    except CellExecutionError as exc:
+        code, err = 1, str(exc)
+    nbformat.write(nb, str(out / f"{path.stem}.ipynb"))
+    images = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if "image/png" in o.get("data", {})]
+    return {"returncode": code, "stderr": err, "images": images,
+            "figures": sorted(p for p in folder.glob("*.png"))}
+
+
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
-def test_lesson_runs_in_quick_mode(path, tmp_path):
-    res = run_lesson(path, quick=True, out=tmp_path, timeout=300)
+def test_lesson_runs_in_quick_mode(path, tmp_path, monkeypatch):
+    """Each lesson runs and writes figures, and the figures pass the automatic checks of
+    volkit.figures.figure_problems (no constant or NaN image panel, no overlapping or cut-off labels,
+    balanced brackets in titles), which volkit.lesson writes beside each figure under VOLKIT_CHECK_FIGURES=1."""
+    monkeypatch.setenv("VOLKIT_CHECK_FIGURES", "1")
+    monkeypatch.delenv("VOLKIT_SHOW", raising=False)
+    if path.stem == NOTEBOOK_LESSON:
+        monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own default: inline
+        res = run_as_notebook(path, tmp_path)
+    else:
+        res = run_lesson(path, quick=True, out=tmp_path, timeout=300)
     assert res["returncode"] == 0, f"{path.name} failed:\n{res['stderr'][-4000:]}"
     assert res["figures"], f"{path.name} wrote no figure into {tmp_path / path.stem}"
     for fig in res["figures"]:
         assert fig.stat().st_size > 0
+    if path.stem == NOTEBOOK_LESSON:
+        # One inline PNG per saved figure: lesson.save keeps them open and the inline backend shows them.
+        assert len(res["images"]) == len(res["figures"]), (len(res["images"]), [p.name for p in res["figures"]])
+    reports = sorted((tmp_path / path.stem).glob("*.problems.json"))
+    assert {r.name.removesuffix(".problems.json") for r in reports} == {f.stem for f in res["figures"] if f.suffix == ".png"}
+    problems = [f"{r.name.removesuffix('.problems.json')}: {p}" for r in reports for p in json.loads(r.read_text())["problems"]]
+    assert not problems, f"{path.name}: {len(problems)} figure problem(s):\n" + "\n".join(problems[:40])
 
 
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)

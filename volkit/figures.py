@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ray_figure", "plot_ray", "mark_pixel", "background_step", "ray_xlim"]
+__all__ = ["ray_figure", "plot_ray", "mark_pixel", "background_step", "ray_xlim", "figure_problems"]
 
 
 def mark_pixel(ax, x, y, color="cyan"):
@@ -141,3 +141,155 @@ def ray_figure(image, record, pixel, title: str | None = None, pixel_value=None,
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _balanced(text: str) -> bool:
+    """Round and square brackets close in order, outside mathtext (``$...$``)."""
+    plain = "".join(part for i, part in enumerate(text.replace(r"\$", "").split("$")) if i % 2 == 0)
+    stack = []
+    for ch in plain:
+        if ch in "([":
+            stack.append(ch)
+        elif ch in ")]":
+            if not stack or stack.pop() != "([" [")]".index(ch)]:
+                return False
+    return not stack
+
+
+def _texts(fig, tick_owner):
+    """The visible, non-empty text artists of ``fig`` with a name saying where each is."""
+    from matplotlib.text import Text
+
+    out = []
+    for text in fig.findobj(Text):
+        if not text.get_visible() or not text.get_text().strip():
+            continue
+        ax = tick_owner.get(id(text), text.axes)
+        kind = "tick label" if id(text) in tick_owner else "text"
+        where = f"axes {fig.axes.index(ax)}" if ax in fig.axes else "figure"
+        out.append((text, f"{where} {kind} {text.get_text()!r}"))
+    return out
+
+
+def _tick_labels(ax):
+    """The tick labels of ``ax`` that are drawn (inside the view limits)."""
+    labels = []
+    if not ax.axison:
+        return labels
+    box = ax.get_window_extent()
+    for axis, transform, side in ((ax.xaxis, ax.get_xaxis_transform(), 0), (ax.yaxis, ax.get_yaxis_transform(), 1)):
+        if not axis.get_visible():
+            continue
+        lo, hi = (box.x0, box.x1) if side == 0 else (box.y0, box.y1)
+        for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+            # Where the tick sits on the screen (any scale): drawn only inside the axes, half a pixel of slack.
+            at = transform.transform((tick.get_loc(), 0.0) if side == 0 else (0.0, tick.get_loc()))[side]
+            if np.isfinite(at) and lo - 0.5 <= at <= hi + 0.5:
+                labels += [lab for lab in (tick.label1, tick.label2) if lab.get_visible() and lab.get_text().strip()]
+    return labels
+
+
+def figure_problems(fig) -> list[str]:
+    """What can be checked automatically in a lesson figure; an empty list when nothing is wrong.
+
+    Checks (issue: lesson figures looked at by eye): every image is finite, no image panel (an image
+    covering its axes) is constant (an all-black or all-grey panel), no uniform image strip has the
+    axes' background colour (invisible), text lies inside the canvas,
+    no two labels overlap (tick labels, axis labels, titles, colourbar labels), no label runs into
+    another axes' plotting area, and round and square brackets in titles and labels balance.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+
+    Returns
+    -------
+    list of str
+        One line per problem, naming the axes and the text or panel.
+    """
+    problems = []
+    fig.draw_without_rendering()
+    renderer = fig.canvas.get_renderer()
+    for a, ax in enumerate(fig.axes):
+        if not ax.get_visible():
+            continue
+        for im in ax.get_images():
+            data = im.get_array()
+            raw = np.asarray(np.ma.getdata(data), dtype=float)
+            values = np.asarray(np.ma.filled(np.ma.asarray(data, dtype=float), np.nan))
+            finite = values[np.isfinite(values)]
+            if np.isnan(raw).any():  # imshow masks NaN; the data under the mask still says so
+                problems.append(f"axes {a} ({ax.get_title()!r}): image has NaN")
+            constant = finite.size == 0 or np.ptp(finite) == 0
+            if constant and _fills_view(im, ax):
+                problems.append(f"axes {a} ({ax.get_title()!r}): image is constant "
+                                f"({finite.flat[0] if finite.size else 'nan'} everywhere)")
+            elif constant and values.ndim == 3 and finite.size:
+                import matplotlib.colors as mcolors
+
+                rgb = np.asarray(mcolors.to_rgb(ax.get_facecolor()))
+                if np.abs(values[0, 0, :3] - rgb).max() < 1.5 / 255:
+                    problems.append(f"axes {a} ({ax.get_title()!r}): a uniform image strip in the axes' "
+                                    "background colour is invisible")
+    # The saved canvas: savefig(bbox_inches="tight") (lesson.save, the inline backend) keeps every artist
+    # that takes part in the layout, so text outside it is text left out of the layout, cut off.
+    from matplotlib.transforms import Bbox
+
+    canvas = Bbox(fig.get_tightbbox(renderer).get_points() * fig.dpi).padded(1.0)
+    boxes = []
+    tick_owner, undrawn = {}, set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                undrawn |= {id(tick.label1), id(tick.label2)}
+        if ax.get_visible():
+            for lab in _tick_labels(ax):
+                tick_owner[id(lab)] = ax
+    undrawn -= set(tick_owner)
+    for text, name in _texts(fig, tick_owner):
+        if id(text) in undrawn:
+            continue
+        if text.axes is not None and id(text) not in tick_owner and text not in (
+                text.axes.title, text.axes._left_title, text.axes._right_title,
+                text.axes.xaxis.label, text.axes.yaxis.label, text.axes.xaxis.offsetText,
+                text.axes.yaxis.offsetText):
+            # Annotations, legend entries and the tick labels matplotlib keeps outside the view: not layout.
+            continue
+        bb = text.get_window_extent(renderer)
+        if bb.width == 0 or bb.height == 0:
+            continue
+        if not (canvas.contains(bb.x0, bb.y0) and canvas.contains(bb.x1, bb.y1)):
+            problems.append(f"{name} runs off the canvas")
+        if id(text) not in tick_owner and not _balanced(text.get_text()):
+            problems.append(f"{name}: brackets do not balance")
+        boxes.append((bb, text, name))
+    # Overlaps: label against label (1 px of slack), and label against the plotting area of another axes.
+    for i in range(len(boxes)):
+        bi, ti, ni = boxes[i]
+        for j in range(i + 1, len(boxes)):
+            bj, tj, nj = boxes[j]
+            if _overlap(bi, bj) > 1.0:
+                problems.append(f"{ni} overlaps {nj}")
+        owner = tick_owner.get(id(ti), ti.axes)
+        for ax in fig.axes:
+            if ax is owner or not ax.get_visible() or not ax.axison and not ax.get_images():
+                continue
+            if _overlap(bi, ax.get_window_extent(renderer)) > 1.0:
+                problems.append(f"{ni} runs into axes {fig.axes.index(ax)}")
+    return problems
+
+
+def _fills_view(im, ax) -> bool:
+    """Whether an image covers (at least 90 % of each side of) the axes' view: a panel, not a strip or inset."""
+    x0, x1, y0, y1 = im.get_extent()
+    (vx0, vx1), (vy0, vy1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    wx = max(0.0, min(max(x0, x1), vx1) - max(min(x0, x1), vx0)) / max(vx1 - vx0, 1e-300)
+    wy = max(0.0, min(max(y0, y1), vy1) - max(min(y0, y1), vy0)) / max(vy1 - vy0, 1e-300)
+    return wx >= 0.9 and wy >= 0.9
+
+
+def _overlap(a, b) -> float:
+    """The smaller side of the intersection of two display boxes, in pixels (0 when they do not meet)."""
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return max(0.0, min(w, h))
