@@ -27,11 +27,11 @@
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.ticker import NullFormatter
 
 import volkit
 from volkit import montecarlo as MC
 from volkit.acquire.procedural import gaussian_optical_depth
+from volkit.figures import readable_log_ticks
 from volkit.lesson import setup
 
 lesson = setup("08_monte_carlo")
@@ -111,6 +111,7 @@ ax.errorbar(orders, est, yerr=2 * np.array(err), fmt="o", color="tab:red", ms=4,
             label="path tracer (2 standard errors)")
 ax.axhline((e_inf + a_inf * E_inf) / (1 - a_inf), color="tab:blue", ls=":", label=r"$(e + aE) / (1 - a)$")
 ax.set_xscale("log")
+readable_log_ticks(ax.xaxis)
 ax.set_xlabel("K, collisions per path")
 ax.set_ylabel("radiance L")
 ax.legend(fontsize=8, loc="lower right")
@@ -182,7 +183,7 @@ for label, times, errs in rows:
     ax.loglog(times, errs, "o-", label=label)
 ax.set_xlabel(f"time [s] (median of {lesson.size(5, 3)} runs)")
 ax.set_ylabel("standard error of T")
-ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels like 3x10^-3 collide side by side
+readable_log_ticks(ax.xaxis)  # the range of a time axis changes with the machine; labels like 3x10^-3 collide
 ax.grid(alpha=0.3, which="both")
 ax.legend(fontsize=8)
 ax.set_title(f"estimating T = {T_exact:.4f}")
@@ -283,7 +284,7 @@ ax.loglog(spps, rmse, "o-", label="path tracer vs converged marcher")
 ax.loglog(spps, rmse[0] * np.sqrt(spps[0] / np.array(spps)), "k--", label=r"$\propto 1/\sqrt{N}$")
 ax.set_xlabel("samples per pixel")
 ax.set_ylabel("RMSE")
-ax.xaxis.set_minor_formatter(NullFormatter())
+readable_log_ticks(ax.xaxis)
 ax.legend()
 lesson.save(fig, "convergence")
 

@@ -31,6 +31,7 @@ import volkit
 from volkit import Camera, Scene, TransferFunction
 from volkit import accel as A
 from volkit.acquire import gaussian_blobs
+from volkit.figures import readable_log_ticks
 from volkit.lesson import setup
 
 lesson = setup("10_acceleration")
@@ -197,6 +198,7 @@ for method in ("front-to-back", "skip empty", "adaptive", "early termination", "
     pts = [(dt, err) for label, dt, err, _ in rows if label.startswith(method)]
     ax.loglog(*zip(*pts), "o-", label=method)
 ax.set_xlabel("render time [s]")
+readable_log_ticks(ax.xaxis)  # the range of a time axis changes with the machine
 ax.set_ylabel("RMSE vs step 0.0025")
 ax.grid(alpha=0.3, which="both")
 ax.legend()
@@ -241,6 +243,7 @@ if ok:
         pts = [(1e3 * dt, err) for label, dt, err, _ in grows if label.startswith(method)]
         ax.loglog(*zip(*pts), "o-", label=method)
     ax.set_xlabel(f"ms per frame ({gsize}x{gsize}, {device.split(' (')[0]}; median of {lesson.size(5, 3)} draws)")
+    readable_log_ticks(ax.xaxis)
     ax.set_ylabel("RMSE vs a fine GPU render")
     ax.grid(alpha=0.3, which="both")
     ax.legend()

@@ -79,7 +79,8 @@ cam = Camera(eye=(0.0, -3.2, 0.75), target=(0, 0, 0.75), up=(0, 0, 1), fov=38)
 size = lesson.image(200, 64)
 empirical = Scene(temp, TransferFunction.preset("fire", domain=temp.range, density=3.0), cam)
 img_e = volkit.render(empirical, size, size)
-physical = Scene(P.smoke_volume(fields), P.SmokeMaterial(emission_scale=scale), cam)
+night = (0.004, 0.006, 0.015)  # a night sky, so the smoke's silhouette shows around the glowing core
+physical = Scene(P.smoke_volume(fields), P.SmokeMaterial(emission_scale=scale), cam, background=night)
 img_p = volkit.render(physical, size, size, classify=P.classify)
 from volkit import light as L
 
@@ -103,11 +104,13 @@ lesson.save(fig, "plume")
 #
 # The mass extinction coefficient sets how opaque the smoke is: thin smoke
 # shows the glowing core, thick smoke hides it behind its cooler, darker shell.
+# Against a sky background the soot's absorption shows as well as its glow.
 
 # %%
+sky = (0.35, 0.42, 0.55)
 fig, axes = plt.subplots(1, 3, figsize=(13, 4.8))
 for ax, k in zip(axes, (1e3, 8.7e3, 5e4)):
-    sc = Scene(P.smoke_volume(fields), P.SmokeMaterial(mass_extinction=k, emission_scale=scale), cam)
+    sc = Scene(P.smoke_volume(fields), P.SmokeMaterial(mass_extinction=k, emission_scale=scale), cam, background=sky)
     img = volkit.render(sc, size, size, classify=P.classify)
     ax.imshow(post.chain(post.exposure(4.0), post.reinhard, post.srgb)(img.radiance))
     ax.set_title(f"k_e = {k / 1e3:g} m^2/g, mean T {img.transmittance.mean():.2f}")

@@ -40,6 +40,18 @@ def test_constant_image_panel(fig, value):
     assert any("image is constant" in p for p in figure_problems(fig))
 
 
+def test_almost_black_colour_panel(fig):
+    """Lesson 11's soot panels before the fix: a black square with a glowing spot on 0.5 % of its pixels."""
+    rgb = np.zeros((40, 40, 3))
+    rgb[30:32, 20:24] = (1.0, 0.6, 0.2)  # 8 of 1600 pixels
+    ax = fig.subplots()
+    ax.imshow(rgb)
+    assert any("almost all black" in p for p in figure_problems(fig))
+    rgb[:, :] += 0.2  # the same spot on a grey sky: fine
+    ax.images[0].set_data(np.clip(rgb, 0, 1))
+    assert figure_problems(fig) == []
+
+
 def test_nan_in_an_image_even_where_imshow_masks_it(fig):
     data = np.random.default_rng(1).random((4, 4))
     data[0, 0] = np.nan

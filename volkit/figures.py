@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ray_figure", "plot_ray", "mark_pixel", "background_step", "ray_xlim", "figure_problems"]
+__all__ = ["ray_figure", "plot_ray", "mark_pixel", "background_step", "ray_xlim", "figure_problems", "readable_log_ticks"]
 
 
 def mark_pixel(ax, x, y, color="cyan"):
@@ -143,6 +143,24 @@ def ray_figure(image, record, pixel, title: str | None = None, pixel_value=None,
     return fig
 
 
+def readable_log_ticks(axis):
+    """Label a logarithmic axis at 1, 2 and 5 times the powers of ten, in plain numbers, and nothing else.
+
+    Matplotlib's default labels some minor ticks as ``3x10^-1``, and those collide side by side on ranges
+    of one or two decades (charts of time, whose range changes with the machine).
+
+    Parameters
+    ----------
+    axis : matplotlib.axis.Axis
+        e.g. ``ax.xaxis`` of an axes with a log scale.
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FormatStrFormatter("%g"))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def _balanced(text: str) -> bool:
     """Round and square brackets close in order, outside mathtext (``$...$``)."""
     plain = "".join(part for i, part in enumerate(text.replace(r"\$", "").split("$")) if i % 2 == 0)
@@ -193,7 +211,8 @@ def figure_problems(fig) -> list[str]:
     """What can be checked automatically in a lesson figure; an empty list when nothing is wrong.
 
     Checks (issue: lesson figures looked at by eye): every image is finite, no image panel (an image
-    covering its axes) is constant (an all-black or all-grey panel), no uniform image strip has the
+    covering its axes) is constant (an all-black or all-grey panel) or, in colour, almost all black (99 % of
+    its pixels below 3 % brightness), no uniform image strip has the
     axes' background colour (invisible), text lies inside the canvas,
     no two labels overlap (tick labels, axis labels, titles, colourbar labels), no label runs into
     another axes' plotting area, and round and square brackets in titles and labels balance.
@@ -221,6 +240,9 @@ def figure_problems(fig) -> list[str]:
             if np.isnan(raw).any():  # imshow masks NaN; the data under the mask still says so
                 problems.append(f"axes {a} ({ax.get_title()!r}): image has NaN")
             constant = finite.size == 0 or np.ptp(finite) == 0
+            if not constant and values.ndim == 3 and _fills_view(im, ax) and _almost_black(values):
+                problems.append(f"axes {a} ({ax.get_title()!r}): image is almost all black "
+                                "(99 % of its pixels below 3 % brightness)")
             if constant and _fills_view(im, ax):
                 problems.append(f"axes {a} ({ax.get_title()!r}): image is constant "
                                 f"({finite.flat[0] if finite.size else 'nan'} everywhere)")
@@ -277,6 +299,12 @@ def figure_problems(fig) -> list[str]:
             if _overlap(bi, ax.get_window_extent(renderer)) > 1.0:
                 problems.append(f"{ni} runs into axes {fig.axes.index(ax)}")
     return problems
+
+
+def _almost_black(rgb) -> bool:
+    """An RGB(A) image (floats in [0, 1] or bytes) whose 99th-percentile brightness (max channel) is below 3 %."""
+    scale = 255.0 if np.nanmax(rgb[..., :3]) > 1.0 else 1.0
+    return float(np.nanquantile(np.nanmax(rgb[..., :3], axis=-1) / scale, 0.99)) < 0.03
 
 
 def _fills_view(im, ax) -> bool:
