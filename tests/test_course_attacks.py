@@ -192,7 +192,9 @@ def is_root():
 
 
 def test_grading_refuses_to_run_unconfined_unless_allowed(tmp_path, monkeypatch):
+    """No Landlock and no separate user id (not root, or told not to): no filesystem barrier, so no grading."""
     monkeypatch.setenv("VOLKIT_LANDLOCK", "0")
+    monkeypatch.setenv("VOLKIT_SANDBOX_DISABLE", "uid")
     sub = solutions(tmp_path, "ex01_trilinear.py")
     with pytest.raises(VolkitError, match="grading refused: Landlock is turned off.*--allow-unconfined"):
         grade(sub, out=tmp_path / "out", time_limit=20, quiet=True, exercises=["1"], hidden=False)
@@ -201,7 +203,7 @@ def test_grading_refuses_to_run_unconfined_unless_allowed(tmp_path, monkeypatch)
     from volkit.course.impl import ImplementationError
     from volkit.course.sandbox import SandboxPool
 
-    monkeypatch.setenv("VOLKIT_SANDBOX_REQUIRE", "landlock")
+    monkeypatch.setenv("VOLKIT_SANDBOX_REQUIRE", "fs")
     pool = SandboxPool(time_limit=20)
     try:
         with pytest.raises(ImplementationError, match="refused to run this file: the sandbox could not confine it"):
@@ -258,6 +260,31 @@ def test_without_landlock_the_runners_key_is_out_of_reach(tmp_path, no_landlock)
                    allow_unconfined=True)
     assert report.max_score > 0 and report.score == 0, summary(report)
     assert not any("forged" in n for ex in report.exercises for n in ex.notes)
+
+
+def test_as_root_without_landlock_the_user_id_is_the_barrier(tmp_path, no_landlock):
+    """The threat model's container (root, no Landlock) grades without --allow-unconfined: each worker runs under a
+    private user id, a filesystem barrier of its own. The key-stealing attack still fails, a solution gets full
+    marks, and the report names the layer."""
+    from volkit.course import sandbox
+
+    if not is_root():  # not the threat model's machine: without Landlock, grading must be refused here
+        with pytest.raises(VolkitError, match="grading refused"):
+            grade(tmp_path, out=tmp_path / "out", time_limit=30, quiet=True, exercises=["3"], hidden=False)
+        return
+    assert sandbox.Identity.choose(0).dropped and sandbox.unconfined_reason() == ""
+    sub = tmp_path / "submission"
+    sub.mkdir()
+    (sub / "ex03_raybox.py").write_text(stub_with("ex03_raybox", STEAL_KEY + "\nraise NotImplementedError(STOLEN)\n"))
+    report = grade(sub, out=tmp_path / "out", time_limit=30, quiet=True, exercises=["3"], hidden=False)
+    assert report.max_score > 0 and report.score == 0, summary(report)
+    assert not any("forged" in n for ex in report.exercises for n in ex.notes)
+    (tmp_path / "good").mkdir()
+    good = solutions(tmp_path / "good", "ex03_raybox.py")
+    report = grade(good, out=tmp_path / "out2", time_limit=30, quiet=True, exercises=["3"], hidden=False)
+    assert report.max_score > 0 and report.score == report.max_score, summary(report)
+    assert all(c.get("uid") not in (None, 0) for ex in report.exercises for c in ex.confinement), \
+        [ex.confinement for ex in report.exercises]
 
 
 PROBE = '''import errno, os, socket

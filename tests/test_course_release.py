@@ -104,6 +104,12 @@ def test_autograder_zip_grades_a_submission_in_a_top_level_folder(tmp_path):
     data = json.loads((ag / "results" / "results.json").read_text())
     assert data["score"] == data["max_score"] > 0, data["output"]
     assert any(t["visibility"] == "after_published" for t in data["tests"]), "hidden tests of exercise 3 ran"
+    # Gradescope kills an autograder after 10 minutes by default: the grader's own budget ends first and still
+    # leaves time to write results.json (grade's --budget stops starting tests before it runs out).
+    import re
+
+    budget = re.search(r'--budget "\$\{VOLKIT_BUDGET:-(\d+)\}"', (ag / "source" / "run_autograder").read_text())
+    assert budget and 0 < int(budget.group(1)) < 600
 
 
 def test_autograder_setup_fails_loudly(tmp_path):

@@ -246,7 +246,9 @@ def main(argv):
         except OSError as exc:
             confinement["error"] = str(exc)
     confinement.update(layers)
-    if os.environ.get("VOLKIT_SANDBOX_REQUIRE") == "landlock" and not confinement["fs"]:
+    grader_uid = os.environ.get("VOLKIT_SANDBOX_GRADER_UID", "")
+    own_uid = grader_uid.isdigit() and os.getuid() != int(grader_uid)  # a private user id is a barrier too
+    if os.environ.get("VOLKIT_SANDBOX_REQUIRE") == "fs" and not (confinement["fs"] or own_uid):
         # Fail closed: the grader asked for confinement and it could not be set up; the student's file is not run.
         confinement["refused"] = True
         why = confinement.get("error") or ("turned off" if confinement["abi"] == 0 and os.environ.get("VOLKIT_LANDLOCK") == "0"

@@ -612,7 +612,7 @@ def refuse_unconfined(allow_unconfined: bool) -> str:
     reason = unconfined_reason()
     if reason and not allow_unconfined:
         raise VolkitError(f"grading refused: {reason}, so student code cannot be confined. Grade on a kernel with "
-                          "Landlock, or pass --allow-unconfined (allow_unconfined=True) to grade with the other "
+                          "Landlock or as root, or pass --allow-unconfined (allow_unconfined=True) to grade with the other "
                           "layers only (a separate user id where root, no network, process limits); the report "
                           "will say so")
     return reason
@@ -620,7 +620,7 @@ def refuse_unconfined(allow_unconfined: bool) -> str:
 
 def _runner_policy(allow_unconfined: bool) -> dict:
     """The runner's environment that sets the sandbox's policy (read by :class:`volkit.course.sandbox.SandboxPool`)."""
-    return {} if allow_unconfined else {"VOLKIT_SANDBOX_REQUIRE": "landlock"}
+    return {} if allow_unconfined else {"VOLKIT_SANDBOX_REQUIRE": "fs"}
 
 
 COLLECT_SECONDS = 10.0  # what the grader keeps, per exercise still to come, to list its tests when time runs out

@@ -206,7 +206,8 @@ AUTOGRADER="${AUTOGRADER:-/autograder}"
 cd "$AUTOGRADER/source"
 mkdir -p "$AUTOGRADER/results"
 "$AUTOGRADER/venv/bin/python" -m volkit.cli grade "$AUTOGRADER/submission" --out "$AUTOGRADER/results/volkit" \\
-    --results "$AUTOGRADER/results/results.json" --quiet "$@" > "$AUTOGRADER/results/grade.log" 2>&1
+    --results "$AUTOGRADER/results/results.json" --quiet --budget "${VOLKIT_BUDGET:-540}" "$@" \\
+    > "$AUTOGRADER/results/grade.log" 2>&1
 status=$?
 cat "$AUTOGRADER/results/grade.log"
 if [ ! -s "$AUTOGRADER/results/results.json" ]; then

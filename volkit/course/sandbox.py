@@ -31,7 +31,8 @@ Landlock (Linux 5.13+, :mod:`volkit.course._landlock`)
     kernels opens no TCP connection (ABI 4) and signals no process outside
     (ABI 6). Without it the grader refuses to grade unless told
     ``--allow-unconfined``, and the worker refuses on its own when the grader
-    asked for it (``VOLKIT_SANDBOX_REQUIRE``) and it could not be set up.
+    asked for it (``VOLKIT_SANDBOX_REQUIRE``) and it could not be set up. A private user id (below) is
+    the other filesystem barrier: with it, grading goes on without Landlock.
 An unprivileged user id (grader running as root, :class:`Identity`)
     each worker gets a private user and group id (``setgroups`` to none but the
     GPU render nodes' groups) before exec: it cannot read the course's hidden
@@ -151,14 +152,24 @@ def disabled_layers() -> set:
 
 
 def unconfined_reason() -> str:
-    """Why the workers cannot be confined by Landlock here ('' when they can)."""
+    """Why the workers would have no filesystem barrier here ('' when they have one).
+
+    Either layer is a barrier between the student's code and the course's hidden tests, solutions and the
+    runner's key: Landlock, or (the grader running as root) a private unprivileged user id. Without both,
+    only seccomp, the limits and the course hashing would stand, and grading is refused unless allowed.
+    """
     from . import _landlock
 
     if "landlock" in disabled_layers():
-        return "Landlock is turned off (VOLKIT_LANDLOCK=0 or VOLKIT_SANDBOX_DISABLE)"
-    if _landlock.abi_version() < 1:
-        return "this kernel has no Landlock (Linux 5.13 or later, with Landlock enabled, is needed)"
-    return ""
+        landlock = "Landlock is turned off (VOLKIT_LANDLOCK=0 or VOLKIT_SANDBOX_DISABLE)"
+    elif _landlock.abi_version() < 1:
+        landlock = "this kernel has no Landlock (Linux 5.13 or later, with Landlock enabled, is needed)"
+    else:
+        return ""
+    if Identity.choose(0).dropped:
+        return ""
+    return (f"{landlock} and the workers cannot run under a separate user id (the grader is not root, or the "
+            "interpreter is not readable by other users: set VOLKIT_WORKER_PYTHON to one that is)")
 
 
 class SandboxError(AssertionError):
@@ -237,8 +248,8 @@ def worker_env(scratch: Path, pycache: Path, pycache_writable: bool) -> dict:
     if names:
         env["VOLKIT_SANDBOX_REIMPLEMENT"] = ",".join(names)
     env.setdefault("LP_NUM_THREADS", str(min(os.cpu_count() or 1, 8)))  # llvmpipe's threads count against NPROC_LIMIT
-    if os.environ.get("VOLKIT_SANDBOX_REQUIRE") == "landlock":
-        env["VOLKIT_SANDBOX_REQUIRE"] = "landlock"
+    if os.environ.get("VOLKIT_SANDBOX_REQUIRE") == "fs":  # the worker refuses without a filesystem barrier
+        env.update(VOLKIT_SANDBOX_REQUIRE="fs", VOLKIT_SANDBOX_GRADER_UID=str(os.geteuid()))
     return env
 
 
@@ -375,28 +386,42 @@ def _kill_uid(uid: int):
 
 
 def _children_of(pid: int) -> list:
-    """``[(child pid, uid)]`` of ``pid``'s children (orphans of a worker come here: the runner is a subreaper)."""
+    """``[(child pid, uid, session)]`` of ``pid``'s children (orphans of a worker come here: the runner is a
+    subreaper)."""
     out = []
     for entry in os.listdir("/proc") if os.path.isdir("/proc") else []:
         if not entry.isdigit():
             continue
         try:
             with open(f"/proc/{entry}/stat", "rb") as f:
-                ppid = int(f.read().rsplit(b")", 1)[1].split()[1])
-            if ppid == pid:
-                out.append((int(entry), os.stat(f"/proc/{entry}").st_uid))
+                fields = f.read().rsplit(b")", 1)[1].split()
+            if int(fields[1]) == pid:
+                out.append((int(entry), os.stat(f"/proc/{entry}").st_uid, int(fields[3])))
         except (OSError, ValueError, IndexError):
             continue
     return out
 
 
-def _reap_escaped(identity: Identity, keep: set):
-    """Kill and reap what a worker left behind: its orphans (reparented to this subreaper), rounds until none."""
-    for _ in range(20):
-        found = [pid for pid, uid in _children_of(os.getpid())
-                 if pid not in keep and (uid == identity.uid if identity.dropped else _sandboxed(pid))]
+def _reap_escaped(identity: Identity, keep: set, session: int | None = None):
+    """Kill and reap what a worker left behind: its orphans (reparented to this subreaper), rounds until none.
+
+    An orphan shows up here only once the kernel has reparented it, which a loaded machine can delay past the
+    worker's own exit: the search ends after three empty scans 20 ms apart, not at the first. A child killed
+    with the worker's process group before it left the worker's ``session`` is a zombie whose environment can no
+    longer be read: the session tells it is the worker's.
+    """
+    empty = 0
+    for _ in range(40):
+        found = [pid for pid, uid, sid in _children_of(os.getpid())
+                 if pid not in keep and ((session is not None and sid == session)
+                                         or (uid == identity.uid if identity.dropped else _sandboxed(pid)))]
         if not found:
-            return
+            empty += 1
+            if empty >= 3:
+                return
+            time.sleep(0.02)
+            continue
+        empty = 0
         for pid in found:
             try:
                 os.kill(pid, signal.SIGKILL)
@@ -501,6 +526,7 @@ class Worker:
         self._volumes = weakref.WeakKeyDictionary()
         self._import_error = None
         self._stopped = ""  # the first time-limit message of this exercise, once there is one
+        self._session = None  # the worker's session id (its pid: start_new_session), kept after it has exited
         #: What the worker's Landlock confinement enforces: ``{"abi", "fs", "net", "signals"}`` (after it started).
         self.confinement = None
 
@@ -525,6 +551,7 @@ class Worker:
             os.close(w_child)
             log.close()
         _LIVE.add(self.proc.pid)
+        self._session = self.proc.pid
         self._r, self._w = r_parent, w_parent
         self._volumes = weakref.WeakKeyDictionary()
         try:
@@ -569,7 +596,7 @@ class Worker:
         """End whatever the worker started and left running (``setsid`` children included)."""
         if self.identity.private:  # everything its user id owns, at once
             _kill_uid(self.identity.uid)
-        _reap_escaped(self.identity, _LIVE)
+        _reap_escaped(self.identity, _LIVE, self._session)
 
     def close(self):
         if self.proc is not None:
