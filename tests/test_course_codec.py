@@ -23,7 +23,7 @@ def describe(scene):
         "phase": None if scene.phase is None else np.asarray(scene.phase(COSINES)),
         "transfer": (tf.name, tf.domain, sigma, emission, tf.scatters, tf.albedo(values)),
         "camera": (cam.eye, cam.target, cam.up, cam.fov, cam.projection, cam.ortho_height),
-        "volume": (vol.data, vol.spacing, vol.origin, vol.name),
+        "volume": (vol.data, vol.spacing, vol.origin, vol.name, vol.direction),
     }
 
 
@@ -83,3 +83,19 @@ def test_a_lit_preset_keeps_its_lights_phase_and_options(worker):
     assert scene.lit and scene.lights and scene.phase is not None and scene.options
     got = worker.call("describe", (scene,), {})
     assert got["lit"] and len(got["lights"]) == len(scene.lights) and got["phase"] is not None and got["options"]
+
+
+def test_an_oblique_volume_keeps_its_direction(worker):
+    """A rotated grid used to arrive axis-aligned (only data, spacing, origin and name were sent), so a student's
+    stage would have been graded on other world positions without a word."""
+    c, s_ = np.cos(0.3), np.sin(0.3)
+    rot = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+    data = np.random.default_rng(4).random((5, 6, 7))
+    vol = volkit.Volume(data, spacing=(0.5, 0.4, 0.3), origin=(-1.0, -1.2, -0.9), direction=rot)
+    scene = volkit.Scene(vol, volkit.TransferFunction.preset("ramp", domain=(0.0, 1.0)),
+                         volkit.Camera(eye=(0.2, -4.0, 0.3), target=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0)))
+    want, image = describe_here(scene)
+    got = worker.call("describe", (scene,), {})
+    same(want, got)
+    assert np.array_equal(got["volume"][4], rot)
+    np.testing.assert_allclose(worker.call("render", (scene,), {}), image, rtol=1e-12, atol=1e-15)

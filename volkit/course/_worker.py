@@ -139,7 +139,7 @@ def main(argv):
                 from volkit import Volume
 
                 if x["data"] is not None:
-                    volumes[x["id"]] = Volume(x["data"], x["spacing"], x["origin"], x["name"])
+                    volumes[x["id"]] = Volume(x["data"], x["spacing"], x["origin"], x["name"], direction=x.get("direction"))
                     while len(volumes) > 8:  # keep the memory bounded: forget the oldest volumes
                         volumes.pop(next(iter(volumes)))
                 return volumes[x["id"]]
@@ -211,7 +211,8 @@ def main(argv):
         from volkit import Volume
 
         if isinstance(x, Volume):
-            return {"k": "volume_data", "data": np.asarray(x.data), "spacing": x.spacing, "origin": x.origin, "name": x.name}
+            return {"k": "volume_data", "data": np.asarray(x.data), "spacing": x.spacing, "origin": x.origin, "name": x.name,
+                    "direction": np.asarray(x.direction) if x.oblique else None}
         if isinstance(x, MarchResult):
             return {"k": "marchresult", "v": {f: enc(getattr(x, f), depth + 1) for f in
                                               ("radiance", "transmittance", "samples", "terminated", "depth", "record")}}

@@ -741,7 +741,8 @@ class Worker:
                 self.pool.counter += 1
                 token = self._volumes[x] = self.pool.counter
             return {"k": "volume", "id": token, "data": np.asarray(x.data) if first else None,
-                    "spacing": x.spacing, "origin": x.origin, "name": x.name}
+                    "spacing": x.spacing, "origin": x.origin, "name": x.name,
+                    "direction": np.asarray(x.direction) if x.oblique else None}
         if isinstance(x, TransferFunction):
             if x.points is not None:
                 v, s, e = x.points
@@ -814,7 +815,7 @@ class Worker:
             if k == "volume_data":
                 from .._volume import Volume
 
-                return Volume(x["data"], x["spacing"], x["origin"], str(x["name"]))
+                return Volume(x["data"], x["spacing"], x["origin"], str(x["name"]), direction=x.get("direction"))
             if k == "marchresult":
                 v = {f: self._dec(val) for f, val in x["v"].items()}
                 return MarchResult(**v)
