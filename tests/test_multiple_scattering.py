@@ -50,11 +50,10 @@ def batch_z(image, expected):
     return (batches.mean(axis=0) - expected) / se, se
 
 
-# The path tracer's Russian roulette continues with probability q = mean albedo and reweights each channel
-# by a_c / q, so a channel's second moment grows like (a_c^2 / q)^k with the collision order: the albedos
-# here keep a_c^2 / q < 1 (finite variance). For a = (0.9, 0.6, 0.3), 0.81 / 0.6 = 1.35 > 1: unbiased, but
-# of infinite variance as K grows (measured: red 2.43 against 3.19, z = -6, at 6912 paths).
-@pytest.mark.parametrize("albedo", [(0.9, 0.9, 0.9), (0.7, 0.6, 0.5)])
+# Russian roulette continues a path with probability q = the largest channel of its throughput times the
+# albedo (pbrt's rule) and divides the throughput by q, so no channel's weight exceeds 1 after a collision:
+# each channel's second moment is at most its first, finite at any albedo.
+@pytest.mark.parametrize("albedo", [(0.9, 0.9, 0.9), (0.7, 0.6, 0.5), (0.9, 0.6, 0.3)])
 def test_infinite_medium_sums_the_geometric_series(albedo):
     a = np.asarray(albedo)
     K = 60
@@ -67,9 +66,29 @@ def test_infinite_medium_sums_the_geometric_series(albedo):
     # gives |z| > 4.
     assert np.all(np.abs(z) < 4), (image.radiance.reshape(-1, 3).mean(axis=0), expected, z)
     assert np.all(se < 0.02 * expected)  # the test has the power the comment claims
+    # Regression for (0.9, 0.6, 0.3): roulette on the mean albedo (q = 0.6) weighted red by (0.9 / 0.6)^k,
+    # a second moment growing like (0.81 / 0.6)^k = 1.35^k: red came out 2.43 against 3.19 (z = -6).
     # The truncation is visible: the infinite sum (Lv + aE) / (1 - a) is the limit, approached from below.
     limit = (LV + a * E) / (1 - a)
     assert np.all(expected <= limit)
+
+
+@pytest.mark.gpu
+@pytest.mark.usefixtures("gpu_context")
+def test_coloured_albedo_on_the_gpu_sums_the_geometric_series():
+    """The GPU twin's roulette (glsl/march_path.glsl) against the same closed form, albedo (0.9, 0.6, 0.3).
+
+    Roulette on the mean albedo made red's variance infinite there too (regression). 16 x 16 pixels x 24
+    paths = 6144 paths: red's standard error is ~1.2 % of L (as above), so |z| < 4 per channel has false-alarm
+    probability 6e-5 and a 5 % bias is found.
+    """
+    a = np.array([0.9, 0.6, 0.3])
+    K = 60
+    image = path_trace(infinite_medium(tuple(a)), 16, 16, spp=24, max_bounces=K, seed=13, backend="gpu")
+    expected = (LV + a * E) * (1 - a**K) / (1 - a)
+    z, se = batch_z(image, expected)
+    assert np.all(np.abs(z) < 4), (image.radiance.reshape(-1, 3).mean(axis=0), expected, z)
+    assert np.all(se < 0.02 * expected)
 
 
 def test_each_collision_order_adds_a_power_of_the_albedo():

@@ -23,8 +23,9 @@ first real collision is distributed exactly with density
 score the emission there and the light arriving directly from the lights
 (next-event estimation with ratio-tracked shadow rays, exactly the single
 scattering of :mod:`volkit.light`); continue the path in a direction sampled
-from the phase function with probability equal to the albedo (Russian
-roulette); repeat. With ``max_bounces=1`` it estimates the very quantity the
+from the phase function with probability equal to the largest channel of
+the path's throughput times the albedo (Russian roulette, as in pbrt: no
+channel's weight exceeds 1, so every channel's variance stays finite); repeat. With ``max_bounces=1`` it estimates the very quantity the
 lit ray marcher integrates, which the tests use to check both. The
 background is a backdrop seen by camera rays, not a light source for the
 medium (as in the marcher).
@@ -350,10 +351,14 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
             L[alive] += beta[alive] * albedo * direct
             if bounce + 1 == max_bounces:
                 break
-            q = albedo.mean(axis=1)  # Russian roulette: continue with probability of the mean albedo
+            # Russian roulette: continue with the largest channel of the throughput after this collision and
+            # divide by it (pbrt's rule), so every channel's weight stays <= 1 and its variance finite
+            # (on the mean albedo a channel with a_c^2 > mean grew without bound)
+            scattered = beta[alive] * albedo
+            q = np.minimum(scattered.max(axis=1), 1.0)
             cont = rng.random(len(alive)) < q
             keep = alive[cont]
-            beta[keep] *= albedo[cont] / q[cont, None]
+            beta[keep] = scattered[cont] / q[cont, None]
             o[keep] = x[cont]
             d[keep] = sample_henyey_greenstein(d[keep], g, rng)
             alive = keep

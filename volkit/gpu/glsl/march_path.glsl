@@ -4,7 +4,7 @@
 //
 // Delta tracking against the majorant u_sigma_max; at a real collision the
 // emission, then (lit scenes) next-event estimation with ratio-tracked shadow
-// rays, then Russian roulette on the mean albedo and a Henyey-Greenstein
+// rays, then Russian roulette on the throughput's largest channel and a Henyey-Greenstein
 // direction. The background is seen by camera rays only. Statistically, not
 // bitwise, the CPU's twin.
 //
@@ -151,10 +151,13 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
             L += beta * a * direct;
             finished = true;
             if (bounce + 1 == u_max_bounces) break;
-            float q = (a.r + a.g + a.b) / 3.0;  // Russian roulette on the mean albedo
+            // Russian roulette on the largest channel of the throughput after this collision (pbrt's
+            // rule): every channel's weight stays <= 1, so its variance is finite at any albedo
+            vec3 scattered = beta * a;
+            float q = min(max(scattered.r, max(scattered.g, scattered.b)), 1.0);
             if (!(rnd() < q)) break;
             finished = false;
-            beta *= a / q;
+            beta = scattered / q;
             o = x;
             d = sample_hg(d);
 #else
