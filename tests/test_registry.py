@@ -45,7 +45,8 @@ def test_legacy_tables_are_views_of_the_registry():
 
     assert list(reconstruct.FILTERS) == ["nearest", "trilinear", "catmull_rom"]
     assert reconstruct.FILTERS["trilinear"] is reconstruct.trilinear
-    assert list(march.MARCHERS) == ["front_to_back", "left_riemann", "trapezoid", "closed_form"]
+    assert list(march.MARCHERS) == ["front_to_back", "left_riemann", "trapezoid", "closed_form",
+                                    "mip", "minip", "average", "drr"]
     assert dict(classify.CLASSIFIERS) == {"post": classify.post, "pre": classify.pre}
     assert set(post.POSTS) == {"srgb", "reinhard", "clamp", "gamma", "linear"}
     assert set(GENERATORS) == set(registry.names("generator"))
@@ -65,7 +66,7 @@ def test_command_line_choices_and_explorer_buttons_come_from_the_registry():
     assert tuple(opts["march"]) == ("auto",) + registry.names("march", factory=False)
     explore_cmd = parser._subparsers._group_actions[0].choices["explore"]
     opts = {a.dest: a.choices for a in explore_cmd._actions if a.choices}
-    assert tuple(opts["march"]) == explore.MARCHERS == ("front_to_back", "adaptive", "stored_steps")
+    assert tuple(opts["march"]) == explore.MARCHERS == ("front_to_back", "adaptive", "stored_steps", "mip", "drr")
     # the GPU engine's plain marchers are exactly the registry's plain marchers with a GLSL twin
     assert set(MARCH_RULES) == set(registry.names("march", gpu=True, factory=False))
 

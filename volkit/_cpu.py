@@ -86,6 +86,7 @@ def render(
     T = np.ones(n)
     samples = np.zeros(n, dtype=np.int64)
     depth = np.zeros(n)
+    value = None  # the projected data value, where the marcher returns one (volkit.project)
     bar = Progress(done[-1], sys.stderr.isatty() if progress is None else progress)
     t0 = time.perf_counter()
     for s in range(0, n, chunk):
@@ -95,6 +96,9 @@ def render(
                        threshold=threshold, jitter=None if jitter is None else jitter[sl])
         _validate.check_march_result(res, sl.stop - sl.start, march_fn)
         L[sl], T[sl], samples[sl], depth[sl] = res.radiance, res.transmittance, res.samples, res.depth
+        if getattr(res, "value", None) is not None:
+            value = np.zeros(n) if value is None else value
+            value[sl] = res.value
         bar.update(done[sl.stop - 1])
     bar.close()
     elapsed = time.perf_counter() - t0
@@ -105,7 +109,8 @@ def render(
                 reconstruct=getattr(reconstruct, "__name__", reconstruct), classify=getattr(classify, "__name__", classify),
                 march=getattr(march, "__name__", march))
     return Image(L.reshape(height, width, 3), T.reshape(height, width), samples.reshape(height, width),
-                 depth.reshape(height, width), post=post_fn, info=info)
+                 depth.reshape(height, width), post=post_fn, info=info,
+                 value=None if value is None else value.reshape(height, width))
 
 
 def trace(

@@ -173,6 +173,8 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     reconstruct = registry.get("reconstruct", reconstruct)
     classify = registry.get("classify", classify)
     march = registry.get("march", march)
+    if callable(getattr(march, "bind", None)):  # a marcher value that takes defaults from the scene (volkit.project)
+        march = march.bind(scene)
     _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg)
     step = resolve_step(scene, step)
     volume, transfer = scene.volume, scene.transfer

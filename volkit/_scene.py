@@ -70,7 +70,11 @@ class Scene:
 
 @dataclass
 class Image:
-    """A rendered image: linear radiance plus per-pixel transmittance and diagnostics."""
+    """A rendered image: linear radiance plus per-pixel transmittance and diagnostics.
+
+    ``value`` is the projected data value per pixel ``(H, W)`` of the projection marchers
+    (``march="mip"``, ``"minip"``, ``"average"``, ``"drr"``; :mod:`volkit.project`), None otherwise.
+    """
 
     radiance: np.ndarray  # (H, W, 3) linear
     transmittance: np.ndarray  # (H, W)
@@ -78,6 +82,7 @@ class Image:
     depth: np.ndarray  # (H, W) ray parameter where marching stopped
     post: Callable = _post.default
     info: dict = field(default_factory=dict)
+    value: np.ndarray | None = None
 
     @property
     def display(self) -> np.ndarray:

@@ -176,6 +176,7 @@ class MarchResult:
     depth: np.ndarray  # (N,) ray parameter where marching stopped (t_exit, or the termination point)
     record: dict | None = dc_field(default=None)  # per-sample arrays (single-ray traces only)
     evaluated: int | None = None  # field evaluations, where a marcher skips some (volkit.accel)
+    value: np.ndarray | None = None  # (N,) projected data value (the projections, volkit.project), else None
 
 
 def _check_common(origins, directions, t_enter, t_exit, step, background, threshold, jitter):

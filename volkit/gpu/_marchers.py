@@ -98,6 +98,9 @@ class GPUMarcher:
     named : bool
         Chosen by its name alone (``march="trapezoid"``); False for marchers that come with
         parameters (a spec value or dict).
+    value : bool
+        The second target's third channel holds the projected data value (``Image.value``,
+        the projections of :mod:`volkit.project`) instead of the termination flag.
     """
 
     name: str
@@ -111,6 +114,7 @@ class GPUMarcher:
     budget: Callable | None = field(default=chord_budget, compare=False)
     moments: bool = False
     named: bool = True
+    value: bool = False
 
     def source(self, load) -> str:
         """The GLSL of the ``march`` slot (``load``: shipped file name -> text)."""
@@ -169,6 +173,26 @@ def _stored_uniforms(renderer, scene, stored, step):
     return values, {"u_ss_steps": renderer.step_texture(grid)}
 
 
+def _projection_uniforms(name, scene, spec):  # projection_loop.glsl
+    if registry.kind_of(spec) is None:  # march="mip" by name: the registry's default instance
+        spec = registry.get("march", name)
+    spec = spec.bind(scene)  # the window defaults to the volume's range, as on the CPU
+    lo, hi = spec.window if spec.window is not None else (0.0, 1.0)  # the radiograph has no window
+    return {"u_window": (lo, 1.0 / (hi - lo)), "u_mu_scale": float(getattr(spec, "mu_scale", 1.0))}, {}
+
+
+def _projection_check(params, options):
+    if options["reconstruct"] == "nearest":
+        raise VolkitError("the GPU projections support trilinear and catmull_rom reconstruction, not 'nearest' "
+                          "(use backend='cpu')")
+
+
+def _projection(name):
+    return GPUMarcher(name, f"march_{name}.glsl", f"volkit.project.{name}", lights="ignored",
+                      uniforms=lambda renderer, scene, spec, step: _projection_uniforms(name, scene, spec),
+                      check=_projection_check, value=True)
+
+
 def _rows(*rows):
     return {row.name: row for row in rows}
 
@@ -190,6 +214,8 @@ MARCHERS = _rows(
                uniforms=_adaptive_uniforms, check=_smooth_filters_only("adaptive"), named=False),
     GPUMarcher("stored_steps", "march_stored.glsl", "volkit.accel.stored_steps",
                uniforms=_stored_uniforms, check=_check_stored, named=False),
+    # the intensity projections and the radiograph (volkit.project): projection_loop.glsl with each one's hooks
+    *(_projection(name) for name in ("mip", "minip", "average", "drr")),
 )
 
 

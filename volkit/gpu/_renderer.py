@@ -508,7 +508,8 @@ class Renderer:
             values.update(more[0])
             textures.update(more[1])
         self.check_budgets(row, scene, width, height, step, values.get("u_shadow_step"))
-        second = bool(diagnostics) or row.moments  # the second target: diagnostics, or the path tracer's moments
+        # the second target: diagnostics, the path tracer's moments, or a projection's values
+        second = bool(diagnostics) or row.moments or row.value
         t_setup = time.perf_counter()
         rad, diag = self.draw(prog, vao, values, textures, width, height, second)
         t_draw = time.perf_counter()
@@ -744,9 +745,12 @@ def _image(rad, diag, row, params, diagnostics, post_fn, info) -> Image:
     else:
         samples, depth, terminated, evaluated = _diagnostics(diag) if diagnostics else _no_diagnostics(height, width)
         info.update(diagnostics=diagnostics)
+    value = None
+    if row.value:  # a projection: the third channel is the projected value, and nothing terminates
+        value, terminated = np.ascontiguousarray(diag[..., 2], dtype=np.float64), np.zeros((height, width), dtype=bool)
     info.update(samples=int(samples.sum()), evaluated=evaluated, terminated=terminated)
     return Image(np.ascontiguousarray(L), np.ascontiguousarray(T), np.ascontiguousarray(samples),
-                 np.ascontiguousarray(depth), post=post_fn, info=info)
+                 np.ascontiguousarray(depth), post=post_fn, info=info, value=value)
 
 
 def _no_diagnostics(height, width):
