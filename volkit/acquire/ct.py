@@ -92,12 +92,40 @@ WINDOWS = {
 
 
 def hu_to_mu(hu, mu_water=MU_WATER):
-    """Hounsfield units to linear attenuation in 1/cm: ``mu = mu_water (1 + HU / 1000)``."""
+    """Hounsfield units to linear attenuation in 1/cm: ``mu = mu_water (1 + HU / 1000)``.
+
+    Parameters
+    ----------
+    hu : float or array_like
+        CT numbers in Hounsfield units (air -1000, water 0, bone about +1000).
+    mu_water : float
+        Attenuation of water in 1/cm (default :data:`MU_WATER`, 0.19 near 70 keV).
+
+    Returns
+    -------
+    ndarray of float64
+        Linear attenuation coefficients in 1/cm, the shape of ``hu`` (a 0-d array for a scalar).
+    """
     return float(mu_water) * (1.0 + np.asarray(hu, dtype=np.float64) / 1000.0)
 
 
 def mu_to_hu(mu, mu_water=MU_WATER):
-    """Linear attenuation in 1/cm to Hounsfield units: ``HU = 1000 (mu - mu_water) / mu_water``."""
+    """Linear attenuation in 1/cm to Hounsfield units: ``HU = 1000 (mu - mu_water) / mu_water``.
+
+    The inverse of :func:`hu_to_mu` for the same ``mu_water``.
+
+    Parameters
+    ----------
+    mu : float or array_like
+        Linear attenuation coefficients in 1/cm.
+    mu_water : float
+        Attenuation of water in 1/cm (default :data:`MU_WATER`).
+
+    Returns
+    -------
+    ndarray of float64
+        Hounsfield units, the shape of ``mu``.
+    """
     return 1000.0 * (np.asarray(mu, dtype=np.float64) - float(mu_water)) / float(mu_water)
 
 
@@ -221,6 +249,18 @@ class Sinogram:
         return (np.arange(n) - (n - 1) / 2.0) * self.detector_spacing
 
     def replace(self, **changes) -> "Sinogram":
+        """A copy with some fields changed (:func:`dataclasses.replace`).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields by name, e.g. ``data=...`` or ``dose=1e4``.
+
+        Returns
+        -------
+        Sinogram
+            A new sinogram; this one is unchanged.
+        """
         return dataclasses.replace(self, **changes)
 
 
@@ -402,6 +442,17 @@ def angle_weights(angles) -> np.ndarray:
     angle gets half the distance to its neighbours (angles taken modulo pi, on a circle), and a
     gap wider than 1.5 median steps (a missing wedge: a limited tilt range) counts as one median
     step, so the angles at its edges are not weighted as if they filled it.
+
+    Parameters
+    ----------
+    angles : array_like of float, shape (K,)
+        Projection angles in radians, in any order (repeats modulo pi are allowed).
+
+    Returns
+    -------
+    ndarray of float64, shape (K,)
+        The weight of each angle in radians, in the order of ``angles``; they sum to pi for a
+        scan without a missing wedge (a single angle gets pi).
     """
     theta = np.asarray(angles, dtype=np.float64).ravel()
     k = theta.size
@@ -425,8 +476,33 @@ def backproject(filtered, angles, detector_spacing, center, shape, spacing, orig
     """Smear filtered projections back over the slices: ``f(x) = sum_i w_i Q_i(x . e_s(theta_i))``.
 
     ``w_i`` is ``weights(angles)``, :func:`angle_weights` by default (``pi / K`` for a full, uniform scan). ``Q_i`` is
-    linearly interpolated between detector bins and zero beyond the detector. Returns an
-    array of shape ``shape`` (nx, ny, nz).
+    linearly interpolated between detector bins and zero beyond the detector.
+
+    Parameters
+    ----------
+    filtered : array_like, shape (K, n_detector, nz)
+        Ramp-filtered projections ``Q_i``, one row per angle, one column per z slice.
+    angles : array_like of float, shape (K,)
+        Projection angles in radians.
+    detector_spacing : float
+        Distance between detector bins in world units (bin ``k`` sits at
+        ``(k - (n_detector - 1) / 2) * detector_spacing`` from the rotation centre).
+    center : array_like, shape (2,)
+        Rotation centre (x, y) in world units.
+    shape : tuple of int
+        Output grid ``(nx, ny, nz)``; ``nz`` must equal the projections' number of slices.
+    spacing : array_like, shape (3,)
+        Output voxel spacing in world units (only x and y are used).
+    origin : array_like, shape (3,)
+        World position of voxel ``(0, 0, 0)`` (only x and y are used).
+    weights : callable, optional
+        ``weights(angles) -> ndarray (K,)``, the quadrature weight of each angle
+        (default :func:`angle_weights`).
+
+    Returns
+    -------
+    ndarray of float64, shape (nx, ny, nz)
+        The back-projected slices (1/cm for projections of a phantom in cm).
     """
     q = np.asarray(filtered, dtype=np.float64)
     theta = np.asarray(angles, dtype=np.float64)
@@ -492,7 +568,30 @@ def fbp(sinogram: Sinogram, filter="ramp", shape=None, spacing=None, origin=None
 
 
 def scan(volume: Volume, angles=180, dose=None, seed=0, filter="ramp") -> tuple[Sinogram, Volume]:
-    """Project, add photon noise if ``dose`` is given, reconstruct: ``(sinogram, reconstruction)``."""
+    """Project, add photon noise if ``dose`` is given, reconstruct: ``(sinogram, reconstruction)``.
+
+    :func:`radon`, then :func:`add_photon_noise` when ``dose`` is set, then :func:`fbp` onto the scanned grid.
+
+    Parameters
+    ----------
+    volume : Volume
+        Scalar attenuation volume in 1/(world unit), e.g. :func:`shepp_logan`.
+    angles : int or sequence of float
+        Number of angles spread uniformly over ``[0, pi)`` (default 180), or the angles in radians.
+    dose : float, optional
+        Incident photons per detector bin and projection; ``None`` (default) for noise-free projections.
+    seed : int
+        Seed of the photon noise (default 0).
+    filter : str
+        FBP apodisation: ``ramp`` (default), ``shepp_logan``, ``cosine``, ``hamming`` or ``hann``.
+
+    Returns
+    -------
+    sinogram : Sinogram
+        The (noisy) projections.
+    reconstruction : Volume
+        The FBP reconstruction on the grid of ``volume``.
+    """
     sino = radon(volume, angles)
     if dose is not None:
         sino = add_photon_noise(sino, dose, seed=seed)
@@ -516,6 +615,11 @@ def ct_scan(shape=(48, 48, 48), bounds=HEAD_BOUNDS, angles=90, dose=None, filter
         Reconstructed attenuation in 1/cm, or Hounsfield units.
     seed : int
         Seed of the photon noise.
+
+    Returns
+    -------
+    Volume
+        The reconstruction on the phantom's grid (spacing in cm), in 1/cm or in HU (``units``).
     """
     phantom = shepp_logan(shape, bounds, supersample=2)
     with warnings.catch_warnings():

@@ -42,6 +42,22 @@ def confocal_psf_sigma(wavelength=0.52, na=1.4, refractive_index=1.518):
     ``sigma_xy = 0.21 lambda / NA`` and ``sigma_z = 0.66 lambda n / NA^2`` for a
     small pinhole and emission wavelength ``lambda`` in micrometres; about
     0.08 um and 0.27 um for green light through an oil objective.
+
+    Parameters
+    ----------
+    wavelength : float
+        Emission wavelength in micrometres (default 0.52, green).
+    na : float
+        Numerical aperture of the objective (default 1.4, oil immersion); smaller than ``refractive_index``.
+    refractive_index : float
+        Refractive index of the immersion medium (default 1.518, immersion oil).
+
+    Returns
+    -------
+    sigma_xy : float
+        Lateral standard deviation in micrometres.
+    sigma_z : float
+        Axial standard deviation (along the optical axis) in micrometres.
     """
     lam = check_positive(wavelength, "wavelength", "micrometres")
     na = check_positive(na, "na")
@@ -56,6 +72,19 @@ def blur_psf(volume: Volume, sigma) -> Volume:
 
     The kernel is normalised (brightness preserved) and the border is zero
     outside the volume (light from outside the field of view is not seen).
+
+    Parameters
+    ----------
+    volume : Volume
+        Scalar volume (fluorophore density); its spacing converts ``sigma`` to voxels.
+    sigma : float or array_like, shape (3,)
+        Standard deviations along x, y, z in world units (micrometres for a specimen), each >= 0;
+        0 leaves that axis unblurred.
+
+    Returns
+    -------
+    Volume
+        The blurred volume on the same grid (kernel truncated at 4 sigma).
     """
     from scipy.ndimage import gaussian_filter
 
@@ -102,7 +131,26 @@ def confocal(volume: Volume, sigma=None, photons=100.0, background=1.0, seed=0) 
 
 
 def fluorescent_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, seed=0) -> Volume:
-    """A specimen of ``n`` uniform spheres (beads) of ``radius`` um at seeded random positions, density 1 inside."""
+    """A specimen of ``n`` uniform spheres (beads) of ``radius`` um at seeded random positions, density 1 inside.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        Grid nodes ``(nx, ny, nz)`` (default (48, 48, 32)).
+    bounds : pair of 3-tuples
+        ``(lower, upper)`` corners in micrometres (default a 10 um cube centred on the origin).
+    n : int
+        Number of beads (default 12); they may overlap.
+    radius : float
+        Bead radius in micrometres (default 0.4); centres are drawn uniformly at least ``radius`` inside ``bounds``.
+    seed : int
+        Seed of the bead positions.
+
+    Returns
+    -------
+    Volume
+        Density 1 at nodes inside a bead, 0 elsewhere.
+    """
     rng = np.random.default_rng(check_seed(seed))
     pts, spacing, origin = grid(shape, bounds)
     lo, hi = (np.asarray(b, float) for b in bounds)
@@ -115,7 +163,27 @@ def fluorescent_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4,
 
 def confocal_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, photons=100.0, background=1.0,
                    sigma_xy=0.08, sigma_z=0.27, seed=0) -> Volume:
-    """Generator: :func:`fluorescent_beads` imaged by :func:`confocal` (photon counts; micrometres)."""
+    """Generator: :func:`fluorescent_beads` imaged by :func:`confocal` (photon counts; micrometres).
+
+    Parameters
+    ----------
+    shape, bounds, n, radius :
+        The specimen, as in :func:`fluorescent_beads`.
+    photons : float
+        Expected photon count per voxel at density 1 (default 100).
+    background : float
+        Expected background counts per voxel (default 1).
+    sigma_xy, sigma_z : float
+        PSF standard deviations in micrometres across and along the optical axis (default 0.08 and 0.27,
+        :func:`confocal_psf_sigma` for green light).
+    seed : int
+        Seed of the bead positions; the photon noise uses ``seed + 1``.
+
+    Returns
+    -------
+    Volume
+        Photon counts per voxel, named ``confocal_beads``.
+    """
     beads = fluorescent_beads(shape, bounds, n, radius, seed)
     out = confocal(beads, (sigma_xy, sigma_xy, sigma_z), photons, background, seed=seed + 1)
     out = out.replace(name="confocal_beads")
@@ -123,7 +191,21 @@ def confocal_beads(shape=(48, 48, 32), bounds=MICRO_BOUNDS, n=12, radius=0.4, ph
 
 
 def tilt_angles(max_tilt=60.0, step=2.0) -> np.ndarray:
-    """Projection angles in radians of a tilt series from ``-max_tilt`` to ``+max_tilt`` degrees (tilt 0: beam along y)."""
+    """Projection angles in radians of a tilt series from ``-max_tilt`` to ``+max_tilt`` degrees (tilt 0: beam along y).
+
+    Parameters
+    ----------
+    max_tilt : float
+        Largest tilt in degrees, at most 90 (default 60, a typical holder).
+    step : float
+        Tilt increment in degrees (default 2).
+
+    Returns
+    -------
+    ndarray of float64, shape (2 m + 1,)
+        The angles ``k * step`` for ``k = -m .. m`` with ``m = floor(max_tilt / step)``, in radians; at 90 degrees
+        the duplicate +90 (the same projection as -90) is left out.
+    """
     mt = check_positive(max_tilt, "max_tilt", "the largest tilt in degrees, e.g. 60")
     st = check_positive(step, "step", "the tilt increment in degrees, e.g. 2")
     if mt > 90:
@@ -138,7 +220,27 @@ def tilt_angles(max_tilt=60.0, step=2.0) -> np.ndarray:
 def electron_tomography(volume: Volume, max_tilt=60.0, step=2.0, dose=None, seed=0, filter="ramp"):
     """A tilt series of every z slice of ``volume`` (the tilt axis is z) and its filtered back-projection.
 
-    Returns ``(sinogram, reconstruction)``; ``dose`` adds photon-like noise as in CT (None: noise-free).
+    Parameters
+    ----------
+    volume : Volume
+        Scalar specimen density (an attenuation-like contrast) in 1/(world unit).
+    max_tilt : float
+        Largest tilt in degrees (default 60): the directions beyond it form the missing wedge.
+    step : float
+        Tilt increment in degrees (default 2).
+    dose : float, optional
+        Incident counts per detector bin, adding photon-like noise as in CT; ``None`` (default) is noise-free.
+    seed : int
+        Seed of the noise.
+    filter : str
+        FBP apodisation (``ramp``, ``shepp_logan``, ``cosine``, ``hamming``, ``hann``).
+
+    Returns
+    -------
+    sinogram : Sinogram
+        The tilt series (angles from :func:`tilt_angles`).
+    reconstruction : Volume
+        Its filtered back-projection (weighted by :func:`volkit.acquire.ct.angle_weights`) on the grid of ``volume``.
     """
     sino = ct.radon(volume, tilt_angles(max_tilt, step))
     if dose is not None:

@@ -101,7 +101,20 @@ def spin_echo(phantom: MRIPhantom, tr=500.0, te=15.0) -> Volume:
     """Spin-echo signal ``PD (1 - exp(-TR / T1)) exp(-TE / T2)`` (relative units).
 
     Short TR and TE weight by T1 (fat bright, CSF dark); long TR and TE by T2 (CSF bright).
-    ``tr`` and ``te`` are in milliseconds.
+
+    Parameters
+    ----------
+    phantom : MRIPhantom
+        Proton density and T1, T2 in milliseconds per voxel (:func:`mri_phantom`).
+    tr : float
+        Repetition time in milliseconds (default 500), > 0.
+    te : float
+        Echo time in milliseconds (default 15), > 0.
+
+    Returns
+    -------
+    Volume
+        The signal magnitude on the phantom's grid, in units of the proton density (water = 1 at TR >> T1, TE = 0).
     """
     tr = check_positive(tr, "tr", "repetition time in ms")
     te = check_positive(te, "te", "echo time in ms")
@@ -132,6 +145,17 @@ def kspace(image: Volume) -> KSpace:
     """Centred, orthonormal 3D DFT of a scalar volume: ``fftshift(fftn(ifftshift(f), norm="ortho"))``.
 
     Orthonormal scaling keeps noise levels equal in image and k-space (Parseval).
+
+    Parameters
+    ----------
+    image : Volume
+        Scalar volume (no channel axis), e.g. :func:`spin_echo`.
+
+    Returns
+    -------
+    KSpace
+        Complex samples of the shape of ``image`` with k = 0 at index ``n // 2`` per axis, and the image grid's
+        spacing and origin; no ``mask`` (fully sampled).
     """
     if image.channels != 1:
         raise VolkitError("kspace needs a scalar volume")
@@ -157,6 +181,11 @@ def undersampling_mask(shape, pattern="regular", factor=2, center_fraction=0.0, 
         The phase-encoding axis whose lines are skipped (default y).
     seed : int
         Seed of the ``random`` pattern.
+
+    Returns
+    -------
+    ndarray of bool, shape ``shape``
+        True where a sample is acquired; constant along the axes other than ``axis``.
     """
     shape = tuple(int(s) for s in shape)
     if len(shape) != 3:
@@ -192,6 +221,20 @@ def add_complex_noise(k: KSpace, sigma, seed=0) -> KSpace:
     ``sigma sqrt(pi / 2)`` where the signal is zero, about Gaussian with
     standard deviation ``sigma`` where the signal is much larger than ``sigma``.
     ``sigma`` is in the units of the image (relative signal).
+
+    Parameters
+    ----------
+    k : KSpace
+        The samples to add noise to (from :func:`kspace`).
+    sigma : float
+        Standard deviation per real and imaginary part, >= 0 (0 adds nothing).
+    seed : int
+        Seed of the noise.
+
+    Returns
+    -------
+    KSpace
+        A copy with the noisy samples (spacing, origin and mask unchanged).
     """
     sigma = float(sigma)
     if not np.isfinite(sigma) or sigma < 0:
@@ -202,7 +245,20 @@ def add_complex_noise(k: KSpace, sigma, seed=0) -> KSpace:
 
 
 def zero_filled(k: KSpace, mask=None) -> Volume:
-    """Magnitude of the inverse FFT with unacquired samples set to zero (no parallel imaging, no prior)."""
+    """Magnitude of the inverse FFT with unacquired samples set to zero (no parallel imaging, no prior).
+
+    Parameters
+    ----------
+    k : KSpace
+        Centred k-space samples.
+    mask : array_like of bool, optional
+        Acquired samples, the shape of ``k.data`` (default ``k.mask``; ``None`` there too: all acquired).
+
+    Returns
+    -------
+    Volume
+        ``|IDFT(masked k)|`` on the image grid of ``k`` (relative signal).
+    """
     data = k.data
     mask = k.mask if mask is None else mask
     if mask is not None:
@@ -220,6 +276,24 @@ def mri_spin_echo(shape=(64, 64, 64), bounds=HEAD_BOUNDS, tr=500.0, te=15.0, pat
 
     Combines the stages above: phantom, spin echo, k-space, mask, noise (``sigma``
     per component, seeded) and zero-filled reconstruction.
+
+    Parameters
+    ----------
+    shape, bounds :
+        Grid of the phantom and of the image (world units cm), as in :func:`mri_phantom`.
+    tr, te : float
+        Repetition and echo time in milliseconds (default 500 and 15: T1 weighting).
+    pattern, factor, center_fraction :
+        k-space sampling, as in :func:`undersampling_mask` (default ``"full"``).
+    sigma : float
+        Standard deviation of the complex noise per component, in relative signal units (default 0: none).
+    seed : int
+        Seed of the phantom texture, the noise and a random mask.
+
+    Returns
+    -------
+    Volume
+        The zero-filled magnitude image, named ``mri_spin_echo``.
     """
     img = spin_echo(mri_phantom(shape, bounds, seed=seed), tr, te)
     k = kspace(img)
@@ -257,6 +331,20 @@ def radial_trajectory(n_spokes: int, n_readout: int, golden=False) -> np.ndarray
     Spoke ``s`` has angle ``s pi / n_spokes`` (evenly spread over a half turn), or ``s`` times the golden angle
     111.25 degrees (``golden=True``: any run of consecutive spokes covers the half turn nearly evenly; Winkelmann
     et al. 2007). Sample ``j`` sits at radius ``(j - n_readout // 2) / n_readout``.
+
+    Parameters
+    ----------
+    n_spokes : int
+        Number of spokes, >= 1.
+    n_readout : int
+        Samples per spoke, >= 2.
+    golden : bool
+        Golden-angle spoke order instead of an even spread (default False).
+
+    Returns
+    -------
+    ndarray of float64, shape (n_spokes, n_readout, 2)
+        Frequencies ``(nu_x, nu_y)`` in cycles per sample, each within ``[-0.5, 0.5]``.
     """
     n_spokes, n_readout = int(n_spokes), int(n_readout)
     if n_spokes < 1 or n_readout < 2:
@@ -277,6 +365,18 @@ def nudft(slices, nu) -> np.ndarray:
 
     At the Cartesian frequencies ``k / n`` it is exactly :func:`kspace`'s transform of each slice (in x and y).
     Computed exactly (no gridding kernel), separably: O(M nx ny) per slice.
+
+    Parameters
+    ----------
+    slices : array_like, shape (nx, ny, nz)
+        The image, real or complex; each z slice is transformed in x and y.
+    nu : array_like, shape (M, 2) or (..., 2)
+        Frequencies ``(nu_x, nu_y)`` in cycles per sample (flattened to M rows).
+
+    Returns
+    -------
+    ndarray of complex128, shape (M, nz)
+        The transform of every slice at every frequency.
     """
     f = np.asarray(slices)
     nx, ny, nz = f.shape
@@ -289,7 +389,22 @@ def nudft(slices, nu) -> np.ndarray:
 
 
 def nudft_adjoint(samples, nu, nx: int, ny: int) -> np.ndarray:
-    """The adjoint of :func:`nudft`: ``(nx, ny, nz)`` from samples ``(M, nz)``."""
+    """The adjoint of :func:`nudft`: ``(nx, ny, nz)`` from samples ``(M, nz)``.
+
+    Parameters
+    ----------
+    samples : array_like, shape (M, nz) or (..., nz)
+        Complex k-space samples, one row per frequency.
+    nu : array_like, shape (M, 2) or (..., 2)
+        Their frequencies in cycles per sample.
+    nx, ny : int
+        Size of the image grid in x and y.
+
+    Returns
+    -------
+    ndarray of complex128, shape (nx, ny, nz)
+        ``sum_m s_m exp(+2 pi i nu_m . (i - n // 2)) / sqrt(nx ny)`` per slice (no density compensation).
+    """
     s = np.asarray(samples, dtype=np.complex128).reshape(np.asarray(nu).reshape(-1, 2).shape[0], -1)
     nu = np.asarray(nu, dtype=np.float64).reshape(-1, 2)
     ex, ey = np.conj(_phases(nu[:, 0], nx)), np.conj(_phases(nu[:, 1], ny))
@@ -308,6 +423,24 @@ def kaiser_bessel_adjoint(samples, nu, nx: int, ny: int, width=4.0, oversample=2
     inverse FFT, a crop to ``nx x ny``, and division by the kernel's Fourier transform (the
     deapodisation) follow. O(M W^2 + (s N)^2 log N) instead of the exact O(M N^2); the error
     falls exponentially with ``width`` (``make bench`` charts time against it).
+
+    Parameters
+    ----------
+    samples : array_like, shape (M, nz) or (..., nz)
+        Complex k-space samples, one row per frequency.
+    nu : array_like, shape (M, 2) or (..., 2)
+        Their frequencies in cycles per sample.
+    nx, ny : int
+        Size of the image grid in x and y.
+    width : float
+        Kernel width W in oversampled grid cells (default 4); wider is more accurate and slower.
+    oversample : float
+        Oversampling s of the Cartesian grid, at least 1.25 (default 2).
+
+    Returns
+    -------
+    ndarray of complex128, shape (nx, ny, nz)
+        The approximation of :func:`nudft_adjoint` for the same arguments.
     """
     from scipy.special import i0
 
@@ -354,6 +487,22 @@ def radial_kspace(image: Volume, n_spokes: int, n_readout=None, golden=False) ->
     its diagonal, sqrt(2) times the field of view, so samples 1 / N apart would alias the corners
     (scanners oversample the readout by 2 for the same reason). Fully sampled radial k-space needs
     about ``pi / 2 N`` spokes; fewer leave streaks instead of Cartesian undersampling's ghosts.
+
+    Parameters
+    ----------
+    image : Volume
+        Scalar volume; each z slice is sampled.
+    n_spokes : int
+        Number of spokes per slice.
+    n_readout : int, optional
+        Samples per spoke (default ``2 * max(nx, ny)``).
+    golden : bool
+        Golden-angle spoke order (default False: evenly spread), see :func:`radial_trajectory`.
+
+    Returns
+    -------
+    RadialKSpace
+        ``data`` of shape (n_spokes, n_readout, nz) from :func:`nudft`, the trajectory and the image grid.
     """
     if not isinstance(image, Volume) or image.channels != 1:
         raise VolkitError("radial_kspace needs a scalar volkit.Volume")
@@ -371,6 +520,17 @@ def density_compensation(nu) -> np.ndarray:
     the centre, shared by all spokes, gives each ``pi (d_nu / 2)^2 / S``. These weights turn the
     adjoint into an approximate inverse: the Fourier slice theorem makes radial MRI a cousin of
     CT's filtered back-projection (:mod:`volkit.acquire.ct`).
+
+    Parameters
+    ----------
+    nu : array_like, shape (n_spokes, n_readout, 2)
+        A radial trajectory (:func:`radial_trajectory`), frequencies in cycles per sample.
+
+    Returns
+    -------
+    ndarray of float64, shape (n_spokes, n_readout)
+        The weight of each sample, an area in (cycles per sample)^2; over a full trajectory they sum to about the
+        area of the disc of radius 1/2.
     """
     nu = np.asarray(nu, dtype=np.float64)
     n_spokes, n_readout = nu.shape[:2]
@@ -385,6 +545,23 @@ def gridding(k: RadialKSpace, density=None, method="exact", width=4.0, oversampl
     ``density`` is the weighting stage, :func:`density_compensation` by default (exercise 18 writes it).
     ``method="exact"`` sums directly (:func:`nudft_adjoint`); ``"kaiser_bessel"`` grids with
     :func:`kaiser_bessel_adjoint` (``width``, ``oversample``), much faster for large images.
+
+    Parameters
+    ----------
+    k : RadialKSpace
+        Radial samples (:func:`radial_kspace`).
+    density : callable, optional
+        ``density(nu) -> weights (n_spokes, n_readout)``, one finite weight per sample (default
+        :func:`density_compensation`).
+    method : {"exact", "kaiser_bessel"}
+        The adjoint transform (default ``"exact"``).
+    width, oversample : float
+        Kernel width and grid oversampling of ``"kaiser_bessel"`` (default 4 and 2).
+
+    Returns
+    -------
+    Volume
+        The magnitude image on the grid the samples were taken from.
 
     Examples
     --------

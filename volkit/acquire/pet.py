@@ -57,6 +57,20 @@ def activity_phantom(shape=(64, 64, 8), bounds=HEAD_BOUNDS, scale=10.0) -> Volum
     Each ellipsoid paints its :data:`UPTAKE` over the ones before it (not
     additively as the attenuation does): the brain replaces the scalp's 0.2,
     the ventricles and lesions replace the brain's value.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        Grid nodes ``(nx, ny, nz)`` (default (64, 64, 8): few slices, PET is reconstructed slice by slice).
+    bounds : pair of 3-tuples
+        ``(lower, upper)`` corners in cm (default the CT head's 20 cm cube).
+    scale : float
+        Phantom half-width in cm (default 10), as in :func:`volkit.acquire.ct.shepp_logan`.
+
+    Returns
+    -------
+    Volume
+        Relative activity (0 outside the head, :data:`UPTAKE` inside), spacing in cm.
     """
     check_positive(scale, "activity_phantom scale", "the phantom half-width in cm")
     pts, spacing, origin = grid(shape, bounds)
@@ -75,6 +89,19 @@ def system_matrix(volume: Volume, angles=96, detector_spacing=None, n_detector=N
     ``A_ij`` is the summed bilinear weight of pixel j over the ray's samples,
     times the sample distance, so ``A @ slice.ravel()`` equals ``radon``'s line
     integrals and ``A.T`` is their exact adjoint.
+
+    Parameters
+    ----------
+    volume : Volume
+        Scalar volume whose x-y grid defines the pixels (its values are not used).
+    angles : int or sequence of float
+        Number of angles spread uniformly over ``[0, pi)`` (default 96), or the angles in radians.
+    detector_spacing : float, optional
+        Bin width in world units (default: the smaller of the x and y spacing).
+    n_detector : int, optional
+        Number of detector bins (default: enough to cover the slice diagonal, odd).
+    step : float, optional
+        Sample distance along each LOR in world units (default: half the detector spacing).
 
     Returns
     -------
@@ -142,7 +169,18 @@ class PETScan:
     grid_origin: np.ndarray
 
     def expected(self, activity: np.ndarray) -> np.ndarray:
-        """``ybar = a * scale * (A lambda) + r`` for an activity array of the grid's shape."""
+        """``ybar = a * scale * (A lambda) + r`` for an activity array of the grid's shape.
+
+        Parameters
+        ----------
+        activity : array_like, shape ``grid_shape``
+            Activity ``lambda`` in the units of the scanned phantom (relative).
+
+        Returns
+        -------
+        ndarray of float64, shape (n_angles, n_detector, nz)
+            The expected counts per LOR and slice (the shape of ``counts``).
+        """
         lam = np.asarray(activity, dtype=np.float64).reshape(-1, self.grid_shape[2])
         proj = (self.A @ lam).reshape(self.counts.shape)
         return self.attenuation * self.scale * proj + self.background
@@ -168,6 +206,12 @@ def pet_scan(activity: Volume, mu: Volume | None = None, counts=1e6, background_
         Seed of the Poisson counts.
     noise : bool
         False: the counts are the expected values (for consistency tests).
+
+    Returns
+    -------
+    PETScan
+        The counts, the attenuation factors, the background and ``scale`` (so that the expected trues sum to
+        ``counts``), the system matrix and the scanned grid.
     """
     if not isinstance(activity, Volume) or activity.channels != 1:
         raise VolkitError("pet_scan needs the activity as a scalar volkit.Volume")
@@ -202,13 +246,41 @@ def pet_scan(activity: Volume, mu: Volume | None = None, counts=1e6, background_
 
 def mu_511_from_ct(mu_ct: Volume, mu_water_ct=MU_WATER, mu_water_511=0.096) -> Volume:
     """A CT attenuation map scaled to 511 keV (single-factor scaling, water-equivalent tissue; bone is
-    underestimated a little, which clinical bilinear schemes correct)."""
+    underestimated a little, which clinical bilinear schemes correct).
+
+    Parameters
+    ----------
+    mu_ct : Volume
+        Attenuation at the CT energy in 1/cm (negative values, from noise, are clipped to 0).
+    mu_water_ct : float
+        Attenuation of water at the CT energy in 1/cm (default :data:`volkit.acquire.ct.MU_WATER`, 0.19).
+    mu_water_511 : float
+        Attenuation of water at 511 keV in 1/cm (default 0.096).
+
+    Returns
+    -------
+    Volume
+        ``max(mu_ct, 0) * mu_water_511 / mu_water_ct`` in 1/cm on the same grid.
+    """
     return Volume(np.maximum(mu_ct.data, 0.0) * (mu_water_511 / mu_water_ct), mu_ct.spacing, mu_ct.origin, name="mu 511 keV")
 
 
 
 def log_likelihood(scan: PETScan, activity: np.ndarray) -> float:
-    """Poisson log-likelihood ``sum y log ybar - ybar`` (the constant ``-log y!`` left out)."""
+    """Poisson log-likelihood ``sum y log ybar - ybar`` (the constant ``-log y!`` left out).
+
+    Parameters
+    ----------
+    scan : PETScan
+        The measured counts and the model (:meth:`PETScan.expected`).
+    activity : array_like, shape ``scan.grid_shape``
+        The activity estimate to evaluate.
+
+    Returns
+    -------
+    float
+        The log-likelihood up to a constant; MLEM raises it every iteration.
+    """
     ybar = scan.expected(activity)
     y = scan.counts
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -296,7 +368,28 @@ def mlem(scan: PETScan, iterations=20, start=None, callback=None, update=None) -
 def pet_mlem(shape=(48, 48, 16), bounds=HEAD_BOUNDS, counts=1e6, iterations=20, attenuation=True, angles=96,
              seed=0) -> Volume:
     """The whole chain in one call (a scene generator): the head's activity scanned with the CT-derived
-    attenuation, Poisson counts, and an MLEM reconstruction with ``iterations`` iterations."""
+    attenuation, Poisson counts, and an MLEM reconstruction with ``iterations`` iterations.
+
+    Parameters
+    ----------
+    shape, bounds :
+        Grid of the phantom and of the reconstruction (cm), as in :func:`activity_phantom`.
+    counts : float
+        Expected true coincidences of the whole scan (default 1e6); fewer give noisier images.
+    iterations : int
+        MLEM iterations (default 20).
+    attenuation : bool
+        Attenuate with the head's CT map scaled to 511 keV (default True) or not at all.
+    angles : int or sequence of float
+        Projection angles, as in :func:`pet_scan` (default 96).
+    seed : int
+        Seed of the Poisson counts.
+
+    Returns
+    -------
+    Volume
+        The reconstructed activity (relative units), named ``pet_mlem``.
+    """
     act = activity_phantom(shape, bounds)
     mu = None
     if attenuation:

@@ -43,7 +43,23 @@ US_BOUNDS = ((-15.0, -5.0, 0.0), (15.0, 5.0, 20.0))  # mm; z is depth along the 
 
 
 def cyst_phantom(shape=(96, 24, 192), bounds=US_BOUNDS) -> Volume:
-    """Echogenicity of a tissue block (1) with an anechoic cyst (0) and a bright inclusion (3), in mm."""
+    """Echogenicity of a tissue block (1) with an anechoic cyst (0) and a bright inclusion (3), in mm.
+
+    The cyst and the inclusion are elliptic tubes along y (three times longer in y than across), left and right of
+    the centre; the cyst's radius is 12 % of the block's width in x.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        Grid nodes ``(nx, ny, nz)`` (default (96, 24, 192)); z is depth along the beam.
+    bounds : pair of 3-tuples
+        ``(lower, upper)`` corners in mm (default 30 x 10 mm across, 20 mm deep).
+
+    Returns
+    -------
+    Volume
+        The echogenicity (scattering strength, relative units) on the grid, spacing in mm.
+    """
     pts, spacing, origin = grid(shape, bounds)
     lo, hi = (np.asarray(b, float) for b in bounds)
     c = 0.5 * (lo + hi)
@@ -64,7 +80,20 @@ def _scalar(volume, what):
 
 
 def scatterers(echogenicity: Volume, seed=0) -> Volume:
-    """Scatterer amplitudes: Gaussian with standard deviation ``echogenicity`` at every node (0 where it is 0)."""
+    """Scatterer amplitudes: Gaussian with standard deviation ``echogenicity`` at every node (0 where it is 0).
+
+    Parameters
+    ----------
+    echogenicity : Volume
+        Scalar scattering strength >= 0 (e.g. :func:`cyst_phantom`).
+    seed : int
+        Seed of the amplitudes.
+
+    Returns
+    -------
+    Volume
+        Zero-mean scatterer amplitudes on the same grid.
+    """
     _scalar(echogenicity, "scatterers")
     if np.any(echogenicity.data < 0):
         raise VolkitError("echogenicity must be >= 0 (a scattering strength)")
@@ -76,16 +105,26 @@ def scatterers(echogenicity: Volume, seed=0) -> Volume:
 def rf_signal(scat: Volume, frequency=3.0, cycles=2.0, beam_width=0.8, speed=1.54) -> Volume:
     """The radio-frequency echo signal: ``scat`` convolved with the pulse-echo point-spread function.
 
-    Parameters
-    ----------
-    scat : Volume, scatterer amplitudes (world units mm)
-    frequency : centre frequency in MHz (wavelength ``speed / frequency`` in mm; 0.51 mm at 3 MHz)
-    cycles : pulse length in cycles (the Gaussian window's standard deviation is ``cycles / 2`` wavelengths)
-    beam_width : lateral standard deviation of the beam profile in mm (x and y)
-    speed : speed of sound in mm / microsecond (1.54 in soft tissue)
-
     The PSF is ``cos(2 pi z / wavelength) exp(-z^2 / 2 s_z^2) exp(-(x^2 + y^2) / 2 s_xy^2)``. The axial
     cosine must be resolved: the grid spacing along z must be below a quarter wavelength.
+
+    Parameters
+    ----------
+    scat : Volume
+        Scatterer amplitudes (world units mm), e.g. :func:`scatterers`.
+    frequency : float
+        Centre frequency in MHz (default 3; wavelength ``speed / frequency`` in mm, 0.51 mm at 3 MHz).
+    cycles : float
+        Pulse length in cycles (default 2; the Gaussian window's standard deviation is ``cycles / 2`` wavelengths).
+    beam_width : float
+        Lateral standard deviation of the beam profile in mm, in x and y (default 0.8).
+    speed : float
+        Speed of sound in mm per microsecond (default 1.54, soft tissue).
+
+    Returns
+    -------
+    Volume
+        The RF signal on the same grid (zero outside the volume before convolving).
     """
     from scipy.ndimage import convolve1d, gaussian_filter1d
 
@@ -110,6 +149,16 @@ def rf_signal(scat: Volume, frequency=3.0, cycles=2.0, beam_width=0.8, speed=1.5
 def envelope(rf: Volume) -> Volume:
     """The envelope: magnitude of the analytic signal along z (``scipy.signal.hilbert``; exercise 17 writes it).
 
+    Parameters
+    ----------
+    rf : Volume
+        Scalar RF echo signal with z along the beam (:func:`rf_signal`).
+
+    Returns
+    -------
+    Volume
+        The envelope (>= 0) on the same grid.
+
     Examples
     --------
     >>> from volkit.acquire import ultrasound as us
@@ -127,7 +176,20 @@ def envelope(rf: Volume) -> Volume:
 
 
 def log_compress(env: Volume, dynamic_range=50.0) -> Volume:
-    """B-mode display values in [0, 1]: ``20 log10(env / max)`` mapped from ``-dynamic_range`` dB to 0 dB."""
+    """B-mode display values in [0, 1]: ``20 log10(env / max)`` mapped from ``-dynamic_range`` dB to 0 dB.
+
+    Parameters
+    ----------
+    env : Volume
+        The envelope (:func:`envelope`), not zero everywhere.
+    dynamic_range : float
+        Displayed range in dB below the peak (default 50); darker echoes show as 0.
+
+    Returns
+    -------
+    Volume
+        ``clip(1 + dB / dynamic_range, 0, 1)`` on the same grid, named ``bmode``.
+    """
     _scalar(env, "log_compress")
     dr = check_positive(dynamic_range, "dynamic_range", "the displayed range in dB, e.g. 50")
     peak = float(env.data.max())
@@ -141,7 +203,24 @@ def log_compress(env: Volume, dynamic_range=50.0) -> Volume:
 def bmode(shape=(96, 24, 192), bounds=US_BOUNDS, frequency=3.0, cycles=2.0, beam_width=0.8, dynamic_range=50.0,
           seed=0) -> Volume:
     """Generator: the cyst phantom scanned (:func:`scatterers`, :func:`rf_signal`, :func:`envelope`,
-    :func:`log_compress`): a speckled B-mode volume in [0, 1], world units mm."""
+    :func:`log_compress`): a speckled B-mode volume in [0, 1], world units mm.
+
+    Parameters
+    ----------
+    shape, bounds :
+        Grid of the phantom (mm), as in :func:`cyst_phantom`.
+    frequency, cycles, beam_width :
+        The pulse and the beam, as in :func:`rf_signal` (defaults 3 MHz, 2 cycles, 0.8 mm).
+    dynamic_range : float
+        Displayed range in dB (default 50), as in :func:`log_compress`.
+    seed : int
+        Seed of the scatterers.
+
+    Returns
+    -------
+    Volume
+        Display values in [0, 1], named ``bmode``.
+    """
     env = envelope(rf_signal(scatterers(cyst_phantom(shape, bounds), seed), frequency, cycles, beam_width))
     out = log_compress(env, dynamic_range)
     out = out.replace(name="bmode")
