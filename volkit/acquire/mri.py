@@ -426,12 +426,8 @@ def kaiser_bessel_adjoint(samples, nu, nx: int, ny: int, width=4.0, oversample=2
 
     Parameters
     ----------
-    samples : array_like, shape (M, nz) or (..., nz)
-        Complex k-space samples, one row per frequency.
-    nu : array_like, shape (M, 2) or (..., 2)
-        Their frequencies in cycles per sample.
-    nx, ny : int
-        Size of the image grid in x and y.
+    samples, nu, nx, ny :
+        As in :func:`nudft_adjoint`: samples (M, nz), their frequencies (M, 2) in cycles per sample, the grid size.
     width : float
         Kernel width W in oversampled grid cells (default 4); wider is more accurate and slower.
     oversample : float
