@@ -53,10 +53,29 @@ def cmd_exercises(args):
     return 0
 
 
+def cmd_batch(args):
+    from .batch import grade_batch
+
+    if args.submission is not None or args.results:
+        raise VolkitError("--batch grades every student in its folder: drop the SUBMISSION argument and --results")
+    report = grade_batch(args.batch, root=args.root, out=args.out or "out/batch", jobs=args.jobs, exercises=args.exercise,
+                         hidden=not args.no_hidden, publish=args.publish, time_limit=args.time_limit,
+                         memory_mb=args.memory_limit, allow_unconfined=args.allow_unconfined, budget=args.budget,
+                         student_timeout=args.student_timeout, quiet=args.quiet)
+    print(Path(report.paths["summary"]).read_text(), end="")
+    print(f"\nwrote {report.paths['csv']}\nwrote {report.paths['summary']}\nwrote {report.paths['json']}")
+    return 0
+
+
 def cmd_grade(args):
     from .grade import grade, summary
 
-    report = grade(args.submission, root=args.root, hidden=not args.no_hidden, out=args.out, time_limit=args.time_limit,
+    if args.batch:
+        return cmd_batch(args)
+    if args.jobs != 1 or args.student_timeout is not None:
+        raise VolkitError("-j and --student-timeout belong to --batch DIR (a folder of students' submissions)")
+    args.submission = args.submission or "exercises"
+    report = grade(args.submission, root=args.root, hidden=not args.no_hidden, out=args.out or "out/grade", time_limit=args.time_limit,
                    memory_mb=args.memory_limit, exercises=args.exercise, quiet=args.quiet, publish=args.publish,
                    allow_unconfined=args.allow_unconfined, budget=args.budget)
     print(summary(report))
@@ -132,10 +151,19 @@ def register(sub):
     p.add_argument("--quiet", action="store_true", help="--mutants: no line per mutant")
     p.set_defaults(func=cmd_exercises)
 
-    p = sub.add_parser("grade", help="grade a folder of exercises: points, HTML report, Gradescope results.json",
-                       description="Run the exercise tests (public, and hidden where present) on SUBMISSION in a sandbox.")
-    p.add_argument("submission", nargs="?", default="exercises", help="folder with exNN_*.py files (default exercises/)")
-    p.add_argument("--out", default="out/grade", help="folder for report.html, results.json, summary.txt, figures (default out/grade/)")
+    p = sub.add_parser("grade", help="grade a folder of exercises (or --batch a class): points, reports, results.json, a gradebook",
+                       description="Run the exercise tests (public, and hidden where present) on SUBMISSION in a sandbox; "
+                                   "with --batch DIR, every student's submission in DIR (one folder or .zip each), "
+                                   "-j at a time, into per-student reports, a CSV gradebook and a summary with the "
+                                   "pairs of near-copies.")
+    p.add_argument("submission", nargs="?", default=None, help="folder with exNN_*.py files (default exercises/)")
+    p.add_argument("--out", default=None, help="folder for report.html, results.json, summary.txt, figures (default "
+                                               "out/grade/; with --batch out/batch/)")
+    p.add_argument("--batch", default=None, metavar="DIR",
+                   help="grade every student in DIR: one sub-folder or .zip per student, named by the student's id")
+    p.add_argument("-j", "--jobs", type=int, default=1, help="--batch: students graded at once (default 1)")
+    p.add_argument("--student-timeout", type=float, default=None,
+                   help="--batch: seconds after which one student's grading is stopped (default: --budget + 60, or none)")
     p.add_argument("--results", default=None, help="also copy results.json here (Gradescope: /autograder/results/results.json)")
     p.add_argument("--root", default=None, help="course folder with tests/ and exercises/ (default: found from here)")
     p.add_argument("--no-hidden", action="store_true", help="public tests only")

@@ -372,6 +372,12 @@ class _Grading:
     @classmethod
     def start(cls, policy: dict) -> "_Grading":
         folder = Path(tempfile.mkdtemp(prefix="volkit-grading-"))
+        shared = shared_pycache()
+        if shared is not None:  # a batch: the bytecode of one grading serves the next (compiled by trusted code only)
+            g = cls(folder, shared / "runner", shared / "worker", policy)
+            if not (shared / "worker" / ".warm").is_file():
+                _warm_pycache(g.worker_pycache)
+            return g
         g = cls(folder, folder / "runner-pycache", folder / "worker-pycache", policy)
         g.runner_pycache.mkdir(mode=0o700)
         g.worker_pycache.mkdir(mode=0o755)
@@ -382,6 +388,54 @@ class _Grading:
         import shutil
 
         shutil.rmtree(self.folder, ignore_errors=True)
+
+
+SHARED_PYCACHE = "VOLKIT_GRADE_PYCACHE"
+
+
+def make_shared_pycache(folder: Path) -> Path:
+    """Prepare ``folder`` as the bytecode cache of a batch of gradings (``grade --batch``): compiled once, read by all.
+
+    ``runner/`` (mode 0700: the trusted test runners write it) and ``worker/`` (0755, filled here by a trusted
+    import before any student code runs; the workers only read it, as each grading's own cache). Set
+    :data:`SHARED_PYCACHE` to it in the environment of the gradings.
+
+    Parameters
+    ----------
+    folder : a new folder, private to the grader
+
+    Returns
+    -------
+    Path : ``folder``
+    """
+    folder.mkdir(mode=0o700)
+    (folder / "runner").mkdir(mode=0o700)
+    (folder / "worker").mkdir(mode=0o755)
+    _warm_pycache(folder / "worker")
+    (folder / "worker" / ".warm").touch()
+    return folder
+
+
+def shared_pycache():
+    """The batch's bytecode cache named by :data:`SHARED_PYCACHE`, or None (each grading compiles its own).
+
+    Used only when it is the grader's own: owned by this user, not writable by others, as
+    :func:`make_shared_pycache` leaves it; anything else is ignored.
+
+    Returns
+    -------
+    Path or None
+    """
+    path = os.environ.get(SHARED_PYCACHE)
+    if not path:
+        return None
+    p = Path(path)
+    try:
+        ok = all(os.stat(q, follow_symlinks=False).st_uid == os.geteuid() and not os.stat(q).st_mode & 0o022
+                 and q.is_dir() and not q.is_symlink() for q in (p, p / "runner", p / "worker"))
+    except OSError:
+        return None
+    return p if ok else None
 
 
 def _warm_pycache(folder: Path):

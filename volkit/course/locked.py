@@ -13,6 +13,9 @@
   imports or calls one of them, and one whose exercise functions are near-copies of one: the share of
   the reference's token 5-grams (identifiers and numbers normalized, as MOSS and JPlag compare code;
   Schleimer, Wilkerson & Aiken 2003) found in the student's function.
+* **Across students** (``volkit grade --batch``): :func:`written_code` takes what a student wrote (the
+  solution regions and added helpers, never the given code), :func:`fingerprint` its token 5-grams, and
+  :func:`pair_similarity` compares two students' fingerprints the same way.
 """
 
 from __future__ import annotations
@@ -25,7 +28,8 @@ import re
 import tokenize
 from pathlib import Path
 
-__all__ = ["locked_changes", "reference_names", "reference_notes", "similarity", "SIMILARITY_FLAG"]
+__all__ = ["locked_changes", "reference_names", "reference_notes", "similarity", "SIMILARITY_FLAG", "written_code",
+           "fingerprint", "pair_similarity", "MIN_GRAMS"]
 
 #: share of the reference's token 5-grams above which a submission is flagged as a near-copy
 SIMILARITY_FLAG = 0.8
@@ -266,3 +270,81 @@ def reference_notes(stub_source: str, submission_source: str, functions) -> list
                 notes.append(f"{name}() is a near-copy of the library's {ref}: {share:.0%} of its token 5-grams "
                              f"(identifiers renamed alike) occur in {name}(); review it")
     return notes
+
+
+# ---------------------------------------------------------------- across students
+
+#: fewer token 5-grams than this (a stub's ``raise``, a one-liner) are too little code to call a copy
+MIN_GRAMS = 20
+
+
+def written_code(stub_source: str, submission_source: str) -> str:
+    """The code a student wrote in an exercise file: each solution region and every added top-level definition.
+
+    A region is what stands in the submission's function between the stub's given statements before and after
+    its ``raise NotImplementedError`` (compared by syntax tree, so formatting and comments do not count);
+    helpers are the functions and classes the stub does not define. Given code is left out: two students
+    share it by design.
+
+    Parameters
+    ----------
+    stub_source : the generated exercise file
+    submission_source : the student's file (it compiles)
+
+    Returns
+    -------
+    str: the written statements, unparsed (normalized formatting); '' for an untouched stub
+    """
+    stub, sub = ast.parse(stub_source), ast.parse(submission_source)
+    given = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))}
+    defs = {n.name: n for n in sub.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))}
+    parts = []
+    for node in stub.body:
+        if not (isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and _is_region(node)) or node.name not in defs:
+            continue
+        body = _strip_docstring(list(node.body))
+        k = next(i for i, s in enumerate(body) if _is_region(s))
+        pre, post = [_dump(s) for s in body[:k]], [_dump(s) for s in body[k + 1:]]
+        got = _strip_docstring(list(defs[node.name].body))
+        start = len(pre) if [_dump(s) for s in got[:len(pre)]] == pre else 0
+        end = len(got) - len(post) if post and [_dump(s) for s in got[len(got) - len(post):]] == post else len(got)
+        region = [s for s in got[start:max(start, end)] if not _is_region(s)]
+        parts += [ast.unparse(s) for s in region]
+    parts += [ast.unparse(n) for n in sub.body
+              if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and n.name not in given]
+    return "\n".join(parts)
+
+
+def fingerprint(source: str, k: int = 5) -> frozenset:
+    """The token ``k``-grams of ``source`` (identifiers, strings and numbers normalized, as in :func:`similarity`).
+
+    Parameters
+    ----------
+    source : Python code
+    k : tokens per gram
+
+    Returns
+    -------
+    frozenset of tuples
+    """
+    t = _tokens(source)
+    return frozenset(tuple(t[i:i + k]) for i in range(len(t) - k + 1))
+
+
+def pair_similarity(a: frozenset, b: frozenset) -> float:
+    """How much of the smaller of two students' written code occurs in the other's (0..1, symmetric).
+
+    The share of the smaller fingerprint's grams found in the larger (JPlag's "maximum similarity"), so a copy
+    padded with code of its own still scores high; 0 when either has fewer than :data:`MIN_GRAMS` grams.
+
+    Parameters
+    ----------
+    a, b : fingerprints (:func:`fingerprint`)
+
+    Returns
+    -------
+    float
+    """
+    if min(len(a), len(b)) < MIN_GRAMS:
+        return 0.0
+    return len(a & b) / min(len(a), len(b))
