@@ -180,7 +180,7 @@ def test_the_table_and_the_registry_name_the_same_files():
         assert row.glsl == entry.glsl or (row.skip_empty == "always" and entry.glsl == "skip_empty.glsl"), entry
     named = set(registry.names("march"))
     for name, row in MARCHERS.items():
-        assert name in named or name == "path_trace", name  # the path tracer is volkit.montecarlo's, not a march=
+        assert name in named, name  # every row is a registry marcher (path_trace: montecarlo.PathTracePass)
 
 
 @pytest.mark.gpu

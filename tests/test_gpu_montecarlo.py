@@ -101,8 +101,8 @@ def test_many_samples_per_pixel_stay_unbiased():
 
 def _pass(scene, seed, first, n, smax):
     """Samples first .. first + n - 1 of every pixel in one pass: their per-pixel sum of L."""
-    spec = dict(kind="path_trace", spp=first + n, max_bounces=4, seed=seed, sigma_max=smax, first=np.full((6, 6), first),
-                budget=gpu.default_renderer().loop_budget())
+    spec = MC.PathTracePass(spp=first + n, max_bounces=4, seed=seed, sigma_max=smax, first=np.full((6, 6), first),
+                            budget=gpu.default_renderer().loop_budget())
     info = gpu.render(scene, 6, 6, march=spec).info
     assert np.all(info["done"] == n)
     return info["sums"]

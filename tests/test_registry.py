@@ -87,6 +87,29 @@ def test_marcher_specs_are_frozen_typed_values():
         A.StoredSteps(s.grid, 0.5)
 
 
+def test_the_gpu_path_trace_pass_is_a_typed_value():
+    """The GPU path tracer's pass (formerly a dict) is a frozen spec registered as march 'path_trace'."""
+    from volkit import montecarlo as MC
+
+    first = np.zeros((2, 3), dtype=int)
+    p = MC.PathTracePass(spp=8, max_bounces=4, seed=1, sigma_max=2.0, budget=100, first=first)
+    assert registry.kind_of(p) == "path_trace" and registry.entry("march", "path_trace").glsl == "march_path.glsl"
+    assert p == MC.PathTracePass(8, 4, 1, 2.0, 100, np.ones((2, 3)))  # compared by its parameters, not `first`
+    assert p.__name__ == "path_trace(spp=8, max_bounces=4)" and not p.jitters
+    first[0, 0] = 5  # the pass holds its own read-only copy
+    assert p.first[0, 0] == 0 and not p.first.flags.writeable
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.spp = 2
+    with pytest.raises(VolkitError, match="sigma_max must be a positive"):
+        MC.PathTracePass(8, 4, 1, -1.0, 100, first)
+    with pytest.raises(VolkitError, match="spp must be >= 1"):
+        MC.PathTracePass(0, 4, 1, 1.0, 100, first)
+    with pytest.raises(VolkitError, match="first must be a"):
+        MC.PathTracePass(8, 4, 1, 1.0, 100, np.zeros(3))
+    with pytest.raises(VolkitError, match="on the CPU call volkit.montecarlo.path_trace"):
+        p(None, None, None, None, None, 0.1, (0, 0, 0))
+
+
 def test_the_explorer_presets_build_the_former_defaults():
     scene = volkit.load_scene("blobs")
     assert registry.build("march", "adaptive", scene) == A.adaptive(power=1.0, max_factor=4.0)

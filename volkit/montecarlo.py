@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass, field as _field
+from typing import ClassVar
 
 import numpy as np
 
@@ -58,6 +60,7 @@ __all__ = [
     "delta_tracking_transmittance",
     "ratio_tracking_transmittance",
     "sample_henyey_greenstein",
+    "PathTracePass",
     "path_trace",
 ]
 
@@ -224,6 +227,66 @@ def sample_henyey_greenstein(directions, g: float, rng):
     return (sin * np.cos(phi))[:, None] * u + (sin * np.sin(phi))[:, None] * v + cos[:, None] * d
 
 
+@dataclass(frozen=True)
+class PathTracePass(registry.MarchSpec):
+    """One pass of the GPU path tracer, as a marcher value (``march=`` of :func:`volkit.gpu.render`).
+
+    GPU twin: ``glsl/march_path.glsl`` (its uniforms: ``volkit.gpu._marchers`` row ``path_trace``). It
+    computes, in every pixel, samples ``first[pixel] .. spp - 1`` of :func:`path_trace`'s estimator until
+    the pixel's loop budget is spent, and returns their sums (``info["sums"]``, ``info["sums2"]``,
+    ``info["done"]``); :func:`path_trace` runs passes until every sample is done. On the CPU the whole
+    estimator is :func:`path_trace` itself, so calling the value as a CPU marcher is refused.
+
+    Parameters
+    ----------
+    spp : int
+        Samples per pixel in all (>= 1).
+    max_bounces : int
+        Collisions per path (>= 1).
+    seed : int
+        Sample ``s`` of pixel ``p`` draws from a hash of (seed, p, s).
+    sigma_max : float
+        The majorant (checked by :func:`checked_majorant`), positive.
+    budget : int
+        Loop iterations a pixel may take in this pass (``Renderer.loop_budget()``), >= 1.
+    first : (height, width) int array
+        Per pixel the first sample index of this pass (row 0 at the top); read-only.
+    """
+
+    spp: int
+    max_bounces: int
+    seed: int
+    sigma_max: float
+    budget: int
+    first: np.ndarray = _field(compare=False, repr=False)
+    kind: ClassVar[str] = "path_trace"
+    jitters: ClassVar[bool] = False
+
+    def __post_init__(self):
+        for name in ("spp", "max_bounces", "budget"):
+            if int(getattr(self, name)) < 1:
+                raise VolkitError(f"PathTracePass: {name} must be >= 1, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, int(getattr(self, name)))
+        object.__setattr__(self, "seed", check_seed(self.seed))
+        smax = float(self.sigma_max)
+        if not (np.isfinite(smax) and smax > 0):
+            raise VolkitError(f"PathTracePass: sigma_max must be a positive finite majorant, got {self.sigma_max!r}")
+        object.__setattr__(self, "sigma_max", smax)
+        first = np.array(self.first, dtype=np.int64)
+        if first.ndim != 2 or np.any(first < 0):
+            raise VolkitError("PathTracePass: first must be a (height, width) array of sample indices >= 0")
+        first.setflags(write=False)
+        object.__setattr__(self, "first", first)
+
+    def _label(self) -> dict:
+        return {"spp": self.spp, "max_bounces": self.max_bounces}
+
+    def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *, threshold=0.0, jitter=None,
+                 record=False):
+        raise VolkitError("a PathTracePass is one pass of the GPU path tracer; on the CPU call "
+                          "volkit.montecarlo.path_trace(scene, ...) (backend='cpu')")
+
+
 def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None):
     """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant.
 
@@ -243,8 +306,7 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     sums, sums2 = np.zeros((height, width, 3)), np.zeros((height, width, 3))
     passes, seen = 0, 0.0
     while np.any(first < spp):
-        spec = dict(kind="path_trace", spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=smax, first=first,
-                    budget=budget)
+        spec = PathTracePass(spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=smax, budget=budget, first=first)
         img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
         info = img.info
         check_majorant_seen(info["sigma_seen"], smax)

@@ -171,6 +171,8 @@ ENTRIES = (
     _e("march", "minip", "volkit.project:minip", "march_minip.glsl", summary="minimum intensity projection"),
     _e("march", "average", "volkit.project:average", "march_average.glsl", summary="average intensity projection"),
     _e("march", "drr", "volkit.project:drr", "march_drr.glsl", explore=True, summary="X-ray radiograph, exp(-line integral)"),
+    _e("march", "path_trace", "volkit.montecarlo:PathTracePass", "march_path.glsl", factory=True,
+       summary="one pass of the GPU path tracer (volkit.montecarlo.path_trace)"),
     _e("light", "point", "volkit._lights:PointLight", "lights.glsl", factory=True, summary="inverse-square point light"),
     _e("light", "directional", "volkit._lights:DirectionalLight", "lights.glsl", factory=True, summary="parallel light"),
     _e("light", "ambient", "volkit._lights:AmbientLight", "lights.glsl", factory=True, summary="constant in-scattered radiance"),

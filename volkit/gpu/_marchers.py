@@ -97,7 +97,7 @@ class GPUMarcher:
         sample diagnostics.
     named : bool
         Chosen by its name alone (``march="trapezoid"``); False for marchers that come with
-        parameters (a spec value or dict).
+        parameters (a spec value).
     value : bool
         The second target's third channel holds the projected data value (``Image.value``,
         the projections of :mod:`volkit.project`) instead of the termination flag.
@@ -231,8 +231,8 @@ def string_marchers() -> list[str]:
 
 
 def param(params, key):
-    """A marcher parameter, from a dict or a spec object's attribute."""
-    return params[key] if isinstance(params, dict) else getattr(params, key)
+    """A marcher parameter: a spec value's attribute."""
+    return getattr(params, key)
 
 
 def marcher_spec(march):
@@ -240,11 +240,11 @@ def marcher_spec(march):
 
     Parameters
     ----------
-    march : str, spec, callable or dict
+    march : str, spec or callable
         A name (``"auto"`` resolved by the caller), a marcher spec value (its registry
         ``kind`` names the row: :func:`volkit.iso.raycast_isosurface`,
-        :func:`volkit.accel.adaptive`, :func:`volkit.accel.stored_steps`), or the path
-        tracer's pass dict (``kind="path_trace"``, from :func:`volkit.montecarlo.path_trace`).
+        :func:`volkit.accel.adaptive`, :func:`volkit.accel.stored_steps`, the path tracer's
+        pass :class:`volkit.montecarlo.PathTracePass`).
 
     Returns
     -------
@@ -253,8 +253,6 @@ def marcher_spec(march):
     params : dict or spec
         The marcher's parameters (the spec value itself; empty for a plain rule).
     """
-    if isinstance(march, dict) and march.get("kind") == "path_trace":
-        return MARCHERS["path_trace"], march
     kind = registry.kind_of(march)  # a spec value names its family
     if kind is not None:
         if kind not in MARCHERS:
