@@ -179,8 +179,11 @@ def test_the_table_and_the_registry_name_the_same_files():
         # skip_empty: the midpoint rule with skip_empty.glsl switched on
         assert row.glsl == entry.glsl or (row.skip_empty == "always" and entry.glsl == "skip_empty.glsl"), entry
     named = set(registry.names("march"))
+    # rows a classification brings (classify="preintegrated" runs its own rule, _marchers.CLASSIFY_ROWS)
+    brought = {row for swap in _marchers.CLASSIFY_ROWS.values() for row in swap.values()} - named
+    assert set(_marchers.CLASSIFY_ROWS) <= set(registry.names("classify", gpu=True))
     for name, row in MARCHERS.items():
-        assert name in named, name  # every row is a registry marcher (path_trace: montecarlo.PathTracePass)
+        assert name in named or name in brought, name  # every row is a registry marcher or one a classification brings
 
 
 @pytest.mark.gpu

@@ -8,6 +8,7 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.filters` -- denoising, window/level, cleaning, resampling, cropping
 * :mod:`volkit.reconstruct` -- nearest, trilinear, Catmull-Rom, gradients
 * :mod:`volkit.classify` -- pre- and post-classification with a :class:`TransferFunction`
+* :mod:`volkit.preintegrate` -- pre-integrated classification (a table of whole ray segments)
 * :mod:`volkit.march` -- front-to-back ray marching and its variants
 * :mod:`volkit.light` -- lights, shadow rays, phase functions (single scattering)
 * :mod:`volkit.montecarlo` -- delta tracking, ratio tracking, volumetric path tracing
@@ -40,7 +41,7 @@ from .scenes import load_scene, scene_names
 __version__ = "0.1.0"
 
 #: Sub-modules imported on first attribute access (``volkit.gpu`` loads the GPU engine only then).
-LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi")
+LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi", "preintegrate")
 
 __all__ = [
     "Volume",

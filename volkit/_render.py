@@ -182,6 +182,8 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     def field(points):
         return classify(volume, transfer, points, reconstruct)
 
+    if registry.kind_of(classify) == "preintegrated":  # whole segments from a table (volkit.preintegrate)
+        field = classify.field(volume, transfer, reconstruct, step, march=march, lit=scene.lit)
     if scene.lit:  # only then: no shadow rays without lights, no scattering without albedo
         shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
         _light.warn_thick_steps(_thickest(scene, classify_arg, reconstruct_arg), step, shadow_step, stacklevel=stacklevel)

@@ -287,6 +287,7 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
         def evaluate(points, dirs, per_ray):
             return field(points)
 
+    segmented = rule == "midpoint" and getattr(field, "needs_segment", False) and occupied is None
     active = np.flatnonzero(n > 0)
     evaluated_samples = [0]
     k0 = 0
@@ -316,6 +317,10 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             val = 0.5 * (v_[:, :kb] + v_[:, kb:])
             sig = 0.5 * (s_[:, :kb] + s_[:, kb:])
             emi = 0.5 * (e_[:, :kb] + e_[:, kb:])
+        elif segmented:  # a pre-integrated field (volkit.preintegrate): each interval whole, from its two ends
+            v_, s_, e_ = field.segment((oa + start[..., None] * da).reshape(-1, 3),
+                                       (oa + end[..., None] * da).reshape(-1, 3), dt.reshape(-1))
+            val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
         elif occupied is not None:  # evaluate only samples in occupied space
             flat = pts.reshape(-1, 3)
             occ = occupied(flat) & valid.reshape(-1)

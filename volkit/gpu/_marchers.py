@@ -27,7 +27,8 @@ import numpy as np
 import volkit.registry as registry
 from .._errors import VolkitError
 
-__all__ = ["GPUMarcher", "MARCHERS", "marcher_spec", "string_marchers", "param", "chord_budget", "LOOP_LIMIT"]
+__all__ = ["GPUMarcher", "MARCHERS", "CLASSIFY_ROWS", "classify_row", "marcher_spec", "string_marchers", "param",
+           "chord_budget", "LOOP_LIMIT"]
 
 LOOP_LIMIT = 65535  # llvmpipe stops a shader loop after this many iterations per pixel
 
@@ -193,6 +194,11 @@ def _projection(name):
                       check=_projection_check, value=True)
 
 
+def _preintegrated_uniforms(renderer, scene, params, step):  # classify_preintegrated.glsl's table
+    n = 256  # the transfer table's texels (the CPU twin's transfer.tabulate(256))
+    return {"u_pi_n": n, "u_pi_step": float(step)}, {"u_preintegrated": renderer.preintegration_texture(scene.transfer, step, n)}
+
+
 def _rows(*rows):
     return {row.name: row for row in rows}
 
@@ -216,7 +222,43 @@ MARCHERS = _rows(
                uniforms=_stored_uniforms, check=_check_stored, named=False),
     # the intensity projections and the radiograph (volkit.project): projection_loop.glsl with each one's hooks
     *(_projection(name) for name in ("mip", "minip", "average", "drr")),
+
+
+    # classify="preintegrated" (classify_row): the midpoint rule's intervals, each looked up whole
+    GPUMarcher("preintegrated", "march_preintegrated.glsl", "volkit.preintegrate.PreintegratedField",
+               uniforms=_preintegrated_uniforms, named=False),
 )
+
+#: Classifications that bring a rule of their own: classify -> {row they replace: their row}. A row not listed
+#: cannot run under that classification (pre-integration composites whole intervals; the closed form of a
+#: constant volume needs no segments).
+CLASSIFY_ROWS = {"preintegrated": {"front_to_back": "preintegrated", "closed_form": "closed_form"}}
+
+
+def classify_row(row, classify):
+    """The row that runs ``row``'s marcher under ``classify`` (itself, unless :data:`CLASSIFY_ROWS` says otherwise).
+
+    Parameters
+    ----------
+    row : GPUMarcher
+    classify : str
+
+    Returns
+    -------
+    GPUMarcher
+
+    Raises
+    ------
+    VolkitError
+        A marcher the classification cannot run with.
+    """
+    swap = CLASSIFY_ROWS.get(classify) if isinstance(classify, str) else None
+    if swap is None:
+        return row
+    if row.name not in swap:
+        raise VolkitError(f"classify={classify!r} composites whole intervals with march='front_to_back' (or the closed "
+                          f"form); got march={row.name!r}: use march='front_to_back'")
+    return MARCHERS[swap[row.name]]
 
 
 def string_marchers() -> list[str]:

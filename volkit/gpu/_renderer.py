@@ -20,8 +20,9 @@ from .._scene import Image, Scene
 from .._volume import Volume
 from ..classify import classified_volume
 from ..march import intersect_box
+from ..preintegrate import preintegration_table
 from ._context import GPUError, get_context
-from ._marchers import LOOP_LIMIT, marcher_spec, param
+from ._marchers import LOOP_LIMIT, classify_row, marcher_spec, param
 from ._shaders import MARCH_RULES, SLOT_CHOICES, assemble, glsl, slot_source, user_snippets
 
 __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "release"]
@@ -304,6 +305,26 @@ class Renderer:
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.step_grids.put(id(grid), tex, (grid,))
 
+    def preintegration_texture(self, transfer, step, n=TABLE_SIZE):
+        """The pre-integration table of ``transfer`` at ``step`` as an n x 2n float texture (classify_preintegrated.glsl).
+
+        Built from the tabulated transfer function (:meth:`tabulated`), the table the CPU twin builds.
+        """
+        key = ("preintegrated", id(transfer), float(step), n)
+        hit = self.tables.get(key, (transfer,))
+        if hit is not None:
+            return hit
+        table = preintegration_table(self.tabulated(transfer, n), step, n)
+        nodes = np.concatenate([table.sigma[..., None], table.emission[:, :, 0]], axis=-1)  # row i, column j
+        corr = np.concatenate([np.zeros((n, n, 1)), table.emission[:, :, 1] - table.emission[:, :, 0]], axis=-1)
+        data = np.ascontiguousarray(np.concatenate([nodes, corr], axis=0).astype(np.float32))  # (2n, n, 4)
+        tex = self.ctx.texture((n, 2 * n), 4, data.tobytes(), dtype="f4")
+        tex.repeat_x = tex.repeat_y = False
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.tables.put(key, tex, (transfer,))
+
     def tabulated(self, transfer, n=TABLE_SIZE):
         """``transfer.tabulate(n)``, cached: the CPU twin of the GPU's lookup table."""
         key = (id(transfer), n)
@@ -467,7 +488,7 @@ class Renderer:
         if reconstruct not in registry.names("reconstruct", gpu=True):
             raise VolkitError(registry.unknown("reconstruct", reconstruct, registry.names("reconstruct", gpu=True)) + " (for the GPU)")
         if classify not in SLOT_CHOICES["classify"]:
-            raise VolkitError(f"unknown classification {classify!r}; choose 'pre' or 'post'")
+            raise VolkitError(registry.unknown("classify", classify, sorted(SLOT_CHOICES["classify"])) + " (for the GPU)")
         hw = bool(hardware_filter) and reconstruct == "trilinear"
         chosen = {
             "jitter": slot_source("jitter", "pcg"),
@@ -546,6 +567,7 @@ class Renderer:
         row, params = marcher_spec(march)
         if row is None:
             _stage_name(march, "march")  # a Python function: the error points to the slot mechanism
+        row = classify_row(row, classify)
         options = dict(reconstruct=reconstruct, classify=classify, seed=seed, hardware_filter=hardware_filter,
                        lit=bool(getattr(scene, "lit", False)))
         row.check(params, options)
