@@ -222,8 +222,6 @@ MARCHERS = _rows(
                uniforms=_stored_uniforms, check=_check_stored, named=False),
     # the intensity projections and the radiograph (volkit.project): projection_loop.glsl with each one's hooks
     *(_projection(name) for name in ("mip", "minip", "average", "drr")),
-
-
     # classify="preintegrated" (classify_row): the midpoint rule's intervals, each looked up whole
     GPUMarcher("preintegrated", "march_preintegrated.glsl", "volkit.preintegrate.PreintegratedField",
                uniforms=_preintegrated_uniforms, named=False),
