@@ -12,6 +12,12 @@ import volkit
 COSINES = np.linspace(-1.0, 1.0, 7)
 
 
+def fields(x):
+    """A surface or material as plain data, nested values included."""
+    return (type(x).__name__, {k: fields(v) if hasattr(v, "__dataclass_fields__") else np.asarray(v)
+                               for k, v in vars(x).items()})
+
+
 def describe(scene):
     """Every field of the scene as the worker sees it, as plain data."""
     tf, cam, vol = scene.transfer, scene.camera, scene.volume
@@ -20,6 +26,7 @@ def describe(scene):
     return {
         "name": scene.name, "background": scene.background, "options": scene.options, "lit": scene.lit,
         "lights": [(type(lt).__name__, {k: np.asarray(v) for k, v in vars(lt).items()}) for lt in scene.lights],
+        "surfaces": [fields(sf) for sf in scene.surfaces],
         "phase": None if scene.phase is None else np.asarray(scene.phase(COSINES)),
         "transfer": (tf.name, tf.domain, sigma, emission, tf.scatters, tf.albedo(values)),
         "camera": (cam.eye, cam.target, cam.up, cam.fov, cam.projection, cam.ortho_height),
@@ -98,4 +105,24 @@ def test_an_oblique_volume_keeps_its_direction(worker):
     got = worker.call("describe", (scene,), {})
     same(want, got)
     assert np.array_equal(got["volume"][4], rot)
+    np.testing.assert_allclose(worker.call("render", (scene,), {}), image, rtol=1e-12, atol=1e-15)
+
+
+def test_surfaces_and_the_spot_and_projective_lights_reach_the_worker(worker):
+    """Issue 12: a scene's opaque surfaces (with their BRDFs) and the anisotropic lights arrive field by field, and the
+    worker renders the same image (a surface lost in the codec would change the pixels that see it)."""
+    from volkit import light as Lt, surface as S
+
+    scene = volkit.load_scene("smoke_lit")
+    texture = np.random.default_rng(5).random((3, 4, 3))
+    scene = volkit.Scene(scene.volume, scene.transfer, scene.camera, lights=(
+        Lt.SpotLight((0.2, -0.3, 2.0), (0.0, 0.1, -1.0), (9.0, 8.0, 7.0), 12.0, 25.0),
+        Lt.ProjectiveLight((-1.0, 1.0, 2.0), (0.0, 0.0, 0.0), texture, up=(0.0, 0.0, 1.0), fov=40.0, intensity=3.0)),
+        surfaces=(S.Plane((0.0, 0.0, -0.9), (0.0, 0.1, 1.0), S.Lambert((0.6, 0.5, 0.4))),
+                  S.Sphere((0.3, -0.2, -0.5), 0.3, S.BlinnPhong(0.5, 0.2, 16.0)),
+                  S.Mesh([[0.0, 0.0, -0.8], [0.5, 0.0, -0.8], [0.0, 0.5, -0.6]], [[0, 1, 2]])))
+    want, image = describe_here(scene)
+    got = worker.call("describe", (scene,), {})
+    same(want, got)
+    assert [name for name, _ in got["surfaces"]] == ["Plane", "Sphere", "Mesh"] and len(got["lights"]) == 2
     np.testing.assert_allclose(worker.call("render", (scene,), {}), image, rtol=1e-12, atol=1e-15)

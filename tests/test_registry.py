@@ -133,11 +133,13 @@ def test_lit_field_and_phase_are_values():
 
 
 def test_scene_file_light_types_come_from_the_registry():
-    assert registry.names("light") == ("point", "directional", "ambient")
+    assert registry.names("light") == ("point", "directional", "ambient", "spot", "projective")
     lt = light.parse_light({"type": "point", "position": [0, 0, 1]})
     assert isinstance(lt, light.PointLight) and lt.kind == "point"
-    with pytest.raises(VolkitError, match=r"type must be one of \['ambient', 'directional', 'point'\]"):
-        light.parse_light({"type": "spot"})
+    spot = light.parse_light({"type": "spot", "position": [0, 0, 1], "outer_angle": 25})
+    assert isinstance(spot, light.SpotLight) and spot.outer_angle == 25.0
+    with pytest.raises(VolkitError, match=r"type must be one of \['ambient', 'directional', 'point', 'projective', 'spot'\]"):
+        light.parse_light({"type": "sun"})
 
 
 def test_the_engine_lookup_by_name():

@@ -10,7 +10,8 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.classify` -- pre- and post-classification with a :class:`TransferFunction`
 * :mod:`volkit.preintegrate` -- pre-integrated classification (a table of whole ray segments)
 * :mod:`volkit.march` -- front-to-back ray marching and its variants
-* :mod:`volkit.light` -- lights, shadow rays, phase functions (single scattering)
+* :mod:`volkit.light` -- lights (point, directional, spot, projective), shadow rays, phase functions
+* :mod:`volkit.surface` -- opaque surfaces in the medium (planes, spheres, meshes; Lambert, Blinn-Phong)
 * :mod:`volkit.montecarlo` -- delta tracking, ratio tracking, volumetric path tracing
 * :mod:`volkit.accel` -- 3D DDA, empty-space skipping, adaptive marching
 * :mod:`volkit.iso` -- isosurfaces: marching cubes, ray casting
@@ -27,7 +28,7 @@ loads the GPU engine or optional extras.
 
 import importlib
 
-from . import acquire, classify, filters, grids, io, light, march, post, reconstruct, registry
+from . import acquire, classify, filters, grids, io, light, march, post, reconstruct, registry, surface
 from ._camera import Camera
 from ._dispatch import render, trace, trace_pixel
 from ._errors import VolkitError
@@ -64,6 +65,7 @@ __all__ = [
     "grids",
     "filters",
     "light",
+    "surface",
     "reconstruct",
     "classify",
     "march",

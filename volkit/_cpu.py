@@ -19,7 +19,7 @@ import volkit.march as _march
 import volkit.post as _post
 from ._camera import check_image_size
 from ._errors import VolkitError
-from ._render import _stages, jitter_offsets, resolve_march
+from ._render import _stages, jitter_offsets, resolve_march, surface_stage
 from ._budget import Progress
 from ._scene import Image, RayRecord, Scene
 
@@ -68,6 +68,7 @@ def render(
     # a thick-step warning points at the caller of volkit.render (through the dispatcher)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
                                        stacklevel=5)
+    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold)
     post_fn = _post.get_post(post)
     chunk = int(chunk)
     if chunk < 1:
@@ -92,9 +93,11 @@ def render(
     for s in range(0, n, chunk):
         sl = slice(s, min(s + chunk, n))
         te, tx = _oblique.ray_interval(scene.volume, origins[sl], directions[sl])  # the rotated box, if oblique
-        res = march_fn(field_fn, origins[sl], directions[sl], te, tx, step, scene.background,
+        tx, behind = _behind(surfaces, origins[sl], directions[sl], te, tx, scene.background)
+        res = march_fn(field_fn, origins[sl], directions[sl], te, tx, step, scene.background if behind is None else 0.0,
                        threshold=threshold, jitter=None if jitter is None else jitter[sl])
         _validate.check_march_result(res, sl.stop - sl.start, march_fn)
+        _add_behind(res, behind)
         L[sl], T[sl], samples[sl], depth[sl] = res.radiance, res.transmittance, res.samples, res.depth
         if getattr(res, "value", None) is not None:
             value = np.zeros(n) if value is None else value
@@ -111,6 +114,23 @@ def render(
     return Image(L.reshape(height, width, 3), T.reshape(height, width), samples.reshape(height, width),
                  depth.reshape(height, width), post=post_fn, info=info,
                  value=None if value is None else value.reshape(height, width))
+
+
+def _behind(surfaces, origins, directions, t_enter, t_exit, background):
+    """Slide 36's ``trace()`` behind the volume: ``(t_exit, radiance)`` with the chord clipped at the first surface.
+
+    Without surfaces: ``(t_exit, None)``, and the marcher composites the background itself.
+    """
+    if surfaces is None:
+        return t_exit, None
+    t_exit, radiance, _ = surfaces.behind(origins, directions, t_enter, t_exit, background)
+    return t_exit, radiance
+
+
+def _add_behind(res, behind):
+    """``L += T * behind`` for the rays that did not terminate (the marcher ran with a black background)."""
+    if behind is not None:
+        res.radiance = res.radiance + np.where(res.terminated, 0.0, res.transmittance)[:, None] * behind
 
 
 def trace(
@@ -156,9 +176,12 @@ def trace(
     if abs(norm - 1.0) > 1e-12:
         d = d / norm
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold)
+    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold)
     te, tx = _oblique.ray_interval(scene.volume, o[None], d[None])
-    res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background, threshold=threshold,
-                   jitter=np.array([jitter], dtype=np.float64), record=True)
+    tx, behind = _behind(surfaces, o[None], d[None], te, tx, scene.background)
+    res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background if behind is None else 0.0,
+                   threshold=threshold, jitter=np.array([jitter], dtype=np.float64), record=True)
+    _add_behind(res, behind)
     r = res.record
     if r is None:
         raise VolkitError("trace: the marcher returned no record; a custom marcher must support record=True")

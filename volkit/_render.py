@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 import volkit.light as _light
+import volkit.surface as _surface
 import volkit._validate as _validate
 import volkit.registry as registry
 from ._budget import Progress
@@ -22,7 +23,7 @@ from ._scene import Image, RayRecord, Scene
 from ._volume import Volume
 
 __all__ = ["Scene", "Image", "RayRecord", "jitter_offsets", "pcg_hash", "default_step", "resolve_step", "resolve_march",
-           "is_homogeneous"]
+           "is_homogeneous", "surface_stage"]
 
 _Progress = Progress  # the progress bar (volkit._budget), under its former name
 
@@ -189,5 +190,39 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
         _light.warn_thick_steps(_thickest(scene, classify_arg, reconstruct_arg), step, shadow_step, stacklevel=stacklevel)
         field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,
                                  shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
-                                 threshold=threshold, homogeneous=homogeneous and shadow is None)
+                                 threshold=threshold, homogeneous=homogeneous and shadow is None,
+                                 occluders=scene.surfaces)
     return field, march, step
+
+
+def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0):
+    """The surfaces of a render and what shading them needs (:class:`volkit.surface.SurfaceShader`), or None.
+
+    The shadow rays from the surfaces take the lit medium's choices: the
+    render's shadow stage and step (default ``step``), its early-termination
+    threshold, Beer's law in closed form where the medium is homogeneous.
+
+    Parameters
+    ----------
+    scene : Scene
+    field : callable
+        The render's field (``_stages``); a lit field's ``base`` is what shadow rays cross.
+    step : float
+    reconstruct, classify : names or callables
+    shadow : callable, optional
+    shadow_step : float, optional
+    threshold : float
+
+    Returns
+    -------
+    SurfaceShader or None
+        None when the scene has no surfaces.
+    """
+    if not scene.surfaces:
+        return None
+    shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
+    homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
+    if shadow is None:
+        shadow = _light._closed_form_shadow if homogeneous else _light.shadow_transmittance
+    return _surface.SurfaceShader(scene.surfaces, scene.lights, getattr(field, "base", field), *scene.volume.bounds,
+                                  shadow, float(shadow_step), float(threshold))

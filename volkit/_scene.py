@@ -16,6 +16,7 @@ import volkit.post as _post
 from ._camera import Camera
 from ._errors import VolkitError
 from ._lights import LIGHT_TYPES
+from ._surfaces import SURFACE_TYPES
 from ._transfer import TransferFunction
 from ._volume import Volume
 
@@ -33,6 +34,15 @@ class Scene:
     camera : Camera
     background : RGB radiance seen where rays leave the volume (default black).
     name : str
+    options : dict
+        Render defaults from a scene file (width, height, step, ...).
+    lights : tuple
+        Light sources (:mod:`volkit.light`); none means emission-absorption only.
+    phase : callable, optional
+        Phase function of lit scenes (default isotropic).
+    surfaces : tuple
+        Opaque surfaces in the scene (:mod:`volkit.surface`: planes, spheres, meshes); the marcher stops at the
+        first one a ray hits and sees its lit radiance behind the medium instead of the background.
     """
 
     volume: Volume
@@ -43,6 +53,7 @@ class Scene:
     options: dict = field(default_factory=dict)  # render defaults from a scene file (width, height, step, ...)
     lights: tuple = ()  # volkit.light sources; none means emission-absorption only
     phase: Callable | None = None  # phase function of lit scenes (default isotropic)
+    surfaces: tuple = ()  # volkit.surface shapes; the marcher stops at the first hit (slide 36's trace())
 
     def __post_init__(self):
         if not isinstance(self.volume, Volume):
@@ -61,6 +72,11 @@ class Scene:
         for lt in self.lights:
             if not isinstance(lt, LIGHT_TYPES):
                 raise VolkitError(f"Scene.lights must hold volkit.light lights, got {type(lt).__name__}")
+        self.surfaces = tuple(self.surfaces)
+        for sf in self.surfaces:
+            if not isinstance(sf, SURFACE_TYPES):
+                raise VolkitError(f"Scene.surfaces must hold volkit.surface shapes (Plane, Sphere, Mesh), "
+                                  f"got {type(sf).__name__}")
 
     @property
     def lit(self) -> bool:

@@ -11,12 +11,17 @@ also scatters light towards the viewer, and its volume radiance becomes::
   lighting work is done;
 * ``L_ambient`` is constant ambient light, everywhere and unshadowed (the
   "ambient homogeneous fog" of slide 32: ``Lv = L_a rho_v``);
-* ``E_light(x)`` is the radiance arriving from a light without the medium:
-  ``I / |x - y|^2`` for a point light of intensity ``I`` (inverse square law,
-  slides 38-39), ``E`` for a directional light;
+* ``E_light(x)`` is the irradiance arriving from a light without the medium
+  (on a surface facing it): ``I(omega) / |x - y|^2`` for a point light of
+  radiant intensity ``I`` in the direction ``omega`` (inverse square law,
+  slides 38-39; constant for :class:`PointLight`, a smooth cone for
+  :class:`SpotLight`, a projected texture for :class:`ProjectiveLight`),
+  ``E`` for a directional light;
 * ``T(x, light)`` is the transmittance of the shadow ray from ``x`` to the
   light, ray-marched through the volume at every sample (slide 40), or in
-  closed form when the medium is homogeneous (slide 37);
+  closed form when the medium is homogeneous (slide 37), times the
+  visibility ``V`` of slide 38 when the scene has opaque surfaces
+  (:mod:`volkit.surface`: 0 behind one);
 * ``phase`` is the phase function, ``1 / (4 pi)`` for isotropic scattering
   (slide 37), or Henyey-Greenstein; ``cos theta`` is the cosine between the
   direction the light travels and the direction towards the viewer.
@@ -46,12 +51,15 @@ import numpy as np
 import volkit.march as _march
 import volkit.registry as registry
 from ._errors import VolkitError
-from ._lights import AmbientLight, DirectionalLight, PointLight
+from ._lights import AmbientLight, DirectionalLight, PointLight, ProjectiveLight, SpotLight
+from ._surfaces import visibility as _visibility
 
 __all__ = [
     "PointLight",
     "DirectionalLight",
     "AmbientLight",
+    "SpotLight",
+    "ProjectiveLight",
     "isotropic",
     "henyey_greenstein",
     "HenyeyGreenstein",
@@ -193,6 +201,8 @@ class LitField:
         The volume's box (shadow rays end where they leave it).
     phase, shadow, shadow_step, threshold
         As for :func:`lit_field`.
+    occluders : tuple
+        Opaque surfaces (:mod:`volkit.surface`) that block the shadow rays (slide 38's ``V``).
     """
 
     base: object
@@ -204,6 +214,7 @@ class LitField:
     shadow: object = shadow_transmittance
     shadow_step: float = 0.01
     threshold: float = 0.0
+    occluders: tuple = ()
     needs_direction: ClassVar[bool] = True
 
     def __call__(self, points, directions):
@@ -222,6 +233,8 @@ class LitField:
                 continue
             to_light, dist, E = light.incident(p)
             T = self.shadow(self.base, p, to_light, dist, self.lower, self.upper, self.shadow_step, self.threshold)
+            if self.occluders:
+                T = T * _visibility(self.occluders, p, to_light, dist)
             cos = np.sum(to_light * w_o, axis=-1)  # light travels along -to_light, reaches the eye along -w_o
             inscatter += (self.phase(cos) * T)[:, None] * E
         radiance[idx] += albedo[idx] * inscatter
@@ -234,7 +247,7 @@ class LitField:
 
 
 def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=shadow_transmittance,
-              shadow_step=0.01, threshold=0.0, homogeneous=False) -> LitField:
+              shadow_step=0.01, threshold=0.0, homogeneous=False, occluders=()) -> LitField:
     """Wrap a classified field so its emission becomes the lit volume radiance (module notes).
 
     Parameters
@@ -244,7 +257,8 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
     transfer : TransferFunction
         Supplies the albedo.
     lights : sequence
-        Light sources (:class:`PointLight`, :class:`DirectionalLight`, :class:`AmbientLight`).
+        Light sources (:class:`PointLight`, :class:`DirectionalLight`, :class:`AmbientLight`, :class:`SpotLight`,
+        :class:`ProjectiveLight`).
     lower, upper : (3,) arrays
         The volume's box.
     phase : callable
@@ -257,6 +271,8 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
         Early termination of shadow rays.
     homogeneous : bool
         The medium is constant: shadow rays use the closed form (with the default ``shadow``).
+    occluders : sequence
+        Opaque surfaces that block shadow rays (:mod:`volkit.surface`).
 
     Returns
     -------
@@ -266,7 +282,7 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
     """
     if homogeneous and shadow is shadow_transmittance:
         shadow = _closed_form_shadow
-    return LitField(field, transfer, tuple(lights), lower, upper, phase, shadow, shadow_step, threshold)
+    return LitField(field, transfer, tuple(lights), lower, upper, phase, shadow, shadow_step, threshold, tuple(occluders))
 
 
 def warn_thick_steps(sigma_max: float, step: float, shadow_step: float, stacklevel: int = 3) -> bool:

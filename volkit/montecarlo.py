@@ -352,6 +352,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     if spp < 1 or max_bounces < 1:
         raise VolkitError("spp and max_bounces must be >= 1")
     seed = check_seed(seed)
+    if scene.surfaces:
+        raise VolkitError("the path tracer does not see surfaces yet (volkit.surface); render the scene with "
+                          "volkit.render (the marcher shades them with shadow rays)")
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 

@@ -15,6 +15,8 @@ Kinds (the stage signatures are in ``docs/ARCHITECTURE.md``):
 ``light``        light sources (:mod:`volkit.light`)
 ``phase``        ``f(cos_theta) -> density`` per steradian
 ``shadow``       ``f(field, points, to_light, distance, lower, upper, step, threshold) -> T``
+``surface``      opaque shapes in the scene (:mod:`volkit.surface`)
+``brdf``         surface materials ``f(normal, to_light, to_eye) -> BRDF``
 ``post``         ``f(radiance) -> display`` (:mod:`volkit.post`)
 ``generator``    volume generators of scene files (:mod:`volkit.acquire`)
 
@@ -61,6 +63,8 @@ KINDS = {
     "light": "light",
     "phase": "phase function",
     "shadow": "shadow-ray stage",
+    "surface": "surface",
+    "brdf": "BRDF",
     "post": "post-processing",
     "generator": "volume generator",
 }
@@ -181,6 +185,13 @@ ENTRIES = (
     _e("phase", "isotropic", "volkit.light:isotropic", "lights.glsl", summary="1 / (4 pi)"),
     _e("phase", "henyey_greenstein", "volkit.light:HenyeyGreenstein", "lights.glsl", factory=True, summary="Henyey-Greenstein, parameter g"),
     _e("shadow", "ray_march", "volkit.light:shadow_transmittance", "lights.glsl", summary="midpoint-marched shadow ray"),
+    _e("light", "spot", "volkit._lights:SpotLight", "lights.glsl", factory=True, summary="cone with a smooth edge, inverse square"),
+    _e("light", "projective", "volkit._lights:ProjectiveLight", "lights.glsl", factory=True, summary="projected texture (slide 39)"),
+    _e("surface", "plane", "volkit._surfaces:Plane", "surfaces.glsl", factory=True, summary="infinite plane"),
+    _e("surface", "sphere", "volkit._surfaces:Sphere", "surfaces.glsl", factory=True, summary="sphere"),
+    _e("surface", "mesh", "volkit._surfaces:Mesh", factory=True, summary="triangle mesh (CPU)"),
+    _e("brdf", "lambert", "volkit._surfaces:Lambert", "surfaces.glsl", factory=True, summary="diffuse, albedo / pi"),
+    _e("brdf", "blinn_phong", "volkit._surfaces:BlinnPhong", "surfaces.glsl", factory=True, summary="diffuse plus a normalised Blinn-Phong lobe"),
     _e("post", "srgb", "volkit.post:srgb", summary="sRGB encoding (default)"),
     _e("post", "reinhard", "volkit.post:reinhard_srgb", summary="Reinhard tone map, then sRGB"),
     _e("post", "clamp", "volkit.post:clamp", summary="clip to [0, 1]"),

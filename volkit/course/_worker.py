@@ -155,13 +155,20 @@ def main(argv):
 
                 return Scene(dec(x["volume"]), dec(x["transfer"]), Camera(**dec(x["camera"])), background=dec(x["background"]),
                              name=x["name"], options=dec(x["options"]), lights=tuple(dec(lt) for lt in x["lights"]),
-                             phase=dec(x["phase"]))
+                             phase=dec(x["phase"]), surfaces=tuple(dec(sf) for sf in x.get("surfaces", ())))
             if k == "light":
                 from volkit import light
 
-                if x["type"] not in ("PointLight", "DirectionalLight", "AmbientLight"):
+                if x["type"] not in ("PointLight", "DirectionalLight", "AmbientLight", "SpotLight", "ProjectiveLight"):
                     raise ValueError(f"unknown light {x['type']}")
                 return getattr(light, x["type"])(**x["v"])
+            if k in ("surface", "material"):
+                from volkit import surface
+
+                allowed = ("Plane", "Sphere", "Mesh") if k == "surface" else ("Lambert", "BlinnPhong")
+                if x["type"] not in allowed:
+                    raise ValueError(f"unknown {k} {x['type']}")
+                return getattr(surface, x["type"])(**{f: dec(v) for f, v in x["v"].items()})
             if k == "henyey_greenstein":
                 from volkit import light
 

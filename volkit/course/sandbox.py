@@ -720,7 +720,9 @@ class Worker:
     # ---------------------------------------------------------------- encoding
     def _enc(self, x, handles, depth=0):
         from .. import _render
+        from .. import _surfaces
         from .. import light as _light
+        from .._lights import LIGHT_TYPES
         from .._transfer import TransferFunction
         from .._volume import Volume
 
@@ -759,10 +761,16 @@ class Worker:
                     "background": self._enc(tuple(x.background), handles), "name": x.name,
                     "options": self._enc(dict(x.options), handles, depth + 1),
                     "lights": [self._enc(lt, handles, depth + 1) for lt in x.lights],
-                    "phase": None if x.phase is None else self._enc(x.phase, handles, depth + 1)}
-        if isinstance(x, (_light.PointLight, _light.DirectionalLight, _light.AmbientLight)):
+                    "phase": None if x.phase is None else self._enc(x.phase, handles, depth + 1),
+                    "surfaces": [self._enc(sf, handles, depth + 1) for sf in x.surfaces]}
+        if isinstance(x, LIGHT_TYPES):
             return {"k": "light", "type": type(x).__name__,
                     "v": {f.name: np.asarray(getattr(x, f.name)) for f in dataclasses.fields(x)}}
+        if isinstance(x, _surfaces.SURFACE_TYPES + _surfaces.MATERIAL_TYPES):
+            tag = "surface" if isinstance(x, _surfaces.SURFACE_TYPES) else "material"
+            return {"k": tag, "type": type(x).__name__,
+                    "v": {f.name: (self._enc(getattr(x, f.name), handles, depth + 1) if f.name == "material"
+                                   else np.asarray(getattr(x, f.name))) for f in dataclasses.fields(x)}}
         if callable(x) and getattr(x, "__qualname__", "") == "henyey_greenstein.<locals>.phase" and hasattr(x, "g"):
             return {"k": "henyey_greenstein", "g": float(x.g)}
         if isinstance(x, np.random.Generator):

@@ -274,7 +274,8 @@ def cpu_twin(scene, volume_format: str = "float32"):
     volkit.Scene
     """
     return Scene(quantize(scene.volume, volume_format), scene.transfer.tabulate(TABLE_SIZE), scene.camera,
-                 scene.background, name=scene.name, options=dict(scene.options), lights=scene.lights, phase=scene.phase)
+                 scene.background, name=scene.name, options=dict(scene.options), lights=scene.lights, phase=scene.phase,
+                 surfaces=scene.surfaces)
 
 
 def close():

@@ -17,6 +17,7 @@ from .._oblique import require_axis_aligned
 from .._errors import VolkitError, check_positive, check_seed, check_threshold
 from .._render import _thickest, is_homogeneous, resolve_march, resolve_step
 from .._scene import Image, Scene
+from .._surfaces import Mesh, Plane
 from .._volume import Volume
 from ..classify import classified_volume
 from ..march import intersect_box
@@ -404,8 +405,8 @@ class Renderer:
                               f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step (e.g. {1.1 * shadow_step * worst / self.LOOP_LIMIT:.3g}) "
                               "or step, or backend='cpu'")
 
-    def light_inputs(self, scene, step, shadow_step, reconstruct, classify):
-        """Uniforms and textures of a lit render (``VOLKIT_LIGHTS``, lights.glsl).
+    def light_inputs(self, scene, step, shadow_step, reconstruct, classify, lit=True):
+        """Uniforms and textures of a lit render (``VOLKIT_LIGHTS``, lights.glsl) or of lit surfaces.
 
         Parameters
         ----------
@@ -414,13 +415,22 @@ class Renderer:
         shadow_step : float or None
             The shadow rays' step (default ``step``).
         reconstruct, classify : str
+        lit : bool
+            The medium scatters (the albedo table is needed).
 
         Returns
         -------
         values, textures : dict
         """
         shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
-        return self.light_uniforms(scene, shadow_step, reconstruct, classify), {"u_albedo": self.albedo_texture(scene.transfer)}
+        projectors = [l for l in scene.lights if isinstance(l, _light.ProjectiveLight)]
+        if len(projectors) > 1:
+            raise VolkitError(f"the GPU renderer takes one projective light, the scene has {len(projectors)} "
+                              "(use backend='cpu')")
+        textures = {"u_projector": self.projector_texture(projectors[0] if projectors else None)}
+        if lit:
+            textures["u_albedo"] = self.albedo_texture(scene.transfer)
+        return self.light_uniforms(scene, shadow_step, reconstruct, classify), textures
 
     @staticmethod
     def light_uniforms(scene, shadow_step, reconstruct, classify):
@@ -429,16 +439,16 @@ class Renderer:
         if len(sources) > 4:
             raise VolkitError(f"the GPU renderer takes at most 4 point/directional lights, the scene has {len(sources)}")
         ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3))
-        kinds = [0 if isinstance(l, _light.PointLight) else 1 for l in sources] + [0] * (4 - len(sources))
-        vecs = [tuple(l.position if isinstance(l, _light.PointLight) else l.direction) for l in sources]
-        rgbs = [tuple(l.intensity if isinstance(l, _light.PointLight) else l.irradiance) for l in sources]
-        vecs += [(0.0, 0.0, 0.0)] * (4 - len(sources))
-        rgbs += [(0.0, 0.0, 0.0)] * (4 - len(sources))
+        rows = [_light_row(l) for l in sources] + [_light_row(None)] * (4 - len(sources))
+        kinds, vecs, rgbs, axes, rights, ups, cones = (list(col) for col in zip(*rows))
+        projector = next((l for l in sources if isinstance(l, _light.ProjectiveLight)), None)
         g = float(getattr(scene.phase, "g", 0.0)) if scene.phase is not None else 0.0
         if scene.phase is not None and scene.phase is not _light.isotropic and not hasattr(scene.phase, "g"):
             raise VolkitError("the GPU renderer knows the isotropic and Henyey-Greenstein phase functions only")
         homogeneous = is_homogeneous(scene) and isinstance(reconstruct, str) and isinstance(classify, str)
         return {"u_n_lights": len(sources), "u_light_kind": kinds, "u_light_vec": vecs, "u_light_rgb": rgbs,
+                "u_light_axis": axes, "u_light_right": rights, "u_light_up": ups, "u_light_cone": cones,
+                "u_projector_size": (1, 1) if projector is None else tuple(int(n) for n in projector.texture.shape[1::-1]),
                 "u_ambient": tuple(float(c) for c in ambient), "u_phase_g": g, "u_shadow_step": float(shadow_step),
                 "u_homogeneous": int(homogeneous), "u_spacing": tuple(scene.volume.spacing)}
 
@@ -517,18 +527,23 @@ class Renderer:
         width, height = check_image_size(width, height)
         row, params = self.marcher(march, scene, reconstruct, classify, seed, hardware_filter)
         lit = self.lighting(row, scene, reconstruct, classify, hardware_filter)
+        surfaces = self.surfacing(row, scene)
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
         step, threshold, seed = _options(scene, step, threshold, seed, volume_format)
         post_fn = _post.get_post(post)
         t0 = time.perf_counter()
         skip = self.skipping(row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit)
-        prog, vao = self.program(snippets, row, (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ()))
+        prog, vao = self.program(snippets, row, (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
+                                 + (("VOLKIT_SURFACES",) if surfaces else ()))
         values, textures = self.inputs(prog, scene, width, height, step, threshold, seed, volume_format, skip)
         for more in (row.uniforms(self, scene, params, step),
-                     self.light_inputs(scene, step, shadow_step, reconstruct, classify) if lit else ({}, {})):
+                     self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit) if lit or surfaces else ({}, {}),
+                     (self.surface_uniforms(scene), {}) if surfaces else ({}, {})):
             values.update(more[0])
             textures.update(more[1])
-        self.check_budgets(row, scene, width, height, step, values.get("u_shadow_step"))
+        self.check_budgets(row, scene, width, height, step, values.get("u_shadow_step") if lit else None)
+        if surfaces:
+            self.check_surface_budget(scene, values["u_shadow_step"])
         # the second target: diagnostics, the path tracer's moments, or a projection's values
         second = bool(diagnostics) or row.moments or row.value
         t_setup = time.perf_counter()
@@ -599,6 +614,70 @@ class Renderer:
             raise VolkitError(f"GPU lighting supports front_to_back marching with trilinear reconstruction and "
                               f"post/pre classification; got {', '.join(bad)} (use backend='cpu')")
         return True
+
+    @staticmethod
+    def surfacing(row, scene) -> bool:
+        """Whether the render has opaque surfaces (``VOLKIT_SURFACES``, surfaces.glsl); refuses what the GPU cannot do.
+
+        Parameters
+        ----------
+        row : GPUMarcher
+        scene : volkit.Scene
+
+        Returns
+        -------
+        bool
+        """
+        surfaces = tuple(getattr(scene, "surfaces", ()))
+        if not surfaces:
+            return False
+        if row.lights == "own":
+            raise VolkitError(f"march={row.name!r} does not see surfaces on the GPU; render the scene with a marcher "
+                              "(front_to_back) or backend='cpu'")
+        return True
+
+    def check_surface_budget(self, scene, shadow_step):
+        """Refuse a render whose surface shadow rays could pass llvmpipe's loop cap (one per light and pixel)."""
+        if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
+            return
+        sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
+        worst = sources * (float(np.linalg.norm(scene.volume.extent)) / shadow_step / 4 + 2)
+        if worst > self.LOOP_LIMIT:
+            raise VolkitError(f"the surfaces' shadow rays need up to ~{worst:.0f} loop iterations per pixel, more than "
+                              f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step or backend='cpu'")
+
+    @staticmethod
+    def surface_uniforms(scene):
+        """Uniform values of the VOLKIT_SURFACES block (surfaces.glsl): planes and spheres with their BRDFs."""
+        surfaces = tuple(scene.surfaces)
+        if any(isinstance(s, Mesh) for s in surfaces):
+            raise VolkitError("the GPU renders planes and spheres; a triangle mesh (volkit.surface.Mesh) needs backend='cpu'")
+        if len(surfaces) > 8:
+            raise VolkitError(f"the GPU renderer takes at most 8 surfaces, the scene has {len(surfaces)}")
+        pad = 8 - len(surfaces)
+        kinds = [0 if isinstance(s, Plane) else 1 for s in surfaces] + [0] * pad
+        a = [tuple(s.point if isinstance(s, Plane) else s.center) for s in surfaces] + [(0.0, 0.0, 0.0)] * pad
+        b = [tuple(s.normal) + (0.0,) if isinstance(s, Plane) else (s.radius, 0.0, 0.0, 0.0) for s in surfaces]
+        albedo = [tuple(s.material.albedo) for s in surfaces] + [(0.0, 0.0, 0.0)] * pad
+        spec = [tuple(getattr(s.material, "specular", (0.0, 0.0, 0.0))) for s in surfaces] + [(0.0, 0.0, 0.0)] * pad
+        shine = [float(getattr(s.material, "shininess", 1.0)) for s in surfaces] + [1.0] * pad
+        return {"u_n_surfaces": len(surfaces), "u_surf_kind": kinds, "u_surf_a": a, "u_surf_b": b + [(0.0,) * 4] * pad,
+                "u_surf_albedo": albedo, "u_surf_spec": spec, "u_surf_shine": shine}
+
+    def projector_texture(self, light):
+        """A projective light's texture as an RGBA float texture (row 0 the top of the picture), or a 1 x 1 black one."""
+        tex_data = np.zeros((1, 1, 3)) if light is None else light.texture
+        key = ("projector", id(light))
+        hit = self.tables.get(key, () if light is None else (light,))
+        if hit is not None:
+            return hit
+        h, w = tex_data.shape[:2]
+        rgba = np.concatenate([tex_data, np.zeros((h, w, 1))], axis=-1).astype(np.float32)
+        tex = self.ctx.texture((w, h), 4, np.ascontiguousarray(rgba).tobytes(), dtype="f4")
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.tables.put(key, tex, () if light is None else (light,))
 
     def skipping(self, row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit):
         """Whether empty-space skipping is on: shipped stages, a row that allows it, enough empty bricks.
@@ -722,6 +801,25 @@ class Renderer:
             return np.frombuffer(data, dtype=np.float32).reshape(height, width, 4)[::-1]
 
         return read(0), (read(1) if second else None)
+
+
+def _light_row(light):
+    """One light's uniforms in lights.glsl: (kind, vec, rgb, axis, right, up, cone); zeros for None (padding)."""
+    zero = (0.0, 0.0, 0.0)
+    if light is None:
+        return 0, zero, zero, zero, zero, zero, (0.0,) * 4
+    if isinstance(light, _light.DirectionalLight):
+        return 1, tuple(light.direction), tuple(light.irradiance), zero, zero, zero, (0.0,) * 4
+    if isinstance(light, _light.SpotLight):
+        co, ci = light.cos_cone
+        return 2, tuple(light.position), tuple(light.intensity), tuple(light.direction), zero, zero, (co, ci, 0.0, 0.0)
+    if isinstance(light, _light.ProjectiveLight):
+        fwd, right, up = light.frame
+        tx, ty = light.tan_half
+        return 3, tuple(light.position), tuple(light.intensity), tuple(fwd), tuple(right), tuple(up), (0.0, 0.0, tx, ty)
+    if isinstance(light, _light.PointLight):
+        return 0, tuple(light.position), tuple(light.intensity), zero, zero, zero, (0.0,) * 4
+    raise VolkitError(f"the GPU renderer has no twin of the light {type(light).__name__}; use backend='cpu'")
 
 
 def _options(scene, step, threshold, seed, volume_format):

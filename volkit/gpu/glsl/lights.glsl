@@ -1,23 +1,34 @@
-// lights.glsl: single scattering with shadow rays (VOLKIT_LIGHTS).
+// lights.glsl: single scattering with shadow rays (VOLKIT_LIGHTS), and the light sources
+// the surfaces see (VOLKIT_SURFACES, surfaces.glsl).
 //
-// CPU twin: volkit.light.lit_field with volkit.light.shadow_transmittance.
+// CPU twin: volkit.light.lit_field with volkit.light.shadow_transmittance; the sources:
+// volkit._lights (PointLight, DirectionalLight, SpotLight, ProjectiveLight).incident.
 //
 // Lv(x, w) = Le + albedo * (ambient + sum_lights phase(cos) E T_shadow), only
 // where albedo and sigma_t are > 0. Shadow rays march from the sample to the
 // box exit (or the light) with the camera rays' midpoint scheme and the same
 // early termination; a homogeneous volume uses the closed form.
-#ifdef VOLKIT_LIGHTS
+#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
 #define MAX_LIGHTS 4
 uniform int u_n_lights;
-uniform int u_light_kind[MAX_LIGHTS];  // 0 point light, 1 directional light
-uniform vec3 u_light_vec[MAX_LIGHTS];  // point: position; directional: unit direction of travel
-uniform vec3 u_light_rgb[MAX_LIGHTS];  // point: intensity I (E = I / d^2); directional: irradiance E
+uniform int u_light_kind[MAX_LIGHTS];  // 0 point, 1 directional, 2 spot, 3 projective light
+uniform vec3 u_light_vec[MAX_LIGHTS];  // point, spot, projective: position; directional: unit direction of travel
+uniform vec3 u_light_rgb[MAX_LIGHTS];  // point, spot, projective: intensity I (E = I(omega) / d^2); directional: irradiance E
+uniform vec3 u_light_axis[MAX_LIGHTS]; // spot: the cone's axis; projective: forward
+uniform vec3 u_light_right[MAX_LIGHTS];// projective: right
+uniform vec3 u_light_up[MAX_LIGHTS];   // projective: up
+uniform vec4 u_light_cone[MAX_LIGHTS]; // spot: (cos outer, cos inner, -, -); projective: (-, -, tan_x, tan_y)
+uniform sampler2D u_projector;         // the projective light's texture, row 0 the top of the picture
+uniform ivec2 u_projector_size;        // its (W, H)
 uniform vec3 u_ambient;                // sum of the ambient lights
 uniform float u_phase_g;               // Henyey-Greenstein mean cosine (0: isotropic)
 uniform float u_shadow_step;
 uniform int u_homogeneous;             // 1: Beer's law in closed form along shadow rays
-uniform sampler2D u_albedo;            // albedo table, looked up like u_transfer
 uniform vec3 u_spacing;
+#endif
+
+#ifdef VOLKIT_LIGHTS
+uniform sampler2D u_albedo;            // albedo table, looked up like u_transfer
 
 vec3 albedo_at(float value) {
     float f = clamp((value - u_domain.x) * u_table_scale, 0.0, float(u_table_size - 1));
@@ -25,6 +36,12 @@ vec3 albedo_at(float value) {
     float w = f - float(j);
     return ((1.0 - w) * texelFetch(u_albedo, ivec2(j, 0), 0) + w * texelFetch(u_albedo, ivec2(j + 1, 0), 0)).rgb;
 }
+#endif
+
+#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
+#ifdef VOLKIT_SURFACES
+float surface_visibility(vec3 p, vec3 w, float dist);  // surfaces.glsl: slide 38's V
+#endif
 
 float phase_hg(float c) {
     float g = u_phase_g;
@@ -73,20 +90,57 @@ float shadow_transmittance(vec3 p, vec3 w, float dist) {
     return T;
 }
 
-// Light i seen from p: unit direction w towards it, distance, unshadowed radiance E
-// (point: I / d^2; directional: its irradiance, at "infinite" distance).
+// The spot light's cone: smoothstep(cos outer, cos inner, c); a step where they meet.
+// CPU twin: volkit._lights.smoothstep (SpotLight.falloff).
+float spot_falloff(float c, vec4 cone) {
+    float width = cone.y - cone.x;
+    if (!(width > 0.0)) return c >= cone.x ? 1.0 : 0.0;
+    float t = clamp((c - cone.x) / width, 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+// The projector's texture at frustum coordinates (x, y) in [-1, 1]: bilinear between texel
+// centres, clamped. CPU twin: volkit._lights.ProjectiveLight.lookup.
+vec3 projector_lookup(float x, float y) {
+    int w = u_projector_size.x, h = u_projector_size.y;
+    float col = clamp((x + 1.0) * 0.5 * float(w) - 0.5, 0.0, float(w - 1));
+    float row = clamp((1.0 - y) * 0.5 * float(h) - 0.5, 0.0, float(h - 1));
+    int c0 = min(int(floor(col)), max(w - 2, 0)), r0 = min(int(floor(row)), max(h - 2, 0));
+    int c1 = min(c0 + 1, w - 1), r1 = min(r0 + 1, h - 1);
+    float fc = col - float(c0), fr = row - float(r0);
+    vec3 top = (1.0 - fc) * texelFetch(u_projector, ivec2(c0, r0), 0).rgb + fc * texelFetch(u_projector, ivec2(c1, r0), 0).rgb;
+    vec3 bottom = (1.0 - fc) * texelFetch(u_projector, ivec2(c0, r1), 0).rgb + fc * texelFetch(u_projector, ivec2(c1, r1), 0).rgb;
+    return (1.0 - fr) * top + fr * bottom;
+}
+
+// Light i seen from p: unit direction w towards it, distance, unshadowed irradiance E
+// (point: I / d^2; spot: I * cone / d^2; projective: I * texture / d^2;
+// directional: its irradiance, at "infinite" distance).
 void light_incident(int i, vec3 p, out vec3 w, out float dist, out vec3 E) {
-    if (u_light_kind[i] == 0) {
-        vec3 v = u_light_vec[i] - p;
-        dist = max(length(v), 1e-12);
-        w = v / dist;
-        E = u_light_rgb[i] / (dist * dist);
-    } else {
+    int kind = u_light_kind[i];
+    if (kind == 1) {
         w = -u_light_vec[i];
         dist = 3.0e38;
         E = u_light_rgb[i];
+        return;
+    }
+    vec3 v = u_light_vec[i] - p;
+    dist = max(length(v), 1e-12);
+    w = v / dist;
+    E = u_light_rgb[i] / (dist * dist);
+    if (kind == 2) {
+        E *= spot_falloff(dot(-w, u_light_axis[i]), u_light_cone[i]);
+    } else if (kind == 3) {
+        vec3 q = p - u_light_vec[i];
+        float z = dot(q, u_light_axis[i]);
+        float x = dot(q, u_light_right[i]) / ((z > 0.0 ? z : 1.0) * u_light_cone[i].z);
+        float y = dot(q, u_light_up[i]) / ((z > 0.0 ? z : 1.0) * u_light_cone[i].w);
+        E *= (z > 0.0 && abs(x) <= 1.0 && abs(y) <= 1.0) ? projector_lookup(x, y) : vec3(0.0);
     }
 }
+#endif
+
+#ifdef VOLKIT_LIGHTS
 
 vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
     vec3 a = albedo_at(value);
@@ -97,7 +151,11 @@ vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
         vec3 w, E;
         float dist;
         light_incident(i, p, w, dist, E);
-        inscatter += phase_hg(dot(w, d)) * shadow_transmittance(p, w, dist) * E;
+        float T = shadow_transmittance(p, w, dist);
+#ifdef VOLKIT_SURFACES
+        T *= surface_visibility(p, w, dist);
+#endif
+        inscatter += phase_hg(dot(w, d)) * T * E;
     }
     return Lv + a * inscatter;
 }

@@ -40,7 +40,7 @@ void isosurface(vec3 o, vec3 d, float t_enter, float t_exit, int n, out vec3 L, 
         }
     }
     if (!hit) {
-        L = u_background;
+        L = g_background;  // u_background, or the surface behind (surfaces.glsl)
         T = 1.0;
         depth = t_exit;
         return;

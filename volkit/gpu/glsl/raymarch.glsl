@@ -31,7 +31,8 @@
 //
 // Python prepends "#version ...", the marcher's defines, VOLKIT_SKIP_EMPTY when
 // empty-space skipping is on (shipped stages, midpoint rule) and
-// VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays).
+// VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays) and
+// VOLKIT_SURFACES for scenes with opaque surfaces (surfaces.glsl).
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -98,7 +99,13 @@ float reconstruct_volume(vec3 g) { return reconstruct(u_volume, g).r; }
 // The direction of the ray being marched (lit samples scatter light into it).
 vec3 g_ray_dir;
 
+// What lies behind the marched medium: u_background, or the radiance of the first surface the
+// ray hits (surfaces.glsl, VOLKIT_SURFACES: slide 36's trace()).
+vec3 g_background;
+
 //@include lights.glsl
+
+//@include surfaces.glsl
 
 // The classified volume at grid point g, the k-th interval's point "which"
 // (0 its midpoint, 1 its start, 2 its end); with lights, the light it scatters.
@@ -122,7 +129,7 @@ int interval_count(float chord, float uj) {
 
 // A marched ray's outputs: the background behind it unless it terminated, and the diagnostics.
 void finish(vec3 L, float T, int taken, int evaluated, bool stopped, float depth, out vec4 radiance, out vec4 diag) {
-    if (!stopped) L += T * u_background;
+    if (!stopped) L += T * g_background;
     radiance = vec4(L, T);
     diag = vec4(float(taken), depth, stopped ? 1.0 : 0.0, float(evaluated));
 }
@@ -200,8 +207,12 @@ void main() {
     if (u_ortho == 0) d = normalize(u_forward + offset);
     else o = u_eye + offset;
     g_ray_dir = d;
+    g_background = u_background;
 
     float t_enter, t_exit;
     intersect_box(o, d, t_enter, t_exit);
+#ifdef VOLKIT_SURFACES
+    surfaces_clip(o, d, t_enter, t_exit);
+#endif
     march_ray(px, py, o, d, t_enter, t_exit, out_radiance, out_diag);
 }

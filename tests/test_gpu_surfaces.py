@@ -1,0 +1,96 @@
+"""GPU surfaces (glsl/surfaces.glsl) and the spot and projective lights (glsl/lights.glsl) against the CPU twin.
+
+Runs on llvmpipe in CI and fails (never skips) without an OpenGL context. Tolerances as in test_gpu_light.py: float32
+rounding of each sample's contribution summed over a ray (~1e-6 relative), plus at most threshold * max radiance where
+the two renderers terminate a ray one sample apart, and a surface point's shadow ray or visibility decided the other
+way where the float32 hit lands within rounding of an edge (a cone's, a frustum's, a silhouette's): a few such pixels
+of radiance up to ~2 stay below 2e-3 in the mean only if they are rare, so the mean bound is 1e-4.
+"""
+
+import numpy as np
+import pytest
+
+import volkit
+from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
+from volkit import light as Lt
+from volkit import surface as S
+from volkit.acquire import constant, gaussian_blobs
+
+pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
+MAX_TOL, MEAN_TOL = 2e-3, 1e-4
+RHO = 0.6
+
+
+def _compare(scene, w=32, h=32, gpu_kw=None, **kw):
+    img = volkit.render(scene, w, h, backend="gpu", **(gpu_kw or {}), **kw)
+    ref = volkit.render(gpu.cpu_twin(scene), w, h, **kw)
+    d = np.abs(img.radiance - ref.radiance)
+    assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, (d.max(), d.mean())
+    return img, ref
+
+
+def _smoke_over_a_floor(albedo=True):
+    vol = gaussian_blobs(shape=(20, 20, 20), centers=[[-0.3, 0, 0], [0.35, 0.2, 0.1]], sigmas=[0.25, 0.2])
+    kw = dict(albedo=[[0.9, 0.8, 0.7]] * 3) if albedo else {}
+    tf = TransferFunction.from_points([0, 0.05, 1], [0, 0, 8], [[0, 0, 0], [0.02, 0.01, 0], [0.1, 0.05, 0.0]], **kw)
+    texture = np.random.default_rng(1).random((6, 8, 3))
+    lights = (Lt.SpotLight((0.5, -0.5, 2.5), (-0.2, 0.2, -1), (40, 35, 30), 15, 30),
+              Lt.ProjectiveLight((-1.5, 1.0, 2.0), (0, 0, -0.5), texture, up=(0, 0, 1), fov=50, intensity=10),
+              Lt.DirectionalLight((0.3, 0.2, -1), 0.5), Lt.AmbientLight(0.05))
+    surfaces = (S.Plane((0, 0, -1.05), (0, 0, 1), S.Lambert((0.7, 0.6, 0.5))),
+                S.Sphere((0.6, -0.5, -0.5), 0.35, S.BlinnPhong((0.5, 0.3, 0.3), 0.3, 20)))
+    return Scene(vol, tf, Camera.orbit(distance=4, azimuth=25, elevation=25), background=(0.05, 0.05, 0.1),
+                 lights=lights, surfaces=surfaces)
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(threshold=0.0, seed=3, shadow_step=0.08)])
+def test_lit_smoke_over_a_floor_and_a_sphere_with_spot_projective_and_directional_lights(kw):
+    img, ref = _compare(_smoke_over_a_floor(), **kw)
+    assert ref.radiance.max() > 0.5  # the lights reach the surfaces
+
+
+def test_surfaces_behind_a_medium_that_only_absorbs():
+    # VOLKIT_SURFACES without VOLKIT_LIGHTS: the medium has no albedo, the surfaces are lit through it
+    scene = _smoke_over_a_floor(albedo=False)
+    assert not scene.lit
+    _compare(scene, march="front_to_back", gpu_kw=dict(skip_empty=False))
+
+
+def test_an_isosurface_seen_above_a_floor():
+    # the ray-cast isosurface's miss branch composites what lies behind it: the floor
+    scene = _smoke_over_a_floor(albedo=False)
+    _compare(scene, march=volkit.iso.raycast_isosurface(0.5))
+
+
+def test_the_gpu_spot_cone_and_projected_texels_match_their_closed_forms():
+    # the closed forms of test_surfaces.py, on the GPU: float32 rounding only (relative ~1e-6)
+    vol, tf = constant(shape=(5, 5, 5)), TransferFunction.from_points([0, 2], [0, 0], [[0, 0, 0]] * 2)
+    floor = (S.Plane((0, 0, 0), (0, 0, 1), S.Lambert(RHO)),)
+    cam = Camera(eye=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=6.0)
+    x = (2 * (np.arange(18) + 0.5) / 18 - 1) * 3
+    X, Y = np.meshgrid(x, -x)
+    tex = np.arange(16, dtype=float).reshape(4, 4) / 15 + 0.1
+    proj = Lt.ProjectiveLight((0, 0, 2), (0, 0, 0), tex, up=(0, 1, 0), fov=90.0, intensity=2.0)
+    same = dict(backend="gpu", march="front_to_back", skip_empty=False)  # one program for both renders
+    img = volkit.render(Scene(vol, tf, cam, lights=(proj,), surfaces=floor), 18, 18, **same)
+    at = np.ix_(4 + 3 * np.arange(4), 4 + 3 * np.arange(4))
+    d2 = X[at] ** 2 + Y[at] ** 2 + 4.0
+    np.testing.assert_allclose(img.radiance[..., 0][at], RHO / np.pi * 2.0 * tex * 2.0 / np.sqrt(d2) / d2, rtol=1e-5)
+    spot = Lt.SpotLight((0, 0, 1), (0, 0, -1), 3.0, 20.0, 35.0)
+    img = volkit.render(Scene(vol, tf, cam, lights=(spot,), surfaces=floor), 18, 18, **same)
+    d2 = X * X + Y * Y + 1.0
+    ca = 1.0 / np.sqrt(d2)
+    t = np.clip((ca - np.cos(np.radians(35))) / (np.cos(np.radians(20)) - np.cos(np.radians(35))), 0, 1)
+    np.testing.assert_allclose(img.radiance[..., 0], RHO / np.pi * 3.0 * t * t * (3 - 2 * t) * ca / d2, rtol=1e-5,
+                               atol=1e-7)
+
+
+def test_what_the_gpu_cannot_do_with_surfaces_is_refused():
+    scene = _smoke_over_a_floor(albedo=False)
+    mesh = S.Mesh([[0, 0, -1], [1, 0, -1], [0, 1, -1]], [[0, 1, 2]])
+    with pytest.raises(VolkitError, match="needs backend='cpu'"):
+        volkit.render(Scene(scene.volume, scene.transfer, scene.camera, surfaces=(mesh,)), 4, 4, backend="gpu")
+    two = scene.lights + (Lt.ProjectiveLight((1, 1, 2), texture=np.ones((2, 2))),)
+    with pytest.raises(VolkitError, match="one projective light"):
+        volkit.render(Scene(scene.volume, scene.transfer, scene.camera, lights=two, surfaces=scene.surfaces), 4, 4,
+                      backend="gpu")

@@ -1,0 +1,108 @@
+// surfaces.glsl: opaque surfaces inside the medium, slide 36's trace() behind the volume (VOLKIT_SURFACES).
+//
+// CPU twin: volkit.surface.SurfaceShader (hits: volkit._surfaces.first_hit, V: volkit._surfaces.visibility,
+// shading: volkit.surface.shade).
+//
+// main() calls surfaces_clip(): the camera ray's chord ends at the first plane or sphere it hits,
+// and g_background (what finish() composites behind the medium) becomes that surface's radiance:
+//   albedo * ambient + sum_lights brdf * E * cos theta_i * T_shadow * V
+// with the normal turned towards the eye (two-sided), T_shadow the medium's shadow ray
+// (lights.glsl) and V = 0 where a surface lies between the point and the light.
+#ifdef VOLKIT_SURFACES
+#define MAX_SURFACES 8
+const float SURFACE_EPS = 1e-4;  // volkit._surfaces.SURFACE_EPS
+const float SURFACE_NONE = 3.0e38;
+uniform int u_n_surfaces;
+uniform int u_surf_kind[MAX_SURFACES];     // 0 plane, 1 sphere
+uniform vec3 u_surf_a[MAX_SURFACES];       // plane: a point on it; sphere: centre
+uniform vec4 u_surf_b[MAX_SURFACES];       // plane: (unit normal, -); sphere: (radius, -, -, -)
+uniform vec3 u_surf_albedo[MAX_SURFACES];  // diffuse reflectance (Lambert, Blinn-Phong)
+uniform vec3 u_surf_spec[MAX_SURFACES];    // Blinn-Phong specular reflectance (0: Lambert)
+uniform float u_surf_shine[MAX_SURFACES];  // Blinn-Phong exponent
+
+// Surface i along the ray o + t d: t of the first hit beyond SURFACE_EPS (SURFACE_NONE if none), its normal n.
+float surface_hit(int i, vec3 o, vec3 d, out vec3 n) {
+    n = vec3(0.0, 0.0, 1.0);
+    if (u_surf_kind[i] == 0) {
+        n = u_surf_b[i].xyz;
+        float denom = dot(d, n);
+        if (denom == 0.0) return SURFACE_NONE;
+        float t = dot(u_surf_a[i] - o, n) / denom;
+        return t > SURFACE_EPS ? t : SURFACE_NONE;
+    }
+    vec3 oc = o - u_surf_a[i];
+    float b = dot(oc, d);
+    vec3 perp = oc - b * d;  // the centre's offset from the ray: no cancellation far away
+    float r = u_surf_b[i].x;
+    float disc = r * r - dot(perp, perp);
+    if (disc < 0.0) return SURFACE_NONE;
+    float root = sqrt(disc);
+    float t = -b - root;
+    if (!(t > SURFACE_EPS)) t = -b + root;
+    if (!(t > SURFACE_EPS)) return SURFACE_NONE;
+    n = (o + t * d - u_surf_a[i]) / r;
+    return t;
+}
+
+// The nearest surface along the ray: its t (SURFACE_NONE if none), index (-1) and normal.
+float surfaces_first_hit(vec3 o, vec3 d, out int index, out vec3 n) {
+    float best = SURFACE_NONE;
+    index = -1;
+    n = vec3(0.0, 0.0, 1.0);
+    for (int i = 0; i < u_n_surfaces; ++i) {
+        vec3 ni;
+        float t = surface_hit(i, o, d, ni);
+        if (t < best) {
+            best = t;
+            index = i;
+            n = ni;
+        }
+    }
+    return best;
+}
+
+float surface_visibility(vec3 p, vec3 w, float dist) {
+    int index;
+    vec3 n;
+    return surfaces_first_hit(p, w, index, n) >= dist ? 1.0 : 0.0;
+}
+
+// Lambert albedo / pi plus the normalised Blinn-Phong lobe (volkit._surfaces.BlinnPhong).
+vec3 surface_brdf(int i, vec3 n, vec3 wi, vec3 wo) {
+    vec3 f = u_surf_albedo[i] / 3.141592653589793;
+    if (max(max(u_surf_spec[i].r, u_surf_spec[i].g), u_surf_spec[i].b) > 0.0) {
+        vec3 h = wi + wo;
+        h = h / max(length(h), 1e-30);
+        float nh = clamp(dot(n, h), 0.0, 1.0);
+        float s = u_surf_shine[i];
+        f += u_surf_spec[i] * ((s + 8.0) / (8.0 * 3.141592653589793) * pow(nh, s));
+    }
+    return f;
+}
+
+vec3 surface_radiance(int i, vec3 p, vec3 n, vec3 wo) {
+    if (dot(n, wo) < 0.0) n = -n;  // two-sided: the side the eye sees
+    vec3 L = u_surf_albedo[i] * u_ambient;
+    for (int k = 0; k < u_n_lights; ++k) {
+        vec3 w, E;
+        float dist;
+        light_incident(k, p, w, dist, E);
+        float c = dot(n, w);
+        if (!(c > 0.0 && max(max(E.r, E.g), E.b) > 0.0)) continue;
+        float V = surface_visibility(p + SURFACE_EPS * n, w, dist);
+        if (V == 0.0) continue;
+        L += surface_brdf(i, n, w, wo) * E * (c * shadow_transmittance(p, w, dist) * V);
+    }
+    return L;
+}
+
+// Clip the chord [t_enter, t_exit] at the first surface; what lies behind the medium becomes its radiance.
+void surfaces_clip(vec3 o, vec3 d, float t_enter, inout float t_exit) {
+    int index;
+    vec3 n;
+    float t = surfaces_first_hit(o, d, index, n);
+    if (index < 0) return;
+    g_background = surface_radiance(index, o + t * d, n, -d);
+    t_exit = max(min(t_exit, t), t_enter);
+}
+#endif
