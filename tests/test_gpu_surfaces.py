@@ -90,6 +90,8 @@ def test_what_the_gpu_cannot_do_with_surfaces_is_refused():
     mesh = S.Mesh([[0, 0, -1], [1, 0, -1], [0, 1, -1]], [[0, 1, 2]])
     with pytest.raises(VolkitError, match="needs backend='cpu'"):
         volkit.render(Scene(scene.volume, scene.transfer, scene.camera, surfaces=(mesh,)), 4, 4, backend="gpu")
+    with pytest.raises(VolkitError, match="does not see surfaces on the GPU"):
+        volkit.render(scene, 4, 4, backend="gpu", march="mip")
     two = scene.lights + (Lt.ProjectiveLight((1, 1, 2), texture=np.ones((2, 2))),)
     with pytest.raises(VolkitError, match="one projective light"):
         volkit.render(Scene(scene.volume, scene.transfer, scene.camera, lights=two, surfaces=scene.surfaces), 4, 4,

@@ -68,7 +68,7 @@ def render(
     # a thick-step warning points at the caller of volkit.render (through the dispatcher)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
                                        stacklevel=5)
-    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold)
+    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
     post_fn = _post.get_post(post)
     chunk = int(chunk)
     if chunk < 1:
@@ -176,7 +176,7 @@ def trace(
     if abs(norm - 1.0) > 1e-12:
         d = d / norm
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold)
-    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold)
+    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
     te, tx = _oblique.ray_interval(scene.volume, o[None], d[None])
     tx, behind = _behind(surfaces, o[None], d[None], te, tx, scene.background)
     res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background if behind is None else 0.0,

@@ -17,7 +17,7 @@ import volkit.surface as _surface
 import volkit._validate as _validate
 import volkit.registry as registry
 from ._budget import Progress
-from ._errors import check_positive, check_seed
+from ._errors import VolkitError, check_positive, check_seed
 from ._majorant import majorant
 from ._scene import Image, RayRecord, Scene
 from ._volume import Volume
@@ -195,7 +195,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     return field, march, step
 
 
-def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0):
+def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0, march=None):
     """The surfaces of a render and what shading them needs (:class:`volkit.surface.SurfaceShader`), or None.
 
     The shadow rays from the surfaces take the lit medium's choices: the
@@ -212,6 +212,8 @@ def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow
     shadow : callable, optional
     shadow_step : float, optional
     threshold : float
+    march : marcher, optional
+        Refused when it does not composite ``L + T * background`` (``march.composites`` False: a projection).
 
     Returns
     -------
@@ -220,6 +222,9 @@ def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow
     """
     if not scene.surfaces:
         return None
+    if not getattr(march, "composites", True):
+        raise VolkitError(f"march={getattr(march, '__name__', march)!r} projects values and sees no surfaces; render a "
+                          "scene with surfaces with a compositing marcher (front_to_back) or without its surfaces")
     shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
     if shadow is None:

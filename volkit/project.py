@@ -82,6 +82,7 @@ class Projection(MarchSpec):
 
     window: tuple | None = None
     reduce: ClassVar[str] = ""
+    composites: ClassVar[bool] = False  # a projected value, not L + T * background: no surfaces behind it
 
     def __post_init__(self):
         if self.window is not None:

@@ -119,11 +119,14 @@ class MarchSpec:
 
     Subclasses set ``kind`` (their registry name, which the GPU engine dispatches on)
     and implement ``__call__`` with the marcher signature. ``jitters`` says whether
-    the marcher honours per-pixel jitter offsets.
+    the marcher honours per-pixel jitter offsets; ``composites`` whether its
+    radiance is ``L + T * background`` (what a surface behind the medium needs,
+    :mod:`volkit.surface`); a projection's is not.
     """
 
     kind: ClassVar[str] = ""
     jitters: ClassVar[bool] = True
+    composites: ClassVar[bool] = True
 
     @property
     def __name__(self) -> str:  # what Image.info["march"] shows

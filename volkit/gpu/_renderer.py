@@ -631,9 +631,9 @@ class Renderer:
         surfaces = tuple(getattr(scene, "surfaces", ()))
         if not surfaces:
             return False
-        if row.lights == "own":
-            raise VolkitError(f"march={row.name!r} does not see surfaces on the GPU; render the scene with a marcher "
-                              "(front_to_back) or backend='cpu'")
+        if row.lights == "own" or row.value:  # the path tracer; a projection (no L + T * background)
+            raise VolkitError(f"march={row.name!r} does not see surfaces on the GPU; render the scene with a compositing "
+                              "marcher (front_to_back) or backend='cpu'")
         return True
 
     def check_surface_budget(self, scene, shadow_step):
