@@ -118,7 +118,18 @@ class TetMesh:
         return self.points.min(axis=0), self.points.max(axis=0)
 
     def resample(self, shape=(32, 32, 32), bounds=None, outside=0.0, barycentric=barycentric, return_report=False):
-        """Barycentric resampling to a Volume (see :func:`resample_tetrahedra`)."""
+        """Barycentric resampling to a Volume (see :func:`resample_tetrahedra`).
+
+        Parameters
+        ----------
+        shape, bounds, outside, barycentric, return_report :
+            As in :func:`resample_tetrahedra` (default a 32^3 grid over the mesh's bounding box).
+
+        Returns
+        -------
+        Volume or (Volume, ResampleReport)
+            As :func:`resample_tetrahedra`.
+        """
         return resample_tetrahedra(self, shape, bounds, outside, barycentric, return_report)
 
 
@@ -145,6 +156,14 @@ def resample_tetrahedra(mesh: TetMesh, shape=(32, 32, 32), bounds=None, outside=
         ``barycentric(vertices (..., 4, 3), points (..., 3)) -> (..., 4)``; pass your own to test it.
     return_report : bool
         Also return a :class:`ResampleReport` (covered nodes, degenerate cells).
+    batch : int
+        Most (cell, candidate node) pairs tested at once (default 1e6): bounds the memory, not the result.
+
+    Returns
+    -------
+    Volume or (Volume, ResampleReport)
+        The resampled values (spacing and origin from ``bounds``), and with ``return_report`` the nodes
+        covered by a cell and the number of degenerate (flat) cells skipped.
     """
     pts, spacing, origin = _target_grid(shape, bounds, mesh.bounds)
     n = np.asarray(pts.shape[:3])
@@ -225,7 +244,14 @@ class CurvilinearGrid:
         return p.min(axis=0), p.max(axis=0)
 
     def to_tetrahedra(self) -> TetMesh:
-        """Split every hexahedral cell into 6 tetrahedra (Freudenthal); the same nodes and values."""
+        """Split every hexahedral cell into 6 tetrahedra (Freudenthal); the same nodes and values.
+
+        Returns
+        -------
+        TetMesh
+            ``6 (ni - 1)(nj - 1)(nk - 1)`` tetrahedra on the grid's nodes; neighbouring cells share faces
+            (the split is the same in every cell).
+        """
         ni, nj, nk = self.points.shape[:3]
         i, j, k = np.meshgrid(np.arange(ni - 1), np.arange(nj - 1), np.arange(nk - 1), indexing="ij")
         base = np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1)  # (cells, 3)
@@ -239,6 +265,22 @@ class CurvilinearGrid:
         VTK interpolates a hexahedral cell trilinearly in its parametric
         coordinates instead; both reproduce linear fields, and differ by
         O(h^2) on curved ones.
+
+        Parameters
+        ----------
+        shape : 3 ints
+            Nodes of the output grid (default 32^3).
+        bounds : ((x0, y0, z0), (x1, y1, z1)), optional
+            Corners of the output grid (default the grid's bounding box).
+        outside : float
+            Value of nodes no cell covers (default 0).
+        return_report : bool
+            Also return a :class:`ResampleReport`.
+
+        Returns
+        -------
+        Volume or (Volume, ResampleReport)
+            As :func:`resample_tetrahedra`.
         """
         return self.to_tetrahedra().resample(shape, bounds, outside, return_report=return_report)
 
@@ -262,7 +304,18 @@ class PointCloud:
 
     def resample(self, shape=(32, 32, 32), bounds=None, method="gaussian", radius=None, sharpness=2.0, k=8,
                  power=2.0, outside=0.0, return_report=False):
-        """Neighbourhood resampling to a Volume (see :func:`resample_points`)."""
+        """Neighbourhood resampling to a Volume (see :func:`resample_points`).
+
+        Parameters
+        ----------
+        shape, bounds, method, radius, sharpness, k, power, outside, return_report :
+            As in :func:`resample_points` (default a 32^3 grid, Gaussian kernel).
+
+        Returns
+        -------
+        Volume or (Volume, ResampleReport)
+            As :func:`resample_points`.
+        """
         return resample_points(self, shape, bounds, method, radius, sharpness, k, power, outside, return_report)
 
 
@@ -284,6 +337,34 @@ def resample_points(cloud: PointCloud, shape=(32, 32, 32), bounds=None, method="
     Nodes with no sample in reach get ``outside``; the report counts the others.
     ``radius`` defaults to twice the mean spacing of the samples,
     ``2 (volume of the bounding box / n)^(1/3)``.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The samples.
+    shape : 3 ints
+        Nodes of the output grid (default 32^3).
+    bounds : ((x0, y0, z0), (x1, y1, z1)), optional
+        Corners of the output grid (default the cloud's bounding box).
+    method : {"gaussian", "idw", "nearest"}
+        The interpolation (see Methods; default ``"gaussian"``).
+    radius : float, optional
+        Reach in world units (default above); for ``idw`` and ``nearest`` 0 or less means unlimited.
+    sharpness : float
+        Gaussian kernel sharpness (default 2: the weight at ``radius`` is ``exp(-4)``).
+    k : int
+        Neighbours of ``idw`` (default 8).
+    power : float
+        Distance exponent of ``idw`` (default 2).
+    outside : float
+        Value of nodes with no sample in reach (default 0).
+    return_report : bool
+        Also return a :class:`ResampleReport` (nodes that found a sample).
+
+    Returns
+    -------
+    Volume or (Volume, ResampleReport)
+        The resampled values (spacing and origin from ``bounds``), and with ``return_report`` the report.
     """
     from scipy.spatial import cKDTree
 
@@ -337,6 +418,22 @@ def warped_grid(field, shape=(12, 12, 12), bounds=((-1, -1, -1), (1, 1, 1)), amp
     The displacement ``amplitude * (sin(pi x) sin(pi y), sin(pi y) sin(pi z), sin(pi z) sin(pi x))``
     (coordinates and displacement in units of the half-extent) has no normal component on the box
     faces, so the warped grid fills the same box. Keep ``amplitude`` below 1/pi so no cell folds over.
+
+    Parameters
+    ----------
+    field : callable
+        ``field(points (..., 3)) -> values (...)``, evaluated at the warped nodes.
+    shape : 3 ints
+        Nodes ``(ni, nj, nk)`` (default 12^3).
+    bounds : ((x0, y0, z0), (x1, y1, z1))
+        The box (default ``[-1, 1]^3``).
+    amplitude : float
+        Displacement in units of the half-extent (default 0.1).
+
+    Returns
+    -------
+    CurvilinearGrid
+        The warped nodes and ``field`` at them.
     """
     pts, _, _ = grid(shape, bounds)
     lo, hi = (np.asarray(b, float) for b in bounds)
@@ -349,7 +446,20 @@ def warped_grid(field, shape=(12, 12, 12), bounds=((-1, -1, -1), (1, 1, 1)), amp
 
 
 def tetrahedralize(points, values) -> TetMesh:
-    """Delaunay tetrahedralisation of scattered points (scipy.spatial.Delaunay) into a TetMesh."""
+    """Delaunay tetrahedralisation of scattered points (scipy.spatial.Delaunay) into a TetMesh.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 3)
+        At least 4 points, not all in one plane.
+    values : array_like, shape (n,)
+        The value at each point.
+
+    Returns
+    -------
+    TetMesh
+        The points, the Delaunay tetrahedra (filling their convex hull) and the values.
+    """
     from scipy.spatial import Delaunay
 
     points = check_points(points).reshape(-1, 3)
@@ -371,7 +481,20 @@ def _pyvista():
 
 def to_pyvista(obj, name="values"):
     """A pyvista dataset holding the same data: Volume -> ImageData, CurvilinearGrid -> StructuredGrid,
-    TetMesh -> UnstructuredGrid (tetrahedra), PointCloud -> PolyData (vertices). Values go to ``point_data[name]``."""
+    TetMesh -> UnstructuredGrid (tetrahedra), PointCloud -> PolyData (vertices). Values go to ``point_data[name]``.
+
+    Parameters
+    ----------
+    obj : Volume, CurvilinearGrid, TetMesh or PointCloud
+        The data to convert (a multi-channel Volume gives one vector per point).
+    name : str
+        Name of the point-data array, made the active scalars (default ``"values"``).
+
+    Returns
+    -------
+    pyvista.DataSet
+        ImageData, StructuredGrid, UnstructuredGrid or PolyData (points in Fortran order, as VTK stores them).
+    """
     pv = _pyvista()
     if isinstance(obj, Volume):
         ds = pv.ImageData(dimensions=obj.shape, spacing=tuple(obj.spacing), origin=tuple(obj.origin))
@@ -411,6 +534,18 @@ def from_pyvista(ds, array=None):
     ``ImageData`` (axis-aligned) -> Volume; ``StructuredGrid`` -> CurvilinearGrid;
     ``UnstructuredGrid`` of tetrahedra -> TetMesh; ``PolyData`` -> PointCloud.
     ``array`` names the point-data array (default the active scalars).
+
+    Parameters
+    ----------
+    ds : pyvista.DataSet
+        ImageData (axis-aligned), StructuredGrid, UnstructuredGrid of tetrahedra only, or PolyData.
+    array : str, optional
+        The point-data array to read (default the active scalars, else the first point array).
+
+    Returns
+    -------
+    Volume, CurvilinearGrid, TetMesh or PointCloud
+        The same nodes and values as a volkit object.
     """
     pv = _pyvista()
     vals = _array(ds, array)
