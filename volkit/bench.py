@@ -48,6 +48,18 @@ from .march import intersect_box, interval_count
 
 
 def throughput_scene(n=128):
+    """The throughput benchmark's scene: two Gaussian blobs in an ``n^3`` volume, the fire preset, orthographic.
+
+    Parameters
+    ----------
+    n : int
+        Nodes per axis of the volume (default 128).
+
+    Returns
+    -------
+    Scene
+        Named ``blobs{n}``; an orthographic camera on the +z axis, 2 world units high: the default [-1, 1] box fills it.
+    """
     vol = gaussian_blobs(shape=(n, n, n), centers=[[-0.3, 0.0, 0.0], [0.35, 0.2, 0.1]], sigmas=[0.3, 0.25])
     tf = TransferFunction.preset("fire", density=1.0)
     cam = Camera(eye=(0, 0, 3.0), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=2.0)
@@ -59,6 +71,24 @@ def naive_render(scene, width, height, step):
 
     Same sample positions and result as the reference (no early termination);
     kept only as the speed baseline.
+
+    Parameters
+    ----------
+    scene : Scene
+        Volume, transfer function and camera (lights, phase and the scene's marcher are ignored).
+    width, height : int
+        Image size in pixels.
+    step : float
+        Distance between samples along each ray, in world units.
+
+    Returns
+    -------
+    radiance : ndarray, shape (width * height, 3)
+        Emitted radiance per ray (no background).
+    transmittance : ndarray, shape (width * height,)
+        Transmittance left along each ray.
+    samples : int
+        Number of samples taken, summed over the rays.
     """
     vol, tf = scene.volume, scene.transfer
 
@@ -103,6 +133,25 @@ def _time(fn, repeat=3):
 
 
 def bench_throughput(size=256, n=128, steps=256, repeat=3):
+    """Reference renderer against :func:`naive_render` on :func:`throughput_scene`, in the same run.
+
+    Parameters
+    ----------
+    size : int
+        Image width and height in pixels (default 256).
+    n : int
+        Volume nodes per axis (default 128).
+    steps : int
+        Steps across the volume's width of 2 world units (``step = 2 / steps``, default 256).
+    repeat : int
+        Timing repeats; the best is kept (the naive marcher runs ``repeat - 1`` times, at least once).
+
+    Returns
+    -------
+    dict
+        Seconds and million samples per second of both, their ratio ``speedup_vs_naive``, their largest
+        radiance difference, and the time and sample count with the default early termination.
+    """
     scene = throughput_scene(n)
     step = 2.0 / steps
     render(scene, 16, 16, step=step)  # warm caches
@@ -122,7 +171,23 @@ def bench_throughput(size=256, n=128, steps=256, repeat=3):
 
 
 def bench_loaded(size=64, n=256, repeat=3):
-    """Render time of a loaded volume over that of the same array built in memory (same scene, same run)."""
+    """Render time of a loaded volume over that of the same array built in memory (same scene, same run).
+
+    Parameters
+    ----------
+    size : int
+        Image width and height in pixels (default 64: small, so a per-call cost of the volume would show).
+    n : int
+        Volume nodes per axis (default 256), written to a Fortran-ordered float32 raw file and loaded back.
+    repeat : int
+        Timing repeats; the best is kept.
+
+    Returns
+    -------
+    dict
+        ``memory_s``, ``loaded_s``, their ratio ``loaded_over_memory`` (1 when loading costs nothing at render
+        time) and the largest radiance difference (0: the same samples).
+    """
     import tempfile
 
     scene = throughput_scene(n)
@@ -158,14 +223,39 @@ print(base, peak)
 
 
 def bench_memory(size=1024):
-    """Peak resident memory (MiB) of a render in a fresh process, and the increase over the loaded scene."""
+    """Peak resident memory (MiB) of a render in a fresh process, and the increase over the loaded scene.
+
+    Parameters
+    ----------
+    size : int
+        Image width and height of the render (default 1024), of the 128^3 :func:`throughput_scene`.
+
+    Returns
+    -------
+    dict
+        ``peak_rss_MiB`` and ``render_increase_MiB`` (peak minus the resident memory after a tiny warm-up render).
+    """
     r = subprocess.run([sys.executable, "-c", _MEM_CHILD.format(size=size)], capture_output=True, text=True, check=True)
     base, peak = (int(v) / 1024 for v in r.stdout.split())
     return {"image": f"{size}x{size}", "peak_rss_MiB": peak, "render_increase_MiB": peak - base}
 
 
 def bench_accuracy(size=48, quick=False):
-    """Time against error for each marcher and filter on the blobs scene."""
+    """Time against error for each marcher and filter on the blobs scene.
+
+    Parameters
+    ----------
+    size : int
+        Image width and height (default 48).
+    quick : bool
+        Three step sizes instead of five (CI smoke run).
+
+    Returns
+    -------
+    list of dict
+        One row per (marcher, filter, step): ``march``, ``reconstruct``, ``step``, ``seconds`` and ``rmse``
+        against a trapezoid render at step 0.002.
+    """
     scene = load_scene("blobs")
     ref = render(scene, size, size, step=0.002, march="trapezoid", threshold=0.0).radiance
     steps = [0.2, 0.1, 0.05, 0.025, 0.0125] if not quick else [0.2, 0.05, 0.0125]
@@ -181,7 +271,18 @@ def bench_accuracy(size=48, quick=False):
 
 
 def bench_acceleration(size=64):
-    """Front-to-back versus skipping, adaptive steps and early termination on a sparse scene."""
+    """Front-to-back versus skipping, adaptive steps and early termination on a sparse scene.
+
+    Parameters
+    ----------
+    size : int
+        Image width and height (default 64).
+
+    Returns
+    -------
+    list of dict
+        One row per (method, step): ``method``, ``step``, ``seconds`` and ``rmse`` against a render at step 0.0025.
+    """
     vol = gaussian_blobs(shape=(64, 64, 64), centers=[[-0.4, -0.3, 0.0], [0.45, 0.3, 0.2]], sigmas=[0.18, 0.15])
     tf = TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 12.0], [[0, 0, 0], [0.2, 0.1, 0.0], [1.0, 0.7, 0.3]])
 
@@ -199,7 +300,20 @@ def bench_acceleration(size=64):
 
 
 def bench_lit(size=32, quick=False):
-    """A lit scene two ways: ray marching with shadow rays, and path tracing with one bounce."""
+    """A lit scene two ways: ray marching with shadow rays, and path tracing with one bounce.
+
+    Parameters
+    ----------
+    size : int
+        Image width and height (default 32).
+    quick : bool
+        Three points per method instead of four.
+
+    Returns
+    -------
+    list of dict
+        One row per point: ``method``, ``parameter``, ``seconds`` (best of the repeats) and ``rmse`` against a ray-marched render at step 0.005.
+    """
     scene = load_scene("smoke_lit")
     ref = render(scene, size, size, step=0.005, shadow_step=0.005, threshold=0.0).radiance
     rows = []
@@ -219,6 +333,19 @@ def bench_acquisition(n=64, quick=False):
 
     Errors are RMSEs against each phantom, relative to its maximum (so the three share one axis).
     PET uses noisy counts (1e6): its error first falls, then rises as MLEM fits the noise.
+
+    Parameters
+    ----------
+    n : int
+        Phantom size in x and y (two slices; default 64).
+    quick : bool
+        Fewer angles, iterations and spokes.
+
+    Returns
+    -------
+    list of dict
+        One row per point: ``method``, ``parameter``, ``seconds`` and the relative ``rmse``; PET's seconds include
+        the scan and all iterations so far.
     """
     slab = ((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5))
     rows = []
@@ -251,6 +378,18 @@ def bench_gridding(n=128, quick=False):
     """Radial MRI's adjoint NUDFT: exact summation against Kaiser-Bessel gridding over kernel widths.
 
     Error: the relative difference from the exact adjoint (which is 0 up to rounding; charted at 1e-16).
+
+    Parameters
+    ----------
+    n : int
+        Image size (``n x n``, one slice; default 128), sampled by ``pi n / 2`` spokes of ``2 n`` samples.
+    quick : bool
+        Four kernel widths instead of six.
+
+    Returns
+    -------
+    list of dict
+        The exact sum's row, then one per kernel width: ``method``, ``parameter``, ``seconds``, ``rmse``.
     """
     nu = mri.radial_trajectory(int(np.pi / 2 * n), 2 * n).reshape(-1, 2)
     rng = np.random.default_rng(0)
@@ -285,6 +424,15 @@ def _chart_rows(rows, key, path, title, xlabel, ylabel="RMSE vs converged refere
 
 
 def chart(acc, path):
+    """Chart :func:`bench_accuracy`'s rows: render time against RMSE, one line per marcher and filter.
+
+    Parameters
+    ----------
+    acc : list of dict
+        Rows of :func:`bench_accuracy`.
+    path : str or Path
+        The PNG to write (atomically).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -313,6 +461,13 @@ def _report(rows, title, error, w_method, w_param):
 
 
 def main(argv=None):
+    """``python -m volkit.bench``: run the benchmarks, print their tables, write the charts and ``cpu_bench.json``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (default ``sys.argv[1:]``): ``--out FOLDER``, ``--quick``, ``--no-memory``.
+    """
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default="out/bench")
     p.add_argument("--quick", action="store_true", help="smaller sizes (CI smoke run)")
