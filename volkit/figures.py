@@ -8,6 +8,17 @@ __all__ = ["ray_figure", "plot_ray", "mark_pixel", "background_step", "ray_xlim"
 
 
 def mark_pixel(ax, x, y, color="cyan"):
+    """Mark pixel ``(x, y)`` of an image axes with a cross in a circle.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes showing the image (``imshow`` coordinates: x to the right, y down, pixel centres at integers).
+    x, y : float
+        Column and row of the pixel.
+    color : str
+        Matplotlib colour of the marker (default ``"cyan"``, visible on the colour maps the lessons use).
+    """
     ax.plot([x], [y], marker="+", markersize=14, markeredgewidth=2, color=color)
     ax.plot([x], [y], marker="o", markersize=10, fillstyle="none", markeredgewidth=1.2, color=color)
 
@@ -103,7 +114,18 @@ def plot_ray(axes, record, highlight: int | None = None):
 
 
 def ray_xlim(record):
-    """The panels' t range: entry to exit, with a small margin so the background step at the exit shows."""
+    """The panels' t range: entry to exit, with a small margin so the background step at the exit shows.
+
+    Parameters
+    ----------
+    record : volkit.RayRecord
+        The ray's samples (its ``t_enter`` and ``t_exit``).
+
+    Returns
+    -------
+    lo, hi : float
+        ``t_enter`` and ``t_exit`` plus 2 % of the range (a ray that misses the volume gets a range of 1).
+    """
     lo, hi = record.t_enter, (record.t_exit if record.t_exit > record.t_enter else record.t_enter + 1)
     return lo, hi + 0.02 * (hi - lo)
 
@@ -113,11 +135,24 @@ def ray_figure(image, record, pixel, title: str | None = None, pixel_value=None,
 
     Parameters
     ----------
-    image : volkit.Image (its ``display`` is shown)
-    record : volkit.RayRecord of the pixel's ray
+    image : volkit.Image
+        The render (its ``display`` is shown).
+    record : volkit.RayRecord
+        The samples of the pixel's ray (:func:`plot_ray` draws them in four panels).
     pixel : (x, y)
-    pixel_value : RGB of the pixel in the image (defaults to ``image.radiance[y, x]``);
+        Column and row of the pixel.
+    title : str, optional
+        The figure's title.
+    pixel_value : array_like, shape (3,), optional
+        RGB of the pixel in the image (defaults to ``image.radiance[y, x]``);
         printed next to the traced ``L`` so the two can be compared.
+    label : str
+        Names the image in its panel's title (default ``"render"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, 12 x 6.2 inches; the caller saves or shows it.
     """
     import matplotlib.pyplot as plt
 
