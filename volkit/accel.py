@@ -131,11 +131,34 @@ class MacroGrid:
         return (self.sigma_max > 0) & (self.sigma_min == self.sigma_max) & np.all(self.emission_min == self.emission_max, axis=-1)
 
     def brick_index(self, points):
+        """The brick each point lies in (points outside the grid clamp to the nearest brick).
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 3)
+            World positions.
+
+        Returns
+        -------
+        ndarray of int64, shape (..., 3)
+            Brick indices ``(i, j, k)``, each in ``0 .. dims - 1``.
+        """
         g = (np.asarray(points, dtype=np.float64) - self.origin) / self.spacing
         return np.clip(np.floor(g).astype(np.int64), 0, np.asarray(self.dims) - 1)
 
     def occupied(self, points) -> np.ndarray:
-        """True where a point's brick may have sigma_t > 0."""
+        """True where a point's brick may have sigma_t > 0.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 3)
+            World positions (outside the grid: the nearest brick's answer).
+
+        Returns
+        -------
+        ndarray of bool, shape (...)
+            False only where the brick's ``sigma_max`` is 0, so the medium there is certainly empty.
+        """
         i = self.brick_index(points)
         return self.sigma_max[i[..., 0], i[..., 1], i[..., 2]] > 0
 
@@ -393,7 +416,22 @@ class StepGrid:
         return self.macro.brick
 
     def brick_exit(self, origins, directions, t, index):
-        """Ray parameter where each ray leaves the brick ``index`` (N, 3) it is in at ``t`` (never before ``t``)."""
+        """Ray parameter where each ray leaves the brick ``index`` (N, 3) it is in at ``t`` (never before ``t``).
+
+        Parameters
+        ----------
+        origins, directions : ndarray, shape (N, 3)
+            The rays ``origin + t * direction``.
+        t : ndarray, shape (N,)
+            Current ray parameter of each ray.
+        index : ndarray of int, shape (N, 3)
+            The brick each ray is in at ``t`` (:meth:`MacroGrid.brick_index`).
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            The smallest ``t`` at which a ray crosses one of the brick's exit faces, at least ``t``.
+        """
         lower = self.macro.origin + index * self.macro.spacing
         face = lower + np.where(directions > 0, self.macro.spacing, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):

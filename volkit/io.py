@@ -304,7 +304,18 @@ def _read_nifti(path, opts, info):
 
 
 def hdr_offset(img):
-    """Byte offset of a NIfTI image's data (``vox_offset``; 352 for single files when unset)."""
+    """Byte offset of a NIfTI image's data (``vox_offset``; 352 for single files when unset).
+
+    Parameters
+    ----------
+    img : nibabel.Nifti1Image
+        An image read by nibabel (its header's ``vox_offset``).
+
+    Returns
+    -------
+    float
+        Bytes before the voxel data in a single ``.nii`` file, at least 352 (the header and its extension flag).
+    """
     off = float(img.header.get("vox_offset", 0) or 0)
     return max(off, 352.0)
 
@@ -731,6 +742,20 @@ def save(volume: Volume, path, format=None) -> Path:
 
     NIfTI gets the affine ``direction @ diag(spacing)`` + ``origin`` (world = RAS); NRRD the
     matching ``space directions`` and ``space origin``; VTI the direction matrix.
+
+    Parameters
+    ----------
+    volume : Volume
+        The volume to write (NIfTI stores float32; ``.npy`` stores the data array only).
+    path : str or Path
+        The file to write (not a folder); its extension picks the format unless ``format`` is given.
+    format : {"npz", "npy", "nifti", "nrrd", "vti"}, optional
+        The format, overriding the extension.
+
+    Returns
+    -------
+    Path
+        The path written; nothing is left behind when writing fails (written to a temporary file, then renamed).
     """
     path = Path(path)
     if path.is_dir():

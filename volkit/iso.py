@@ -77,6 +77,22 @@ def isosurface_hit(field, origins, directions, t_enter, t_exit, step, level, *, 
     hit, and ``iterations`` bisection steps shrink the bracket by ``2**-iterations``.
     A surface crossed twice within one step is missed (the sampling limit).
 
+    Parameters
+    ----------
+    field : callable
+        ``field(points (M, 3)) -> (value, sigma_t, emission)``, the reconstructed and classified scene field;
+        only ``value`` is used.
+    origins, directions : array_like, shape (N, 3)
+        The rays ``origin + t * direction``.
+    t_enter, t_exit : array_like, shape (N,)
+        Where each ray enters and leaves the volume.
+    step : float
+        Distance between samples in world units.
+    level : float
+        The isovalue.
+    iterations : int
+        Bisection steps after the bracketing pair is found (default 40).
+
     Returns
     -------
     hit : (N,) bool
