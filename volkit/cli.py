@@ -99,6 +99,18 @@ def _size(args, scene, default=(256, 256)):
 
 
 def cmd_render(args):
+    """``volkit render``: render a scene and write the image files.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``volkit render`` (:func:`build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
+    """
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
@@ -109,6 +121,18 @@ def cmd_render(args):
 
 
 def cmd_trace(args):
+    """``volkit trace``: render a scene and write one pixel's ray record (samples, figure).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``volkit trace`` (:func:`build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
+    """
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
@@ -123,13 +147,36 @@ def cmd_trace(args):
 
 
 def cmd_demo(args):
-    """Default lecture demo; the GPU module replaces the render with its shader when a context is available."""
+    """Default lecture demo; the GPU module replaces the render with its shader when a context is available.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``volkit demo`` (:func:`build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
+    """
     for p in demo.run(args.out, scene=args.scene, size=args.size, backend=args.backend):
         print(f"wrote {p}")
     return 0
 
 
 def cmd_scenes(args):
+    """``volkit scenes``: list the preset scenes with their volume shape and transfer function.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``volkit scenes`` (:func:`build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
+    """
     for name in scene_names():
         s = load_scene(name)
         print(f"{name:16s} {s.volume.shape}  transfer={s.transfer.name}")

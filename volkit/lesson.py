@@ -45,11 +45,35 @@ class Lesson:
     image_size: tuple | None = None
 
     def size(self, full: int, quick: int) -> int:
-        """``quick`` in quick mode, ``full`` otherwise."""
+        """``quick`` in quick mode, ``full`` otherwise.
+
+        Parameters
+        ----------
+        full : int
+            The size (pixels, samples, repeats, ...) of a full run, for the lecture.
+        quick : int
+            The size in quick mode (``VOLKIT_QUICK=1``: CI and ``volkit lesson --quick``).
+
+        Returns
+        -------
+        int
+            The one that applies to this run.
+        """
         return quick if self.quick else full
 
     def image(self, full: int, quick: int) -> int:
-        """The main image size (square): the width of ``VOLKIT_SIZE`` when set, else :meth:`size`."""
+        """The main image size (square): the width of ``VOLKIT_SIZE`` when set, else :meth:`size`.
+
+        Parameters
+        ----------
+        full, quick : int
+            Image width in pixels of a full and of a quick run.
+
+        Returns
+        -------
+        int
+            The image width (and height) in pixels.
+        """
         return self.image_size[0] if self.image_size else self.size(full, quick)
 
     def timed(self, fn, repeats: int | None = None, seconds=None):
@@ -87,7 +111,23 @@ class Lesson:
         return float(np.median(times)), result
 
     def save(self, fig, name: str) -> Path:
-        """Save a matplotlib figure as ``<out>/<name>.png`` (atomically) and close it unless showing."""
+        """Save a matplotlib figure as ``<out>/<name>.png`` (atomically) and close it unless showing.
+
+        Under ``VOLKIT_CHECK_FIGURES=1`` the automatic figure checks are written beside it
+        (``<name>.problems.json``).
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            The figure to save (at 110 dpi, tight bounding box).
+        name : str
+            File name without the extension.
+
+        Returns
+        -------
+        Path
+            The PNG written.
+        """
         import matplotlib.pyplot as plt
 
         path = self.out / f"{name}.png"
