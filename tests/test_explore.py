@@ -106,12 +106,14 @@ def test_controls_rerender_and_retrace(explorer):
     assert np.abs(expected.L - ex.image.radiance[20, 24]).max() <= 2e-3
 
 
-def test_cli_snapshot(tmp_path, explorer):
+def test_cli_snapshot(tmp_path, explorer, capsys):
     from volkit.cli import main
 
     out = tmp_path / "explore.png"
-    assert main(["explore", "constant", "--size", "24x24", "--pixel", "12,12", "--sample", "3", "--save", str(out)]) == 0
-    assert out.stat().st_size > 1000
+    # trapezoid: a render marcher without an explorer button (it gets one while chosen)
+    assert main(["explore", "constant", "--size", "24x24", "--pixel", "12,12", "--sample", "3", "--march", "trapezoid",
+                 "--save", str(out)]) == 0
+    assert out.stat().st_size > 1000 and f"wrote {out}" in capsys.readouterr().out
     assert main(["explore", "constant", "--size", "24x24", "--pixel", "40,12", "--save", str(out)]) == 2
     assert main(["explore", "constant", "--save", str(tmp_path / "x.txt")]) == 2
 

@@ -64,10 +64,11 @@ def test_command_line_choices_and_explorer_buttons_come_from_the_registry():
     opts = {a.dest: a.choices for a in render._actions if a.choices}
     assert tuple(opts["reconstruct"]) == registry.names("reconstruct")
     assert tuple(opts["classify"]) == registry.names("classify")
-    assert tuple(opts["march"]) == ("auto",) + registry.names("march", factory=False)
+    # render and explore take the same marchers: those a name alone builds (plain, or a factory with a preset)
+    assert tuple(opts["march"]) == ("auto",) + registry.selectable("march", gpu=True)
     explore_cmd = parser._subparsers._group_actions[0].choices["explore"]
-    opts = {a.dest: a.choices for a in explore_cmd._actions if a.choices}
-    assert tuple(opts["march"]) == explore.MARCHERS == ("front_to_back", "adaptive", "stored_steps", "mip", "drr")
+    assert tuple(a.choices for a in explore_cmd._actions if a.dest == "march")[0] == tuple(opts["march"])
+    assert explore.MARCHERS == ("front_to_back", "adaptive", "stored_steps", "mip", "drr")  # the explorer's buttons
     # the GPU engine's plain marchers are exactly the registry's plain marchers with a GLSL twin
     assert set(MARCH_RULES) == set(registry.names("march", gpu=True, factory=False))
 

@@ -15,7 +15,49 @@ from ._errors import VolkitError
 from ._io_util import atomic_path, atomic_write_text
 from .figures import ray_figure
 
-__all__ = ["save_image", "write_trace"]
+__all__ = ["save_image", "write_trace", "check_output", "check_pixel", "IMAGE_FORMATS", "FIGURE_FORMATS"]
+
+IMAGE_FORMATS = (".png", ".npy", ".npz")
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+
+
+def check_output(path, formats=IMAGE_FORMATS, what: str = "output") -> Path:
+    """Refuse an output path whose format is not one of ``formats`` (called before rendering).
+
+    Parameters
+    ----------
+    path : str or Path
+    formats : suffixes accepted (default :data:`IMAGE_FORMATS`, what :func:`save_image` writes;
+        :data:`FIGURE_FORMATS` for a figure)
+    what : how the message names the path
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    if path.suffix.lower() not in formats:
+        raise VolkitError(f"{what} {str(path)!r}: unknown format {path.suffix or '(none)'}; use "
+                          f"{', '.join(formats[:-1])} or {formats[-1]}")
+    return path
+
+
+def check_pixel(pixel, width: int, height: int):
+    """Refuse a pixel outside a ``width`` x ``height`` image (called before rendering).
+
+    Parameters
+    ----------
+    pixel : (x, y)
+    width, height : int
+
+    Returns
+    -------
+    (int, int)
+    """
+    x, y = pixel
+    if not (0 <= x < width and 0 <= y < height):
+        raise VolkitError(f"--pixel {x},{y} is outside the {width}x{height} image")
+    return x, y
 
 
 def save_image(image, path) -> list[Path]:
@@ -31,7 +73,7 @@ def save_image(image, path) -> list[Path]:
     list of Path
         The files written.
     """
-    path = Path(path)
+    path = check_output(path)
     suffix = path.suffix.lower()
     if suffix == ".png":
         import matplotlib.image as mpimg
@@ -46,8 +88,6 @@ def save_image(image, path) -> list[Path]:
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, radiance=image.radiance, transmittance=image.transmittance, samples=image.samples, depth=image.depth)
-    else:
-        raise VolkitError(f"output {str(path)!r}: unknown format {suffix or '(none)'}; use .png, .npy or .npz")
     return [path]
 
 
@@ -73,14 +113,10 @@ def write_trace(scene, image, pixel, out, stages, label="render", pixel_value=No
     record : RayRecord
     paths : list of Path
     """
-    x, y = pixel
     h, w = image.radiance.shape[:2]
-    if not (0 <= x < w and 0 <= y < h):
-        raise VolkitError(f"--pixel {x},{y} is outside the {w}x{h} image")
+    x, y = check_pixel(pixel, w, h)
+    out = check_output(out, FIGURE_FORMATS, "trace output")
     record = trace_pixel(scene, x, y, w, h, **stages)
-    out = Path(out)
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise VolkitError(f"trace output {str(out)!r} must end in .png, .pdf or .svg")
     fig = ray_figure(image, record, (x, y), title=scene.name, label=label, pixel_value=pixel_value)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=110, format=out.suffix[1:])

@@ -20,11 +20,14 @@ from . import demo, load_scene, registry, render, scene_names
 from ._dispatch import BACKENDS
 from ._errors import VolkitError
 from ._messages import one_line, show_warning
-from ._outputs import save_image, write_trace
+from ._outputs import FIGURE_FORMATS, check_output, check_pixel, save_image, write_trace
 
 __all__ = ["main", "build_parser", "parse_size", "parse_pixel", "save_image", "write_trace"]
 
 _PLUGINS = ["volkit.gpu.cli", "volkit.course.cli"]
+
+#: ``--march`` of ``render``, ``trace`` and ``explore``: the registry's marchers a name alone builds, and ``auto``
+MARCH_CHOICES = ("auto",) + registry.selectable("march", gpu=True)
 
 
 def parse_size(text: str):
@@ -72,8 +75,9 @@ def _stage_args(p, backend=True):
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default: scene's, else half a voxel)")
     p.add_argument("--reconstruct", default=None, choices=registry.names("reconstruct"), help="reconstruction filter")
     p.add_argument("--classify", default=None, choices=registry.names("classify"), help="pre- or post-classification")
-    p.add_argument("--march", default=None, choices=("auto",) + registry.names("march", factory=False),
-                   help="integrator (default auto: closed form for a homogeneous volume, else front_to_back)")
+    p.add_argument("--march", default=None, choices=MARCH_CHOICES,
+                   help="integrator (default auto: closed form for a homogeneous volume, else front_to_back; "
+                        "adaptive and stored_steps with the scene's default parameters)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold on T (0 = off, default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter the sample grid per pixel with this seed")
     if backend:
@@ -89,6 +93,9 @@ def _stage_kwargs(args, scene):
             val = opts.get(key)
         if val is not None:
             kw[key] = val
+    march = kw.get("march")
+    if isinstance(march, str) and march != "auto" and registry.entry("march", march).factory:
+        kw["march"] = registry.build("march", march, scene, kw.get("classify", "post"))  # the scene's defaults
     return kw
 
 
@@ -111,6 +118,7 @@ def cmd_render(args):
     int
         The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
     """
+    check_output(args.out)  # before the render: a wrong name must not cost a render
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
@@ -133,10 +141,12 @@ def cmd_trace(args):
     int
         The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
     """
+    check_output(args.out, FIGURE_FORMATS, "trace output")
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
     pixel = args.pixel or tuple(scene.options.get("pixel", (w // 2, h // 2)))
+    check_pixel(pixel, w, h)  # before the render
     trace_kw = {k: v for k, v in kw.items()}
     image = render(scene, w, h, progress=not args.quiet, **kw)
     record, paths = write_trace(scene, image, pixel, args.out, trace_kw)
@@ -205,22 +215,27 @@ def build_parser():
 
     p = sub.add_parser("trace", help="per-sample record of one pixel's ray: figure + CSV + JSON",
                        description="Render SCENE on the CPU, trace one pixel's ray and plot sigma_t, T, contributions and L.")
-    p.add_argument("scene")
+    p.add_argument("scene", help="TOML scene file or preset name (see `volkit scenes`)")
     p.add_argument("--pixel", type=parse_pixel, default=None, help="X,Y column and row from the top (default: scene's or centre)")
-    p.add_argument("--size", type=parse_size, default=None)
+    p.add_argument("--size", type=parse_size, default=None, help="WxH of the render the pixel belongs to (default: the scene's)")
     p.add_argument("--out", required=True, help="figure path (.png/.pdf/.svg); .csv and .json are written beside it")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     _stage_args(p, backend=False)
     p.set_defaults(func=cmd_trace)
 
-    p = sub.add_parser("demo", help="the default lecture demo (render + per-ray figure) into a folder")
+    p = sub.add_parser("demo", help="the default lecture demo (render + per-ray figure) into a folder",
+                       description="Render the lecture demo scene (on the GPU when an OpenGL context can be made) and "
+                                   "write the image and one pixel's per-sample ray figure (sigma_t, T, contributions, L) "
+                                   "into --out.")
     p.add_argument("--out", default="out", help="output folder (default out/)")
-    p.add_argument("--scene", default="blobs")
-    p.add_argument("--size", type=parse_size, default=None)
+    p.add_argument("--scene", default="blobs", help="scene preset or TOML file (default blobs; see `volkit scenes`)")
+    p.add_argument("--size", type=parse_size, default=None, help="WxH of the render (default: the demo's)")
     p.add_argument("--backend", default="auto", choices=("auto",) + BACKENDS, help="auto: GPU if an OpenGL context can be made")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("scenes", help="list the scene presets")
+    p = sub.add_parser("scenes", help="list the scene presets",
+                       description="List the scene presets that render, trace, demo and explore take by name: each "
+                                   "with its volume's shape and transfer function.")
     p.set_defaults(func=cmd_scenes)
 
     for mod in _PLUGINS:

@@ -273,6 +273,25 @@ def names(kind: str, **filters) -> tuple:
     return tuple(e.name for e in entries(kind, **filters))
 
 
+def selectable(kind: str, **filters) -> tuple:
+    """The names a stage can be chosen by alone: plain entries, and factory entries with default parameters.
+
+    What the command line offers (``volkit render --march``, ``volkit explore --march``): a factory entry
+    without a ``preset`` (``skip_empty``, ``isosurface``) needs parameters only Python can give.
+
+    Parameters
+    ----------
+    kind : str
+    **filters
+        As for :func:`entries` (``gpu=True``: only those with a GLSL twin).
+
+    Returns
+    -------
+    tuple of str
+    """
+    return tuple(e.name for e in entries(kind, **filters) if not e.factory or e.preset is not None)
+
+
 def entry(kind: str, name: str) -> Entry:
     """The entry ``(kind, name)``; an unknown name raises an error with the closest names.
 

@@ -120,6 +120,8 @@ def cmd_lesson(args):
                          size=None if not args.size else f"{args.size[0]}x{args.size[1]}", timeout=args.timeout)
         ok = res["returncode"] == 0
         failed += not ok
+        if res["stdout"].strip():  # the lesson's own printed tables and numbers
+            print(res["stdout"].rstrip("\n"))
         print(f"{'ok  ' if ok else 'FAIL'} {res['lesson']:28s} {res['seconds']:6.1f} s  {len(res['figures'])} figure(s)"
               f" in {Path(args.out) / res['lesson']}")
         if not ok:

@@ -7,9 +7,11 @@ import sys
 from .. import load_scene
 from .._errors import VolkitError
 from .._io_util import atomic_path
-from ..cli import parse_pixel, parse_size
+from .._outputs import check_pixel
+from .._render import resolve_march
+from ..cli import MARCH_CHOICES, parse_pixel, parse_size
 from ._context import get_context
-from .explore import CLASSIFIERS, FILTERS, MARCHERS, Explorer
+from .explore import CLASSIFIERS, FILTERS, Explorer
 
 __all__ = ["register", "cmd_explore"]
 
@@ -37,15 +39,16 @@ def cmd_explore(args):
     get_context()  # a clear GPUError before any window opens
     scene = load_scene(args.scene)
     w, h = args.size or (384, 384)
-    step = args.step if args.step is not None else scene.options.get("step")
-    ex = Explorer(scene, w, h, step=step, reconstruct=args.reconstruct or scene.options.get("reconstruct", "trilinear"),
-                  classify=args.classify or scene.options.get("classify", "post"), hardware_filter=args.hardware_filter, seed=args.seed,
-                  threshold=1e-3 if args.threshold is None else args.threshold, march=args.march)
     if args.pixel:
-        x, y = args.pixel
-        if not (0 <= x < w and 0 <= y < h):
-            raise VolkitError(f"--pixel {x},{y} is outside the {w}x{h} image")
-        ex.select_pixel(x, y)
+        check_pixel(args.pixel, w, h)  # before the first render
+    step = args.step if args.step is not None else scene.options.get("step")
+    reconstruct = args.reconstruct or scene.options.get("reconstruct", "trilinear")
+    classify = args.classify or scene.options.get("classify", "post")
+    ex = Explorer(scene, w, h, step=step, reconstruct=reconstruct, classify=classify, hardware_filter=args.hardware_filter,
+                  seed=args.seed, threshold=1e-3 if args.threshold is None else args.threshold,
+                  march=resolve_march(scene, args.march, reconstruct, classify))
+    if args.pixel:
+        ex.select_pixel(*args.pixel)
         if args.sample is not None:
             ex.set_sample(args.sample)
     if args.save:
@@ -80,10 +83,11 @@ def register(subparsers):
     p.add_argument("scene", help="TOML scene file or preset name (see `volkit scenes`)")
     p.add_argument("--size", type=parse_size, default=None, help="WxH (default 384x384)")
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default half a voxel)")
-    p.add_argument("--reconstruct", default=None, choices=FILTERS)
-    p.add_argument("--classify", default=None, choices=CLASSIFIERS)
-    p.add_argument("--march", default="front_to_back", choices=MARCHERS,
-                   help="the marcher (slide 42's adaptive and stored steps have GPU twins; default front_to_back)")
+    p.add_argument("--reconstruct", default=None, choices=FILTERS, help="reconstruction filter to start with (default: the scene's, else trilinear)")
+    p.add_argument("--classify", default=None, choices=CLASSIFIERS, help="pre- or post-classification to start with (default: the scene's, else post)")
+    p.add_argument("--march", default="front_to_back", choices=MARCH_CHOICES,
+                   help="the marcher to start with, the same choices as `volkit render --march` (default front_to_back; "
+                        "auto as in render)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold (default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter seed (shared by render and traces)")
     p.add_argument("--hardware-filter", action="store_true", help="start with the texture unit's filtering instead of the exact manual one")

@@ -36,13 +36,16 @@ from .._transfer import PRESETS
 from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
 
-__all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS"]
+__all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES"]
 
 #: The explorer's buttons, from :mod:`volkit.registry`: the stages with a GPU twin.
 FILTERS = registry.names("reconstruct", gpu=True)
 CLASSIFIERS = registry.names("classify", gpu=True)
 #: The marchers the explorer offers (GPU twins with default parameters); see :meth:`Explorer.set_march`.
 MARCHERS = registry.names("march", explore=True)
+#: Every marcher the explorer can run (``Explorer(march=)``, ``volkit explore --march``): the GPU marchers a name alone
+#: builds; one that has no button gets one of its own while it is chosen.
+MARCH_CHOICES = registry.selectable("march", gpu=True)
 
 
 def _project(camera, point, width, height):
@@ -79,7 +82,7 @@ class Explorer:
         Early-termination threshold.
     density : float
         ``sigma_t`` multiplier of the transfer-function presets picked in the window.
-    march : one of :data:`MARCHERS`
+    march : one of :data:`MARCH_CHOICES` (the buttons: :data:`MARCHERS`, and this one)
         ``adaptive`` is ``volkit.accel.adaptive(power=1, max_factor=4)``; ``stored_steps`` is
         ``volkit.accel.stored_steps(StepGrid(scene, tau_max=0.05))`` (no jitter: its intervals
         follow the bricks, so the seed is not used with it).
@@ -148,8 +151,9 @@ class Explorer:
         self.w_preset = RadioButtons(ax, presets, active=0)
         self.w_preset.on_clicked(self.set_preset)
         ax = f.add_axes([0.68, 0.005, 0.14, 0.12])
-        self.w_march = RadioButtons(ax, MARCHERS, active=MARCHERS.index(self.march))
-        self.w_march.on_clicked(self._widget(self.set_march, self.w_march, lambda: self.march, MARCHERS))
+        buttons = MARCHERS if self.march in MARCHERS else MARCHERS + (self.march,)
+        self.w_march = RadioButtons(ax, buttons, active=buttons.index(self.march))
+        self.w_march.on_clicked(self._widget(self.set_march, self.w_march, lambda: self.march, buttons))
         ax = f.add_axes([0.20, 0.01, 0.12, 0.05])
         self.w_hw = CheckButtons(ax, ["hardware filter"], [self.hardware_filter])
         self.w_hw.on_clicked(lambda label: self.set_hardware_filter(not self.hardware_filter))
@@ -216,8 +220,8 @@ class Explorer:
 
     @staticmethod
     def _check_march(march, reconstruct):
-        if march not in MARCHERS:
-            raise VolkitError(registry.unknown("march", march, MARCHERS))
+        if march not in MARCH_CHOICES:
+            raise VolkitError(registry.unknown("march", march, MARCH_CHOICES))
         if march != "front_to_back" and reconstruct == "nearest":
             raise VolkitError(f"the GPU {march} marcher needs a continuous filter (trilinear or catmull_rom), not nearest")
 
@@ -295,7 +299,8 @@ class Explorer:
         return self.rerender()
 
     def set_march(self, name: str):
-        """One of :data:`MARCHERS`: front-to-back, adaptive steps or stored per-brick steps (lesson 10)."""
+        """One of :data:`MARCH_CHOICES` (the buttons offer :data:`MARCHERS`: front-to-back, adaptive and stored
+        per-brick steps of lesson 10, the projections)."""
         self._check_march(name, self.reconstruct)
         self.march = name
         self._marcher = None
