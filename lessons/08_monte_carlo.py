@@ -238,9 +238,12 @@ if gpu.available()[0]:
 #
 # Path tracing a CT scan with a physically motivated transfer function --
 # scattering tissue and bone under a key light and sky light -- is what
-# "cinematic rendering" of medical data does. A quarter of the phantom is cut
-# away. Left: single scattering (the lit ray marcher); right: multiple
-# scattering, which brightens and softens the tissue like skin.
+# "cinematic rendering" of medical data does. A clipping plane cuts the phantom
+# open (`clip=[(normal, offset)]`, `volkit.clip`: each ray's interval is cut to
+# the kept half-space `normal . x >= offset` in closed form, not the voxels, so
+# the cut face is sharp and the removed half neither scatters nor casts shadows).
+# Left: single scattering (the lit ray marcher); right: multiple scattering,
+# which brightens and softens the tissue like skin.
 
 # %%
 from volkit import Scene, TransferFunction
@@ -249,8 +252,7 @@ from volkit.acquire.ct import shepp_logan
 
 n_ct = lesson.size(96, 40)
 head = shepp_logan(shape=(n_ct, n_ct, n_ct), supersample=lesson.size(3, 1))
-P = head.grid_points()
-head = head.with_data(np.where((P[..., 0] > 0) & (P[..., 1] > 0), 0.0, head.data))  # the cut-away
+cut = [((-1.0, 0.0, 0.0), 0.0)]  # keep x <= 0: the half facing the camera is cut away
 tissue = TransferFunction.from_points([0.0, 0.1, 0.19, 0.21, 0.3, 0.36, 0.4], [0, 0, 0.25, 0.3, 0.3, 4.0, 8.0],
                                       [[0, 0, 0]] * 7, albedo=[[0.9, 0.55, 0.45]] * 4 + [[0.95, 0.93, 0.88]] * 3)
 cinema = Scene(head, tissue, volkit.Camera.orbit(distance=42.0, azimuth=40, elevation=25, fov=35),
@@ -259,8 +261,8 @@ cinema = Scene(head, tissue, volkit.Camera.orbit(distance=42.0, azimuth=40, elev
                        Lt.AmbientLight(radiance=(0.12, 0.13, 0.16))))
 backend = "gpu" if gpu.available()[0] else "cpu"
 s3 = lesson.image(192, 48)
-single_ct = volkit.render(cinema, s3, s3, backend=backend)
-multi_ct = MC.path_trace(cinema, s3, s3, spp=lesson.size(96, 8), max_bounces=6, seed=1, backend=backend)
+single_ct = volkit.render(cinema, s3, s3, backend=backend, clip=cut)
+multi_ct = MC.path_trace(cinema, s3, s3, spp=lesson.size(96, 8), max_bounces=6, seed=1, backend=backend, clip=cut)
 tone = lambda r: volkit.post.srgb(volkit.post.reinhard(1.5 * r))
 fig, axes = plt.subplots(1, 2, figsize=(10, 5))
 axes[0].imshow(tone(single_ct.radiance))

@@ -15,6 +15,7 @@ import numpy as np
 import volkit._budget as _budget
 import volkit._oblique as _oblique
 import volkit._validate as _validate
+import volkit.clip as _clip
 import volkit.march as _march
 import volkit.post as _post
 from ._camera import check_image_size
@@ -43,6 +44,7 @@ def render(
     shadow=None,
     shadow_step: float | None = None,
     max_samples: float | None = None,
+    clip=None,
 ) -> Image:
     """Render a scene with the chosen pipeline stages: the CPU engine (numpy reference).
 
@@ -54,7 +56,7 @@ def render(
     ----------
     scene : Scene
     width, height : int
-    step, reconstruct, classify, march, post, threshold, seed, chunk, progress, shadow, shadow_step, max_samples
+    step, reconstruct, classify, march, post, threshold, seed, chunk, progress, shadow, shadow_step, max_samples, clip
         As for :func:`volkit.render`.
 
     Returns
@@ -65,9 +67,10 @@ def render(
         raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
     width, height = check_image_size(width, height)
     march = resolve_march(scene, march, reconstruct, classify)
+    planes = _clip.clip_planes(clip)
     # a thick-step warning points at the caller of volkit.render (through the dispatcher)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
-                                       stacklevel=5)
+                                       stacklevel=5, clip=planes)
     surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
     post_fn = _post.get_post(post)
     chunk = int(chunk)
@@ -93,6 +96,7 @@ def render(
     for s in range(0, n, chunk):
         sl = slice(s, min(s + chunk, n))
         te, tx = _oblique.ray_interval(scene.volume, origins[sl], directions[sl])  # the rotated box, if oblique
+        te, tx = _clip.clip_interval(origins[sl], directions[sl], te, tx, planes)  # the cut-away, if any
         tx, behind = _behind(surfaces, origins[sl], directions[sl], te, tx, scene.background)
         res = march_fn(field_fn, origins[sl], directions[sl], te, tx, step, scene.background if behind is None else 0.0,
                        threshold=threshold, jitter=None if jitter is None else jitter[sl])
@@ -111,6 +115,8 @@ def render(
     info = dict(step=step, seconds=elapsed, samples=int(samples.sum()), backend="cpu", threshold=threshold, seed=seed,
                 reconstruct=getattr(reconstruct, "__name__", reconstruct), classify=getattr(classify, "__name__", classify),
                 march=getattr(march, "__name__", march))
+    if planes:
+        info["clip"] = [(p.normal, p.offset) for p in planes]
     return Image(L.reshape(height, width, 3), T.reshape(height, width), samples.reshape(height, width),
                  depth.reshape(height, width), post=post_fn, info=info,
                  value=None if value is None else value.reshape(height, width))
@@ -146,6 +152,7 @@ def trace(
     jitter: float = 0.0,
     shadow=None,
     shadow_step: float | None = None,
+    clip=None,
 ) -> RayRecord:
     """March one ray and record every sample (the per-ray view of the lessons).
 
@@ -157,7 +164,7 @@ def trace(
     ----------
     scene : Scene
     origin, direction : (3,)
-    step, reconstruct, classify, march, threshold, shadow, shadow_step
+    step, reconstruct, classify, march, threshold, shadow, shadow_step, clip
         As for :func:`volkit.render`.
     jitter : float in [0, 1)
         The pixel's jitter offset (:func:`volkit._render.jitter_offsets`).
@@ -175,9 +182,11 @@ def trace(
         raise VolkitError("trace: direction must be a finite non-zero vector")
     if abs(norm - 1.0) > 1e-12:
         d = d / norm
-    field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold)
+    planes = _clip.clip_planes(clip)
+    field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
+                                       clip=planes)
     surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
-    te, tx = _oblique.ray_interval(scene.volume, o[None], d[None])
+    te, tx = _clip.clip_interval(o[None], d[None], *_oblique.ray_interval(scene.volume, o[None], d[None]), planes)
     tx, behind = _behind(surfaces, o[None], d[None], te, tx, scene.background)
     res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background if behind is None else 0.0,
                    threshold=threshold, jitter=np.array([jitter], dtype=np.float64), record=True)

@@ -167,7 +167,7 @@ def _thickest(scene, classify="post", reconstruct="trilinear") -> float:
     return float(np.max(sigma_t, initial=0.0))
 
 
-def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0, stacklevel=4):
+def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0, stacklevel=4, clip=()):
     march = resolve_march(scene, march, reconstruct, classify)
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
     classify_arg, reconstruct_arg = classify, reconstruct
@@ -191,7 +191,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
         field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,
                                  shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
                                  threshold=threshold, homogeneous=homogeneous and shadow is None,
-                                 occluders=scene.surfaces)
+                                 occluders=scene.surfaces, clip=clip)
     return field, march, step
 
 

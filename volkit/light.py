@@ -48,6 +48,7 @@ from typing import ClassVar
 
 import numpy as np
 
+import volkit.clip as _clip
 import volkit.march as _march
 import volkit.registry as registry
 from ._errors import VolkitError
@@ -199,7 +200,7 @@ class LitField:
         :mod:`volkit._lights` sources.
     lower, upper : (3,) arrays
         The volume's box (shadow rays end where they leave it).
-    phase, shadow, shadow_step, threshold
+    phase, shadow, shadow_step, threshold, clip
         As for :func:`lit_field`.
     occluders : tuple
         Opaque surfaces (:mod:`volkit.surface`) that block the shadow rays (slide 38's ``V``).
@@ -215,6 +216,7 @@ class LitField:
     shadow_step: float = 0.01
     threshold: float = 0.0
     occluders: tuple = ()
+    clip: tuple = ()
     needs_direction: ClassVar[bool] = True
 
     def __call__(self, points, directions):
@@ -232,6 +234,8 @@ class LitField:
             if isinstance(light, AmbientLight):
                 continue
             to_light, dist, E = light.incident(p)
+            if self.clip:  # the removed medium casts no shadow (volkit.clip)
+                dist = np.minimum(dist, _clip.exit_distance(p, to_light, self.clip))
             T = self.shadow(self.base, p, to_light, dist, self.lower, self.upper, self.shadow_step, self.threshold)
             if self.occluders:
                 T = T * _visibility(self.occluders, p, to_light, dist)
@@ -247,7 +251,7 @@ class LitField:
 
 
 def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=shadow_transmittance,
-              shadow_step=0.01, threshold=0.0, homogeneous=False, occluders=()) -> LitField:
+              shadow_step=0.01, threshold=0.0, homogeneous=False, occluders=(), clip=()) -> LitField:
     """Wrap a classified field so its emission becomes the lit volume radiance (module notes).
 
     Parameters
@@ -273,6 +277,8 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
         The medium is constant: shadow rays use the closed form (with the default ``shadow``).
     occluders : sequence
         Opaque surfaces that block shadow rays (:mod:`volkit.surface`).
+    clip : tuple of volkit.clip.ClipPlane
+        The render's clipping planes: shadow rays end where they leave the kept region.
 
     Returns
     -------
@@ -282,7 +288,8 @@ def lit_field(field, transfer, lights, lower, upper, *, phase=isotropic, shadow=
     """
     if homogeneous and shadow is shadow_transmittance:
         shadow = _closed_form_shadow
-    return LitField(field, transfer, tuple(lights), lower, upper, phase, shadow, shadow_step, threshold, tuple(occluders))
+    return LitField(field, transfer, tuple(lights), lower, upper, phase, shadow, shadow_step, threshold, tuple(occluders),
+                    tuple(clip))
 
 
 def warn_thick_steps(sigma_max: float, step: float, shadow_step: float, stacklevel: int = 3) -> bool:

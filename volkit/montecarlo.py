@@ -41,6 +41,7 @@ from typing import ClassVar
 import numpy as np
 
 import volkit.classify as _classify
+import volkit.clip as _clip
 import volkit.light as _light
 import volkit.march as _march
 import volkit.post as _post
@@ -287,7 +288,7 @@ class PathTracePass(registry.MarchSpec):
                           "volkit.montecarlo.path_trace(scene, ...) (backend='cpu')")
 
 
-def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None):
+def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None, clip=None):
     """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant.
 
     Sample ``s`` of a pixel draws its random numbers from a hash of (seed, pixel, s)
@@ -307,7 +308,7 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     passes, seen = 0, 0.0
     while np.any(first < spp):
         spec = PathTracePass(spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=smax, budget=budget, first=first)
-        img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec)
+        img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec, clip=clip)
         info = img.info
         check_majorant_seen(info["sigma_seen"], smax)
         seen = max(seen, info["sigma_seen"])
@@ -326,7 +327,7 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
 
 
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
-               classify="post", sigma_max=None, batch=65536, progress=None, backend="cpu"):
+               classify="post", sigma_max=None, batch=65536, progress=None, backend="cpu", clip=None):
     """Render a scene by volumetric path tracing (see the module notes).
 
     Parameters
@@ -338,6 +339,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     sigma_max : majorant; default :func:`majorant`; a smaller one is refused (:func:`checked_majorant`)
     backend : "cpu" (numpy) or "gpu" (the fragment-shader twin: the same estimator
         with its own random numbers, so the two agree statistically, not bitwise)
+    clip : list of planes ``(normal, offset)``, optional
+        Cut-aways (:mod:`volkit.clip`): every path segment and shadow ray is clipped to the kept
+        region, so the removed medium neither scatters nor shadows.
 
     Returns
     -------
@@ -355,13 +359,14 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     if scene.surfaces:
         raise VolkitError("the path tracer does not see surfaces yet (volkit.surface); render the scene with "
                           "volkit.render (the marcher shades them with shadow rays)")
+    planes = _clip.clip_planes(clip)
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 
         if not (isinstance(reconstruct, str) and isinstance(classify, str)):
             raise VolkitError("the GPU path tracer takes stage names (reconstruct, classify), not Python functions")
         smax = checked_majorant(gpu.cpu_twin(scene), sigma_max, classify, reconstruct)  # the GPU's tabulated classification
-        return _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax)
+        return _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, clip=clip)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     rng = np.random.default_rng(int(seed))
@@ -394,7 +399,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         beta = np.ones((len(ids), 3))  # path throughput
         alive = np.arange(len(ids))
         for bounce in range(max_bounces):
-            te, tx = _march.intersect_box(o[alive], d[alive], lower, upper)
+            te, tx = _clip.clip_interval(o[alive], d[alive], *_march.intersect_box(o[alive], d[alive], lower, upper), planes)
             hit, t, v, sig, emi = free_flight(field, o[alive], d[alive], te, tx, sigma_max, rng)
             if bounce == 0:  # the backdrop, seen directly
                 esc = alive[~hit]
@@ -410,7 +415,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
             direct = np.broadcast_to(ambient, (len(alive), 3)).copy()
             for lt in sources:
                 to_light, dist, E = lt.incident(x)
-                te2, tx2 = _march.intersect_box(x, to_light, lower, upper)
+                te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
                 T = ratio_tracking_transmittance(field, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
                 direct += (phase(np.sum(to_light * d[alive], axis=1)) * T)[:, None] * E
             L[alive] += beta[alive] * albedo * direct

@@ -161,7 +161,7 @@ __all__ = [
 def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear", classify="post",
            march="auto", post=None, threshold: float = 1e-3, seed=None, slots=None,
            hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True,
-           skip_empty=None, shadow_step=None, **ignored):
+           skip_empty=None, shadow_step=None, clip=None, **ignored):
     """Render ``scene`` with the fragment-shader ray marcher; the GPU twin of :func:`volkit.render`.
 
     Parameters
@@ -201,6 +201,8 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     shadow_step : float, optional
         Lit scenes: the sample distance of the shadow rays (default ``step``), the
         twin of :func:`volkit.light.shadow_transmittance`.
+    clip : list of planes ``(normal, offset)``, optional
+        Clipping planes, as on the CPU (:mod:`volkit.clip`; ``glsl/clip_planes.glsl``).
     **ignored
         ``chunk`` and ``progress`` of the CPU renderer are accepted and ignored.
 
@@ -231,7 +233,8 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     return default_renderer().render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify,
                                      march=march, post=post, threshold=threshold, seed=seed, slots=slots,
                                      hardware_filter=hardware_filter, volume_format=volume_format,
-                                     diagnostics=diagnostics, skip_empty=skip_empty, shadow_step=shadow_step)
+                                     diagnostics=diagnostics, skip_empty=skip_empty, shadow_step=shadow_step,
+                                     clip=clip)
 
 
 def shader_source(reconstruct="trilinear", classify="post", march="front_to_back", hardware_filter=False, slots=None) -> str:

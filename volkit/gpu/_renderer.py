@@ -9,6 +9,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+import volkit.clip as _clip
 import volkit.light as _light
 import volkit.post as _post
 import volkit.registry as registry
@@ -521,7 +522,7 @@ class Renderer:
     def _render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
                 classify="post", march="auto", post=None, threshold=1e-3, seed=None, slots=None,
                 hardware_filter=False, volume_format="float32", diagnostics=True, skip_empty=None,
-                shadow_step=None) -> Image:
+                shadow_step=None, clip=None) -> Image:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
@@ -533,10 +534,11 @@ class Renderer:
         post_fn = _post.get_post(post)
         t0 = time.perf_counter()
         skip = self.skipping(row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit)
+        planes = self.clipping(clip, row, reconstruct)
         prog, vao = self.program(snippets, row, (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
-                                 + (("VOLKIT_SURFACES",) if surfaces else ()))
+                                 + (("VOLKIT_SURFACES",) if surfaces else ()) + (("VOLKIT_CLIP",) if planes else ()))
         values, textures = self.inputs(prog, scene, width, height, step, threshold, seed, volume_format, skip)
-        for more in (row.uniforms(self, scene, params, step),
+        for more in (row.uniforms(self, scene, params, step), _clip_uniforms(planes),
                      self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit) if lit or surfaces else ({}, {}),
                      (self.surface_uniforms(scene), {}) if surfaces else ({}, {})):
             values.update(more[0])
@@ -554,6 +556,8 @@ class Renderer:
                     classify=_label(classify), march=row.name, hardware_filter=bool(hardware_filter),
                     volume_format=volume_format, table_size=TABLE_SIZE, renderer=self.ctx.info.get("GL_RENDERER", "?"),
                     slots=sorted(user_snippets(slots)))
+        if planes:
+            info["clip"] = [(p.normal, p.offset) for p in planes]
         img = _image(rad, diag, row, params, bool(diagnostics), post_fn, info)
         img.info.update(seconds=time.perf_counter() - t0, read_seconds=time.perf_counter() - t_draw)
         return img
@@ -678,6 +682,26 @@ class Renderer:
 
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.tables.put(key, tex, () if light is None else (light,))
+
+    @staticmethod
+    def clipping(clip, row, reconstruct) -> tuple:
+        """The render's clipping planes (:func:`volkit.clip.clip_planes`), refused where the GPU cannot clip.
+
+        Parameters
+        ----------
+        clip : as for :func:`volkit.gpu.render`
+        row : GPUMarcher
+        reconstruct : str
+
+        Returns
+        -------
+        tuple of volkit.clip.ClipPlane
+        """
+        planes = _clip.clip_planes(clip)
+        if planes and reconstruct == "nearest":  # snap_nearest.glsl re-derives the box interval in double precision
+            raise VolkitError("clipping planes on the GPU take trilinear or catmull_rom reconstruction, not 'nearest' "
+                              "(use backend='cpu')")
+        return planes
 
     def skipping(self, row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit):
         """Whether empty-space skipping is on: shipped stages, a row that allows it, enough empty bricks.
@@ -833,6 +857,15 @@ def _options(scene, step, threshold, seed, volume_format):
     if scene.volume.channels != 1:
         raise VolkitError(f"the GPU renderer needs a scalar volume, got {scene.volume.channels} channels")
     return step, threshold, seed
+
+
+def _clip_uniforms(planes):
+    """Uniforms of clip_planes.glsl (VOLKIT_CLIP): the planes, padded to the shader's array size."""
+    if not planes:
+        return {}, {}
+    pad = _clip.MAX_PLANES - len(planes)
+    return {"u_n_clip": len(planes), "u_clip_normal": [p.normal for p in planes] + [(0.0, 0.0, 0.0)] * pad,
+            "u_clip_offset": [p.offset for p in planes] + [0.0] * pad}, {}
 
 
 def _label(value):

@@ -68,6 +68,9 @@ float shadow_transmittance(vec3 p, vec3 w, float dist) {
     float t0, t1;
     intersect_box(p, w, t0, t1);
     t1 = min(t1, dist);
+#ifdef VOLKIT_CLIP
+    t1 = min(t1, clip_exit(p, w));  // the removed medium casts no shadow
+#endif
     float len = t1 - t0;
     if (!(len > 0.0)) return 1.0;
     if (u_homogeneous != 0) return exp(-sigma_at(p + (t0 + 0.5 * len) * w) * len);

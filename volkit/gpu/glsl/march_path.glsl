@@ -126,6 +126,9 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
             float te, tx, t, value;
             vec3 Le;
             intersect_box(o, d, te, tx);
+#ifdef VOLKIT_CLIP
+            clip_interval(o, d, te, tx);  // the cut-away: the removed medium neither scatters nor shadows
+#endif
             bool hit = tx > te && free_flight(o, d, te, tx, t, value, Le);
             if (g_cut) break;
             if (!hit) {
@@ -145,6 +148,9 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
                 light_incident(i, x, w, dist, E);
                 float t0, t1;
                 intersect_box(x, w, t0, t1);
+#ifdef VOLKIT_CLIP
+                clip_interval(x, w, t0, t1);
+#endif
                 direct += phase_hg(dot(w, d)) * ratio_tracking(x, w, t0, min(t1, dist)) * E;
             }
             if (g_cut) break;

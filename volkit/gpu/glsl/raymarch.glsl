@@ -30,9 +30,10 @@
 // Lines "//@include FILE.glsl" paste a shipped file (once per shader).
 //
 // Python prepends "#version ...", the marcher's defines, VOLKIT_SKIP_EMPTY when
-// empty-space skipping is on (shipped stages, midpoint rule) and
-// VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays) and
-// VOLKIT_SURFACES for scenes with opaque surfaces (surfaces.glsl).
+// empty-space skipping is on (shipped stages, midpoint rule),
+// VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays),
+// VOLKIT_SURFACES for scenes with opaque surfaces (surfaces.glsl) and
+// VOLKIT_CLIP for clipping planes (clip_planes.glsl).
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -95,6 +96,8 @@ float reconstruct_volume(vec3 g) { return reconstruct(u_volume, g).r; }
 //@include snap_nearest.glsl
 
 //@include intersect_box.glsl
+
+//@include clip_planes.glsl
 
 // The direction of the ray being marched (lit samples scatter light into it).
 vec3 g_ray_dir;
@@ -211,6 +214,9 @@ void main() {
 
     float t_enter, t_exit;
     intersect_box(o, d, t_enter, t_exit);
+#ifdef VOLKIT_CLIP
+    clip_interval(o, d, t_enter, t_exit);  // the cut-away (clip_planes.glsl), before the surfaces
+#endif
 #ifdef VOLKIT_SURFACES
     surfaces_clip(o, d, t_enter, t_exit);
 #endif
