@@ -69,16 +69,18 @@ def test_table_and_tabulate_agree_at_nodes_and_converge():
 
 @pytest.mark.parametrize("filt", [R.trilinear, R.nearest])
 def test_pre_and_post_agree_for_affine_transfer_functions(filt):
-    # Linear filter and affine transfer function: interpolating values then
-    # classifying equals classifying then interpolating (linearity), up to rounding.
+    # Linear filter and affine sigma_t: interpolating values then classifying equals classifying then
+    # interpolating (linearity), up to rounding. The colour is opacity-weighted (sigma_t Lv / sigma_t, tests/
+    # test_pre_weighted.py), a linear interpolation of Lv only where the weights are equal: constant sigma_t.
     vol = gaussian_blobs(shape=(12, 12, 12))
-    tf = TransferFunction.from_points([0.0, 1.0], sigma_t=[0.5, 3.0], emission=[[0.1, 0.2, 0.3], [1.0, 0.5, 0.0]])
     pts = np.random.default_rng(0).uniform(-0.95, 0.95, (1000, 3))
-    v1, s1, e1 = C.post(vol, tf, pts, filt)
-    v2, s2, e2 = C.pre(vol, tf, pts, filt)
-    np.testing.assert_allclose(s1, s2, atol=1e-12)
+    for sigma_t in ([0.5, 3.0], [2.0, 2.0]):
+        tf = TransferFunction.from_points([0.0, 1.0], sigma_t=sigma_t, emission=[[0.1, 0.2, 0.3], [1.0, 0.5, 0.0]])
+        v1, s1, e1 = C.post(vol, tf, pts, filt)
+        v2, s2, e2 = C.pre(vol, tf, pts, filt)
+        np.testing.assert_allclose(s1, s2, atol=1e-12)
+        np.testing.assert_allclose(v1, v2, atol=0)
     np.testing.assert_allclose(e1, e2, atol=1e-12)
-    np.testing.assert_allclose(v1, v2, atol=0)
 
 
 def test_pre_classification_misses_a_narrow_feature():

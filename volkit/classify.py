@@ -12,13 +12,23 @@ of shape ``points.shape[:-1] + (3,)``. Two references (slide 25):
     apply the transfer function to it.
 ``pre``
     Pre-classification: apply the transfer function to every voxel, then
-    reconstruct the optical properties (sigma_t and the RGB radiance,
-    interpolated separately) at the point.
+    reconstruct the optical properties at the point: ``sigma_t`` and the
+    opacity-weighted radiance ``sigma_t Lv``, whose ratio is the sample's
+    ``Lv`` (Wittenbrink, Malzbender and Goss 1998). Interpolating ``Lv`` on its
+    own would give a transparent voxel's colour the weight of its opaque
+    neighbour: a blue object in invisible red surroundings would render red at
+    its edges.
 
-The two agree exactly when the transfer function is affine in the value and
-the reconstruction filter is linear in the samples (trilinear, nearest). For
-a transfer function with a narrow feature (the ``band`` preset) pre-classification
-blurs or misses it, because the feature lives between the voxel values.
+The two agree in ``sigma_t`` when ``sigma_t`` is affine in the value and the
+reconstruction filter is linear in the samples (trilinear, nearest), and in
+``Lv`` too when ``sigma_t`` is constant. For a transfer function with a narrow
+feature (the ``band`` preset) pre-classification blurs or misses it, because
+the feature lives between the voxel values.
+
+References
+----------
+C. M. Wittenbrink, T. Malzbender, M. E. Goss, "Opacity-Weighted Color Interpolation for
+Volume Sampling", IEEE Symposium on Volume Visualization, 1998.
 """
 
 from __future__ import annotations
@@ -31,7 +41,7 @@ import volkit.registry as registry
 from ._transfer import TransferFunction
 from ._volume import Volume
 
-__all__ = ["pre", "post", "classified_volume", "CLASSIFIERS", "get_classifier"]
+__all__ = ["pre", "post", "classified_volume", "weighted_volume", "emission_bound", "CLASSIFIERS", "get_classifier"]
 
 
 def post(volume: Volume, transfer: TransferFunction, points, reconstruct):
@@ -87,15 +97,43 @@ def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
     return optical
 
 
+def weighted_volume(volume: Volume, transfer: TransferFunction) -> Volume:
+    """The opacity-weighted classified voxels: a 4-channel volume ``(sigma_t, sigma_t r, sigma_t g, sigma_t b)``.
+
+    What :func:`pre` reconstructs (cached like :func:`classified_volume`).
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+    transfer : TransferFunction
+
+    Returns
+    -------
+    Volume
+    """
+    optical = classified_volume(volume, transfer)
+    per_volume = _CLASSIFIED.setdefault(optical, {})
+    hit = per_volume.get("weighted")
+    if hit is None:
+        d = optical.data
+        hit = per_volume["weighted"] = optical.with_data(np.concatenate([d[..., :1], d[..., :1] * d[..., 1:]], axis=-1),
+                                                         name=f"weighted({volume.name})")
+    return hit
+
+
 def pre(volume: Volume, transfer: TransferFunction, points, reconstruct):
-    """Pre-classification: classify the voxels, then interpolate optical properties.
+    """Pre-classification: classify the voxels, then interpolate ``sigma_t`` and ``sigma_t Lv``; ``Lv`` is their ratio.
 
-    GPU twin: ``glsl/classify_pre.glsl`` (the classified 4-channel texture).
+    GPU twin: ``glsl/classify_pre.glsl`` (the weighted 4-channel texture of :func:`weighted_volume`).
 
-    Extinction and radiance are clipped at 0 after reconstruction: a filter with
-    negative lobes (Catmull-Rom) overshoots below the smallest voxel value, and a
-    negative sigma_t would make the transmittance grow above 1. Linear filters
-    (nearest, trilinear) never need the clip.
+    Opacity-weighted colour (Wittenbrink, Malzbender and Goss 1998): each voxel's
+    radiance counts with its extinction, so a transparent voxel adds no colour
+    (``Lv = 0`` where every voxel in reach is transparent; that sample emits nothing).
+    Both are clipped at 0 after reconstruction: a filter with negative lobes
+    (Catmull-Rom) overshoots below the smallest voxel value, and a negative
+    sigma_t would make the transmittance grow above 1; the ratio is then capped
+    at the voxels' largest ``Lv`` per channel, which a linear filter (nearest,
+    trilinear: a convex combination) never exceeds.
 
     Parameters
     ----------
@@ -110,9 +148,32 @@ def pre(volume: Volume, transfer: TransferFunction, points, reconstruct):
     sigma_t : (M,) extinction
     emission : (M, 3) volume radiance ``Lv``
     """
-    optical = np.maximum(reconstruct(classified_volume(volume, transfer), points), 0.0)
+    weighted = weighted_volume(volume, transfer)
+    optical = np.maximum(reconstruct(weighted, points), 0.0)
+    sigma = optical[..., 0]
+    top = emission_bound(volume, transfer)
+    emission = np.minimum(optical[..., 1:4] / np.where(sigma > 0, sigma, 1.0)[..., None], top)
     value = reconstruct(volume, points)
-    return value, optical[..., 0], optical[..., 1:4]
+    return value, sigma, np.where((sigma > 0)[..., None], emission, 0.0)
+
+
+def emission_bound(volume: Volume, transfer: TransferFunction) -> np.ndarray:
+    """The voxels' largest radiance ``Lv`` per channel (3,): the cap of :func:`pre`'s ratio.
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+    transfer : TransferFunction
+
+    Returns
+    -------
+    (3,) ndarray
+    """
+    optical = classified_volume(volume, transfer)
+    per_volume = _CLASSIFIED.setdefault(optical, {})
+    if "bound" not in per_volume:
+        per_volume["bound"] = optical.data[..., 1:4].reshape(-1, 3).max(axis=0)
+    return per_volume["bound"]
 
 
 #: Name -> classifier, derived from :mod:`volkit.registry` (kind ``classify``).

@@ -20,7 +20,7 @@ from .._render import _thickest, is_homogeneous, resolve_march, resolve_step
 from .._scene import Image, Scene
 from .._surfaces import Mesh, Plane
 from .._volume import Volume
-from ..classify import classified_volume
+from ..classify import classified_volume, emission_bound, weighted_volume
 from ..march import intersect_box
 from ..preintegrate import preintegration_table
 from ._context import GPUError, get_context
@@ -262,7 +262,7 @@ class Renderer:
         if hit is not None:
             return hit
         source = quantize(volume, volume_format)
-        optical = classified_volume(source, transfer).data.astype(np.float32)  # (nx, ny, nz, 4)
+        optical = weighted_volume(source, transfer).data.astype(np.float32)  # (nx, ny, nz, 4): sigma_t, sigma_t Lv
         tex = self._texture3d(np.ascontiguousarray(optical.transpose(2, 1, 0, 3)), 4, "f4")
         return self.classified.put(key, tex, (volume, transfer))
 
@@ -747,6 +747,8 @@ class Renderer:
         lo, scale = (0.0, 1.0) if VOLUME_FORMATS[volume_format][1] is None else _value_scale(volume)
         # only what the program reads (trilinear reads the scalar volume through the quad texture alone)
         textures = {name: make(self, scene, volume_format) for name, make in SAMPLERS.items() if name in prog}
+        bound = (tuple(emission_bound(quantize(volume, volume_format), self.tabulated(transfer)))
+                 if "u_emission_max" in prog else (0.0, 0.0, 0.0))  # classify_pre.glsl's cap, the CPU's
         bricks = (1, 1, 1)
         if skip is not None:  # (occupancy texture, bricks) of skipping()
             textures["u_occupancy"], bricks = skip[0], tuple(int(b) for b in skip[1])
@@ -763,7 +765,7 @@ class Renderer:
             "u_inv_shape": tuple(1.0 / np.asarray(volume.shape, dtype=np.float64)),
             "u_eye": tuple(camera.eye), "u_forward": tuple(camera.forward), "u_right": tuple(camera.right),
             "u_up": tuple(camera.true_up), "u_half": (hx, hy), "u_ortho": int(camera.projection == "orthographic"),
-            "u_size": (width, height), "u_step": step, "u_threshold": threshold,
+            "u_size": (width, height), "u_step": step, "u_threshold": threshold, "u_emission_max": bound,
             "u_background": tuple(scene.background), "u_brick": BRICK,
             "u_bricks": bricks, "u_use_jitter": int(seed is not None),
             "u_seed": 0 if seed is None else seed % 2**32,
