@@ -100,16 +100,19 @@ def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
 def weighted_volume(volume: Volume, transfer: TransferFunction) -> Volume:
     """The opacity-weighted classified voxels: a 4-channel volume ``(sigma_t, sigma_t r, sigma_t g, sigma_t b)``.
 
-    What :func:`pre` reconstructs (cached like :func:`classified_volume`).
+    What :func:`pre` reconstructs, cached beside the :func:`classified_volume` it weights.
 
     Parameters
     ----------
-    volume : Volume (scalar)
+    volume : Volume
+        The scalar data.
     transfer : TransferFunction
+        Classifies each node.
 
     Returns
     -------
     Volume
+        Extinction, then extinction times radiance, per node.
     """
     optical = classified_volume(volume, transfer)
     per_volume = _CLASSIFIED.setdefault(optical, {})
