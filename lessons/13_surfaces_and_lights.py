@@ -264,10 +264,16 @@ lesson.save(fig, "brdfs")
 ok, why = gpu.available()
 if ok:
     scene = Scene(puffs, smoke_lit, cam2, background=(0.02, 0.02, 0.03), lights=lamp + (spot,), surfaces=(floor, ball))
-    g_img = volkit.render(scene, size, size, backend="gpu")
-    c_img = volkit.render(gpu.cpu_twin(scene), size, size)
-    diff = np.abs(g_img.radiance - c_img.radiance)
-    print(f"GPU {g_img.info['seconds']:.2f} s, CPU {c_img.info['seconds']:.2f} s; "
-          f"max |GPU - CPU| = {diff.max():.2e}, mean {diff.mean():.2e}")
+    volkit.render(scene, size, size, backend="gpu")  # the first render compiles the shader: time the second
+    pair = {"GPU": volkit.render(scene, size, size, backend="gpu"), "CPU twin": volkit.render(gpu.cpu_twin(scene), size, size)}
+    diff = np.abs(pair["GPU"].radiance - pair["CPU twin"].radiance).max(axis=-1)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.4))
+    for ax, (title, img) in zip(axes, pair.items()):
+        show(ax, img, f"{title}, {img.info['seconds']:.2f} s")
+    im = axes[2].imshow(diff, cmap="magma")
+    axes[2].set_title(f"|GPU - CPU|, max {diff.max():.1e}")
+    axes[2].set_axis_off()
+    fig.colorbar(im, ax=axes[2], shrink=0.8)
+    lesson.save(fig, "gpu_parity")
 else:
     print(f"no GPU renderer here: {why}")
