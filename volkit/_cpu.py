@@ -45,6 +45,7 @@ def render(
     shadow_step: float | None = None,
     max_samples: float | None = None,
     clip=None,
+    shading=None,
 ) -> Image:
     """Render a scene with the chosen pipeline stages: the CPU engine (numpy reference).
 
@@ -56,7 +57,7 @@ def render(
     ----------
     scene : Scene
     width, height : int
-    step, reconstruct, classify, march, post, threshold, seed, chunk, progress, shadow, shadow_step, max_samples, clip
+    step, reconstruct, classify, march, post, threshold, seed, chunk, progress, shadow, shadow_step, max_samples, clip, shading
         As for :func:`volkit.render`.
 
     Returns
@@ -70,7 +71,7 @@ def render(
     planes = _clip.clip_planes(clip)
     # a thick-step warning points at the caller of volkit.render (through the dispatcher)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
-                                       stacklevel=5, clip=planes)
+                                       stacklevel=5, clip=planes, shading=shading)
     surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
     post_fn = _post.get_post(post)
     chunk = int(chunk)
@@ -115,6 +116,8 @@ def render(
     info = dict(step=step, seconds=elapsed, samples=int(samples.sum()), backend="cpu", threshold=threshold, seed=seed,
                 reconstruct=getattr(reconstruct, "__name__", reconstruct), classify=getattr(classify, "__name__", classify),
                 march=getattr(march, "__name__", march))
+    if shading is not None:
+        info["shading"] = getattr(shading, "__name__", shading)
     if planes:
         info["clip"] = [(p.normal, p.offset) for p in planes]
     return Image(L.reshape(height, width, 3), T.reshape(height, width), samples.reshape(height, width),
@@ -153,6 +156,7 @@ def trace(
     shadow=None,
     shadow_step: float | None = None,
     clip=None,
+    shading=None,
 ) -> RayRecord:
     """March one ray and record every sample (the per-ray view of the lessons).
 
@@ -164,7 +168,7 @@ def trace(
     ----------
     scene : Scene
     origin, direction : (3,)
-    step, reconstruct, classify, march, threshold, shadow, shadow_step, clip
+    step, reconstruct, classify, march, threshold, shadow, shadow_step, clip, shading
         As for :func:`volkit.render`.
     jitter : float in [0, 1)
         The pixel's jitter offset (:func:`volkit._render.jitter_offsets`).
@@ -184,7 +188,7 @@ def trace(
         d = d / norm
     planes = _clip.clip_planes(clip)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
-                                       clip=planes)
+                                       clip=planes, shading=shading)
     surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
     te, tx = _clip.clip_interval(o[None], d[None], *_oblique.ray_interval(scene.volume, o[None], d[None]), planes)
     tx, behind = _behind(surfaces, o[None], d[None], te, tx, scene.background)

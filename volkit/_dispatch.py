@@ -44,6 +44,7 @@ def render(
     shadow_step: float | None = None,
     max_samples: float | None = None,
     clip=None,
+    shading=None,
     **gpu_options,
 ) -> Image:
     """Render a scene with the chosen pipeline stages, on the CPU (numpy reference) or the GPU.
@@ -90,6 +91,9 @@ def render(
     clip : list of planes ``(normal, offset)`` or :class:`volkit.clip.ClipPlane`, optional
         Cut-aways: keep the points with ``normal . x >= offset`` for every plane; each ray's interval is
         clipped in closed form before the marcher runs, on both engines (:mod:`volkit.clip`).
+    shading : None, ``"phong"`` or a :class:`volkit.shade.Phong` value, optional
+        Gradient (Blinn-Phong) shading of every sample instead of shadow rays (:mod:`volkit.shade`); None
+        (default): emission-absorption, with single scattering where the scene has lights and an albedo.
     **gpu_options
         Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
         ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
@@ -120,7 +124,8 @@ def render(
         if unknown:
             raise VolkitError(f"render: unknown option(s) {sorted(unknown)} for the GPU backend; valid: {sorted(GPU_OPTIONS)}")
         return gpu.render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
-                          post=post, threshold=threshold, seed=seed, shadow_step=shadow_step, clip=clip, **gpu_options)
+                          post=post, threshold=threshold, seed=seed, shadow_step=shadow_step, clip=clip, shading=shading,
+                          **gpu_options)
     if backend != "cpu":
         close = difflib.get_close_matches(str(backend), BACKENDS, 1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -129,4 +134,4 @@ def render(
         raise VolkitError(f"render: {sorted(gpu_options)} only apply to backend='gpu' (or the option name is misspelt)")
     return _cpu_render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
                        post=post, threshold=threshold, seed=seed, chunk=chunk, progress=progress, shadow=shadow,
-                       shadow_step=shadow_step, max_samples=max_samples, clip=clip)
+                       shadow_step=shadow_step, max_samples=max_samples, clip=clip, shading=shading)

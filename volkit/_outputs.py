@@ -87,7 +87,9 @@ def save_image(image, path) -> list[Path]:
     elif suffix == ".npz":
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
-                np.savez(f, radiance=image.radiance, transmittance=image.transmittance, samples=image.samples, depth=image.depth)
+                extra = {} if image.value is None else {"value": image.value}  # a projection's data values
+                np.savez(f, radiance=image.radiance, transmittance=image.transmittance, samples=image.samples, depth=image.depth,
+                         **extra)
     return [path]
 
 

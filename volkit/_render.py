@@ -23,7 +23,7 @@ from ._scene import Image, RayRecord, Scene
 from ._volume import Volume
 
 __all__ = ["Scene", "Image", "RayRecord", "jitter_offsets", "pcg_hash", "default_step", "resolve_step", "resolve_march",
-           "is_homogeneous", "surface_stage"]
+           "resolve_shading", "is_homogeneous", "surface_stage"]
 
 _Progress = Progress  # the progress bar (volkit._budget), under its former name
 
@@ -167,7 +167,27 @@ def _thickest(scene, classify="post", reconstruct="trilinear") -> float:
     return float(np.max(sigma_t, initial=0.0))
 
 
-def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0, stacklevel=4, clip=()):
+def resolve_shading(shading):
+    """The render's ``shading=``: None (the lights scatter, :mod:`volkit.light`), a ``shading`` name or value.
+
+    Parameters
+    ----------
+    shading : None, str or a shading value (:class:`volkit.shade.Phong`)
+
+    Returns
+    -------
+    None or a shading stage ``f(field, scene, reconstruct) -> field``
+    """
+    if shading is None:
+        return None
+    if not (isinstance(shading, str) or callable(shading)):
+        raise VolkitError(f"shading must be None, a name ({', '.join(registry.names('shading'))}) or a "
+                          f"volkit.shade.Phong(...) value, got {type(shading).__name__}")
+    return registry.get("shading", shading)
+
+
+def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=None, threshold=0.0, stacklevel=4, clip=(),
+            shading=None):
     march = resolve_march(scene, march, reconstruct, classify)
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
     classify_arg, reconstruct_arg = classify, reconstruct
@@ -185,7 +205,15 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
 
     if registry.kind_of(classify) == "preintegrated":  # whole segments from a table (volkit.preintegrate)
         field = classify.field(volume, transfer, reconstruct, step, march=march, lit=scene.lit)
-    if scene.lit:  # only then: no shadow rays without lights, no scattering without albedo
+    shading = resolve_shading(shading)
+    if shading is not None and not getattr(march, "composites", True):
+        raise VolkitError(f"march={getattr(march, '__name__', march)!r} projects data values and does not shade samples; "
+                          "gradient shading takes a compositing marcher (front_to_back, trapezoid, adaptive, ...)")
+    if shading is not None and registry.kind_of(classify) == "preintegrated":
+        raise VolkitError("gradient shading shades samples, pre-integration whole segments: use classify='post' or 'pre'")
+    if shading is not None:  # gradient shading instead of shadow rays (volkit.shade)
+        field = shading(field, scene, reconstruct)
+    elif scene.lit:  # only then: no shadow rays without lights, no scattering without albedo
         shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
         _light.warn_thick_steps(_thickest(scene, classify_arg, reconstruct_arg), step, shadow_step, stacklevel=stacklevel)
         field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,

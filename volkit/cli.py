@@ -71,6 +71,25 @@ def parse_pixel(text: str):
     return x, y
 
 
+def parse_plane(text: str):
+    """``NX,NY,NZ,OFFSET`` -> a clipping plane ``((nx, ny, nz), offset)`` (keeps ``n . x >= offset``).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    tuple
+    """
+    try:
+        nx, ny, nz, c = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a clipping plane looks like NX,NY,NZ,OFFSET (keeps n . x >= offset), "
+                                         f"got {text!r}") from None
+    return (nx, ny, nz), c
+
+
 def _stage_args(p, backend=True):
     p.add_argument("--step", type=float, default=None, help="sample distance in world units (default: scene's, else half a voxel)")
     p.add_argument("--reconstruct", default=None, choices=registry.names("reconstruct"), help="reconstruction filter")
@@ -80,6 +99,10 @@ def _stage_args(p, backend=True):
                         "adaptive and stored_steps with the scene's default parameters)")
     p.add_argument("--threshold", type=float, default=None, help="early-termination threshold on T (0 = off, default 1e-3)")
     p.add_argument("--seed", type=int, default=None, help="jitter the sample grid per pixel with this seed")
+    p.add_argument("--shading", default=None, choices=registry.names("shading"),
+                   help="gradient shading of the samples instead of shadow rays (volkit.shade)")
+    p.add_argument("--clip", default=None, action="append", type=parse_plane, metavar="NX,NY,NZ,OFFSET",
+                   help="clipping plane keeping n . x >= offset (repeat for more; volkit.clip)")
     if backend:
         p.add_argument("--backend", default="cpu", choices=BACKENDS, help="numpy reference or moderngl shader")
 
@@ -87,7 +110,7 @@ def _stage_args(p, backend=True):
 def _stage_kwargs(args, scene):
     opts = dict(scene.options)
     kw = {}
-    for key in ("step", "reconstruct", "classify", "march", "threshold", "seed"):
+    for key in ("step", "reconstruct", "classify", "march", "threshold", "seed", "shading", "clip"):
         val = getattr(args, key, None)
         if val is None:
             val = opts.get(key)

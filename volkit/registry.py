@@ -18,6 +18,7 @@ Kinds (the stage signatures are in ``docs/ARCHITECTURE.md``):
 ``surface``      opaque shapes in the scene (:mod:`volkit.surface`)
 ``brdf``         surface materials ``f(normal, to_light, to_eye) -> BRDF``
 ``post``         ``f(radiance) -> display`` (:mod:`volkit.post`)
+``shading``      ``f(field, scene, reconstruct) -> field``: a shaded field, gradient shading (:mod:`volkit.shade`)
 ``generator``    volume generators of scene files (:mod:`volkit.acquire`)
 
 A *plain* entry is the stage itself (``march="front_to_back"``). A *factory*
@@ -67,6 +68,7 @@ KINDS = {
     "brdf": "BRDF",
     "post": "post-processing",
     "generator": "volume generator",
+    "shading": "shading",
 }
 
 
@@ -195,6 +197,7 @@ ENTRIES = (
     _e("surface", "mesh", "volkit._surfaces:Mesh", factory=True, summary="triangle mesh (CPU)"),
     _e("brdf", "lambert", "volkit._surfaces:Lambert", "surfaces.glsl", factory=True, summary="diffuse, albedo / pi"),
     _e("brdf", "blinn_phong", "volkit._surfaces:BlinnPhong", "surfaces.glsl", factory=True, summary="diffuse plus a normalised Blinn-Phong lobe"),
+    _e("shading", "phong", "volkit.shade:phong", "shade_phong.glsl", summary="gradient Blinn-Phong, no shadow rays"),
     _e("post", "srgb", "volkit.post:srgb", summary="sRGB encoding (default)"),
     _e("post", "reinhard", "volkit.post:reinhard_srgb", summary="Reinhard tone map, then sRGB"),
     _e("post", "clamp", "volkit.post:clamp", summary="clip to [0, 1]"),

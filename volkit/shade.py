@@ -81,8 +81,8 @@ class Phong:
     def __name__(self) -> str:
         return "phong"
 
-    def wrap(self, field, scene, reconstruct):
-        """The shaded field of ``field`` for ``scene`` (its volume's gradient, its lights).
+    def __call__(self, field, scene, reconstruct):
+        """The shaded field of ``field`` for ``scene`` (its volume's gradient, its lights): the shading stage.
 
         Parameters
         ----------
@@ -174,7 +174,7 @@ class PhongField:
 
 
 def shade(shading, field, scene, reconstruct):
-    """The render's field with its shading: ``field`` itself for None, else the shading's :meth:`Phong.wrap`.
+    """The render's field with its shading: ``field`` itself for None, else ``shading(field, scene, reconstruct)``.
 
     Parameters
     ----------
@@ -189,7 +189,7 @@ def shade(shading, field, scene, reconstruct):
     """
     if shading is None:
         return field
-    return shading.wrap(field, scene, reconstruct)
+    return shading(field, scene, reconstruct)
 
 
 #: ``shading="phong"``: the default coefficients.

@@ -161,7 +161,7 @@ __all__ = [
 def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear", classify="post",
            march="auto", post=None, threshold: float = 1e-3, seed=None, slots=None,
            hardware_filter: bool = False, volume_format: str = "float32", diagnostics: bool = True,
-           skip_empty=None, shadow_step=None, clip=None, **ignored):
+           skip_empty=None, shadow_step=None, clip=None, shading=None, **ignored):
     """Render ``scene`` with the fragment-shader ray marcher; the GPU twin of :func:`volkit.render`.
 
     Parameters
@@ -203,6 +203,8 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
         twin of :func:`volkit.light.shadow_transmittance`.
     clip : list of planes ``(normal, offset)``, optional
         Clipping planes, as on the CPU (:mod:`volkit.clip`; ``glsl/clip_planes.glsl``).
+    shading : None, "phong" or a :class:`volkit.shade.Phong` value
+        Gradient shading instead of shadow rays, as on the CPU (:mod:`volkit.shade`; ``glsl/shade_phong.glsl``).
     **ignored
         ``chunk`` and ``progress`` of the CPU renderer are accepted and ignored.
 
@@ -234,7 +236,7 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
                                      march=march, post=post, threshold=threshold, seed=seed, slots=slots,
                                      hardware_filter=hardware_filter, volume_format=volume_format,
                                      diagnostics=diagnostics, skip_empty=skip_empty, shadow_step=shadow_step,
-                                     clip=clip)
+                                     clip=clip, shading=shading)
 
 
 def shader_source(reconstruct="trilinear", classify="post", march="front_to_back", hardware_filter=False, slots=None) -> str:

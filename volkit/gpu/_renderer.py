@@ -12,11 +12,12 @@ import numpy as np
 import volkit.clip as _clip
 import volkit.light as _light
 import volkit.post as _post
+import volkit.reconstruct as _reconstruct
 import volkit.registry as registry
 from .._camera import check_image_size
 from .._oblique import require_axis_aligned
 from .._errors import VolkitError, check_positive, check_seed, check_threshold
-from .._render import _thickest, is_homogeneous, resolve_march, resolve_step
+from .._render import resolve_shading, _thickest, is_homogeneous, resolve_march, resolve_step
 from .._scene import Image, Scene
 from .._surfaces import Mesh, Plane
 from .._volume import Volume
@@ -522,12 +523,13 @@ class Renderer:
     def _render(self, scene: Scene, width: int = 256, height: int = 256, *, step=None, reconstruct="trilinear",
                 classify="post", march="auto", post=None, threshold=1e-3, seed=None, slots=None,
                 hardware_filter=False, volume_format="float32", diagnostics=True, skip_empty=None,
-                shadow_step=None, clip=None) -> Image:
+                shadow_step=None, clip=None, shading=None) -> Image:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
         row, params = self.marcher(march, scene, reconstruct, classify, seed, hardware_filter)
-        lit = self.lighting(row, scene, reconstruct, classify, hardware_filter)
+        shading = self.shading(shading, row, classify)
+        lit = False if shading is not None else self.lighting(row, scene, reconstruct, classify, hardware_filter)
         surfaces = self.surfacing(row, scene)
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
         step, threshold, seed = _options(scene, step, threshold, seed, volume_format)
@@ -536,9 +538,11 @@ class Renderer:
         skip = self.skipping(row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit)
         planes = self.clipping(clip, row, reconstruct)
         prog, vao = self.program(snippets, row, (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
-                                 + (("VOLKIT_SURFACES",) if surfaces else ()) + (("VOLKIT_CLIP",) if planes else ()))
+                                 + (("VOLKIT_SURFACES",) if surfaces else ()) + (("VOLKIT_CLIP",) if planes else ())
+                                 + (("VOLKIT_PHONG",) if shading is not None else ()))
         values, textures = self.inputs(prog, scene, width, height, step, threshold, seed, volume_format, skip)
         for more in (row.uniforms(self, scene, params, step), _clip_uniforms(planes),
+                     self.phong_inputs(scene, shading, volume_format) if shading is not None else ({}, {}),
                      self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit) if lit or surfaces else ({}, {}),
                      (self.surface_uniforms(scene), {}) if surfaces else ({}, {})):
             values.update(more[0])
@@ -558,6 +562,8 @@ class Renderer:
                     slots=sorted(user_snippets(slots)))
         if planes:
             info["clip"] = [(p.normal, p.offset) for p in planes]
+        if shading is not None:
+            info["shading"] = shading.__name__
         img = _image(rad, diag, row, params, bool(diagnostics), post_fn, info)
         img.info.update(seconds=time.perf_counter() - t0, read_seconds=time.perf_counter() - t_draw)
         return img
@@ -682,6 +688,65 @@ class Renderer:
 
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.tables.put(key, tex, () if light is None else (light,))
+
+    @staticmethod
+    def shading(shading, row, classify):
+        """The render's gradient shading (:func:`volkit._render.resolve_shading`), refused where the GPU cannot shade.
+
+        Parameters
+        ----------
+        shading : None, "phong" or a volkit.shade.Phong value
+        row : GPUMarcher
+        classify : str
+
+        Returns
+        -------
+        volkit.shade.Phong or None
+        """
+        shading = resolve_shading(shading)
+        if shading is not None and registry.kind_of(shading) != "phong":
+            raise VolkitError("a Python shading stage runs on the CPU only; the GPU shades with shading='phong' "
+                              "(volkit.shade.Phong) or use backend='cpu'")
+        if shading is not None and (row.lights in ("ignored", "own") or row.value):
+            raise VolkitError(f"march={row.name!r} does not shade samples; gradient shading takes a compositing marcher "
+                              "(front_to_back, trapezoid, adaptive, ...)")
+        if shading is not None and classify not in ("post", "pre"):
+            raise VolkitError(f"gradient shading on the GPU takes classify='post' or 'pre', not {classify!r}")
+        return shading
+
+    def phong_inputs(self, scene, phong, volume_format):
+        """Uniforms and the gradient texture of shade_phong.glsl (VOLKIT_PHONG).
+
+        The gradient of the volume the GPU samples (:func:`quantize`), so the CPU twin
+        (:func:`volkit.gpu.cpu_twin`) shades with the same normals.
+
+        Returns
+        -------
+        values, textures : dict
+        """
+        volume = scene.volume
+        key = (id(volume), volume_format, "gradient")
+        tex = self.volumes.get(key, (volume,))
+        if tex is None:
+            grad = _reconstruct.gradient_volume(quantize(volume, volume_format)).data.astype(np.float32)
+            tex = self.volumes.put(key, self._texture3d(np.ascontiguousarray(grad.transpose(2, 1, 0, 3)), 3, "f4"), (volume,))
+        sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)]
+        if len(sources) > 4:
+            raise VolkitError(f"GPU gradient shading takes at most 4 point/directional lights, the scene has {len(sources)}")
+        if any(not isinstance(l, (_light.PointLight, _light.DirectionalLight)) for l in sources):
+            raise VolkitError("GPU gradient shading takes point, directional and ambient lights (use backend='cpu')")
+        pad = 4 - len(sources)
+        ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3))
+        lo, hi = volume.range
+        values = {"u_phong": (phong.ambient, phong.diffuse, phong.specular, phong.shininess),
+                  "u_phong_floor": phong.floor * max(hi - lo, 1e-300) / float(volume.spacing.min()),
+                  "u_phong_ambient": tuple(float(c) for c in ambient), "u_phong_n": len(sources),
+                  "u_phong_kind": [0 if isinstance(l, _light.PointLight) else 1 for l in sources] + [0] * pad,
+                  "u_phong_vec": [tuple(l.position if isinstance(l, _light.PointLight) else l.direction) for l in sources]
+                  + [(0.0, 0.0, 0.0)] * pad,
+                  "u_phong_rgb": [tuple(l.intensity if isinstance(l, _light.PointLight) else l.irradiance) for l in sources]
+                  + [(0.0, 0.0, 0.0)] * pad}
+        return values, {"u_gradient": tex}
 
     @staticmethod
     def clipping(clip, row, reconstruct) -> tuple:

@@ -32,8 +32,9 @@
 // Python prepends "#version ...", the marcher's defines, VOLKIT_SKIP_EMPTY when
 // empty-space skipping is on (shipped stages, midpoint rule),
 // VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays),
-// VOLKIT_SURFACES for scenes with opaque surfaces (surfaces.glsl) and
-// VOLKIT_CLIP for clipping planes (clip_planes.glsl).
+// VOLKIT_SURFACES for scenes with opaque surfaces (surfaces.glsl),
+// VOLKIT_CLIP for clipping planes (clip_planes.glsl) and VOLKIT_PHONG for
+// gradient shading (shade_phong.glsl).
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -110,6 +111,8 @@ vec3 g_background;
 
 //@include surfaces.glsl
 
+//@include shade_phong.glsl
+
 // The classified volume at grid point g, the k-th interval's point "which"
 // (0 its midpoint, 1 its start, 2 its end); with lights, the light it scatters.
 void sample_at(vec3 g, int k, int which, out float sigma_t, out vec3 Lv) {
@@ -120,6 +123,9 @@ void sample_at(vec3 g, int k, int which, out float sigma_t, out vec3 Lv) {
     classify(g, value, sigma_t, Lv);
 #ifdef VOLKIT_LIGHTS
     Lv = lit_radiance(g, value, sigma_t, Lv, g_ray_dir);
+#endif
+#ifdef VOLKIT_PHONG
+    Lv = phong_radiance(g, Lv, g_ray_dir);  // gradient shading instead of shadow rays (shade_phong.glsl)
 #endif
 }
 
