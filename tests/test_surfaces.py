@@ -281,5 +281,3 @@ def test_bad_surfaces_and_lights_are_refused_with_a_clear_message():
         S.Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 3]])
     with pytest.raises(VolkitError, match="projects values and sees no surfaces"):
         volkit.render(Scene(vol, tf, _top_camera(), surfaces=(S.Plane(),)), 2, 2, march="mip")
-    with pytest.raises(VolkitError, match="path tracer"):
-        volkit.montecarlo.path_trace(Scene(vol, tf, _top_camera(), surfaces=(S.Plane(),)), 2, 2, spp=1)

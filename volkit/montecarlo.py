@@ -29,6 +29,14 @@ channel's weight exceeds 1, so every channel's variance stays finite); repeat. W
 lit ray marcher integrates, which the tests use to check both. The
 background is a backdrop seen by camera rays, not a light source for the
 medium (as in the marcher).
+
+**Surfaces** (``Scene.surfaces``, :mod:`volkit.surface`; CPU only): a path's
+medium ends at the first surface it meets. There it scores the surface's
+direct light (:func:`volkit.surface.shade` with ratio-tracked shadow rays, the
+marcher's ``trace()`` estimated) and bounces in a cosine-distributed direction
+(:func:`sample_cosine`) with weight ``pi f`` (the albedo for Lambert), under
+the same Russian roulette; a surface hit counts as a collision of
+``max_bounces``. The medium's shadow rays are blocked by surfaces (``V``).
 """
 
 from __future__ import annotations
@@ -47,6 +55,8 @@ import volkit.march as _march
 import volkit.post as _post
 import volkit.reconstruct as _reconstruct
 import volkit.registry as registry
+import volkit.surface as _surface
+from . import _surfaces
 from ._budget import Progress as _Progress
 from ._camera import check_image_size
 from ._errors import VolkitError, check_seed
@@ -61,6 +71,7 @@ __all__ = [
     "delta_tracking_transmittance",
     "ratio_tracking_transmittance",
     "sample_henyey_greenstein",
+    "sample_cosine",
     "PathTracePass",
     "path_trace",
 ]
@@ -326,6 +337,58 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     return img
 
 
+def sample_cosine(normals, rng):
+    """Directions about unit ``normals`` (N, 3) with density ``cos(theta) / pi`` (Malley's method).
+
+    Parameters
+    ----------
+    normals : (N, 3)
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    (N, 3) unit directions in the normals' hemispheres
+    """
+    n = np.asarray(normals, dtype=np.float64)
+    xi1, xi2 = rng.random(len(n)), rng.random(len(n))
+    r, phi = np.sqrt(xi1), 2.0 * np.pi * xi2
+    u, v = _orthonormal(n)
+    return (r * np.cos(phi))[:, None] * u + (r * np.sin(phi))[:, None] * v + np.sqrt(1.0 - xi1)[:, None] * n
+
+
+def _surface_event(scene, paths, t, index, normal, o, d, L, beta, transmit, rng, bounce):
+    """Paths ``paths`` reach a surface at ``t``: score its light (next-event estimation) and maybe bounce.
+
+    The light is :func:`volkit.surface.shade` with ratio-tracked shadow rays: the
+    marcher's surface radiance, estimated. A bouncing path continues in a
+    cosine-distributed direction with weight ``f cos / pdf = pi f`` (``albedo``
+    for Lambert), under the same Russian roulette as a medium collision.
+    Updates ``L``, ``beta``, ``o`` and ``d`` in place; returns the paths that go on.
+    """
+    if not paths.size:
+        return paths
+    x = o[paths] + t[:, None] * d[paths]
+    to_eye = -d[paths]
+    L[paths] += beta[paths] * _surface.shade(scene.surfaces, index, x, normal, to_eye, scene.lights, transmit)
+    if not bounce:
+        return paths[:0]
+    n = np.where((np.sum(normal * to_eye, axis=1) < 0)[:, None], -normal, normal)  # the side the path arrived on
+    wi = sample_cosine(n, rng)
+    f = np.zeros((len(paths), 3))
+    for i, sf in enumerate(scene.surfaces):
+        sel = index == i
+        if sel.any():
+            f[sel] = sf.material(n[sel], wi[sel], to_eye[sel])
+    scattered = beta[paths] * np.pi * f
+    q = np.minimum(scattered.max(axis=1), 1.0)
+    cont = rng.random(len(paths)) < q
+    keep = paths[cont]
+    beta[keep] = scattered[cont] / q[cont, None]
+    o[keep] = x[cont]
+    d[keep] = wi[cont]
+    return keep
+
+
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
                classify="post", sigma_max=None, batch=65536, progress=None, backend="cpu", clip=None):
     """Render a scene by volumetric path tracing (see the module notes).
@@ -356,10 +419,10 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     if spp < 1 or max_bounces < 1:
         raise VolkitError("spp and max_bounces must be >= 1")
     seed = check_seed(seed)
-    if scene.surfaces:
-        raise VolkitError("the path tracer does not see surfaces yet (volkit.surface); render the scene with "
-                          "volkit.render (the marcher shades them with shadow rays)")
     planes = _clip.clip_planes(clip)
+    if backend == "gpu" and scene.surfaces:
+        raise VolkitError("the GPU path tracer does not see surfaces (volkit.surface); use backend='cpu', or "
+                          "volkit.render for single scattering on the GPU")
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 
@@ -384,6 +447,11 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)] if scene.lit else []
     ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3)) if scene.lit else np.zeros(3)
     bg = np.asarray(scene.background)
+
+    def transmit(x, to_light, dist):  # ratio-tracked shadow rays through the (clipped) medium
+        te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
+        return ratio_tracking_transmittance(field, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
+
     o_all, d_all = scene.camera.rays(width, height)
     o_all, d_all = o_all.reshape(-1, 3), d_all.reshape(-1, 3)
     npix = width * height
@@ -400,23 +468,31 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         alive = np.arange(len(ids))
         for bounce in range(max_bounces):
             te, tx = _clip.clip_interval(o[alive], d[alive], *_march.intersect_box(o[alive], d[alive], lower, upper), planes)
+            ts, si, sn = _surfaces.first_hit(scene.surfaces, o[alive], d[alive])  # all inf without surfaces
+            if scene.surfaces:
+                tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
             hit, t, v, sig, emi = free_flight(field, o[alive], d[alive], te, tx, sigma_max, rng)
+            on_surface = ~hit & np.isfinite(ts)
             if bounce == 0:  # the backdrop, seen directly
-                esc = alive[~hit]
+                esc = alive[~hit & ~on_surface]
                 L[esc] += beta[esc] * bg
+            bounced = _surface_event(scene, alive[on_surface], ts[on_surface], si[on_surface], sn[on_surface], o, d, L,
+                                     beta, transmit, rng, bounce + 1 < max_bounces)
             alive, t, v, emi = alive[hit], t[hit], v[hit], emi[hit]
-            if not alive.size:
-                break
+            if not alive.size or not scene.lit:
+                if alive.size:  # an unlit medium: emission, then the path ends
+                    L[alive] += beta[alive] * emi
+                alive = bounced
+                if not alive.size:
+                    break
+                continue
             x = o[alive] + t[:, None] * d[alive]
             L[alive] += beta[alive] * emi
-            if not scene.lit:
-                break
             albedo = tf.albedo(v)
             direct = np.broadcast_to(ambient, (len(alive), 3)).copy()
             for lt in sources:
                 to_light, dist, E = lt.incident(x)
-                te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
-                T = ratio_tracking_transmittance(field, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
+                T = transmit(x, to_light, dist) * _surfaces.visibility(scene.surfaces, x, to_light, dist)
                 direct += (phase(np.sum(to_light * d[alive], axis=1)) * T)[:, None] * E
             L[alive] += beta[alive] * albedo * direct
             if bounce + 1 == max_bounces:
@@ -431,7 +507,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
             beta[keep] = scattered[cont] / q[cont, None]
             o[keep] = x[cont]
             d[keep] = sample_henyey_greenstein(d[keep], g, rng)
-            alive = keep
+            alive = np.concatenate([keep, bounced])
         np.add.at(acc, ids, L)
         np.add.at(acc2, ids, L * L)
         bar.update(min(s + batch, total))
