@@ -1,8 +1,9 @@
 """GPU twin of the volumetric path tracer, checked statistically against the CPU.
 
-The GPU draws its own random numbers, so agreement is statistical: per-pixel
-z-scores (difference over the combined standard error) must pass a
-chi-square test at alpha = 1e-3. Seeded, so each run is deterministic.
+The GPU draws its own random numbers, so agreement is statistical: independent
+seeded renders compared with tests/mc_stats.py's ``pooled_pvalue`` (t-tests of
+tile means over the seeds, valid for heavy-tailed paths) at alpha = 1e-3.
+Seeded, so each run is deterministic.
 Fails (never skips) without an OpenGL context; deselect knowingly with -m "not gpu".
 """
 
@@ -18,7 +19,8 @@ from volkit import VolkitError, gpu
 from volkit import montecarlo as MC
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_montecarlo import ALPHA, _small_scene  # noqa: E402
+from mc_stats import pooled_pvalue  # noqa: E402
+from test_montecarlo import ALPHA, _peaked_scene, _small_scene, seeded_renders  # noqa: E402
 
 pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 
@@ -31,22 +33,31 @@ def test_one_bounce_gpu_path_tracer_against_the_marcher(lit, factor):
     # factor 3: an over-estimated majorant adds null collisions only, the mean stays.
     scene = _small_scene(lit)
     smax = factor * MC.majorant(gpu.cpu_twin(scene))
-    img = MC.path_trace(scene, 6, 6, spp=600, max_bounces=1, seed=5, backend="gpu", sigma_max=smax)
+    ims = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=75, max_bounces=1, seed=s, backend="gpu", sigma_max=smax),
+                         range(5, 13))
     ref = volkit.render(gpu.cpu_twin(scene), 6, 6, step=0.005, threshold=0.0, shadow_step=0.005)
-    se = img.info["stderr"]
-    ok = se > 1e-9
-    z = (img.radiance[ok] - ref.radiance[ok]) / se[ok]
-    assert ok.sum() > 50
-    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
+    assert pooled_pvalue(ims, ref.radiance) > ALPHA
+
+
+def test_a_peaked_phase_and_a_light_inside_on_the_gpu():
+    # test_montecarlo's heavy-tailed case (g = 0.95, a point light inside the medium) on the GPU twin,
+    # the same 8 seeds x 128 spp against the marcher, the same power against a 6 % bias.
+    scene = _peaked_scene()
+    ims = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=128, max_bounces=1, seed=s, backend="gpu"), range(40, 48))
+    ref = volkit.render(gpu.cpu_twin(scene), 6, 6, step=0.01, threshold=0.0, shadow_step=0.01).radiance
+    assert pooled_pvalue(ims, ref) > ALPHA
+    assert pooled_pvalue(ims, 0.94 * ref) < ALPHA
 
 
 def test_multiple_scattering_gpu_against_cpu_path_tracer():
+    # 8 bounces: paths of many collisions, a long-tailed estimate. 8 GPU seeds against 8 CPU seeds,
+    # 100 spp each (Welch's test per tile, pooled_pvalue).
     scene = _small_scene(True)
-    g = MC.path_trace(scene, 8, 8, spp=800, max_bounces=8, seed=5, backend="gpu")
-    c = MC.path_trace(gpu.cpu_twin(scene), 8, 8, spp=800, max_bounces=8, seed=6)
-    z = (g.radiance - c.radiance) / np.sqrt(g.info["stderr"] ** 2 + c.info["stderr"] ** 2)
-    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
-    assert g.info["backend"] == "gpu-montecarlo"
+    twin = gpu.cpu_twin(scene)
+    g = seeded_renders(lambda s: MC.path_trace(scene, 8, 8, spp=100, max_bounces=8, seed=s, backend="gpu"), range(5, 13))
+    c = seeded_renders(lambda s: MC.path_trace(twin, 8, 8, spp=100, max_bounces=8, seed=s), range(105, 113))
+    assert pooled_pvalue(g, c) > ALPHA
+    assert MC.path_trace(scene, 2, 2, spp=1, seed=1, backend="gpu").info["backend"] == "gpu-montecarlo"
 
 
 def test_gpu_path_tracer_is_seeded():
@@ -144,7 +155,9 @@ def test_a_dense_scene_at_64_bounces_is_rendered_and_matches_the_cpu():
     # Regression: passes were sized by a bound 600-1300x the measured loop count, so this
     # scene (sigma_t up to 25, albedo 0.95) was refused at 64 bounces ("~34000 tracking
     # steps per sample"). Now passes end where the shader's own iteration count reaches
-    # the driver's cap, and the estimate matches the CPU's (per-pixel chi-square).
+    # the driver's cap, and the estimate matches the CPU's (per-pixel chi-square: light-tailed here, the light is
+    # outside the medium and roulette keeps every weight <= 1; pooled_pvalue would need 8 renders per engine,
+    # 4x the time of this slow test).
     base = _small_scene(True)
     tf = volkit.TransferFunction.from_points([0, 1], [0, 25.0], [[0.0] * 3] * 2, albedo=[[0.95] * 3] * 2)
     scene = volkit.Scene(base.volume, tf, base.camera, background=base.background, lights=base.lights, phase=base.phase)

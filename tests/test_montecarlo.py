@@ -1,4 +1,12 @@
-"""Monte Carlo estimators, checked statistically (chi-square, t-tests) against closed forms and the marcher."""
+"""Monte Carlo estimators, checked statistically (chi-square, t-tests) against closed forms and the marcher.
+
+Images are compared with tests/mc_stats.py's ``pooled_pvalue`` (t-tests over independent seeded renders of
+tile means; its docstring says why): a per-pixel chi-square on sample standard errors fails correct but
+heavy-tailed estimators (a peaked phase function, a light inside the medium).
+"""
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +18,9 @@ from volkit import light as Lt
 from volkit import montecarlo as MC
 from volkit.acquire import gaussian_blobs
 from volkit.acquire.procedural import gaussian_optical_depth
+
+sys.path.insert(0, str(Path(__file__).parent))
+from mc_stats import pooled_pvalue  # noqa: E402
 
 ALPHA = 1e-3  # significance of each statistical test: a correct estimator fails one run in a thousand
 
@@ -98,22 +109,52 @@ def _small_scene(lit):
     return Scene(vol, tf, cam, background=(0.2, 0.3, 0.4), lights=lights, phase=Lt.henyey_greenstein(0.3) if lit else None)
 
 
+def seeded_renders(render, seeds):
+    """Independent renders (one per seed) stacked: (n, H, W, 3) radiance."""
+    return np.stack([render(seed).radiance for seed in seeds])
+
+
 @pytest.mark.parametrize("lit, factor", [(False, 1.0), (True, 1.0), (True, 3.0)])
 def test_path_tracer_agrees_with_the_ray_marcher(lit, factor):
     # With one bounce, the path tracer estimates exactly what the lit marcher
     # integrates. The marcher at a fine step (threshold 0) has a bias far below
-    # the Monte Carlo standard error, so per-pixel z = (mean - marched) / stderr
-    # is ~N(0, 1): sum z^2 must pass a chi-square test with 3 * pixels dof.
+    # the Monte Carlo standard error; 8 seeds x 75 spp against it (pooled_pvalue).
     # factor 3: an over-estimated majorant only adds null collisions, the mean is the same.
     scene = _small_scene(lit)
     w = h = 6
-    mc = MC.path_trace(scene, w, h, spp=600, max_bounces=1, seed=5, sigma_max=factor * MC.majorant(scene))
+    smax = factor * MC.majorant(scene)
+    ims = seeded_renders(lambda s: MC.path_trace(scene, w, h, spp=75, max_bounces=1, seed=s, sigma_max=smax), range(5, 13))
     ref = volkit.render(scene, w, h, step=0.005, threshold=0.0, shadow_step=0.005)
-    se = mc.info["stderr"]
-    ok = se > 1e-9  # pixels that only see the background have zero variance
-    np.testing.assert_allclose(mc.radiance[~ok], ref.radiance[~ok], atol=1e-12)
-    z = (mc.radiance[ok] - ref.radiance[ok]) / se[ok]
-    assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA, np.abs(z).max()
+    assert pooled_pvalue(ims, ref.radiance) > ALPHA
+
+
+def _peaked_scene():
+    """A heavy-tailed estimator: Henyey-Greenstein g = 0.95 and a point light inside the medium.
+
+    Next-event estimation weighs a collision at distance r from the light by 1 / r^2, of infinite
+    variance (the collision density is bounded near the light), and the phase function peaks at
+    p(1) = 62 / (4 pi) in the forward direction. The light sits 0.1 or more from every camera ray of
+    a 6 x 6 image, so the marcher's integrand (width ~0.1 along the ray) is resolved at step 0.01.
+    """
+    vol = gaussian_blobs(shape=(16, 16, 16), sigmas=(0.4,))
+    tf = TransferFunction.from_points([0, 1], [0, 4.0], [[0.0, 0.0, 0.0], [0.05, 0.03, 0.01]], albedo=[[0.8] * 3] * 2)
+    cam = Camera(eye=(0, -3.5, 0.3), target=(0, 0, 0), up=(0, 0, 1), fov=35)
+    return Scene(vol, tf, cam, background=(0.2, 0.3, 0.4), lights=(Lt.PointLight(position=(0.13, 0.0, 0.1), intensity=(0.5,) * 3),),
+                 phase=Lt.henyey_greenstein(0.95))
+
+
+def test_a_peaked_phase_and_a_light_inside_agree_with_the_marcher():
+    # The case the per-pixel chi-square failed falsely (rms z 1.15, mean z -0.5 at <= 2048 spp).
+    # 8 seeds x 128 spp x 6 x 6 pixels, one bounce, against the marcher at step 0.01 (its relative
+    # error against step 0.0025 is 3e-5, far below the ~0.7 % standard error of a tile mean).
+    # Measured size of this test on this scene (tests/mc_stats.py): near alpha, see its docstring.
+    scene = _peaked_scene()
+    ims = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=128, max_bounces=1, seed=s), range(40, 48))
+    ref = volkit.render(scene, 6, 6, step=0.01, threshold=0.0, shadow_step=0.01).radiance
+    assert pooled_pvalue(ims, ref) > ALPHA
+    # Power: a 6 % bias is ~8 standard errors of a tile's mean over the seeds (~0.7 % each), t = 8 with
+    # 7 degrees of freedom: p ~ 1e-4 per tile, found at ALPHA.
+    assert pooled_pvalue(ims, 0.94 * ref) < ALPHA
 
 
 def test_multiple_scattering_adds_light_and_is_deterministic():
