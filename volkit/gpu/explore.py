@@ -181,7 +181,13 @@ class Explorer:
 
     # ---- events ------------------------------------------------------------------------------------------------
     def on_click(self, event):
-        """A mouse click: select the pixel under it when it is in the image."""
+        """A mouse click: select the pixel under it when it is in the image.
+
+        Parameters
+        ----------
+        event : matplotlib.backend_bases.MouseEvent
+            The click (``inaxes``, ``xdata``, ``ydata`` in image coordinates); clicks elsewhere are ignored.
+        """
         if event.inaxes is not self.ax_img or event.xdata is None:
             return
         x, y = int(np.floor(event.xdata + 0.5)), int(np.floor(event.ydata + 0.5))
@@ -189,7 +195,13 @@ class Explorer:
             self.select_pixel(x, y)
 
     def on_key(self, event):
-        """Left/right arrows (or ``,`` / ``.``) step through the samples; home/end jump."""
+        """Left/right arrows (or ``,`` / ``.``) step through the samples; home/end jump.
+
+        Parameters
+        ----------
+        event : matplotlib.backend_bases.KeyEvent
+            The key press (``event.key``); other keys are ignored.
+        """
         key = event.key
         if key in ("right", "."):
             self.step_sample(+1)
@@ -236,7 +248,13 @@ class Explorer:
                      options=self.scene.options)
 
     def rerender(self):
-        """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel."""
+        """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel.
+
+        Returns
+        -------
+        volkit.Image
+            The new render (also in ``self.image``).
+        """
         scene = self.render_scene
         self.image = render(scene, self.width, self.height, hardware_filter=self.hardware_filter, seed=self.ray_seed,
                             diagnostics=False, **self.stages)
@@ -253,7 +271,18 @@ class Explorer:
         return self.image
 
     def select_pixel(self, x: int, y: int):
-        """Trace the ray of pixel ``(x, y)`` (column, row from the top) and plot its samples."""
+        """Trace the ray of pixel ``(x, y)`` (column, row from the top) and plot its samples.
+
+        Parameters
+        ----------
+        x, y : int
+            Column and row of the pixel, inside the image.
+
+        Returns
+        -------
+        volkit.RayRecord
+            The CPU twin's samples of that ray (also in ``self.record``); the first sample is highlighted.
+        """
         if not (0 <= x < self.width and 0 <= y < self.height):
             raise VolkitError(f"pixel ({x}, {y}) is outside the {self.width}x{self.height} image")
         self.pixel = (int(x), int(y))
@@ -268,23 +297,59 @@ class Explorer:
         self.sample = int(np.clip(self.sample, 0, max(len(self.record) - 1, 0)))
 
     def set_sample(self, i: int):
-        """Highlight sample ``i`` of the traced ray."""
+        """Highlight sample ``i`` of the traced ray (nothing happens before a pixel is selected).
+
+        Parameters
+        ----------
+        i : int
+            Sample index, clamped to the record's range.
+        """
         if self.record is None:
             return
         self.sample = int(np.clip(i, 0, max(len(self.record) - 1, 0)))
         self._draw(plots=False)
 
     def step_sample(self, delta: int = 1):
-        """Advance the march by ``delta`` samples (negative: back)."""
+        """Advance the march by ``delta`` samples (negative: back).
+
+        Parameters
+        ----------
+        delta : int
+            Samples to move (default 1); the highlight stops at the first and last sample.
+        """
         self.set_sample(self.sample + int(delta))
 
     def set_step(self, step: float):
+        """Change the step size and render again.
+
+        Parameters
+        ----------
+        step : float
+            Distance between samples in world units, > 0.
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`).
+        """
         if not (np.isfinite(step) and step > 0):
             raise VolkitError(f"step must be a positive number of world units, got {step!r}")
         self.step = float(step)
         return self.rerender()
 
     def set_reconstruct(self, name: str):
+        """Change the reconstruction filter and render again.
+
+        Parameters
+        ----------
+        name : str
+            A filter of the GPU (``FILTERS``); ``nearest`` only with the front-to-back marcher.
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`).
+        """
         if name not in FILTERS:
             raise VolkitError(registry.unknown("reconstruct", name, FILTERS))
         self._check_march(self.march, name)
@@ -292,6 +357,18 @@ class Explorer:
         return self.rerender()
 
     def set_classify(self, name: str):
+        """Change the classification order and render again.
+
+        Parameters
+        ----------
+        name : str
+            ``"pre"`` or ``"post"`` (``CLASSIFIERS``).
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`).
+        """
         if name not in CLASSIFIERS:
             raise VolkitError(registry.unknown("classify", name, CLASSIFIERS))
         self.classify = name
@@ -299,15 +376,38 @@ class Explorer:
         return self.rerender()
 
     def set_march(self, name: str):
-        """One of :data:`MARCH_CHOICES` (the buttons offer :data:`MARCHERS`: front-to-back, adaptive and stored
-        per-brick steps of lesson 10, the projections)."""
+        """Change the marcher and render again.
+
+        Parameters
+        ----------
+        name : str
+            One of :data:`MARCH_CHOICES` (the buttons offer :data:`MARCHERS`: front-to-back, adaptive and stored
+            per-brick steps of lesson 10, the projections).
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`).
+        """
         self._check_march(name, self.reconstruct)
         self.march = name
         self._marcher = None
         return self.rerender()
 
     def set_preset(self, name: str):
-        """``"scene"`` (the scene's own transfer function) or a preset of :data:`volkit.TRANSFER_PRESETS`."""
+        """Change the transfer function and render again.
+
+        Parameters
+        ----------
+        name : str
+            ``"scene"`` (the scene's own transfer function) or a preset of :data:`volkit.TRANSFER_PRESETS`, scaled
+            to the scene's value domain and the explorer's density.
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`).
+        """
         if name != "scene":
             self._preset_tf = TransferFunction.preset(name, domain=self.base_transfer.domain, density=self.density)
         self.preset = name
@@ -315,6 +415,19 @@ class Explorer:
         return self.rerender()
 
     def set_hardware_filter(self, on: bool):
+        """Filter with the GPU's texture unit or with the shader's exact interpolation, and render again.
+
+        Parameters
+        ----------
+        on : bool
+            True: the texture unit's linear filtering of the volume (trilinear) and the transfer table
+            (``hardware_filter`` of :func:`volkit.gpu.render`); False: the exact manual interpolation.
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`).
+        """
         self.hardware_filter = bool(on)
         return self.rerender()
 
@@ -388,6 +501,7 @@ class Explorer:
         return True
 
     def close(self):
+        """Disconnect the event handlers and close the window."""
         import matplotlib.pyplot as plt
 
         for cid in self.cids:
