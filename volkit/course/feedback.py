@@ -35,6 +35,13 @@ FIGURE_LINE = re.compile(r"^figure: (.+\.png)\s*$", re.MULTILINE)
 
 
 def feedback_dir() -> Path:
+    """The folder feedback figures go to, created if missing.
+
+    Returns
+    -------
+    Path
+        ``$VOLKIT_FEEDBACK_DIR`` (the grader sets it per exercise), else ``out/feedback`` below the working folder.
+    """
     d = Path(os.environ.get("VOLKIT_FEEDBACK_DIR", Path("out") / "feedback"))
     d.mkdir(parents=True, exist_ok=True)
     return d
@@ -210,6 +217,19 @@ def first_divergence(expected, actual, *, atol=1e-9, rtol=1e-9):
     Records are :class:`volkit.RayRecord` objects or dicts with keys ``t``,
     ``dt``, ``transmittance``, ``contribution`` ((n, 3)) and ``radiance`` ((n, 3)).
     A different number of samples diverges at the end of the shorter record.
+
+    Parameters
+    ----------
+    expected, actual : volkit.RayRecord or dict
+        The reference's record and the student's, one ray each.
+    atol, rtol : float
+        A value differs when ``|actual - expected| > atol + rtol |expected|`` (default 1e-9 each); a non-finite
+        actual value always differs.
+
+    Returns
+    -------
+    int or None
+        The first differing sample's index (``min(n_expected, n_actual)`` when only the lengths differ), or None.
     """
     n_e, n_a = len(_rec(expected, "t")), len(_rec(actual, "t"))
     n = min(n_e, n_a)
@@ -224,7 +244,22 @@ def first_divergence(expected, actual, *, atol=1e-9, rtol=1e-9):
 
 
 def divergence_table(expected, actual, index, context=2) -> str:
-    """A table of samples ``index - context .. index + context``: t, dt, T, contribution, L, expected vs actual."""
+    """A table of samples ``index - context .. index + context``: t, dt, T, contribution, L, expected vs actual.
+
+    Parameters
+    ----------
+    expected, actual : volkit.RayRecord or dict
+        The reference's record and the student's, one ray each.
+    index : int
+        The sample to centre on (marked ``<``), e.g. :func:`first_divergence`'s answer.
+    context : int
+        Samples shown before and after it (default 2).
+
+    Returns
+    -------
+    str
+        The table in plain text, one row per sample (``-`` where a record has no such sample).
+    """
     n_e, n_a = len(_rec(expected, "t")), len(_rec(actual, "t"))
     lo, hi = max(0, index - context), min(max(n_e, n_a), index + context + 1)
     header = ["i", "t exp", "t act", "dt exp", "dt act", "T exp", "T act", "contrib exp", "contrib act", "L exp", "L act"]
@@ -244,6 +279,20 @@ def assert_march_matches(expected, actual, *, atol=1e-9, rtol=1e-9, name="march"
     ``expected`` is the reference (e.g. :func:`volkit.trace`), ``actual`` the
     record of the student's march. ``L`` and ``T`` (final radiance and
     transmittance) are compared too when both carry them.
+
+    Parameters
+    ----------
+    expected, actual : volkit.RayRecord or dict
+        The reference's record and the student's, one ray each.
+    atol, rtol : float
+        Tolerances of :func:`first_divergence` and of the final ``L`` and ``T`` (default 1e-9 each).
+    name : str
+        Names the check in the message (default ``"march"``).
+
+    Raises
+    ------
+    AssertionError
+        With the table of samples around the first divergence and a hint when the error looks like float32.
     """
     i = first_divergence(expected, actual, atol=atol, rtol=rtol)
     if i is not None:
@@ -270,7 +319,24 @@ def assert_march_matches(expected, actual, *, atol=1e-9, rtol=1e-9, name="march"
 
 
 def difference_figure(expected, actual, title="", path=None, scale=None) -> Path:
-    """Write a PNG with the expected image, the actual one and ``|actual - expected|`` (max over channels)."""
+    """Write a PNG with the expected image, the actual one and ``|actual - expected|`` (max over channels).
+
+    Parameters
+    ----------
+    expected, actual : array_like, shape (H, W) or (H, W, 3)
+        The two images (NaN in ``actual`` shows as an infinite difference).
+    title : str
+        The figure's title; also names the file when ``path`` is not given.
+    path : str or Path, optional
+        The PNG to write (default ``<feedback_dir()>/<title>.png``).
+    scale : float, optional
+        Radiance shown as white (default the expected image's maximum).
+
+    Returns
+    -------
+    Path
+        The PNG written (atomically).
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -306,7 +372,21 @@ def difference_figure(expected, actual, title="", path=None, scale=None) -> Path
 def assert_images_close(actual, expected, *, atol, name="image", max_fraction=0.0):
     """Assert two ``(H, W[, 3])`` images agree within ``atol`` per pixel; on failure write a difference picture.
 
-    ``max_fraction`` allows that fraction of pixels to exceed ``atol`` (0: none).
+    Parameters
+    ----------
+    actual, expected : array_like, shape (H, W) or (H, W, 3)
+        The student's image and the reference.
+    atol : float
+        Largest allowed absolute difference per pixel (the maximum over its channels).
+    name : str
+        Names the check in the message and the figure (default ``"image"``).
+    max_fraction : float
+        Fraction of pixels allowed to exceed ``atol`` (default 0: none).
+
+    Raises
+    ------
+    AssertionError
+        Naming the first and the worst differing pixel, with the path of a :func:`difference_figure`.
     """
     a = _as_array(actual, name)
     e = np.asarray(expected, dtype=np.float64)
@@ -339,6 +419,24 @@ def t_test(samples, expected_mean, *, alpha=1e-3, name="estimator", plot=True):
     mean and its standard error, and a histogram figure) when ``p < alpha``.
     With ``alpha = 1e-3`` a correct estimator fails one run in a thousand;
     seed the samples so a test run is reproducible.
+
+    Parameters
+    ----------
+    samples : array_like
+        Independent estimates (flattened), at least 2, all finite.
+    expected_mean : float
+        The mean a correct estimator has.
+    alpha : float
+        Significance level (default 1e-3).
+    name : str
+        Names the estimator in the message and the figure.
+    plot : bool
+        Write a histogram figure on failure (default True).
+
+    Returns
+    -------
+    float
+        The p-value (when it is at least ``alpha``).
     """
     from scipy import stats
 
@@ -389,6 +487,26 @@ def chi_square(counts, probabilities, *, alpha=1e-3, min_expected=5.0, name="sam
     approximation needs about 5 per bin). Returns the p-value; raises
     AssertionError with the statistic, the p-value and an observed-vs-expected
     figure when ``p < alpha``.
+
+    Parameters
+    ----------
+    counts : array_like
+        Observed counts per bin.
+    probabilities : array_like
+        Probability of each bin under the expected distribution (normalised here; the same number of bins).
+    alpha : float
+        Significance level (default 1e-3).
+    min_expected : float
+        Smallest expected count of a pooled bin (default 5).
+    name : str
+        Names the sampler in the message and the figure.
+    plot : bool
+        Write an observed-against-expected figure on failure (default True).
+
+    Returns
+    -------
+    float
+        The p-value (when it is at least ``alpha``).
     """
     from scipy import stats
 

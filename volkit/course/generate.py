@@ -82,12 +82,35 @@ class Exercise:
         return seen
 
     def message(self, function: str) -> str:
+        """The stub's ``NotImplementedError`` text: the exercise, the function, the file and the lesson to read.
+
+        Parameters
+        ----------
+        function : str
+            The function the student writes.
+
+        Returns
+        -------
+        str
+            One line, e.g. ``Exercise 04 (...): march_ray() is not implemented; write it in exercises/...``.
+        """
         return (f"Exercise {self.number} ({self.title}): {function}() is not implemented; "
                 f"write it in exercises/{self.filename} (read {self.lesson})")
 
 
 def exercise_files(folder) -> list[Path]:
-    """The ``exNN_<topic>.py|.glsl`` files of a folder, sorted by number."""
+    """The ``exNN_<topic>.py|.glsl`` files of a folder, sorted by number.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder to list (not recursively).
+
+    Returns
+    -------
+    list of Path
+        The exercise files, sorted by name (so by number); empty when ``folder`` is not a folder.
+    """
     folder = Path(folder)
     return sorted((p for p in folder.iterdir() if _FILE.match(p.name)), key=lambda p: p.name) if folder.is_dir() else []
 
@@ -128,7 +151,19 @@ def _glsl_meta(path: Path, lines: list[str]):
 
 
 def parse(path) -> Exercise:
-    """Read a solution file and find its regions; raises :class:`GenerateError` on a malformed file."""
+    """Read a solution file and find its regions; raises :class:`GenerateError` on a malformed file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A solution file ``exNN_<topic>.py`` or ``.glsl`` (see CONTRIBUTING.md, "Exercise format").
+
+    Returns
+    -------
+    Exercise
+        Its number, topic, language, title (from the first docstring or comment line), lesson and
+        ``BEGIN SOLUTION`` / ``END SOLUTION`` regions, each with the function it lies in.
+    """
     path = Path(path)
     m = _FILE.match(path.name)
     if not m:
@@ -187,7 +222,19 @@ def parse(path) -> Exercise:
 
 
 def stub_text(ex: Exercise) -> str:
-    """The exercise file generated from a parsed solution."""
+    """The exercise file generated from a parsed solution.
+
+    Parameters
+    ----------
+    ex : Exercise
+        A parsed solution (:func:`parse`).
+
+    Returns
+    -------
+    str
+        The stub: a generated-file header, the solution's text with each region replaced by a
+        ``raise NotImplementedError(...)`` (``#error`` in GLSL) naming the exercise; Python stubs compile.
+    """
     lines = ex.path.read_text().splitlines(keepends=True)
     out, pos = [_HEADER[ex.lang].format(name=ex.filename)], 0
     for r in ex.regions:
@@ -239,7 +286,20 @@ def _expected(src) -> dict[str, str]:
 
 
 def generate(src="solutions", dst="exercises") -> list[Path]:
-    """Write ``dst/`` from ``src/``; files in ``dst`` that no solution produces are left alone. Returns the paths written."""
+    """Write ``dst/`` from ``src/``; files in ``dst`` that no solution produces are left alone.
+
+    Parameters
+    ----------
+    src : str or Path
+        The solutions folder (default ``"solutions"``, relative to the working folder).
+    dst : str or Path
+        The exercises folder (default ``"exercises"``).
+
+    Returns
+    -------
+    list of Path
+        The stubs and ``README.md`` written (unchanged ones are not rewritten), each atomically.
+    """
     from .._io_util import atomic_write_text
 
     dst = Path(dst)
@@ -253,7 +313,20 @@ def generate(src="solutions", dst="exercises") -> list[Path]:
 
 
 def check(src="solutions", dst="exercises") -> list[str]:
-    """Problems that make ``dst`` stale with respect to ``src`` (empty when current)."""
+    """Problems that make ``dst`` stale with respect to ``src`` (empty when current).
+
+    Parameters
+    ----------
+    src : str or Path
+        The solutions folder (default ``"solutions"``, relative to the working folder).
+    dst : str or Path
+        The exercises folder (default ``"exercises"``).
+
+    Returns
+    -------
+    list of str
+        One line per missing, stale or orphaned file of ``dst``.
+    """
     dst = Path(dst)
     problems = []
     expected = _expected(src)

@@ -43,6 +43,21 @@ def glsl_snippet(source: str) -> str:
 
     Python stubs raise NotImplementedError themselves; a GLSL stub cannot, so it is relayed
     here, the one place for both the grader's process and the sandboxed worker.
+
+    Parameters
+    ----------
+    source : str
+        The text of a ``.glsl`` exercise file.
+
+    Returns
+    -------
+    str
+        ``source`` unchanged when it is no longer the stub.
+
+    Raises
+    ------
+    NotImplementedError
+        With the stub's message (exercise, function, file, lesson) when the ``#error`` line is still there.
     """
     m = GLSL_STUB.search(source)
     if m:
@@ -59,7 +74,14 @@ class ImplementationError(AssertionError):
 
 
 def repo_root() -> Path:
-    """The folder holding ``solutions/``, ``exercises/`` and ``tests/`` (the repository or the student pack)."""
+    """The folder holding ``solutions/``, ``exercises/`` and ``tests/`` (the repository or the student pack).
+
+    Returns
+    -------
+    Path
+        ``$VOLKIT_COURSE_ROOT`` when set; else the working folder or the nearest folder above this file that holds
+        ``exercises/`` and ``tests/``; else the folder above the ``volkit`` package.
+    """
     env = os.environ.get("VOLKIT_COURSE_ROOT")
     if env:
         return Path(env).resolve()
@@ -71,7 +93,20 @@ def repo_root() -> Path:
 
 
 def resolve_root(impl: str | None) -> Path:
-    """The folder of the implementation named by ``--impl`` / ``VOLKIT_IMPL`` (default ``solutions``)."""
+    """The folder of the implementation named by ``--impl`` / ``VOLKIT_IMPL`` (default ``solutions``).
+
+    Parameters
+    ----------
+    impl : str or None
+        ``"solutions"``, ``"exercises"`` (folders of :func:`repo_root`) or a folder path; None reads
+        ``VOLKIT_IMPL``, and without it picks ``solutions`` where it exists (the repository), else ``exercises``
+        (the student pack).
+
+    Returns
+    -------
+    Path
+        The absolute folder (it need not exist; :func:`load` says so).
+    """
     impl = impl or os.environ.get("VOLKIT_IMPL")
     if not impl:  # the repository tests solutions/; the student pack (no solutions/) tests exercises/
         impl = "solutions" if (repo_root() / "solutions").is_dir() else "exercises"
@@ -116,10 +151,24 @@ class Impl:
     def gpu_render(self, scene, width, height, slot="composite", **kwargs):
         """Render ``scene`` on the GPU with this GLSL exercise in shader slot ``slot``.
 
-        Returns a dict of ``radiance``, ``transmittance``, ``samples`` and
-        ``depth`` arrays. Sandboxed, the shader is compiled and run in the
-        worker process, so a shader that hangs or crashes the driver only
-        takes the worker down.
+        Sandboxed, the shader is compiled and run in the worker process, so a shader that hangs or
+        crashes the driver only takes the worker down.
+
+        Parameters
+        ----------
+        scene : volkit.Scene
+            The scene to render.
+        width, height : int
+            Image size in pixels.
+        slot : str
+            The shader slot the exercise fills (default ``"composite"``).
+        **kwargs
+            Further arguments of :func:`volkit.gpu.render` (step, march, ...).
+
+        Returns
+        -------
+        dict
+            ``radiance`` (H, W, 3), ``transmittance``, ``samples`` and ``depth`` (H, W) arrays of the render.
         """
         if self._proxy is not None:
             return self._proxy.attribute("gpu_render")(scene, width, height, slot, kwargs)
@@ -151,7 +200,25 @@ _CACHE: dict = {}
 
 
 def import_file(path: Path, name: str):
-    """Import a Python file as a fresh module with a name unique to its path (no clash between folders)."""
+    """Import a Python file as a fresh module with a name unique to its path (no clash between folders).
+
+    Parameters
+    ----------
+    path : Path
+        The ``.py`` file.
+    name : str
+        The exercise name, part of the module's name ``volkit_impl_<hash of path>_<name>``.
+
+    Returns
+    -------
+    module
+        The executed module (registered in ``sys.modules``; removed again when importing fails).
+
+    Raises
+    ------
+    ImplementationError
+        When the file does not compile (with the line).
+    """
     tag = hashlib.sha1(str(path).encode()).hexdigest()[:10]
     modname = f"volkit_impl_{tag}_{name}"
     spec = importlib.util.spec_from_file_location(modname, path)
@@ -171,7 +238,24 @@ def import_file(path: Path, name: str):
 def load(name: str, impl: str | None = None, sandbox=None) -> Impl:
     """Load exercise ``name`` (e.g. ``"ex01_trilinear"``) from the implementation ``impl``.
 
-    ``sandbox`` is None (in-process import) or a :class:`volkit.course.sandbox.SandboxPool`.
+    Parameters
+    ----------
+    name : str
+        The exercise, ``exNN_<topic>``; its ``.py`` or ``.glsl`` file is looked up.
+    impl : str, optional
+        Which implementation (:func:`resolve_root`; default ``VOLKIT_IMPL`` or ``solutions``).
+    sandbox : volkit.course.sandbox.SandboxPool, optional
+        None: import in this process; a pool: run the file in its resource-limited worker.
+
+    Returns
+    -------
+    Impl
+        The implementation (cached per file and sandbox); attribute access gives its functions.
+
+    Raises
+    ------
+    ImplementationError
+        When the file is missing (naming the files present) or does not compile.
     """
     root = resolve_root(impl)
     path = _find_file(root, name)

@@ -37,13 +37,42 @@ _LESSON = re.compile(r"^(\d\d)_[A-Za-z0-9_]+\.py$")
 
 
 def find_lessons(root=None) -> list[Path]:
-    """The lesson files ``lessons/NN_<topic>.py``, in order."""
+    """The lesson files ``lessons/NN_<topic>.py``, in order.
+
+    Parameters
+    ----------
+    root : str or Path, optional
+        The course folder holding ``lessons/`` (default :func:`volkit.course.impl.repo_root`).
+
+    Returns
+    -------
+    list of Path
+        The lessons sorted by name (so by number); empty without a ``lessons/`` folder.
+    """
     d = Path(root or repo_root()) / "lessons"
     return sorted(p for p in d.glob("*.py") if _LESSON.match(p.name)) if d.is_dir() else []
 
 
 def lesson_path(which, root=None) -> Path:
-    """A lesson by number (``5``, ``"05"``), by name (``"05_ray_marching"``) or by path."""
+    """A lesson by number (``5``, ``"05"``), by name (``"05_ray_marching"``) or by path.
+
+    Parameters
+    ----------
+    which : int, str or Path
+        The number, the name (stem or file name) or the path of an existing ``.py`` file.
+    root : str or Path, optional
+        The course folder holding ``lessons/`` (default :func:`volkit.course.impl.repo_root`).
+
+    Returns
+    -------
+    Path
+        The lesson file.
+
+    Raises
+    ------
+    volkit.VolkitError
+        When no lesson matches (the message lists the lessons).
+    """
     p = Path(str(which))
     if p.suffix == ".py" and p.exists():
         return p
@@ -56,7 +85,31 @@ def lesson_path(which, root=None) -> Path:
 
 
 def run_lesson(path, *, quick=False, out="out", scene=None, size=None, timeout=None, show=False) -> dict:
-    """Run one lesson as a script in a subprocess; returns its status, time and the figures it wrote."""
+    """Run one lesson as a script in a subprocess; returns its status, time and the figures it wrote.
+
+    Parameters
+    ----------
+    path : str or Path
+        The lesson file; it runs from the course folder (the lesson folder's parent).
+    quick : bool
+        Quick mode (``VOLKIT_QUICK=1``: small sizes, for CI).
+    out : str or Path
+        Output folder; figures go to ``<out>/<lesson name>/`` (``VOLKIT_OUT``).
+    scene : str, optional
+        A preset or TOML scene for the lesson (``VOLKIT_SCENE``).
+    size : int, str or (int, int), optional
+        The main image size (``VOLKIT_SIZE``, e.g. ``320x240``).
+    timeout : float, optional
+        Seconds before the lesson is stopped (returncode -1).
+    show : bool
+        Keep figures open (``VOLKIT_SHOW=1``); otherwise matplotlib runs headless on Agg.
+
+    Returns
+    -------
+    dict
+        ``lesson`` (name), ``returncode``, ``seconds``, ``figures`` (the image and video files it wrote or
+        changed, sorted), ``stdout`` and ``stderr``.
+    """
     path = Path(path).resolve()
     folder = Path(out).resolve() / path.stem
     folder.mkdir(parents=True, exist_ok=True)
@@ -110,6 +163,28 @@ def ray_animation(scene="blobs", pixel=None, size=(96, 96), out="out/ray_march.g
     than ``max_frames``). Writes a GIF (matplotlib's PillowWriter) or, for an
     ``.mp4`` path, an H.264 MP4 (ffmpeg on the PATH, or the binary that the
     ``imageio-ffmpeg`` package of the lessons extra ships).
+
+    Parameters
+    ----------
+    scene : str, Path or volkit.Scene
+        A preset name, a TOML path or a scene (default ``"blobs"``).
+    pixel : (x, y), optional
+        The pixel whose ray is animated (default the image centre); it must hit the volume.
+    size : (int, int)
+        Image width and height (default 96 x 96).
+    out : str or Path
+        The ``.gif`` or ``.mp4`` file to write (atomically).
+    max_frames : int
+        Most frames (default 48); longer rays show evenly spaced samples.
+    fps : int
+        Frames per second (default 6).
+    step, threshold : float, optional
+        Render and trace with this step and early-termination threshold (default: the renderer's).
+
+    Returns
+    -------
+    Path
+        The animation written.
     """
     import matplotlib
 

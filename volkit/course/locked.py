@@ -163,7 +163,18 @@ def locked_changes(stub_source: str, submission_source: str) -> list[str]:
 
 
 def reference_names(solution_source: str) -> list[str]:
-    """The library functions an exercise names in its module docstring (``:func:`volkit.x.y```)."""
+    """The library functions an exercise names in its module docstring (``:func:`volkit.x.y```).
+
+    Parameters
+    ----------
+    solution_source : str
+        The text of a solution (or stub) file.
+
+    Returns
+    -------
+    list of str
+        Qualified names such as ``"volkit.reconstruct.trilinear"``, in order of first mention, without repeats.
+    """
     doc = ast.get_docstring(ast.parse(solution_source)) or ""
     return list(dict.fromkeys(_REF.findall(doc)))
 
@@ -211,6 +222,20 @@ def similarity(student: str, reference: str, k: int = 5) -> float:
 
     Identifiers, strings and numbers are normalized (renaming variables does not hide a copy);
     1 means every k-token run of the reference is in the student's code.
+
+    Parameters
+    ----------
+    student : str
+        The student's code.
+    reference : str
+        The library function's body (:func:`_body_source`).
+    k : int
+        Length of the compared token runs (default 5).
+
+    Returns
+    -------
+    float
+        The shared fraction in [0, 1]; 0 when the reference has fewer than ``k`` tokens.
     """
     a, b = _tokens(student), _tokens(reference)
     ga = {tuple(a[i:i + k]) for i in range(len(a) - k + 1)}

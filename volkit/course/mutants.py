@@ -185,7 +185,19 @@ def _apply(tree: ast.Module, index: int, lines: set[int]):
 
 
 def mutants(path) -> list[Mutant]:
-    """Every compilable mutant of the solution regions of the exercise file ``path`` (a Python solution)."""
+    """Every compilable mutant of the solution regions of the exercise file ``path`` (a Python solution).
+
+    Parameters
+    ----------
+    path : str or Path
+        A solution file ``solutions/exNN_<topic>.py``.
+
+    Returns
+    -------
+    list of Mutant
+        One per mutation site inside the regions whose mutated file compiles and differs from the original, each
+        with a key stable across line shifts (``exercise | line text | operator | occurrence``); empty for GLSL.
+    """
     ex = gen.parse(path)
     if ex.lang != "py":
         return []
@@ -213,7 +225,18 @@ def mutants(path) -> list[Mutant]:
 
 
 def load_equivalent(root: Path) -> dict[str, str]:
-    """key -> reason, from ``tests/course_mutants_equivalent.toml`` (empty when absent)."""
+    """key -> reason, from ``tests/course_mutants_equivalent.toml`` (empty when absent).
+
+    Parameters
+    ----------
+    root : Path
+        The course folder.
+
+    Returns
+    -------
+    dict of str to str
+        The mutant keys listed as equivalent (computing the same function), each with its reason.
+    """
     path = Path(root) / EQUIVALENT_FILE
     if not path.is_file():
         return {}
@@ -417,7 +440,18 @@ def execute(todo: list[Mutant], root, jobs=2, timeout=120.0, progress=None) -> l
 
 
 def score_table(results: list[Mutant]) -> str:
-    """Per exercise: mutants, killed (timeouts included), equivalent, survivors, and the score."""
+    """Per exercise: mutants, killed (timeouts included), equivalent, survivors, and the score.
+
+    Parameters
+    ----------
+    results : list of Mutant
+        Mutants after :func:`execute` (their ``status`` set).
+
+    Returns
+    -------
+    str
+        The table, a total row, and the surviving mutants' keys and lines; the score is killed over non-equivalent.
+    """
     rows = {}
     for m in results:
         r = rows.setdefault(m.exercise, {"n": 0, "killed": 0, "equivalent": 0, "survived": 0})
@@ -446,7 +480,20 @@ def _row(name, r) -> str:
 
 
 def write_report(results: list[Mutant], path) -> Path:
-    """The results as JSON (without the mutated sources), written atomically."""
+    """The results as JSON (without the mutated sources), written atomically.
+
+    Parameters
+    ----------
+    results : list of Mutant
+        The mutants to record.
+    path : str or Path
+        The JSON file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     from .._io_util import atomic_write_text
 
     rows = [{k: v for k, v in asdict(m).items() if k != "source"} for m in results]

@@ -98,7 +98,21 @@ def _hidden_names(hidden: Path) -> set[str]:
 
 
 def leaks(pack, root=None) -> list[str]:
-    """What of the solutions or hidden tests made it into ``pack`` (empty when nothing did)."""
+    """What of the solutions or hidden tests made it into ``pack`` (empty when nothing did).
+
+    Parameters
+    ----------
+    pack : str or Path
+        The student pack to inspect.
+    root : str or Path, optional
+        The course folder with ``solutions/`` and ``tests/hidden`` (default :func:`volkit.course.impl.repo_root`).
+
+    Returns
+    -------
+    list of str
+        One line per finding: a solutions or hidden-tests folder, a ``BEGIN/END SOLUTION`` marker, the name of a
+        hidden test, or a solution region or line in a student-facing file.
+    """
     pack = Path(pack)
     root = Path(root) if root else repo_root()
     blocks, lines = _region_texts(root / "solutions")
@@ -135,7 +149,25 @@ def leaks(pack, root=None) -> list[str]:
 
 
 def release(out, root=None, force: bool = False) -> Path:
-    """Build the student pack in ``out`` (a new or empty folder; ``force`` replaces an existing one)."""
+    """Build the student pack in ``out`` (a new or empty folder; ``force`` replaces an existing one).
+
+    The pack is assembled in a temporary folder beside ``out``, checked with :func:`leaks`, and renamed into place:
+    a failed release leaves nothing behind.
+
+    Parameters
+    ----------
+    out : str or Path
+        The pack's folder, outside the course sources.
+    root : str or Path, optional
+        The course folder (default :func:`volkit.course.impl.repo_root`); its ``exercises/`` must be current.
+    force : bool
+        Replace a non-empty ``out`` (default False: refused).
+
+    Returns
+    -------
+    Path
+        The pack's absolute folder.
+    """
     root = Path(root).resolve() if root else repo_root()
     out = Path(out).resolve()
     if out.exists() and any(out.iterdir()) and not force:
@@ -171,6 +203,16 @@ def student_makefile(text: str) -> str:
     ``make exercises`` checks exercises/ against solutions/ in the course; the pack has no solutions/, so there it
     runs the public tests on the student's exercises. Targets that need folders the pack does not ship
     (``benchmarks/``) are dropped.
+
+    Parameters
+    ----------
+    text : str
+        The course's Makefile.
+
+    Returns
+    -------
+    str
+        The pack's Makefile.
     """
     rule = re.compile(r"^exercises:[^\n]*\n(?:\t[^\n]*\n)+", re.MULTILINE)
     if not rule.search(text):

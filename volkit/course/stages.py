@@ -25,6 +25,33 @@ def march_rays(march_ray, field, origins, directions, t_enter, t_exit, step, bac
     ``(L, T, terminated, depth)``. ``samples`` is a list the loop fills with
     ``(t, dt, T, contribution)`` per sample; with ``record=True`` (one ray)
     it becomes the per-sample record of :func:`volkit.trace`.
+
+    Parameters
+    ----------
+    march_ray : callable
+        The student's one-ray loop (signature above).
+    field : callable
+        ``field(points (M, 3)) -> (value, sigma_t, emission)``, the reconstructed and classified scene.
+    origins, directions : array_like, shape (N, 3)
+        The rays.
+    t_enter, t_exit : array_like, shape (N,)
+        Where each ray enters and leaves the volume.
+    step : float
+        Distance between samples in world units.
+    background : array_like, shape (3,)
+        Radiance behind the volume.
+    threshold : float, optional
+        Early-termination threshold on T, passed to ``march_ray`` (None: the loop without termination).
+    jitter : array_like, optional
+        Must be None or zero: the exercise loops sample the fixed grid of slide 36.
+    record : bool
+        Also record the first ray's samples (``result.record``).
+
+    Returns
+    -------
+    volkit.march.MarchResult
+        Radiance (N, 3), transmittance (N,), samples per ray, termination flags and depth (``t_exit``, or the
+        loop's depth with a threshold).
     """
     origins = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
     directions = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
@@ -60,6 +87,21 @@ def samples_to_record(field, origin, direction, samples) -> dict:
 
     Positions are ``origin + t * direction``; value, sigma_t and emission are
     the field evaluated there (one vectorized call).
+
+    Parameters
+    ----------
+    field : callable
+        ``field(points (M, 3)) -> (value, sigma_t, emission)``.
+    origin, direction : ndarray, shape (3,)
+        The ray.
+    samples : list of tuple
+        ``(t, dt, T, contribution)`` per sample, in marching order (contribution an RGB triple).
+
+    Returns
+    -------
+    dict
+        Arrays ``t``, ``dt``, ``position`` (M, 3), ``value``, ``sigma_t``, ``emission`` (M, 3), ``transmittance``,
+        ``contribution`` (M, 3) and ``radiance`` (M, 3), the running sum of the contributions.
     """
     m = len(samples)
     col = lambda k, width=None: np.array([s[k] for s in samples], dtype=np.float64).reshape((m, width) if width else (m,))
