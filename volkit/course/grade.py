@@ -153,7 +153,20 @@ def _stub_info(exercises_dir: Path):
 
 
 def discover(root: Path, hidden: bool = True) -> list[ExerciseResult]:
-    """The exercises that have tests under ``root/tests``, in order."""
+    """The exercises that have tests under ``root/tests``, in order.
+
+    Parameters
+    ----------
+    root : Path
+        The course folder (``tests/exercises``, ``tests/hidden``, ``exercises/`` for the titles and functions).
+    hidden : bool
+        Include the hidden tests (default True).
+
+    Returns
+    -------
+    list of ExerciseResult
+        One per exercise number with test files, sorted by number, not graded yet.
+    """
     stubs = _stub_info(root / "exercises")
     files: dict[str, list[Path]] = {}
     for sub in ("exercises", "hidden") if hidden else ("exercises",):
@@ -218,7 +231,22 @@ def find_submission_folder(submission: Path, depth: int = 3) -> Path:
 
 
 def precheck(ex: ExerciseResult, submission: Path, suffix: str) -> str:
-    """A message when the submission's file for ``ex`` cannot be graded, else ''. Never runs student code."""
+    """A message when the submission's file for ``ex`` cannot be graded, else ''. Never runs student code.
+
+    Parameters
+    ----------
+    ex : ExerciseResult
+        The exercise (its name and the functions the student writes).
+    submission : Path
+        The folder of the student's files.
+    suffix : str
+        ``".py"`` or ``".glsl"``, the exercise's file type.
+
+    Returns
+    -------
+    str
+        Why the file cannot be graded (missing, not compiling, a function missing or renamed), or ``""``.
+    """
     path = submission / f"{ex.name}{suffix}"
     if not path.is_file():
         present = sorted(p.name for p in submission.glob(f"ex{ex.number}*"))
@@ -326,6 +354,17 @@ def bound_names(tree: ast.Module) -> tuple[set[str], bool]:
 
 def integrity_check(ex: ExerciseResult, submission: Path, root: Path, suffix: str) -> tuple[str, list]:
     """Locked code and the shipped reference (:mod:`volkit.course.locked`); never runs student code.
+
+    Parameters
+    ----------
+    ex : ExerciseResult
+        The exercise.
+    submission : Path
+        The folder of the student's files.
+    root : Path
+        The course folder (the stub in ``exercises/`` is the locked code's reference).
+    suffix : str
+        The exercise's file type; only ``".py"`` files are checked.
 
     Returns
     -------
@@ -454,14 +493,36 @@ def _warm_pycache(folder: Path):
 
 def course_files(root: Path) -> list:
     """What a grading trusts: the exercise tests and their conftest files, pytest's configuration, the solutions
-    and the volkit package the runner imports."""
+    and the volkit package the runner imports.
+
+    Parameters
+    ----------
+    root : Path
+        The course folder.
+
+    Returns
+    -------
+    list of Path
+        Files and folders (some may not exist), hashed by :func:`course_digest`.
+    """
     return [root / "tests" / "exercises", root / "tests" / "hidden", root / "tests" / "conftest.py", root / "conftest.py",
             *(root / n for n in ("pyproject.toml", "pytest.ini", "setup.cfg", "tox.ini")), root / "solutions",
             Path(__file__).resolve().parents[1]]
 
 
 def course_digest(root: Path) -> dict:
-    """``{path: sha256}`` of every course file (bytecode caches aside: no grading process reads them)."""
+    """``{path: sha256}`` of every course file (bytecode caches aside: no grading process reads them).
+
+    Parameters
+    ----------
+    root : Path
+        The course folder (:func:`course_files`).
+
+    Returns
+    -------
+    dict of str to str
+        The hex digest of each file, or ``"unreadable: ..."``.
+    """
     digest = {}
     for top in course_files(root):
         paths = [top] if top.is_file() else sorted(top.rglob("*")) if top.is_dir() else []
@@ -476,7 +537,27 @@ def course_digest(root: Path) -> dict:
 
 
 def check_course(before: dict, root: Path, ex) -> dict:
-    """Refuse to go on when the course files changed while ``ex`` was graded; returns the digest after."""
+    """Refuse to go on when the course files changed while ``ex`` was graded; returns the digest after.
+
+    Parameters
+    ----------
+    before : dict
+        :func:`course_digest` before the exercise.
+    root : Path
+        The course folder.
+    ex : ExerciseResult
+        The exercise just graded (named in the error).
+
+    Returns
+    -------
+    dict
+        The digest now (the next exercise's ``before``).
+
+    Raises
+    ------
+    volkit.VolkitError
+        When any course file changed, naming up to five of them.
+    """
     after = course_digest(root)
     changed = sorted(p for p in before.keys() | after.keys() if before.get(p) != after.get(p))
     if changed:
@@ -492,6 +573,24 @@ def read_signed_results(text: str, key: bytes):
 
     Only whole lines count: the last one is cut short when the runner is stopped while writing it (a timeout),
     which is no forgery.
+
+    Parameters
+    ----------
+    text : str
+        The runner's results file: one JSON line ``{"payload": ..., "mac": ...}`` per record.
+    key : bytes
+        The grading's HMAC-SHA256 key, known to the runner only.
+
+    Returns
+    -------
+    collected : list of dict or None
+        The collected tests (node id, points), from the first signed ``collected`` record.
+    outcomes : dict
+        Node id -> the first signed ``result`` record of that test.
+    forged : int
+        Whole lines whose signature does not verify.
+    confinement : list of dict
+        What each worker reported about its confinement.
     """
     collected, outcomes, forged, workers = None, {}, 0, []
     for line in text.split("\n")[:-1]:
@@ -520,7 +619,21 @@ def course_kept_private(root: Path, out: Path, active: bool):
 
     Active when the workers run under another user id (the grader is root): the worker then cannot read them
     even without Landlock. The modes are restored by the last of the gradings of this course that overlap
-    (a shared lock in the system temp folder counts them). Yields the folders closed.
+    (a shared lock in the system temp folder counts them).
+
+    Parameters
+    ----------
+    root : Path
+        The course folder (``tests``, ``solutions`` and ``.git`` are closed).
+    out : Path
+        The grading's output folder (closed too).
+    active : bool
+        Close them at all (the workers change user id).
+
+    Yields
+    ------
+    list of Path
+        The folders closed (empty when not active).
     """
     import fcntl
 
@@ -659,7 +772,15 @@ def _tree_digest(folder: Path) -> str:
 def refuse_unconfined(allow_unconfined: bool) -> str:
     """Fail closed: raise VolkitError when the workers cannot be confined, unless the instructor allows it.
 
-    Returns the reason grading goes on unconfined ('' when confined); the report prints it.
+    Parameters
+    ----------
+    allow_unconfined : bool
+        Grade anyway when no filesystem barrier exists (``--allow-unconfined``).
+
+    Returns
+    -------
+    str
+        The reason grading goes on unconfined (``''`` when confined); the report prints it.
     """
     from .sandbox import unconfined_reason
 
@@ -683,7 +804,22 @@ WRITE_SECONDS = 10.0  # and to write results.json and the report
 
 def exercise_limit(runner_limit: float, deadline, after: int) -> float:
     """Seconds the next exercise may take: its own limit, cut so that the ``after`` exercises that follow can at
-    least list their tests and the outputs can be written before the grading's ``deadline`` (None: no budget)."""
+    least list their tests and the outputs can be written before the grading's ``deadline`` (None: no budget).
+
+    Parameters
+    ----------
+    runner_limit : float
+        The exercise's own limit in seconds.
+    deadline : float or None
+        ``time.monotonic()`` by which the grading must have written its outputs.
+    after : int
+        Exercises still to come after this one.
+
+    Returns
+    -------
+    float
+        Seconds for this exercise (may be small or negative when the budget is spent).
+    """
     if deadline is None:
         return runner_limit
     return min(runner_limit, deadline - time.monotonic() - COLLECT_SECONDS * after - WRITE_SECONDS)
@@ -723,6 +859,12 @@ def grade(submission="exercises", *, root=None, hidden=True, out="out/grade", ti
     allow_unconfined : grade even where Landlock cannot confine the student code (refused by default)
     budget : seconds for the whole grading (Gradescope stops an autograder after 10 minutes by default): an exercise
         that cannot start in time scores zero with a note, and the outputs are always written within it
+
+    Returns
+    -------
+    GradeReport
+        Per exercise its tests' outcomes, points and messages, problems and review notes; ``paths`` names the
+        ``results.json``, ``report.html`` and ``summary.txt`` written to ``out``.
     """
     t0 = time.monotonic()
     submission = Path(submission).expanduser().resolve()
@@ -792,7 +934,18 @@ def _layers(infos) -> list:
 
 
 def confinement_line(report: GradeReport) -> str:
-    """One line on how the student code was confined (see :mod:`volkit.course.sandbox`)."""
+    """One line on how the student code was confined (see :mod:`volkit.course.sandbox`).
+
+    Parameters
+    ----------
+    report : GradeReport
+        A finished grading (:func:`grade`).
+
+    Returns
+    -------
+    str
+        Whether every worker was confined by Landlock, and the other layers all of them had.
+    """
     infos = [c for ex in report.exercises for c in ex.confinement]
     if not infos:
         return "Student code: no sandboxed worker ran (nothing imported)."
@@ -817,21 +970,58 @@ def _shown_tests(ex: ExerciseResult, published: bool) -> list:
 
 
 def exercise_line(ex: ExerciseResult, published: bool) -> str:
-    """``01 (title): 7 / 7 points``: all points once published, else the public points only (no hidden count)."""
+    """``01 (title): 7 / 7 points``: all points once published, else the public points only (no hidden count).
+
+    Parameters
+    ----------
+    ex : ExerciseResult
+        One exercise of a grading.
+    published : bool
+        Whether the hidden tests' results are shown (the instructor published them).
+
+    Returns
+    -------
+    str
+        The exercise's line of the summary and of Gradescope's output.
+    """
     if published or not ex.has_hidden:
         return f"{ex.score:g} / {ex.max_score:g} points"
     return f"{ex.public_score:g} / {ex.public_max_score:g} public points"
 
 
 def total_line(report: GradeReport) -> str:
-    """The total of a student-visible output: all points once published, else the public ones."""
+    """The total of a student-visible output: all points once published, else the public ones.
+
+    Parameters
+    ----------
+    report : GradeReport
+        A finished grading (:func:`grade`).
+
+    Returns
+    -------
+    str
+        ``"score / max points"`` or ``"score / max public points"``.
+    """
     if report.published or not any(e.has_hidden for e in report.exercises):
         return f"{report.score:g} / {report.max_score:g} points"
     return f"{report.public_score:g} / {report.public_max_score:g} public points"
 
 
 def progress_line(ex: ExerciseResult, published: bool) -> str:
-    """The line printed as each exercise finishes (public points only until published)."""
+    """The line printed as each exercise finishes (public points only until published).
+
+    Parameters
+    ----------
+    ex : ExerciseResult
+        One exercise of a grading.
+    published : bool
+        Whether the hidden tests' results are shown (the instructor published them).
+
+    Returns
+    -------
+    str
+        One line: the exercise's points and its problem, if any.
+    """
     return f"  {ex.name:28s} {exercise_line(ex, published)}" + (f"  ({ex.seconds:.1f} s)" if published or not ex.has_hidden else "")
 
 
@@ -843,7 +1033,18 @@ def _wrap(text: str, indent: str, width: int = 110) -> list[str]:
 
 
 def message_lead(message: str) -> str:
-    """The first line of a failure message, whole (the hint at its end included)."""
+    """The first line of a failure message, whole (the hint at its end included).
+
+    Parameters
+    ----------
+    message : str
+        A test's failure message.
+
+    Returns
+    -------
+    str
+        The first line of the stripped message (``""`` for an empty one).
+    """
     text = message.strip()
     return text.splitlines()[0] if text else ""
 
@@ -852,6 +1053,16 @@ def summary(report: GradeReport) -> str:
     """The terminal summary: per exercise and test, the failure's first line in full (wrapped, never cut).
 
     Until ``report.published``, hidden tests, their points and their count are left out (public totals only).
+
+    Parameters
+    ----------
+    report : GradeReport
+        A finished grading (:func:`grade`).
+
+    Returns
+    -------
+    str
+        Lines per exercise and test, the total with the grading's time, and the confinement line.
     """
     pub = report.published
     lines = [f"volkit grade: {report.submission}", ""]
@@ -879,6 +1090,18 @@ def text_feedback(message: str, limit: int = 8000) -> str:
     ``figure: PATH`` lines name files on the grading machine the student cannot open; they become a note that
     the difference picture is in the HTML report. The tables (first diverging sample, worst entries, pixels
     with expected and actual values) are text already and stay.
+
+    Parameters
+    ----------
+    message : str
+        A test's failure message.
+    limit : int
+        Most characters kept (default 8000); a longer message is shortened with a note.
+
+    Returns
+    -------
+    str
+        The message for Gradescope's test output.
     """
     from .feedback import FIGURE_LINE
 
@@ -895,6 +1118,17 @@ def gradescope_json(report: GradeReport) -> dict:
     published); the top-level ``output`` (always visible) names public points only, and the top-level default
     visibility is ``after_published`` too while hidden results are unpublished, so no hidden score or count
     reaches the student early. ``score`` is the full score: it is the grade Gradescope records.
+
+    Parameters
+    ----------
+    report : GradeReport
+        A finished grading (:func:`grade`).
+
+    Returns
+    -------
+    dict
+        ``score``, ``max_score``, ``execution_time``, ``output``, ``visibility``, ``stdout_visibility`` and
+        ``tests`` (one entry per test, and a hidden 0-point review entry per exercise with notes).
     """
     pub = report.published
     tests = []
@@ -945,6 +1179,18 @@ def _embed_figures(message: str) -> str:
 
 
 def html_report(report: GradeReport) -> str:
+    """The HTML report: per exercise and test the points and the message, difference pictures embedded.
+
+    Parameters
+    ----------
+    report : GradeReport
+        A finished grading (:func:`grade`).
+
+    Returns
+    -------
+    str
+        A self-contained HTML page (figures as ``data:`` URIs); hidden results only once published.
+    """
     pub = report.published
     rows = []
     for ex in report.exercises:
@@ -982,6 +1228,20 @@ Passing a test is evidence, not proof, that your code is right.</p>
 
 
 def write_outputs(report: GradeReport, out: Path) -> dict:
+    """Write ``results.json`` (:func:`gradescope_json`), ``report.html`` and ``summary.txt`` atomically.
+
+    Parameters
+    ----------
+    report : GradeReport
+        A finished grading (:func:`grade`).
+    out : Path
+        The output folder (it exists).
+
+    Returns
+    -------
+    dict of str to Path
+        The paths written, under the keys ``json``, ``html`` and ``summary``.
+    """
     from .._io_util import atomic_write_text
 
     paths = {"json": out / "results.json", "html": out / "report.html", "summary": out / "summary.txt"}
