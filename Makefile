@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 JOBS ?= 2
 
-.PHONY: demo test install install-test lessons exercises bench bench-gpu clean
+.PHONY: demo test install install-test lessons exercises bench bench-gpu bench-batch clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -41,6 +41,9 @@ bench: $(VENV)/.installed-test
 
 bench-gpu: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_gpu.py --out $(OUT)/bench
+
+bench-batch: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/bench_batch.py --count 200 --jobs $(JOBS) --out $(OUT)/bench/batch
 
 clean:
 	rm -rf $(VENV) $(OUT) *.egg-info
