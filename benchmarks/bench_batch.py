@@ -62,15 +62,15 @@ class PeakSampler(threading.Thread):
 
     def __init__(self, every=0.2):
         super().__init__(daemon=True)
-        self.every, self.peak, self._stop = every, 0, threading.Event()
+        self.every, self.peak, self._halt = every, 0, threading.Event()
 
     def run(self):
-        while not self._stop.is_set():
+        while not self._halt.is_set():
             self.peak = max(self.peak, _tree_rss(os.getpid()))
-            self._stop.wait(self.every)
+            self._halt.wait(self.every)
 
     def stop(self):
-        self._stop.set()
+        self._halt.set()
         self.join()
 
 
