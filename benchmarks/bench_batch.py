@@ -74,6 +74,27 @@ class PeakSampler(threading.Thread):
         self.join()
 
 
+def _renamed_regions(solution: str) -> str:
+    """A copier's solution: the variables the solution regions introduce renamed (``x`` -> ``x_mine``).
+
+    Names given before a region (arguments, the stub's own assignments) keep theirs, so the given code is unchanged.
+    """
+    import ast
+
+    lines = solution.splitlines()
+    regions = [(a + 1, b + 1) for a, b in zip([i for i, ln in enumerate(lines) if ln.strip() == "# BEGIN SOLUTION"],
+                                              [i for i, ln in enumerate(lines) if ln.strip() == "# END SOLUTION"])]
+    inside = lambda n: any(a < n.lineno < b for a, b in regions)
+    tree = ast.parse(solution)
+    stored = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store) and inside(n)}
+    given = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store) and not inside(n)}
+    given |= {a.arg for n in ast.walk(tree) if isinstance(n, ast.arguments) for a in n.args + n.kwonlyargs}
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Name) and inside(n) and n.id in stored - given:
+            n.id += "_mine"
+    return ast.unparse(tree) + "\n"
+
+
 def generate_class(folder: Path, count: int, exercises: list, seed: int) -> dict:
     """``count`` student folders in ``folder``; returns student id -> kind."""
     from volkit.course.grade import discover
@@ -89,7 +110,7 @@ def generate_class(folder: Path, count: int, exercises: list, seed: int) -> dict
         for ex in chosen:
             solution = (ROOT / "solutions" / f"{ex.name}.py").read_text()
             text = {"solution": solution, "stub": (ROOT / "exercises" / f"{ex.name}.py").read_text(),
-                    "copy": re.sub(r"\b([a-z])\b", lambda m: m.group(1) * 2, solution)}.get(kind)
+                    "copy": _renamed_regions(solution)}.get(kind)
             if text is None:  # one small change of the solution region (a mutant: most fail a test)
                 text = rng.choice(variants[ex.name]).source if variants[ex.name] else solution
             (folder / sid / f"{ex.name}.py").write_text(text)
