@@ -134,7 +134,19 @@ REIMPLEMENTED = {
 
 
 def reimplemented(filename: str) -> tuple:
-    """The dotted names of the references the exercise in ``filename`` (``exNN_*``) re-implements."""
+    """The dotted names of the references the exercise in ``filename`` (``exNN_*``) re-implements.
+
+    Parameters
+    ----------
+    filename : str
+        The student's file name, ``exNN_<topic>.py``.
+
+    Returns
+    -------
+    tuple of str
+        E.g. ``("volkit.reconstruct.trilinear",)``: in that exercise's worker these refuse to answer; empty for
+        other names.
+    """
     m = re.match(r"ex(\d\d)_", filename)
     return REIMPLEMENTED.get(m.group(1), ()) if m else ()
 
@@ -144,6 +156,11 @@ def disabled_layers() -> set:
 
     ``VOLKIT_LANDLOCK=0`` (older spelling) is the same as ``landlock`` in that list. A grading with Landlock off
     is refused unless the instructor allows it (``volkit grade --allow-unconfined``).
+
+    Returns
+    -------
+    set of str
+        The layer names turned off (``landlock``, ``uid``, ``seccomp``, ...); empty normally.
     """
     off = {w.strip() for w in os.environ.get("VOLKIT_SANDBOX_DISABLE", "").split(",") if w.strip()}
     if os.environ.get("VOLKIT_LANDLOCK") == "0":
@@ -157,6 +174,11 @@ def unconfined_reason() -> str:
     Either layer is a barrier between the student's code and the course's hidden tests, solutions and the
     runner's key: Landlock, or (the grader running as root) a private unprivileged user id. Without both,
     only seccomp, the limits and the course hashing would stand, and grading is refused unless allowed.
+
+    Returns
+    -------
+    str
+        The reason in words (which layer is missing and why), or ``""``.
     """
     from . import _landlock
 
@@ -201,7 +223,13 @@ class StudentNotImplementedError(StudentError, NotImplementedError):
 
 
 def volkit_parent() -> str:
-    """The folder holding the ``volkit`` package the grader runs (passed to the worker explicitly)."""
+    """The folder holding the ``volkit`` package the grader runs (passed to the worker explicitly).
+
+    Returns
+    -------
+    str
+        The absolute path of the folder above ``volkit/``.
+    """
     return str(Path(__file__).resolve().parents[2])
 
 
@@ -216,18 +244,60 @@ _ENV_KEEP_PREFIX = ("LC_", "MESA_", "LIBGL_", "GALLIUM_", "LP_", "EGL_", "__EGL"
 
 
 def worker_command(pycache: Path, rfd: int, wfd: int, path: Path) -> list:
-    """The command line of a worker that imports ``path`` and talks over the pipe ends ``rfd``/``wfd``."""
+    """The command line of a worker that imports ``path`` and talks over the pipe ends ``rfd``/``wfd``.
+
+    Parameters
+    ----------
+    pycache : Path
+        The bytecode cache of the worker (``-X pycache_prefix``).
+    rfd, wfd : int
+        The worker's ends of the request and reply pipes (inherited file descriptors).
+    path : Path
+        The student's file, in the worker's folder.
+
+    Returns
+    -------
+    list of str
+        ``[python, "-I", "-u", ...]``: isolated mode, so only the grader's volkit is importable.
+    """
     return [worker_python(), "-I", "-u", "-X", f"pycache_prefix={pycache}", "-c", _BOOT, volkit_parent(),
             str(rfd), str(wfd), str(path)]
 
 
 def scratch_file_name(scratch: Path) -> str:
-    """The student's file in a worker's folder (the only ``ex*`` file there)."""
+    """The student's file in a worker's folder (the only ``ex*`` file there).
+
+    Parameters
+    ----------
+    scratch : Path
+        The worker's private folder (it holds the student's file, ``home/`` and ``tmp/``).
+
+    Returns
+    -------
+    str
+        Its name, or ``""`` when there is none.
+    """
     return next((p.name for p in scratch.glob("ex*") if p.is_file()), "")
 
 
 def worker_env(scratch: Path, pycache: Path, pycache_writable: bool) -> dict:
-    """A worker's environment: a few of the grader's variables (never its keys or paths) and its own home."""
+    """A worker's environment: a few of the grader's variables (never its keys or paths) and its own home.
+
+    Parameters
+    ----------
+    scratch : Path
+        The worker's private folder (it holds the student's file, ``home/`` and ``tmp/``).
+    pycache : Path
+        The worker's bytecode cache (readable; writable when ``pycache_writable``).
+    pycache_writable : bool
+        Whether the worker may write the cache (not when it is shared between gradings).
+
+    Returns
+    -------
+    dict of str to str
+        The environment: locale and GPU driver variables, one BLAS thread, ``HOME``/``TMPDIR`` in ``scratch``,
+        the folders Landlock opens, and the policy (disabled layers, the references it re-implements).
+    """
     env = {k: v for k, v in os.environ.items() if k in _ENV_KEEP or k.startswith(_ENV_KEEP_PREFIX)}
     env.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", MPLBACKEND="Agg",
                VOLKIT_SANDBOXED="1", HOME=str(scratch / "home"), TMPDIR=str(scratch / "tmp"),
@@ -271,6 +341,11 @@ def worker_python() -> str:
     Under a private user id it must be readable by everyone (``/usr``, a virtual environment in the course
     folder); an interpreter beneath a private home (``/root/.pyenv``) is not, and the workers then keep the
     grader's user id (the report says so).
+
+    Returns
+    -------
+    str
+        The interpreter's path.
     """
     return os.environ.get("VOLKIT_WORKER_PYTHON") or sys.executable
 
@@ -305,7 +380,13 @@ def _as_user(uid: int, gid: int, action) -> bool:
 
 
 def gpu_groups() -> list:
-    """Groups owning the GPU render nodes that others cannot open (``/dev/dri/renderD*``): a worker keeps them."""
+    """Groups owning the GPU render nodes that others cannot open (``/dev/dri/renderD*``): a worker keeps them.
+
+    Returns
+    -------
+    list of int
+        Sorted group ids (empty without such render nodes).
+    """
     import glob
 
     groups = set()
@@ -337,6 +418,19 @@ class Identity:
 
     @classmethod
     def choose(cls, number: int) -> "Identity":
+        """The identity of this pool's worker ``number``.
+
+        Parameters
+        ----------
+        number : int
+            The worker's number in its pool (one private user id per worker).
+
+        Returns
+        -------
+        Identity
+            A private user id where the grader is root and a child can use it, else ``VOLKIT_WORKER_UID`` or
+            ``nobody`` (shared), else the grader's own (``dropped`` false).
+        """
         if os.name != "posix" or os.geteuid() != 0 or "uid" in disabled_layers():
             return cls()
         chosen = os.environ.get("VOLKIT_WORKER_UID")
@@ -349,7 +443,13 @@ class Identity:
         return cls(65534, 65534, False, gpu_groups()) if _can_become(65534, 65534) else cls()
 
     def give(self, *paths):
-        """Hand ``paths`` (the worker's own folder and files) to this user."""
+        """Hand ``paths`` (the worker's own folder and files) to this user.
+
+        Parameters
+        ----------
+        *paths : Path
+            Files and folders to ``chown`` (nothing happens when the grader's own id is kept).
+        """
         if self.dropped:
             for p in paths:
                 os.chown(p, self.uid, self.gid)
@@ -440,7 +540,18 @@ def _sandboxed(pid: int) -> bool:
 
 
 def cpu_seconds(pid: int) -> float | None:
-    """CPU time (user + system, all threads) the process ``pid`` has used, or None where /proc cannot say."""
+    """CPU time (user + system, all threads) the process ``pid`` has used, or None where /proc cannot say.
+
+    Parameters
+    ----------
+    pid : int
+        A process id.
+
+    Returns
+    -------
+    float or None
+        Seconds, from ``/proc/<pid>/stat``.
+    """
     try:
         with open(f"/proc/{pid}/stat", "rb") as f:
             fields = f.read().rsplit(b")", 1)[1].split()
@@ -468,13 +579,27 @@ class Clock:
         self.backstop = 4.0 * self.limit + 5.0 if self.cpu0 is not None else self.limit
 
     def used(self) -> tuple:
-        """``(cpu, wall)`` seconds charged so far (cpu is None without /proc)."""
+        """``(cpu, wall)`` seconds charged so far (cpu is None without /proc).
+
+        Returns
+        -------
+        cpu : float or None
+            The worker's CPU seconds since the request began.
+        wall : float
+            Wall seconds since then, less the time spent serving callbacks.
+        """
         cpu = cpu_seconds(self.pid)
         wall = time.monotonic() - self.wall0 - self.paused
         return (None if cpu is None or self.cpu0 is None else cpu - self.cpu0), wall
 
     def over(self) -> str:
-        """'' while within the limit, else the reason in words."""
+        """'' while within the limit, else the reason in words.
+
+        Returns
+        -------
+        str
+            ``""``, or why the request is stopped (CPU limit, idle past the backstop, or an overloaded machine).
+        """
         cpu, wall = self.used()
         if cpu is not None and cpu > self.limit:
             return f"your code ran {cpu:.1f} s of CPU time, limit {self.limit:g} s"
@@ -489,7 +614,13 @@ class Clock:
         return ""
 
     def callback(self):
-        """A context that keeps the time the test process spends on a callback off the student's clock."""
+        """A context that keeps the time the test process spends on a callback off the student's clock.
+
+        Returns
+        -------
+        context manager
+            Its ``with`` block's wall time is added to ``paused``.
+        """
         clock = self
 
         class _Pause:
@@ -599,6 +730,7 @@ class Worker:
         _reap_escaped(self.identity, _LIVE, self._session)
 
     def close(self):
+        """Ask the worker to exit, then end it and whatever it started."""
         if self.proc is not None:
             try:
                 _codec.send(self._w, ("exit",))
@@ -652,6 +784,15 @@ class Worker:
             raise SandboxCrash(f"{self.filename}: the process running your code sent an invalid message ({exc})") from None
 
     def ensure(self):
+        """Start the worker if it is not running.
+
+        Raises
+        ------
+        ImplementationError
+            Again, when the file failed to import before (it does not change).
+        SandboxTimeout
+            When an earlier request of this exercise hit the time limit (later tests fail at once).
+        """
         if self._import_error is not None:  # the file does not change: report the same error again
             raise ImplementationError(self._import_error)
         if self._stopped:  # one timeout stops the exercise: no later test waits for the limit again
@@ -662,6 +803,18 @@ class Worker:
 
     # ---------------------------------------------------------------- calls
     def attribute(self, attr):
+        """Look up a name of the student's module in the worker.
+
+        Parameters
+        ----------
+        attr : str
+            The name (a function the tests call, or a constant).
+
+        Returns
+        -------
+        Proxy or object
+            A :class:`Proxy` for a callable, else the value, sent back.
+        """
         self.ensure()
         _codec.send(self._w, ("attr", attr))
         kind, payload = self._recv(Clock(self.proc.pid, self.pool.import_limit), f"looking up {attr}")
@@ -675,6 +828,30 @@ class Worker:
         raise ImplementationError(f"{self.filename}: {attr} cannot be sent to the tests ({payload})")
 
     def call(self, name, args, kwargs):
+        """Call the student's function ``name`` in the worker, serving its callbacks, under the time limit.
+
+        Parameters
+        ----------
+        name : str
+            The function.
+        args : tuple
+            Positional arguments, encoded for the worker (volumes, scenes, stages; callables become callbacks
+            run in this process).
+        kwargs : dict
+            Keyword arguments, likewise.
+
+        Returns
+        -------
+        object
+            The function's result, decoded (random generators passed in are updated to the worker's state).
+
+        Raises
+        ------
+        StudentError
+            The exception the student's code raised (:class:`StudentNotImplementedError` for a stub).
+        SandboxTimeout, SandboxCrash
+            When the code runs too long, or its process dies.
+        """
         self.ensure()
         handles = {}
         what = f"running {name}()"
@@ -868,6 +1045,18 @@ class SandboxPool:
         Nothing else of the submission goes in (no ``volkit/`` folder, ``sitecustomize.py``, ``conftest.py``,
         ``.pth`` file): the file is imported by its path after confinement, and the copy keeps the submission
         unchanged whatever the student's code writes.
+
+        Parameters
+        ----------
+        path : Path
+            The student's file.
+        identity : Identity
+            The user the worker will run as; the folder is handed to it.
+
+        Returns
+        -------
+        Path
+            The copy of the file in the new folder.
         """
         folder = self.workdir / f"w{len(self._workers) + 1}"
         for sub in ("home", "tmp"):
@@ -878,6 +1067,20 @@ class SandboxPool:
         return folder / path.name
 
     def proxy(self, name: str, path: Path) -> Worker:
+        """The worker of the student's file ``path`` (one per file, created and started on first use).
+
+        Parameters
+        ----------
+        name : str
+            The exercise, ``exNN_<topic>``.
+        path : Path
+            The student's file.
+
+        Returns
+        -------
+        Worker
+            Its :meth:`Worker.attribute` and :meth:`Worker.call` reach the file's functions.
+        """
         path = Path(path).resolve()
         if path not in self._workers:
             identity = Identity.choose(len(self._workers) + 1)
@@ -890,6 +1093,7 @@ class SandboxPool:
         return self._workers[path]
 
     def close(self):
+        """End every worker and remove the pool's folder."""
         for w in self._workers.values():
             w.close()
         self._workers.clear()
