@@ -253,6 +253,41 @@ for ax, (title, mat) in zip(axes, mats):
 lesson.save(fig, "brdfs")
 
 # %% [markdown]
+# ## Light that bounces: path tracing with surfaces (slide 44)
+#
+# The marcher stops at single scattering: light reaches the eye after one
+# event, in the medium or on a surface. The path tracer
+# (`volkit.montecarlo.path_trace`) follows paths further: at a surface it
+# scores the direct light (the same `f E cos T V`, with a ratio-tracked
+# shadow ray) and bounces in a cosine-distributed direction with weight
+# `albedo`. With one bounce it estimates exactly what the marcher computes;
+# with more, light bounces off the walls (the green wall tints the room) and
+# the shadows fill with light from the fog and the walls.
+
+# %%
+room = (S.Plane((0, 0, -1.0), (0, 0, 1), S.Lambert(0.8)), S.Plane((0, 1.0, 0), (0, -1, 0), S.Lambert(0.8)),
+        S.Plane((1.2, 0, 0), (-1, 0, 0), S.Lambert((0.2, 0.7, 0.3))),
+        S.Sphere((-0.1, 0.2, -0.55), 0.45, S.Lambert((0.85, 0.15, 0.1))))
+room_scene = Scene(*fog(0.06, albedo=0.9), Camera(eye=(-0.6, -4.0, 0.6), target=(0.1, 0.3, -0.4), up=(0, 0, 1), fov=45),
+                   lights=(Lt.PointLight((-0.6, -0.9, 1.3), 10.0),), surfaces=room)
+n_pt, spp = lesson.size(96, 20), lesson.size(48, 8)
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+marched = volkit.render(room_scene, n_pt, n_pt, step=0.04)
+show(axes[0], marched, "marcher: single scattering")
+for ax, bounces in zip(axes[1:], (1, 6)):
+    traced = volkit.montecarlo.path_trace(room_scene, n_pt, n_pt, spp=spp, max_bounces=bounces, seed=1)
+    show(ax, traced, f"path traced, {bounces} bounce{'s' if bounces > 1 else ''}")
+    if bounces == 1:
+        # the image's mean (red) radiance: the pixels' paths are independent, so its standard error is
+        # sqrt(sum se^2) / N over the N pixels
+        red, se = traced.radiance[..., 0], traced.info["stderr"][..., 0]
+        se_mean = np.sqrt(np.sum(se**2)) / red.size
+        diff = red.mean() - marched.radiance[..., 0].mean()
+        print(f"1 bounce: mean red radiance {red.mean():.5f} +- {se_mean:.5f}, the marcher's "
+              f"{marched.radiance[..., 0].mean():.5f}: {diff / se_mean:+.2f} standard errors apart")
+lesson.save(fig, "path_traced_room")
+
+# %% [markdown]
 # ## The same on the GPU
 #
 # `glsl/surfaces.glsl` is the twin of `volkit.surface`: the same hits, the
@@ -277,3 +312,13 @@ if ok:
     lesson.save(fig, "gpu_parity")
 else:
     print(f"no GPU renderer here: {why}")
+
+# %% [markdown]
+# ## Exercise
+#
+# **Exercise 22** (`exercises/ex22_surface_shading.py`): write
+# `shade(surfaces, index, points, normals, to_eye, lights, transmittance)`, the
+# radiance of surface points behind fog: the BRDF times the light's
+# irradiance, the cosine on the side the eye sees, the shadow ray's
+# transmittance and the visibility. Render with it:
+# `volkit.render(scene, w, h, surface_shade=shade)`.

@@ -46,6 +46,7 @@ def render(
     max_samples: float | None = None,
     clip=None,
     shading=None,
+    surface_shade=None,
 ) -> Image:
     """Render a scene with the chosen pipeline stages: the CPU engine (numpy reference).
 
@@ -57,7 +58,8 @@ def render(
     ----------
     scene : Scene
     width, height : int
-    step, reconstruct, classify, march, post, threshold, seed, chunk, progress, shadow, shadow_step, max_samples, clip, shading
+    step, reconstruct, classify, march, post, threshold, seed, chunk, progress, shadow, shadow_step, max_samples, clip, \
+    shading, surface_shade
         As for :func:`volkit.render`.
 
     Returns
@@ -72,7 +74,8 @@ def render(
     # a thick-step warning points at the caller of volkit.render (through the dispatcher)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
                                        stacklevel=5, clip=planes, shading=shading)
-    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
+    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn,
+                             surface_shade)
     post_fn = _post.get_post(post)
     chunk = int(chunk)
     if chunk < 1:
@@ -157,6 +160,7 @@ def trace(
     shadow_step: float | None = None,
     clip=None,
     shading=None,
+    surface_shade=None,
 ) -> RayRecord:
     """March one ray and record every sample (the per-ray view of the lessons).
 
@@ -168,7 +172,7 @@ def trace(
     ----------
     scene : Scene
     origin, direction : (3,)
-    step, reconstruct, classify, march, threshold, shadow, shadow_step, clip, shading
+    step, reconstruct, classify, march, threshold, shadow, shadow_step, clip, shading, surface_shade
         As for :func:`volkit.render`.
     jitter : float in [0, 1)
         The pixel's jitter offset (:func:`volkit._render.jitter_offsets`).
@@ -189,7 +193,8 @@ def trace(
     planes = _clip.clip_planes(clip)
     field_fn, march_fn, step = _stages(scene, step, reconstruct, classify, march, shadow, shadow_step, threshold,
                                        clip=planes, shading=shading)
-    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn)
+    surfaces = surface_stage(scene, field_fn, step, reconstruct, classify, shadow, shadow_step, threshold, march_fn,
+                             surface_shade)
     te, tx = _clip.clip_interval(o[None], d[None], *_oblique.ray_interval(scene.volume, o[None], d[None]), planes)
     tx, behind = _behind(surfaces, o[None], d[None], te, tx, scene.background)
     res = march_fn(field_fn, o[None], d[None], te, tx, step, scene.background if behind is None else 0.0,

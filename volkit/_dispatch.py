@@ -45,6 +45,7 @@ def render(
     max_samples: float | None = None,
     clip=None,
     shading=None,
+    surface_shade=None,
     **gpu_options,
 ) -> Image:
     """Render a scene with the chosen pipeline stages, on the CPU (numpy reference) or the GPU.
@@ -94,6 +95,8 @@ def render(
     shading : None, ``"phong"`` or a :class:`volkit.shade.Phong` value, optional
         Gradient (Blinn-Phong) shading of every sample instead of shadow rays (:mod:`volkit.shade`); None
         (default): emission-absorption, with single scattering where the scene has lights and an albedo.
+    surface_shade : callable, optional
+        CPU: the surface-shading stage of scenes with surfaces (:func:`volkit.surface.shade`, exercise 22).
     **gpu_options
         Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
         ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
@@ -120,6 +123,8 @@ def render(
             _oblique.require_axis_aligned(scene.volume, "the GPU renderer")
         if shadow is not None:
             raise VolkitError("a custom shadow stage is a Python function and runs on the CPU only; use backend='cpu'")
+        if surface_shade is not None:
+            raise VolkitError("a custom surface_shade stage is a Python function and runs on the CPU only; use backend='cpu'")
         unknown = set(gpu_options) - set(GPU_OPTIONS)
         if unknown:
             raise VolkitError(f"render: unknown option(s) {sorted(unknown)} for the GPU backend; valid: {sorted(GPU_OPTIONS)}")
@@ -134,4 +139,5 @@ def render(
         raise VolkitError(f"render: {sorted(gpu_options)} only apply to backend='gpu' (or the option name is misspelt)")
     return _cpu_render(scene, width, height, step=step, reconstruct=reconstruct, classify=classify, march=march,
                        post=post, threshold=threshold, seed=seed, chunk=chunk, progress=progress, shadow=shadow,
-                       shadow_step=shadow_step, max_samples=max_samples, clip=clip, shading=shading)
+                       shadow_step=shadow_step, max_samples=max_samples, clip=clip, shading=shading,
+                       surface_shade=surface_shade)

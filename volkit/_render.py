@@ -223,7 +223,8 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     return field, march, step
 
 
-def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0, march=None):
+def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0, march=None,
+                  shade=None):
     """The surfaces of a render and what shading them needs (:class:`volkit.surface.SurfaceShader`), or None.
 
     The shadow rays from the surfaces take the lit medium's choices: the
@@ -242,6 +243,8 @@ def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow
     threshold : float
     march : marcher, optional
         Refused when it does not composite ``L + T * background`` (``march.composites`` False: a projection).
+    shade : callable, optional
+        The surface-shading stage (default :func:`volkit.surface.shade`; exercise 22 writes one).
 
     Returns
     -------
@@ -258,4 +261,4 @@ def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow
     if shadow is None:
         shadow = _light._closed_form_shadow if homogeneous else _light.shadow_transmittance
     return _surface.SurfaceShader(scene.surfaces, scene.lights, getattr(field, "base", field), *scene.volume.bounds,
-                                  shadow, float(shadow_step), float(threshold))
+                                  shadow, float(shadow_step), float(threshold), shade or _surface.shade)

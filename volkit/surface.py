@@ -110,6 +110,8 @@ class SurfaceShader:
         The shadow-ray stage (:func:`volkit.light.shadow_transmittance` or the closed form).
     shadow_step, threshold : float
         As for the lit medium.
+    shade : callable
+        The shading stage, :func:`shade`'s signature (``render(..., surface_shade=)`` replaces it).
     """
 
     surfaces: tuple
@@ -120,6 +122,7 @@ class SurfaceShader:
     shadow: object
     shadow_step: float
     threshold: float = 0.0
+    shade: object = None
 
     def transmittance(self, points, to_light, distance):
         """The shadow rays' transmittance through the medium, ``(M,)``."""
@@ -151,7 +154,8 @@ class SurfaceShader:
         L = np.broadcast_to(np.asarray(background, dtype=np.float64), (len(o), 3)).copy()
         if hit.size:
             p = o[hit] + t[hit, None] * d[hit]
-            L[hit] = shade(self.surfaces, index[hit], p, normal[hit], -d[hit], self.lights, self.transmittance)
+            stage = self.shade or shade
+            L[hit] = stage(self.surfaces, index[hit], p, normal[hit], -d[hit], self.lights, self.transmittance)
         te = np.asarray(t_enter, dtype=np.float64).reshape(-1)
         tx = np.maximum(np.minimum(np.asarray(t_exit, dtype=np.float64).reshape(-1), t), te)
         return tx, L, t
