@@ -22,7 +22,7 @@ LAYERS = {
     "volkit._camera": CORE, "volkit._transfer": CORE, "volkit._lights": CORE, "volkit._surfaces": CORE, "volkit.post": CORE, "volkit._scene": CORE,
     "volkit._render": PIPELINE, "volkit.scenes": PIPELINE,
     "volkit._cpu": ENGINES, "volkit.gpu": ENGINES,
-    "volkit._dispatch": DISPATCH,
+    "volkit._dispatch": DISPATCH, "volkit._plan": DISPATCH,
     "volkit": FACE,
     "volkit.cli": APPS, "volkit.demo": APPS, "volkit._outputs": APPS, "volkit.figures": APPS, "volkit.bench": APPS,
     "volkit.lesson": APPS, "volkit.gpu.cli": APPS, "volkit.gpu.explore": APPS, "volkit.course": APPS,

@@ -20,7 +20,8 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.gpu` -- the moderngl fragment-shader twin of the renderer
 * :mod:`volkit.registry` -- the one table of stage names
 
-:func:`render` runs the stages over an image (on the CPU or the GPU), :func:`trace` over one ray.
+:func:`render` runs the stages over an image (on the CPU or the GPU), :func:`trace` over one ray;
+:func:`plan` chooses the cheapest stages that meet an error tolerance (``render(..., tolerance=1e-3)``).
 ``volkit.accel``, ``volkit.montecarlo``, ``volkit.iso``, ``volkit.gpu``, ``volkit.physical``,
 ``volkit.splat`` and ``volkit.multi`` are imported on first access, so ``import volkit`` never
 loads the GPU engine or optional extras.
@@ -31,6 +32,7 @@ import importlib
 from . import acquire, classify, filters, grids, io, light, march, post, reconstruct, registry, surface
 from ._camera import Camera
 from ._dispatch import render, trace, trace_pixel
+from ._plan import Plan, plan
 from ._errors import VolkitError
 from ._scene import Image, RayRecord, Scene
 from ._transfer import PRESETS as TRANSFER_PRESETS
@@ -53,6 +55,8 @@ __all__ = [
     "Image",
     "RayRecord",
     "render",
+    "plan",
+    "Plan",
     "trace",
     "trace_pixel",
     "load_scene",

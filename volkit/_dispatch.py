@@ -46,6 +46,9 @@ def render(
     clip=None,
     shading=None,
     surface_shade=None,
+    tolerance: float | None = None,
+    metric: str = "rmse",
+    units: str = "linear",
     **gpu_options,
 ) -> Image:
     """Render a scene with the chosen pipeline stages, on the CPU (numpy reference) or the GPU.
@@ -97,6 +100,12 @@ def render(
         (default): emission-absorption, with single scattering where the scene has lights and an albedo.
     surface_shade : callable, optional
         CPU: the surface-shading stage of scenes with surfaces (:func:`volkit.surface.shade`, exercise 22).
+    tolerance : float, optional
+        Let the planner choose the marcher, step, acceleration, termination threshold and shadow step
+        (:func:`volkit.plan`) so that the image's error against the converged answer stays under it;
+        ``image.info["plan"]`` holds the plan. Not together with ``step``, ``march``, ``threshold`` or ``shadow_step``.
+    metric, units : str
+        The planner's error: ``"rmse"`` or ``"max"``, in ``"linear"`` radiance or ``"display"`` units.
     **gpu_options
         Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
         ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
@@ -113,6 +122,23 @@ def render(
     >>> image.radiance.shape
     (8, 8, 3)
     """
+    if tolerance is not None:
+        chosen = [name for name, value, default in (("step", step, None), ("march", march, "auto"),
+                                                    ("threshold", threshold, _march.DEFAULT_THRESHOLD),
+                                                    ("shadow_step", shadow_step, None), ("shadow", shadow, None),
+                                                    ("clip", clip, None), ("shading", shading, None),
+                                                    ("surface_shade", surface_shade, None))
+                  if not (value is default or value == default)]
+        if chosen:
+            raise VolkitError(f"render: tolerance= lets the planner choose {', '.join(chosen)}; pass either tolerance "
+                              "or those settings, not both")
+        if gpu_options:
+            raise VolkitError(f"render: tolerance= plans the render itself; {sorted(gpu_options)} cannot be combined with it")
+        import volkit._plan as _plan  # only now: planning renders previews
+
+        chosen_plan = _plan.plan(scene, width, height, tolerance, metric=metric, units=units, backend=backend,
+                                 reconstruct=reconstruct, classify=classify)
+        return chosen_plan.render(scene, post=post, progress=progress, seed=0 if seed is None else seed)
     if isinstance(scene, Scene):
         march = resolve_march(scene, march, reconstruct, classify)
         post = scene.options.get("post") if post is None else post  # a scene file's [render] post

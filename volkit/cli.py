@@ -145,7 +145,16 @@ def cmd_render(args):
     scene = load_scene(args.scene)
     w, h = _size(args, scene)
     kw = _stage_kwargs(args, scene)
+    if args.tolerance is not None:  # the planner chooses these; a scene file's own step gives way to it
+        given = [f"--{k}" for k in ("step", "march", "threshold") if getattr(args, k, None) is not None]
+        if given:
+            raise VolkitError(f"--tolerance lets the planner choose the step, marcher and threshold; drop {', '.join(given)}")
+        for k in ("step", "march", "threshold"):
+            kw.pop(k, None)
+        kw.update(tolerance=args.tolerance, metric=args.metric, units=args.units)
     image = render(scene, w, h, backend=args.backend, progress=True if not args.quiet else False, **kw)
+    if args.tolerance is not None:
+        print(image.info["plan"].table())
     for p in save_image(image, args.out):
         print(f"wrote {p}  ({w}x{h}, {image.info.get('samples', 0):,} samples, {image.info.get('seconds', 0):.2f} s, {args.backend})")
     return 0
@@ -234,6 +243,10 @@ def build_parser():
     p.add_argument("--out", required=True, help="output file: .png (display), .npy (linear radiance) or .npz (all buffers)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _stage_args(p)
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="plan the cheapest render whose error stays under this (prints the planner's table)")
+    p.add_argument("--metric", default="rmse", choices=("rmse", "max"), help="the planner's error measure")
+    p.add_argument("--units", default="linear", choices=("linear", "display"), help="the planner's error units")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("trace", help="per-sample record of one pixel's ray: figure + CSV + JSON",

@@ -1,0 +1,154 @@
+"""The planner (volkit.plan, issue 13): the planned render's error against a converged reference is under the tolerance.
+
+The reference is the front-to-back marcher without termination at steps h0/8 and h0/16 (h0/4 and h0/8 when lit),
+Richardson-extrapolated with the midpoint rule's order 2; the extrapolation's own error is checked to be under a
+twentieth of the tolerance, so a miss can only be the plan's. Images are 12x12 (the preview is the image itself
+there): what is tested is the planner's a-posteriori error estimate, not the preview's sampling of a larger image
+(benchmarks/bench_plan.py measures that, over many more scenes and sizes, with the hit rate and the speed-ups).
+"""
+
+import functools
+
+import numpy as np
+import pytest
+
+import volkit
+from volkit import VolkitError, load_scene
+from volkit._plan import image_error, plan
+from volkit._render import resolve_step
+from volkit.cli import main
+from volkit.plan_scenes import generated_scenes
+
+SIZE = 12
+TOL = 1e-3
+
+
+def reference(scene, w, h, backend="cpu", tol=TOL):
+    """The converged image (see the module docstring) and a bound of its own error.
+
+    Steps are halved from h0/8 (h0/4 lit) until Richardson's error estimate of the extrapolation, |b - a| / 3 for the
+    order-2 midpoint rule, is under tol / 20, down to h0/256.
+    """
+    h0 = resolve_step(scene)
+    k = 4 if scene.lit else 8
+    if backend == "gpu":
+        scene = volkit.gpu.cpu_twin(scene)
+
+    def at(s):
+        return volkit.render(scene, w, h, step=h0 / s, shadow_step=(h0 / s if scene.lit else None), threshold=0.0,
+                             march="front_to_back", max_samples=float("inf")).radiance
+
+    a = at(k)
+    while True:
+        b = at(2 * k)
+        bound = image_error(a, b, "max") / 3.0
+        if bound < tol / 20 or 2 * k >= 256:
+            return b + (b - a) / 3.0, bound
+        a, k = b, 2 * k
+
+
+# the cheap presets and one scene of each generated kind (every preset and 100 generated scenes: benchmarks/bench_plan.py)
+CASES = [load_scene(n) for n in ("blobs", "constant", "fog")] + generated_scenes(4, seed=13, n=16) + \
+    generated_scenes(1, seed=13, n=12, kinds=["lit_smoke"])
+LIT = CASES[-1]
+BY_NAME = {s.name: s for s in CASES}
+
+
+@functools.lru_cache(maxsize=None)
+def planned(name, size=SIZE):
+    """One plan per scene and size, shared by the tests that read it (planning renders a dozen previews)."""
+    return plan(BY_NAME[name], size, size, TOL)
+
+
+@pytest.mark.parametrize("scene", CASES, ids=[s.name for s in CASES])
+def test_the_planned_render_is_within_the_tolerance_of_the_converged_image(scene):
+    size = 8 if scene.lit else SIZE  # shadow rays per sample: a lit render costs ~100x more per pixel
+    p = planned(scene.name, size)
+    image = p.render(scene)
+    ref, ref_error = reference(scene, size, size)
+    assert ref_error < TOL / 20  # the reference is converged: a miss is the plan's
+    err = image_error(image.radiance, ref, "rmse")
+    assert err <= TOL, p.table()
+    # the prediction is an estimate of the same quantity, not a guess: within a factor 10 either way or both tiny
+    assert err <= 10 * p.predicted_error + TOL / 10, p.table()
+
+
+def test_max_metric_in_display_units_is_met():
+    scene = generated_scenes(1, seed=5, n=16, kinds=["thin_shell"])[0]
+    p = plan(scene, SIZE, SIZE, 3e-3, metric="max", units="display")
+    ref, ref_error = reference(scene, SIZE, SIZE)
+    post = volkit.post.get_post(None)
+    assert ref_error < 1e-4  # linear; sRGB's slope is at most 12.92, so < 1.3e-3 / 10 in display units at worst
+    assert image_error(post(p.render(scene).radiance), post(ref), "max") <= 3e-3, p.table()
+
+
+def test_a_homogeneous_volume_keeps_the_closed_form_exact_and_no_shadow_rays():
+    p = planned("constant")
+    cf = next(c for c in p.candidates if c.name == "closed_form")
+    assert cf.kept and "homogeneous: closed form exact" in cf.reason
+    assert cf.error < 1e-12  # Beer's law over the chord is the answer itself (to rounding)
+    assert "no lights: no shadow rays" in p.notes and p.shadow_step is None
+
+
+def test_a_heterogeneous_volume_drops_the_closed_form_with_its_measured_error():
+    p = planned("fog")
+    cf = next(c for c in p.candidates if c.name == "closed_form")
+    assert not cf.kept and "heterogeneous" in cf.reason and cf.error > TOL / 2
+
+
+def test_a_lit_scene_plans_shadow_rays_and_weighs_the_path_tracer():
+    p = planned(LIT.name, 8)
+    assert p.shadow_step is not None and p.shadow_step >= p.step
+    mc = next(c for c in p.candidates if c.name == "path_trace")
+    assert mc.spp is not None and mc.spp >= 1  # the pilot's variance gave a sample count
+    assert p.predicted_seconds > 0 and np.isfinite(p.predicted_error)
+
+
+def test_a_tighter_tolerance_never_plans_a_larger_step():
+    scene = BY_NAME["fog"]
+    loose, tight = plan(scene, SIZE, SIZE, 1e-2), planned("fog")
+    same = [c for c in tight.candidates if c.name == "front_to_back"][0], \
+        [c for c in loose.candidates if c.name == "front_to_back"][0]
+    assert same[0].step <= same[1].step  # error ~ h^p grows with h: a smaller error needs a smaller (or equal) step
+
+
+def test_render_with_a_tolerance_renders_the_plan():
+    scene = BY_NAME["random_blobs-0"]
+    image = volkit.render(scene, SIZE, SIZE, tolerance=TOL)
+    p = image.info["plan"]
+    again = volkit.render(scene, SIZE, SIZE, **p.render_kwargs())
+    np.testing.assert_array_equal(image.radiance, again.radiance)  # the same settings: the same pixels
+
+
+@pytest.mark.parametrize("kw, match", [(dict(step=0.1), "step"), (dict(march="trapezoid"), "march"),
+                                       (dict(threshold=0.0), "threshold")])
+def test_tolerance_and_the_settings_it_chooses_are_not_combined(kw, match):
+    with pytest.raises(VolkitError, match=f"planner choose {match}"):
+        volkit.render(load_scene("constant"), 8, 8, tolerance=TOL, **kw)
+
+
+@pytest.mark.parametrize("kw, match", [(dict(tolerance=0.0), "tolerance"), (dict(tolerance=TOL, metric="l2"), "metric"),
+                                       (dict(tolerance=TOL, units="srgb"), "units")])
+def test_bad_planner_arguments_are_named(kw, match):
+    with pytest.raises(VolkitError, match=match):
+        plan(load_scene("constant"), 8, 8, **kw)
+
+
+def test_the_command_line_prints_the_plan(tmp_path, capsys):
+    assert main(["render", "constant", "--size", "8x8", "--tolerance", "1e-3", "--out", str(tmp_path / "c.png"),
+                 "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "plan for constant 8x8" in out and "homogeneous: closed form exact" in out and (tmp_path / "c.png").exists()
+    assert main(["render", "constant", "--size", "8x8", "--tolerance", "1e-3", "--step", "0.1",
+                 "--out", str(tmp_path / "d.png")]) == 2
+
+
+@pytest.mark.gpu
+def test_the_gpu_plan_is_within_the_tolerance_of_the_converged_gpu_image(gpu_context):
+    scene = generated_scenes(1, seed=3, n=16, kinds=["random_blobs"])[0]
+    p = plan(scene, SIZE, SIZE, TOL, backend="gpu")
+    image = p.render(scene)
+    # the GPU's converged answer is its CPU twin's (the transfer function as its 256-entry table), float32 aside
+    ref, ref_error = reference(scene, SIZE, SIZE, backend="gpu")
+    assert ref_error < TOL / 20 and image.info["backend"] == "gpu"
+    assert image_error(image.radiance, ref, "rmse") <= TOL, p.table()

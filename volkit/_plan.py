@@ -1,0 +1,657 @@
+"""The planner: the cheapest render that meets an error tolerance, and the reasons for the choice (issue 13).
+
+:func:`plan` looks at a scene and a tolerance and returns a :class:`Plan`: the
+marcher, the step, the reconstruction filter, the acceleration, the
+early-termination threshold, the shadow-ray step and, for the path tracer, the
+samples per pixel, with the predicted time and error of each candidate it
+considered and why each was kept or dropped. ``volkit.render(scene, w, h,
+tolerance=1e-3)`` renders the plan; ``volkit render SCENE --tolerance 1e-3``
+prints its table.
+
+The error is the image's distance to the *converged* answer of the same model
+(the chosen reconstruction and classification, step to zero, no termination),
+RMSE or max over the pixels, in linear radiance or display units. It is
+estimated a posteriori, never assumed, on a preview (the same camera at about
+32 pixels across, 16 when lit):
+
+* **discretization**: each marcher renders the preview at ``2 h0``, ``h0``
+  and ``h0 / 2`` (``h0`` the scene's default step); the differences give the
+  observed order ``p = log2(|D1| / |D2|)``, clipped to the method's known order
+  (2 for the midpoint and trapezoid rules, 1 for the left Riemann sum) and to
+  at least 0.5, and Richardson's estimate ``|D2| / (2^p - 1)`` of the finest
+  level's error, so the error at a step ``h`` is that times
+  ``(2 h / h0)^p``. Steps above ``2 h0`` are never planned: the estimate is
+  not extrapolated upwards, where a step can step over a feature;
+* **model**: the distance from the candidate's Richardson limit to the
+  reference's (the front-to-back marcher with the requested filter). It is the
+  reconstruction term for nearest-neighbour reconstruction (the filter's order
+  against the data's frequency content, measured), the one-sample error of the
+  closed form in a heterogeneous medium, and a check that the other marchers
+  converge to the same answer;
+* **termination**: early termination drops at most ``threshold * L_max``
+  (:mod:`volkit.march`): the threshold is the largest of a ladder whose bound,
+  with ``L_max`` bounded from the transfer function, the lights and the
+  background and mapped through the steepest slope of the post-processing for
+  display units, stays under a tenth of the tolerance;
+* **Monte Carlo** (lit scenes): two pilot path tracings give the per-pixel
+  variance, so ``spp = sigma^2 / error^2`` (RMSE) or with a ``sqrt(2 ln N)``
+  quantile (max); the pilot's mean is checked against the marcher's answer,
+  and the path tracer is dropped where they differ.
+
+A candidate meets the tolerance when its predicted error is at most half of it
+(the preview's pixels stand for the image's: a factor 2 of margin).
+
+Time is predicted from the sample counts (:func:`volkit._budget.ray_samples`
+over the full image's rays, times the shadow rays' share when lit) with the
+cost per sample and the fixed cost of a render fitted to the preview's measured
+times. The plan's numbers are estimates: ``benchmarks/bench_plan.py`` measures
+how often the rendered error is under the tolerance and the speed against the
+default render.
+
+References
+----------
+L. F. Richardson, "The deferred approach to the limit", Phil. Trans. R. Soc. A 226 (1927).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import volkit.march as _march
+import volkit.post as _post
+import volkit.registry as registry
+from ._budget import ray_samples
+from ._cpu import render as _cpu_render
+from ._errors import VolkitError, check_positive
+from ._render import is_homogeneous, resolve_march, resolve_step
+from ._scene import Image, Scene
+
+__all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "image_error"]
+
+#: The error measures :func:`plan` accepts.
+METRICS = ("rmse", "max")
+#: The units the error is measured in: linear radiance, or the display values after the post-processing.
+UNITS = ("linear", "display")
+#: Early-termination thresholds the planner chooses from (largest first).
+THRESHOLDS = (0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.0)
+#: The known order of each marcher's step error (the observed order is clipped to it).
+ORDERS = {"front_to_back": 2, "trapezoid": 2, "left_riemann": 1, "skip_empty": 2, "adaptive": 2,
+          "stored_steps": 2, "nearest": 2, "shadow_2x": 2}
+SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
+TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
+_MIN_ORDER = 0.5
+MIN_STEP = 64  # steps below h0 / MIN_STEP are not planned (the estimate is extrapolated 32x down at most)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One configuration the planner considered.
+
+    ``seconds`` and ``error`` are the predicted time of the full render and its error (NaN for a candidate
+    dropped before it was measured); ``kept`` is True when it meets the tolerance; ``reason`` says why it was
+    kept or dropped.
+    """
+
+    name: str
+    step: float | None
+    seconds: float
+    error: float
+    kept: bool
+    reason: str
+    chosen: bool = False
+    spp: int | None = None
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A render chosen to meet an error tolerance at the least predicted time (see :func:`plan`).
+
+    Attributes
+    ----------
+    method : str
+        The chosen candidate's name (``"front_to_back"``, ``"skip_empty"``, ``"closed_form"``, ``"path_trace"``, ...).
+    march : name or spec value
+        What ``render(march=...)`` gets (None for the path tracer).
+    step, reconstruct, classify, threshold, shadow_step, spp
+        The render's settings (``shadow_step`` None when unlit, ``spp`` None unless path traced).
+    acceleration : str
+        ``"none"``, ``"empty-space skipping"``, ``"adaptive steps"``, ``"stored steps"`` (early termination is ``threshold``).
+    predicted_seconds, predicted_error : float
+    error_terms : dict
+        The predicted error's parts: ``discretization``, ``model``, ``termination``, ``monte_carlo``.
+    candidates : tuple of Candidate
+    notes : tuple of str
+        What the planner read from the scene ("no lights: no shadow rays", ...).
+    """
+
+    scene_name: str
+    width: int
+    height: int
+    tolerance: float
+    metric: str
+    units: str
+    backend: str
+    method: str
+    march: object
+    step: float | None
+    reconstruct: str
+    classify: str
+    threshold: float
+    shadow_step: float | None
+    spp: int | None
+    acceleration: str
+    predicted_seconds: float
+    predicted_error: float
+    error_terms: dict = field(default_factory=dict)
+    candidates: tuple = ()
+    notes: tuple = ()
+    planning_seconds: float = 0.0
+
+    def render_kwargs(self) -> dict:
+        """The keyword arguments of ``volkit.render`` that reproduce this plan (marcher plans only).
+
+        Returns
+        -------
+        dict
+        """
+        if self.spp is not None:
+            raise VolkitError("this plan path traces (volkit.montecarlo.path_trace); use Plan.render")
+        kw = dict(step=self.step, reconstruct=self.reconstruct, classify=self.classify, march=self.march,
+                  threshold=self.threshold, backend=self.backend)
+        if self.shadow_step is not None:
+            kw["shadow_step"] = self.shadow_step
+        return kw
+
+    def render(self, scene: Scene, *, post=None, progress=None, seed: int = 0) -> Image:
+        """Render ``scene`` as planned, on the plan's backend.
+
+        Parameters
+        ----------
+        scene : Scene
+            The scene the plan was made for.
+        post : name or callable, optional
+            Post-processing (default the scene's).
+        progress : bool, optional
+            CPU: the progress bar.
+        seed : int
+            The path tracer's seed (marcher plans do not jitter).
+
+        Returns
+        -------
+        Image
+            ``info["plan"]`` is this plan.
+        """
+        if self.spp is not None:
+            import volkit.montecarlo as montecarlo  # a stage, loaded only when a plan path traces
+
+            image = montecarlo.path_trace(scene, self.width, self.height, spp=self.spp, max_bounces=1, seed=seed,
+                                          reconstruct=self.reconstruct, classify=self.classify, backend=self.backend,
+                                          progress=progress)
+        else:
+            kw = self.render_kwargs()
+            kw.pop("backend")
+            post = scene.options.get("post") if post is None else post
+            image = _engine_render(self.backend, scene, self.width, self.height, post=post, progress=progress, **kw)
+        image.info["plan"] = self
+        return image
+
+    def table(self) -> str:
+        """The candidates as a text table, the chosen one marked, with the notes and the error budget.
+
+        Returns
+        -------
+        str
+        """
+        head = (f"plan for {self.scene_name} {self.width}x{self.height} ({self.backend}): {self.metric} "
+                f"{self.units} error <= {self.tolerance:g}")
+        rows = [head, f"{'':2}{'candidate':28}{'step':>10}{'time s':>10}{'error':>10}  reason"]
+        for c in self.candidates:
+            mark = "->" if c.chosen else ("  " if c.kept else " x")
+            step = "" if c.step is None else f"{c.step:.4g}"
+            sec = "" if not np.isfinite(c.seconds) else f"{c.seconds:.3g}"
+            err = "" if not np.isfinite(c.error) else f"{c.error:.2g}"
+            name = c.name if c.spp is None else f"{c.name} ({c.spp} spp)"
+            rows.append(f"{mark}{name:28}{step:>10}{sec:>10}{err:>10}  {c.reason}")
+        terms = ", ".join(f"{k} {v:.2g}" for k, v in self.error_terms.items())
+        rows.append(f"chosen: {self.method}, step {_fmt(self.step)}, {self.reconstruct}, threshold {self.threshold:g}"
+                    f"{'' if self.shadow_step is None else f', shadow step {self.shadow_step:.4g}'}"
+                    f"{'' if self.spp is None else f', {self.spp} spp'}; predicted {self.predicted_seconds:.3g} s, "
+                    f"error {self.predicted_error:.2g} ({terms}); planned in {self.planning_seconds:.2f} s")
+        rows += [f"note: {n}" for n in self.notes]
+        return "\n".join(rows)
+
+
+def _fmt(x):
+    return "-" if x is None else f"{x:.4g}"
+
+
+def image_error(a, b, metric: str = "rmse") -> float:
+    """The distance between two images: RMSE or max over pixels and channels.
+
+    Parameters
+    ----------
+    a, b : array_like, same shape
+    metric : "rmse" or "max"
+
+    Returns
+    -------
+    float
+    """
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    if metric == "rmse":
+        return float(np.sqrt(np.mean(d * d))) if d.size else 0.0
+    return float(np.max(np.abs(d), initial=0.0))
+
+
+def _engine_render(backend, scene, width, height, *, progress=None, **kw):
+    """The engine's own render (the dispatcher sits above the planner, so the planner calls the engines)."""
+    if backend == "cpu":
+        return _cpu_render(scene, width, height, progress=progress, **kw)
+    gpu = registry.engine("gpu")
+    kw.pop("max_samples", None)
+    return gpu.render(scene, width, height, **kw)
+
+
+def _preview_size(width, height, lit):
+    side = 16 if lit else 32
+    s = min(1.0, side / max(width, height))
+    return max(4, min(width, round(width * s))), max(4, min(height, round(height * s)))
+
+
+def _radiance_bound(scene, post_fn, units):
+    """An upper bound of the volume radiance and background (linear or display units) for termination's bias."""
+    tf, (lower, upper) = scene.transfer, scene.volume.bounds
+    x = np.linspace(*tf.domain, 4097)
+    if tf.points is not None:
+        x = np.concatenate([x, tf.points[0]])
+    _, emission = tf(x)
+    bound = max(float(np.max(emission, initial=0.0)), max(scene.background))
+    if scene.lit:
+        import volkit.light as _light  # a stage: the phase functions and light classes
+
+        phase = scene.phase or _light.isotropic
+        peak = float(max(phase(np.array([1.0]))[0], phase(np.array([-1.0]))[0], phase(np.array([0.0]))[0]))
+        albedo = float(np.max(tf.albedo(x), initial=0.0))
+        inscatter = 0.0
+        for light in scene.lights:
+            if hasattr(light, "radiance"):  # ambient
+                inscatter += float(np.max(light.radiance))
+                continue
+            closest = np.clip(np.asarray(getattr(light, "position", lower), dtype=np.float64), lower, upper)
+            _, dist, E = light.incident(closest[None])
+            if not np.all(np.isfinite(E)) or (np.isfinite(dist[0]) and dist[0] <= 0):
+                return np.inf  # a point light inside the box: no finite bound
+            inscatter += peak * float(np.max(E))
+        bound = float(np.max(emission, initial=0.0)) + albedo * inscatter
+        bound = max(bound, max(scene.background))
+    if units == "display" and np.isfinite(bound):
+        xs = np.linspace(0.0, bound, 2049)
+        grey = np.repeat(xs[:, None], 3, axis=1)
+        eps = max(1e-7, 1e-6 * bound)
+        with np.errstate(all="ignore"):
+            slope = np.max(np.abs(post_fn(grey + eps) - post_fn(grey)) / eps)
+        bound = bound * float(slope) if np.isfinite(slope) else np.inf
+    return bound
+
+
+def _threshold(bound, tolerance):
+    for thr in THRESHOLDS:
+        if thr * bound <= TERMINATION_SHARE * tolerance:
+            return thr
+    return 0.0
+
+
+class _Context:
+    """What the candidates share: the scene, the preview, the unit conversion, the measured images."""
+
+    def __init__(self, scene, width, height, tolerance, metric, units, backend, reconstruct, classify):
+        self.scene, self.width, self.height = scene, width, height
+        self.tolerance, self.metric, self.units, self.backend = tolerance, metric, units, backend
+        self.reconstruct, self.classify = reconstruct, classify
+        self.lit = scene.lit
+        self.pw, self.ph = _preview_size(width, height, self.lit)
+        self.h0 = resolve_step(scene)
+        self.post = _post.get_post(scene.options.get("post"))
+        lower, upper = scene.volume.bounds
+        o, d = scene.camera.rays(width, height)
+        self.full_samples = float(np.sum(ray_samples(o.reshape(-1, 3), d.reshape(-1, 3), lower, upper, self.h0)))
+        o, d = scene.camera.rays(self.pw, self.ph)
+        self.preview_samples = float(np.sum(ray_samples(o.reshape(-1, 3), d.reshape(-1, 3), lower, upper, self.h0)))
+        self.bound = _radiance_bound(scene, self.post, units)
+        self.threshold = _threshold(self.bound, tolerance)
+        self.levels = (2.0 * self.h0, self.h0, 0.5 * self.h0)
+
+    def convert(self, radiance):
+        return self.post(radiance) if self.units == "display" else radiance
+
+    def work(self, h, samples_at_h0, shadow_factor=1.0):
+        """Samples at step ``h`` (the budget's chord / step), times the shadow rays' relative length when lit."""
+        w = samples_at_h0 * self.h0 / h
+        return w * (self.h0 / (shadow_factor * h)) if self.lit else w
+
+    def preview(self, march, h, reconstruct=None, shadow_factor=1.0, threshold=None):
+        kw = dict(step=h, reconstruct=reconstruct or self.reconstruct, classify=self.classify, march=march,
+                  threshold=self.threshold if threshold is None else threshold, post="linear")
+        if self.lit:
+            kw["shadow_step"] = shadow_factor * h
+        if self.backend == "cpu":
+            kw["max_samples"] = float("inf")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the thick-step warning at 2 h0: the estimate measures that error
+            t = time.perf_counter()
+            image = _engine_render(self.backend, self.scene, self.pw, self.ph, progress=False, **kw)
+            seconds = time.perf_counter() - t
+        return self.convert(image.radiance), seconds
+
+
+@dataclass
+class _Measured:
+    """A marcher measured on the preview at steps ``steps`` (halving), with its fitted error model."""
+
+    name: str
+    steps: list
+    images: list
+    seconds: list
+    order: float
+    fine_error: float  # Richardson's estimate of the finest level's error
+    limit: np.ndarray  # the Richardson limit image
+    shadow_factor: float = 1.0
+    exact: bool = False
+
+    @property
+    def h_fine(self):
+        return self.steps[-1]
+
+    @property
+    def h_max(self):
+        """The largest step planned: the coarsest of the levels the order was measured on (never extrapolated up)."""
+        return self.steps[-3]
+
+    def error_at(self, h):
+        return 0.0 if self.exact else self.fine_error * (h / self.h_fine) ** self.order
+
+
+def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1.0):
+    """Render the preview at 2 h0, h0, h0 / 2 and, while the observed order is below 3/4 of the known one (the
+    steps are not yet in the asymptotic range, e.g. a sharp transfer function), at halved steps down to h0 / 16."""
+    steps, images, seconds = [], [], []
+    for h in ctx.levels:
+        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor)
+        steps.append(h), images.append(img), seconds.append(sec)
+    floor = 1e-4 * ctx.tolerance
+    while True:
+        d1 = image_error(images[-3], images[-2], ctx.metric)
+        d2 = image_error(images[-2], images[-1], ctx.metric)
+        if d1 <= floor and d2 <= floor:
+            return _Measured(name, steps, images, seconds, known_order, 0.0, images[-1], shadow_factor, exact=True)
+        observed = math.log2(d1 / d2) if d2 > 0 and d1 > 0 else known_order
+        if observed >= 0.75 * known_order or steps[-1] <= ctx.h0 / 16 or d2 <= floor:
+            break
+        h = 0.5 * steps[-1]
+        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor)
+        steps.append(h), images.append(img), seconds.append(sec)
+    order = float(np.clip(observed, _MIN_ORDER, known_order))
+    fine = d2 / (2.0**order - 1.0)
+    limit = images[-1] + (images[-1] - images[-2]) / (2.0**order - 1.0)
+    return _Measured(name, steps, images, seconds, order, fine, limit, shadow_factor)
+
+
+def _fit_time(ctx, m: _Measured):
+    """``seconds(h) = a + b * work(h)`` from the two finest preview levels (the first one warms caches and shaders)."""
+    w = [ctx.work(h, ctx.preview_samples, m.shadow_factor) for h in m.steps[-2:]]
+    t = m.seconds[-2:]
+    b = (t[1] - t[0]) / (w[1] - w[0]) if w[1] != w[0] else 0.0
+    if not b > 0:
+        return 0.0, t[1] / w[1]
+    return max(0.0, t[1] - b * w[1]), b
+
+
+def _predict_time(ctx, m: _Measured, h):
+    a, b = _fit_time(ctx, m)
+    return a + b * ctx.work(h, ctx.full_samples, m.shadow_factor)
+
+
+def _best_step(ctx, m: _Measured, budget):
+    """The largest step (at most the measured range's coarsest) whose predicted step error fits ``budget``;
+    None below ``h0 / MIN_STEP``."""
+    if m.exact or m.fine_error <= 0:
+        return m.h_max
+    if budget <= 0:
+        return None
+    h = min(m.h_max, m.h_fine * (budget / m.fine_error) ** (1.0 / m.order))
+    return h if h >= ctx.h0 / MIN_STEP else None
+
+
+def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1e-3, *, metric: str = "rmse",
+         units: str = "linear", backend: str = "cpu", reconstruct: str = "trilinear", classify: str = "post") -> Plan:
+    """Plan the cheapest render of ``scene`` whose error stays under ``tolerance`` (see the module notes).
+
+    Parameters
+    ----------
+    scene : Scene
+    width, height : int
+        The image to plan for.
+    tolerance : float
+        The largest error allowed against the converged image of the same model.
+    metric : "rmse" or "max"
+        Over pixels and channels.
+    units : "linear" or "display"
+        Linear radiance, or the display values after the scene's post-processing.
+    backend : "cpu" or "gpu"
+        The engine that renders (the preview runs on it too).
+    reconstruct : "nearest", "trilinear" or "catmull_rom"
+        The model's reconstruction (the converged answer is defined with it).
+    classify : "post" or "pre"
+
+    Returns
+    -------
+    Plan
+        The chosen settings, the predicted time and error, every candidate with its reason.
+
+    Examples
+    --------
+    >>> import volkit
+    >>> p = volkit.plan(volkit.load_scene("constant"), 16, 16, tolerance=1e-3)
+    >>> p.method
+    'closed_form'
+    """
+    t_start = time.perf_counter()
+    if not isinstance(scene, Scene):
+        raise VolkitError(f"plan expects a volkit.Scene, got {type(scene).__name__}")
+    tolerance = check_positive(tolerance, "tolerance", "the largest image error allowed, e.g. 1e-3")
+    if metric not in METRICS:
+        raise VolkitError(f"plan: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    if units not in UNITS:
+        raise VolkitError(f"plan: units must be one of {', '.join(UNITS)}, got {units!r}")
+    if backend not in ("cpu", "gpu"):
+        registry.engine(backend)  # the error names the backends
+    for kind, value in (("reconstruct", reconstruct), ("classify", classify)):
+        if not isinstance(value, str):
+            raise VolkitError(f"plan: {kind} must be a registry name (the planner measures the library's stages), "
+                              f"got {type(value).__name__}")
+        registry.entry(kind, value)
+    from ._camera import check_image_size
+
+    width, height = check_image_size(width, height)
+    ctx = _Context(scene, width, height, tolerance, metric, units, backend, reconstruct, classify)
+    target = SAFETY * tolerance
+    term = ctx.threshold * ctx.bound if np.isfinite(ctx.bound) else 0.0
+    notes = [f"preview {ctx.pw}x{ctx.ph} at steps {', '.join(f'{h:.4g}' for h in ctx.levels)}; termination "
+             f"threshold {ctx.threshold:g} (bias <= {ctx.threshold:g} x L_max {ctx.bound:.3g} = {term:.2g})"]
+    if not scene.lights:
+        notes.append("no lights: no shadow rays")
+    elif not scene.lit:
+        notes.append("no albedo: the lights do not scatter, no shadow rays")
+    else:
+        notes.append(f"lit: shadow rays at the step (or twice it), {len(scene.lights)} light(s)")
+    candidates, chosen_cfg = [], {}
+    measured = {}
+
+    def add(name, step, seconds, error, kept, reason, cfg=None, spp=None):
+        candidates.append(Candidate(name, step, seconds, error, kept, reason, spp=spp))
+        if kept and cfg is not None:
+            chosen_cfg[len(candidates) - 1] = cfg
+
+    # the reference: front-to-back with the requested filter
+    import volkit.accel as accel  # a stage module, loaded only when planning
+
+    ref = _measure(ctx, "front_to_back", lambda h: "front_to_back", ORDERS["front_to_back"])
+    measured["front_to_back"] = ref
+    homogeneous = is_homogeneous(scene)
+
+    def consider(name, m, march_at, model=0.0, extra="", reconstruct_=None):
+        budget = target - model - term
+        h = _best_step(ctx, m, budget)
+        if h is None and budget <= 0:
+            add(name, None, np.nan, model + term, False,
+                f"model error {model:.2g} alone exceeds {target:.2g} (half the tolerance){extra}")
+            return
+        if h is None:
+            add(name, None, np.nan, m.fine_error + model + term, False,
+                f"would need a step below h0 / {MIN_STEP} (observed order {m.order:.2g}){extra}")
+            return
+        error = m.error_at(h) + model + term
+        seconds = _predict_time(ctx, m, h)
+        why = (f"observed order {m.order:.2g}" if not m.exact else "exact at this tolerance") + extra
+        add(name, h, seconds, error, True, why,
+            dict(march=march_at(h), step=h, reconstruct=reconstruct_ or reconstruct, shadow_factor=m.shadow_factor,
+                 terms=dict(discretization=m.error_at(h), model=model, termination=term)))
+
+    consider("front_to_back", ref, lambda h: "front_to_back")
+
+    # the closed form: exact for a homogeneous unlit volume, one sample per ray
+    if scene.lit:
+        add("closed_form", None, np.nan, np.nan, False, "lit: shadowing varies along the ray, Beer's law over the chord is not the answer")
+    else:
+        cf, _ = ctx.preview("closed_form", ctx.h0)
+        model = image_error(cf, ref.limit, metric)
+        if homogeneous:  # one sample per ray, no termination: the reference's fit with one sample per ray
+            a, b = _fit_time(ctx, ref)
+            secs = a + b * width * height
+            add("closed_form", None, secs, model, model <= target, "homogeneous: closed form exact",
+                dict(march="closed_form", step=ctx.h0, reconstruct=reconstruct, shadow_factor=1.0,
+                     terms=dict(discretization=0.0, model=model, termination=0.0)))
+        else:
+            add("closed_form", None, np.nan, model, False,
+                f"heterogeneous: one sample per ray is off by {model:.2g} (measured)")
+
+    for name, march_at in (("trapezoid", lambda h: "trapezoid"), ("left_riemann", lambda h: "left_riemann")):
+        m = _measure(ctx, name, march_at, ORDERS[name])
+        measured[name] = m
+        consider(name, m, march_at, image_error(m.limit, ref.limit, metric))
+
+    grid = accel.MacroGrid(scene, classify=classify) if not scene.volume.oblique else None
+    empty = grid.empty_fraction if grid is not None else 0.0
+    if grid is None:
+        add("skip_empty", None, np.nan, np.nan, False, "oblique volume: no bricks")
+    elif empty == 0:
+        add("skip_empty", None, np.nan, np.nan, False, "dense: no empty brick to skip")
+    else:
+        spec = accel.skip_empty(grid)
+        m = _measure(ctx, "skip_empty", lambda h: spec, ORDERS["skip_empty"])
+        consider("skip_empty", m, lambda h: spec, image_error(m.limit, ref.limit, metric),
+                 f"; {100 * empty:.0f}% of bricks empty")
+
+    adaptive = accel.Adaptive.preset(scene, classify)
+    m = _measure(ctx, "adaptive", lambda h: adaptive, ORDERS["adaptive"])
+    consider("adaptive", m, lambda h: adaptive, image_error(m.limit, ref.limit, metric), "; step grows as T falls")
+
+    if grid is not None and not (scene.lit and homogeneous):
+        smax = float(np.max(grid.sigma_max, initial=0.0))
+        if smax > 0:
+            def stored_at(h, smax=smax):  # the densest brick steps h, thinner ones up to 4 h: the scheme scales with h
+                return accel.stored_steps(accel.StepGrid(scene, tau_max=smax * h, classify=classify), max_factor=4.0)
+            m = _measure(ctx, "stored_steps", stored_at, ORDERS["stored_steps"])
+            consider("stored_steps", m, stored_at, image_error(m.limit, ref.limit, metric),
+                     "; per-brick steps tau_max / sigma_max")
+
+    if reconstruct != "nearest":
+        m = _measure(ctx, "nearest", lambda h: "front_to_back", ORDERS["nearest"], reconstruct="nearest")
+        consider("nearest", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
+                 f"; reconstruction term against {reconstruct}", reconstruct_="nearest")
+
+    if scene.lit:
+        m = _measure(ctx, "shadow_2x", lambda h: "front_to_back", ORDERS["shadow_2x"], shadow_factor=2.0)
+        consider("shadow_2x", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
+                 "; shadow step twice the step")
+        _consider_path_tracing(ctx, ref, target, add)
+    else:
+        add("path_trace", None, np.nan, np.nan, False, "no scattering: the marcher converges deterministically")
+
+    kept = [i for i, c in enumerate(candidates) if c.kept and i in chosen_cfg or (c.kept and c.spp is not None)]
+    if not kept:
+        best = min(range(len(candidates)), key=lambda i: candidates[i].error if np.isfinite(candidates[i].error) else np.inf)
+        raise VolkitError(f"plan: no candidate meets {metric} {units} error {tolerance:g} at steps down to "
+                          f"{ctx.h0 / MIN_STEP:.3g} (closest: {candidates[best].name}, {candidates[best].error:.2g}); "
+                          "raise the tolerance")
+    pick = min(kept, key=lambda i: candidates[i].seconds)
+    fastest = candidates[pick].seconds
+    for i in kept:
+        c = candidates[i]
+        reason = c.reason + ("; chosen: the cheapest that meets the tolerance" if i == pick else
+                             f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time")
+        candidates[i] = Candidate(c.name, c.step, c.seconds, c.error, c.kept, reason, chosen=i == pick, spp=c.spp)
+    for i, c in enumerate(candidates):
+        if not c.kept and np.isfinite(c.error) and c.error > target and "exceeds" not in c.reason and i not in kept:
+            candidates[i] = Candidate(c.name, c.step, c.seconds, c.error, False,
+                                      c.reason + f"; {c.error:.2g} > {target:.2g} (half the tolerance)", spp=c.spp)
+    if grid is not None and empty > 0:
+        skip = next((c for c in candidates if c.name == "skip_empty" and c.kept), None)
+        plain = next((c for c in candidates if c.name == "front_to_back" and c.kept), None)
+        if skip is not None and plain is not None and plain.seconds > 0:
+            notes.append(f"sparse: empty-space skipping saves {100 * (1 - skip.seconds / plain.seconds):.0f}% "
+                         f"({100 * empty:.0f}% of bricks empty)")
+    chosen = candidates[pick]
+    if chosen.spp is not None:
+        return Plan(scene.name, width, height, tolerance, metric, units, backend, "path_trace", None, None, reconstruct,
+                    classify, 0.0, None, chosen.spp, "none", chosen.seconds, chosen.error,
+                    dict(monte_carlo=chosen.error), tuple(candidates), tuple(notes), time.perf_counter() - t_start)
+    cfg = chosen_cfg[pick]
+    accel_name = {"skip_empty": "empty-space skipping", "adaptive": "adaptive steps",
+                  "stored_steps": "stored steps"}.get(chosen.name, "none")
+    return Plan(scene.name, width, height, tolerance, metric, units, backend, chosen.name, cfg["march"], cfg["step"],
+                cfg["reconstruct"], classify, ctx.threshold, cfg["step"] * cfg["shadow_factor"] if scene.lit else None,
+                None, accel_name, chosen.seconds, chosen.error, cfg["terms"], tuple(candidates), tuple(notes),
+                time.perf_counter() - t_start)
+
+
+def _consider_path_tracing(ctx, ref: _Measured, target, add):
+    """The path tracer (one bounce: the marcher's single scattering): spp from a pilot's variance, checked for bias."""
+    import volkit.montecarlo as montecarlo  # a stage module, loaded only for lit scenes
+
+    pilot_spp = 4
+    runs, seconds = [], 0.0
+    for seed in (1, 2):
+        t = time.perf_counter()
+        img = montecarlo.path_trace(ctx.scene, ctx.pw, ctx.ph, spp=pilot_spp, max_bounces=1, seed=seed,
+                                    reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
+                                    progress=False)
+        seconds += time.perf_counter() - t
+        runs.append(ctx.convert(img.radiance))
+    a, b = runs
+    var_sample = pilot_spp * 0.5 * (a - b) ** 2  # per-sample variance from two independent means of pilot_spp samples
+    mean = 0.5 * (a + b)
+    n_pix = ctx.width * ctx.height * 3
+    if ctx.metric == "rmse":
+        spp = float(np.mean(var_sample)) / target**2
+        noise_of_check = math.sqrt(float(np.mean(var_sample)) / (2 * pilot_spp))
+    else:
+        z = math.sqrt(2.0 * math.log(max(n_pix, 2)))
+        spp = (z / target) ** 2 * float(np.quantile(var_sample, 0.999)) * 2.0
+        noise_of_check = z * math.sqrt(float(np.max(var_sample)) / (2 * pilot_spp))
+    spp = max(1, int(math.ceil(spp)))
+    per_path = seconds / (2 * pilot_spp * ctx.pw * ctx.ph)
+    predicted = per_path * spp * ctx.width * ctx.height
+    bias = image_error(mean, ref.limit, ctx.metric)
+    if bias > 3.0 * noise_of_check + 0.5 * target:
+        add("path_trace", None, predicted, bias, False,
+            f"the pilot's mean differs from the marcher by {bias:.2g} (noise {noise_of_check:.2g}): not the same model "
+            "here", spp=spp)
+        return
+    add("path_trace", None, predicted, target, True, f"variance from a {pilot_spp}-spp pilot: error ~ sigma / sqrt(spp)",
+        spp=spp)
