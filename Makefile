@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 JOBS ?= 2
 
-.PHONY: demo test install install-test lessons exercises bench bench-gpu bench-batch clean
+.PHONY: demo test install install-test lessons exercises bench bench-gpu bench-batch bench-path clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -44,6 +44,9 @@ bench-gpu: $(VENV)/.installed-test
 
 bench-batch: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_batch.py --count 200 --jobs $(JOBS) --out $(OUT)/bench/batch
+
+bench-path: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/bench_path.py --out $(OUT)/bench
 
 clean:
 	rm -rf $(VENV) $(OUT) *.egg-info

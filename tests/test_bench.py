@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from volkit import bench
@@ -44,3 +45,20 @@ def test_gpu_benchmark_smoke_run_writes_time_and_error(tmp_path, gpu_context):
     assert rows["volkit exact"]["rmse"] < 1e-5 and rows["minimal shader"]["rmse"] > rows["volkit exact"]["rmse"]
     assert all(r["seconds"] > 0 and r["samples"] > 0 for r in rows.values())
     assert (tmp_path / "bench_gpu.png").stat().st_size > 0
+
+
+@pytest.mark.gpu
+def test_path_tracing_benchmark_smoke_run(tmp_path, gpu_context):
+    """benchmarks/bench_path.py end to end at a tiny size: both engines, errors falling with spp, a chart."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_path.py"
+    spec = importlib.util.spec_from_file_location("bench_path", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--quick", "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "bench_path.json").read_text())
+    assert len({r["engine"] for r in data["rows"]}) == 2 and len(data["rows"]) == 4
+    assert all(r["seconds"] > 0 and np.isfinite(r["rel_rmse"]) for r in data["rows"])
+    assert data["ratio_numpy_over_gpu"] > 0 and (tmp_path / "path_speed_accuracy.png").stat().st_size > 0

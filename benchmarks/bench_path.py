@@ -1,0 +1,158 @@
+"""Speed at equal error of the two path tracers: RMSE against a converged reference versus time.
+
+Usage::
+
+    python benchmarks/bench_path.py --out out/bench [--size 32] [--spp 4 16 64 256] [--quick]
+
+(``make bench-path``). The scene is ``smoke_lit`` (three Gaussian puffs, a point light and ambient light)
+with albedo 0.95 and up to 64 bounces: multiple scattering dominates. For each spp of the series it renders
+with the GPU path tracer (:func:`volkit.montecarlo.path_trace`, ``backend="gpu"``: ``glsl/march_path.glsl``)
+and the numpy one (``backend="cpu"``), interleaved in one run so machine load affects both alike, and
+records wall time, CPU time of the process (llvmpipe renders in threads of this process, so it counts the
+GPU's work too; on a machine shared with other work it is the steadier measure) and the error.
+
+The error is the relative RMSE against a reference render of ``--ref-spp`` samples (GPU, its own seed):
+``sqrt(mean((L - L_ref)^2) - mean(stderr_ref^2)) / mean(L_ref)`` over pixels and channels. The reference's
+own noise is subtracted (its per-pixel standard error is known), so the error is that of the render alone
+even where the reference is not far more converged.
+
+The time to 2 % relative RMSE is extrapolated from the series: Monte Carlo error falls like
+``c / sqrt(spp)`` (``c`` fitted over the series), so ``spp_2% = (c / 0.02)^2``, and time grows in
+proportion to spp (from the largest spp measured): ``t_2% = t_last spp_2% / spp_last``. Prints a table and writes
+``path_speed_accuracy.png`` and ``bench_path.json`` into ``--out``.
+
+There is no Mitsuba in this environment: the comparison with Mitsuba 3 in issue 15 cannot be re-measured
+here; only volkit's two engines are compared, side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import volkit  # noqa: E402
+from volkit import gpu  # noqa: E402
+from volkit import montecarlo as MC  # noqa: E402
+from volkit._io_util import atomic_path, atomic_write_text  # noqa: E402
+
+TARGET = 0.02  # relative RMSE
+
+
+def scene(albedo=0.95):
+    """``smoke_lit`` with the given albedo (heterogeneous, lit by a point light and ambient light)."""
+    base = volkit.load_scene("smoke_lit")
+    tf = volkit.TransferFunction.from_points([0.0, 0.05, 1.0], [0.0, 0.0, 6.0], [[0, 0, 0]] * 3, albedo=[[albedo] * 3] * 3)
+    return volkit.Scene(base.volume, tf, base.camera, background=base.background, lights=base.lights, phase=base.phase,
+                        name=f"smoke_lit, albedo {albedo}")
+
+
+def relative_rmse(img, ref, ref_se):
+    """The render's relative RMSE against the reference, the reference's own variance subtracted."""
+    mse = np.mean((img - ref) ** 2) - np.mean(ref_se ** 2)
+    return float(np.sqrt(max(mse, 0.0)) / np.mean(ref))
+
+
+def _timed(fn):
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def time_to_target(rows, target=TARGET, key="seconds"):
+    """``(spp, seconds)`` at which the fitted error reaches ``target``.
+
+    Error ``c / sqrt(spp)`` (``c`` fitted over the series in log space), time proportional to spp from
+    the largest spp of the series (where fixed costs weigh least). ``key``: ``"seconds"`` (wall) or
+    ``"cpu_seconds"``.
+    """
+    spp = np.array([r["spp"] for r in rows], float)
+    err = np.array([r["rel_rmse"] for r in rows])
+    c = float(np.exp(np.mean(np.log(np.maximum(err, 1e-300) * np.sqrt(spp)))))
+    last = max(rows, key=lambda r: r["spp"])
+    n = (c / target) ** 2
+    return n, float(last[key] * n / last["spp"])
+
+
+def chart(rows, ref_info, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for engine in dict.fromkeys(r["engine"] for r in rows):
+        rs = [r for r in rows if r["engine"] == engine]
+        ax.loglog([r["seconds"] for r in rs], [r["rel_rmse"] for r in rs], "o-", label=engine)
+        for r in rs:
+            ax.annotate(f"{r['spp']}", (r["seconds"], r["rel_rmse"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ax.axhline(TARGET, color="grey", lw=0.8, ls="--", label="2 % relative RMSE")
+    ax.set_xlabel("render time [s] (wall)")
+    ax.set_ylabel("relative RMSE vs converged reference")
+    ax.set_title(f"path tracing, {ref_info}: time against error (labels: spp)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="out/bench")
+    p.add_argument("--size", type=int, default=32)
+    p.add_argument("--bounces", type=int, default=64)
+    p.add_argument("--spp", type=int, nargs="+", default=[4, 16, 64, 256])
+    p.add_argument("--ref-spp", type=int, default=4096)
+    p.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.size, args.spp, args.ref_spp, args.bounces = 6, [2, 8], 32, 8
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sc, w = scene(), args.size
+    ref, t_ref, _ = _timed(lambda: MC.path_trace(sc, w, w, spp=args.ref_spp, max_bounces=args.bounces, seed=10**6,
+                                                 backend="gpu"))
+    L_ref, se_ref = ref.radiance, ref.info["stderr"]
+    twin = gpu.cpu_twin(sc)  # the GPU's tabulated transfer function: both estimate the same image
+    engines = {"GPU path tracer (llvmpipe)" if "llvmpipe" in gpu.default_renderer().ctx.info.get("GL_RENDERER", "")
+               else "GPU path tracer": lambda n, s: MC.path_trace(sc, w, w, spp=n, max_bounces=args.bounces, seed=s,
+                                                                   backend="gpu"),
+               "numpy path tracer": lambda n, s: MC.path_trace(twin, w, w, spp=n, max_bounces=args.bounces, seed=s)}
+    rows = []
+    for n in args.spp:
+        for name, fn in engines.items():  # interleaved: the same machine load for both
+            img, wall, cpu = _timed(lambda: fn(n, 1000 + n))
+            rows.append({"engine": name, "spp": n, "seconds": wall, "cpu_seconds": cpu,
+                         "rel_rmse": relative_rmse(img.radiance, L_ref, se_ref), "passes": img.info.get("passes", 1)})
+    print(f"\n== path tracing {sc.name}, {w}x{w}, {args.bounces} bounces; reference {args.ref_spp} spp "
+          f"(its own relative error {np.sqrt(np.mean(se_ref ** 2)) / np.mean(L_ref):.2%}, {t_ref:.1f} s) ==")
+    print(f"{'engine':28s} {'spp':>5s} {'wall [s]':>9s} {'CPU [s]':>8s} {'passes':>6s} {'rel. RMSE':>10s}")
+    for r in rows:
+        print(f"{r['engine']:28s} {r['spp']:5d} {r['seconds']:9.2f} {r['cpu_seconds']:8.2f} {r['passes']:6d} {r['rel_rmse']:10.2%}")
+    summary = {}
+    for name in engines:
+        n, t = time_to_target([r for r in rows if r["engine"] == name])
+        _, tc = time_to_target([r for r in rows if r["engine"] == name], key="cpu_seconds")
+        summary[name] = {"spp_to_2pct": n, "seconds_to_2pct": t, "cpu_seconds_to_2pct": tc}
+        print(f"{name}: 2 % relative RMSE at ~{n:.0f} spp, ~{t:.1f} s wall, ~{tc:.1f} s CPU")
+    g, c = (summary[k]["seconds_to_2pct"] for k in engines)
+    gc, cc = (summary[k]["cpu_seconds_to_2pct"] for k in engines)
+    print(f"numpy / GPU time to 2 %: {c / g:.2f}x wall, {cc / gc:.2f}x CPU (same run)")
+    chart(rows, f"{sc.name}, {w}x{w}, {args.bounces} bounces", out / "path_speed_accuracy.png")
+    atomic_write_text(out / "bench_path.json", json.dumps({"rows": rows, "summary": summary, "ratio_numpy_over_gpu": c / g,
+                                                           "cpu_ratio_numpy_over_gpu": cc / gc,
+                                                           "reference_spp": args.ref_spp, "size": w,
+                                                           "bounces": args.bounces}, indent=1))
+    print(f"wrote {out / 'path_speed_accuracy.png'}\nwrote {out / 'bench_path.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
