@@ -23,24 +23,25 @@ renders) per tile of the image (channels summed), Sidak-combined over the tiles
 (exact for independent tiles), reaches its nominal size as the pooled means approach
 normality, trusting no per-pixel standard error. The tiles (``blocks x blocks``)
 keep power against a bias in part of the image only. Measured on the heavy-tailed
-case it is valid and somewhat conservative (below).
+case its size is alpha within the noise of 800 replicates (below).
 
 Limits. No test of a mean holds its size for every distribution with a finite mean at a fixed
 sample count (Bahadur & Savage, Ann. Math. Statist. 27, 1956): with a tail heavy enough, the seeds
 rarely see the paths that carry the mean. So the size is measured on the heavy-tailed case itself
 (benchmarks/mc_test_size.py: tests/test_montecarlo.py's ``_peaked_scene``, g = 0.95 and a point light
-inside the medium, 6 x 6 pixels, one bounce, 8 seeds x 128 spp, 300 replicates against the marcher):
+inside the medium, 6 x 6 pixels, one bounce, 8 seeds x 128 spp against the marcher; 800 replicates,
+the runs ``--reps 300 --first 1000`` and ``--reps 500 --first 500000`` together):
 
 =========================  =========  ==========  ==========  ===========
-test                       alpha 0.1  alpha 0.05  alpha 0.01  alpha 0.001
+fraction rejected          alpha 0.1  alpha 0.05  alpha 0.01  alpha 0.001
 =========================  =========  ==========  ==========  ===========
-pooled (this module)       0.070      0.027       0.007       0.000
-per-pixel chi-square       0.243      0.193       0.080       0.030
-per-pixel batch means      0.233      0.167       0.087       0.030
+pooled (this module)       0.088      0.039       0.010       0.001
+per-pixel chi-square       0.239      0.180       0.086       0.033
+per-pixel batch means      0.231      0.168       0.090       0.033
 =========================  =========  ==========  ==========  ===========
 
-(binomial sd of a rate at 0.05 over 300 replicates: 0.013; the pooled p-values are uniform, KS
-p = 0.51, the others not, KS p < 1e-5). tests/test_mc_stats.py checks the size on a synthetic
+(binomial sd of a rate at 0.05 over 800 replicates: 0.008; the pooled p-values are uniform, KS
+p = 0.51 and 0.74 in the two runs, the others not, KS p < 1e-5). tests/test_mc_stats.py checks the size on a synthetic
 skewed estimator in every run.
 """
 
