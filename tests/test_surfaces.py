@@ -281,3 +281,47 @@ def test_bad_surfaces_and_lights_are_refused_with_a_clear_message():
         S.Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 3]])
     with pytest.raises(VolkitError, match="projects values and sees no surfaces"):
         volkit.render(Scene(vol, tf, _top_camera(), surfaces=(S.Plane(),)), 2, 2, march="mip")
+
+
+def test_scene_files_carry_surfaces_and_refuse_bad_ones(tmp_path):
+    head = """
+[volume]
+generator = "constant"
+shape = [4, 4, 4]
+[transfer]
+values = [0.0, 2.0]
+sigma_t = [0.5, 0.5]
+emission = [[0, 0, 0], [0, 0, 0]]
+[camera]
+eye = [0, -4, 1]
+[[lights]]
+type = "spot"
+position = [0, 0, 2]
+outer_angle = 30
+"""
+    good = head + """
+[[surfaces]]
+type = "plane"
+point = [0, 0, -1]
+normal = [0, 0, 1]
+material = { type = "blinn_phong", albedo = 0.5, specular = 0.2, shininess = 8 }
+[[surfaces]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 0.4
+"""
+    path = tmp_path / "s.toml"
+    path.write_text(good)
+    scene = volkit.load_scene(str(path))  # lights without an albedo are fine: they light the surfaces
+    assert scene.surfaces == (S.Plane((0, 0, -1), (0, 0, 1), S.BlinnPhong(0.5, 0.2, 8.0)), S.Sphere((0, 0, 0), 0.4))
+    assert isinstance(scene.lights[0], Lt.SpotLight) and scene.lights[0].outer_angle == 30.0
+    for bad, message in [('type = "torus"', r"surfaces\[0\]: type must be one of \['mesh', 'plane', 'sphere'\]"),
+                         ('type = "plane"\ncolour = 1', r"unknown key\(s\) \['colour'\] for a plane surface"),
+                         ('type = "plane"\nmaterial = { type = "mirror" }', r"surfaces\[0\].material: type must be one of"),
+                         ('type = "sphere"\nradius = -1', "Sphere radius must be")]:
+        path.write_text(head + "[[surfaces]]\n" + bad + "\n")
+        with pytest.raises(VolkitError, match=message):
+            volkit.load_scene(str(path))
+    path.write_text(head)
+    with pytest.raises(VolkitError, match="no surfaces, so the lights would be ignored"):
+        volkit.load_scene(str(path))

@@ -31,17 +31,19 @@ builds (:func:`volkit._render.surface_stage`). GPU twin: ``glsl/surfaces.glsl``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 import volkit.iso as _iso
+import volkit.registry as registry
 from ._errors import VolkitError
 from ._lights import AmbientLight
 from ._surfaces import (SURFACE_EPS, BlinnPhong, Lambert, Mesh, Plane, Sphere, first_hit, visibility)
 
 __all__ = ["Lambert", "BlinnPhong", "Plane", "Sphere", "Mesh", "SurfaceShader", "shade", "first_hit", "visibility",
-           "isosurface_mesh"]
+           "isosurface_mesh", "parse_surface"]
 
 
 def shade(surfaces, index, points, normals, to_eye, lights, transmittance=None):
@@ -180,3 +182,51 @@ def isosurface_mesh(volume, level, material=None, step_size=1) -> Mesh:
     if len(mesh.faces) == 0:
         raise VolkitError(f"the isosurface at level {level!r} is empty; pick a level inside the volume's range {volume.range}")
     return Mesh.from_trimesh(mesh, material or Lambert())
+
+
+def _from_table(kind, table, where):
+    """A registry value of ``kind`` from a scene-file table: ``type`` plus the class's fields."""
+    if not isinstance(table, dict):
+        raise VolkitError(f"{where} must be a table, got {type(table).__name__}")
+    names = registry.names(kind)
+    name = table.get("type")
+    if name not in names:
+        raise VolkitError(f"{where}: type must be one of {sorted(names)}, got {name!r}")
+    cls = registry.entry(kind, name).load()
+    allowed = {f.name for f in dataclasses.fields(cls)}
+    extra = set(table) - allowed - {"type"}
+    if extra:
+        raise VolkitError(f"{where}: unknown key(s) {sorted(extra)} for a {name} {registry.KINDS[kind]}; "
+                          f"allowed: {sorted(allowed)}")
+    return cls, {k: v for k, v in table.items() if k != "type"}
+
+
+def parse_surface(table: dict, where: str = "surface"):
+    """Build a surface from a scene-file table: ``type`` (a ``surface`` name of :mod:`volkit.registry`) plus its fields.
+
+    The ``material`` is a table too (``type`` a ``brdf`` name: ``lambert``, ``blinn_phong``); default Lambert::
+
+        [[surfaces]]
+        type = "plane"
+        point = [0, 0, -1]
+        normal = [0, 0, 1]
+        material = { type = "lambert", albedo = 0.7 }
+
+    Parameters
+    ----------
+    table : dict
+    where : str
+        Where the table came from, for error messages.
+
+    Returns
+    -------
+    Plane, Sphere or Mesh
+    """
+    cls, fields = _from_table("surface", table, where)
+    if "material" in fields:
+        mcls, mfields = _from_table("brdf", fields["material"], f"{where}.material")
+        fields["material"] = mcls(**mfields)
+    try:
+        return cls(**fields)
+    except TypeError as exc:  # a missing required field (a mesh's vertices)
+        raise VolkitError(f"{where}: {exc}") from None

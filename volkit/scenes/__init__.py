@@ -27,10 +27,16 @@ A scene file has four tables::
     projection = "perspective"
 
     phase_g = 0.3            # optional Henyey-Greenstein phase function (default isotropic)
-    [[lights]]               # optional light sources (the medium needs an albedo)
-    type = "point"           # or "directional" (direction, irradiance) or "ambient" (radiance)
-    position = [2, 0, 2]
-    intensity = [4, 4, 4]
+    [[lights]]               # optional light sources (the medium needs an albedo, or the scene surfaces)
+    type = "point"           # or "directional" (direction, irradiance), "ambient" (radiance),
+    position = [2, 0, 2]     #   "spot" (position, direction, intensity, inner_angle, outer_angle) or
+    intensity = [4, 4, 4]    #   "projective" (position, target, texture, up, fov, intensity)
+
+    [[surfaces]]             # optional opaque surfaces: "plane" (point, normal), "sphere" (center, radius)
+    type = "plane"           #   or "mesh" (vertices, faces), each with a material (volkit.surface)
+    point = [0, 0, -1]
+    normal = [0, 0, 1]
+    material = { type = "lambert", albedo = 0.7 }   # or blinn_phong (albedo, specular, shininess)
 
     [render]                 # optional defaults for the CLI and lessons
     width = 256
@@ -42,7 +48,7 @@ A key with the wrong type, an unknown key or a missing required key raises
 is either honoured or refused (``[volume.options]`` are the keyword arguments
 of :func:`volkit.io.load`, ``[render]`` values are checked here, ``[render]
 post`` chooses the post-processing, ``[[lights]]`` need a ``[transfer]
-albedo``).
+albedo`` or ``[[surfaces]]``).
 """
 
 from __future__ import annotations
@@ -60,6 +66,7 @@ import volkit.light as _light
 import volkit.march as _march
 import volkit.post as _post
 import volkit.reconstruct as _reconstruct
+import volkit.surface as _surface
 from .._camera import Camera
 from .._errors import VolkitError
 from .._scene import Scene
@@ -74,7 +81,7 @@ else:  # pragma: no cover
 
 __all__ = ["load_scene", "scene_names", "parse_scene", "scene_path"]
 
-_TOP = {"name", "background", "volume", "transfer", "camera", "render", "description", "lights", "phase_g"}
+_TOP = {"name", "background", "volume", "transfer", "camera", "render", "description", "lights", "surfaces", "phase_g"}
 _VOLUME = {"generator", "shape", "bounds", "params", "file", "spacing", "origin", "options"}
 _TRANSFER = {"preset", "domain", "density", "values", "sigma_t", "emission", "albedo"}
 _CAMERA = {"eye", "target", "up", "fov", "projection", "ortho_height", "orbit"}
@@ -387,9 +394,19 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
             lights.append(_light.parse_light(table, where=f"lights[{i}]"))
         except VolkitError as exc:
             raise VolkitError(f"{source}: {exc}") from None
-    if lights and not transfer.scatters:
-        raise VolkitError(f"{source}: [[lights]] light a scattering medium, and [transfer] has no albedo, so the lights "
-                          "would be ignored; add albedo = 0.8 (a number or RGB) to [transfer], or remove the lights")
+    surfaces_doc = doc.get("surfaces", [])
+    if not isinstance(surfaces_doc, list):
+        raise VolkitError(f"{source}: surfaces must be an array of tables ([[surfaces]])")
+    surfaces = []
+    for i, table in enumerate(surfaces_doc):
+        try:
+            surfaces.append(_surface.parse_surface(table, where=f"surfaces[{i}]"))
+        except VolkitError as exc:
+            raise VolkitError(f"{source}: {exc}") from None
+    if lights and not transfer.scatters and not surfaces:
+        raise VolkitError(f"{source}: [[lights]] light a scattering medium or [[surfaces]], and [transfer] has no "
+                          "albedo and there are no surfaces, so the lights would be ignored; add albedo = 0.8 (a number "
+                          "or RGB) to [transfer], or remove the lights")
     phase = None
     if "phase_g" in doc:
         try:
@@ -398,6 +415,6 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
             raise VolkitError(f"{source}: phase_g: {exc}") from None
     try:
         return Scene(volume, transfer, camera, background=tuple(bg), name=str(doc.get("name", Path(source).stem)),
-                     options=options, lights=tuple(lights), phase=phase)
+                     options=options, lights=tuple(lights), phase=phase, surfaces=tuple(surfaces))
     except VolkitError as exc:
         raise VolkitError(f"{source}: {exc}") from None
