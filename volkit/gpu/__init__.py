@@ -210,10 +210,15 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
 
     Lit scenes (lights and an albedo, :mod:`volkit.light`) are rendered with
     single scattering exactly as on the CPU: at each sample with albedo and
-    extinction, one ray-marched shadow ray per point or directional light (the
-    closed form in a homogeneous volume), Henyey-Greenstein phase, ambient
-    light; front-to-back midpoint marching with trilinear reconstruction, up
-    to four lights.
+    extinction, one ray-marched shadow ray per point, spot, projective or
+    directional light (the closed form in a homogeneous volume),
+    Henyey-Greenstein phase, ambient light; front-to-back midpoint marching
+    with trilinear reconstruction, up to four lights, one of them projective.
+
+    Scenes with surfaces (``Scene.surfaces``, :mod:`volkit.surface`) are shaded as
+    on the CPU (``glsl/surfaces.glsl``): up to eight planes and spheres with
+    Lambert or Blinn-Phong BRDFs, the chord of each ray clipped at its first hit;
+    triangle meshes, the path tracer and the projections refuse them.
 
     Returns
     -------
