@@ -96,3 +96,17 @@ def test_what_the_gpu_cannot_do_with_surfaces_is_refused():
     with pytest.raises(VolkitError, match="one projective light"):
         volkit.render(Scene(scene.volume, scene.transfer, scene.camera, lights=two, surfaces=scene.surfaces), 4, 4,
                       backend="gpu")
+
+
+def test_surface_shadow_rays_beyond_llvmpipes_loop_cap_are_refused_not_wrong():
+    # Every surface point marches a shadow ray per light: with 2 lights and a 2e-5 shadow step through the
+    # volume's diagonal (3.5) that is ~86000 unrolled iterations, past llvmpipe's silent 65535 per pixel. Refused
+    # there; other drivers have no such cap and must render it.
+    scene = _smoke_over_a_floor(albedo=False)
+    scene = Scene(scene.volume, scene.transfer, scene.camera, lights=scene.lights[:1] + scene.lights[2:3],
+                  surfaces=scene.surfaces)
+    if "llvmpipe" in gpu.default_renderer().ctx.info.get("GL_RENDERER", ""):
+        with pytest.raises(VolkitError, match="surfaces' shadow rays need up to"):
+            volkit.render(scene, 4, 4, backend="gpu", shadow_step=2e-5)
+    else:
+        _compare(scene, 4, 4, shadow_step=2e-5)

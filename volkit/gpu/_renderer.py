@@ -395,13 +395,14 @@ class Renderer:
         diagonal = float(np.linalg.norm(scene.volume.extent))
         n_shadow = int(np.ceil(diagonal / shadow_step)) + 1
         sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
-        worst = (int(np.ceil(diagonal / step)) + 1) * sources * (n_shadow / 4 + 1)
+        occluders = len(getattr(scene, "surfaces", ()))  # each shadow ray also loops over the surfaces (V)
+        worst = (int(np.ceil(diagonal / step)) + 1) * sources * (n_shadow / 4 + 1 + occluders)
         if worst <= self.LOOP_LIMIT:  # the diagonal bounds every chord: no need to look at the rays
             return
         o, d = scene.camera.rays(width, height)
         te, tx = intersect_box(o.reshape(-1, 3), d.reshape(-1, 3), *scene.volume.bounds)
         n_cam = int(np.ceil(float(np.max(tx - te, initial=0.0)) / step)) + 1
-        worst = n_cam * sources * (n_shadow / 4 + 1)
+        worst = n_cam * sources * (n_shadow / 4 + 1 + occluders)
         if worst > self.LOOP_LIMIT:
             raise VolkitError(f"this lit render needs up to ~{worst:.0f} shadow-loop iterations per pixel, more than "
                               f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step (e.g. {1.1 * shadow_step * worst / self.LOOP_LIMIT:.3g}) "
@@ -651,7 +652,8 @@ class Renderer:
         if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
             return
         sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
-        worst = sources * (float(np.linalg.norm(scene.volume.extent)) / shadow_step / 4 + 2)
+        n = len(scene.surfaces)  # the camera ray's and each light's visibility loop over the surfaces
+        worst = n * (1 + sources) + sources * (float(np.linalg.norm(scene.volume.extent)) / shadow_step / 4 + 2)
         if worst > self.LOOP_LIMIT:
             raise VolkitError(f"the surfaces' shadow rays need up to ~{worst:.0f} loop iterations per pixel, more than "
                               f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step or backend='cpu'")
