@@ -127,7 +127,22 @@ class SurfaceShader:
     shade: object = None
 
     def transmittance(self, points, to_light, distance):
-        """The shadow rays' transmittance through the medium, ``(M,)``."""
+        """The shadow rays' transmittance through the medium, ``(M,)``.
+
+        Parameters
+        ----------
+        points : ndarray, shape (M, 3)
+            Where the shadow rays start (points on the surfaces).
+        to_light : ndarray, shape (M, 3)
+            Unit directions towards the light.
+        distance : ndarray, shape (M,)
+            Distance to the light along each ray (``inf`` for a directional light).
+
+        Returns
+        -------
+        ndarray, shape (M,)
+            Transmittance of the medium between each point and its light, from the ``shadow`` stage.
+        """
         return self.shadow(self.field, points, to_light, distance, self.lower, self.upper, self.shadow_step,
                            self.threshold)
 
