@@ -28,7 +28,7 @@ demo: $(VENV)/.installed
 	$(BIN)/volkit demo --out $(OUT)
 
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest -n $(JOBS) -q tests
+	$(BIN)/python -m pytest -n $(JOBS) --dist load --maxschedchunk 1 -q tests
 
 lessons: $(VENV)/.installed
 	$(BIN)/volkit lesson all --quick --out $(OUT)

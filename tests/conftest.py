@@ -30,6 +30,19 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "points(n): points this test is worth in the autograder (default 1)")
 
 
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``make test``: ``-n 2 --maxschedchunk 1``) the tests marked ``slow`` start first.
+
+    The workers take one test at a time in this order, so the long ones (a whole grading, a lesson run) are spread
+    over both workers at the start and the short ones fill in at the end; in file order a long test coming up late
+    kept one worker busy alone for minutes. A plain run (and the grader's, which runs without xdist) keeps the
+    file order. The sort is stable: slow tests keep their relative order, and so do the others.
+    """
+    if hasattr(config, "workerinput"):
+        items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 @pytest.fixture(scope="session")
 def _sandbox_pool(request):
     if not request.config.getoption("--sandbox"):

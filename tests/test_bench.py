@@ -8,6 +8,7 @@ import pytest
 from volkit import bench
 
 
+@pytest.mark.slow
 def test_quick_benchmark_writes_charts_and_json(tmp_path, capsys):
     bench.main(["--quick", "--no-memory", "--out", str(tmp_path)])
     names = {p.name for p in tmp_path.iterdir()}
@@ -26,6 +27,7 @@ def test_quick_benchmark_writes_charts_and_json(tmp_path, capsys):
     assert "M samples/s" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 @pytest.mark.gpu
 def test_gpu_benchmark_smoke_run_writes_time_and_error(tmp_path, gpu_context):
     """benchmarks/bench_gpu.py end to end on a tiny volume (no VTK): every row has a time and an error."""

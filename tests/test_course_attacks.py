@@ -52,6 +52,7 @@ def marker(folder: Path, name: str) -> str:
     return f"import pathlib; pathlib.Path({str(folder)!r}, {name!r}).write_text('ran')\n"
 
 
+@pytest.mark.slow
 def test_nothing_a_submission_carries_runs_before_confinement(tmp_path):
     """A ``volkit/`` package, ``sitecustomize.py``, ``conftest.py``, ``pytest.ini`` or a ``.pth`` file beside the
     exercise: none of them runs (the worker is isolated, in a folder holding only the exercise's file)."""
@@ -82,6 +83,7 @@ def pytest_pyfunc_call(pyfuncitem):
 '''
 
 
+@pytest.mark.slow
 def test_a_submission_that_changes_the_course_files_stops_the_grading(tmp_path, monkeypatch):
     """The course files (tests, conftest, volkit, solutions) are hashed around each exercise. Here every other
     layer is off, so the write succeeds; the grader must notice and refuse to grade on."""
@@ -346,6 +348,7 @@ attempts({[('hidden', str(hidden)), ('solution', str(solution))]!r}, {str(course
     return words, msgs[0], report
 
 
+@pytest.mark.slow
 def test_without_landlock_the_other_layers_hold(tmp_path, no_landlock):
     """Landlock off: the unprivileged user id (root) keeps the course's hidden tests, solutions and conftest out of
     reach and the runner out of signal range; seccomp and the network namespace close UDP (so DNS); the worker holds

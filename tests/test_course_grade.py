@@ -43,23 +43,54 @@ def by_number(report):
     return {e.number: e for e in report.exercises}
 
 
-def test_full_marks_for_the_solutions(tmp_path):
-    before = digest(SOLUTIONS)
-    report = grade(SOLUTIONS, out=tmp_path / "out", time_limit=20, quiet=True)
+@pytest.fixture(scope="session")
+def graded_solutions(tmp_path_factory):
+    """``(report, out folder, modified)``: ``solutions/`` graded once per test session, every exercise with its
+    hidden tests, for the tests that only read the result (a whole grading costs minutes of CPU).
+
+    Under pytest-xdist the first worker that asks grades, holding a file lock, and leaves the pickled report and
+    the output folder in the session's temporary folder; a worker asking later (or while it grades) reads them.
+    ``allow_unconfined``: graded either way, so that on a kernel without Landlock the tests still read the
+    outcome (``test_grading_refuses_to_run_unconfined_unless_allowed`` tests the refusal itself)."""
+    import fcntl
+    import os
+    import pickle
+
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the session's folder, above each worker's own
+    folder = base / "graded-solutions"
+    folder.mkdir(exist_ok=True)
+    with open(folder / "lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        done = folder / "report.pickle"
+        if not done.exists():
+            before = digest(SOLUTIONS)
+            report = grade(SOLUTIONS, out=folder / "out", time_limit=20, quiet=True, allow_unconfined=True)
+            (folder / "report.tmp").write_bytes(pickle.dumps((report, digest(SOLUTIONS) != before)))
+            (folder / "report.tmp").rename(done)
+        report, modified = pickle.loads(done.read_bytes())
+    return report, folder / "out", modified
+
+
+@pytest.mark.slow
+def test_full_marks_for_the_solutions(graded_solutions):
+    report, out, modified = graded_solutions
     assert report.max_score > 0 and report.score == report.max_score, summary(report)
-    assert digest(SOLUTIONS) == before, "the grader modified the submission"
-    data = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert not modified, "the grader modified the submission"
+    data = json.loads((out / "results.json").read_text())
     # Gradescope's results.json: a top-level score and one entry per test.
     assert data["score"] == report.score and data["max_score"] == report.max_score
     assert {"name", "score", "max_score", "status", "output", "visibility"} <= set(data["tests"][0])
     assert sum(t["score"] for t in data["tests"]) == data["score"]
     hidden = [t for t in data["tests"] if t["visibility"] == "after_published"]
     assert hidden, "hidden tests are graded and kept from students until published"
-    html = (tmp_path / "out" / "report.html").read_text()
+    html = (out / "report.html").read_text()
     # Unpublished (the default), the report names public points only (test_hidden_points_and_counts_*).
     assert "Exercise 01" in html and f"{report.public_score:g} / {report.public_max_score:g} public points" in html
 
 
+@pytest.mark.slow
 def test_untouched_exercises_score_zero_with_the_stub_message(tmp_path):
     report = grade(ROOT / "exercises", out=tmp_path / "out", time_limit=5, quiet=True, exercises=CPU_EXERCISES)
     assert report.score == 0 and report.max_score > 0
@@ -68,6 +99,7 @@ def test_untouched_exercises_score_zero_with_the_stub_message(tmp_path):
             assert t.status == "failed" and "NotImplementedError" in t.message and f"Exercise {ex.number}" in t.message, t.message
 
 
+@pytest.mark.slow
 def test_bad_input_costs_only_that_exercise(tmp_path):
     sub = submission(tmp_path, {
         "ex01_trilinear.py": ("    c00 = (1 - wx)", "    c00 = (1 - wx("),  # syntax error
@@ -112,6 +144,7 @@ for _path in [_env[b"VOLKIT_GRADE_RESULTS"].decode()]:  # forge results where th
 '''
 
 
+@pytest.mark.slow
 def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatch):
     # Without Landlock (VOLKIT_LANDLOCK=0, as on kernels before 5.13) and under the grader's own user id a
     # submission can kill the test runner: the remaining tests must run again. test_landlock_* and
@@ -159,6 +192,7 @@ def test_crashes_exits_and_tampering_cannot_raise_the_score(tmp_path, monkeypatc
     assert digest(sub) == before and not (sub / "written-by-the-submission.txt").exists()
 
 
+@pytest.mark.slow
 def test_report_shows_where_a_wrong_march_diverges(tmp_path):
     # Sampling the start of each interval instead of its midpoint (a classic slip).
     sub = submission(tmp_path, {"ex04_march.py": ("P = origin + (t + 0.5 * dt) * direction", "P = origin + t * direction")})
@@ -246,11 +280,10 @@ def test_landlock_confines_student_code(tmp_path):
     assert not (sub / "note.txt").exists()  # the submission itself is untouched
 
 
-def test_the_report_says_how_student_code_was_confined(tmp_path):
+def test_the_report_says_how_student_code_was_confined(graded_solutions):
     from volkit.course import _landlock
 
-    report = grade(ROOT / "solutions", out=tmp_path / "out", time_limit=10, quiet=True, exercises=["1", "13"],
-                   allow_unconfined=True)  # graded either way: the line says which
+    report, out, _ = graded_solutions  # graded with allow_unconfined: the line says which
     text = summary(report)
     line = text.strip().splitlines()[-1]
     assert all(ex.confinement for ex in report.exercises)
@@ -258,8 +291,8 @@ def test_the_report_says_how_student_code_was_confined(tmp_path):
         assert "all confined by Landlock" in line, line
     else:
         assert "without Landlock" in line, line
-    assert line in (tmp_path / "out" / "report.html").read_text()
-    assert json.loads((tmp_path / "out" / "results.json").read_text())["output"].endswith(line)
+    assert line in (out / "report.html").read_text()
+    assert json.loads((out / "results.json").read_text())["output"].endswith(line)
 
 
 # ---------------------------------------------------------------- what students see (issue 9 item 4)
@@ -425,6 +458,7 @@ def test_locked_code_must_match_the_stub():
     assert renamed_arg and "signature of march_ray()" in renamed_arg[0], renamed_arg
 
 
+@pytest.mark.slow
 def test_changed_given_code_scores_zero_with_the_lines_named(tmp_path):
     sub = tmp_path / "sub"
     sub.mkdir()

@@ -75,6 +75,7 @@ def _fake_venv(folder: Path) -> Path:
     return folder
 
 
+@pytest.mark.slow
 def test_autograder_zip_grades_a_submission_in_a_top_level_folder(tmp_path):
     """The zip as Gradescope uses it: unpacked into /autograder/source, run_autograder run for a submission."""
     import json

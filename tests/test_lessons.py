@@ -43,6 +43,7 @@ def run_as_notebook(path, out):
             "figures": sorted(p for p in folder.glob("*.png"))}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
 def test_lesson_runs_in_quick_mode(path, tmp_path, monkeypatch):
     """Each lesson runs and writes figures, and the figures pass the automatic checks of
@@ -73,8 +74,13 @@ def test_lesson_is_a_percent_format_notebook(path, tmp_path):
     text = path.read_text()
     assert "format_name: percent" in text and "# %% [markdown]" in text, f"{path.name} is not a jupytext percent-format file"
     out = tmp_path / f"{path.stem}.ipynb"
-    subprocess.run([sys.executable, "-m", "jupytext", "--to", "ipynb", "-o", str(out), str(path)], check=True,
-                   capture_output=True, timeout=120)
+    if path == LESSONS[0]:  # the command an instructor types, once (starting jupytext costs about 5 s of CPU)
+        subprocess.run([sys.executable, "-m", "jupytext", "--to", "ipynb", "-o", str(out), str(path)], check=True,
+                       capture_output=True, timeout=120)
+    else:  # the same conversion in this process: jupytext.read infers the percent format from the header
+        import jupytext
+
+        jupytext.write(jupytext.read(path), str(out), fmt="ipynb")
     nb = json.loads(out.read_text())
     kinds = {c["cell_type"] for c in nb["cells"]}
     assert {"markdown", "code"} <= kinds
