@@ -97,7 +97,37 @@ def test_cosine_sampling_has_the_cosine_density():
     assert stats.chisquare(observed, expected).pvalue > 1e-4
 
 
-def test_the_gpu_path_tracer_refuses_surfaces():
+@pytest.mark.gpu
+@pytest.mark.usefixtures("gpu_context")
+def test_the_gpu_path_tracer_sums_the_same_series_and_closed_form():
+    # The GLSL twin (march_path.glsl with VOLKIT_SURFACES) draws its own random numbers: it must agree with the
+    # same exact expectations in distribution: the two facing planes over 3 bounces, and one bounce over the lit slab.
+    rho, La = 0.5, 0.3
+    vol, tf = _slab(0.0, albedo=0.5)  # an empty medium that "scatters": the lit slab's shader, compiled once
+    planes = Scene(vol, tf, _top(z=0.5), lights=(Lt.AmbientLight(La),),
+                   surfaces=(S.Plane((0, 0, 0), (0, 0, 1), S.Lambert(rho)), S.Plane((0, 0, 1), (0, 0, 1), S.Lambert(rho))))
+    assert planes.lit
+    img = path_trace(planes, 4, 4, spp=1000, max_bounces=3, seed=2, backend="gpu")
+    want = rho * La * (1 - rho**3) / (1 - rho)
+    se = np.sqrt(np.sum(img.info["stderr"][..., 0] ** 2)) / 16
+    assert se > 0 and abs(img.radiance[..., 0].mean() - want) < 4.5 * se, (img.radiance[..., 0].mean(), want, se)
+    sigma, a, E, th = 1.5, 0.8, 2.0, np.radians(30.0)
+    vol, tf = _slab(sigma, a)
+    slab = Scene(vol, tf, _top(), lights=(Lt.DirectionalLight((np.sin(th), 0, -np.cos(th)), E),),
+                 surfaces=(S.Plane((0, 0, 0), (0, 0, 1), S.Lambert(RHO)),))
+    img = path_trace(slab, 4, 4, spp=1500, max_bounces=1, seed=1, backend="gpu")
+    h, c = 0.4, np.cos(th)
+    k = sigma / c
+    want = (a * E / (4 * np.pi) * (1 - np.exp(-(sigma + k) * h)) * sigma / (sigma + k)
+            + np.exp(-sigma * h) * RHO / np.pi * E * c * np.exp(-k * h))
+    se = np.sqrt(np.sum(img.info["stderr"][..., 0] ** 2)) / 16
+    assert abs(img.radiance[..., 0].mean() - want) < 4.5 * se and se < 0.01 * want, (img.radiance[..., 0].mean(), want)
+
+
+@pytest.mark.gpu
+@pytest.mark.usefixtures("gpu_context")
+def test_the_gpu_path_tracer_refuses_meshes():
     vol, tf = _slab(1.0)
-    with pytest.raises(volkit.VolkitError, match="GPU path tracer does not see surfaces"):
-        path_trace(Scene(vol, tf, _top(), surfaces=(S.Plane(),)), 2, 2, spp=1, backend="gpu")
+    mesh = S.Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    with pytest.raises(volkit.VolkitError, match="needs backend='cpu'"):
+        path_trace(Scene(vol, tf, _top(), surfaces=(mesh,)), 2, 2, spp=1, backend="gpu")

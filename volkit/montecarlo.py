@@ -30,7 +30,7 @@ lit ray marcher integrates, which the tests use to check both. The
 background is a backdrop seen by camera rays, not a light source for the
 medium (as in the marcher).
 
-**Surfaces** (``Scene.surfaces``, :mod:`volkit.surface`; CPU only): a path's
+**Surfaces** (``Scene.surfaces``, :mod:`volkit.surface`; on the GPU planes and spheres): a path's
 medium ends at the first surface it meets. There it scores the surface's
 direct light (:func:`volkit.surface.shade` with ratio-tracked shadow rays, the
 marcher's ``trace()`` estimated) and bounces in a cosine-distributed direction
@@ -420,9 +420,6 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         raise VolkitError("spp and max_bounces must be >= 1")
     seed = check_seed(seed)
     planes = _clip.clip_planes(clip)
-    if backend == "gpu" and scene.surfaces:
-        raise VolkitError("the GPU path tracer does not see surfaces (volkit.surface); use backend='cpu', or "
-                          "volkit.render for single scattering on the GPU")
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 

@@ -218,7 +218,8 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     Scenes with surfaces (``Scene.surfaces``, :mod:`volkit.surface`) are shaded as
     on the CPU (``glsl/surfaces.glsl``): up to eight planes and spheres with
     Lambert or Blinn-Phong BRDFs, the chord of each ray clipped at its first hit;
-    triangle meshes, the path tracer and the projections refuse them.
+    the path tracer sees them too (diffuse bounces); triangle meshes and the
+    projections refuse them.
 
     Returns
     -------

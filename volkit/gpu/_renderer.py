@@ -642,7 +642,7 @@ class Renderer:
         surfaces = tuple(getattr(scene, "surfaces", ()))
         if not surfaces:
             return False
-        if row.lights == "own" or row.value:  # the path tracer; a projection (no L + T * background)
+        if row.value:  # a projection: no L + T * background
             raise VolkitError(f"march={row.name!r} does not see surfaces on the GPU; render the scene with a compositing "
                               "marcher (front_to_back) or backend='cpu'")
         return True

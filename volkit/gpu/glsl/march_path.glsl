@@ -6,7 +6,9 @@
 // emission, then (lit scenes) next-event estimation with ratio-tracked shadow
 // rays, then Russian roulette on the throughput's largest channel and a Henyey-Greenstein
 // direction. The background is seen by camera rays only. Statistically, not
-// bitwise, the CPU's twin.
+// bitwise, the CPU's twin. With surfaces (VOLKIT_SURFACES, surfaces.glsl) a path's
+// medium ends at the first surface, which scores its direct light (ratio-tracked
+// shadow rays, visibility) and bounces in a cosine-distributed direction.
 //
 // Random numbers: sample s of pixel p draws its n-th number from the bijective
 // hash pcg4d(p, s, seed, n), so a sample's path depends on (seed, pixel, sample
@@ -54,6 +56,13 @@ bool tick() {
     return !g_cut;
 }
 
+// Count the n iterations of a loop that does not tick itself (the surfaces' hit loops).
+bool charge(int n) {
+    g_iters += n;
+    if (g_iters > u_iter_budget) g_cut = true;
+    return !g_cut;
+}
+
 void field_at(vec3 p, out float value, out float sigma_t, out vec3 Le) {
     classify((p - u_origin) * u_inv_spacing, value, sigma_t, Le);
 }
@@ -75,7 +84,7 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
     return false;
 }
 
-#ifdef VOLKIT_LIGHTS
+#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
 float ratio_tracking(vec3 o, vec3 d, float t_enter, float t_exit) {
     float t = t_enter, T = 1.0;
     for (int i = 0; i < 1000000000; ++i) {
@@ -110,6 +119,46 @@ vec3 sample_hg(vec3 d) {
 }
 #endif
 
+#ifdef VOLKIT_SURFACES
+// The ratio-tracked shadow ray from x towards a light, through the (clipped) medium.
+float shadow_ratio(vec3 x, vec3 w, float dist) {
+    float t0, t1;
+    intersect_box(x, w, t0, t1);
+#ifdef VOLKIT_CLIP
+    clip_interval(x, w, t0, t1);
+#endif
+    return ratio_tracking(x, w, t0, min(t1, dist));
+}
+
+// The surface's direct light at x (normal n facing wo): volkit.surface.shade with ratio-tracked shadow rays.
+vec3 surface_direct(int i, vec3 x, vec3 n, vec3 wo) {
+    vec3 L = u_surf_albedo[i] * u_ambient;
+    for (int k = 0; k < u_n_lights; ++k) {
+        if (!tick()) break;
+        vec3 w, E;
+        float dist;
+        light_incident(k, x, w, dist, E);
+        float c = dot(n, w);
+        if (!(c > 0.0 && max(max(E.r, E.g), E.b) > 0.0)) continue;
+        if (!charge(u_n_surfaces)) break;
+        if (surface_visibility(x + SURFACE_EPS * n, w, dist) == 0.0) continue;
+        L += surface_brdf(i, n, w, wo) * E * (c * shadow_ratio(x, w, dist));
+    }
+    return L;
+}
+
+// A cosine-distributed direction about n (Malley's method; CPU twin volkit.montecarlo.sample_cosine).
+vec3 sample_cosine(vec3 n) {
+    float xi1 = rnd(), xi2 = rnd();
+    float r = sqrt(xi1), phi = 6.283185307179586 * xi2;
+    float sgn = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (sgn + n.z), b = n.x * n.y * a;
+    vec3 u = vec3(1.0 + sgn * n.x * n.x * a, sgn * b, -sgn * n.x);
+    vec3 v = vec3(b, sgn + n.y * n.y * a, -n.y);
+    return r * cos(phi) * u + r * sin(phi) * v + sqrt(1.0 - xi1) * n;
+}
+#endif
+
 // Samples first .. u_spp - 1 of pixel `pixel` until the budget runs out: their sums of L
 // and L^2, and how many completed (the one in flight when the budget ran out is dropped).
 int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 sum2) {
@@ -129,8 +178,35 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
 #ifdef VOLKIT_CLIP
             clip_interval(o, d, te, tx);  // the cut-away: the removed medium neither scatters nor shadows
 #endif
+#ifdef VOLKIT_SURFACES
+            // the medium ends at the first surface (volkit.montecarlo.path_trace with Scene.surfaces)
+            int si;
+            vec3 sn;
+            if (!charge(u_n_surfaces)) break;
+            float ts = surfaces_first_hit(o, d, si, sn);
+            if (si >= 0) tx = max(min(tx, ts), te);
+#endif
             bool hit = tx > te && free_flight(o, d, te, tx, t, value, Le);
             if (g_cut) break;
+#ifdef VOLKIT_SURFACES
+            if (!hit && si >= 0) {  // the surface: its direct light, then a diffuse bounce
+                vec3 x = o + ts * d, wo = -d;
+                vec3 n = dot(sn, wo) < 0.0 ? -sn : sn;
+                L += beta * surface_direct(si, x, n, wo);
+                if (g_cut) break;
+                finished = true;
+                if (bounce + 1 == u_max_bounces) break;
+                vec3 wi = sample_cosine(n);
+                vec3 scattered = beta * 3.141592653589793 * surface_brdf(si, n, wi, wo);
+                float q = min(max(scattered.r, max(scattered.g, scattered.b)), 1.0);
+                if (!(rnd() < q)) break;
+                finished = false;
+                beta = scattered / q;
+                o = x;
+                d = wi;
+                continue;
+            }
+#endif
             if (!hit) {
                 if (bounce == 0) L += beta * u_background;  // the backdrop, seen directly
                 finished = true;
@@ -150,6 +226,10 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
                 intersect_box(x, w, t0, t1);
 #ifdef VOLKIT_CLIP
                 clip_interval(x, w, t0, t1);
+#endif
+#ifdef VOLKIT_SURFACES
+                if (!charge(u_n_surfaces)) break;
+                if (surface_visibility(x, w, dist) == 0.0) continue;  // slide 38's V
 #endif
                 direct += phase_hg(dot(w, d)) * ratio_tracking(x, w, t0, min(t1, dist)) * E;
             }
