@@ -124,3 +124,17 @@ def test_a_float32_trilinear_is_told_float64_expected(tmp_path):
                            f"--impl={tmp_path}", str(root / "tests" / "exercises" / "test_ex01_trilinear.py"),
                            "-k", "affine"], cwd=root, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1 and "float64 expected" in proc.stdout, proc.stdout[-3000:]
+
+
+def test_a_march_that_takes_no_sample_is_reported_not_crashed():
+    """A student march that stops at once (0 samples) against a reference with samples, and two empty records."""
+    from volkit.course.feedback import assert_march_matches, first_divergence
+
+    def rec(n):
+        return {"t": np.arange(n, dtype=float), "dt": np.ones(n), "transmittance": np.ones(n),
+                "contribution": np.zeros((n, 3)), "radiance": np.zeros((n, 3))}
+
+    assert first_divergence(rec(3), rec(0)) == 0  # the lengths differ from the first sample on
+    assert first_divergence(rec(0), rec(0)) is None
+    with pytest.raises(AssertionError, match="0 samples, expected 3"):
+        assert_march_matches(rec(3), rec(0))

@@ -198,8 +198,11 @@ def _grade_one(sid: str, source: Path, out: Path, scratch: Path, args: list, tim
         return res
     from .grade import SHARED_PYCACHE
 
-    env = dict(os.environ, **{SHARED_PYCACHE: str(scratch / "pycache")}, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[2]),
+    shared = {SHARED_PYCACHE: str(scratch / "pycache")} if (scratch / "pycache").is_dir() else {}
+    env = dict(os.environ, **shared, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[2]),
                                                        os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
+    if not shared:
+        env.pop(SHARED_PYCACHE, None)
     cmd = [sys.executable, "-m", "volkit.cli", "grade", str(sub), "--out", str(folder), "--quiet", *args]
     log = folder / "grade.log"
     with open(log, "wb") as logf:
@@ -366,7 +369,7 @@ def grade_batch(folder, *, root=None, out="out/batch", jobs=2, exercises=None, h
     subs = list_submissions(folder)
     if out == folder or folder in out.parents:
         raise VolkitError(f"--out {out} lies inside the batch folder {folder}; write the reports elsewhere")
-    refuse_unconfined(allow_unconfined)  # once for all, before any student
+    unconfined = refuse_unconfined(allow_unconfined)  # once for all, before any student
     columns = discover(root, hidden=hidden)
     if exercises:
         wanted = {str(e) for e in exercises}
@@ -382,7 +385,8 @@ def grade_batch(folder, *, root=None, out="out/batch", jobs=2, exercises=None, h
         student_timeout = float(budget) + 60.0
     report = BatchReport(folder, out, [(e.number, e.name) for e in columns], [], jobs=jobs)
     scratch = Path(tempfile.mkdtemp(prefix="volkit-batch-"))
-    make_shared_pycache(scratch / "pycache")  # compiled once for the whole class, by trusted code
+    if not unconfined:  # compiled once for the whole class by trusted code; a worker that can write the grader's
+        make_shared_pycache(scratch / "pycache")  # files (unconfined) must not reach the next student's runner
     lock, done = threading.Lock(), []
 
     def one(item):

@@ -237,7 +237,8 @@ def first_divergence(expected, actual, *, atol=1e-9, rtol=1e-9):
     for key in ("t", "dt", "transmittance", "contribution", "radiance"):
         e, a = _rec(expected, key)[:n], _rec(actual, key)[:n]
         d = np.abs(a - e) > atol + rtol * np.abs(e)
-        bad |= d.reshape(n, -1).any(axis=1) | ~np.isfinite(a).reshape(n, -1).all(axis=1)
+        if n:  # (an empty record has no sample to compare, only its length)
+            bad |= d.reshape(n, -1).any(axis=1) | ~np.isfinite(a).reshape(n, -1).all(axis=1)
     if bad.any():
         return int(np.argmax(bad))
     return None if n_e == n_a else n
