@@ -79,6 +79,7 @@ def course(tmp_path):
     return root
 
 
+@pytest.mark.slow  # four real gradings (a runner and a sandboxed worker each)
 def test_a_class_graded_in_one_batch(tmp_path, course, capsys):
     subs = tmp_path / "class"
     for sid, text in (("alice", SOLUTION), ("bob", STUB), ("carol", crashing(STUB))):

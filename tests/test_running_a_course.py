@@ -50,6 +50,7 @@ def test_every_command_on_the_page_exists():
     assert any(c[:3] == ["volkit", "grade", "--batch"] for c in volkit) and any("--publish" in c for c in volkit)
 
 
+@pytest.mark.slow  # builds the student pack and the autograder zip
 def test_the_release_steps_run_as_written(tmp_path, monkeypatch, capsys):
     work = tmp_path / "course"
     work.mkdir()
