@@ -40,7 +40,7 @@ def test_a_linear_ramp_through_a_spike_matches_the_closed_form():
     assert np.allclose(pre.transmittance, np.exp(-tau), rtol=0, atol=1e-12)
     mids = (np.arange(32) + 0.5) / 32.0
     tau_post = 0.5 * tf(mids)[0].sum()
-    post = volkit.render(scene, 4, 4, threshold=0, progress=False)
+    post = volkit.render(scene, 4, 4, step=0.5, threshold=0, progress=False)  # the grid's step, not the TF's
     assert np.allclose(post.transmittance, np.exp(-tau_post), rtol=0, atol=1e-12)
     assert abs(np.exp(-tau_post) - np.exp(-tau)) > 0.2  # 0.37 against the true 0.14: the midpoints straddle the peak
 
@@ -118,7 +118,8 @@ def test_a_spike_aliases_under_post_classification_but_not_pre_integration(spike
     ref = volkit.render(spike_scene, 16, 16, step=step / 32, **kw).radiance
     rmse = lambda img: float(np.sqrt(np.mean((img.radiance - ref) ** 2)))  # noqa: E731
     classify = Preintegrated(n=128)
-    post, post4 = rmse(volkit.render(spike_scene, 16, 16, **kw)), rmse(volkit.render(spike_scene, 16, 16, step=step / 4, **kw))
+    post = rmse(volkit.render(spike_scene, 16, 16, step=step, **kw))  # the grid's step (the old default)
+    post4 = rmse(volkit.render(spike_scene, 16, 16, step=step / 4, **kw))
     pre, pre2 = (rmse(volkit.render(spike_scene, 16, 16, step=s, classify=classify, **kw)) for s in (step, step / 2))
     assert post > 10 * pre and pre < post4 and pre2 < pre / 2, (post, post4, pre, pre2)
 

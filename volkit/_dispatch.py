@@ -61,12 +61,13 @@ def render(
     step : float, optional
         Sample distance along each ray in world units; default the scene's
         own (``scene.options["step"]``, e.g. from its file), else half the
-        smallest voxel spacing (:func:`volkit._render.default_step`).
+        smallest voxel spacing, smaller under post-classification where the
+        transfer function is sharp (:func:`volkit._render.default_step`).
     reconstruct : name or callable ``(volume, points) -> values``
         A ``reconstruct`` name of :mod:`volkit.registry` (``"nearest"``, ``"trilinear"``
         (default), ``"catmull_rom"``), or a function.
     classify : name or callable ``(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)``
-        ``"post"`` (default) or ``"pre"``.
+        ``"post"`` (default), ``"pre"`` or ``"preintegrated"`` (:mod:`volkit.preintegrate`).
     march : name, spec value or callable, see :mod:`volkit.march`
         ``"front_to_back"``, ``"left_riemann"``, ``"trapezoid"``, ``"closed_form"``, a spec
         value (``volkit.accel.adaptive(...)``, ``volkit.accel.stored_steps(...)``,

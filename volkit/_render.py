@@ -10,6 +10,9 @@ older imports (``volkit._render.Scene``).
 
 from __future__ import annotations
 
+import warnings
+import weakref
+
 import numpy as np
 
 import volkit.light as _light
@@ -23,7 +26,7 @@ from ._scene import Image, RayRecord, Scene
 from ._volume import Volume
 
 __all__ = ["Scene", "Image", "RayRecord", "jitter_offsets", "pcg_hash", "default_step", "resolve_step", "resolve_march",
-           "resolve_shading", "is_homogeneous", "surface_stage"]
+           "resolve_shading", "is_homogeneous", "surface_stage", "steepest_gradient", "feature_width"]
 
 _Progress = Progress  # the progress bar (volkit._budget), under its former name
 
@@ -75,27 +78,139 @@ def jitter_offsets(width: int, height: int, seed: int) -> np.ndarray:
     return ((h >> np.uint32(8)).astype(np.float64) / float(1 << 24)).reshape(height, width)
 
 
-def default_step(volume: Volume) -> float:
-    """Half the smallest voxel spacing: the Nyquist rate of trilinear reconstruction along any direction.
+#: The transfer-function rule never asks for more than this many times the grid rule's samples (cost cap).
+MAX_REFINEMENT = 8
+#: The percentile of the voxels' gradient magnitude taken as the data's steepest gradient.
+GRADIENT_PERCENTILE = 99.0
+
+_GRADIENTS: "weakref.WeakKeyDictionary[Volume, float]" = weakref.WeakKeyDictionary()
+
+
+def steepest_gradient(volume: Volume) -> float:
+    """The data's steepest gradient magnitude: the 99th percentile of ``|grad v|`` over the nodes (central differences).
+
+    A percentile, not the maximum, so a few voxels on a noisy edge do not set the step of the whole image (1% of the
+    voxels may see a coarser step than the rule below asks for). Cached per volume.
 
     Parameters
     ----------
-    volume : Volume
+    volume : Volume (scalar)
+
+    Returns
+    -------
+    float
+        In data value per world unit (0 for a constant volume).
+    """
+    hit = _GRADIENTS.get(volume)
+    if hit is None:
+        d = volume.data
+        axes = [a for a in range(3) if d.shape[a] > 1]
+        parts = np.gradient(d, *[volume.spacing[a] for a in axes], axis=axes) if axes else []
+        parts = parts if isinstance(parts, (list, tuple)) else [parts]
+        magnitude = np.sqrt(sum(p * p for p in parts)) if parts else np.zeros(1)
+        hit = _GRADIENTS[volume] = float(np.percentile(magnitude, GRADIENT_PERCENTILE))
+    return hit
+
+
+def feature_width(transfer, n: int = 256) -> float:
+    """The transfer function's narrowest feature in data value: ``range(sigma_t) / max |d sigma_t / dv|``.
+
+    Read on its ``n``-entry table (:meth:`TransferFunction.table`, the GPU's), so a function and its tabulation
+    give the same width and both engines the same default step. A feature (a rise and a fall) is at least
+    twice this wide; for a spike of half width ``w`` at full height it is ``w``. Extinction only: the
+    colour's changes show where ``sigma_t`` makes them visible. ``inf`` for a constant ``sigma_t``.
+
+    Parameters
+    ----------
+    transfer : TransferFunction
+    n : int
+        Table entries.
 
     Returns
     -------
     float
     """
-    return 0.5 * float(volume.spacing.min())
+    v = np.linspace(*transfer.domain, n)
+    sigma = transfer.table(n)[:, 0]
+    slope = float(np.max(np.abs(np.diff(sigma) / np.diff(v))))
+    return float(sigma.max() - sigma.min()) / slope if slope > 0 else float("inf")
 
 
-def resolve_step(scene: Scene, step=None) -> float:
+def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int = 3) -> float:
+    """The default sample distance: the grid's rule, and under post-classification the transfer function's too.
+
+    *The grid*: half the smallest voxel spacing, two samples per cell, the Nyquist rate of trilinear
+    reconstruction along any direction (its pieces are one cell long).
+
+    *The transfer function* (post-classification only: pre-classification and pre-integration classify
+    voxels or whole segments, so only the grid's frequencies reach the marcher): the classified signal
+    ``sigma_t(v(t))`` holds the transfer function's features squeezed by the data's gradient. A feature
+    spans at least ``2 w`` in value (:func:`feature_width`, from ``sigma_t``), at most ``2 w / G`` along a ray where the
+    gradient is ``G`` (:func:`steepest_gradient`); two samples across it, as the grid rule takes two per
+    cell, give ``step = w / G``. At that step a hat of half width ``w`` crossed at gradient ``G`` in a
+    linear field is integrated exactly by the midpoint rule whatever the samples' offset (hats at the
+    spacing of their half width sum to one), so its optical depth is exact. This is the aliasing argument of Engel, Kraus and Ertl (2001) and of
+    Kraus's sampling analysis of classified signals (the transfer function raises the Nyquist rate of the
+    data by its own bandwidth); the constants are volkit's. Smooth transfer functions leave the grid's
+    step unchanged on every preset scene; a spike of width 0.02 shrinks it.
+
+    The rule never asks for more than :data:`MAX_REFINEMENT` times the grid's samples: capped there with a
+    warning that names the reason (pre-integration, ``classify="preintegrated"``, is exact for such
+    functions at the grid's step).
+
+    Parameters
+    ----------
+    volume : Volume
+    transfer : TransferFunction, optional
+        None: the grid's rule alone (also for multi-channel volumes).
+    classify : str, callable or None
+        The render's classification: the transfer-function rule applies to ``"post"`` (and callables, which
+        classify like it) only; None: a render that does not integrate the transfer function along a
+        continuous value (an isosurface, a projection, nearest reconstruction: constant per voxel).
+    stacklevel : int
+        For the cap's warning.
+
+    Returns
+    -------
+    float
+
+    References
+    ----------
+    K. Engel, M. Kraus, T. Ertl, "High-Quality Pre-Integrated Volume Rendering Using Hardware-Accelerated Pixel
+    Shading", Graphics Hardware 2001 (section 2: the Nyquist frequency of the classified signal).
+    """
+    grid = 0.5 * float(volume.spacing.min())
+    if (transfer is None or classify is None or volume.data.ndim != 3 or (isinstance(classify, str) and classify != "post")
+            or registry.kind_of(classify)):
+        return grid
+    G = steepest_gradient(volume)
+    w = feature_width(transfer)
+    if not (G > 0 and np.isfinite(w)):
+        return grid
+    step = w / G
+    if step >= grid:
+        return grid
+    floor = grid / MAX_REFINEMENT
+    if step < floor:
+        warnings.warn(f"the transfer function's narrowest feature ({w:.3g} in value, over the data's steepest gradient "
+                      f"{G:.3g}) asks for step {step:.3g}, {grid / step:.0f} times the grid's samples; capped at "
+                      f"{floor:.3g} ({MAX_REFINEMENT} times): pass step= to choose, or classify='preintegrated' "
+                      "(exact for sharp transfer functions at the grid's step)", stacklevel=stacklevel)
+        return floor
+    return step
+
+
+def resolve_step(scene: Scene, step=None, classify="post", transfer=None) -> float:
     """The render's sample distance: ``step``, else the scene file's ``step`` option, else :func:`default_step`.
 
     Parameters
     ----------
     scene : Scene
     step : float, optional
+    classify : str or callable
+        The render's classification (the default step depends on it).
+    transfer : TransferFunction, optional
+        The transfer function the engine renders (default ``scene.transfer``; the GPU passes its 256-entry table).
 
     Returns
     -------
@@ -103,7 +218,8 @@ def resolve_step(scene: Scene, step=None) -> float:
         A positive step in world units (shared by the CPU and the GPU engine).
     """
     if step is None:
-        step = scene.options.get("step") or default_step(scene.volume)
+        step = scene.options.get("step") or default_step(scene.volume, scene.transfer if transfer is None else transfer,
+                                                         classify, stacklevel=6)
     return check_positive(step, "step", "the sample distance in world units, e.g. 0.5 * voxel spacing")
 
 
@@ -197,7 +313,11 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     if callable(getattr(march, "bind", None)):  # a marcher value that takes defaults from the scene (volkit.project)
         march = march.bind(scene)
     _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg)
-    step = resolve_step(scene, step)
+    # the transfer function's rule where the marcher integrates it (not an isosurface's hit, not a projection)
+    # along a continuous value (nearest reconstruction is constant per voxel: the grid's rule resolves it)
+    integrates = (getattr(march, "composites", True) and registry.kind_of(march) != "isosurface"
+                  and reconstruct_arg != "nearest")
+    step = resolve_step(scene, step, classify_arg if integrates else None)
     volume, transfer = scene.volume, scene.transfer
 
     def field(points):

@@ -533,7 +533,10 @@ class Renderer:
         lit = False if shading is not None else self.lighting(row, scene, reconstruct, classify, hardware_filter)
         surfaces = self.surfacing(row, scene)
         snippets = self.snippets(reconstruct, classify, hardware_filter, slots)
-        step, threshold, seed = _options(scene, step, threshold, seed, volume_format)
+        # the CPU's rule (_render._stages): the transfer function's step where it is integrated along a continuous value
+        integrates = row.name != "isosurface" and not getattr(row, "value", False) and reconstruct != "nearest"
+        step, threshold, seed = _options(scene, step, threshold, seed, volume_format, classify if integrates else None,
+                                         self.tabulated(scene.transfer))
         post_fn = _post.get_post(post)
         t0 = time.perf_counter()
         skip = self.skipping(row, scene, skip_empty, reconstruct, classify, volume_format, slots, lit)
@@ -915,9 +918,11 @@ def _light_row(light):
     raise VolkitError(f"the GPU renderer has no twin of the light {type(light).__name__}; use backend='cpu'")
 
 
-def _options(scene, step, threshold, seed, volume_format):
-    """The CPU's validation of the shared options (step, threshold, seed) and the texture format."""
-    step = resolve_step(scene, step)
+def _options(scene, step, threshold, seed, volume_format, classify="post", table=None):
+    """The CPU's validation of the shared options (step, threshold, seed) and the texture format.
+
+    The default step follows the transfer function the GPU renders, its table (``table``): the CPU twin's."""
+    step = resolve_step(scene, step, classify, table)
     threshold = check_threshold(threshold)
     if seed is not None:
         seed = check_seed(seed)
