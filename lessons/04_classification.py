@@ -63,7 +63,9 @@ lesson.save(fig, "presets")
 # %% [markdown]
 # ## Pre- versus post-classification
 #
-# For an affine transfer function and a linear filter the two are identical.
+# For an affine sigma_t and a linear filter the two give the same extinction
+# (pre-classification weights each voxel's colour by its extinction, see
+# "colour bleeding" below, so the colours agree where sigma_t is constant).
 # For a transfer function with a narrow feature they are not: the feature can
 # lie *between* two voxel values, where only post-classification finds it.
 # Consider one cell whose two voxels hold 0 and 1 and the `band` preset with
@@ -125,6 +127,125 @@ ax.set_ylabel("|sigma_t error|")
 ax.legend()
 ax.set_title("tabulated transfer function error")
 lesson.save(fig, "table_error")
+
+# %% [markdown]
+# ## Sharp transfer functions: finer steps, or pre-integration
+#
+# Post-classification samples `sigma_t(v(t))`, the transfer function squeezed
+# along the ray by the data's gradient. A spike of width 0.02 in value is a
+# fraction of a voxel wide in space: at the grid's step (half a voxel) the
+# samples straddle it or miss it, and the image aliases. Two fixes:
+#
+# * a finer step: volkit's default now follows the transfer function
+#   (`volkit._render.default_step`: two samples across its narrowest feature,
+#   mapped through the data's steepest gradient, capped at 8 times the grid's
+#   samples), and an explicit `step=` can go finer;
+# * **pre-integration** (Engel, Kraus and Ertl 2001, `classify="preintegrated"`):
+#   take the value as linear between two samples and look the whole segment up in
+#   a table over (front value, back value), integrated once. Every feature the
+#   value passes through is in the table, whatever the step.
+#
+# Below: a smooth blob seen through such a spike, against post-classification
+# at a 32 times finer step (converged), all at the grid's step unless said.
+
+# %%
+n = lesson.size(40, 24)
+g = np.linspace(-1, 1, n)
+X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+blob = Volume(np.exp(-(X**2 + Y**2 + Z**2) / 0.5) + 0.1 * np.sin(3 * X), spacing=2 / (n - 1), origin=(-1, -1, -1))
+lo, hi = blob.range
+c, w = 0.5 * (lo + hi), 0.01 * (hi - lo)  # a spike of full width 0.02 of the value range
+blue, yellow = [0.2, 0.5, 1.0], [1.0, 0.8, 0.3]
+spike = TransferFunction.from_points([lo, c - w, c, c + w, hi], [0, 0, 20, 0, 0], [blue, blue, yellow, blue, blue])
+spike_scene = volkit.Scene(blob, spike, volkit.Camera(eye=(0.3, 0.4, 3.5), target=(0, 0, 0)), background=(0, 0, 0))
+grid_step = 0.5 * float(blob.spacing.min())
+side = lesson.image(128, 24)
+ref = volkit.render(spike_scene, side, side, step=grid_step / 32, threshold=0, progress=False)
+table = volkit.preintegrate.Preintegrated(n=256)  # 256 x 256 nodes, as on the GPU (a coarser table misses the spike)
+runs = {"post, grid step": dict(step=grid_step), "post, step / 8": dict(step=grid_step / 8),
+        "post, default step": dict(), "pre-integrated, grid step": dict(step=grid_step, classify=table)}
+volkit.render(spike_scene, 4, 4, classify=table, step=grid_step, progress=False)  # build the table once (cached)
+results = {}
+for label, kw in runs.items():
+    seconds, img = lesson.timed(lambda kw=kw: volkit.render(spike_scene, side, side, threshold=0, progress=False, **kw))
+    results[label] = (seconds, float(np.sqrt(np.mean((img.radiance - ref.radiance) ** 2))), img)
+fig, axes = plt.subplots(1, 5, figsize=(17, 4.2))
+axes[0].imshow(ref.display)
+axes[0].set_title("reference (step / 32)")
+for ax, (label, (seconds, rmse, img)) in zip(axes[1:], results.items()):
+    ax.imshow(img.display)
+    ax.set_title(f"{label}\nRMSE {rmse:.4f}, {seconds:.2f} s", fontsize=9)
+for ax in axes:
+    ax.set_axis_off()
+lesson.save(fig, "sharp_transfer")
+for label, (seconds, rmse, img) in results.items():
+    print(f"{label:28s} step {img.info['step']:.4f}  RMSE {rmse:.4f}  {seconds:.3f} s (median)")
+
+# %% [markdown]
+# The table costs about a second to build (once per transfer function and step;
+# the GPU uploads it as a 256 x 512 texture and reads it per sample). What error
+# remains comes from the value not being linear between samples: it shrinks as
+# the step shrinks.
+#
+# ## Colour bleeding in pre-classification
+#
+# Pre-classification interpolates classified voxels. Interpolating `sigma_t`
+# and `Lv` separately gives a transparent voxel's colour the weight of its
+# opaque neighbour: a blue cube in invisible red surroundings turns red at its
+# edges. Interpolating `sigma_t` and `sigma_t Lv` and dividing (opacity-weighted
+# colour, Wittenbrink, Malzbender and Goss 1998; `volkit.classify.pre`) weights
+# each voxel's colour by its extinction, and the red voxels weigh nothing.
+
+# %%
+m = 16
+a = np.abs(np.linspace(-1, 1, m))
+cube = Volume(((a[:, None, None] <= 0.45) & (a[None, :, None] <= 0.45) & (a[None, None, :] <= 0.45)).astype(float),
+              spacing=2 / (m - 1), origin=(-1, -1, -1))
+red_blue = TransferFunction.from_points([0.0, 0.5, 1.0], [0.0, 0.0, 8.0], [[1, 0, 0], [0, 0, 1], [0, 0, 1]])
+cube_scene = volkit.Scene(cube, red_blue, volkit.Camera.orbit(distance=4.0, azimuth=30, elevation=25), background=(0, 0, 0))
+
+
+def bleeding_pre(volume, transfer, points, reconstruct):
+    """Pre-classification without the weights: sigma_t and Lv interpolated separately (the old way)."""
+    optical = np.maximum(reconstruct(C.classified_volume(volume, transfer), points), 0.0)
+    return reconstruct(volume, points), optical[..., 0], optical[..., 1:4]
+
+
+side = lesson.image(160, 32)
+fig, axes = plt.subplots(1, 2, figsize=(9, 4.6))
+for ax, (title, cl) in zip(axes, [("Lv interpolated alone", bleeding_pre), ("opacity-weighted (volkit)", "pre")]):
+    img = volkit.render(cube_scene, side, side, classify=cl, progress=False)
+    red = img.radiance[..., 0].sum() / max(img.radiance.sum(), 1e-12)
+    ax.imshow(img.display)
+    ax.set_title(f"{title}\n{100 * red:.0f}% of the light is red", fontsize=10)
+    ax.set_axis_off()
+lesson.save(fig, "bleeding")
+
+# %% [markdown]
+# ## Label volumes
+#
+# A segmentation holds an integer label per voxel, not a measurement: label 1
+# is "skull", label 2 "brain", and 1.5 means nothing. `TransferFunction.labels`
+# gives each label one colour and extinction (a plateau around each integer),
+# and nearest reconstruction keeps every sample on a label; trilinear
+# interpolation would pass from label 1 to label 3 through label 2's colour.
+
+# %%
+m = lesson.size(48, 20)
+r = np.linalg.norm(np.stack(np.meshgrid(*[np.linspace(-1, 1, m)] * 3, indexing="ij")), axis=0)
+seg = Volume(np.select([r < 0.45, r < 0.8], [2.0, 1.0], 0.0), spacing=2 / (m - 1), origin=(-1, -1, -1))
+seg = seg.with_data(np.where(np.arange(m)[:, None, None] > m // 2, 0.0, seg.data))  # cut away the front half
+organs = TransferFunction.labels([[0, 0, 0], [0.95, 0.9, 0.8], [0.9, 0.3, 0.3]], [0.0, 1.5, 6.0])
+seg_scene = volkit.Scene(seg, organs, volkit.Camera.orbit(distance=4.0, azimuth=60, elevation=20), background=(0, 0, 0))
+side = lesson.image(160, 32)
+fig, axes = plt.subplots(1, 2, figsize=(9, 4.6))
+for ax, filt in zip(axes, ["nearest", "trilinear"]):
+    # the grid's step for both (trilinear through label ramps would ask the transfer function's finer one)
+    ax.imshow(volkit.render(seg_scene, side, side, step=0.5 * float(seg.spacing.min()), reconstruct=filt,
+                            progress=False).display)
+    ax.set_title(f"labels, {filt} reconstruction", fontsize=10)
+    ax.set_axis_off()
+lesson.save(fig, "labels")
 
 # %% [markdown]
 # ## Several volumes at once (slide 11)

@@ -130,6 +130,49 @@ class TransferFunction:
         return tf
 
     @classmethod
+    def labels(cls, emission, sigma_t, name: str = "labels", edge: float = 0.01) -> "TransferFunction":
+        """One colour and extinction per label of a segmentation volume (integer labels ``0 .. K - 1``).
+
+        A plateau per label, ``[k - 1/2 + edge, k + 1/2 - edge]``, joined by ramps of width ``2 edge``
+        at the half-integers, so every integer value reads its label's entry exactly, on the CPU and
+        through the GPU's 256-entry table (two texels inside each plateau for ``K <= 124``). Render a
+        label volume with ``reconstruct="nearest"``: trilinear interpolation between labels 1 and 3
+        passes through label 2's value.
+
+        Parameters
+        ----------
+        emission : (K, 3) radiance of each label
+        sigma_t : (K,) extinction of each label (0 hides it, e.g. the background label 0)
+        name : str
+        edge : float
+            Half width of the ramps between plateaus, in (0, 0.25].
+
+        Returns
+        -------
+        TransferFunction
+            On the domain ``[-1/2, K - 1/2]``.
+
+        Examples
+        --------
+        >>> tf = TransferFunction.labels([[0, 0, 0], [1, 0, 0], [0, 0, 1]], [0.0, 2.0, 5.0])
+        >>> s, e = tf(np.array([0.0, 1.0, 2.0]))
+        >>> s.tolist(), e[2].tolist()
+        ([0.0, 2.0, 5.0], [0.0, 0.0, 1.0])
+        """
+        e = np.asarray(emission, dtype=np.float64)
+        s = np.asarray(sigma_t, dtype=np.float64)
+        if e.ndim != 2 or e.shape[1] != 3 or s.shape != (len(e),) or len(e) < 1:
+            raise VolkitError(f"labels: emission must be (K, 3) and sigma_t (K,) for the same K labels, got shapes "
+                              f"{e.shape} and {s.shape}")
+        if not 0 < float(edge) <= 0.25:
+            raise VolkitError(f"labels: edge must lie in (0, 0.25] (half the width of the ramp between labels), got {edge!r}")
+        k = np.arange(len(e), dtype=np.float64)
+        lo, hi = k - 0.5 + edge, k + 0.5 - edge
+        lo[0], hi[-1] = -0.5, len(e) - 0.5
+        values = np.stack([lo, hi], axis=1).reshape(-1)
+        return cls.from_points(values, np.repeat(s, 2), np.repeat(e, 2, axis=0), name=name)
+
+    @classmethod
     def preset(cls, name: str, domain=(0.0, 1.0), density: float = 1.0, albedo=None) -> "TransferFunction":
         """A named transfer function, rescaled to ``domain`` with ``sigma_t`` multiplied by ``density``.
 
