@@ -183,6 +183,20 @@ def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
 def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
     """Sample each ray's first real collision by delta tracking.
 
+    Parameters
+    ----------
+    field : callable
+        ``field(points (M, 3)) -> (value, sigma_t, emission)``, the classified medium.
+    origins, directions : array_like, shape (N, 3)
+        The rays ``origin + t * direction`` (unit directions: ``t`` is a distance).
+    t_enter, t_exit : array_like, shape (N,)
+        The segment of each ray to track.
+    sigma_max : float
+        A majorant, positive and finite: at least ``sigma_t`` everywhere on the segments (the tracking is
+        unbiased only then).
+    rng : numpy.random.Generator or int
+        A seeded generator, or the seed of one.
+
     Returns
     -------
     collided : (N,) bool, False where the ray left the segment first
@@ -195,14 +209,36 @@ def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
 
 
 def delta_tracking_transmittance(field, origins, directions, t_enter, t_exit, sigma_max, rng):
-    """Unbiased binary estimates of T: 1 where the ray escapes without a real collision, else 0."""
+    """Unbiased binary estimates of T: 1 where the ray escapes without a real collision, else 0.
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, sigma_max, rng :
+        As in :func:`free_flight`: the medium, the rays' segments, a majorant of ``sigma_t`` and the random numbers.
+
+    Returns
+    -------
+    ndarray of float64, shape (N,)
+        One estimate per ray, 0 or 1; their mean converges to the transmittance of the segment.
+    """
     rng = _check_rng(rng)
     c, *_ = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "delta")
     return (~c).astype(np.float64)
 
 
 def ratio_tracking_transmittance(field, origins, directions, t_enter, t_exit, sigma_max, rng):
-    """Ratio tracking (Cramer 1978; Novak et al. 2014): ``prod (1 - sigma_t / sigma_max)`` over tentative collisions."""
+    """Ratio tracking (Cramer 1978; Novak et al. 2014): ``prod (1 - sigma_t / sigma_max)`` over tentative collisions.
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, sigma_max, rng :
+        As in :func:`free_flight`: the medium, the rays' segments, a majorant of ``sigma_t`` and the random numbers.
+
+    Returns
+    -------
+    ndarray of float64, shape (N,)
+        One estimate per ray in [0, 1], unbiased for the transmittance, with less variance than delta tracking's.
+    """
     rng = _check_rng(rng)
     *_, w = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "ratio")
     return w
@@ -223,6 +259,20 @@ def sample_henyey_greenstein(directions, g: float, rng):
 
     Inverse-CDF sampling: ``cos = (1 + g^2 - ((1 - g^2) / (1 - g + 2 g xi))^2) / (2 g)``,
     uniform in [-1, 1] for g = 0 (isotropic).
+
+    Parameters
+    ----------
+    directions : array_like, shape (N, 3)
+        Unit propagation directions before scattering.
+    g : float
+        Mean cosine of the phase function, in (-1, 1): 0 isotropic, > 0 forward scattering.
+    rng : numpy.random.Generator
+        Two uniform numbers per direction are drawn (the cosine, then the azimuth).
+
+    Returns
+    -------
+    ndarray of float64, shape (N, 3)
+        Unit directions after scattering, azimuth uniform about each incoming direction.
     """
     d = np.asarray(directions, dtype=np.float64)
     n = len(d)
