@@ -279,6 +279,10 @@ def test_bad_surfaces_and_lights_are_refused_with_a_clear_message():
         S.Lambert(1.5)
     with pytest.raises(VolkitError, match="Mesh faces index"):
         S.Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 3]])
+    with pytest.raises(VolkitError, match="splats the medium alone"):
+        volkit.splat.render(Scene(vol, tf, _top_camera(), surfaces=(S.Plane(),)), 4, 4)
+    with pytest.raises(VolkitError, match="march_bricks marches the medium alone"):
+        volkit.accel.march_bricks(Scene(vol, tf, _top_camera(), surfaces=(S.Plane(),)), (0, 0, 5), (0, 0, -1), 0.1)
     with pytest.raises(VolkitError, match="projects values and sees no surfaces"):
         volkit.render(Scene(vol, tf, _top_camera(), surfaces=(S.Plane(),)), 2, 2, march="mip")
 

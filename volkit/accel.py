@@ -318,6 +318,9 @@ def march_bricks(scene, origin, direction, step, *, grid: MacroGrid | None = Non
     evaluations : int
         Field evaluations made (one per homogeneous brick crossed in closed form).
     """
+    if scene.surfaces:  # it marches the medium alone: surfaces would be missing from its L without a word
+        raise VolkitError("march_bricks marches the medium alone and does not see Scene.surfaces; use volkit.trace "
+                          "(or render) for a scene with surfaces, or a scene without them")
     grid = grid or MacroGrid(scene)
     step = check_positive(step, "step")
     recon = _reconstruct.get_filter(reconstruct)

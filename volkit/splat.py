@@ -132,6 +132,9 @@ def _check(scene, width, height):
         raise VolkitError(f"splat.render expects a volkit.Scene, got {type(scene).__name__}")
     if scene.lit:
         raise VolkitError("splat.render does emission-absorption only; render lit scenes with volkit.render")
+    if scene.surfaces:
+        raise VolkitError("splat.render splats the medium alone and does not see Scene.surfaces; render a scene with "
+                          "surfaces with volkit.render")
     _require_axis_aligned(scene.volume, "splatting (volkit.splat)")
     return check_image_size(width, height)
 
