@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 JOBS ?= 2
 
-.PHONY: demo test install install-test lessons exercises bench bench-gpu bench-batch bench-path clean
+.PHONY: demo test install install-test lessons exercises bench bench-gpu bench-batch bench-path bench-plan stability clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -47,6 +47,12 @@ bench-batch: $(VENV)/.installed-test
 
 bench-path: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_path.py --out $(OUT)/bench
+
+bench-plan: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/bench_plan.py --out $(OUT)/bench
+
+stability: $(VENV)/.installed
+	$(BIN)/volkit stability --out $(OUT)/stability
 
 clean:
 	rm -rf $(VENV) $(OUT) *.egg-info

@@ -25,7 +25,7 @@ LAYERS = {
     "volkit._dispatch": DISPATCH, "volkit._plan": DISPATCH,
     "volkit": FACE,
     "volkit.cli": APPS, "volkit.demo": APPS, "volkit._outputs": APPS, "volkit.figures": APPS, "volkit.bench": APPS,
-    "volkit.lesson": APPS, "volkit.gpu.cli": APPS, "volkit.gpu.explore": APPS, "volkit.course": APPS,
+    "volkit.lesson": APPS, "volkit.gpu.cli": APPS, "volkit.stability": APPS, "volkit.gpu.explore": APPS, "volkit.course": APPS,
 }
 CPU_ENGINE, GPU_ENGINE = "volkit._cpu", "volkit.gpu"
 

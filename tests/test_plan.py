@@ -14,8 +14,7 @@ import pytest
 
 import volkit
 from volkit import VolkitError, load_scene
-from volkit._plan import image_error, plan
-from volkit._render import resolve_step
+from volkit._plan import converged, image_error, plan
 from volkit.cli import main
 from volkit.plan_scenes import generated_scenes
 
@@ -24,27 +23,8 @@ TOL = 1e-3
 
 
 def reference(scene, w, h, backend="cpu", tol=TOL):
-    """The converged image (see the module docstring) and a bound of its own error.
-
-    Steps are halved from h0/8 (h0/4 lit) until Richardson's error estimate of the extrapolation, |b - a| / 3 for the
-    order-2 midpoint rule, is under tol / 20, down to h0/256.
-    """
-    h0 = resolve_step(scene)
-    k = 4 if scene.lit else 8
-    if backend == "gpu":
-        scene = volkit.gpu.cpu_twin(scene)
-
-    def at(s):
-        return volkit.render(scene, w, h, step=h0 / s, shadow_step=(h0 / s if scene.lit else None), threshold=0.0,
-                             march="front_to_back", max_samples=float("inf")).radiance
-
-    a = at(k)
-    while True:
-        b = at(2 * k)
-        bound = image_error(a, b, "max") / 3.0
-        if bound < tol / 20 or 2 * k >= 256:
-            return b + (b - a) / 3.0, bound
-        a, k = b, 2 * k
+    """The converged image (volkit._plan.converged: Richardson from h0/8 down until its error is under tol / 20)."""
+    return converged(scene, w, h, tol, backend)
 
 
 # the cheap presets and one scene of each generated kind (every preset and 100 generated scenes: benchmarks/bench_plan.py)

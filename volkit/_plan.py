@@ -71,7 +71,7 @@ from ._errors import VolkitError, check_positive
 from ._render import is_homogeneous, resolve_march, resolve_step
 from ._scene import Image, Scene
 
-__all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "image_error"]
+__all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "image_error", "converged"]
 
 #: The error measures :func:`plan` accepts.
 METRICS = ("rmse", "max")
@@ -246,6 +246,44 @@ def image_error(a, b, metric: str = "rmse") -> float:
     if metric == "rmse":
         return float(np.sqrt(np.mean(d * d))) if d.size else 0.0
     return float(np.max(np.abs(d), initial=0.0))
+
+
+def converged(scene: Scene, width: int, height: int, tolerance: float, backend: str = "cpu"):
+    """The converged image of the planner's model, to check a plan against, and a bound of its own error.
+
+    The front-to-back marcher without termination at steps h0/8, h0/16, ... (h0/4, h0/8, ... when lit, the shadow
+    step alike), halved until Richardson's error estimate ``max |b - a| / 3`` (order 2) of the extrapolation
+    ``b + (b - a) / 3`` is under ``tolerance / 20``, down to h0/256. On the CPU; for ``backend="gpu"`` of the GPU's
+    CPU twin (``volkit.gpu.cpu_twin``: the transfer function as its 256-entry table).
+
+    Parameters
+    ----------
+    scene : Scene
+    width, height : int
+    tolerance : float
+    backend : "cpu" or "gpu"
+
+    Returns
+    -------
+    reference : (height, width, 3) array
+    bound : float
+        The extrapolation's estimated max error (above ``tolerance / 20`` only when h0/256 did not get there).
+    """
+    h0 = resolve_step(scene)
+    k = 4 if scene.lit else 8
+    twin = registry.engine("gpu").cpu_twin(scene) if backend == "gpu" else scene
+
+    def at(s):
+        return _cpu_render(twin, width, height, step=h0 / s, shadow_step=(h0 / s if scene.lit else None), threshold=0.0,
+                           march="front_to_back", max_samples=float("inf"), progress=False).radiance
+
+    a = at(k)
+    while True:
+        b = at(2 * k)
+        bound = image_error(a, b, "max") / 3.0
+        if bound < tolerance / 20 or 2 * k >= 256:
+            return b + (b - a) / 3.0, bound
+        a, k = b, 2 * k
 
 
 def _engine_render(backend, scene, width, height, *, progress=None, **kw):
@@ -589,12 +627,17 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         raise VolkitError(f"plan: no candidate meets {metric} {units} error {tolerance:g} at steps down to "
                           f"{ctx.h0 / MIN_STEP:.3g} (closest: {candidates[best].name}, {candidates[best].error:.2g}); "
                           "raise the tolerance")
-    pick = min(kept, key=lambda i: candidates[i].seconds)
+    exact_cf = [i for i in kept if candidates[i].name == "closed_form"]
+    # the closed form takes one sample per ray, fewer than any marcher: where it is exact it is the cheapest,
+    # whatever the preview's timings (a few milliseconds each, noisy) say
+    pick = exact_cf[0] if exact_cf else min(kept, key=lambda i: candidates[i].seconds)
     fastest = candidates[pick].seconds
     for i in kept:
         c = candidates[i]
-        reason = c.reason + ("; chosen: the cheapest that meets the tolerance" if i == pick else
-                             f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time")
+        reason = c.reason + (("; chosen: one sample per ray, no marcher is cheaper" if i in exact_cf else
+                              "; chosen: the cheapest that meets the tolerance") if i == pick else
+                             f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time" if fastest > 0 else
+                             "; meets the tolerance")
         candidates[i] = Candidate(c.name, c.step, c.seconds, c.error, c.kept, reason, chosen=i == pick, spp=c.spp)
     for i, c in enumerate(candidates):
         if not c.kept and np.isfinite(c.error) and c.error > target and "exceeds" not in c.reason and i not in kept:

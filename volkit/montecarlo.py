@@ -56,7 +56,7 @@ import volkit.post as _post
 import volkit.reconstruct as _reconstruct
 import volkit.registry as registry
 import volkit.surface as _surface
-from . import _surfaces
+import volkit._surfaces as _surfaces
 from ._budget import Progress as _Progress
 from ._camera import check_image_size
 from ._errors import VolkitError, check_seed

@@ -1,0 +1,148 @@
+"""The planner checked (issue 13): hit rate of the tolerance and speed against the default render.
+
+For every preset and ``--count`` seeded generated scenes (:mod:`volkit.plan_scenes`: random blobs, fog, sharp
+transfer functions, thin shells, lit smoke) it plans a render for ``--tolerance`` (RMSE, linear units), renders
+the plan and the default render (``volkit.render`` with no settings), and measures both against a converged
+reference: the front-to-back marcher without termination, steps halved from h0/8 (h0/4 lit) until Richardson's
+error estimate of the extrapolation is under tolerance / 20 (h0/256 at most; cases whose reference does not get
+there are reported, not counted). Times are the median of ``--repeat`` renders, the plan and the default
+alternating in one run, so they share the machine's load.
+
+Prints one row per scene, then the hit rate (planned error <= tolerance), the speed-ups over the default
+render, and the cases where the plan is slower than the default although the default's error is equal or
+better (the planner's goal is none). Writes ``plan_hits.png`` (time against error, plan and default joined
+per scene) and ``plan_bench.json`` into ``--out``.
+
+Run: ``python benchmarks/bench_plan.py --out out/bench`` (``make bench-plan``); ``--backend gpu`` on a GPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import volkit
+from volkit._io_util import atomic_path, atomic_write_text
+from volkit._plan import converged, image_error
+from volkit.plan_scenes import generated_scenes
+
+
+def timed(fn, repeat):
+    out, times = None, []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return out, statistics.median(times)
+
+
+def run_case(scene, size, tol, backend, repeat):
+    w = h = max(8, size // 2) if scene.lit else size
+    p = volkit.plan(scene, w, h, tol, backend=backend)
+    planned, t_plan = timed(lambda: p.render(scene), repeat)
+    default, t_default = timed(lambda: volkit.render(scene, w, h, backend=backend), repeat)
+    ref, ref_bound = converged(scene, w, h, tol, backend)
+    return dict(scene=scene.name, size=w, method=p.method, step=p.step, threshold=p.threshold,
+                error=image_error(planned.radiance, ref), predicted_error=p.predicted_error,
+                default_error=image_error(default.radiance, ref), seconds=t_plan, predicted_seconds=p.predicted_seconds,
+                default_seconds=t_default, planning_seconds=p.planning_seconds, reference_bound=ref_bound)
+
+
+def chart(rows, tol, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from volkit.figures import readable_log_ticks
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.0))
+    floor = tol * 1e-4  # an exact render (error 0) drawn at the chart's floor
+    for r in rows:
+        xs, ys = [r["default_seconds"], r["seconds"]], [max(r["default_error"], floor), max(r["error"], floor)]
+        ax.plot(xs, ys, color="0.8", lw=0.8, zorder=1)
+    ax.scatter([r["default_seconds"] for r in rows], [max(r["default_error"], floor) for r in rows], s=18,
+               color="tab:grey", label="default render", zorder=2)
+    ax.scatter([r["seconds"] for r in rows], [max(r["error"], floor) for r in rows], s=18, color="tab:blue",
+               label="planned render", zorder=3)
+    ax.axhline(tol, color="tab:red", ls="--", lw=1, label=f"tolerance {tol:g}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    readable_log_ticks(ax.xaxis)
+    ax.set_xlabel("render time (s, median)")
+    ax.set_ylabel("RMSE against the converged image")
+    ax.set_title("planner: each scene's default (grey) and planned (blue) render")
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="out/bench")
+    parser.add_argument("--count", type=int, default=40, help="generated scenes (default 40)")
+    parser.add_argument("--size", type=int, default=48, help="image side (lit scenes: half)")
+    parser.add_argument("--tolerance", type=float, default=1e-3)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--backend", default="cpu", choices=("cpu", "gpu"))
+    parser.add_argument("--no-presets", action="store_true", help="generated scenes only")
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore")  # thick-step warnings of the default render on lit scenes: measured, not shown
+    scenes = [] if args.no_presets else [volkit.load_scene(n) for n in volkit.scene_names()]
+    scenes += generated_scenes(args.count, seed=args.seed)
+    rows = []
+    head = f"{'scene':16}{'method':15}{'error':>9}{'pred':>9}{'default':>9}{'t plan':>9}{'t def':>9}{'speed-up':>9}{'planning':>9}"
+    print(head)
+    for scene in scenes:
+        try:
+            r = run_case(scene, args.size, args.tolerance, args.backend, args.repeat)
+        except volkit.VolkitError as exc:
+            print(f"{scene.name:16}refused: {exc}")
+            rows.append(dict(scene=scene.name, refused=str(exc)))
+            continue
+        rows.append(r)
+        print(f"{r['scene']:16}{r['method']:15}{r['error']:9.2g}{r['predicted_error']:9.2g}{r['default_error']:9.2g}"
+              f"{r['seconds']:9.3g}{r['default_seconds']:9.3g}{r['default_seconds'] / r['seconds']:9.2f}"
+              f"{r['planning_seconds']:9.2f}", flush=True)
+    done = [r for r in rows if "error" in r and r["reference_bound"] < args.tolerance / 20]
+    unconverged = [r["scene"] for r in rows if "error" in r and r["reference_bound"] >= args.tolerance / 20]
+    hits = [r for r in done if r["error"] <= args.tolerance]
+    speed = [r["default_seconds"] / r["seconds"] for r in done]
+    met_default = [r for r in done if r["default_error"] <= args.tolerance]
+    slower = [r["scene"] for r in done if r["default_error"] <= r["error"] and r["seconds"] > 1.1 * r["default_seconds"]]
+    summary = dict(cases=len(done), hits=len(hits), hit_rate=len(hits) / max(1, len(done)), tolerance=args.tolerance,
+                   backend=args.backend, speedup_median=statistics.median(speed) if speed else None,
+                   speedup_min=min(speed) if speed else None, speedup_max=max(speed) if speed else None,
+                   speedup_where_default_met=statistics.median([r["default_seconds"] / r["seconds"] for r in met_default])
+                   if met_default else None, default_hit_rate=len(met_default) / max(1, len(done)),
+                   slower_at_equal_or_better_default_error=slower, unconverged_references=unconverged,
+                   refused=[r["scene"] for r in rows if "refused" in r])
+    print(f"\nhit rate: {len(hits)}/{len(done)} = {100 * summary['hit_rate']:.1f}% of planned renders within "
+          f"{args.tolerance:g} (the default render: {100 * summary['default_hit_rate']:.1f}%)")
+    if speed:
+        print(f"speed-up over the default render (render time, planning not counted): median "
+              f"{summary['speedup_median']:.2f}x, min {summary['speedup_min']:.2f}x, max {summary['speedup_max']:.2f}x; "
+              f"where the default already meets the tolerance: median {summary['speedup_where_default_met'] or 0:.2f}x")
+    print(f"slower than the default at equal or better default error (>10%): {slower or 'none'}")
+    if unconverged:
+        print(f"not counted (reference not converged to tolerance / 20): {unconverged}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    chart(done, args.tolerance, out / "plan_hits.png")
+    atomic_write_text(out / "plan_bench.json", json.dumps(dict(summary=summary, rows=rows), indent=1))
+    print(f"wrote {out / 'plan_hits.png'} and {out / 'plan_bench.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,719 @@
+"""The stability atlas (issue 13): every method at its breaking point, with the theory, the error curve and the fix.
+
+Each entry is a function ``f(quick=True) -> Breakdown``: it sweeps the parameter that breaks the method,
+measures the error, states where the theory says the method breaks (``predicted``) and where it did
+(``observed``), and measures the fix. ``tests/test_stability.py`` asserts, entry by entry, that the break
+happens where the theory says and that the fix removes it; ``volkit stability --out DIR`` (``make stability``)
+writes one figure per entry; lesson 14 walks through them.
+
+The entries (:data:`ENTRIES`):
+
+``step_vs_feature``      a step larger than the feature: the midpoint rule aliases a Gaussian sheet; Poisson
+                         summation gives the worst-case relative error ``2 sum_k exp(-2 pi^2 k^2 (w / h)^2)``,
+                         10 % at ``h = 2.56 w``. Fix: a step below the feature's width.
+``float32_exp``          optical depth past float32's ``exp`` range: ``exp(-tau)`` is subnormal beyond
+                         ``tau = 126 ln 2 = 87.3`` (zero on GPUs that flush subnormals) and rounds to zero
+                         beyond ``150 ln 2 = 104.0``, so ``-log T`` loses the depth. Fix: carry ``tau``, not ``T``.
+``float32_products``     ``T *= b`` over ``n`` steps in float32: relative error up to ``n (|delta_b| + u)``
+                         (``u = 2^-24``, ``delta_b`` the rounding of ``b``). Fix: sum the optical depth (pairwise)
+                         and take one ``exp``.
+``termination``          early termination drops ``T_stop (rest)``: bias in ``[b thr L_max, thr L_max]``.
+                         Fix: ``threshold = tolerance / L_max``.
+``catmull_rom_overshoot`` Catmull-Rom overshoots a unit step by ``2/27`` a third of a cell past the edge (and
+                         undershoots symmetrically): a transfer function above the data's range lights a ghost
+                         shell. Fix: trilinear (no overshoot).
+``majorant``             delta tracking with an under-estimated majorant (x0.5, x0.9) is biased by
+                         ``exp((1 - f) tau) - 1`` and refused; an over-estimated one (x10) is unbiased and costs
+                         ``f`` times the tentative collisions.
+``ratio_tracking``       ratio tracking's relative variance ``exp(tau / c) - 1`` (majorant ``c sigma``): past one
+                         at ``tau = c ln 2``. Fix: a larger majorant (cost ``c``) or the deterministic marcher.
+``adaptive_sheet``       adaptive steps behind a veil grow to ``h / T``, aliasing a thin glowing sheet as in
+                         ``step_vs_feature`` with ``h / T`` for ``h``. Fix: cap the growth below the sheet's width.
+``stored_steps_cap``     stored steps ``tau_max / sigma_max`` in a thin, bright brick cross it in one sample
+                         without the cap. Fix: the cap (``max_factor`` render steps).
+``bulk_lit``             bulk integration under a shadowing light: refused (one sample stands for a varying
+                         in-scattering); per-step stored steps are the fix.
+``mlem``                 MLEM's semi-convergence: on noisy counts the error falls, then rises as MLEM fits the
+                         noise. Fix: stop at the minimum (or more counts).
+``fbp_angles``           FBP with few angles: streaks until the angular Nyquist rate ``(pi / 2) N_detector``.
+                         Fix: enough angles.
+
+References
+----------
+Kak and Slaney, *Principles of Computerized Tomographic Imaging*, ch. 5 (angular sampling).
+Novak et al., "Monte Carlo methods for volumetric light transport simulation", CGF 2018 (trackers, variance).
+Goldberg, "What every computer scientist should know about floating-point arithmetic", 1991 (rounding bounds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import volkit.accel as accel
+import volkit.march as _march
+import volkit.montecarlo as montecarlo
+from ._camera import Camera
+from ._dispatch import render, trace
+from ._errors import VolkitError
+from ._io_util import atomic_path
+from ._lights import DirectionalLight
+from ._scene import Scene
+from ._transfer import TransferFunction
+from ._volume import Volume
+from .acquire import ct, pet
+
+__all__ = ["Breakdown", "ENTRIES", "poisson_aliasing", "run", "figure", "register"]
+
+U32 = 2.0**-24  # float32's unit roundoff
+
+
+@dataclass
+class Breakdown:
+    """One atlas entry: a method swept to its breaking point, the theory, and the fix.
+
+    ``x`` is the swept parameter, ``error`` the method's measured error and ``theory`` the predicted one (None
+    where the theory is a bound drawn as ``predicted`` only), ``fixed`` the error with the fix; ``predicted`` and
+    ``observed`` are the parameter values where the error crosses ``level``. ``picture`` is ``(broken, fixed)``
+    RGB images where the entry has them; ``refused`` the error message of a method volkit refuses there.
+    """
+
+    name: str
+    title: str
+    xlabel: str
+    ylabel: str
+    x: np.ndarray
+    error: np.ndarray
+    fixed: np.ndarray | None
+    fix: str
+    level: float
+    predicted: float | None
+    observed: float | None
+    theory: np.ndarray | None = None
+    logx: bool = True
+    logy: bool = True
+    picture: tuple | None = None
+    refused: str | None = None
+    extra: dict = field(default_factory=dict)
+
+
+def poisson_aliasing(x, terms: int = 8):
+    """Worst-case relative error of the midpoint (or any uniform) rule on a Gaussian of width ``w`` at step ``h = x w``.
+
+    Poisson summation: ``sum_n h f(nh + s) = integral * (1 + 2 sum_k exp(-2 pi^2 k^2 / x^2) cos(2 pi k s / h))``;
+    the worst offset ``s`` gives ``2 sum_k exp(-2 pi^2 k^2 / x^2)``.
+
+    Parameters
+    ----------
+    x : float or array
+        Step over the Gaussian's standard deviation.
+    terms : int
+
+    Returns
+    -------
+    float or array
+    """
+    x = np.asarray(x, dtype=np.float64)
+    k = np.arange(1, terms + 1)[:, None]
+    return 2.0 * np.sum(np.exp(-2.0 * np.pi**2 * k**2 / x.reshape(1, -1) ** 2), axis=0).reshape(x.shape)
+
+
+def _crossing(x, y, level):
+    """The first x where y reaches ``level`` (log-linear interpolation), None if it never does."""
+    y = np.asarray(y, dtype=np.float64)
+    above = np.flatnonzero(y >= level)
+    if not above.size:
+        return None
+    i = int(above[0])
+    if i == 0:
+        return float(x[0])
+    x0, x1, y0, y1 = x[i - 1], x[i], max(y[i - 1], 1e-300), y[i]
+    f = (math.log(level) - math.log(y0)) / (math.log(y1) - math.log(y0)) if y1 > y0 else 1.0
+    return float(x0 * (x1 / x0) ** f)
+
+
+def _rays_1d(n, offsets=None):
+    """``n`` rays along +x; ray ``i`` carries its feature offset in its y coordinate (the field reads ``x - y``)."""
+    o = np.zeros((n, 3))
+    if offsets is not None:
+        o[:, 1] = offsets
+    d = np.zeros((n, 3))
+    d[:, 0] = 1.0
+    return o, d
+
+
+def _field_1d(sigma, emission):
+    """A field of the position ``s = x - y`` along each ray: ``sigma(s)``, grey ``emission(s)``."""
+    def f(points):
+        s = points[:, 0] - points[:, 1]
+        sig = sigma(s)
+        return s, sig, np.repeat(emission(s)[:, None], 3, axis=1)
+    return f
+
+
+def _gaussian(center, width, peak):
+    return lambda s: peak * np.exp(-0.5 * ((s - center) / width) ** 2)
+
+
+def step_vs_feature(quick: bool = True) -> Breakdown:
+    """The midpoint rule on a Gaussian sheet of width ``w`` (optical depth 1), steps ``h = x w``.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer steps and offsets.
+
+    Returns
+    -------
+    Breakdown
+    """
+    w, tau = 1.0, 1.0
+    xs = np.linspace(1.0, 6.0, 11 if quick else 26)
+    m = 16 if quick else 48
+    sigma = _gaussian(10.0, w, tau / (w * math.sqrt(2 * math.pi)))
+    fld = _field_1d(sigma, lambda s: np.ones_like(s))
+
+    def worst(h):
+        offs = np.arange(m) * h / m
+        o, d = _rays_1d(m, offs)
+        res = _march.front_to_back(fld, o, d, np.zeros(m), np.full(m, 20.0), h, (0, 0, 0), threshold=0.0)
+        return float(np.max(np.abs(-np.log(res.transmittance) - tau)) / tau)
+
+    err = np.array([worst(x * w) for x in xs])
+    fixed = np.array([worst(min(x, 0.5) * w) for x in xs])
+    level = 0.1
+    grid = np.linspace(1.0, 6.0, 2001)
+    return Breakdown("step_vs_feature", "a step larger than the feature", "step / feature width", "relative error (worst offset)",
+                     xs, err, fixed, "a step below half the feature's width", level,
+                     _crossing(grid, poisson_aliasing(grid), level), _crossing(xs, err, level),
+                     theory=poisson_aliasing(xs), logx=False)
+
+
+def float32_exp(quick: bool = True) -> Breakdown:
+    """``-log(exp(-tau))`` with ``exp`` in float32 against ``tau`` itself carried in float32.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    taus = np.geomspace(1.0, 200.0, 40 if quick else 120)
+    with np.errstate(divide="ignore", over="ignore"):
+        t32 = np.exp(-taus.astype(np.float32))
+        back = -np.log(t32.astype(np.float64))
+    err = np.where(np.isfinite(back), np.abs(back - taus) / taus, 1.0)
+    fixed = np.abs(taus.astype(np.float32).astype(np.float64) - taus) / taus
+    level = 1e-3
+    return Breakdown("float32_exp", "optical depth past float32's exp range", "optical depth tau",
+                     "relative error of -log T", taus, np.maximum(err, 1e-12), np.maximum(fixed, 1e-12),
+                     "carry the optical depth, exponentiate once", level, 150 * math.log(2.0),
+                     _crossing(taus, err, 1.0), extra=dict(subnormal=126 * math.log(2.0), underflow=150 * math.log(2.0),
+                                                            first_zero=float(taus[np.argmax(t32 == 0)]) if np.any(t32 == 0) else None))
+
+
+def float32_products(quick: bool = True) -> Breakdown:
+    """``T *= exp(-tau / n)`` n times in float32 (total optical depth 1) against one ``exp`` of the pairwise sum.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    ns = np.unique(np.geomspace(10, 1e5, 9 if quick else 17).astype(int))
+    exact = math.exp(-1.0)
+    err, fixed, bound = [], [], []
+    for n in ns:
+        b = math.exp(-1.0 / n)
+        b32 = np.float32(b)
+        t = np.multiply.accumulate(np.full(n, b32, dtype=np.float32))[-1]  # sequential, as the shader's loop
+        err.append(abs(float(t) - exact) / exact)
+        tau = np.sum(np.full(n, np.float32(1.0 / n), dtype=np.float32))  # pairwise in numpy
+        fixed.append(abs(float(np.exp(-tau)) - exact) / exact)
+        bound.append(n * (abs(float(b32) - b) / b + U32))
+    err, fixed, bound = np.array(err), np.array(fixed), np.array(bound)
+    level = 1e-4
+    return Breakdown("float32_products", "transmittance products in float32", "steps n", "relative error of T",
+                     ns.astype(float), np.maximum(err, 1e-12), np.maximum(fixed, 1e-12),
+                     "sum the optical depth pairwise, one exp", level, _crossing(ns, bound, level), _crossing(ns, err, level),
+                     theory=bound)
+
+
+def termination(quick: bool = True) -> Breakdown:
+    """Early termination's bias on a dense emitting slab (L_v = 1) before a background of 1, against its bound.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    sigma, h = 10.0, 0.01
+    thresholds = np.geomspace(1e-4, 0.3, 9 if quick else 25)
+    fld = _field_1d(lambda s: np.where((s > 0) & (s < 3), sigma, 0.0), lambda s: np.ones_like(s))
+    o, d = _rays_1d(1)
+    args = (fld, o, d, np.zeros(1), np.full(1, 4.0), h, (1.0, 1.0, 1.0))
+    full = _march.front_to_back(*args, threshold=0.0).radiance[0, 0]
+    bias = np.array([full - _march.front_to_back(*args, threshold=float(t)).radiance[0, 0] for t in thresholds])
+    tol = 1e-3
+    fixed = np.array([full - _march.front_to_back(*args, threshold=min(float(t), tol / 1.0)).radiance[0, 0]
+                      for t in thresholds])
+    return Breakdown("termination", "early-termination threshold against its bound", "threshold", "dropped radiance",
+                     thresholds, bias, fixed, f"threshold = tolerance / L_max (tolerance {tol:g})", tol, tol,
+                     _crossing(thresholds, bias, tol), theory=thresholds * 1.0,
+                     extra=dict(lower=math.exp(-sigma * h), sigma_step=sigma * h))
+
+
+def _step_volume(n=12, edge=6):
+    data = np.zeros((n, 4, 4))
+    data[edge:] = 1.0
+    return Volume(data, spacing=1.0, origin=(0.0, 0.0, 0.0), name="step")
+
+
+def catmull_rom_overshoot(quick: bool = True) -> Breakdown:
+    """Catmull-Rom and trilinear reconstruction across a unit step (nodes 0 | 1 between index 5 and 6).
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    import volkit.reconstruct as rec
+
+    vol = _step_volume()
+    xs = np.linspace(3.0, 9.0, 181 if quick else 601)
+    pts = np.stack([xs, np.full_like(xs, 1.5), np.full_like(xs, 1.5)], axis=1)
+    cr, tri = rec.catmull_rom(vol, pts), rec.trilinear(vol, pts)
+    picture = None
+    if not quick:
+        picture = _ghost_pictures()
+    over = cr - 1.0
+    return Breakdown("catmull_rom_overshoot", "Catmull-Rom overshoot", "position (cells)", "reconstructed value", xs, cr, tri,
+                     "trilinear reconstruction (no overshoot)", 1.0 + 2.0 / 27.0, 6.0 + 1.0 / 3.0,
+                     float(xs[np.argmax(cr)]), logx=False, logy=False, picture=picture,
+                     extra=dict(overshoot=float(over.max()), undershoot=float(cr.min()), at_min=float(xs[np.argmin(cr)])))
+
+
+def ghost_scene(n=16):
+    """A unit cube of value 1 in a 0 volume, under a transfer function that is zero up to 1.0 (the data's maximum)."""
+    g = np.abs(np.linspace(-1, 1, n))
+    inside = (g[:, None, None] <= 0.5) & (g[None, :, None] <= 0.5) & (g[None, None, :] <= 0.5)
+    vol = Volume(inside.astype(float), (2 / (n - 1),) * 3, (-1, -1, -1), name="cube")
+    tf = TransferFunction.from_points([0.0, 1.0, 1.02, 1.1], [0.0, 0.0, 40.0, 40.0],
+                                      [[0, 0, 0], [0, 0, 0], [1.0, 0.3, 0.1], [1.0, 0.3, 0.1]], name="above_one")
+    return Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=25), background=(0.02, 0.02, 0.05))
+
+
+def _ghost_pictures(size=48):
+    s = ghost_scene()
+    return (render(s, size, size, reconstruct="catmull_rom").display, render(s, size, size).display)
+
+
+def _homogeneous_rays(n, sigma, length):
+    o, d = _rays_1d(n)
+    return _field_1d(lambda s: np.full_like(s, sigma), lambda s: np.zeros_like(s)), o, d, np.zeros(n), np.full(n, length)
+
+
+def _clamped_delta_tracking(sigma, sigma_max, length, n, rng):
+    """Delta tracking that accepts with probability min(1, sigma / sigma_max): what an unchecked tracker does."""
+    t, alive = np.zeros(n), np.ones(n, dtype=bool)
+    escaped = np.zeros(n, dtype=bool)
+    while alive.any():
+        t[alive] += rng.exponential(1.0 / sigma_max, alive.sum())
+        out = alive & (t >= length)
+        escaped |= out
+        alive &= ~out
+        real = alive & (rng.random(n) < min(1.0, sigma / sigma_max))
+        alive &= ~real
+    return escaped.astype(float)
+
+
+def majorant(quick: bool = True) -> Breakdown:
+    """Delta tracking through a homogeneous slab (optical depth 2) with the majorant ``f sigma``.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    sigma, length, n = 2.0, 1.0, 4000 if quick else 40000
+    factors = np.array([0.5, 0.7, 0.9, 1.0, 2.0, 5.0, 10.0])
+    exact = math.exp(-sigma * length)
+    bias, cost = [], []
+    refused = None
+    for i, f in enumerate(factors):
+        rng = np.random.default_rng(100 + i)
+        fld, o, d, te, tx = _homogeneous_rays(n, sigma, length)
+        calls = [0]
+
+        def counted(points, fld=fld, calls=calls):
+            calls[0] += len(points)
+            return fld(points)
+
+        try:
+            est = montecarlo.delta_tracking_transmittance(counted, o, d, te, tx, f * sigma, rng)
+        except VolkitError as exc:
+            refused = refused or str(exc)
+            est = _clamped_delta_tracking(sigma, f * sigma, length, n, np.random.default_rng(100 + i))
+            calls[0] = np.nan
+        bias.append(abs(est.mean() - exact) / exact)
+        cost.append(calls[0] / n)
+    bias, cost = np.array(bias), np.array(cost)
+    theory = np.where(factors < 1, np.exp((1 - np.minimum(factors, 1)) * sigma * length) - 1, 0.0)
+    return Breakdown("majorant", "delta tracking with a wrong majorant", "majorant / max extinction",
+                     "relative bias of T", factors, np.maximum(bias, 1e-4), cost / np.nanmin(cost), 
+                     "never below the true maximum (refused); above it costs f x", 0.05, 1.0, None, theory=theory,
+                     logy=True, refused=refused,
+                     extra=dict(cost=cost, expected_cost=factors * (1 - exact), stderr=math.sqrt(exact * (1 - exact) / n)))
+
+
+def ratio_tracking(quick: bool = True) -> Breakdown:
+    """Ratio tracking's relative variance through homogeneous slabs of optical depth tau, majorant ``c sigma``.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    n = 4000 if quick else 40000
+    taus = np.array([0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0] if quick else np.linspace(0.25, 6.0, 24))
+
+    def rel_var(c, seed):
+        out, m2 = [], []
+        for i, tau in enumerate(taus):
+            fld, o, d, te, tx = _homogeneous_rays(n, tau, 1.0)
+            est = montecarlo.ratio_tracking_transmittance(fld, o, d, te, tx, c * tau, np.random.default_rng(seed + i))
+            out.append(np.mean(est**2) / math.exp(-2 * tau) - 1.0)
+            m2.append(np.mean(est**2))
+        return np.array(out), np.array(m2)
+
+    c, c_fix = 1.5, 8.0
+    measured, m2 = rel_var(c, 200)
+    fixed, _ = rel_var(c_fix, 300)
+    return Breakdown("ratio_tracking", "ratio tracking in thick media", "optical depth tau", "relative variance of T",
+                     taus, np.maximum(measured, 1e-6), np.maximum(fixed, 1e-6),
+                     f"a larger majorant (x{c_fix:g}: exp(tau / {c_fix:g}) - 1, at {c_fix / c:.2g}x the cost) or the marcher",
+                     1.0, c * math.log(2.0), _crossing(taus, measured, 1.0), theory=np.exp(taus / c) - 1.0, logx=False,
+                     extra=dict(c=c, n=n, second_moment=m2))
+
+
+def adaptive_sheet(quick: bool = True) -> Breakdown:
+    """Adaptive steps (``h / T``) behind an absorbing veil, then a thin glowing sheet of width ``w``.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    h, w, tau_s = 0.005, 0.02, 0.002
+    m = 12 if quick else 32
+    veils = np.geomspace(1.0, 1 / 32, 9 if quick else 21)  # transmittance behind the veil
+
+    def worst(t_v, spec):
+        sigma_v = -math.log(t_v)
+        offs = np.linspace(0.0, h / t_v, m, endpoint=False)  # the sheet's position across one grown step
+
+        def fld(points):  # a veil over [0, 1], the sheet at 1.5 + the ray's offset (its y coordinate)
+            s, off = points[:, 0], points[:, 1]
+            sheet = tau_s / (w * math.sqrt(2 * math.pi)) * np.exp(-0.5 * ((s - 1.5 - off) / w) ** 2)
+            sig = np.where((s > 0) & (s < 1), sigma_v, 0.0) + sheet
+            return s, sig, np.repeat(np.where(s > 1.2, 1.0, 0.0)[:, None], 3, axis=1)
+
+        o, d = _rays_1d(m, offs)
+        res = spec(fld, o, d, np.zeros(m), np.full(m, 3.0), h, (0, 0, 0), threshold=0.0)
+        # the sheet's optical depth as marched, whatever the veil's: L = T_a (1 - e^-t), T = T_a e^-t, so t = ln(1 + L / T)
+        marched = np.log1p(res.radiance[:, 0] / res.transmittance)
+        return float(np.max(np.abs(marched - tau_s)) / tau_s)
+
+    grow = accel.adaptive(power=1.0, max_factor=64.0)
+    capped = accel.adaptive(power=1.0, max_factor=w / h)  # the grown step never above the sheet's width
+    xs = h / veils / w
+    err = np.array([worst(t, grow) for t in veils])
+    fixed = np.array([worst(t, capped) for t in veils])
+    level = 0.1
+    grid = np.linspace(xs.min(), xs.max(), 2001)
+    return Breakdown("adaptive_sheet", "adaptive steps on a thin glowing sheet", "grown step h / T over sheet width",
+                     "relative error of the sheet's optical depth", xs, np.maximum(err, 1e-9), np.maximum(fixed, 1e-9),
+                     "cap the growth: max_factor <= width / step", level, _crossing(grid, poisson_aliasing(grid), level),
+                     _crossing(xs, err, level), theory=poisson_aliasing(xs), logx=False)
+
+
+def _sheet_scene(center, width=2.0, n=65):
+    x = np.arange(n, dtype=float)
+    data = np.repeat(np.repeat(np.exp(-0.5 * ((x - center) / width) ** 2)[:, None, None], 3, 1), 3, 2)
+    vol = Volume(data, spacing=1.0, origin=(0.0, 0.0, 0.0), name="sheet")
+    # thin and bright: sigma 0.01 everywhere (no brick is empty), emission 40 at the sheet's peak
+    tf = TransferFunction.from_points([0.0, 1.0], [0.01, 0.01], [[0, 0, 0], [40.0, 40.0, 40.0]], name="glow")
+    return Scene(vol, tf, Camera(eye=(-5, 1, 1), target=(0, 1, 1), up=(0, 0, 1)))
+
+
+def stored_steps_cap(quick: bool = True) -> Breakdown:
+    """Stored steps through a thin bright sheet (width 2 cells) in 8-cell bricks, cap ``max_factor`` render steps.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    h = 0.5
+    factors = np.array([1.0, 2.0, 4.0, 8.0, 16.0, 1e9])
+    centers = 28.0 + np.arange(0, 8, 2.0 if quick else 0.5)
+    o, d = np.array([-1.0, 1.0, 1.0]), np.array([1.0, 0.0, 0.0])
+    err = np.zeros(len(factors))
+    for c in centers:
+        s = _sheet_scene(c)
+        ref = trace(s, o, d, step=h / 8, threshold=0.0, march="front_to_back").L[0]
+        grid = accel.StepGrid(s, tau_max=0.1, brick=8)
+        for i, f in enumerate(factors):
+            got = trace(s, o, d, step=h, threshold=0.0, march=accel.stored_steps(grid, max_factor=f)).L[0]
+            err[i] = max(err[i], abs(got - ref) / ref)
+    intervals = np.minimum(factors * h, 8.0)  # the brick's 8 cells bound every interval
+    level = 0.1
+    fine = np.geomspace(1.0, 16.0, 2001)
+    return Breakdown("stored_steps_cap", "stored steps without their cap", "cap (render steps)", "relative error (worst)",
+                     factors, np.maximum(err, 1e-9), np.maximum(err[[2]].repeat(len(factors)), 1e-9),
+                     "keep the cap (max_factor = 4 render steps)", level,
+                     _crossing(fine, poisson_aliasing(np.minimum(fine * h, 8.0) / 2.0), level), _crossing(factors, err, level),
+                     theory=poisson_aliasing(intervals / 2.0), extra=dict(interval_over_width=intervals / 2.0))
+
+
+def bulk_lit(quick: bool = True) -> Breakdown:
+    """Bulk integration of a homogeneous cube under a directional light: refused; per-step stored steps instead.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    n, size = 9 if quick else 17, 4 if quick else 32
+    g = np.abs(np.linspace(-1, 1, n))
+    inside = (g[:, None, None] <= 0.5) & (g[None, :, None] <= 0.5) & (g[None, None, :] <= 0.5)
+    vol = Volume(inside.astype(float), (2 / (n - 1),) * 3, (-1, -1, -1), name="cube")
+    tf = TransferFunction.from_points([0.0, 0.2, 1.0], [0.0, 2.5, 10.0], [[0, 0, 0]] * 3, albedo=[[0.9] * 3] * 3)
+    scene = Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=25, elevation=30), background=(0.0, 0.0, 0.05),
+                  lights=(DirectionalLight((1.0, -0.6, -0.4), (3.0, 3.0, 3.0)),))
+    step = 0.04
+    refused = None
+    try:
+        render(scene, 4, 4, step=step, threshold=0, march=accel.stored_steps(accel.StepGrid(scene, 0.05, 2, bulk=True)))
+    except VolkitError as exc:
+        refused = str(exc)
+    ref = render(scene, size, size, step=step / 8, threshold=0).radiance
+    taus = np.array([0.4, 0.2])  # per-step stored steps tau_max / sigma_max: 0.04 and 0.02 in the cube
+    fixed = np.array([float(np.sqrt(np.mean((render(scene, size, size, step=step, threshold=0, march=accel.stored_steps(
+        accel.StepGrid(scene, tau_max=t, brick=2))).radiance - ref) ** 2))) for t in taus])
+    return Breakdown("bulk_lit", "bulk integration when lit (refused)", "tau_max of the per-step grid", "RMSE", taus,
+                     fixed, fixed, "per-step stored steps (bulk=False)", 0.0, None, None, refused=refused,
+                     extra=dict(peak=float(ref.max())))
+
+
+def mlem(quick: bool = True) -> Breakdown:
+    """MLEM on noisy and on noise-free counts of a 2D PET phantom: the error against the true activity per iteration.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    shape, iters = ((24, 24, 2), 60) if quick else ((48, 48, 2), 150)
+    act = pet.activity_phantom(shape=shape, bounds=((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5)))
+    truth = act.data
+
+    def curve(noise):
+        errs = []
+        scan = pet.pet_scan(act, counts=3e4, angles=36, seed=1, noise=noise)
+        pet.mlem(scan, iterations=iters, callback=lambda k, e: errs.append(
+            float(np.sqrt(np.mean((np.asarray(e).reshape(truth.shape) - truth) ** 2)) / np.sqrt(np.mean(truth**2)))))
+        return np.array(errs)
+
+    noisy, clean = curve(True), curve(False)
+    k = np.arange(1, iters + 1, dtype=float)
+    best = int(np.argmin(noisy))
+    return Breakdown("mlem", "MLEM's semi-convergence", "iteration", "relative RMSE of the activity", k, noisy, clean,
+                     f"stop at the minimum (iteration {best + 1}) or collect more counts", float(noisy[best]),
+                     None, float(best + 1), logx=True, logy=True, extra=dict(best=best + 1))
+
+
+def fbp_angles(quick: bool = True) -> Breakdown:
+    """FBP of a 2D Shepp-Logan slice from n angles, relative RMSE against the phantom.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    n = 32 if quick else 64
+    vol = ct.shepp_logan(shape=(n, n, 2), bounds=((-10.0, -10.0, -0.5), (10.0, 10.0, 0.5)))
+    counts = np.array([4, 8, 12, 24, 32, 50, 100] if quick else [4, 6, 8, 12, 16, 24, 32, 50, 64, 100, 150, 200])
+    n_det = n  # detector bins: the slice's width in voxels (radon's default spacing)
+    err = []
+    for a in counts:
+        rec = ct.fbp(ct.radon(vol, angles=int(a)))
+        err.append(float(np.sqrt(np.mean((rec.data - vol.data) ** 2)) / np.sqrt(np.mean(vol.data**2))))
+    err = np.array(err)
+    nyquist = math.pi / 2 * n_det
+    level = 1.02 * float(err[-1])  # within 2 % of the most angles' error: the angles no longer limit it
+    saturated = counts[np.flatnonzero(err <= level)[0]]
+    return Breakdown("fbp_angles", "FBP with few angles", "angles", "relative RMSE", counts.astype(float), err,
+                     None, f"at least (pi / 2) x detector bins = {nyquist:.0f} angles", level, nyquist, float(saturated),
+                     extra=dict(n_detector=n_det))
+
+
+#: Name -> entry, in the order the atlas shows them.
+ENTRIES = {f.__name__: f for f in (step_vs_feature, float32_exp, float32_products, termination, catmull_rom_overshoot,
+                                    majorant, ratio_tracking, adaptive_sheet, stored_steps_cap, bulk_lit, mlem, fbp_angles)}
+
+
+def figure(b: Breakdown):
+    """The entry's figure: its error curve with the theory and the fix, beside its picture where it has one.
+
+    Parameters
+    ----------
+    b : Breakdown
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    from .figures import readable_log_ticks
+
+    panels = 2 if b.picture is not None else 1
+    fig, axes = plt.subplots(1, panels + (1 if b.picture is not None else 0), figsize=(5.2 * (panels + (1 if b.picture else 0)) - 0.4 * panels, 4.2),
+                             squeeze=False)
+    axes = axes[0]
+    ax = axes[-1]
+    ax.plot(b.x, b.error, "o-", color="tab:red", ms=4, label="method")
+    if b.theory is not None:
+        ax.plot(b.x, np.maximum(b.theory, 1e-12) if b.logy else b.theory, "--", color="k", lw=1, label="theory")
+    if b.fixed is not None:
+        ax.plot(b.x, b.fixed, "s-", color="tab:blue", ms=3, label="fix")
+    if b.predicted is not None and np.isfinite(b.predicted) and b.x.min() <= b.predicted <= b.x.max():
+        ax.axvline(b.predicted, color="tab:green", ls=":", lw=1.5, label="predicted break")
+    if b.level and b.logy:
+        ax.axhline(b.level, color="0.6", lw=0.8)
+    if b.logx:
+        ax.set_xscale("log")
+        readable_log_ticks(ax.xaxis)
+    if b.logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(b.xlabel)
+    ax.set_ylabel(b.ylabel)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(b.title, fontsize=10)
+    if b.picture is not None:
+        for a, img, label in zip(axes[:2], b.picture, ("broken", "fixed")):
+            a.imshow(np.clip(img, 0, 1))
+            a.set_title(label, fontsize=9)
+            a.set_axis_off()
+    fig.text(0.5, 0.005, f"fix: {b.fix}" if b.refused is None else "refused; fix: " + b.fix, ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def run(out, names=None, quick: bool = False) -> list:
+    """Compute the atlas entries and write one figure per entry (``stability_NAME.png``) into ``out``.
+
+    Parameters
+    ----------
+    out : path
+    names : sequence of str, optional
+        Entries of :data:`ENTRIES` (default all).
+    quick : bool
+
+    Returns
+    -------
+    list of (Breakdown, Path)
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pathlib import Path
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    done = []
+    for name in names or ENTRIES:
+        if name not in ENTRIES:
+            raise VolkitError(f"unknown atlas entry {name!r}; choose from {', '.join(ENTRIES)}")
+        b = ENTRIES[name](quick=quick)
+        fig = figure(b)
+        path = out / f"stability_{name}.png"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100, format="png")
+        plt.close(fig)
+        done.append((b, path))
+    return done
+
+
+def _fmt(v):
+    return "-" if v is None else f"{v:.3g}"
+
+
+def _cmd(args):
+    for b, path in run(args.out, args.only or None, quick=args.quick):
+        print(f"{b.name:24} predicted break {_fmt(b.predicted):>8}  observed {_fmt(b.observed):>8}  "
+              f"{'refused; ' if b.refused else ''}fix: {b.fix}  -> {path}")
+    return 0
+
+
+def register(sub):
+    """Add ``volkit stability`` to the command line.
+
+    Parameters
+    ----------
+    sub : argparse subparsers
+
+    Returns
+    -------
+    None
+    """
+    p = sub.add_parser("stability", help="the stability atlas: every method at its breaking point, one figure each",
+                       description="Write stability_NAME.png per entry: the error curve, the theory and the fix.")
+    p.add_argument("--out", default="out/stability")
+    p.add_argument("--only", nargs="*", metavar="ENTRY", help=f"some entries only: {', '.join(ENTRIES)}")
+    p.add_argument("--quick", action="store_true", help="fewer points (seconds instead of a minute)")
+    p.set_defaults(func=_cmd)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    parser = argparse.ArgumentParser(prog="python -m volkit.stability")
+    register(parser.add_subparsers(dest="command"))
+    a = parser.parse_args(["stability"] + __import__("sys").argv[1:])
+    raise SystemExit(a.func(a))
