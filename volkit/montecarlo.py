@@ -140,10 +140,16 @@ def _check_rng(rng):
 
 
 def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
-    """Tentative collisions at rate sigma_max for all rays at once; see the module notes."""
+    """Tentative collisions at rate sigma_max for all rays at once; see the module notes.
+
+    The rays still in flight are kept as compact arrays (in their original order, so the random
+    numbers go to the same rays as with index gathers) and shrunk as rays leave or collide.
+    ``field`` may return ``None`` for the emission (ratio tracking needs sigma_t only; the caller
+    then classifies the collisions itself).
+    """
     o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
     d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
-    t = np.asarray(t_enter, dtype=np.float64).reshape(-1).copy()
+    t0 = np.asarray(t_enter, dtype=np.float64).reshape(-1)
     tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
     sigma_max = float(sigma_max)
     if not (np.isfinite(sigma_max) and sigma_max > 0):
@@ -151,33 +157,42 @@ def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
     n = len(o)
     weight = np.ones(n)  # ratio tracking: running product of null-collision probabilities
     collided = np.zeros(n, dtype=bool)
+    t_hit = tx.copy()
     value = np.zeros(n)
     sigma = np.zeros(n)
     emission = np.zeros((n, 3))
-    active = np.flatnonzero(tx > t)
+    idx = np.flatnonzero(tx > t0)  # the rays in flight, and their compact state:
+    o_a, d_a, t_a, tx_a, w_a = o[idx], d[idx], t0[idx].copy(), tx[idx], np.ones(idx.size)
     iters = 0
-    while active.size:
+    while idx.size:
         iters += 1
         if iters > _MAX_ITER:
             raise VolkitError("tracking did not finish; is sigma_max far too small for the chord length?")
-        t[active] += rng.exponential(1.0 / sigma_max, size=active.size)
-        inside = t[active] < tx[active]
-        active = active[inside]
-        if not active.size:
-            break
-        v, s, e = field(o[active] + t[active, None] * d[active])
+        t_a += rng.exponential(1.0 / sigma_max, size=idx.size)
+        inside = t_a < tx_a
+        if not inside.all():
+            if mode == "ratio":
+                weight[idx[~inside]] = w_a[~inside]
+                w_a = w_a[inside]
+            idx, o_a, d_a, t_a, tx_a = idx[inside], o_a[inside], d_a[inside], t_a[inside], tx_a[inside]
+            if not idx.size:
+                break
+        v, s, e = field(o_a + t_a[:, None] * d_a)
         if np.any(s > sigma_max * (1 + 1e-9)):
             raise VolkitError(f"sigma_t = {s.max():.4g} exceeds the majorant sigma_max = {sigma_max:.4g}; "
                               f"tracking is biased then: raise sigma_max to at least {s.max():.4g} (see volkit.montecarlo.majorant)")
         if mode == "ratio":
-            weight[active] *= 1.0 - s / sigma_max
+            w_a *= 1.0 - s / sigma_max
             continue
-        real = rng.random(active.size) < s / sigma_max
-        hit = active[real]
-        collided[hit] = True
-        value[hit], sigma[hit], emission[hit] = v[real], s[real], e[real]
-        active = active[~real]
-    return collided, np.where(collided, t, tx), value, sigma, emission, weight
+        real = rng.random(idx.size) < s / sigma_max
+        if real.any():
+            hit = idx[real]
+            collided[hit], t_hit[hit], value[hit], sigma[hit] = True, t_a[real], v[real], s[real]
+            if e is not None:
+                emission[hit] = e[real]
+            stay = ~real
+            idx, o_a, d_a, t_a, tx_a = idx[stay], o_a[stay], d_a[stay], t_a[stay], tx_a[stay]
+    return collided, t_hit, value, sigma, emission, weight
 
 
 def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
@@ -440,7 +455,7 @@ def _surface_event(scene, paths, t, index, normal, o, d, L, beta, transmit, rng,
 
 
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
-               classify="post", sigma_max=None, batch=65536, progress=None, backend="cpu", clip=None):
+               classify="post", sigma_max=None, batch=1 << 18, progress=None, backend="cpu", clip=None):
     """Render a scene by volumetric path tracing (see the module notes).
 
     Parameters
@@ -455,6 +470,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     clip : list of planes ``(normal, offset)``, optional
         Cut-aways (:mod:`volkit.clip`): every path segment and shadow ray is clipped to the kept
         region, so the removed medium neither scatters nor shadows.
+    batch : int
+        CPU: paths traced together (2^18 by default: larger arrays amortise numpy's per-call cost;
+        about 100 MB at the default, measured). The random streams, not the estimate, depend on it.
 
     Returns
     -------
@@ -488,6 +506,18 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     def field(p):
         return cls(vol, tf, p, recon)
 
+    if cls is _classify.post and tf.points is not None:  # piecewise linear: sigma_t alone, emission at collisions
+        tf_values, tf_sigma = tf.points[0], tf.points[1]
+
+        def tracked(p):  # the same sigma_t as field(p) (classify.post, np.interp of the control points)
+            value = recon(vol, p)
+            return value, np.interp(value, tf_values, tf_sigma), None
+
+        def emission_at(v):
+            return tf(v)[1]
+    else:
+        tracked, emission_at = field, None
+
     lower, upper = vol.bounds
     phase = scene.phase or _light.isotropic
     g = float(getattr(phase, "g", 0.0))
@@ -497,7 +527,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
 
     def transmit(x, to_light, dist):  # ratio-tracked shadow rays through the (clipped) medium
         te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
-        return ratio_tracking_transmittance(field, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
+        return ratio_tracking_transmittance(tracked, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
 
     o_all, d_all = scene.camera.rays(width, height)
     o_all, d_all = o_all.reshape(-1, 3), d_all.reshape(-1, 3)
@@ -518,7 +548,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
             ts, si, sn = _surfaces.first_hit(scene.surfaces, o[alive], d[alive])  # all inf without surfaces
             if scene.surfaces:
                 tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
-            hit, t, v, sig, emi = free_flight(field, o[alive], d[alive], te, tx, sigma_max, rng)
+            hit, t, v, sig, emi = free_flight(tracked, o[alive], d[alive], te, tx, sigma_max, rng)
+            if emission_at is not None and hit.any():
+                emi[hit] = emission_at(v[hit])
             on_surface = ~hit & np.isfinite(ts)
             if bounce == 0:  # the backdrop, seen directly
                 esc = alive[~hit & ~on_surface]
