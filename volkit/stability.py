@@ -308,7 +308,18 @@ def catmull_rom_overshoot(quick: bool = True) -> Breakdown:
 
 
 def ghost_scene(n=16):
-    """A unit cube of value 1 in a 0 volume, under a transfer function that is zero up to 1.0 (the data's maximum)."""
+    """A unit cube of value 1 in a 0 volume, under a transfer function that is zero up to 1.0 (the data's maximum).
+
+    Parameters
+    ----------
+    n : int
+        Nodes per axis.
+
+    Returns
+    -------
+    Scene
+        Only a reconstruction that overshoots 1.0 (Catmull-Rom) makes anything visible.
+    """
     g = np.abs(np.linspace(-1, 1, n))
     inside = (g[:, None, None] <= 0.5) & (g[None, :, None] <= 0.5) & (g[None, None, :] <= 0.5)
     vol = Volume(inside.astype(float), (2 / (n - 1),) * 3, (-1, -1, -1), name="cube")
