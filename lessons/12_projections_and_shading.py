@@ -63,6 +63,11 @@ ct = Scene(head, tissue, oblique, name="CT head")
 # largest value on almost every ray), the average (a thick radiograph-like
 # slab), and the DRR. The values are in the volume's units, 1/cm (the DRR's
 # line integral is dimensionless).
+#
+# **Exercise 20** (`exercises/ex20_mip.py`): write `mip_ray`, the maximum of
+# the data value at the interval midpoints of one ray (the intervals of
+# exercise 04); the given `mip` runs it for every pixel, so
+# `volkit.render(scene, 24, 24, march=mip).value` is your projection.
 
 # %%
 views = {"DVR (front to back)": volkit.render(ct, size, size, backend=BACKEND)}

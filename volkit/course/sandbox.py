@@ -130,6 +130,7 @@ REIMPLEMENTED = {
     "17": ("volkit.acquire.ultrasound.envelope",),
     "18": ("volkit.acquire.mri.density_compensation",),
     "19": ("volkit.acquire.ct.angle_weights",),
+    "20": ("volkit.project.project",),
     "22": ("volkit.surface.shade",),
 }
 
