@@ -36,6 +36,14 @@ def describe(scene):
 
 def render(scene):
     return volkit.render(scene, 6, 5).radiance
+
+
+def march_result():
+    """A marcher's result with the optional fields set: a projection's values, the evaluated count."""
+    from volkit.march import MarchResult
+
+    return MarchResult(np.ones((3, 3)), np.ones(3), np.arange(3), np.zeros(3, dtype=bool), np.ones(3), evaluated=5,
+                       value=np.array([0.5, -1.0, 2.0]))
 '''
 
 
@@ -126,3 +134,10 @@ def test_surfaces_and_the_spot_and_projective_lights_reach_the_worker(worker):
     same(want, got)
     assert [name for name, _ in got["surfaces"]] == ["Plane", "Sphere", "Mesh"] and len(got["lights"]) == 2
     np.testing.assert_allclose(worker.call("render", (scene,), {}), image, rtol=1e-12, atol=1e-15)
+
+
+def test_a_march_result_keeps_its_projected_values(worker):
+    """Exercise 20's marcher returns MarchResult.value (Image.value of a projection); the codec sent only the
+    compositing fields, so the grader's render got value None and failed a correct solution."""
+    got = worker.call("march_result", (), {})
+    assert np.array_equal(got.value, [0.5, -1.0, 2.0]) and got.evaluated == 5

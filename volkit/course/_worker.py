@@ -222,7 +222,8 @@ def main(argv):
                     "direction": np.asarray(x.direction) if x.oblique else None}
         if isinstance(x, MarchResult):
             return {"k": "marchresult", "v": {f: enc(getattr(x, f), depth + 1) for f in
-                                              ("radiance", "transmittance", "samples", "terminated", "depth", "record")}}
+                                              ("radiance", "transmittance", "samples", "terminated", "depth", "record",
+                                               "evaluated", "value")}}
         if isinstance(x, np.ndarray) and x.dtype.hasobject:
             try:
                 x = x.astype(np.float64)
