@@ -253,6 +253,30 @@ for ax, (title, mat) in zip(axes, mats):
 lesson.save(fig, "brdfs")
 
 # %% [markdown]
+# ## An isosurface inside the fog
+#
+# An isosurface of the data (lesson 09) can be a surface of the scene too:
+# `S.isosurface_mesh(volume, level)` meshes it with marching cubes, and the
+# mesh is shaded like any surface, by the scene's lights, through the fog,
+# with the fog in front of it and the surface's shadow on the floor. (Meshes
+# render on the CPU; the GPU takes planes and spheres. The fog here only
+# absorbs: a scattering fog would test every sample's shadow ray against
+# every triangle, about 40 times slower here.)
+
+# %%
+blob = gaussian_blobs(shape=(24, 24, 24), centers=[[0.0, 0.0, 0.0], [0.3, 0.25, 0.25]], sigmas=[0.3, 0.2])
+iso_mesh = S.isosurface_mesh(blob, 0.5, S.BlinnPhong((0.3, 0.5, 0.8), 0.3, 32))
+iso_scene = Scene(*fog(0.25, bounds=((-1.5, -1.5, -1.0), (1.5, 1.5, 1.5))),
+                  Camera.orbit(distance=4.2, azimuth=-40, elevation=25, fov=40), background=(0.02, 0.02, 0.03),
+                  lights=(Lt.PointLight((1.0, -1.0, 1.4), 30.0), Lt.AmbientLight(0.05)),
+                  surfaces=(iso_mesh, S.Plane((0, 0, -0.9), (0, 0, 1), S.Lambert(0.7))))
+n_iso = lesson.size(128, 32)
+img = volkit.render(iso_scene, n_iso, n_iso, step=0.04)
+fig, ax = plt.subplots(figsize=(5, 5))
+show(ax, img, f"isosurface (level 0.5, {len(iso_mesh.faces)} triangles) in fog")
+lesson.save(fig, "isosurface_in_fog")
+
+# %% [markdown]
 # ## Light that bounces: path tracing with surfaces (slide 44)
 #
 # The marcher stops at single scattering: light reaches the eye after one
