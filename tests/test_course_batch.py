@@ -6,6 +6,7 @@ student's grading is a real ``volkit grade`` process (runner and sandboxed worke
 
 import csv
 import io
+import os
 import re
 import shutil
 import zipfile
@@ -136,3 +137,48 @@ def test_a_batch_folder_needs_one_entry_per_student(tmp_path):
         list_submissions(tmp_path)
     with pytest.raises(VolkitError, match="holds no student folder"):
         list_submissions(tmp_path / "alice")
+
+
+def test_a_grading_that_runs_too_long_is_stopped_and_the_batch_goes_on(tmp_path, course):
+    from volkit.course.batch import BatchReport, _grade_one, batch_summary, gradebook_csv
+
+    (tmp_path / "hank").mkdir()
+    (tmp_path / "hank" / "ex03_raybox.py").write_text(_REGION.sub("    while True:\n        pass\n", STUB))
+    # The per-call time limit (30 s) is longer than the student's whole allowance (2 s): --student-timeout stops it
+    # (one student's grading, as the batch runs it, without the batch's one-time bytecode warm-up).
+    hank = _grade_one("hank", tmp_path / "hank", tmp_path / "out", tmp_path, ["--root", str(course), "--time-limit", "30"], 2)
+    assert hank.status == "failed" and "did not finish within 2 s" in hank.problem
+    report = BatchReport(tmp_path, tmp_path / "out", [("03", "ex03_raybox")], [hank])
+    assert "hank  NOT GRADED: the grading did not finish within 2 s" in batch_summary(report)
+    assert list(csv.reader(io.StringIO(gradebook_csv(report))))[1] == ["hank", "hank", "", ""]
+
+
+def test_stopping_a_grading_stops_the_sessions_it_started(tmp_path):
+    """A grading's test runner and worker run in sessions of their own: killing the grading's process group alone
+    leaves them running; stop_tree follows the process tree."""
+    import subprocess
+    import sys
+    import time
+
+    from volkit.course.batch import _descendants, stop_tree
+
+    inner = "import subprocess, sys, time; subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'], start_new_session=True); time.sleep(60)"
+    outer = subprocess.Popen([sys.executable, "-c", inner], start_new_session=True)
+    deadline = time.monotonic() + 30
+    while len(_descendants(outer.pid)) < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    (runner,) = _descendants(outer.pid)
+    assert os.getpgid(runner) != os.getpgid(outer.pid)  # a session of its own, out of reach of killpg(outer)
+    stop_tree(outer.pid)
+    outer.wait(timeout=10)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{runner}/stat") as f:
+                if f.read().rsplit(")", 1)[1].split()[0] == "Z":
+                    break  # killed, waiting for init to reap it
+        except FileNotFoundError:
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail("the runner outlived its grading")

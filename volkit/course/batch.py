@@ -184,6 +184,47 @@ def _last_error(log: str) -> str:
     return line.removeprefix("volkit: error: ")[:600]
 
 
+def _descendants(pid: int) -> list[int]:
+    """The processes below ``pid`` (children, theirs, ...), read from ``/proc``; [] where there is none."""
+    parents = {}
+    try:
+        names = os.listdir("/proc")
+    except OSError:
+        return []
+    for name in names:
+        if name.isdigit():
+            try:
+                with open(f"/proc/{name}/stat") as f:
+                    parents[int(name)] = int(f.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+    found, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        kids = [c for c, pp in parents.items() if pp == p]
+        found += kids
+        todo += kids
+    return found
+
+
+def stop_tree(pid: int):
+    """Kill the grading ``pid`` and everything it started: its test runner and worker run in sessions of their own,
+    so killing its process group alone would leave them running. Two passes catch a worker started meanwhile.
+
+    Parameters
+    ----------
+    pid : the ``volkit grade`` process (a session leader)
+    """
+    for _ in range(2):
+        procs = _descendants(pid)
+        for p in [pid, *procs]:
+            for kill in (lambda q: os.killpg(os.getpgid(q), signal.SIGKILL), lambda q: os.kill(q, signal.SIGKILL)):
+                try:
+                    kill(p)
+                except (ProcessLookupError, PermissionError, OSError):
+                    pass
+
+
 def _grade_one(sid: str, source: Path, out: Path, scratch: Path, args: list, timeout: float | None) -> StudentResult:
     res = StudentResult(sid, str(source), folder=f"students/{sid}")
     folder = out / "students" / sid
@@ -211,7 +252,7 @@ def _grade_one(sid: str, source: Path, out: Path, scratch: Path, args: list, tim
         try:
             code = proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+            stop_tree(proc.pid)
             proc.wait()
             code = None
     res.seconds = time.monotonic() - t0
