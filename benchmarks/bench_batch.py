@@ -32,23 +32,10 @@ sys.path.insert(0, str(ROOT))
 
 def _tree_rss(pid: int) -> int:
     """Resident bytes of ``pid`` and all its descendants (Linux /proc)."""
-    parents = {}
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            try:
-                with open(f"/proc/{d}/stat") as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                parents[int(d)] = int(fields[1])
-            except (OSError, IndexError, ValueError):
-                continue
-    tree, todo = {pid}, [pid]
-    while todo:
-        p = todo.pop()
-        kids = [c for c, pp in parents.items() if pp == p and c not in tree]
-        tree.update(kids)
-        todo += kids
+    from volkit.course.batch import _descendants
+
     total = 0
-    for p in tree:
+    for p in [pid, *_descendants(pid)]:
         try:
             with open(f"/proc/{p}/statm") as f:
                 total += int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
