@@ -717,7 +717,7 @@ def register(sub):
     """
     p = sub.add_parser("stability", help="the stability atlas: every method at its breaking point, one figure each",
                        description="Write stability_NAME.png per entry: the error curve, the theory and the fix.")
-    p.add_argument("--out", default="out/stability")
+    p.add_argument("--out", default="out/stability", help="folder for the figures (default out/stability/)")
     p.add_argument("--only", nargs="*", metavar="ENTRY", help=f"some entries only: {', '.join(ENTRIES)}")
     p.add_argument("--quick", action="store_true", help="fewer points (seconds instead of a minute)")
     p.set_defaults(func=_cmd)
