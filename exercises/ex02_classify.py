@@ -35,10 +35,14 @@ def post(volume, transfer, points, reconstruct):
 def pre(volume, transfer, points, reconstruct):
     """Pre-classification: first classify every voxel, then interpolate the optical properties.
 
-    Apply ``transfer`` to ``volume.data``, put sigma_t and the three emission
-    channels into one 4-channel volume on the same grid
-    (``volume.with_data(array of shape (nx, ny, nz, 4))``) and reconstruct
-    that at the points. ``value`` is still the reconstructed data value.
+    Apply ``transfer`` to ``volume.data``, put sigma_t and the three channels of
+    sigma_t * emission (opacity-weighted colour) into one 4-channel volume on the
+    same grid (``volume.with_data(array of shape (nx, ny, nz, 4))``) and
+    reconstruct that at the points. The emission is the reconstructed
+    sigma_t * emission divided by the reconstructed sigma_t, and 0 where that
+    sigma_t is 0 (nothing absorbs, nothing emits): a transparent voxel then adds
+    no colour (lesson 04, colour bleeding). ``value`` is still the reconstructed
+    data value. (With the linear filters here no clipping is needed.)
     """
     # YOUR CODE HERE (replace the raise)
     raise NotImplementedError('Exercise 02 (transfer-function lookup with pre- and post-classification): pre() is not implemented; write it in exercises/ex02_classify.py (read lessons/04_classification.py)')

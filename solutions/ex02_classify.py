@@ -37,15 +37,23 @@ def post(volume, transfer, points, reconstruct):
 def pre(volume, transfer, points, reconstruct):
     """Pre-classification: first classify every voxel, then interpolate the optical properties.
 
-    Apply ``transfer`` to ``volume.data``, put sigma_t and the three emission
-    channels into one 4-channel volume on the same grid
-    (``volume.with_data(array of shape (nx, ny, nz, 4))``) and reconstruct
-    that at the points. ``value`` is still the reconstructed data value.
+    Apply ``transfer`` to ``volume.data``, put sigma_t and the three channels of
+    sigma_t * emission (opacity-weighted colour) into one 4-channel volume on the
+    same grid (``volume.with_data(array of shape (nx, ny, nz, 4))``) and
+    reconstruct that at the points. The emission is the reconstructed
+    sigma_t * emission divided by the reconstructed sigma_t, and 0 where that
+    sigma_t is 0 (nothing absorbs, nothing emits): a transparent voxel then adds
+    no colour (lesson 04, colour bleeding). ``value`` is still the reconstructed
+    data value. (With the linear filters here no clipping is needed.)
     """
     # BEGIN SOLUTION
     sigma_voxels, emission_voxels = transfer(volume.data)
-    optical = volume.with_data(np.concatenate([sigma_voxels[..., None], emission_voxels], axis=-1))
+    weighted = sigma_voxels[..., None] * emission_voxels
+    optical = volume.with_data(np.concatenate([sigma_voxels[..., None], weighted], axis=-1))
     props = reconstruct(optical, points)
+    sigma_t = props[..., 0]
+    # where nothing in reach absorbs, the weighted colour is 0 as well: divide by 1 there
+    emission = props[..., 1:4] / np.where(sigma_t > 0, sigma_t, 1.0)[..., None]
     value = reconstruct(volume, points)
-    return value, props[..., 0], props[..., 1:4]
+    return value, sigma_t, emission
     # END SOLUTION

@@ -69,16 +69,18 @@ def test_the_rule_is_capped_and_says_why():
     assert step == grid / MAX_REFINEMENT
 
 
-def test_only_post_classification_follows_the_transfer_function():
-    """Pre-classification and pre-integration see the grid's frequencies only (voxels or whole segments), and so
-    does nearest reconstruction."""
+def test_preintegration_and_nearest_reconstruction_keep_the_grid_step():
+    """Pre-integration integrates whole segments; nearest reconstruction is constant per voxel, so no transfer-function
+    feature lies between two voxels' samples. Pre-classification takes the rule like post-classification (and like a
+    classifier of one's own, which renders as the library's does)."""
     scene = _ramp(_spike(4))
-    for classify in ("pre", "preintegrated", volkit.preintegrate.Preintegrated(n=64)):
+    for classify in ("preintegrated", volkit.preintegrate.Preintegrated(n=64)):
         assert resolve_step(scene, classify=classify) == 0.5
-    assert volkit.render(scene, 2, 2, classify="pre", progress=False).info["step"] == 0.5
-    # nearest reconstruction is constant per voxel: no transfer-function feature lies between two voxels' samples
     assert volkit.render(scene, 2, 2, reconstruct="nearest", progress=False).info["step"] == 0.5
     assert default_step(scene.volume) == 0.5  # no transfer function: the grid's rule
+    rule = 16 * 4 / 255
+    for classify in ("post", "pre", volkit.classify.pre):
+        assert volkit.render(scene, 2, 2, classify=classify, progress=False).info["step"] == pytest.approx(rule, rel=1e-12)
 
 
 def test_gpu_takes_the_same_default_step(gpu_context):

@@ -137,13 +137,15 @@ def feature_width(transfer, n: int = 256) -> float:
 
 
 def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int = 3) -> float:
-    """The default sample distance: the grid's rule, and under post-classification the transfer function's too.
+    """The default sample distance: the grid's rule, and where points are classified the transfer function's too.
 
     *The grid*: half the smallest voxel spacing, two samples per cell, the Nyquist rate of trilinear
     reconstruction along any direction (its pieces are one cell long).
 
-    *The transfer function* (post-classification only: pre-classification and pre-integration classify
-    voxels or whole segments, so only the grid's frequencies reach the marcher): the classified signal
+    *The transfer function* (every classification that samples points; not pre-integration, which
+    integrates whole segments; pre-classification would need only the grid's rate, but takes the same
+    step so that a classifier of one's own, which volkit cannot inspect, renders like the library's): the
+    classified signal
     ``sigma_t(v(t))`` holds the transfer function's features squeezed by the data's gradient. A feature
     spans at least ``2 w`` in value (:func:`feature_width`, from ``sigma_t``), at most ``2 w / G`` along a ray where the
     gradient is ``G`` (:func:`steepest_gradient`); two samples across it, as the grid rule takes two per
@@ -164,9 +166,9 @@ def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int
     transfer : TransferFunction, optional
         None: the grid's rule alone (also for multi-channel volumes).
     classify : str, callable or None
-        The render's classification: the transfer-function rule applies to ``"post"`` (and callables, which
-        classify like it) only; None: a render that does not integrate the transfer function along a
-        continuous value (an isosurface, a projection, nearest reconstruction: constant per voxel).
+        The render's classification: the transfer-function rule applies to all but ``"preintegrated"``;
+        None: a render that does not integrate the transfer function along a continuous value (an
+        isosurface, a projection, nearest reconstruction: constant per voxel).
     stacklevel : int
         For the cap's warning.
 
@@ -180,8 +182,8 @@ def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int
     Shading", Graphics Hardware 2001 (section 2: the Nyquist frequency of the classified signal).
     """
     grid = 0.5 * float(volume.spacing.min())
-    if (transfer is None or classify is None or volume.data.ndim != 3 or (isinstance(classify, str) and classify != "post")
-            or registry.kind_of(classify)):
+    if (transfer is None or classify is None or volume.data.ndim != 3 or classify == "preintegrated"
+            or registry.kind_of(classify) == "preintegrated"):
         return grid
     G = steepest_gradient(volume)
     w = feature_width(transfer)

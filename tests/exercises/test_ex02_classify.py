@@ -77,11 +77,14 @@ def test_pre_equals_post_for_an_affine_transfer_function(load_impl):
     vol = Volume(rng.uniform(size=(5, 4, 6)), spacing=(0.5, 0.4, 0.3))
     lo, hi = vol.bounds
     pts = lo + rng.uniform(size=(100, 3)) * (hi - lo)
-    # RAMP is affine on [0, 1] and trilinear weights sum to one, so classifying
-    # before or after interpolating gives the same result; rounding only (< 1e-12).
+    # RAMP's sigma_t is affine on [0, 1] and trilinear weights sum to one, so classifying
+    # before or after interpolating gives the same sigma_t; rounding only (< 1e-12).
     a, b = mod.pre(vol, RAMP, pts, trilinear), mod.post(vol, RAMP, pts, trilinear)
     assert_close(a[1], b[1], atol=1e-12, name="pre vs post sigma_t (affine transfer function)", inputs=pts, input_names=["point"])
-    assert_close(a[2], b[2], atol=1e-12, name="pre vs post emission (affine transfer function)", inputs=pts, input_names=["point"])
+    # The colour is opacity-weighted: the same as post where every voxel has the same sigma_t (equal weights).
+    flat = TransferFunction.from_points([0.0, 1.0], [2.0, 2.0], [[0.1, 0.2, 0.3], [1.0, 0.5, 0.0]])
+    a, b = mod.pre(vol, flat, pts, trilinear), mod.post(vol, flat, pts, trilinear)
+    assert_close(a[2], b[2], atol=1e-12, name="pre vs post emission (constant sigma_t)", inputs=pts, input_names=["point"])
 
 
 @pytest.mark.points(1)
