@@ -277,3 +277,9 @@ lesson.save(fig, "multi_volume")
 # **Exercise 2** (`exercises/ex02_classify.py`): implement the transfer-function
 # lookup and both classification orders, `pre` and `post`, with the signature
 # `classify(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)`.
+#
+# **Exercise 21** (`exercises/ex21_preintegration.py`): one entry of the
+# pre-integration table by brute force, `segment(transfer, front, back, length,
+# pieces)`: cut the segment into pieces, classify their middles and composite
+# them front to back; `volkit.preintegrate.preintegration_table` computes all
+# entries at once.

@@ -61,7 +61,7 @@ from ._errors import VolkitError
 from ._transfer import TransferFunction
 from .classify import post
 
-__all__ = ["PreintegrationTable", "preintegration_table", "lookup", "span_integrals", "Preintegrated", "PreintegratedField", "preintegrated"]
+__all__ = ["PreintegrationTable", "preintegration_table", "lookup", "span_integrals", "segment", "Preintegrated", "PreintegratedField", "preintegrated"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,6 +361,49 @@ def _build(nodes, domain, step, substeps) -> PreintegrationTable:
             emission[a, b, 1] = zero[a, b] + colour - zero_pieces[a, b]
     emission[..., 1, :] = np.maximum(emission[..., 1, :], 0.0)
     return PreintegrationTable(tuple(domain), step, sigma, emission)
+
+
+def segment(transfer, front: float, back: float, length: float, pieces: int = 64):
+    """Emission and absorption of ``transfer`` along one segment whose value runs linearly from ``front`` to ``back``.
+
+    The segment is cut into ``pieces`` equal parts, each composited front to back with the transfer function at
+    its middle (slide 36 along the segment): the numbers one entry of a pre-integration table holds, by brute force.
+    The optical depth is exact where ``sigma_t`` is linear over each piece; the colour is second order in
+    ``length / pieces``. :func:`preintegration_table` computes every entry at once, faster and more accurately.
+
+    Parameters
+    ----------
+    transfer : TransferFunction
+    front, back : float
+        The data value at the segment's start (the side the ray enters) and end.
+    length : float
+        The segment's length in world units, >= 0.
+    pieces : int
+        Parts the segment is cut into, >= 1.
+
+    Returns
+    -------
+    tau : float
+        The optical depth: ``exp(-tau)`` is the segment's transmittance.
+    colour : (3,) ndarray
+        The radiance it emits towards the ray's origin (its own attenuation included).
+
+    Examples
+    --------
+    >>> from volkit import TransferFunction
+    >>> tf = TransferFunction.from_points([0, 1], sigma_t=[2, 2], emission=[[1, 0.5, 0], [1, 0.5, 0]])
+    >>> tau, colour = segment(tf, 0.2, 0.7, 0.5)
+    >>> round(tau, 12), np.round(colour, 6).tolist()  # a homogeneous segment: Beer's law
+    (1.0, [0.632121, 0.31606, 0.0])
+    """
+    pieces, length = int(pieces), float(length)
+    if pieces < 1 or not (np.isfinite(length) and length >= 0):
+        raise VolkitError(f"segment: pieces must be >= 1 and length a finite number >= 0, got {pieces}, {length!r}")
+    t = (np.arange(pieces) + 0.5) / pieces
+    sigma, emission = transfer(front + (back - front) * t)
+    b = np.exp(-sigma * (length / pieces))
+    before = np.concatenate([[1.0], np.cumprod(b)[:-1]])  # T in front of each piece
+    return float(np.sum(sigma) * length / pieces), (before * (1.0 - b)) @ emission
 
 
 @dataclass(frozen=True, eq=False)

@@ -131,6 +131,7 @@ REIMPLEMENTED = {
     "18": ("volkit.acquire.mri.density_compensation",),
     "19": ("volkit.acquire.ct.angle_weights",),
     "20": ("volkit.project.project",),
+    "21": ("volkit.preintegrate.segment",),
     "22": ("volkit.surface.shade",),
 }
 
