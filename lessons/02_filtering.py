@@ -86,17 +86,25 @@ lesson.save(fig, "window_level")
 # Three filters on the noisy scan, compared with the phantom (which we know here):
 #
 # * **Gaussian**: a weighted mean of the neighbourhood; removes noise and blurs edges.
-# * **Median**: the middle value of the 3x3x3 neighbourhood; removes outliers, keeps steps.
+# * **Median**: the middle value of the 3x3x3 neighbourhood; removes outliers, keeps steps,
+#   but erases any structure thinner than half its window (two voxels), as the skull is here.
 # * **Bilateral** (exercise 9): a Gaussian whose weights also fall with the *value* difference,
 #   so it averages within tissues but not across edges (Tomasi & Manduchi 1998).
 #
-# The table reports the RMSE inside the head and the noise (standard deviation) inside the
-# uniform brain tissue; the figure uses the subdural window (W 200, L 75).
+# The table reports the error against the phantom in two places, because the filters trade one
+# for the other: in the **soft tissue** inside the skull, what denoising is for, and in the
+# **skull band** (the bone and the voxels next to it), a shell only one to three voxels thick
+# here, whose +1000 HU step any blurring filter spreads out. Over the whole head the skull
+# band's errors, several times those in the tissue, dominate the RMSE, so a single number
+# would rank the Gaussian and the median below the noisy scan. It also gives the noise (standard deviation)
+# inside the uniform brain tissue; the figure uses the subdural window (W 200, L 75).
 
 # %%
-from scipy.ndimage import binary_erosion  # noqa: E402
+from scipy.ndimage import binary_dilation, binary_erosion  # noqa: E402
 
 head = truth_mu.data > 0
+skull = binary_dilation(truth_hu.data > 300, np.ones((3, 3, 1))) & head  # bone and its in-plane neighbours
+tissue = head & ~skull
 brain = binary_erosion(np.abs(truth_hu.data - 40) < 1, np.ones((3, 3, 1)), iterations=2)
 h = loaded.spacing[0]
 candidates = {
@@ -107,12 +115,14 @@ candidates = {
 }
 fig, axes = plt.subplots(1, 5, figsize=(14, 3.2))
 show(axes[0], filters.window_level(truth_hu, preset="subdural"), "phantom", cmap="gray", vmin=0, vmax=1)
-print(f"{'filter':18s} {'RMSE (HU)':>10s} {'brain noise (HU)':>17s}")
+print(f"{'filter':18s} {'RMSE tissue (HU)':>17s} {'RMSE skull (HU)':>16s} {'brain noise (HU)':>17s}")
 for ax, (name, vol) in zip(axes[1:], candidates.items()):
-    rmse = np.sqrt(np.mean((vol.data - truth_hu.data)[head] ** 2))
+    err = vol.data - truth_hu.data
+    rmse_tissue, rmse_skull = (np.sqrt(np.mean(err[m] ** 2)) for m in (tissue, skull))
     noise = vol.data[brain].std()
-    print(f"{name:18s} {rmse:10.1f} {noise:17.1f}")
-    show(ax, filters.window_level(vol, preset="subdural"), f"{name}\nRMSE {rmse:.0f} HU, noise {noise:.0f} HU",
+    print(f"{name:18s} {rmse_tissue:17.1f} {rmse_skull:16.1f} {noise:17.1f}")
+    show(ax, filters.window_level(vol, preset="subdural"),
+         f"{name}: noise {noise:.0f} HU\nRMSE tissue {rmse_tissue:.0f} HU, skull {rmse_skull:.0f} HU",
          cmap="gray", vmin=0, vmax=1)
 lesson.save(fig, "denoising")
 

@@ -114,6 +114,41 @@ def test_bilateral_preserves_edges_better_than_gaussian():
     assert step_b > 0.9 and step_g < 0.6
 
 
+def test_denoisers_lower_the_tissue_error_of_the_quick_lesson_ct():
+    """Lesson 2's noise-reduction table in quick mode (64x64 Shepp-Logan, 90 angles, 2e4 photons; its two
+    middle slices): each denoiser lowers the error against the clean phantom in the soft tissue. Over the
+    whole head the Gaussian and the median raise it: the skull, one to three voxels thick at +1000 HU, is
+    spread out by any blurring filter and its band dominates the head's RMSE, which is why the lesson once
+    ranked them below the noisy scan (208 and 160 against 121 HU). The bilateral keeps that band as it was.
+    Every comparison is between errors that differ by ten HU or more; over seeds 0..5 each RMSE moves by
+    under 1 HU, so the seed chosen does not decide any of them."""
+    import warnings
+
+    from scipy.ndimage import binary_dilation
+
+    from volkit.acquire import ct
+
+    mu = ct.shepp_logan((64, 64, 2), bounds=((-10, -10, -0.5), (10, 10, 0.5)), supersample=2)
+    truth = ct.mu_to_hu(mu.data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rec = ct.fbp(ct.add_photon_noise(ct.radon(mu, 90), 2e4, seed=0))
+    scan = rec.with_data(ct.mu_to_hu(rec.data))
+    h = scan.spacing[0]
+    head = mu.data > 0
+    skull = binary_dilation(truth > 300, np.ones((3, 3, 1))) & head
+    tissue = head & ~skull
+    rmse = {name: {region: np.sqrt(np.mean((v.data - truth)[mask] ** 2))
+                   for region, mask in (("tissue", tissue), ("skull", skull), ("head", head))}
+            for name, v in (("noisy", scan), ("gaussian", filters.gaussian(scan, h)),
+                            ("median", filters.median(scan, 3)), ("bilateral", filters.bilateral(scan, 1.5 * h, 80.0)))}
+    for name in ("gaussian", "median", "bilateral"):
+        assert rmse[name]["tissue"] < rmse["noisy"]["tissue"], (name, rmse)
+    for name in ("gaussian", "median"):  # the cause: blurred skull, dominating the head
+        assert rmse[name]["skull"] > rmse["noisy"]["skull"] and rmse[name]["head"] > rmse["noisy"]["head"], (name, rmse)
+    assert rmse["bilateral"]["skull"] < min(rmse["gaussian"]["skull"], rmse["median"]["skull"]), rmse
+
+
 def test_window_level_closed_form_and_report():
     hu = Volume(np.linspace(-1000, 1000, 101).reshape(101, 1, 1).repeat(2, 1).repeat(2, 2))
     out, rep = filters.window_level(hu, preset="brain", return_report=True)  # W80 L40: 0..80 HU
