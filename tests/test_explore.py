@@ -144,3 +144,39 @@ def test_marcher_control_switches_render_and_trace_together(gpu_context):
             ex.set_march("stored_steps")
     finally:
         ex.close()
+
+
+
+def test_lit_scene_renders_whole_in_the_explorer(gpu_context):
+    """The explorer's image of a lit scene is the scene's render: its lights, phase and surfaces pass through.
+
+    The scene: the smoke_floor preset (a spot and an ambient light, a floor and a ball) with a forward
+    Henyey-Greenstein phase (g = 0.6) instead of its isotropic default, so a dropped phase shows too. References: the
+    same scene rendered by volkit.gpu.render (identical inputs, the same shader: bitwise equal) and by the CPU twin
+    (tests/test_gpu_light.py's parity tolerance, 2e-3 per pixel: float32 rounding and rare termination ties). Before
+    the fix the explorer rebuilt the Scene without lights, phase and surfaces: an unlit image without the floor.
+    A matplotlib Figure without pyplot has a canvas that does not draw, which keeps the test fast.
+    """
+    import dataclasses
+
+    from matplotlib.figure import Figure
+
+    from volkit.gpu.explore import Explorer
+
+    scene = dataclasses.replace(volkit.load_scene("smoke_floor"), phase=volkit.light.henyey_greenstein(0.6))
+    ex = Explorer(scene, 16, 16, seed=3, fig=Figure())
+    try:
+        kw = dict(seed=3, **ex.stages)
+        assert np.array_equal(ex.image.radiance, gpu.render(scene, 16, 16, **kw).radiance)
+        cpu_img = volkit.render(gpu.cpu_twin(scene), 16, 16, **kw)
+        assert np.abs(ex.image.radiance - cpu_img.radiance).max() <= 2e-3
+        # the phase matters here: the isotropic render differs by far more than the tolerance
+        iso = gpu.render(dataclasses.replace(scene, phase=None), 16, 16, **kw)
+        assert np.abs(iso.radiance - cpu_img.radiance).max() > 2e-2
+        # A control keeps them: a new transfer preset changes the transfer function only.
+        ex.set_preset("coolwarm")
+        rs = ex.render_scene
+        assert rs.transfer.name == "coolwarm" and rs.camera is scene.camera and rs.phase is scene.phase
+        assert [id(x) for x in rs.lights + rs.surfaces] == [id(x) for x in scene.lights + scene.surfaces]
+    finally:
+        ex.close()

@@ -27,6 +27,8 @@ lessons can drive it without a window.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .. import TransferFunction, load_scene, registry, trace_pixel
@@ -239,13 +241,10 @@ class Explorer:
 
     @property
     def render_scene(self) -> Scene:
-        """The scene with the transfer function picked in the window."""
-        if self.preset == "scene":
-            tf = self.base_transfer
-        else:
-            tf = self._preset_tf
-        return Scene(self.scene.volume, tf, self.scene.camera, self.scene.background, name=self.scene.name,
-                     options=self.scene.options)
+        """The scene with the transfer function picked in the window; everything else (lights, phase, surfaces,
+        camera, background, options) is the scene's own."""
+        tf = self.base_transfer if self.preset == "scene" else self._preset_tf
+        return dataclasses.replace(self.scene, transfer=tf)
 
     def rerender(self):
         """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel.
