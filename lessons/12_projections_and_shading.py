@@ -48,11 +48,15 @@ size = lesson.image(192, 40)
 n_ct = lesson.size(96, 32)
 head = shepp_logan(shape=(n_ct, n_ct, n_ct))  # attenuation mu in 1/cm, world units cm
 BACKEND = "cpu" if lesson.quick or not gpu.available()[0] else "gpu"
-# skin and soft tissue faint and warm, the skull bright: emission-absorption (unlit) DVR
-values = [0.0, 0.15, 0.19, 0.21, 0.3, 0.36, 0.4]
-colours = np.array([[0, 0, 0], [0, 0, 0], [0.9, 0.45, 0.35], [0.9, 0.5, 0.4], [0.9, 0.5, 0.4], [1.0, 0.97, 0.9],
-                    [1.0, 0.97, 0.9]])
-tissue = TransferFunction.from_points(values, [0, 0, 0.08, 0.1, 0.1, 2.0, 4.0], colours)
+# CSF (ventricles, 0.192 1/cm) blue, brain (0.198) faint, the tumours (0.201-0.203) orange, the skull (0.38)
+# pale and half transparent: emission-absorption (unlit) DVR
+values = [0.0, 0.17, 0.19, 0.194, 0.197, 0.199, 0.201, 0.205, 0.3, 0.36, 0.4]
+colours = np.array([[0, 0, 0], [0, 0, 0], [0.3, 0.5, 1.0], [0.3, 0.5, 1.0], [0.6, 0.35, 0.3], [0.6, 0.35, 0.3],
+                    [1.0, 0.6, 0.1], [1.0, 0.6, 0.1], [0, 0, 0], [0.9, 0.9, 0.85], [0.9, 0.9, 0.85]])
+extinction = [0, 0, 1.0, 1.0, 0.04, 0.04, 1.5, 1.5, 0.0, 0.5, 0.8]
+tissue = TransferFunction.from_points(values, extinction, colours)
+STEP = 0.25 * float(head.spacing.min())  # half the grid's Nyquist step: the sharp features above alias less
+SEED = 1  # jittered samples: the remaining wood-grain rings become noise
 oblique = Camera.orbit(distance=42.0, azimuth=35, elevation=20, fov=35)
 ct = Scene(head, tissue, oblique, name="CT head")
 
@@ -70,9 +74,9 @@ ct = Scene(head, tissue, oblique, name="CT head")
 # `volkit.render(scene, 24, 24, march=mip).value` is your projection.
 
 # %%
-views = {"DVR (front to back)": volkit.render(ct, size, size, backend=BACKEND)}
+views = {"DVR (front to back)": volkit.render(ct, size, size, step=STEP, seed=SEED, backend=BACKEND)}
 for name in ("mip", "average", "drr"):
-    views[name] = volkit.render(ct, size, size, march=name, backend=BACKEND)
+    views[name] = volkit.render(ct, size, size, march=name, step=STEP, backend=BACKEND)
 fig, axes = plt.subplots(1, 4, figsize=(15, 3.8), gridspec_kw={"wspace": 0.35})
 axes[0].imshow(views["DVR (front to back)"].display)
 axes[0].set_title("DVR (front to back)")
@@ -104,7 +108,7 @@ top = Scene(head, tissue, axial, name="axial slab")
 window = (0.185, 0.205)  # soft tissue: CSF 0.192, brain 0.198, tumours 0.20 (1/cm)
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), gridspec_kw={"wspace": 0.4})
 for ax, name in zip(axes, ("mip", "minip", "average")):
-    img = volkit.render(top, size, size, march=name, clip=slab, backend=BACKEND)
+    img = volkit.render(top, size, size, march=name, clip=slab, step=STEP, backend=BACKEND)
     lo, hi = (0.0, 0.4) if name == "mip" else window
     im = ax.imshow(img.value, cmap="gray", vmin=lo, vmax=hi)
     fig.colorbar(im, ax=ax, fraction=0.046, ticks=np.linspace(lo, hi, 3), format="%.3f")
@@ -164,21 +168,21 @@ print(f"DRR vs radon: max |difference| {np.abs(diff).max():.2e} of line integral
 
 # %%
 sun = Lt.DirectionalLight(direction=(-0.5, 0.6, -0.6), irradiance=(2.5, 2.4, 2.2))
-scatter_tf = TransferFunction.from_points(values, [0, 0, 0.08, 0.1, 0.1, 2.0, 4.0], np.zeros((7, 3)),
+scatter_tf = TransferFunction.from_points(values, extinction, np.zeros_like(colours),
                                           albedo=np.minimum(colours, 0.95))  # the same colours, scattered
 lit = Scene(head, tissue, oblique, lights=(sun, Lt.AmbientLight(radiance=(0.08, 0.08, 0.1))))
 scattering = Scene(head, scatter_tf, oblique, lights=lit.lights)
 s2 = lesson.image(128, 32)
 repeats = lesson.size(3, 2)
 runs = {
-    "emission-absorption": lambda: volkit.render(ct, s2, s2, backend=BACKEND),
-    "gradient shading": lambda: volkit.render(lit, s2, s2, shading="phong", backend=BACKEND),
-    "shadow rays": lambda: volkit.render(scattering, s2, s2, backend=BACKEND),
+    "emission-absorption": lambda: volkit.render(ct, s2, s2, step=STEP, seed=SEED, backend=BACKEND),
+    "gradient shading": lambda: volkit.render(lit, s2, s2, step=STEP, seed=SEED, shading="phong", backend=BACKEND),
+    "shadow rays": lambda: volkit.render(scattering, s2, s2, step=STEP, seed=SEED, backend=BACKEND),
 }
 timed = {name: lesson.timed(fn, repeats=repeats) for name, fn in runs.items()}
 fig, axes = plt.subplots(1, 3, figsize=(12, 4.2))
 for ax, (name, (seconds, img)) in zip(axes, timed.items()):
-    ax.imshow(volkit.post.srgb(volkit.post.reinhard(1.5 * img.radiance)))
+    ax.imshow(volkit.post.srgb(volkit.post.reinhard(img.radiance)))
     ax.set_title(f"{name}: {seconds * 1e3:.0f} ms")
     ax.set_axis_off()
 lesson.save(fig, "shading")
@@ -197,15 +201,16 @@ for name, (seconds, _) in timed.items():
 # both engines, and the samples start exactly on the cut. Lit renders end
 # their shadow rays where they leave the kept region: the removed half casts
 # no shadow. Here the half of the head facing the camera is cut away and the
-# rest gradient-shaded; the cut face shows the brain, the ventricles and the
-# skull's thickness.
+# rest gradient-shaded; the cut opens the skull onto the ventricles (blue)
+# and the large tumour (orange).
 
 # %%
 cut = [((-np.cos(np.radians(35)), -np.sin(np.radians(35)), 0.0), 0.0)]  # the normal points away from the camera
 fig, axes = plt.subplots(1, 2, figsize=(9, 4.4))
 for ax, shading, title in ((axes[0], None, "cut, emission-absorption"), (axes[1], "phong", "cut, gradient shading")):
-    img = volkit.render(lit if shading else ct, size, size, clip=cut, shading=shading, backend=BACKEND)
-    ax.imshow(volkit.post.srgb(volkit.post.reinhard(1.5 * img.radiance)))
+    img = volkit.render(lit if shading else ct, size, size, step=STEP, seed=SEED, clip=cut, shading=shading,
+                        backend=BACKEND)
+    ax.imshow(volkit.post.srgb(volkit.post.reinhard(img.radiance)))
     ax.set_title(title)
     ax.set_axis_off()
 lesson.save(fig, "cutaway")

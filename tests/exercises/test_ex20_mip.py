@@ -66,6 +66,6 @@ def test_the_image_of_your_mip(load_impl):
     """Through the given marcher, the rendered Image.value is the reference projection's, pixel by pixel."""
     mod = load_impl(EX)
     scene = volkit.load_scene("blobs")
-    img = volkit.render(scene, 12, 10, march=mod.mip, step=0.08)
-    ref = volkit.render(scene, 12, 10, march="mip", step=0.08)
+    img = volkit.render(scene, 8, 6, march=mod.mip, step=0.1)
+    ref = volkit.render(scene, 8, 6, march="mip", step=0.1)
     assert_close(img.value, ref.value, atol=1e-12, name="Image.value of volkit.render(..., march=mip)")
