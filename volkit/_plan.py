@@ -68,7 +68,7 @@ import volkit.registry as registry
 from ._budget import ray_samples
 from ._cpu import render as _cpu_render
 from ._errors import VolkitError, check_positive
-from ._render import is_homogeneous, resolve_march, resolve_step
+from ._render import _thickest, is_homogeneous, resolve_step
 from ._scene import Image, Scene
 
 __all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "image_error", "converged"]
@@ -81,7 +81,7 @@ UNITS = ("linear", "display")
 THRESHOLDS = (0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.0)
 #: The known order of each marcher's step error (the observed order is clipped to it).
 ORDERS = {"front_to_back": 2, "trapezoid": 2, "left_riemann": 1, "skip_empty": 2, "adaptive": 2,
-          "stored_steps": 2, "nearest": 2, "shadow_2x": 2}
+          "stored_steps": 2, "nearest": 2, "shadow_2x": 2, "preintegrated": 2}
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
 TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
 _MIN_ORDER = 0.5
@@ -269,7 +269,9 @@ def converged(scene: Scene, width: int, height: int, tolerance: float, backend: 
     bound : float
         The extrapolation's estimated max error (above ``tolerance / 20`` only when h0/256 did not get there).
     """
-    h0 = resolve_step(scene)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        h0 = resolve_step(scene)
     k = 4 if scene.lit else 8
     twin = registry.engine("gpu").cpu_twin(scene) if backend == "gpu" else scene
 
@@ -353,7 +355,9 @@ class _Context:
         self.reconstruct, self.classify = reconstruct, classify
         self.lit = scene.lit
         self.pw, self.ph = _preview_size(width, height, self.lit)
-        self.h0 = resolve_step(scene)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a transfer function too sharp for the grid caps h0 with a warning
+            self.h0 = resolve_step(scene, classify=classify)
         self.post = _post.get_post(scene.options.get("post"))
         lower, upper = scene.volume.bounds
         o, d = scene.camera.rays(width, height)
@@ -372,8 +376,8 @@ class _Context:
         w = samples_at_h0 * self.h0 / h
         return w * (self.h0 / (shadow_factor * h)) if self.lit else w
 
-    def preview(self, march, h, reconstruct=None, shadow_factor=1.0, threshold=None):
-        kw = dict(step=h, reconstruct=reconstruct or self.reconstruct, classify=self.classify, march=march,
+    def preview(self, march, h, reconstruct=None, shadow_factor=1.0, threshold=None, classify=None):
+        kw = dict(step=h, reconstruct=reconstruct or self.reconstruct, classify=classify or self.classify, march=march,
                   threshold=self.threshold if threshold is None else threshold, post="linear")
         if self.lit:
             kw["shadow_step"] = shadow_factor * h
@@ -414,12 +418,12 @@ class _Measured:
         return 0.0 if self.exact else self.fine_error * (h / self.h_fine) ** self.order
 
 
-def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1.0):
+def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1.0, classify=None):
     """Render the preview at 2 h0, h0, h0 / 2 and, while the observed order is below 3/4 of the known one (the
     steps are not yet in the asymptotic range, e.g. a sharp transfer function), at halved steps down to h0 / 16."""
     steps, images, seconds = [], [], []
     for h in ctx.levels:
-        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor)
+        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify)
         steps.append(h), images.append(img), seconds.append(sec)
     floor = 1e-4 * ctx.tolerance
     while True:
@@ -431,7 +435,7 @@ def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1
         if observed >= 0.75 * known_order or steps[-1] <= ctx.h0 / 16 or d2 <= floor:
             break
         h = 0.5 * steps[-1]
-        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor)
+        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify)
         steps.append(h), images.append(img), seconds.append(sec)
     order = float(np.clip(observed, _MIN_ORDER, known_order))
     fine = d2 / (2.0**order - 1.0)
@@ -542,9 +546,16 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     measured["front_to_back"] = ref
     homogeneous = is_homogeneous(scene)
 
-    def consider(name, m, march_at, model=0.0, extra="", reconstruct_=None):
+    # lit: steps stay optically thin where the medium is densest (the thick-step warning of volkit.light: the lit
+    # marcher holds the in-scattered light at mid-interval, so its error is not yet asymptotic past sigma_max h = 1)
+    thick = (1.0 / _thickest(scene, classify, reconstruct)) if scene.lit else np.inf
+
+    def consider(name, m, march_at, model=0.0, extra="", reconstruct_=None, classify_=None):
         budget = target - model - term
         h = _best_step(ctx, m, budget)
+        if h is not None and m.shadow_factor * h >= thick:
+            h = 0.99 * thick / m.shadow_factor
+            extra += f"; step capped at 1 / sigma_max"
         if h is None and budget <= 0:
             add(name, None, np.nan, model + term, False,
                 f"model error {model:.2g} alone exceeds {target:.2g} (half the tolerance){extra}")
@@ -557,7 +568,8 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         seconds = _predict_time(ctx, m, h)
         why = (f"observed order {m.order:.2g}" if not m.exact else "exact at this tolerance") + extra
         add(name, h, seconds, error, True, why,
-            dict(march=march_at(h), step=h, reconstruct=reconstruct_ or reconstruct, shadow_factor=m.shadow_factor,
+            dict(march=march_at(h), step=h, reconstruct=reconstruct_ or reconstruct, classify=classify_ or classify,
+                 shadow_factor=m.shadow_factor,
                  terms=dict(discretization=m.error_at(h), model=model, termination=term)))
 
     consider("front_to_back", ref, lambda h: "front_to_back")
@@ -613,6 +625,13 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         consider("nearest", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
                  f"; reconstruction term against {reconstruct}", reconstruct_="nearest")
 
+    if classify == "post" and scene.lit:
+        add("preintegrated", None, np.nan, np.nan, False, "lit: a pre-integration table holds emission and absorption only")
+    elif classify == "post" and scene.volume.data.ndim == 3:
+        m = _measure(ctx, "preintegrated", lambda h: "front_to_back", 2, classify="preintegrated")
+        consider("preintegrated", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
+                 "; pre-integrated segments (exact for a linear field between samples)", classify_="preintegrated")
+
     if scene.lit:
         m = _measure(ctx, "shadow_2x", lambda h: "front_to_back", ORDERS["shadow_2x"], shadow_factor=2.0)
         consider("shadow_2x", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
@@ -658,7 +677,7 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     accel_name = {"skip_empty": "empty-space skipping", "adaptive": "adaptive steps",
                   "stored_steps": "stored steps"}.get(chosen.name, "none")
     return Plan(scene.name, width, height, tolerance, metric, units, backend, chosen.name, cfg["march"], cfg["step"],
-                cfg["reconstruct"], classify, ctx.threshold, cfg["step"] * cfg["shadow_factor"] if scene.lit else None,
+                cfg["reconstruct"], cfg.get("classify", classify), ctx.threshold, cfg["step"] * cfg["shadow_factor"] if scene.lit else None,
                 None, accel_name, chosen.seconds, chosen.error, cfg["terms"], tuple(candidates), tuple(notes),
                 time.perf_counter() - t_start)
 

@@ -542,7 +542,7 @@ def bulk_lit(quick: bool = True) -> Breakdown:
     fixed = np.array([float(np.sqrt(np.mean((render(scene, size, size, step=step, threshold=0, march=accel.stored_steps(
         accel.StepGrid(scene, tau_max=t, brick=2))).radiance - ref) ** 2))) for t in taus])
     return Breakdown("bulk_lit", "bulk integration when lit (refused)", "tau_max of the per-step grid", "RMSE", taus,
-                     fixed, fixed, "per-step stored steps (bulk=False)", 0.0, None, None, refused=refused,
+                     fixed, fixed, "per-step stored steps (bulk=False)", 0.0, None, None, logx=False, refused=refused,
                      extra=dict(peak=float(ref.max())))
 
 
@@ -640,7 +640,8 @@ def figure(b: Breakdown):
         ax.axhline(b.level, color="0.6", lw=0.8)
     if b.logx:
         ax.set_xscale("log")
-        readable_log_ticks(ax.xaxis)
+        if b.x.max() / b.x.min() <= 120:  # 1-2-5 labels fit two decades; wider ranges keep the decades only
+            readable_log_ticks(ax.xaxis)
     if b.logy:
         ax.set_yscale("log")
     ax.set_xlabel(b.xlabel)
