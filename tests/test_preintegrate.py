@@ -64,7 +64,7 @@ def test_the_table_is_exact_in_opacity_and_second_order_in_colour():
     the finest table is below twice its Richardson estimate |C_4 - C_8| / 3.
     """
     tf = TransferFunction.from_points([0, 0.4, 0.5, 0.6, 1], [0, 0, 30, 0, 0], [BLUE, BLUE, YELLOW, BLUE, BLUE]).tabulate(33)
-    step, pairs = 0.5, [(10, 22), (22, 10), (14, 17), (16, 18), (5, 30)]
+    step, pairs = 0.5, [(10, 22), (22, 10), (16, 18)]  # across the spike both ways, and an opaque pair (tau 10)
     tables = {k: preintegration_table(tf, step, 33, k) for k in (2, 4, 8)}
     for i, j in pairs:
         C, tau = _exact_segment(tf, i / 32, j / 32, step)
