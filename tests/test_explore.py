@@ -69,7 +69,7 @@ def test_step_control_walks_the_march(explorer):
     assert ex.sample == 2
     vline = ex.axes[1].lines[-1]  # the highlight drawn last by plot_ray
     assert np.allclose(vline.get_xdata(), ex.record.t[2])
-    assert f"sample 3/{len(ex.record)}" in ex.text.get_text()
+    assert ex.text.get_text().startswith(f"sample 2 of 0..{len(ex.record) - 1} ")  # counted from 0, as ex.sample
     # The sample's position projects onto the clicked pixel (it lies on that pixel's ray).
     mx, my = ex.marker_sample.get_data()
     assert abs(mx[0] - 24) < 1e-6 and abs(my[0] - 20) < 1e-6
@@ -106,16 +106,88 @@ def test_controls_rerender_and_retrace(explorer):
     assert np.abs(expected.L - ex.image.radiance[20, 24]).max() <= 2e-3
 
 
-def test_cli_snapshot(tmp_path, explorer, capsys):
+def test_cli_snapshot(tmp_path, explorer, capsys, monkeypatch):
+    import volkit.gpu.cli as gpu_cli
     from volkit.cli import main
 
+    opened = []
+
+    class Recorded(gpu_cli.Explorer):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            opened.append(self)
+
+    monkeypatch.setattr(gpu_cli, "Explorer", Recorded)
     out = tmp_path / "explore.png"
     # trapezoid: a render marcher without an explorer button (it gets one while chosen)
     assert main(["explore", "constant", "--size", "24x24", "--pixel", "12,12", "--sample", "3", "--march", "trapezoid",
                  "--save", str(out)]) == 0
     assert out.stat().st_size > 1000 and f"wrote {out}" in capsys.readouterr().out
+    # --sample 3 is the screen's "sample 3" and the record's index 3 (both count from 0; it showed "sample 4/..")
+    ex = opened[-1]
+    assert ex.sample == 3 and ex.text.get_text().startswith(f"sample 3 of 0..{len(ex.record) - 1} ")
+    n = len(ex.record)
+    assert main(["explore", "constant", "--size", "24x24", "--pixel", "12,12", "--sample", str(n), "--save", str(out)]) == 2
+    assert f"--sample {n} is outside the samples 0..{n - 1}" in capsys.readouterr().err
+    assert main(["explore", "constant", "--sample", "3", "--save", str(out)]) == 2
+    assert "--sample needs --pixel" in capsys.readouterr().err
     assert main(["explore", "constant", "--size", "24x24", "--pixel", "40,12", "--save", str(out)]) == 2
     assert main(["explore", "constant", "--save", str(tmp_path / "x.txt")]) == 2
+
+
+def _inside(box, fig_box, slack=1.0):
+    return (box.x0 >= fig_box.x0 - slack and box.x1 <= fig_box.x1 + slack and box.y0 >= fig_box.y0 - slack
+            and box.y1 <= fig_box.y1 + slack)
+
+
+def test_the_screen_names_its_controls(explorer):
+    """Issue 14 item 7: the keys are explained on screen and each radio group has a label, all inside the window
+    and clear of the other controls and plots (window extents of the Agg drawing, in pixels)."""
+    ex = explorer
+    ex.select_pixel(24, 20)
+    ex.fig.canvas.draw()
+    renderer = ex.fig.canvas.get_renderer()
+    fig_box = ex.fig.bbox
+    help_text = ex.help.get_text()
+    assert "arrow keys" in help_text and "Home" in help_text and "count from 0" in help_text
+    radios = {"filter": ex.w_filter, "classification": ex.w_classify, "transfer function": ex.w_preset,
+              "marcher": ex.w_march}
+    labels = ex.group_labels
+    assert {name: t.get_text() for name, t in labels.items()} == {name: name for name in radios}
+    visible = [ax for ax in ex.fig.axes if ax.get_visible()]
+    for name, text in list(labels.items()) + [("help", ex.help)]:
+        box = text.get_window_extent(renderer)
+        assert _inside(box, fig_box), (name, box)
+        assert name == "help" or box.y0 >= radios[name].ax.bbox.y1  # above its own group
+        for ax in visible:
+            if name in radios and ax is radios[name].ax:
+                continue
+            assert not box.overlaps(ax.get_tightbbox(renderer)), (name, ax, box)
+
+
+def test_a_refusal_wraps_inside_the_window(explorer):
+    """A refused combination's message (hint text, top right) breaks at the window's edge instead of running off."""
+    ex = explorer
+    ex.autodraw = False  # one drawing below, not one per re-render
+    try:
+        if ex.reconstruct != "nearest":
+            ex.set_reconstruct("nearest")
+        assert ex.march == "front_to_back"
+        labels = [t.get_text() for t in ex.w_march.labels]
+        ex.w_march.set_active(labels.index("adaptive"))  # refused with nearest: reported, the button set back
+    finally:
+        ex.autodraw = True
+    assert ex.march == "front_to_back" and "not available" in ex.hint.get_text()
+    ex.fig.canvas.draw()
+    box = ex.hint.get_window_extent(ex.fig.canvas.get_renderer())
+    assert _inside(box, ex.fig.bbox), (box, ex.fig.bbox)
+    # and it did need wrapping: one line of it is wider than the room right of the hint's anchor
+    room = ex.fig.bbox.x1 - ex.hint.get_transform().transform(ex.hint.get_position())[0]
+    ex.hint.set_wrap(False)
+    try:
+        assert ex.hint.get_window_extent(ex.fig.canvas.get_renderer()).width > room
+    finally:
+        ex.hint.set_wrap(True)
 
 
 def test_marcher_control_switches_render_and_trace_together(gpu_context):

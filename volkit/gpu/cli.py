@@ -39,6 +39,8 @@ def cmd_explore(args):
     get_context()  # a clear GPUError before any window opens
     scene = load_scene(args.scene)
     w, h = args.size or (384, 384)
+    if args.sample is not None and not args.pixel:
+        raise VolkitError("--sample needs --pixel X,Y (the pixel whose ray's samples it counts)")
     if args.pixel:
         check_pixel(args.pixel, w, h)  # before the first render
     step = args.step if args.step is not None else scene.options.get("step")
@@ -50,6 +52,12 @@ def cmd_explore(args):
     if args.pixel:
         ex.select_pixel(*args.pixel)
         if args.sample is not None:
+            n = len(ex.record)
+            if not 0 <= args.sample < n:
+                ex.close()
+                where = f"the samples 0..{n - 1}" if n else "the samples (none: the ray misses the volume)"
+                raise VolkitError(f"--sample {args.sample} is outside {where} of pixel {args.pixel[0]},{args.pixel[1]}'s "
+                                  "ray (they count from 0)")
             ex.set_sample(args.sample)
     if args.save:
         with atomic_path(args.save) as tmp:
@@ -92,7 +100,8 @@ def register(subparsers):
     p.add_argument("--seed", type=int, default=None, help="jitter seed (shared by render and traces)")
     p.add_argument("--hardware-filter", action="store_true", help="start with the texture unit's filtering instead of the exact manual one")
     p.add_argument("--pixel", type=parse_pixel, default=None, help="X,Y: select this pixel at start")
-    p.add_argument("--sample", type=int, default=None, help="with --pixel: highlight this sample index")
+    p.add_argument("--sample", type=int, default=None, metavar="I", help="with --pixel: highlight sample I of that ray, counting from 0 as the screen does "
+                        "('sample I of 0..N-1')")
     p.add_argument("--save", default=None, help="write a snapshot of the window to this file (.png/.pdf/.svg) and exit")
     p.set_defaults(func=cmd_explore)
     return p

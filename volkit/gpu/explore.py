@@ -18,7 +18,9 @@ Controls
       the plots and undone);
     * ``<`` / ``>`` buttons or the left/right arrow keys: advance the march one
       sample at a time; the current sample is highlighted in the plots and
-      marked in the image, and its numbers are shown below the image.
+      marked in the image, and its numbers are shown below the image. Samples count from 0, as in
+      :class:`volkit.RayRecord`, :meth:`Explorer.set_sample` and ``volkit explore --sample``: the screen's
+      ``sample 40 of 0..101`` is ``record.t[40]`` of a 102-sample ray.
 
 Every control is a plain method (:meth:`Explorer.select_pixel`,
 :meth:`Explorer.set_step`, :meth:`Explorer.step_sample`, ...) so tests and
@@ -48,6 +50,13 @@ MARCHERS = registry.names("march", explore=True)
 #: Every marcher the explorer can run (``Explorer(march=)``, ``volkit explore --march``): the GPU marchers a name alone
 #: builds; one that has no button gets one of its own while it is chosen.
 MARCH_CHOICES = registry.selectable("march", gpu=True)
+
+
+#: The controls, on screen beside the marcher buttons.
+HELP = ("click a pixel: trace its ray\n"
+        "\u2190 / \u2192 arrow keys (or < >):\n   one sample back / on\n"
+        "Home / End: first / last sample\n"
+        "samples count from 0")
 
 
 def _project(camera, point, width, height):
@@ -137,19 +146,21 @@ class Explorer:
         self.marker_sample = self.ax_img.plot([], [], "o", ms=8, mfc="none", mew=1.8, color="orange")[0]
         self.text = f.text(0.02, 0.225, "click a pixel to trace its ray", fontsize=9, family="monospace", va="top")
         self.title = f.suptitle("")
-        self.hint = f.text(0.53, 0.85, "", fontsize=9, va="bottom")
+        # wrap=True: a long refusal breaks at the window's right edge instead of running off it
+        self.hint = f.text(0.53, 0.85, "", fontsize=9, va="bottom", wrap=True)
+        self.help = f.text(0.835, 0.175, HELP, fontsize=8, va="top", linespacing=1.5)
 
         ax = f.add_axes([0.08, 0.12, 0.33, 0.03])
         self.w_step = Slider(ax, "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel)
         self.w_step.on_changed(lambda v: self.set_step(v * self.voxel))
-        ax = f.add_axes([0.02, 0.01, 0.10, 0.09])
+        ax = f.add_axes([0.02, 0.01, 0.10, 0.085])
         self.w_filter = RadioButtons(ax, FILTERS, active=FILTERS.index(self.reconstruct))
         self.w_filter.on_clicked(self._widget(self.set_reconstruct, self.w_filter, lambda: self.reconstruct, FILTERS))
-        ax = f.add_axes([0.13, 0.01, 0.06, 0.09])
+        ax = f.add_axes([0.13, 0.01, 0.06, 0.085])
         self.w_classify = RadioButtons(ax, ("post", "pre"), active=("post", "pre").index(self.classify))
         self.w_classify.on_clicked(self.set_classify)
         presets = ("scene",) + tuple(sorted(PRESETS))
-        ax = f.add_axes([0.53, 0.005, 0.13, 0.175])
+        ax = f.add_axes([0.53, 0.005, 0.13, 0.168])
         self.w_preset = RadioButtons(ax, presets, active=0)
         self.w_preset.on_clicked(self.set_preset)
         ax = f.add_axes([0.68, 0.005, 0.14, 0.12])
@@ -165,6 +176,10 @@ class Explorer:
         ax = f.add_axes([0.39, 0.02, 0.04, 0.05])
         self.w_next = Button(ax, ">")
         self.w_next.on_clicked(lambda event: self.step_sample(+1))
+        #: The radio groups' names on screen (label -> matplotlib Text above the group).
+        self.group_labels = {label: radio.ax.set_title(label, fontsize=8, loc="left", pad=2) for radio, label in
+                             ((self.w_filter, "filter"), (self.w_classify, "classification"),
+                              (self.w_preset, "transfer function"), (self.w_march, "marcher"))}
         self.cids = [f.canvas.mpl_connect("button_press_event", self.on_click),
                      f.canvas.mpl_connect("key_press_event", self.on_key)]
 
@@ -459,7 +474,7 @@ class Explorer:
             xy = _project(self.scene.camera, p, self.width, self.height)
             self.marker_sample.set_data(*(([xy[0]], [xy[1]]) if xy else ([], [])))
             self.text.set_text(
-                f"sample {i + 1}/{len(rec)}  t = {rec.t[i]:.4f}  dt = {rec.dt[i]:.4f}  "
+                f"sample {i} of 0..{len(rec) - 1}  t = {rec.t[i]:.4f}  dt = {rec.dt[i]:.4f}  "
                 f"p = ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f})\n"
                 f"value = {rec.value[i]:.4f}  sigma_t = {rec.sigma_t[i]:.4f}  Lv = {fmt(rec.emission[i])}\n"
                 f"T after = {rec.transmittance[i]:.5f}  L so far = {fmt(rec.radiance[i])}")
