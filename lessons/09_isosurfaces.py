@@ -43,15 +43,24 @@ size = lesson.image(256, 80)
 # %% [markdown]
 # ## A CT phantom: direct rendering versus its bone isosurface
 #
-# The Shepp-Logan phantom in Hounsfield units: the skull is the surface at
-# about +500 HU.
+# The Shepp-Logan phantom in Hounsfield units. Its skull is a shell only
+# 0.2 to 0.46 cm thick, one or two voxels here: averaged over a voxel (partial
+# volume), the shell stays below +500 HU wherever it is thinner than a voxel,
+# and how it meets the grid changes slowly over the head. So the bone
+# isosurface at +500 HU is full of holes and moire rings in *both* renderers
+# (the last panel): the data has no closed surface at that level, and where
+# the shell is thinner than the ray's step the ray caster steps over what is
+# left (the sampling limit, below). The head's
+# outer surface, air (-1000 HU) against bone, is a closed surface at any
+# resolution; we take it at -500 HU. (The rings in the direct rendering are
+# the same thin shell, seen through the ct_bone transfer function.)
 
 # %%
 n = lesson.size(96, 40)
 head = shepp_logan(shape=(n, n, n), units="hu", supersample=lesson.size(3, 2))  # partial-volume smoothing
 cam = Camera.orbit(target=head.center, distance=48.0, azimuth=-60, elevation=25, fov=30)
 dvr_scene = Scene(head, TransferFunction.preset("ct_bone", domain=(-1000, 1000), density=0.6), cam)
-level = 500.0
+level = -500.0  # air to bone: closed at any resolution (the +500 HU bone level is not, below)
 t0 = time.perf_counter()
 dvr = volkit.render(dvr_scene, size, size)
 t_dvr = time.perf_counter() - t0
@@ -64,13 +73,19 @@ t_mc = time.perf_counter() - t0
 t0 = time.perf_counter()
 rgb, t_mesh = iso.render_mesh(mesh, cam, size, size)
 t_raster = time.perf_counter() - t0
-fig, axes = plt.subplots(1, 3, figsize=(14, 4.8))
+bone = volkit.render(dvr_scene, size, size, march=iso.raycast_isosurface(500.0))
+silhouette = cast.transmittance == 0
+print(f"rays that hit the {level:g} HU surface: {silhouette.sum()}; of those, rays that find a +500 HU crossing: "
+      f"{(bone.transmittance == 0)[silhouette].mean():.0%}")
+fig, axes = plt.subplots(1, 4, figsize=(18, 4.8))
 axes[0].imshow(dvr.display)
 axes[0].set_title(f"direct (ct_bone): {t_dvr:.2f} s")
 axes[1].imshow(cast.display)
 axes[1].set_title(f"ray-cast isosurface {level:g} HU: {t_cast:.2f} s")
 axes[2].imshow(rgb)
-axes[2].set_title(f"marching cubes ({len(mesh.faces)} triangles, {t_mc:.2f} s)\n+ rasterization {t_raster:.2f} s")
+axes[2].set_title(f"marching cubes {level:g} HU ({len(mesh.faces)} triangles, {t_mc:.2f} s)\n+ rasterization {t_raster:.2f} s")
+axes[3].imshow(bone.display)
+axes[3].set_title(f"ray-cast +500 HU: the thin skull\nfound on {(bone.transmittance == 0)[silhouette].mean():.0%} of the head's rays")
 for ax in axes:
     ax.set_axis_off()
 lesson.save(fig, "ct_direct_vs_indirect")

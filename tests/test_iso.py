@@ -100,3 +100,28 @@ def test_rasterized_mesh_and_ray_cast_see_the_same_surface(sphere):
 def test_isovalue_outside_the_range_is_an_error(sphere):
     with pytest.raises(VolkitError, match="outside the data range"):
         iso.extract_isosurface(sphere, 5.0)
+
+
+def test_thin_skull_has_no_closed_bone_isosurface_at_lesson_resolution():
+    """Lesson 09's CT figure (quick mode: a 40^3 Shepp-Logan head, 0.51 cm voxels). The skull is a shell
+    0.2-0.46 cm thick from -1000 to +1000 HU; a voxel that holds a share s of it averages to -1000 + 2000 s, which
+    passes +500 HU only where s > 3/4. So the +500 HU surface of the sampled head has holes that no step finds
+    (here a step of 1/20 voxel), while the air-to-bone surface at -500 HU is hit on every ray that passes well
+    inside the skull's outer ellipsoid (closed form) and on none that passes well outside."""
+    from volkit.acquire.ct import shepp_logan
+
+    head = shepp_logan(shape=(40, 40, 40), units="hu", supersample=2)
+    cam = Camera.orbit(target=head.center, distance=48.0, azimuth=-60, elevation=25, fov=30)
+    scene = Scene(head, TransferFunction.preset("ct_bone", domain=(-1000, 1000)), cam)
+    w = 20
+    o, d = cam.rays(w, w)
+    axes = 10.0 * np.array([0.69, 0.92, 0.81])  # the skull's outer semi-axes in cm, centred at the origin
+    p, q = o.reshape(-1, 3) / axes, d.reshape(-1, 3) / axes
+    t_min = -np.sum(p * q, axis=1) / np.sum(q * q, axis=1)
+    closest = np.sum((p + t_min[:, None] * q) ** 2, axis=1)  # (normalised radius)^2 at the ray's closest approach
+    inside, outside = closest < 0.8, closest > 1.2  # margins of 10 % of the radius: 0.7-0.9 cm, over a voxel
+    skin = volkit.render(scene, w, w, march=iso.raycast_isosurface(-500.0)).transmittance.reshape(-1) == 0
+    assert inside.sum() > 50 and skin[inside].all() and not skin[outside].any()
+    bone = volkit.render(scene, w, w, step=head.spacing[0] / 20, march=iso.raycast_isosurface(500.0))
+    found = (bone.transmittance.reshape(-1) == 0)[inside]
+    assert found.mean() < 0.9, found.mean()
