@@ -125,3 +125,19 @@ def test_thin_skull_has_no_closed_bone_isosurface_at_lesson_resolution():
     bone = volkit.render(scene, w, w, step=head.spacing[0] / 20, march=iso.raycast_isosurface(500.0))
     found = (bone.transmittance.reshape(-1) == 0)[inside]
     assert found.mean() < 0.9, found.mean()
+
+
+def test_gpu_renders_still_work_after_a_mesh_is_rasterized(sphere):
+    # pyrender's EGL platform calls eglTerminate on deleting its renderer; the
+    # EGL display is one per process, so that tore down the GPU renderer's own
+    # context: a render after render_mesh came back with NaN pixels or failed
+    # to create textures (seen under xdist when one worker ran both). The same
+    # render before and after rasterizing a mesh must give the same image, bit
+    # for bit (the same program, inputs and driver).
+    scene = _scene(sphere)
+    before = volkit.render(scene, 16, 16, step=0.05, backend="gpu")
+    iso.render_mesh(iso.extract_isosurface(sphere, R0), scene.camera, 16, 16)
+    after = volkit.render(scene, 16, 16, step=0.05, backend="gpu")
+    assert np.isfinite(after.radiance).all()
+    np.testing.assert_array_equal(after.radiance, before.radiance)
+    np.testing.assert_array_equal(after.transmittance, before.transmittance)

@@ -19,6 +19,7 @@ solves ``f(t) = level`` on the reconstructed field.
 
 from __future__ import annotations
 
+import ctypes
 import os
 from dataclasses import dataclass
 from typing import ClassVar
@@ -274,6 +275,35 @@ def raycast_isosurface(level: float, *, color=(0.9, 0.85, 0.75), ambient=0.15, l
     return Isosurface(level, color, ambient, light_dir, hit, gradient_step)
 
 
+def _delete_keeping_display(renderer):
+    """Delete a pyrender ``OffscreenRenderer`` without terminating the process's EGL display.
+
+    pyrender's EGL platform ends ``delete_context`` with ``eglTerminate``. EGL
+    has one display per device and process, shared with every other EGL user
+    (the GPU renderer's moderngl context among them), and terminating it
+    invalidates their contexts too: their next draw read NaN or could not
+    create a texture. Here only pyrender's own context is released and
+    destroyed; the display stays initialised, as for the other users.
+    """
+    platform = getattr(renderer, "_platform", None)
+    display, context = getattr(platform, "_egl_display", None), getattr(platform, "_egl_context", None)
+    if display is None or context is None:  # not the EGL platform (or already deleted): pyrender's own is safe
+        renderer.delete()
+        return
+    from OpenGL.EGL import EGL_NO_CONTEXT, EGL_NO_SURFACE, eglDestroyContext, eglGetCurrentContext, eglMakeCurrent
+
+    def delete_context():
+        current = eglGetCurrentContext()
+        if current and ctypes.cast(current, ctypes.c_void_p).value == ctypes.cast(context, ctypes.c_void_p).value:
+            eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT)
+        eglDestroyContext(display, context)
+        platform._egl_context = None
+        platform._egl_display = None
+
+    platform.delete_context = delete_context
+    renderer.delete()
+
+
 def render_mesh(mesh, camera, width: int, height: int, *, color=(0.9, 0.85, 0.75), background=(0.0, 0.0, 0.0)):
     """Rasterize a mesh with pyrender through EGL (object order, forward mapping).
 
@@ -316,7 +346,7 @@ def render_mesh(mesh, camera, width: int, height: int, *, color=(0.9, 0.85, 0.75
     try:
         rgb, zbuf = renderer.render(scene)
     finally:
-        renderer.delete()
+        _delete_keeping_display(renderer)
     _, dirs = camera.rays(width, height)
     cos = dirs @ camera.forward
     t = np.where(zbuf > 0, zbuf / cos, np.inf)
