@@ -121,6 +121,8 @@ def leaks(pack, root=None) -> list[str]:
     for p in (root / "tests" / "exercises").glob("test_*.py"):
         public |= {n.name for n in ast.walk(ast.parse(p.read_text())) if isinstance(n, ast.FunctionDef)}
     hidden -= public  # a hidden test may share a name with a public one; only its own names are secrets
+    # Every name is a whole word (identifiers and file stems): a word equal to one of them is a match of this.
+    hidden_word = re.compile(r"\b(" + "|".join(map(re.escape, sorted(hidden, key=len, reverse=True))) + r")\b") if hidden else None
     found = []
     for p in sorted(pack.rglob("*")):
         rel = p.relative_to(pack)
@@ -134,8 +136,9 @@ def leaks(pack, root=None) -> list[str]:
             continue
         if re.search(r"^\s*(#|//) (BEGIN|END) SOLUTION\s*$", text, re.MULTILINE):
             found.append(f"{rel}: contains a BEGIN/END SOLUTION marker")
+        named = set(hidden_word.findall(text)) if hidden_word else set()  # one scan, not one per name
         for name in hidden:
-            if re.search(rf"\b{re.escape(name)}\b", text):
+            if name in named:
                 found.append(f"{rel}: names the hidden test {name}")
         if rel.parts[0] in _STUDENT_DIRS:
             squeezed = "\n".join(ln.strip() for ln in text.splitlines() if ln.strip())
