@@ -423,7 +423,7 @@ def _chart_rows(rows, key, path, title, xlabel, ylabel="RMSE vs converged refere
     plt.close(fig)
 
 
-def chart(acc, path):
+def chart(acc, path, size=48):
     """Chart :func:`bench_accuracy`'s rows: render time against RMSE, one line per marcher and filter.
 
     Parameters
@@ -432,6 +432,8 @@ def chart(acc, path):
         Rows of :func:`bench_accuracy`.
     path : str or Path
         The PNG to write (atomically).
+    size : int
+        The image width and height the rows were rendered at (the axis label says it; default 48).
     """
     import matplotlib
 
@@ -442,7 +444,7 @@ def chart(acc, path):
     for key in sorted({(r["march"], r["reconstruct"]) for r in acc}):
         rs = [r for r in acc if (r["march"], r["reconstruct"]) == key]
         ax.loglog([r["seconds"] for r in rs], [r["rmse"] for r in rs], "o-", label=f"{key[0]} / {key[1]}")
-    ax.set_xlabel("render time [s] (48x48 blobs)")
+    ax.set_xlabel(f"render time [s] ({size}x{size} blobs)")
     ax.set_ylabel("RMSE vs fine-step reference")
     ax.set_title("CPU reference: time against error (each point one step size)")
     ax.grid(alpha=0.3, which="both")
@@ -493,19 +495,20 @@ def main(argv=None):
         mem = bench_memory(256 if args.quick else 1024)
         print(f"\n== memory ==\n{mem['image']} render: peak RSS {mem['peak_rss_MiB']:.0f} MiB "
               f"(+{mem['render_increase_MiB']:.0f} MiB over the loaded scene)")
-    acc = bench_accuracy(quick=args.quick)
-    print("\n== time against error (48x48 blobs, RMSE vs trapezoid at step 0.002) ==")
+    acc_size = 24 if args.quick else 48  # quick: a smoke run of every row (CI), not numbers to compare
+    acc = bench_accuracy(size=acc_size, quick=args.quick)
+    print(f"\n== time against error ({acc_size}x{acc_size} blobs, RMSE vs trapezoid at step 0.002) ==")
     print(f"{'march':14s} {'filter':12s} {'step':>7s} {'time [s]':>9s} {'RMSE':>10s}")
     for r in acc:
         print(f"{r['march']:14s} {r['reconstruct']:12s} {r['step']:7.4f} {r['seconds']:9.3f} {r['rmse']:10.2e}")
-    chart(acc, out / "cpu_speed_accuracy.png")
-    acc_rows = bench_acceleration(size=48 if args.quick else 64)
+    chart(acc, out / "cpu_speed_accuracy.png", acc_size)
+    acc_rows = bench_acceleration(size=32 if args.quick else 64)
     print("\n== accelerations (sparse blobs, RMSE vs step 0.0025) ==")
     print(f"{'method':18s} {'step':>7s} {'time [s]':>9s} {'RMSE':>10s}")
     for r in acc_rows:
         print(f"{r['method']:18s} {r['step']:7.4f} {r['seconds']:9.3f} {r['rmse']:10.2e}")
     _chart_rows(acc_rows, "method", out / "accel_speed_accuracy.png", "accelerations: time against error", "render time [s]")
-    lit_rows = bench_lit(size=24 if args.quick else 32, quick=args.quick)
+    lit_rows = bench_lit(size=16 if args.quick else 32, quick=args.quick)
     _report(lit_rows, "lit smoke: ray marcher vs path tracer (RMSE vs marcher at step 0.005)", "RMSE", 24, 10)
     _chart_rows(lit_rows, "method", out / "lit_speed_accuracy.png", "single scattering: deterministic vs Monte Carlo",
                 "render time [s]")
