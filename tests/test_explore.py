@@ -252,3 +252,34 @@ def test_lit_scene_renders_whole_in_the_explorer(gpu_context):
         assert [id(x) for x in rs.lights + rs.surfaces] == [id(x) for x in scene.lights + scene.surfaces]
     finally:
         ex.close()
+
+
+def test_a_sample_step_redraws_only_what_it_moves(explorer):
+    """Issue 14 item 6: stepping through the samples blits the highlight, the sample marker and the sample's numbers
+    onto a kept background instead of drawing the whole figure (one full drawing, at the first step, to capture the
+    background; none after). The blitted window is the full drawing of the same state, except where the axes' spines
+    cross the highlight line: a full drawing puts the spines (zorder 2.5) over the lines, a blit draws the line last.
+    """
+    ex = explorer
+    ex.select_pixel(24, 20)
+    canvas = ex.fig.canvas
+    canvas.draw()
+    before = np.asarray(canvas.buffer_rgba()).copy()
+    draws = []
+    cid = canvas.mpl_connect("draw_event", lambda event: draws.append(event))
+    try:
+        for _ in range(4):
+            ex.step_sample(+1)
+    finally:
+        canvas.mpl_disconnect(cid)
+    assert ex.sample == 4 and len(draws) == 1
+    blit = np.asarray(canvas.buffer_rgba()).copy()
+    assert np.abs(blit.astype(int) - before).max() > 100  # the step is on screen: the highlight moved
+    canvas.draw()
+    full = np.asarray(canvas.buffer_rgba())
+    rows, cols = np.nonzero(np.abs(blit.astype(int) - full).max(axis=2))
+    y = canvas.get_width_height()[1] - rows  # display coordinates, from the bottom
+    edges = np.array([e for ax in ex.axes for e in (ax.bbox.y0, ax.bbox.y1)])
+    near_spine = np.abs(y[:, None] - edges[None, :]).min(axis=1) <= 2.5  # spine width 0.8 pt plus antialiasing
+    hx = ex.axes[0].transData.transform((ex.record.t[4], 0))[0]
+    assert near_spine.all() and (np.abs(cols - hx) <= 3).all(), list(zip(cols, y))[:10]

@@ -20,7 +20,8 @@ Controls
       sample at a time; the current sample is highlighted in the plots and
       marked in the image, and its numbers are shown below the image. Samples count from 0, as in
       :class:`volkit.RayRecord`, :meth:`Explorer.set_sample` and ``volkit explore --sample``: the screen's
-      ``sample 40 of 0..101`` is ``record.t[40]`` of a 102-sample ray.
+      ``sample 40 of 0..101`` is ``record.t[40]`` of a 102-sample ray. A step redraws only what it moves
+      (blitting onto the figure kept without them), not the whole figure.
 
 Every control is a plain method (:meth:`Explorer.select_pixel`,
 :meth:`Explorer.set_step`, :meth:`Explorer.step_sample`, ...) so tests and
@@ -126,6 +127,7 @@ class Explorer:
         self.image = None
         self.renders = 0
         self.autodraw = True  # ask the canvas to redraw after each change (the benchmark times drawing apart)
+        self._background, self._capturing = None, False  # the blitting of a sample step (_blit_step)
         self._build(fig)
         self.rerender()
 
@@ -181,7 +183,8 @@ class Explorer:
                              ((self.w_filter, "filter"), (self.w_classify, "classification"),
                               (self.w_preset, "transfer function"), (self.w_march, "marcher"))}
         self.cids = [f.canvas.mpl_connect("button_press_event", self.on_click),
-                     f.canvas.mpl_connect("key_press_event", self.on_key)]
+                     f.canvas.mpl_connect("key_press_event", self.on_key),
+                     f.canvas.mpl_connect("draw_event", self._on_draw)]
 
     def _widget(self, setter, radio, current, choices):
         """A radio-button callback: a refused choice is reported under the plots and the button set back."""
@@ -453,13 +456,15 @@ class Explorer:
             self._redraw()
             return
         x, y = self.pixel
+        fast = False
         if plots and len(rec) and self._update_plots(rec):
             pass
         elif plots or not len(rec) or len(self.axes[0].lines) < 2:
             for ax in self.axes:
                 ax.set_visible(True)
             plot_ray(self.axes, rec, highlight=self.sample if len(rec) else None)
-        else:  # the highlight is the last line plot_ray added to each axes
+        else:  # the highlight is the last line plot_ray added to each axes: a step redraws only what it moves
+            fast = True
             t = rec.t[self.sample]
             for ax in self.axes:
                 ax.lines[-1].set_xdata([t, t])
@@ -481,11 +486,51 @@ class Explorer:
         else:
             self.marker_sample.set_data([], [])
             self.text.set_text(f"pixel ({x}, {y}): the ray misses the volume")
-        self._redraw()
+        if fast:
+            self._blit_step()
+        else:
+            self._redraw()
 
     def _redraw(self):
+        self._background = None  # the figure changes beyond a step's artists
         if self.autodraw:
             self.fig.canvas.draw_idle()
+
+    def _moving(self):
+        """The artists a sample step changes: each plot's highlight line, the sample's marker and its numbers."""
+        return [ax.lines[-1] for ax in self.axes] + [self.marker_sample, self.text]
+
+    def _on_draw(self, event):
+        if not self._capturing:
+            self._background = None  # a full drawing (a resize, a re-render): capture the background again
+
+    def _blit_step(self):
+        """Redraw a sample step by blitting: the figure without the moving artists is kept as a background
+        (captured at the first step after a full drawing), restored, and only :meth:`_moving` drawn on it.
+        Canvases that cannot blit redraw the whole figure."""
+        if not self.autodraw:
+            return
+        canvas = self.fig.canvas
+        if not (getattr(canvas, "supports_blit", False) and hasattr(canvas, "copy_from_bbox")):
+            canvas.draw_idle()
+            return
+        moving = self._moving()
+        if self._background is None:
+            for artist in moving:
+                artist.set_visible(False)
+            self._capturing = True
+            try:
+                canvas.draw()
+                self._background = canvas.copy_from_bbox(self.fig.bbox)
+            finally:
+                self._capturing = False
+                for artist in moving:
+                    artist.set_visible(True)
+        else:
+            canvas.restore_region(self._background)
+        for artist in moving:
+            self.fig.draw_artist(artist)
+        canvas.blit(self.fig.bbox)
 
     def _update_plots(self, rec) -> bool:
         """Give the lines :func:`volkit.figures.plot_ray` drew new data (much faster than re-plotting).
