@@ -122,12 +122,20 @@ lesson.save(fig, "plan_hits")
 # worst case lies on that curve.
 
 # %%
-for name in ("step_vs_feature", "adaptive_sheet", "stored_steps_cap"):
+for name in ("step_vs_feature", "sharp_tf", "adaptive_sheet", "stored_steps_cap"):
     b = S.ENTRIES[name](quick=lesson.quick)
     print(f"{name}: predicted break {b.predicted:.3g}, observed {b.observed:.3g}")
     lesson.save(S.figure(b), f"atlas_{name}")
 
 # %% [markdown]
+# A **sharp transfer function** under post-classification is the same law
+# for a hat: the classified signal `sigma_t(v(t))` is a hat of half width
+# `w / G` (`G` the data's gradient), and the uniform rule's worst error is
+# `2 sum_k sinc^2(k / x)` at `x = step G / w`: exact up to `x = 1` -- the rule
+# volkit's default step follows -- and 100% at `x = 2`. Pre-integration
+# (`classify="preintegrated"`) integrates each segment exactly for a linear
+# field, at any step.
+#
 # The same law breaks two accelerations. **Adaptive steps** grow to `h / T`
 # behind a veil: a thin glowing sheet behind it is sampled at the grown step,
 # and the error follows Poisson's curve with `h / T` for `h`; capping the

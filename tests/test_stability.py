@@ -24,6 +24,19 @@ def test_a_step_larger_than_the_feature_aliases_as_poisson_summation_says():
     assert np.all(b.fixed < 1e-12)  # half the width: exp(-8 pi^2) ~ 1e-34 by the same formula, rounding only
 
 
+def test_a_sharp_transfer_function_aliases_past_its_width_and_pre_integration_does_not():
+    b = S.sharp_tf()
+    # a hat of half width w/G sampled every x w/G: exact for x <= 1 (hats at their half width sum to one), then
+    # Poisson's 2 sum sinc^2(k / x) cos(2 pi k phase): at most the worst phase's, and exactly the sum at the phases
+    # the 8 jitter offsets take (4000 terms: the tail is below x^2 / (2 pi^2 4000) < 1e-4)
+    assert np.all(b.error[b.x <= 1] <= 1e-12)  # (the curve is floored at 1e-12 for the log chart)
+    assert np.all(b.error <= b.theory * 1.001 + 1e-4)
+    np.testing.assert_allclose(b.error[b.x > 1], b.extra["at_offsets"][b.x > 1], atol=2e-4)
+    assert 1.0 < b.predicted < 1.25 and b.observed == pytest.approx(b.predicted, rel=0.15)
+    # pre-integration: exact for a linear field between samples, up to its 256-entry table (the hat spans ~10)
+    assert np.all(b.fixed < 1e-3)
+
+
 def test_float32_exp_loses_the_optical_depth_past_its_range():
     b = S.float32_exp()
     normal = b.x < b.extra["subnormal"]  # 126 ln 2 = 87.3: exp(-tau) is a normal float32 below it

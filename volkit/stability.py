@@ -11,6 +11,9 @@ The entries (:data:`ENTRIES`):
 ``step_vs_feature``      a step larger than the feature: the midpoint rule aliases a Gaussian sheet; Poisson
                          summation gives the worst-case relative error ``2 sum_k exp(-2 pi^2 k^2 (w / h)^2)``,
                          10 % at ``h = 2.56 w``. Fix: a step below the feature's width.
+``sharp_tf``             a spike transfer function post-classified: the classified signal is a hat of half width
+                         ``w / G``; Poisson gives ``2 sum_k sinc^2(k / x)`` at ``x = step G / w``: exact up to
+                         ``x = 1``, 100 % at 2. Fix: pre-integration, or the default step ``w / G``.
 ``float32_exp``          optical depth past float32's ``exp`` range: ``exp(-tau)`` is subnormal beyond
                          ``tau = 126 ln 2 = 87.3`` (zero on GPUs that flush subnormals) and rounds to zero
                          beyond ``150 ln 2 = 104.0``, so ``-log T`` loses the depth. Fix: carry ``tau``, not ``T``.
@@ -66,7 +69,7 @@ from ._transfer import TransferFunction
 from ._volume import Volume
 from .acquire import ct, pet
 
-__all__ = ["Breakdown", "ENTRIES", "poisson_aliasing", "run", "figure", "register"]
+__all__ = ["Breakdown", "ENTRIES", "poisson_aliasing", "hat_aliasing", "run", "figure", "register"]
 
 U32 = 2.0**-24  # float32's unit roundoff
 
@@ -604,8 +607,73 @@ def fbp_angles(quick: bool = True) -> Breakdown:
                      extra=dict(n_detector=n_det))
 
 
+def hat_aliasing(x, terms: int = 4000):
+    """Worst-case relative error of a uniform rule on a hat (triangle) of half width ``a`` at step ``h = x a``.
+
+    Poisson summation with the hat's transform ``a sinc^2(nu a)``: ``2 sum_k sinc^2(k / x)``; zero for
+    ``x <= 1`` (hats at the spacing of their half width sum to one), 1 at ``x = 2``.
+
+    Parameters
+    ----------
+    x : float or array
+    terms : int
+
+    Returns
+    -------
+    float or array
+    """
+    x = np.asarray(x, dtype=np.float64)
+    k = np.arange(1, terms + 1)[:, None]
+    return 2.0 * np.sum(np.sinc(k / x.reshape(1, -1)) ** 2, axis=0).reshape(x.shape)
+
+
+def sharp_tf(quick: bool = True) -> Breakdown:
+    """Post-classification of a spike transfer function (half width ``w = 0.02`` in value) on a linear ramp
+    (gradient ``G = 1``), steps ``x w / G``; the fix is pre-integration (``classify="preintegrated"``).
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    n = 33
+    ramp = np.linspace(0.0, 1.0, n)
+    vol = Volume(np.repeat(np.repeat(ramp[:, None, None], 2, 1), 2, 2), spacing=1 / 32, origin=(0.0, 0.0, 0.0))
+    w, c, peak = 0.02, 0.5, 10.0
+    tf = TransferFunction.from_points([0, c - w, c, c + w, 1], [0, 0, peak, 0, 0], [[1, 1, 1]] * 5, name="spike")
+    o, d = np.array([-1.0, 1 / 64, 1 / 64]), np.array([1.0, 0.0, 0.0])
+    scene = Scene(vol, tf, Camera(eye=tuple(o), target=(0, 1 / 64, 1 / 64), up=(0, 0, 1)))
+    tau = peak * w  # the hat's area: the optical depth across it, in value (G = 1)
+    xs = np.array([1.0, 1.25, 1.5, 2.0] if quick else np.linspace(0.5, 4.0, 15))
+
+    def worst(x, classify, offsets):
+        return max(abs(-math.log(trace(scene, o, d, step=x * w, threshold=0.0, march="front_to_back", classify=classify,
+                                       jitter=float(u)).T) - tau) / tau for u in np.linspace(0, 1, offsets, endpoint=False))
+
+    offsets = 8 if quick else 32
+    err = np.array([worst(x, "post", offsets) for x in xs])
+    fixed = np.array([worst(x, "preintegrated", 2 if quick else 16) for x in xs])
+    # Poisson at the offsets actually taken: midpoints at t_enter + (k + 1/2 - u) h, the hat's centre at t = 1.5
+    k = np.arange(1, 4001)[:, None]
+    at_offsets = []
+    for x in xs:
+        h = x * w
+        phase = ((1.5 - 1.0 - (0.5 - np.linspace(0, 1, offsets, endpoint=False)) * h) / h) % 1.0
+        at_offsets.append(float(np.max(np.abs(2 * np.sum(np.sinc(k / x) ** 2 * np.cos(2 * np.pi * k * phase), axis=0)))))
+    level = 0.1
+    grid = np.linspace(1.0, 4.0, 601)
+    return Breakdown("sharp_tf", "a sharp transfer function, post-classified", "step / (feature width / gradient)",
+                     "relative error of the optical depth", xs, np.maximum(err, 1e-12), np.maximum(fixed, 1e-12),
+                     "pre-integration (or a step below w / G, volkit's default)", level,
+                     _crossing(grid, hat_aliasing(grid), level), _crossing(xs, err, level), theory=hat_aliasing(xs),
+                     logx=False, extra=dict(at_offsets=np.array(at_offsets)))
+
+
 #: Name -> entry, in the order the atlas shows them.
-ENTRIES = {f.__name__: f for f in (step_vs_feature, float32_exp, float32_products, termination, catmull_rom_overshoot,
+ENTRIES = {f.__name__: f for f in (step_vs_feature, sharp_tf, float32_exp, float32_products, termination, catmull_rom_overshoot,
                                     majorant, ratio_tracking, adaptive_sheet, stored_steps_cap, bulk_lit, mlem, fbp_angles)}
 
 
