@@ -25,6 +25,7 @@
 #   front-to-back compositing, so `volkit.render` takes it.
 
 # %%
+import dataclasses
 import time
 
 import matplotlib.pyplot as plt
@@ -32,7 +33,7 @@ import numpy as np
 
 import volkit
 from volkit import Camera, Scene, TransferFunction
-from volkit import iso
+from volkit import filters, iso
 from volkit.acquire import marschner_lobb
 from volkit.acquire.ct import shepp_logan
 from volkit.lesson import setup
@@ -52,12 +53,20 @@ size = lesson.image(256, 80)
 # the shell is thinner than the ray's step the ray caster steps over what is
 # left (the sampling limit, below). The head's
 # outer surface, air (-1000 HU) against bone, is a closed surface at any
-# resolution; we take it at -500 HU. (The rings in the direct rendering are
-# the same thin shell, seen through the ct_bone transfer function.)
+# resolution; we take it at -500 HU.
+#
+# A second source of rings: the phantom's edges are ideal steps, and averaging
+# each voxel over its own box alone (partial volume) leaves the step's position
+# quantised to the voxel layers, so the surface and its gradient terrace along
+# them and the shading shows rings (moire). A scanner's point spread blurs over
+# about a voxel; we blur the phantom the same way (a Gaussian of one voxel).
+# Blurred, the thin skull stays below +500 HU almost everywhere, so the last
+# panel shows the +500 HU surface of the unblurred phantom.
 
 # %%
 n = lesson.size(96, 40)
-head = shepp_logan(shape=(n, n, n), units="hu", supersample=lesson.size(3, 2))  # partial-volume smoothing
+ideal = shepp_logan(shape=(n, n, n), units="hu", supersample=lesson.size(3, 2))  # partial volume: a box per voxel
+head = filters.gaussian(ideal, ideal.spacing[0])  # a scanner's point spread, one voxel: no terraces (see above)
 cam = Camera.orbit(target=head.center, distance=48.0, azimuth=-60, elevation=25, fov=30)
 dvr_scene = Scene(head, TransferFunction.preset("ct_bone", domain=(-1000, 1000), density=0.6), cam)
 level = -500.0  # air to bone: closed at any resolution (the +500 HU bone level is not, below)
@@ -73,9 +82,9 @@ t_mc = time.perf_counter() - t0
 t0 = time.perf_counter()
 rgb, t_mesh = iso.render_mesh(mesh, cam, size, size)
 t_raster = time.perf_counter() - t0
-bone = volkit.render(dvr_scene, size, size, march=iso.raycast_isosurface(500.0))
+bone = volkit.render(dataclasses.replace(dvr_scene, volume=ideal), size, size, march=iso.raycast_isosurface(500.0))  # no blur
 silhouette = cast.transmittance == 0
-print(f"rays that hit the {level:g} HU surface: {silhouette.sum()}; of those, rays that find a +500 HU crossing: "
+print(f"rays that hit the {level:g} HU surface: {silhouette.sum()}; of those, rays that find a +500 HU crossing (unblurred): "
       f"{(bone.transmittance == 0)[silhouette].mean():.0%}")
 fig, axes = plt.subplots(1, 4, figsize=(18, 4.8))
 axes[0].imshow(dvr.display)
@@ -83,9 +92,9 @@ axes[0].set_title(f"direct (ct_bone): {t_dvr:.2f} s")
 axes[1].imshow(cast.display)
 axes[1].set_title(f"ray-cast isosurface {level:g} HU: {t_cast:.2f} s")
 axes[2].imshow(rgb)
-axes[2].set_title(f"marching cubes {level:g} HU ({len(mesh.faces)} triangles, {t_mc:.2f} s)\n+ rasterization {t_raster:.2f} s")
+axes[2].set_title(f"marching cubes {level:g} HU, {len(mesh.faces)} triangles\n{t_mc:.2f} s + rasterization {t_raster:.2f} s")
 axes[3].imshow(bone.display)
-axes[3].set_title(f"ray-cast +500 HU: the thin skull\nfound on {(bone.transmittance == 0)[silhouette].mean():.0%} of the head's rays")
+axes[3].set_title(f"ray-cast +500 HU, unblurred\nhit on {(bone.transmittance == 0)[silhouette].mean():.0%} of the head's rays")
 for ax in axes:
     ax.set_axis_off()
 lesson.save(fig, "ct_direct_vs_indirect")
