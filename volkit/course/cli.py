@@ -13,6 +13,19 @@ from .._errors import VolkitError
 
 
 def cmd_mutants(args):
+    """Run the mutation check (``volkit exercises --mutants``): mutate the solution regions, grade each mutant with
+    the exercise's own tests, print the score table and write ``mutants.json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options :func:`register` defines).
+
+    Returns
+    -------
+    int
+        The process exit status (0 on success).
+    """
     from . import mutants as mut
 
     done = []
@@ -32,6 +45,19 @@ def cmd_mutants(args):
 
 
 def cmd_exercises(args):
+    """``volkit exercises``: write the student stubs from the solutions, check them (``--check``), or run the mutation
+    check (``--mutants``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options :func:`register` defines).
+
+    Returns
+    -------
+    int
+        The process exit status (0 on success).
+    """
     from . import generate as gen
 
     if args.mutants:
@@ -54,6 +80,18 @@ def cmd_exercises(args):
 
 
 def cmd_batch(args):
+    """``volkit grade --batch DIR``: grade one submission per student, in parallel, into reports and a gradebook.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options :func:`register` defines).
+
+    Returns
+    -------
+    int
+        The process exit status (0 on success).
+    """
     from .batch import grade_batch
 
     if args.submission is not None or args.results:
@@ -68,6 +106,18 @@ def cmd_batch(args):
 
 
 def cmd_grade(args):
+    """``volkit grade``: grade one submission in the sandbox and write its report and results.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options :func:`register` defines).
+
+    Returns
+    -------
+    int
+        The process exit status (0 on success).
+    """
     from .grade import grade, summary
 
     if args.batch:
@@ -87,6 +137,18 @@ def cmd_grade(args):
 
 
 def cmd_release(args):
+    """``volkit release``: build the student pack (or, with ``--autograder``, the Gradescope autograder zip).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options :func:`register` defines).
+
+    Returns
+    -------
+    int
+        The process exit status (0 on success).
+    """
     from .release import autograder, release
 
     if args.autograder:
@@ -100,6 +162,18 @@ def cmd_release(args):
 
 
 def cmd_lesson(args):
+    """``volkit lesson``: run one lesson (or all) and write its figures.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options :func:`register` defines).
+
+    Returns
+    -------
+    int
+        The process exit status (0 on success).
+    """
     from .lessons import find_lessons, lesson_path, ray_animation, run_lesson
 
     if args.which == "animate":
@@ -133,6 +207,13 @@ def cmd_lesson(args):
 
 
 def register(sub):
+    """Add the course commands (``exercises``, ``grade``, ``release``, ``lesson``) to the ``volkit`` command line.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-command table of the main parser (``parser.add_subparsers()``).
+    """
     from ..cli import parse_size
 
     p = sub.add_parser("exercises", help="generate exercises/ from solutions/ (or --check that it is current)",
