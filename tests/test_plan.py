@@ -132,3 +132,13 @@ def test_the_gpu_plan_is_within_the_tolerance_of_the_converged_gpu_image(gpu_con
     ref, ref_error = reference(scene, SIZE, SIZE, backend="gpu")
     assert ref_error < TOL / 20 and image.info["backend"] == "gpu"
     assert image_error(image.radiance, ref, "rmse") <= TOL, p.table()
+
+
+@pytest.mark.gpu
+def test_a_gpu_plan_of_a_lit_scene_drops_the_marchers_the_gpu_does_not_light(gpu_context):
+    # the GPU lights front-to-back marching only: the planner must drop the other candidates with the engine's
+    # reason instead of failing (it raised "GPU lighting supports front_to_back marching ..." from a preview)
+    p = plan(LIT, 8, 8, TOL, backend="gpu")
+    dropped = {c.name: c.reason for c in p.candidates if not c.kept}
+    assert "GPU lighting supports front_to_back" in dropped["trapezoid"]
+    assert p.method in ("front_to_back", "shadow_2x", "skip_empty", "path_trace")

@@ -550,7 +550,20 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     # marcher holds the in-scattered light at mid-interval, so its error is not yet asymptotic past sigma_max h = 1)
     thick = (1.0 / _thickest(scene, classify, reconstruct)) if scene.lit else np.inf
 
+    def measure(name, *args, **kw):
+        """``_measure``, or None with the candidate dropped where the engine refuses it (e.g. GPU lighting)."""
+        try:
+            return _measure(ctx, name, *args, **kw)
+        except VolkitError as exc:
+            add(name, None, np.nan, np.nan, False, f"refused here: {exc}")
+            return None
+
+    def model_of(m):
+        return 0.0 if m is None else image_error(m.limit, ref.limit, metric)
+
     def consider(name, m, march_at, model=0.0, extra="", reconstruct_=None, classify_=None):
+        if m is None:
+            return
         budget = target - model - term
         h = _best_step(ctx, m, budget)
         if h is not None and m.shadow_factor * h >= thick:
@@ -591,9 +604,9 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
                 f"heterogeneous: one sample per ray is off by {model:.2g} (measured)")
 
     for name, march_at in (("trapezoid", lambda h: "trapezoid"), ("left_riemann", lambda h: "left_riemann")):
-        m = _measure(ctx, name, march_at, ORDERS[name])
+        m = measure(name, march_at, ORDERS[name])
         measured[name] = m
-        consider(name, m, march_at, image_error(m.limit, ref.limit, metric))
+        consider(name, m, march_at, model_of(m))
 
     grid = accel.MacroGrid(scene, classify=classify) if not scene.volume.oblique else None
     empty = grid.empty_fraction if grid is not None else 0.0
@@ -603,38 +616,38 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         add("skip_empty", None, np.nan, np.nan, False, "dense: no empty brick to skip")
     else:
         spec = accel.skip_empty(grid)
-        m = _measure(ctx, "skip_empty", lambda h: spec, ORDERS["skip_empty"])
-        consider("skip_empty", m, lambda h: spec, image_error(m.limit, ref.limit, metric),
+        m = measure("skip_empty", lambda h: spec, ORDERS["skip_empty"])
+        consider("skip_empty", m, lambda h: spec, model_of(m),
                  f"; {100 * empty:.0f}% of bricks empty")
 
     adaptive = accel.Adaptive.preset(scene, classify)
-    m = _measure(ctx, "adaptive", lambda h: adaptive, ORDERS["adaptive"])
-    consider("adaptive", m, lambda h: adaptive, image_error(m.limit, ref.limit, metric), "; step grows as T falls")
+    m = measure("adaptive", lambda h: adaptive, ORDERS["adaptive"])
+    consider("adaptive", m, lambda h: adaptive, model_of(m), "; step grows as T falls")
 
     if grid is not None and not (scene.lit and homogeneous):
         smax = float(np.max(grid.sigma_max, initial=0.0))
         if smax > 0:
             def stored_at(h, smax=smax):  # the densest brick steps h, thinner ones up to 4 h: the scheme scales with h
                 return accel.stored_steps(accel.StepGrid(scene, tau_max=smax * h, classify=classify), max_factor=4.0)
-            m = _measure(ctx, "stored_steps", stored_at, ORDERS["stored_steps"])
-            consider("stored_steps", m, stored_at, image_error(m.limit, ref.limit, metric),
+            m = measure("stored_steps", stored_at, ORDERS["stored_steps"])
+            consider("stored_steps", m, stored_at, model_of(m),
                      "; per-brick steps tau_max / sigma_max")
 
     if reconstruct != "nearest":
-        m = _measure(ctx, "nearest", lambda h: "front_to_back", ORDERS["nearest"], reconstruct="nearest")
-        consider("nearest", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
+        m = measure("nearest", lambda h: "front_to_back", ORDERS["nearest"], reconstruct="nearest")
+        consider("nearest", m, lambda h: "front_to_back", model_of(m),
                  f"; reconstruction term against {reconstruct}", reconstruct_="nearest")
 
     if classify == "post" and scene.lit:
         add("preintegrated", None, np.nan, np.nan, False, "lit: a pre-integration table holds emission and absorption only")
     elif classify == "post" and scene.volume.data.ndim == 3:
-        m = _measure(ctx, "preintegrated", lambda h: "front_to_back", 2, classify="preintegrated")
-        consider("preintegrated", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
+        m = measure("preintegrated", lambda h: "front_to_back", 2, classify="preintegrated")
+        consider("preintegrated", m, lambda h: "front_to_back", model_of(m),
                  "; pre-integrated segments (exact for a linear field between samples)", classify_="preintegrated")
 
     if scene.lit:
-        m = _measure(ctx, "shadow_2x", lambda h: "front_to_back", ORDERS["shadow_2x"], shadow_factor=2.0)
-        consider("shadow_2x", m, lambda h: "front_to_back", image_error(m.limit, ref.limit, metric),
+        m = measure("shadow_2x", lambda h: "front_to_back", ORDERS["shadow_2x"], shadow_factor=2.0)
+        consider("shadow_2x", m, lambda h: "front_to_back", model_of(m),
                  "; shadow step twice the step")
         _consider_path_tracing(ctx, ref, target, add)
     else:
@@ -690,9 +703,13 @@ def _consider_path_tracing(ctx, ref: _Measured, target, add):
     runs, seconds = [], 0.0
     for seed in (1, 2):
         t = time.perf_counter()
-        img = montecarlo.path_trace(ctx.scene, ctx.pw, ctx.ph, spp=pilot_spp, max_bounces=1, seed=seed,
-                                    reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
-                                    progress=False)
+        try:
+            img = montecarlo.path_trace(ctx.scene, ctx.pw, ctx.ph, spp=pilot_spp, max_bounces=1, seed=seed,
+                                        reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
+                                        progress=False)
+        except VolkitError as exc:
+            add("path_trace", None, np.nan, np.nan, False, f"refused here: {exc}")
+            return
         seconds += time.perf_counter() - t
         runs.append(ctx.convert(img.radiance))
     a, b = runs
