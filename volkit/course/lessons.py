@@ -241,7 +241,7 @@ def ray_animation(scene="blobs", pixel=None, size=(96, 96), out="out/ray_march.g
             axes[3].plot(t[: i + 1], rec.radiance[: i + 1, c], "-", color=colours[c], lw=1.5)
         for ax in axes:
             ax.axvline(t[i], color="orange", lw=1.2)
-        ax_img.set_title(f"pixel ({x}, {y}): sample {i + 1} of {n}\nT = {rec.transmittance[i]:.3f}, "
+        ax_img.set_title(f"pixel ({x}, {y}): sample {i} of 0..{n - 1}\nT = {rec.transmittance[i]:.3f}, "
                          f"L = ({', '.join(f'{v:.3f}' for v in rec.radiance[i])})")
         return axes
 
