@@ -143,3 +143,24 @@ def test_gpu_gradient_shading_matches_the_cpu(gpu_context, lit):
     assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
     with pytest.raises(volkit.VolkitError, match="does not shade"):
         gpu.render(scene, 4, 4, shading="phong", march="mip")
+
+
+@pytest.mark.gpu
+def test_gpu_gradient_shading_with_spot_and_projective_lights_matches_the_cpu(gpu_context):
+    """Spot and projective lights under gradient shading (refused on the GPU before: it took point and directional
+    lights only); the shading reads lights.glsl's light_incident, the sources the lit medium and the surfaces see.
+    The tolerances of the test above. The spot's cone and the projector's frustum cross the blobs, so both edges are
+    in the image (each light alone changes the shaded render by more than 0.05)."""
+    texture = np.random.default_rng(2).random((4, 6, 3))
+    spot = Lt.SpotLight((0.4, -0.6, 2.0), (-0.2, 0.3, -1.0), (6, 5, 4), 10.0, 25.0)
+    projector = Lt.ProjectiveLight((-1.5, 1.0, 1.5), (0, 0, 0), texture, up=(0, 0, 1), fov=40.0, intensity=4.0)
+    base = volkit.load_scene("blobs")
+    scene = volkit.Scene(base.volume, base.transfer, base.camera, lights=(spot, projector, Lt.AmbientLight(0.05)))
+    img = gpu.render(scene, 20, 16, shading="phong", seed=1)
+    ref = volkit.render(gpu.cpu_twin(scene), 20, 16, shading="phong", seed=1)
+    for alone in ((projector, Lt.AmbientLight(0.05)), (spot, Lt.AmbientLight(0.05))):
+        other = volkit.render(gpu.cpu_twin(volkit.Scene(base.volume, base.transfer, base.camera, lights=alone)), 20, 16,
+                              shading="phong", seed=1)
+        assert np.abs(ref.radiance - other.radiance).max() > 0.05
+    d = np.abs(img.radiance - ref.radiance)
+    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())

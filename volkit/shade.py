@@ -12,8 +12,9 @@ is the normalised gradient of the reconstructed field (Levoy 1988)::
 * ``grad f`` is :func:`volkit.reconstruct.gradient`: central differences at the
   nodes (:func:`volkit.reconstruct.gradient_volume`), reconstructed at the
   sample with the render's filter;
-* the lights are the scene's point and directional lights, ``E_l`` the
-  irradiance each brings (``I / d^2``, or ``E``), ``l`` the unit vector towards
+* the lights are the scene's point, directional, spot and projective lights
+  (on both engines), ``E_l`` the irradiance each brings (``I(omega) / d^2``,
+  or ``E``; :mod:`volkit._lights`), ``l`` the unit vector towards
   it, ``h_l = normalize(l + v)`` the half vector (Blinn 1977); with no such
   light, a headlight ``l = v``, ``E = 1``; ``A`` is the ambient lights' sum;
 * where ``|grad f|`` is at most ``floor`` (a flat region: no normal) the sample

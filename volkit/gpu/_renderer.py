@@ -409,7 +409,7 @@ class Renderer:
                               "or step, or backend='cpu'")
 
     def light_inputs(self, scene, step, shadow_step, reconstruct, classify, lit=True):
-        """Uniforms and textures of a lit render (``VOLKIT_LIGHTS``, lights.glsl) or of lit surfaces.
+        """Uniforms and textures of a lit render (``VOLKIT_LIGHTS``, lights.glsl), of lit surfaces or gradient shading.
 
         Parameters
         ----------
@@ -547,7 +547,8 @@ class Renderer:
         values, textures = self.inputs(prog, scene, width, height, step, threshold, seed, volume_format, skip)
         for more in (row.uniforms(self, scene, params, step), _clip_uniforms(planes),
                      self.phong_inputs(scene, shading, volume_format) if shading is not None else ({}, {}),
-                     self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit) if lit or surfaces else ({}, {}),
+                     self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit)
+                     if lit or surfaces or shading is not None else ({}, {}),
                      (self.surface_uniforms(scene), {}) if surfaces else ({}, {})):
             values.update(more[0])
             textures.update(more[1])
@@ -735,22 +736,9 @@ class Renderer:
         if tex is None:
             grad = _reconstruct.gradient_volume(quantize(volume, volume_format)).data.astype(np.float32)
             tex = self.volumes.put(key, self._texture3d(np.ascontiguousarray(grad.transpose(2, 1, 0, 3)), 3, "f4"), (volume,))
-        sources = [l for l in scene.lights if not isinstance(l, _light.AmbientLight)]
-        if len(sources) > 4:
-            raise VolkitError(f"GPU gradient shading takes at most 4 point/directional lights, the scene has {len(sources)}")
-        if any(not isinstance(l, (_light.PointLight, _light.DirectionalLight)) for l in sources):
-            raise VolkitError("GPU gradient shading takes point, directional and ambient lights (use backend='cpu')")
-        pad = 4 - len(sources)
-        ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3))
-        lo, hi = volume.range
+        lo, hi = volume.range  # the lights are lights.glsl's (light_inputs): point, directional, spot, projective
         values = {"u_phong": (phong.ambient, phong.diffuse, phong.specular, phong.shininess),
-                  "u_phong_floor": phong.floor * max(hi - lo, 1e-300) / float(volume.spacing.min()),
-                  "u_phong_ambient": tuple(float(c) for c in ambient), "u_phong_n": len(sources),
-                  "u_phong_kind": [0 if isinstance(l, _light.PointLight) else 1 for l in sources] + [0] * pad,
-                  "u_phong_vec": [tuple(l.position if isinstance(l, _light.PointLight) else l.direction) for l in sources]
-                  + [(0.0, 0.0, 0.0)] * pad,
-                  "u_phong_rgb": [tuple(l.intensity if isinstance(l, _light.PointLight) else l.irradiance) for l in sources]
-                  + [(0.0, 0.0, 0.0)] * pad}
+                  "u_phong_floor": phong.floor * max(hi - lo, 1e-300) / float(volume.spacing.min())}
         return values, {"u_gradient": tex}
 
     @staticmethod

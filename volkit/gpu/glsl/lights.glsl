@@ -1,5 +1,5 @@
 // lights.glsl: single scattering with shadow rays (VOLKIT_LIGHTS), and the light sources
-// the surfaces see (VOLKIT_SURFACES, surfaces.glsl).
+// the surfaces (VOLKIT_SURFACES, surfaces.glsl) and gradient shading (VOLKIT_PHONG, shade_phong.glsl) see.
 //
 // CPU twin: volkit.light.lit_field with volkit.light.shadow_transmittance; the sources:
 // volkit._lights (PointLight, DirectionalLight, SpotLight, ProjectiveLight).incident.
@@ -8,7 +8,7 @@
 // where albedo and sigma_t are > 0. Shadow rays march from the sample to the
 // box exit (or the light) with the camera rays' midpoint scheme and the same
 // early termination; a homogeneous volume uses the closed form.
-#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
+#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES) || defined(VOLKIT_PHONG)
 #define MAX_LIGHTS 4
 uniform int u_n_lights;
 uniform int u_light_kind[MAX_LIGHTS];  // 0 point, 1 directional, 2 spot, 3 projective light
@@ -38,7 +38,7 @@ vec3 albedo_at(float value) {
 }
 #endif
 
-#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
+#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES) || defined(VOLKIT_PHONG)
 #ifdef VOLKIT_SURFACES
 float surface_visibility(vec3 p, vec3 w, float dist);  // surfaces.glsl: slide 38's V
 #endif

@@ -6,19 +6,15 @@
 // normalised gradient of the reconstructed field (u_gradient holds
 // volkit.reconstruct.gradient_volume, reconstructed with the render's filter),
 // flipped to face the viewer; Lv' = Lv (k_a + A + k_d sum E max(0, n.l))
-// + k_s sum E max(0, n.h)^p over the point and directional lights (a headlight
-// l = v, E = 1 when there are none). Unshaded where |grad| <= u_phong_floor.
+// + k_s sum E max(0, n.h)^p over the scene's point, directional, spot and
+// projective lights (light_incident of lights.glsl: E = I(omega) / d^2 or the
+// directional irradiance; A = u_ambient, the ambient lights' sum), a headlight
+// l = v, E = 1 when there are none. Unshaded where |grad| <= u_phong_floor.
 // No shadow rays.
 #ifdef VOLKIT_PHONG
-#define PHONG_LIGHTS 4
 uniform sampler3D u_gradient;           // (df/dx, df/dy, df/dz) per node, world units
 uniform vec4 u_phong;                   // (k_a, k_d, k_s, shininess)
 uniform float u_phong_floor;            // gradient magnitude below which no normal is defined
-uniform vec3 u_phong_ambient;           // the ambient lights' sum A
-uniform int u_phong_n;                  // point and directional lights (0: a headlight)
-uniform int u_phong_kind[PHONG_LIGHTS]; // 0 point light, 1 directional light
-uniform vec3 u_phong_vec[PHONG_LIGHTS]; // point: position; directional: unit direction of travel
-uniform vec3 u_phong_rgb[PHONG_LIGHTS]; // point: intensity I (E = I / d^2); directional: irradiance E
 
 vec3 phong_radiance(vec3 g, vec3 Lv, vec3 d) {
     vec3 grad = reconstruct(u_gradient, g).xyz;
@@ -29,22 +25,15 @@ vec3 phong_radiance(vec3 g, vec3 Lv, vec3 d) {
     if (dot(n, v) < 0.0) n = -n;  // two-sided: the normal faces the viewer
     vec3 p = u_origin + g / u_inv_spacing;
     vec3 diffuse = vec3(0.0), specular = vec3(0.0);
-    for (int i = 0; i < max(u_phong_n, 1); ++i) {
-        vec3 l = v, E = vec3(1.0);
-        if (u_phong_n > 0 && u_phong_kind[i] == 0) {
-            vec3 q = u_phong_vec[i] - p;
-            float dist = max(length(q), 1e-12);
-            l = q / dist;
-            E = u_phong_rgb[i] / (dist * dist);
-        } else if (u_phong_n > 0) {
-            l = -u_phong_vec[i];
-            E = u_phong_rgb[i];
-        }
+    for (int i = 0; i < max(u_n_lights, 1); ++i) {
+        vec3 l = v, E = vec3(1.0);  // no lights: the headlight
+        float dist;
+        if (u_n_lights > 0) light_incident(i, p, l, dist, E);
         float hl = length(l + v);
         vec3 h = hl > 0.0 ? (l + v) / hl : vec3(0.0);
         diffuse += max(dot(n, l), 0.0) * E;
         specular += pow(max(dot(n, h), 0.0), u_phong.w) * E;
     }
-    return Lv * (u_phong.x + u_phong_ambient + u_phong.y * diffuse) + u_phong.z * specular;
+    return Lv * (u_phong.x + u_ambient + u_phong.y * diffuse) + u_phong.z * specular;
 }
 #endif
