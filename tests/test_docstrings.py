@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 MODULES = ["volkit._volume", "volkit._transfer", "volkit.reconstruct", "volkit.grids", "volkit.accel", "volkit.acquire.pet",
-           "volkit.acquire.ultrasound", "volkit.acquire.mri"]
+           "volkit.acquire.ultrasound", "volkit.acquire.mri", "volkit.slices"]
 
 
 @pytest.mark.parametrize("name", MODULES)
