@@ -258,10 +258,10 @@ lesson.save(fig, "brdfs")
 # An isosurface of the data (lesson 09) can be a surface of the scene too:
 # `S.isosurface_mesh(volume, level)` meshes it with marching cubes, and the
 # mesh is shaded like any surface, by the scene's lights, through the fog,
-# with the fog in front of it and the surface's shadow on the floor. (Meshes
-# render on the CPU; the GPU takes planes and spheres. The fog here only
-# absorbs: a scattering fog would test every sample's shadow ray against
-# every triangle, about 40 times slower here.)
+# with the fog in front of it and the surface's shadow on the floor. (The GPU
+# intersects a mesh triangle by triangle, up to 4096 triangles in a scene. The
+# fog here only absorbs: a scattering fog would test every sample's shadow ray
+# against every triangle, about 40 times slower here on the CPU.)
 
 # %%
 blob = gaussian_blobs(shape=(24, 24, 24), centers=[[0.0, 0.0, 0.0], [0.3, 0.25, 0.25]], sigmas=[0.3, 0.2])

@@ -15,6 +15,7 @@ from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit import light as Lt
 from volkit import surface as S
 from volkit.acquire import constant, gaussian_blobs
+from volkit.gpu._meshes import MAX_TRIANGLES
 
 pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 MAX_TOL, MEAN_TOL = 2e-3, 1e-4
@@ -85,11 +86,61 @@ def test_the_gpu_spot_cone_and_projected_texels_match_their_closed_forms():
                                atol=1e-7)
 
 
+def _icosphere(center, radius, material):
+    """The icosahedron's 20 faces split in 4 and pushed onto the sphere: 80 triangles, outward winding."""
+    p = (1 + 5**0.5) / 2
+    v = [[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p], [0, -1, -p], [0, 1, -p],
+         [p, 0, -1], [p, 0, 1], [-p, 0, -1], [-p, 0, 1]]
+    f = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6],
+         [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10],
+         [8, 6, 7], [9, 8, 1]]
+    v = [np.asarray(x, float) / np.linalg.norm(x) for x in v]
+    mid, faces = {}, []
+
+    def middle(a, b):
+        if (min(a, b), max(a, b)) not in mid:
+            m = v[a] + v[b]
+            v.append(m / np.linalg.norm(m))
+            mid[min(a, b), max(a, b)] = len(v) - 1
+        return mid[min(a, b), max(a, b)]
+
+    for a, b, c in f:
+        ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+        faces += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+    return S.Mesh(np.asarray(center) + radius * np.asarray(v), faces, material)
+
+
+def test_a_triangle_mesh_behind_fog_under_a_light_matches_the_cpu_mesh():
+    # An 80-triangle icosphere (off the volume's centre, so no pixel ray runs along a mesh edge by symmetry) in lit
+    # smoke, over a floor, under a directional light: the GPU's Moller-Trumbore in float32 against the
+    # CPU's in float64. The hit parameters differ by float32 rounding (~1e-7 relative), which moves the shading and
+    # the chord's end by as little; a silhouette or edge pixel decided the other way would need a ray within that
+    # distance of an edge, none of the 1024 here (the bounds of _compare hold with one such pixel excluded only
+    # if it is dim, so they are not loosened for it).
+    base = _smoke_over_a_floor()
+    ball = _icosphere((0.13, -0.21, -0.37), 0.42, S.BlinnPhong((0.3, 0.5, 0.6), 0.3, 16))
+    assert len(ball.faces) == 80
+    scene = Scene(base.volume, base.transfer, base.camera, background=base.background,
+                  lights=base.lights[2:], surfaces=(base.surfaces[0], ball))
+    img, ref = _compare(scene)
+    origins, dirs = scene.camera.rays(32, 32)
+    t, index, _ = S.first_hit(scene.surfaces, origins.reshape(-1, 3), dirs.reshape(-1, 3))
+    assert (index == 1).sum() > 40  # the ball covers many pixels
+    assert img.radiance.reshape(-1, 3)[index == 1].max() > 0.1  # and is lit
+    # the ball shadows the smoke and the floor on the GPU as on the CPU: without it the image differs
+    bare = volkit.render(Scene(scene.volume, scene.transfer, scene.camera, background=scene.background,
+                               lights=scene.lights, surfaces=scene.surfaces[:1]), 32, 32, backend="gpu")
+    assert np.abs(bare.radiance - img.radiance).reshape(-1, 3)[index != 1].max() > 1e-2
+
+
 def test_what_the_gpu_cannot_do_with_surfaces_is_refused():
     scene = _smoke_over_a_floor(albedo=False)
-    mesh = S.Mesh([[0, 0, -1], [1, 0, -1], [0, 1, -1]], [[0, 1, 2]])
-    with pytest.raises(VolkitError, match="needs backend='cpu'"):
-        volkit.render(Scene(scene.volume, scene.transfer, scene.camera, surfaces=(mesh,)), 4, 4, backend="gpu")
+    # brute force: a mesh beyond the triangle cap is refused, naming the cap and the fixes
+    n = MAX_TRIANGLES + 1
+    big = S.Mesh(np.random.default_rng(0).random((n + 2, 3)), np.stack([np.arange(n), np.arange(n) + 1,
+                                                                          np.arange(n) + 2], axis=1))
+    with pytest.raises(VolkitError, match=f"at most {n - 1} triangles in a scene; this one has {n}: decimate"):
+        volkit.render(Scene(scene.volume, scene.transfer, scene.camera, surfaces=(big,)), 4, 4, backend="gpu")
     with pytest.raises(VolkitError, match="does not see surfaces on the GPU"):
         volkit.render(scene, 4, 4, backend="gpu", march="mip")
     two = scene.lights + (Lt.ProjectiveLight((1, 1, 2), texture=np.ones((2, 2))),)

@@ -126,8 +126,19 @@ def test_the_gpu_path_tracer_sums_the_same_series_and_closed_form():
 
 @pytest.mark.gpu
 @pytest.mark.usefixtures("gpu_context")
-def test_the_gpu_path_tracer_refuses_meshes():
-    vol, tf = _slab(1.0)
-    mesh = S.Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
-    with pytest.raises(volkit.VolkitError, match="needs backend='cpu'"):
-        path_trace(Scene(vol, tf, _top(), surfaces=(mesh,)), 2, 2, spp=1, backend="gpu")
+def test_the_gpu_path_tracer_bounces_between_two_triangle_meshes_as_between_the_planes():
+    # The facing planes of the series above, each now a square of two triangles 200 wide (surfaces.glsl's
+    # Moller-Trumbore): a path escapes between them with probability ~1 / (1 + 100^2) per bounce, a bias of ~1e-4
+    # relative, far below the standard error (~0.4 % here; the test allows 4.5 of them).
+    rho, La = 0.5, 0.3
+    vol, tf = _slab(0.0, albedo=0.5)
+
+    def square(z):
+        return S.Mesh([[-100, -100, z], [100, -100, z], [100, 100, z], [-100, 100, z]], [[0, 1, 2], [0, 2, 3]],
+                      S.Lambert(rho))
+
+    planes = Scene(vol, tf, _top(z=0.5), lights=(Lt.AmbientLight(La),), surfaces=(square(0.0), square(1.0)))
+    img = path_trace(planes, 4, 4, spp=1000, max_bounces=3, seed=2, backend="gpu")
+    want = rho * La * (1 - rho**3) / (1 - rho)
+    se = np.sqrt(np.sum(img.info["stderr"][..., 0] ** 2)) / 16
+    assert se > 0 and abs(img.radiance[..., 0].mean() - want) < 4.5 * se, (img.radiance[..., 0].mean(), want, se)

@@ -30,7 +30,7 @@ lit ray marcher integrates, which the tests use to check both. The
 background is a backdrop seen by camera rays, not a light source for the
 medium (as in the marcher).
 
-**Surfaces** (``Scene.surfaces``, :mod:`volkit.surface`; on the GPU planes and spheres): a path's
+**Surfaces** (``Scene.surfaces``, :mod:`volkit.surface`: planes, spheres and meshes): a path's
 medium ends at the first surface it meets. There it scores the surface's
 direct light (:func:`volkit.surface.shade` with ratio-tracked shadow rays, the
 marcher's ``trace()`` estimated) and bounces in a cosine-distributed direction

@@ -194,7 +194,7 @@ ENTRIES = (
     _e("light", "projective", "volkit._lights:ProjectiveLight", "lights.glsl", factory=True, summary="projected texture (slide 39)"),
     _e("surface", "plane", "volkit._surfaces:Plane", "surfaces.glsl", factory=True, summary="infinite plane"),
     _e("surface", "sphere", "volkit._surfaces:Sphere", "surfaces.glsl", factory=True, summary="sphere"),
-    _e("surface", "mesh", "volkit._surfaces:Mesh", factory=True, summary="triangle mesh (CPU)"),
+    _e("surface", "mesh", "volkit._surfaces:Mesh", factory=True, summary="triangle mesh"),
     _e("brdf", "lambert", "volkit._surfaces:Lambert", "surfaces.glsl", factory=True, summary="diffuse, albedo / pi"),
     _e("brdf", "blinn_phong", "volkit._surfaces:BlinnPhong", "surfaces.glsl", factory=True, summary="diffuse plus a normalised Blinn-Phong lobe"),
     _e("shading", "phong", "volkit.shade:phong", "shade_phong.glsl", summary="gradient Blinn-Phong, no shadow rays"),

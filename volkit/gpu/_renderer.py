@@ -26,6 +26,7 @@ from ..march import intersect_box
 from ..preintegrate import preintegration_table
 from ._context import GPUError, get_context
 from ._marchers import LOOP_LIMIT, classify_row, marcher_spec, param
+from ._meshes import loop_iterations, pack_triangles
 from ._shaders import MARCH_RULES, SLOT_CHOICES, assemble, glsl, slot_source, user_snippets
 
 __all__ = ["Renderer", "VOLUME_FORMATS", "quantize", "default_renderer", "release"]
@@ -395,7 +396,7 @@ class Renderer:
         diagonal = float(np.linalg.norm(scene.volume.extent))
         n_shadow = int(np.ceil(diagonal / shadow_step)) + 1
         sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
-        occluders = len(getattr(scene, "surfaces", ()))  # each shadow ray also loops over the surfaces (V)
+        occluders = loop_iterations(getattr(scene, "surfaces", ()))  # each shadow ray also loops over the surfaces (V)
         worst = (int(np.ceil(diagonal / step)) + 1) * sources * (n_shadow / 4 + 1 + occluders)
         if worst <= self.LOOP_LIMIT:  # the diagonal bounds every chord: no need to look at the rays
             return
@@ -406,7 +407,7 @@ class Renderer:
         if worst > self.LOOP_LIMIT:
             raise VolkitError(f"this lit render needs up to ~{worst:.0f} shadow-loop iterations per pixel, more than "
                               f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step (e.g. {1.1 * shadow_step * worst / self.LOOP_LIMIT:.3g}) "
-                              "or step, or backend='cpu'")
+                              "or step, fewer mesh triangles, or backend='cpu'")
 
     def light_inputs(self, scene, step, shadow_step, reconstruct, classify, lit=True):
         """Uniforms and textures of a lit render (``VOLKIT_LIGHTS``, lights.glsl), of lit surfaces or gradient shading.
@@ -549,7 +550,8 @@ class Renderer:
                      self.phong_inputs(scene, shading, volume_format) if shading is not None else ({}, {}),
                      self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit)
                      if lit or surfaces or shading is not None else ({}, {}),
-                     (self.surface_uniforms(scene), {}) if surfaces else ({}, {})):
+                     (self.surface_uniforms(scene), {"u_mesh": self.mesh_texture(scene.surfaces)}) if surfaces
+                     else ({}, {})):
             values.update(more[0])
             textures.update(more[1])
         self.check_budgets(row, scene, width, height, step, values.get("u_shadow_step") if lit else None)
@@ -656,29 +658,47 @@ class Renderer:
         if "llvmpipe" not in self.ctx.info.get("GL_RENDERER", ""):
             return
         sources = sum(1 for l in scene.lights if not isinstance(l, _light.AmbientLight))
-        n = len(scene.surfaces)  # the camera ray's and each light's visibility loop over the surfaces
+        n = loop_iterations(scene.surfaces)  # the camera ray's and each light's visibility loop (meshes: their triangles)
         worst = n * (1 + sources) + sources * (float(np.linalg.norm(scene.volume.extent)) / shadow_step / 4 + 2)
         if worst > self.LOOP_LIMIT:
             raise VolkitError(f"the surfaces' shadow rays need up to ~{worst:.0f} loop iterations per pixel, more than "
-                              f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step or backend='cpu'")
+                              f"llvmpipe's {self.LOOP_LIMIT}; use a larger shadow_step, fewer mesh triangles or backend='cpu'")
 
     @staticmethod
     def surface_uniforms(scene):
-        """Uniform values of the VOLKIT_SURFACES block (surfaces.glsl): planes and spheres with their BRDFs."""
+        """Uniform values of the VOLKIT_SURFACES block (surfaces.glsl): planes, spheres and meshes with their BRDFs.
+
+        A mesh's triangles are the ``u_mesh`` texture (:meth:`mesh_texture`); here its box and its rows."""
         surfaces = tuple(scene.surfaces)
-        if any(isinstance(s, Mesh) for s in surfaces):
-            raise VolkitError("the GPU renders planes and spheres; a triangle mesh (volkit.surface.Mesh) needs backend='cpu'")
         if len(surfaces) > 8:
             raise VolkitError(f"the GPU renderer takes at most 8 surfaces, the scene has {len(surfaces)}")
+        _, spans = pack_triangles(surfaces)  # refuses more than MAX_TRIANGLES triangles
         pad = 8 - len(surfaces)
-        kinds = [0 if isinstance(s, Plane) else 1 for s in surfaces] + [0] * pad
-        a = [tuple(s.point if isinstance(s, Plane) else s.center) for s in surfaces] + [(0.0, 0.0, 0.0)] * pad
-        b = [tuple(s.normal) + (0.0,) if isinstance(s, Plane) else (s.radius, 0.0, 0.0, 0.0) for s in surfaces]
+        kinds = [0 if isinstance(s, Plane) else 2 if isinstance(s, Mesh) else 1 for s in surfaces] + [0] * pad
+        a = [tuple(s.point) if isinstance(s, Plane) else span[2] if isinstance(s, Mesh) else tuple(s.center)
+             for s, span in zip(surfaces, spans)] + [(0.0, 0.0, 0.0)] * pad
+        b = [tuple(s.normal) + (0.0,) if isinstance(s, Plane) else span[3] + (0.0,) if isinstance(s, Mesh)
+             else (s.radius, 0.0, 0.0, 0.0) for s, span in zip(surfaces, spans)]
         albedo = [tuple(s.material.albedo) for s in surfaces] + [(0.0, 0.0, 0.0)] * pad
         spec = [tuple(getattr(s.material, "specular", (0.0, 0.0, 0.0))) for s in surfaces] + [(0.0, 0.0, 0.0)] * pad
         shine = [float(getattr(s.material, "shininess", 1.0)) for s in surfaces] + [1.0] * pad
         return {"u_n_surfaces": len(surfaces), "u_surf_kind": kinds, "u_surf_a": a, "u_surf_b": b + [(0.0,) * 4] * pad,
-                "u_surf_albedo": albedo, "u_surf_spec": spec, "u_surf_shine": shine}
+                "u_surf_albedo": albedo, "u_surf_spec": spec, "u_surf_shine": shine,
+                "u_surf_tris": [span[:2] for span in spans] + [(0, 0)] * pad, "u_surf_iters": loop_iterations(surfaces)}
+
+    def mesh_texture(self, surfaces):
+        """The scene's mesh triangles as a (4, F) float texture (:func:`volkit.gpu._meshes.pack_triangles`), cached."""
+        meshes = tuple(s for s in surfaces if isinstance(s, Mesh))
+        key = ("mesh",) + tuple(id(m) for m in meshes)
+        hit = self.tables.get(key, meshes)
+        if hit is not None:
+            return hit
+        rows, _ = pack_triangles(meshes)
+        tex = self.ctx.texture((4, len(rows)), 4, rows.tobytes(), dtype="f4")
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.tables.put(key, tex, meshes)
 
     def projector_texture(self, light):
         """A projective light's texture as an RGBA float texture (row 0 the top of the picture), or a 1 x 1 black one."""

@@ -140,7 +140,7 @@ vec3 surface_direct(int i, vec3 x, vec3 n, vec3 wo) {
         light_incident(k, x, w, dist, E);
         float c = dot(n, w);
         if (!(c > 0.0 && max(max(E.r, E.g), E.b) > 0.0)) continue;
-        if (!charge(u_n_surfaces)) break;
+        if (!charge(u_surf_iters)) break;
         if (surface_visibility(x + SURFACE_EPS * n, w, dist) == 0.0) continue;
         L += surface_brdf(i, n, w, wo) * E * (c * shadow_ratio(x, w, dist));
     }
@@ -182,7 +182,7 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
             // the medium ends at the first surface (volkit.montecarlo.path_trace with Scene.surfaces)
             int si;
             vec3 sn;
-            if (!charge(u_n_surfaces)) break;
+            if (!charge(u_surf_iters)) break;
             float ts = surfaces_first_hit(o, d, si, sn);
             if (si >= 0) tx = max(min(tx, ts), te);
 #endif
@@ -228,7 +228,7 @@ int path_trace(vec3 o0, vec3 d0, uint pixel, int first, out vec3 sum, out vec3 s
                 clip_interval(x, w, t0, t1);
 #endif
 #ifdef VOLKIT_SURFACES
-                if (!charge(u_n_surfaces)) break;
+                if (!charge(u_surf_iters)) break;
                 if (surface_visibility(x, w, dist) == 0.0) continue;  // slide 38's V
 #endif
                 direct += phase_hg(dot(w, d)) * ratio_tracking(x, w, t0, min(t1, dist)) * E;

@@ -3,7 +3,7 @@
 // CPU twin: volkit.surface.SurfaceShader (hits: volkit._surfaces.first_hit, V: volkit._surfaces.visibility,
 // shading: volkit.surface.shade).
 //
-// main() calls surfaces_clip(): the camera ray's chord ends at the first plane or sphere it hits,
+// main() calls surfaces_clip(): the camera ray's chord ends at the first plane, sphere or mesh it hits,
 // and g_background (what finish() composites behind the medium) becomes that surface's radiance:
 //   albedo * ambient + sum_lights brdf * E * cos theta_i * T_shadow * V
 // with the normal turned towards the eye (two-sided), T_shadow the medium's shadow ray
@@ -13,16 +13,65 @@
 const float SURFACE_EPS = 1e-4;  // volkit._surfaces.SURFACE_EPS
 const float SURFACE_NONE = 3.0e38;
 uniform int u_n_surfaces;
-uniform int u_surf_kind[MAX_SURFACES];     // 0 plane, 1 sphere
-uniform vec3 u_surf_a[MAX_SURFACES];       // plane: a point on it; sphere: centre
-uniform vec4 u_surf_b[MAX_SURFACES];       // plane: (unit normal, -); sphere: (radius, -, -, -)
+uniform int u_surf_kind[MAX_SURFACES];     // 0 plane, 1 sphere, 2 triangle mesh
+uniform vec3 u_surf_a[MAX_SURFACES];       // plane: a point on it; sphere: centre; mesh: its box's lower corner
+uniform vec4 u_surf_b[MAX_SURFACES];       // plane: (unit normal, -); sphere: (radius, -, -, -); mesh: (upper corner, -)
+uniform ivec2 u_surf_tris[MAX_SURFACES];   // mesh: (first row in u_mesh, triangles)
+uniform int u_surf_iters;                  // loop iterations of one surfaces_first_hit (surfaces + triangles)
+uniform sampler2D u_mesh;                  // the meshes' triangles, one row each: v0, e1, e2, unit normal
+                                           // (volkit.gpu._meshes.pack_triangles)
 uniform vec3 u_surf_albedo[MAX_SURFACES];  // diffuse reflectance (Lambert, Blinn-Phong)
 uniform vec3 u_surf_spec[MAX_SURFACES];    // Blinn-Phong specular reflectance (0: Lambert)
 uniform float u_surf_shine[MAX_SURFACES];  // Blinn-Phong exponent
 
+// Does the ray o + t d (t >= 0) meet the box [lo, hi]? (a zero direction component: inside its slab or not)
+bool mesh_box(vec3 o, vec3 d, vec3 lo, vec3 hi) {
+    float near = 0.0, far = 3.0e38;
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0.0) {
+            if (o[a] < lo[a] || o[a] > hi[a]) return false;
+        } else {
+            float t0 = (lo[a] - o[a]) / d[a], t1 = (hi[a] - o[a]) / d[a];
+            near = max(near, min(t0, t1));
+            far = min(far, max(t0, t1));
+        }
+    }
+    return far >= near;
+}
+
+// Mesh i: the nearest triangle beyond SURFACE_EPS by Moller-Trumbore (CPU twin: volkit._surfaces.Mesh.intersect;
+// the first triangle wins a tie, as there), every triangle in turn.
+float mesh_hit(int i, vec3 o, vec3 d, out vec3 n) {
+    if (!mesh_box(o, d, u_surf_a[i], u_surf_b[i].xyz)) return SURFACE_NONE;
+    float best = SURFACE_NONE;
+    int which = -1;
+    int first = u_surf_tris[i].x, last = u_surf_tris[i].x + u_surf_tris[i].y;
+    for (int j = first; j < last; ++j) {
+        vec3 v0 = texelFetch(u_mesh, ivec2(0, j), 0).xyz;
+        vec3 e1 = texelFetch(u_mesh, ivec2(1, j), 0).xyz;
+        vec3 e2 = texelFetch(u_mesh, ivec2(2, j), 0).xyz;
+        vec3 p = cross(d, e2);
+        float det = dot(e1, p);
+        if (!(abs(det) > 1e-14)) continue;
+        float inv = 1.0 / det;
+        vec3 tv = o - v0;
+        float u = dot(tv, p) * inv;
+        vec3 q = cross(tv, e1);
+        float w = dot(d, q) * inv;
+        float t = dot(e2, q) * inv;
+        if (u >= 0.0 && w >= 0.0 && u + w <= 1.0 && t > SURFACE_EPS && t < best) {
+            best = t;
+            which = j;
+        }
+    }
+    if (which >= 0) n = texelFetch(u_mesh, ivec2(3, which), 0).xyz;
+    return best;
+}
+
 // Surface i along the ray o + t d: t of the first hit beyond SURFACE_EPS (SURFACE_NONE if none), its normal n.
 float surface_hit(int i, vec3 o, vec3 d, out vec3 n) {
     n = vec3(0.0, 0.0, 1.0);
+    if (u_surf_kind[i] == 2) return mesh_hit(i, o, d, n);
     if (u_surf_kind[i] == 0) {
         n = u_surf_b[i].xyz;
         float denom = dot(d, n);
