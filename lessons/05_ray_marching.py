@@ -61,6 +61,32 @@ lesson.save(fig, "ray")
 print("pixel:", image.radiance[px[1], px[0]], " traced L:", record.L)
 
 # %% [markdown]
+# ## The ray on the slices: axial, coronal, sagittal
+#
+# A clinician reads a CT scan slice by slice before anything is rendered: **axial** (z constant),
+# **coronal** (y constant) and **sagittal** (x constant), in the radiological convention (the
+# patient's right on the screen's left; `volkit.slices` documents the axes). Grey values go through
+# a **window** of width W around a **level** L: [L - W/2, L + W/2] maps linearly to black..white and
+# the rest is clipped (`slices.window_level`). The brain window W80/L40 in Hounsfield units becomes,
+# for this phantom in 1/cm, `preset_window("brain", units="mu")`. On each plane: one pixel's marched
+# ray from its entry (dot) to its exit (arrow), where it crosses the plane (circled cross), and its
+# samples (filled within half a voxel of the plane); dashed lines mark the other two planes.
+
+# %%
+from volkit import slices
+from volkit.acquire import ct
+
+n_ct = lesson.size(64, 24)
+head = volkit.Scene(ct.shepp_logan((n_ct, n_ct, n_ct)),
+                    volkit.TransferFunction.preset("ct_bone", domain=(0.0, 0.4), density=0.3),
+                    volkit.Camera.orbit(distance=45.0, azimuth=30, elevation=20, fov=35), name="ct_head")
+ray = volkit.trace_pixel(head, 13, 11, 24, 24)  # a pixel of a 24 x 24 view, just off the centre
+brain = slices.preset_window("brain", units="mu")
+fig = slices.plot_slices(head, ray=ray, window=brain[0], level=brain[1], units="1/cm")
+fig.suptitle(f"the marched ray of pixel (13, 11) on the CT slices, brain window W{brain[0]:.4f} L{brain[1]:.4f} 1/cm")
+lesson.save(fig, "slices")
+
+# %% [markdown]
 # ## A homogeneous medium: the closed form is exact
 #
 # The `constant` scene is a uniform box. The closed-form integrator takes one

@@ -189,3 +189,31 @@ def test_plot_slices_shows_the_windowed_slices_the_ray_and_a_colourbar_in_data_u
         slices.plot_slices(vol, window=1.0)
     with pytest.raises(VolkitError, match="RayRecord"):
         slices.plot_slices(vol, ray="centre")
+
+
+def test_the_slices_command_checks_its_output_first_and_writes_the_figure(traced, tmp_path, monkeypatch, capsys):
+    from volkit import cli
+
+    vol, _ = traced
+    small = Scene(vol, TransferFunction.from_points([0.0, 1.0], [0.0, 0.4], [[1, 1, 1], [1, 1, 1]]),
+                  Camera(eye=(9.0, -7.0, 5.0), target=(0.0, 0.0, 0.0)))
+
+    def no_scene(name):
+        raise AssertionError("built the scene before the arguments were checked")
+
+    monkeypatch.setattr(cli, "load_scene", no_scene)
+    for argv, message in [(["--out", str(tmp_path / "s.txt")], "unknown format .txt; use .png, .pdf or .svg"),
+                          (["--index", "3", "--out", str(tmp_path / "s.png")], "name its view with --axis"),
+                          (["--window", "2", "--out", str(tmp_path / "s.png")], "both --window and --level"),
+                          (["--window", "0", "--level", "1", "--out", str(tmp_path / "s.png")], "window must be")]:
+        assert cli.main(["slices", "small"] + argv) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+    assert not list(tmp_path.iterdir())  # nothing written
+    monkeypatch.setattr(cli, "load_scene", lambda name: small)
+    out = tmp_path / "views.png"
+    assert cli.main(["slices", "small", "--size", "8x8", "--axis", "coronal", "--index", "4", "--preset", "lung",
+                     "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert said.startswith(f"wrote {out}") and "coronal, y = 0 (node 4)" in said and "ray of pixel (4, 4)" in said
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,6 +1,6 @@
 """The ``volkit`` command line.
 
-Sub-commands: ``render``, ``trace``, ``demo``, ``scenes``; other parts of
+Sub-commands: ``render``, ``trace``, ``slices``, ``demo``, ``scenes``; other parts of
 volkit register theirs (``explore``, ``lesson``, ``grade``, ``release``, ...)
 through a ``register(subparsers)`` function in the modules listed in
 ``_PLUGINS``. Errors print one line and exit with status 2.
@@ -16,10 +16,12 @@ import warnings
 
 import numpy as np
 
-from . import demo, load_scene, registry, render, scene_names
+from . import demo, load_scene, registry, render, scene_names, trace_pixel
 from ._dispatch import BACKENDS
 from ._errors import VolkitError
 from ._messages import one_line, show_warning
+from ._io_util import atomic_path
+from .acquire.ct import WINDOWS
 from ._outputs import FIGURE_FORMATS, check_output, check_pixel, save_image, write_trace
 
 __all__ = ["main", "build_parser", "parse_size", "parse_pixel", "save_image", "write_trace"]
@@ -225,6 +227,57 @@ def cmd_scenes(args):
     return 0
 
 
+def cmd_slices(args):
+    """``volkit slices``: the axial, coronal and sagittal views of a scene's volume, a pixel's marched ray drawn on them.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``volkit slices`` (:func:`build_parser`).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (errors raise :class:`volkit.VolkitError`, which :func:`main` prints).
+    """
+    from . import slices
+
+    out = check_output(args.out, FIGURE_FORMATS, "slices output")  # before the scene is built
+    views = tuple(slices.VIEWS) if args.axis == "all" else (args.axis,)
+    where = args.index if args.index is not None else args.position
+    if where is not None and args.axis == "all":
+        raise VolkitError("--index and --position place one plane: name its view with --axis axial|coronal|sagittal")
+    if args.preset is not None and (args.window is not None or args.level is not None):
+        raise VolkitError("--preset sets the window and level; drop --window/--level, or the preset")
+    if (args.window is None) != (args.level is None):
+        raise VolkitError("give both --window and --level (data units), or --preset NAME, or neither (the slices' range)")
+    window, level = (args.window, args.level) if args.preset is None else slices.preset_window(args.preset, args.units)
+    if window is not None:
+        slices.window_level(0.0, window, level)  # a bad window fails before the scene is built
+    scene = load_scene(args.scene)
+    record = None
+    reconstruct = args.reconstruct or scene.options.get("reconstruct", "trilinear")
+    if not args.no_ray:
+        w, h = _size(args, scene)
+        pixel = args.pixel or (tuple(scene.options.get("pixel", (w // 2, h // 2))) if args.size is None else (w // 2, h // 2))
+        check_pixel(pixel, w, h)
+        record = trace_pixel(scene, *pixel, w, h, reconstruct=reconstruct)
+    fig = slices.plot_slices(scene, ray=record, window=window, level=level, views=views,
+                             positions=None if where is None else {args.axis: where}, reconstruct=reconstruct,
+                             convention=args.convention, units={"hu": "HU", "mu": "1/cm"}[args.units] if args.preset else "data units")
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_path(out) as tmp:
+            fig.savefig(tmp, dpi=110, format=out.suffix[1:])
+    finally:
+        plt.close(fig)
+    titles = "; ".join(ax.get_title() for ax in fig.axes[:len(views)])
+    ray = "" if record is None else f", ray of pixel {pixel}: {len(record)} samples"
+    print(f"wrote {out}  ({titles}{ray})")
+    return 0
+
+
 def build_parser():
     """The ``volkit`` argument parser.
 
@@ -258,6 +311,35 @@ def build_parser():
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _stage_args(p, backend=False)
     p.set_defaults(func=cmd_trace)
+
+    p = sub.add_parser("slices", help="axial, coronal and sagittal slices with window/level and a pixel's ray",
+                       description="Draw the axial (z), coronal (y) and sagittal (x) planes of SCENE's volume "
+                                   "(radiological convention: world x towards the patient's left, y posterior, "
+                                   "z superior) under a display window, with the marched ray of one pixel and its "
+                                   "samples drawn on each, into a figure.")
+    p.add_argument("scene", help="TOML scene file or preset name (see `volkit scenes`)")
+    p.add_argument("--axis", default="all", choices=("all", "axial", "coronal", "sagittal"),
+                   help="the view to draw (default all three)")
+    place = p.add_mutually_exclusive_group()
+    place.add_argument("--index", type=int, default=None, help="node index of the plane along --axis's normal "
+                       "(the exact array slice; default the node nearest the ray's middle, else the centre)")
+    place.add_argument("--position", type=float, default=None,
+                       help="world coordinate of the plane along --axis's normal (reconstructed there)")
+    p.add_argument("--window", type=float, default=None, help="window width in data units (with --level)")
+    p.add_argument("--level", type=float, default=None, help="window centre in data units (with --window)")
+    p.add_argument("--preset", default=None, choices=sorted(WINDOWS),
+                   help="a CT window preset in Hounsfield units (soft_tissue W400/L40, bone W1800/L400, lung W1500/L-600, ...)")
+    p.add_argument("--units", default="hu", choices=("hu", "mu"),
+                   help="units of the volume for --preset: hu (Hounsfield) or mu (attenuation in 1/cm, the ct_head scene)")
+    p.add_argument("--convention", default="radiological", choices=("radiological", "neurological"),
+                   help="radiological: the patient's right on the screen's left (default)")
+    p.add_argument("--reconstruct", default=None, choices=registry.names("reconstruct"),
+                   help="filter between nodes and of the traced ray (default: the scene's, else trilinear)")
+    p.add_argument("--pixel", type=parse_pixel, default=None, help="X,Y of the traced pixel (default: scene's or centre)")
+    p.add_argument("--size", type=parse_size, default=None, help="WxH of the render the pixel belongs to (default: the scene's)")
+    p.add_argument("--no-ray", action="store_true", help="draw no ray")
+    p.add_argument("--out", required=True, help="figure path (.png, .pdf or .svg)")
+    p.set_defaults(func=cmd_slices)
 
     p = sub.add_parser("demo", help="the default lecture demo (render + per-ray figure) into a folder",
                        description="Render the lecture demo scene (on the GPU when an OpenGL context can be made) and "

@@ -591,6 +591,7 @@ def plot_slices(volume, *, ray=None, window=None, level=None, axes=None, positio
         ax.set_xlabel(xl, fontsize=8)
         ax.set_ylabel(yl, fontsize=8)
         ax.tick_params(labelsize=7)
+        ax.locator_params(nbins=5)
         at = where[name]
         node = f" (node {at})" if _is_index(at) else ""
         ax.set_title(f"{name}, {_AXIS_NAMES[view.normal]} = {planes[name]:.3g}{node}", fontsize=9)
