@@ -35,24 +35,26 @@ from volkit.plan_scenes import generated_scenes
 
 
 def timed(fn, repeat):
-    out, times = None, []
+    """The result and the medians of the wall-clock and the process CPU time over ``repeat`` calls."""
+    out, wall, cpu = None, [], []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
-        times.append(time.perf_counter() - t)
-    return out, statistics.median(times)
+        cpu.append(time.process_time() - c)
+        wall.append(time.perf_counter() - t)
+    return out, statistics.median(wall), statistics.median(cpu)
 
 
 def run_case(scene, size, tol, backend, repeat):
     w = h = max(8, size // 2) if scene.lit else size
     p = volkit.plan(scene, w, h, tol, backend=backend)
-    planned, t_plan = timed(lambda: p.render(scene), repeat)
-    default, t_default = timed(lambda: volkit.render(scene, w, h, backend=backend), repeat)
+    planned, t_plan, c_plan = timed(lambda: p.render(scene), repeat)
+    default, t_default, c_default = timed(lambda: volkit.render(scene, w, h, backend=backend), repeat)
     ref, ref_bound = converged(scene, w, h, tol, backend)
     return dict(scene=scene.name, size=w, method=p.method, step=p.step, threshold=p.threshold,
                 error=image_error(planned.radiance, ref), predicted_error=p.predicted_error,
                 default_error=image_error(default.radiance, ref), seconds=t_plan, predicted_seconds=p.predicted_seconds,
-                default_seconds=t_default, planning_seconds=p.planning_seconds, reference_bound=ref_bound)
+                default_seconds=t_default, cpu_seconds=c_plan, default_cpu_seconds=c_default, planning_seconds=p.planning_seconds, reference_bound=ref_bound)
 
 
 def chart(rows, tol, path):
@@ -96,12 +98,15 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--backend", default="cpu", choices=("cpu", "gpu"))
     parser.add_argument("--no-presets", action="store_true", help="generated scenes only")
+    parser.add_argument("--only", nargs="*", metavar="SCENE", help="only these scenes (names as printed)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")  # thick-step warnings of the default render on lit scenes: measured, not shown
     scenes = [] if args.no_presets else [volkit.load_scene(n) for n in volkit.scene_names()]
     scenes += generated_scenes(args.count, seed=args.seed)
+    if args.only:
+        scenes = [s for s in scenes if s.name in args.only]
     rows = []
-    head = f"{'scene':16}{'method':15}{'error':>9}{'pred':>9}{'default':>9}{'t plan':>9}{'t def':>9}{'speed-up':>9}{'planning':>9}"
+    head = f"{'scene':16}{'method':15}{'error':>9}{'pred':>9}{'default':>9}{'t plan':>9}{'t def':>9}{'speed-up':>9}{'cpu x':>7}{'planning':>9}"
     print(head)
     for scene in scenes:
         try:
@@ -113,6 +118,7 @@ def main(argv=None) -> int:
         rows.append(r)
         print(f"{r['scene']:16}{r['method']:15}{r['error']:9.2g}{r['predicted_error']:9.2g}{r['default_error']:9.2g}"
               f"{r['seconds']:9.3g}{r['default_seconds']:9.3g}{r['default_seconds'] / r['seconds']:9.2f}"
+              f"{r['default_cpu_seconds'] / max(r['cpu_seconds'], 1e-9):7.2f}"
               f"{r['planning_seconds']:9.2f}", flush=True)
     done = [r for r in rows if "error" in r and r["reference_bound"] < args.tolerance / 20]
     unconverged = [r["scene"] for r in rows if "error" in r and r["reference_bound"] >= args.tolerance / 20]
@@ -120,20 +126,33 @@ def main(argv=None) -> int:
     speed = [r["default_seconds"] / r["seconds"] for r in done]
     met_default = [r for r in done if r["default_error"] <= args.tolerance]
     slower = [r["scene"] for r in done if r["default_error"] <= r["error"] and r["seconds"] > 1.1 * r["default_seconds"]]
+    # the same in process CPU time: on a shared machine the wall clock also counts the other processes' turns
+    slower_cpu = [r["scene"] for r in done
+                  if r["default_error"] <= r["error"] and r["cpu_seconds"] > 1.1 * r["default_cpu_seconds"]]
+    speed_cpu = [r["default_cpu_seconds"] / r["cpu_seconds"] for r in done if r["cpu_seconds"] > 0]
+    planning = [r["planning_seconds"] for r in done]
     summary = dict(cases=len(done), hits=len(hits), hit_rate=len(hits) / max(1, len(done)), tolerance=args.tolerance,
                    backend=args.backend, speedup_median=statistics.median(speed) if speed else None,
                    speedup_min=min(speed) if speed else None, speedup_max=max(speed) if speed else None,
                    speedup_where_default_met=statistics.median([r["default_seconds"] / r["seconds"] for r in met_default])
                    if met_default else None, default_hit_rate=len(met_default) / max(1, len(done)),
-                   slower_at_equal_or_better_default_error=slower, unconverged_references=unconverged,
+                   speedup_cpu_median=statistics.median(speed_cpu) if speed_cpu else None,
+                   speedup_cpu_min=min(speed_cpu) if speed_cpu else None,
+                   slower_at_equal_or_better_default_error=slower, slower_cpu=slower_cpu,
+                   planning_seconds_median=statistics.median(planning) if planning else None,
+                   planning_seconds_max=max(planning) if planning else None, unconverged_references=unconverged,
                    refused=[r["scene"] for r in rows if "refused" in r])
     print(f"\nhit rate: {len(hits)}/{len(done)} = {100 * summary['hit_rate']:.1f}% of planned renders within "
           f"{args.tolerance:g} (the default render: {100 * summary['default_hit_rate']:.1f}%)")
     if speed:
         print(f"speed-up over the default render (render time, planning not counted): median "
               f"{summary['speedup_median']:.2f}x, min {summary['speedup_min']:.2f}x, max {summary['speedup_max']:.2f}x; "
-              f"where the default already meets the tolerance: median {summary['speedup_where_default_met'] or 0:.2f}x")
-    print(f"slower than the default at equal or better default error (>10%): {slower or 'none'}")
+              f"where the default already meets the tolerance: median {summary['speedup_where_default_met'] or 0:.2f}x; "
+              f"in CPU time: median {summary['speedup_cpu_median'] or 0:.2f}x, min {summary['speedup_cpu_min'] or 0:.2f}x")
+    print(f"slower than the default at equal or better default error (>10%): wall clock {slower or 'none'}, "
+          f"CPU time {slower_cpu or 'none'}")
+    if planning:
+        print(f"planning time: median {summary['planning_seconds_median']:.2f} s, max {summary['planning_seconds_max']:.2f} s")
     if unconverged:
         print(f"not counted (reference not converged to tolerance / 20): {unconverged}")
     out = Path(args.out)

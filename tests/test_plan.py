@@ -8,13 +8,15 @@ there): what is tested is the planner's a-posteriori error estimate, not the pre
 """
 
 import functools
+import warnings
 
 import numpy as np
 import pytest
 
 import volkit
 from volkit import VolkitError, load_scene
-from volkit._plan import converged, image_error, plan
+from volkit._plan import DEFAULT_MARGIN, converged, image_error, plan
+from volkit._render import resolve_step
 from volkit.cli import main
 from volkit.plan_scenes import generated_scenes
 
@@ -82,6 +84,38 @@ def test_a_lit_scene_plans_shadow_rays_and_weighs_the_path_tracer():
     mc = next(c for c in p.candidates if c.name == "path_trace")
     assert mc.spp is not None and mc.spp >= 1  # the pilot's variance gave a sample count
     assert p.predicted_seconds > 0 and np.isfinite(p.predicted_error)
+
+
+@pytest.mark.parametrize("name", ["fog", "blobs", LIT.name])
+def test_the_default_render_is_a_candidate_and_gives_way_only_to_a_clearly_faster_one(name):
+    # bench_plan measured 3 of 50 plans slower than volkit.render's defaults although the default met the
+    # tolerance: the default was not a candidate, and a noisy time fit picked a plan predicted (wrongly) faster
+    scene = BY_NAME[name]
+    p = planned(name, 8 if scene.lit else SIZE)
+    d = next(c for c in p.candidates if c.name == "default")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert d.step == resolve_step(scene)  # the default render's own step
+    assert d.kept == (d.error <= TOL / 2)  # measured on the preview (+ the reference's termination bias)
+    chosen = next(c for c in p.candidates if c.chosen)
+    if d.kept:  # the plan is the default or predicted at least DEFAULT_MARGIN faster than it
+        assert chosen is d or chosen.seconds <= (1 - DEFAULT_MARGIN) * d.seconds, p.table()
+    if chosen is d:
+        assert p.threshold == volkit.march.DEFAULT_THRESHOLD and p.step == d.step and p.method == "default"
+        kw = p.render_kwargs()
+        image = volkit.render(scene, p.width, p.height, **kw)
+        np.testing.assert_array_equal(image.radiance, volkit.render(scene, p.width, p.height).radiance)
+
+
+def test_the_default_candidates_error_is_measured_not_assumed():
+    scene = BY_NAME["fog"]
+    d = next(c for c in planned("fog").candidates if c.name == "default")
+    ref, ref_error = reference(scene, SIZE, SIZE)
+    actual = image_error(volkit.render(scene, SIZE, SIZE).radiance, ref, "rmse")
+    # the preview is the image at 12x12: the measured error is the actual one up to the reference limit's own
+    # error (Richardson's, < TOL / 20 by the check) and the planner's termination bias bound it adds on top
+    assert ref_error < TOL / 20
+    assert actual <= d.error + TOL / 20
 
 
 def test_a_tighter_tolerance_never_plans_a_larger_step():

@@ -44,9 +44,18 @@ A candidate meets the tolerance when its predicted error is at most half of it
 Time is predicted from the sample counts (:func:`volkit._budget.ray_samples`
 over the full image's rays, times the shadow rays' share when lit) with the
 cost per sample and the fixed cost of a render fitted to the preview's measured
-times. The plan's numbers are estimates: ``benchmarks/bench_plan.py`` measures
-how often the rendered error is under the tolerance and the speed against the
-default render.
+times (process CPU time on the CPU backend, so other processes on a shared
+machine do not enter the fit; the wall clock on the GPU).
+
+The **default render** (``volkit.render``'s own step, threshold and marcher)
+is always a candidate: its preview is measured against the reference's
+Richardson limit (its error measured, not modelled), its time is the
+reference's fit scaled by the samples it evaluated. Where it meets the
+tolerance, another candidate is chosen only when predicted at least
+:data:`DEFAULT_MARGIN` faster, so the time model's noise cannot make a plan
+slower than the default. The plan's numbers are estimates:
+``benchmarks/bench_plan.py`` measures how often the rendered error is under
+the tolerance and the speed against the default render.
 
 References
 ----------
@@ -68,10 +77,11 @@ import volkit.registry as registry
 from ._budget import ray_samples
 from ._cpu import render as _cpu_render
 from ._errors import VolkitError, check_positive
-from ._render import _thickest, is_homogeneous, resolve_step
+from ._render import _thickest, is_homogeneous, resolve_march, resolve_step
 from ._scene import Image, Scene
 
-__all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "image_error", "converged"]
+__all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "DEFAULT_MARGIN", "image_error",
+           "converged"]
 
 #: The error measures :func:`plan` accepts.
 METRICS = ("rmse", "max")
@@ -82,6 +92,7 @@ THRESHOLDS = (0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.0)
 #: The known order of each marcher's step error (the observed order is clipped to it).
 ORDERS = {"front_to_back": 2, "trapezoid": 2, "left_riemann": 1, "skip_empty": 2, "adaptive": 2,
           "stored_steps": 2, "nearest": 2, "shadow_2x": 2, "preintegrated": 2}
+DEFAULT_MARGIN = 0.2  # another candidate replaces the default render only when predicted this much faster
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
 TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
 _MIN_ORDER = 0.5
@@ -114,7 +125,8 @@ class Plan:
     Attributes
     ----------
     method : str
-        The chosen candidate's name (``"front_to_back"``, ``"skip_empty"``, ``"closed_form"``, ``"path_trace"``, ...).
+        The chosen candidate's name (``"front_to_back"``, ``"skip_empty"``, ``"closed_form"``, ``"path_trace"``,
+        ``"default"`` for ``volkit.render``'s own settings, ...).
     march : name or spec value
         What ``render(march=...)`` gets (None for the path tracer).
     step, reconstruct, classify, threshold, shadow_step, spp
@@ -123,7 +135,8 @@ class Plan:
         ``"none"``, ``"empty-space skipping"``, ``"adaptive steps"``, ``"stored steps"`` (early termination is ``threshold``).
     predicted_seconds, predicted_error : float
     error_terms : dict
-        The predicted error's parts: ``discretization``, ``model``, ``termination``, ``monte_carlo``.
+        The predicted error's parts: ``discretization``, ``model``, ``termination``, ``monte_carlo``; for the
+        default render ``measured`` (its preview against the reference's limit) and ``termination``.
     candidates : tuple of Candidate
     notes : tuple of str
         What the planner read from the scene ("no lights: no shadow rays", ...).
@@ -376,7 +389,14 @@ class _Context:
         w = samples_at_h0 * self.h0 / h
         return w * (self.h0 / (shadow_factor * h)) if self.lit else w
 
-    def preview(self, march, h, reconstruct=None, shadow_factor=1.0, threshold=None, classify=None):
+    def clock(self):
+        """The planner's clock: process CPU time on the CPU (other processes' turns on a shared machine are not the
+        render's), the wall clock on the GPU (whose work the process's CPU time does not count)."""
+        return time.process_time() if self.backend == "cpu" else time.perf_counter()
+
+    def preview(self, march, h, reconstruct=None, shadow_factor=1.0, threshold=None, classify=None, samples=None):
+        """The preview at step ``h``, in the error's units, and its time (``ctx.clock``); ``samples``, a list, gets
+        the render's evaluated sample count (``Image.info["samples"]``: after early termination)."""
         kw = dict(step=h, reconstruct=reconstruct or self.reconstruct, classify=classify or self.classify, march=march,
                   threshold=self.threshold if threshold is None else threshold, post="linear")
         if self.lit:
@@ -385,9 +405,11 @@ class _Context:
             kw["max_samples"] = float("inf")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the thick-step warning at 2 h0: the estimate measures that error
-            t = time.perf_counter()
+            t = self.clock()
             image = _engine_render(self.backend, self.scene, self.pw, self.ph, progress=False, **kw)
-            seconds = time.perf_counter() - t
+            seconds = self.clock() - t
+        if samples is not None:
+            samples.append(float(image.info.get("samples", 0)))
         return self.convert(image.radiance), seconds
 
 
@@ -404,6 +426,7 @@ class _Measured:
     limit: np.ndarray  # the Richardson limit image
     shadow_factor: float = 1.0
     exact: bool = False
+    evaluated: list = field(default_factory=list)  # evaluated samples per level (after early termination)
 
     @property
     def h_fine(self):
@@ -421,26 +444,27 @@ class _Measured:
 def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1.0, classify=None):
     """Render the preview at 2 h0, h0, h0 / 2 and, while the observed order is below 3/4 of the known one (the
     steps are not yet in the asymptotic range, e.g. a sharp transfer function), at halved steps down to h0 / 16."""
-    steps, images, seconds = [], [], []
+    steps, images, seconds, evaluated = [], [], [], []
     for h in ctx.levels:
-        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify)
+        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify, samples=evaluated)
         steps.append(h), images.append(img), seconds.append(sec)
     floor = 1e-4 * ctx.tolerance
     while True:
         d1 = image_error(images[-3], images[-2], ctx.metric)
         d2 = image_error(images[-2], images[-1], ctx.metric)
         if d1 <= floor and d2 <= floor:
-            return _Measured(name, steps, images, seconds, known_order, 0.0, images[-1], shadow_factor, exact=True)
+            return _Measured(name, steps, images, seconds, known_order, 0.0, images[-1], shadow_factor, exact=True,
+                             evaluated=evaluated)
         observed = math.log2(d1 / d2) if d2 > 0 and d1 > 0 else known_order
         if observed >= 0.75 * known_order or steps[-1] <= ctx.h0 / 16 or d2 <= floor:
             break
         h = 0.5 * steps[-1]
-        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify)
+        img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify, samples=evaluated)
         steps.append(h), images.append(img), seconds.append(sec)
     order = float(np.clip(observed, _MIN_ORDER, known_order))
     fine = d2 / (2.0**order - 1.0)
     limit = images[-1] + (images[-1] - images[-2]) / (2.0**order - 1.0)
-    return _Measured(name, steps, images, seconds, order, fine, limit, shadow_factor)
+    return _Measured(name, steps, images, seconds, order, fine, limit, shadow_factor, evaluated=evaluated)
 
 
 def _fit_time(ctx, m: _Measured):
@@ -538,6 +562,7 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         candidates.append(Candidate(name, step, seconds, error, kept, reason, spp=spp))
         if kept and cfg is not None:
             chosen_cfg[len(candidates) - 1] = cfg
+        return len(candidates) - 1
 
     # the reference: front-to-back with the requested filter
     import volkit.accel as accel  # a stage module, loaded only when planning
@@ -586,6 +611,7 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
                  terms=dict(discretization=m.error_at(h), model=model, termination=term)))
 
     consider("front_to_back", ref, lambda h: "front_to_back")
+    default = _consider_default(ctx, ref, target, term, add)
 
     # the closed form: exact for a homogeneous unlit volume, one sample per ray
     if scene.lit:
@@ -663,10 +689,19 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     # the closed form takes one sample per ray, fewer than any marcher: where it is exact it is the cheapest,
     # whatever the preview's timings (a few milliseconds each, noisy) say
     pick = exact_cf[0] if exact_cf else min(kept, key=lambda i: candidates[i].seconds)
+    # the default render, where it meets the tolerance, gives way only to a candidate predicted clearly faster:
+    # the time model's own noise (a fit to a few preview timings) must not make the plan slower than the default
+    keep_default = (not exact_cf and default is not None and default in kept and pick != default
+                     and candidates[pick].seconds > (1.0 - DEFAULT_MARGIN) * candidates[default].seconds)
+    if keep_default:
+        pick = default
     fastest = candidates[pick].seconds
     for i in kept:
         c = candidates[i]
+        why_default = (f"; chosen: no candidate is predicted {100 * DEFAULT_MARGIN:.0f}% faster than the default"
+                       if keep_default else "; chosen: the cheapest that meets the tolerance")
         reason = c.reason + (("; chosen: one sample per ray, no marcher is cheaper" if i in exact_cf else
+                              why_default if i == default else
                               "; chosen: the cheapest that meets the tolerance") if i == pick else
                              f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time" if fastest > 0 else
                              "; meets the tolerance")
@@ -690,9 +725,45 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     accel_name = {"skip_empty": "empty-space skipping", "adaptive": "adaptive steps",
                   "stored_steps": "stored steps"}.get(chosen.name, "none")
     return Plan(scene.name, width, height, tolerance, metric, units, backend, chosen.name, cfg["march"], cfg["step"],
-                cfg["reconstruct"], cfg.get("classify", classify), ctx.threshold, cfg["step"] * cfg["shadow_factor"] if scene.lit else None,
+                cfg["reconstruct"], cfg.get("classify", classify), cfg.get("threshold", ctx.threshold),
+                cfg["step"] * cfg["shadow_factor"] if scene.lit else None,
                 None, accel_name, chosen.seconds, chosen.error, cfg["terms"], tuple(candidates), tuple(notes),
                 time.perf_counter() - t_start)
+
+
+def _consider_default(ctx, ref: _Measured, target, term, add):
+    """The default render (``volkit.render`` with no settings but the model's filter and classification) as a
+    candidate: its preview measured against the reference's limit. Returns its index in the table, or None.
+
+    Its error is measured, not modelled: the preview at the default step and threshold against the Richardson
+    limit, plus the limit's own termination bias. Its time is the reference's fit at the default step, scaled by
+    the ratio of the samples the two evaluated (the default's larger threshold stops rays earlier).
+    """
+    scene = ctx.scene
+    march = resolve_march(scene, "auto", ctx.reconstruct, ctx.classify)
+    if march == "closed_form":
+        return None  # the closed-form candidate is the default render there
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        h = resolve_step(scene, None, ctx.classify if ctx.reconstruct != "nearest" else None)  # as _render._stages
+    evaluated = []
+    try:
+        img, _ = ctx.preview(march, h, threshold=_march.DEFAULT_THRESHOLD, samples=evaluated)
+    except VolkitError as exc:
+        add("default", None, np.nan, np.nan, False, f"refused here: {exc}")
+        return None
+    measured = image_error(img, ref.limit, ctx.metric)
+    error = measured + term
+    a, b = _fit_time(ctx, ref)
+    ref_evaluated = ref.evaluated[1] * ref.steps[1] / h if ref.evaluated and ref.evaluated[1] > 0 else 0.0
+    share = evaluated[0] / ref_evaluated if ref_evaluated > 0 else 1.0
+    seconds = a + b * ctx.work(h, ctx.full_samples) * share
+    kept = error <= target
+    reason = (f"volkit.render's defaults ({march}, step {h:.4g}, threshold {_march.DEFAULT_THRESHOLD:g}): "
+              f"measured {measured:.2g} on the preview")
+    return add("default", h, seconds, error, kept, reason,
+               dict(march=march, step=h, reconstruct=ctx.reconstruct, classify=ctx.classify, shadow_factor=1.0,
+                    threshold=_march.DEFAULT_THRESHOLD, terms=dict(measured=measured, termination=term)))
 
 
 def _consider_path_tracing(ctx, ref: _Measured, target, add):
@@ -702,7 +773,7 @@ def _consider_path_tracing(ctx, ref: _Measured, target, add):
     pilot_spp = 4
     runs, seconds = [], 0.0
     for seed in (1, 2):
-        t = time.perf_counter()
+        t = ctx.clock()
         try:
             img = montecarlo.path_trace(ctx.scene, ctx.pw, ctx.ph, spp=pilot_spp, max_bounces=1, seed=seed,
                                         reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
@@ -710,7 +781,7 @@ def _consider_path_tracing(ctx, ref: _Measured, target, add):
         except VolkitError as exc:
             add("path_trace", None, np.nan, np.nan, False, f"refused here: {exc}")
             return
-        seconds += time.perf_counter() - t
+        seconds += ctx.clock() - t
         runs.append(ctx.convert(img.radiance))
     a, b = runs
     var_sample = pilot_spp * 0.5 * (a - b) ** 2  # per-sample variance from two independent means of pilot_spp samples
