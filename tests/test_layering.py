@@ -19,7 +19,7 @@ CORE, STAGES, PIPELINE, ENGINES, DISPATCH, FACE, APPS = range(7)
 NAMES = ["core", "stages", "scene & pipeline", "engines", "dispatcher", "package face", "applications"]
 LAYERS = {
     "volkit._errors": CORE, "volkit.registry": CORE, "volkit._volume": CORE, "volkit._io_util": CORE,
-    "volkit._camera": CORE, "volkit._transfer": CORE, "volkit._lights": CORE, "volkit._surfaces": CORE, "volkit.post": CORE, "volkit._scene": CORE,
+    "volkit._camera": CORE, "volkit._transfer": CORE, "volkit._transfer2d": CORE, "volkit._lights": CORE, "volkit._surfaces": CORE, "volkit.post": CORE, "volkit._scene": CORE,
     "volkit._render": PIPELINE, "volkit.scenes": PIPELINE,
     "volkit._cpu": ENGINES, "volkit.gpu": ENGINES,
     "volkit._dispatch": DISPATCH, "volkit._plan": DISPATCH,

@@ -48,7 +48,8 @@ def test_legacy_tables_are_views_of_the_registry():
     assert list(march.MARCHERS) == ["front_to_back", "left_riemann", "trapezoid", "closed_form",
                                     "mip", "minip", "average", "drr"]
     assert dict(classify.CLASSIFIERS) == {"post": classify.post, "pre": classify.pre,
-                                          "preintegrated": volkit.preintegrate.preintegrated}
+                                          "preintegrated": volkit.preintegrate.preintegrated,
+                                          "post2d": classify.post2d}
     assert set(post.POSTS) == {"srgb", "reinhard", "clamp", "gamma", "linear"}
     assert set(GENERATORS) == set(registry.names("generator"))
     assert GENERATORS["shepp_logan"] is volkit.acquire.shepp_logan

@@ -7,7 +7,8 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.grids` -- curvilinear grids, tetrahedral meshes, point clouds, resampling, pyvista
 * :mod:`volkit.filters` -- denoising, window/level, cleaning, resampling, cropping
 * :mod:`volkit.reconstruct` -- nearest, trilinear, Catmull-Rom, gradients
-* :mod:`volkit.classify` -- pre- and post-classification with a :class:`TransferFunction`
+* :mod:`volkit.classify` -- pre- and post-classification with a :class:`TransferFunction`, and with a
+  :class:`TransferFunction2D` of value and gradient magnitude (``classify="post2d"``)
 * :mod:`volkit.preintegrate` -- pre-integrated classification (a table of whole ray segments)
 * :mod:`volkit.march` -- front-to-back ray marching and its variants
 * :mod:`volkit.light` -- lights (point, directional, spot, projective), shadow rays, phase functions
@@ -37,6 +38,7 @@ from ._errors import VolkitError
 from ._scene import Image, RayRecord, Scene
 from ._transfer import PRESETS as TRANSFER_PRESETS
 from ._transfer import TransferFunction
+from ._transfer2d import BoxWidget, TransferFunction2D, TriangleWidget
 from ._volume import Volume
 from .io import load, save
 from .scenes import load_scene, scene_names
@@ -49,6 +51,9 @@ LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi
 __all__ = [
     "Volume",
     "TransferFunction",
+    "TransferFunction2D",
+    "BoxWidget",
+    "TriangleWidget",
     "TRANSFER_PRESETS",
     "Camera",
     "Scene",

@@ -15,6 +15,7 @@ import weakref
 
 import numpy as np
 
+import volkit.classify as _classify
 import volkit.light as _light
 import volkit.surface as _surface
 import volkit._validate as _validate
@@ -119,6 +120,8 @@ def feature_width(transfer, n: int = 256) -> float:
     give the same width and both engines the same default step. A feature (a rise and a fall) is at least
     twice this wide; for a spike of half width ``w`` at full height it is ``w``. Extinction only: the
     colour's changes show where ``sigma_t`` makes them visible. ``inf`` for a constant ``sigma_t``.
+    A 2D function (:class:`volkit.TransferFunction2D`) is read along its value axis, on each
+    gradient-magnitude row of its table, and the narrowest row counts (the gradient axis is not read).
 
     Parameters
     ----------
@@ -130,10 +133,31 @@ def feature_width(transfer, n: int = 256) -> float:
     -------
     float
     """
+    return float(_row_widths(transfer, n).min())
+
+
+def _row_widths(transfer, n: int = 256) -> np.ndarray:
+    """:func:`feature_width` per gradient-magnitude row of the table (one row for a 1D function)."""
     v = np.linspace(*transfer.domain, n)
-    sigma = transfer.table(n)[:, 0]
-    slope = float(np.max(np.abs(np.diff(sigma) / np.diff(v))))
-    return float(sigma.max() - sigma.min()) / slope if slope > 0 else float("inf")
+    sigma = transfer.table(n)[..., 0].reshape(n, -1)  # (n, rows)
+    slope = np.max(np.abs(np.diff(sigma, axis=0)), axis=0) / (v[1] - v[0])
+    spread = sigma.max(axis=0) - sigma.min(axis=0)
+    return np.divide(spread, slope, out=np.full(slope.shape, np.inf), where=slope > 0)
+
+
+def _feature_step(transfer, G: float, n: int = 256) -> float:
+    """The transfer function's step ``w / G`` (:func:`default_step`); for a 2D function the narrowest of its rows.
+
+    A 2D function's row at gradient magnitude ``g_j`` is read only where ``|grad| <= g_(j+1)`` (its cells
+    reach the next row), so its features are crossed at most that fast: ``w_j / min(g_(j+1), G)``; the last
+    row is read at every larger gradient (clamped), up to ``G``.
+    """
+    widths = _row_widths(transfer, n)
+    if widths.size == 1:
+        return float(widths[0]) / G
+    g = np.linspace(*transfer.gradient_range, widths.size)
+    reach = np.minimum(np.append(g[1:], np.inf), G)
+    return float(np.min(widths / reach))
 
 
 def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int = 3) -> float:
@@ -154,7 +178,9 @@ def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int
     spacing of their half width sum to one), so its optical depth is exact. This is the aliasing argument of Engel, Kraus and Ertl (2001) and of
     Kraus's sampling analysis of classified signals (the transfer function raises the Nyquist rate of the
     data by its own bandwidth); the constants are volkit's. Smooth transfer functions leave the grid's
-    step unchanged on every preset scene; a spike of width 0.02 shrinks it.
+    step unchanged on every preset scene; a spike of width 0.02 shrinks it. A 2D transfer function
+    (``classify="post2d"``) reads each gradient row's features at that row's gradient, not the data's
+    steepest (a sharp widget over small gradients is crossed slowly).
 
     The rule never asks for more than :data:`MAX_REFINEMENT` times the grid's samples: capped there with a
     warning that names the reason (pre-integration, ``classify="preintegrated"``, is exact for such
@@ -189,7 +215,7 @@ def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int
     w = feature_width(transfer)
     if not (G > 0 and np.isfinite(w)):
         return grid
-    step = w / G
+    step = _feature_step(transfer, G)  # w / G (a 2D function: the narrowest of its rows at their gradients)
     if step >= grid:
         return grid
     floor = grid / MAX_REFINEMENT
@@ -314,6 +340,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     march = registry.get("march", march)
     if callable(getattr(march, "bind", None)):  # a marcher value that takes defaults from the scene (volkit.project)
         march = march.bind(scene)
+    _classify.check_transfer(scene.transfer, classify)  # a 2D transfer function takes post2d, and post2d only it
     _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg)
     # the transfer function's rule where the marcher integrates it (not an isosurface's hit, not a projection)
     # along a continuous value (nearest reconstruction is constant per voxel: the grid's rule resolves it)

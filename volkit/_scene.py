@@ -18,6 +18,7 @@ from ._errors import VolkitError
 from ._lights import LIGHT_TYPES
 from ._surfaces import SURFACE_TYPES
 from ._transfer import TransferFunction
+from ._transfer2d import TransferFunction2D
 from ._volume import Volume
 
 __all__ = ["Scene", "Image", "RayRecord"]
@@ -30,7 +31,8 @@ class Scene:
     Parameters
     ----------
     volume : Volume
-    transfer : TransferFunction
+    transfer : TransferFunction or TransferFunction2D
+        A 2D function (value x gradient magnitude) is rendered with ``classify="post2d"``.
     camera : Camera
     background : RGB radiance seen where rays leave the volume (default black).
     name : str
@@ -58,8 +60,9 @@ class Scene:
     def __post_init__(self):
         if not isinstance(self.volume, Volume):
             raise VolkitError(f"Scene.volume must be a volkit.Volume, got {type(self.volume).__name__}")
-        if not isinstance(self.transfer, TransferFunction):
-            raise VolkitError(f"Scene.transfer must be a volkit.TransferFunction, got {type(self.transfer).__name__}")
+        if not isinstance(self.transfer, (TransferFunction, TransferFunction2D)):
+            raise VolkitError(f"Scene.transfer must be a volkit.TransferFunction (or TransferFunction2D), got "
+                              f"{type(self.transfer).__name__}")
         if not isinstance(self.camera, Camera):
             raise VolkitError(f"Scene.camera must be a volkit.Camera, got {type(self.camera).__name__}")
         bg = np.asarray(self.background, dtype=np.float64)

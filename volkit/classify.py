@@ -10,6 +10,9 @@ of shape ``points.shape[:-1] + (3,)``. Two references (slide 25):
 ``post``
     Post-classification: reconstruct the data value at the point, then
     apply the transfer function to it.
+``post2d``
+    Post-classification with a 2D transfer function (:class:`volkit.TransferFunction2D`, Kniss, Kindlmann
+    and Hansen 2001): the value and the gradient magnitude at the point, then the function of both.
 ``pre``
     Pre-classification: apply the transfer function to every voxel, then
     reconstruct the optical properties at the point: ``sigma_t`` and the
@@ -29,6 +32,8 @@ References
 ----------
 C. M. Wittenbrink, T. Malzbender, M. E. Goss, "Opacity-Weighted Color Interpolation for
 Volume Sampling", IEEE Symposium on Volume Visualization, 1998.
+J. Kniss, G. Kindlmann, C. Hansen, "Interactive Volume Rendering Using Multi-Dimensional Transfer
+Functions and Direct Manipulation Widgets", IEEE Visualization 2001.
 """
 
 from __future__ import annotations
@@ -38,10 +43,13 @@ import weakref
 import numpy as np
 
 import volkit.registry as registry
+from ._errors import VolkitError
 from ._transfer import TransferFunction
+from ._transfer2d import TransferFunction2D
 from ._volume import Volume
+from .reconstruct import gradient_volume
 
-__all__ = ["pre", "post", "classified_volume", "weighted_volume", "emission_bound", "CLASSIFIERS", "get_classifier"]
+__all__ = ["pre", "post", "post2d", "check_transfer", "classified_volume", "weighted_volume", "emission_bound", "CLASSIFIERS", "get_classifier"]
 
 
 def post(volume: Volume, transfer: TransferFunction, points, reconstruct):
@@ -65,6 +73,76 @@ def post(volume: Volume, transfer: TransferFunction, points, reconstruct):
     value = reconstruct(volume, points)
     sigma_t, emission = transfer(value)
     return value, sigma_t, emission
+
+
+def post2d(volume: Volume, transfer: TransferFunction2D, points, reconstruct):
+    """Post-classification with a 2D transfer function: the value and the gradient magnitude, then ``transfer`` of both.
+
+    GPU twin: ``glsl/classify_post2d.glsl`` (the 2D table ``transfer.tabulate()``, :func:`volkit.gpu.cpu_twin`).
+
+    The gradient is the *reconstructed gradient volume*: central differences at the nodes
+    (:func:`volkit.reconstruct.gradient_volume`; the step ``h`` is the voxel spacing along each axis,
+    ``(f[i+1] - f[i-1]) / 2h`` inside, one-sided at the faces), reconstructed at the points with the
+    render's filter; its length is taken there (the length of the interpolated vector, not an
+    interpolated length). Exact for a linear field, and with trilinear reconstruction for a quadratic
+    one away from the faces (central differences are exact for quadratics, whose gradient is linear);
+    second order in ``h`` otherwise (``h^2 f_xxx / 6`` per component).
+
+    Parameters
+    ----------
+    volume : Volume (scalar)
+    transfer : TransferFunction2D
+        ``transfer(value, gradient) -> (sigma_t, emission)``.
+    points : (M, 3) world coordinates
+    reconstruct : callable ``f(volume, points)``
+        Reconstructs the value and the gradient volume's three channels.
+
+    Returns
+    -------
+    value : (M,) reconstructed data value
+    sigma_t : (M,) extinction
+    emission : (M, 3) volume radiance ``Lv``
+
+    References
+    ----------
+    J. Kniss, G. Kindlmann, C. Hansen, "Multidimensional Transfer Functions for Interactive Volume
+    Rendering", IEEE TVCG 8(3), 2002.
+    """
+    if volume.channels != 1:
+        raise VolkitError(f"classify='post2d' needs a scalar volume (its gradient is the second axis), got "
+                          f"{volume.channels} channels")
+    value = reconstruct(volume, points)
+    gradient = np.linalg.norm(reconstruct(gradient_volume(volume), points), axis=-1)
+    sigma_t, emission = transfer(value, gradient)
+    return value, sigma_t, emission
+
+
+def check_transfer(transfer, classify) -> None:
+    """Refuse a transfer function the classification cannot read: 2D functions take ``post2d``, and ``post2d`` only them.
+
+    Parameters
+    ----------
+    transfer : TransferFunction or TransferFunction2D
+    classify : str, stage value or callable
+        A classification of one's own (a function) is not checked: it may read either kind.
+
+    Raises
+    ------
+    VolkitError
+        Naming the classification and the fix.
+    """
+    name = classify if isinstance(classify, str) else registry.kind_of(classify)
+    if name is None:
+        name = next((n for n in registry.names("classify", factory=False) if registry.get("classify", n) is classify), None)
+    if name is None:
+        return
+    if isinstance(transfer, TransferFunction2D) and name != "post2d":
+        raise VolkitError(f"the scene's transfer function {transfer.name!r} is 2D (value x gradient magnitude); "
+                          f"classify={name!r} reads the value alone: render it with classify='post2d'")
+    if name == "post2d" and not isinstance(transfer, TransferFunction2D):
+        raise VolkitError(f"classify='post2d' reads a volkit.TransferFunction2D (value x gradient magnitude), the scene's "
+                          f"is a 1D {type(transfer).__name__}: use classify='post', or build a TransferFunction2D "
+                          "(TransferFunction2D.from_widgets or .from_table)")
 
 
 _CLASSIFIED: "weakref.WeakKeyDictionary[Volume, dict]" = weakref.WeakKeyDictionary()

@@ -168,6 +168,8 @@ ENTRIES = (
     _e("classify", "pre", "volkit.classify:pre", "classify_pre.glsl", summary="classify the voxels, then reconstruct"),
     _e("classify", "preintegrated", "volkit.preintegrate:preintegrated", "classify_preintegrated.glsl",
        summary="pre-integrated segments (Engel et al. 2001)"),
+    _e("classify", "post2d", "volkit.classify:post2d", "classify_post2d.glsl",
+       summary="2D transfer function of value and gradient magnitude (Kniss et al. 2001)"),
     _e("march", "front_to_back", "volkit.march:front_to_back", "march_midpoint.glsl", explore=True, summary="midpoint rule (slide 36)"),
     _e("march", "left_riemann", "volkit.march:left_riemann", "march_left_riemann.glsl", summary="left Riemann sum"),
     _e("march", "trapezoid", "volkit.march:trapezoid", "march_trapezoid.glsl", summary="trapezoid rule"),

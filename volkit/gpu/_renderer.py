@@ -21,7 +21,8 @@ from .._render import resolve_shading, _thickest, is_homogeneous, resolve_march,
 from .._scene import Image, Scene
 from .._surfaces import Mesh, Plane
 from .._volume import Volume
-from ..classify import classified_volume, emission_bound, weighted_volume
+from .._transfer2d import GRADIENT_TEXELS as _GRADIENT_TEXELS, VALUE_TEXELS as _VALUE_TEXELS
+from ..classify import check_transfer, classified_volume, emission_bound, weighted_volume
 from ..march import intersect_box
 from ..preintegrate import preintegration_table
 from ._context import GPUError, get_context
@@ -104,6 +105,8 @@ SAMPLERS = {
     "u_volume": lambda r, scene, fmt: r.volume_texture(scene.volume, fmt)[0],
     "u_volume_quad": lambda r, scene, fmt: r.quad_texture(scene.volume, fmt),
     "u_classified": lambda r, scene, fmt: r.classified_texture(scene.volume, r.tabulated(scene.transfer), fmt),
+    "u_gradient": lambda r, scene, fmt: r.gradient_texture(scene.volume, fmt),
+    "u_transfer2d": lambda r, scene, fmt: r.table2d_texture(scene.transfer),
 }
 
 
@@ -350,6 +353,45 @@ class Renderer:
         tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         return self.tables.put(key, tex, (transfer,))
 
+    def table2d_texture(self, transfer):
+        """A 2D transfer function's table (:meth:`volkit.TransferFunction2D.table`) as an n x m float texture.
+
+        Texel (i, j): value node i, gradient-magnitude node j (classify_post2d.glsl); the CPU twin is
+        ``transfer.tabulate()``.
+        """
+        key = ("table2d", id(transfer))
+        hit = self.tables.get(key, (transfer,))
+        if hit is not None:
+            return hit
+        table = transfer.table().astype(np.float32)  # (n, m, 4); rows of the texture run along the value axis
+        n, m = table.shape[:2]
+        tex = self.ctx.texture((n, m), 4, np.ascontiguousarray(table.transpose(1, 0, 2)).tobytes(), dtype="f4")
+        tex.repeat_x = tex.repeat_y = False
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.tables.put(key, tex, (transfer,))
+
+    @staticmethod
+    def table2d_uniforms(transfer) -> dict:
+        """The uniforms of classify_post2d.glsl's table: its size, the ranges' lower ends and the node scales."""
+        n, m = _VALUE_TEXELS, _GRADIENT_TEXELS
+        (lo, hi), (glo, ghi) = transfer.domain, transfer.gradient_range
+        return {"u_tf2d_size": (n, m), "u_tf2d_lo": (lo, glo), "u_tf2d_scale": ((n - 1) / (hi - lo), (m - 1) / (ghi - glo))}
+
+    def gradient_texture(self, volume: Volume, volume_format: str):
+        """The central-difference gradient of the volume the GPU samples (:func:`quantize`), a 3-channel float texture.
+
+        :func:`volkit.reconstruct.gradient_volume` of the quantized volume, so the CPU twin
+        (:func:`volkit.gpu.cpu_twin`) reads the same gradients (shade_phong.glsl, classify_post2d.glsl).
+        """
+        key = (id(volume), volume_format, "gradient")
+        tex = self.volumes.get(key, (volume,))
+        if tex is None:
+            grad = _reconstruct.gradient_volume(quantize(volume, volume_format)).data.astype(np.float32)
+            tex = self.volumes.put(key, self._texture3d(np.ascontiguousarray(grad.transpose(2, 1, 0, 3)), 3, "f4"), (volume,))
+        return tex
+
     def albedo_texture(self, transfer, n=TABLE_SIZE):
         """The scattering albedo on the transfer function's table nodes, an n x 1 RGBA texture."""
         key = ("albedo", id(transfer), n)
@@ -529,6 +571,7 @@ class Renderer:
         if not isinstance(scene, Scene):
             raise VolkitError(f"render expects a volkit.Scene, got {type(scene).__name__}")
         width, height = check_image_size(width, height)
+        check_transfer(scene.transfer, classify)  # a 2D transfer function takes post2d, and post2d only it
         row, params = self.marcher(march, scene, reconstruct, classify, seed, hardware_filter)
         shading = self.shading(shading, row, classify)
         lit = False if shading is not None else self.lighting(row, scene, reconstruct, classify, hardware_filter)
@@ -751,11 +794,7 @@ class Renderer:
         values, textures : dict
         """
         volume = scene.volume
-        key = (id(volume), volume_format, "gradient")
-        tex = self.volumes.get(key, (volume,))
-        if tex is None:
-            grad = _reconstruct.gradient_volume(quantize(volume, volume_format)).data.astype(np.float32)
-            tex = self.volumes.put(key, self._texture3d(np.ascontiguousarray(grad.transpose(2, 1, 0, 3)), 3, "f4"), (volume,))
+        tex = self.gradient_texture(volume, volume_format)
         lo, hi = volume.range  # the lights are lights.glsl's (light_inputs): point, directional, spot, projective
         values = {"u_phong": (phong.ambient, phong.diffuse, phong.specular, phong.shininess),
                   "u_phong_floor": phong.floor * max(hi - lo, 1e-300) / float(volume.spacing.min())}
@@ -803,7 +842,7 @@ class Renderer:
         if skip_empty is None and row.skip_empty == "always":  # a marcher that asks for skipping (accel.skip_empty)
             skip_empty = True
         if (skip_empty is False or not row.skip_empty or reconstruct not in ("nearest", "trilinear")
-                or custom & set(_SKIP_SLOTS) or lit):
+                or classify not in ("post", "pre") or custom & set(_SKIP_SLOTS) or lit):  # bricks bound 1D tables
             return None
         occ, bricks, empty = self.occupancy_texture(scene.volume, scene.transfer, classify, volume_format)
         # "auto" (None): skip only where it pays; the occupancy fetch costs each sample a texture read
@@ -852,6 +891,8 @@ class Renderer:
             "u_up_d": tuple(camera.true_up), "u_half_d": (hx, hy), "u_lower_d": tuple(lower), "u_upper_d": tuple(upper),
             "u_origin_d": tuple(volume.origin), "u_spacing_d": tuple(volume.spacing), "u_step_d": step,
         }
+        if "u_transfer2d" in prog:  # classify_post2d.glsl's table
+            values.update(self.table2d_uniforms(transfer))
         return values, textures
 
     def check_budgets(self, row, scene, width, height, step, shadow_step=None):

@@ -32,7 +32,8 @@ SLOT_CHOICES = {
         "catmull_rom": "reconstruct_catmull_rom.glsl",
     },
     "transfer": {"table": "transfer_table.glsl", "hardware": "transfer_hardware.glsl"},
-    "classify": {"post": "classify_post.glsl", "pre": "classify_pre.glsl", "preintegrated": "classify_preintegrated.glsl"},
+    "classify": {"post": "classify_post.glsl", "pre": "classify_pre.glsl", "preintegrated": "classify_preintegrated.glsl",
+                 "post2d": "classify_post2d.glsl"},
     "composite": {"front_to_back": "composite_front_to_back.glsl"},
     "terminate": {"threshold": "terminate_threshold.glsl"},
 }
