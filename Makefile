@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 JOBS ?= 2
 
-.PHONY: demo test install install-test lessons exercises bench bench-gpu bench-batch bench-path bench-plan stability clean
+.PHONY: demo test install install-test lessons site exercises bench bench-gpu bench-batch bench-path bench-plan stability clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -32,6 +32,11 @@ test: $(VENV)/.installed-test
 
 lessons: $(VENV)/.installed
 	$(BIN)/volkit lesson all --quick --out $(OUT)
+
+# The course site (every lesson executed, with its figures): out/site/index.html. SITE_FLAGS=--full for the
+# lecture's sizes; CI builds it in quick mode and fails on a lesson error, a broken link or a missing image.
+site: $(VENV)/.installed
+	$(BIN)/volkit site --out $(OUT)/site -j $(JOBS) $(SITE_FLAGS)
 
 exercises: $(VENV)/.installed
 	$(BIN)/volkit exercises --check

@@ -26,7 +26,7 @@ from ._outputs import FIGURE_FORMATS, check_output, check_pixel, save_image, wri
 
 __all__ = ["main", "build_parser", "parse_size", "parse_pixel", "save_image", "write_trace"]
 
-_PLUGINS = ["volkit.gpu.cli", "volkit.course.cli", "volkit.stability"]
+_PLUGINS = ["volkit.gpu.cli", "volkit.course.cli", "volkit.course.site", "volkit.stability"]
 
 #: ``--march`` of ``render``, ``trace`` and ``explore``: the registry's marchers a name alone builds, and ``auto``
 MARCH_CHOICES = ("auto",) + registry.selectable("march", gpu=True)

@@ -7,4 +7,5 @@
 * :mod:`volkit.course.grade` -- ``volkit grade``: points, terminal summary, HTML report, Gradescope ``results.json``
 * :mod:`volkit.course.release` -- ``volkit release``: the student pack
 * :mod:`volkit.course.lessons` -- ``volkit lesson N|all`` and the ray-marching animation
+* :mod:`volkit.course.site` -- ``volkit site``: the course web site (every lesson executed, with its figures)
 """
