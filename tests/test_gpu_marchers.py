@@ -128,13 +128,15 @@ def test_the_template_has_no_branch_per_marcher():
 
 
 def test_shader_sources_per_marcher_are_their_files():
-    """The assembled source of each row holds its own file and none of the other marchers' files."""
+    """The assembled source of each row holds its own file and none of the other marchers' files, but those its own
+    file includes (march_iso_medium.glsl marches the medium with the midpoint rule's hooks)."""
     snippets = gpu.Renderer.snippets()
     own = {name: row.glsl for name, row in MARCHERS.items()}
     for name, row in MARCHERS.items():
         src, origins = gpu.assemble(snippets, row)
         assert any(row.glsl in label for label in origins.values()), (name, origins)
-        others = {f for n, f in own.items() if n != name}
+        included = set(re.findall(r"^//@include ([\w.]+)", gpu.glsl(row.glsl), re.M))
+        others = {f for n, f in own.items() if n != name} - included
         assert not others & {label.split(" ")[0] for label in origins.values()} - {row.glsl}, (name, origins)
 
 

@@ -369,6 +369,9 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
                                  shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
                                  threshold=threshold, homogeneous=homogeneous and shadow is None,
                                  occluders=scene.surfaces, clip=clip)
+    if callable(getattr(march, "bind_shadows", None)):  # a marcher that shades a surface of its own (volkit.iso_medium)
+        march = march.bind_shadows(shadow, step if shadow_step is None else check_positive(shadow_step, "shadow_step"),
+                                   threshold, clip, homogeneous and shadow is None)
     return field, march, step
 
 

@@ -71,7 +71,7 @@ def extract_isosurface(volume, level: float, *, step_size: int = 1):
 def isosurface_hit(field, origins, directions, t_enter, t_exit, step, level, *, iterations: int = 40):
     """First crossing of ``value = level`` along each ray, refined by bisection.
 
-    GPU twin: ``glsl/march_isosurface.glsl`` (the first sign change between samples, 40 bisections).
+    GPU twin: ``glsl/iso_hit.glsl`` (``iso_crossing``: the first sign change between samples, 40 bisections).
 
     The ray is sampled at ``t_enter + k * step`` (and at ``t_exit``); the first
     pair of consecutive samples on opposite sides of the level brackets the

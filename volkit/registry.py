@@ -180,6 +180,8 @@ ENTRIES = (
        preset="volkit.accel:StoredSteps.preset", explore=True, summary="per-brick stored steps"),
     _e("march", "skip_empty", "volkit.accel:SkipEmpty", "skip_empty.glsl", factory=True, summary="front-to-back, empty bricks skipped"),
     _e("march", "isosurface", "volkit.iso:Isosurface", "march_isosurface.glsl", factory=True, summary="ray-cast isosurface"),
+    _e("march", "iso_medium", "volkit.iso_medium:IsoInMedium", "march_iso_medium.glsl", factory=True,
+       summary="isosurface inside the medium, lit by the scene's lights"),
     _e("march", "mip", "volkit.project:mip", "march_mip.glsl", explore=True, summary="maximum intensity projection"),
     _e("march", "minip", "volkit.project:minip", "march_minip.glsl", summary="minimum intensity projection"),
     _e("march", "average", "volkit.project:average", "march_average.glsl", summary="average intensity projection"),

@@ -102,6 +102,9 @@ class GPUMarcher:
     value : bool
         The second target's third channel holds the projected data value (``Image.value``,
         the projections of :mod:`volkit.project`) instead of the termination flag.
+    light_sources : bool
+        It reads the scene's light sources (``lights.glsl``'s uniforms) in every render, lit
+        medium or not: it shades a surface of its own (``march_iso_medium.glsl``).
     """
 
     name: str
@@ -116,6 +119,7 @@ class GPUMarcher:
     moments: bool = False
     named: bool = True
     value: bool = False
+    light_sources: bool = False
 
     def source(self, load) -> str:
         """The GLSL of the ``march`` slot (``load``: shipped file name -> text)."""
@@ -154,6 +158,25 @@ def _isosurface_uniforms(renderer, scene, iso, step):
             "u_iso_headlight": int(light is None),
             "u_iso_light": (0.0, 0.0, 1.0) if light is None else tuple(np.asarray(light) / np.linalg.norm(light)),
             "u_grad_step": float(param(iso, "gradient_step") or 2.0 * step)}, {}
+
+
+def _iso_medium_uniforms(renderer, scene, iso, step):  # march_iso_medium.glsl (the lights: Renderer.light_inputs)
+    m = param(iso, "material")
+    return {"u_iso_level": param(iso, "level"), "u_iso_albedo": tuple(m.albedo),
+            "u_iso_spec": tuple(getattr(m, "specular", (0.0, 0.0, 0.0))), "u_iso_shine": float(getattr(m, "shininess", 1.0)),
+            "u_grad_step": float(param(iso, "gradient_step") or 2.0 * step)}, {}
+
+
+def _iso_medium_budget(scene, step):
+    """The camera chord twice (the search, the medium), 40 bisections, and per light source the shading's shadow ray
+    (unrolled four times, at the step) and the isosurface's visibility along it (sampled at the step)."""
+    n = float(np.linalg.norm(scene.volume.extent)) / step + 2
+    sources = sum(1 for l in scene.lights if getattr(l, "kind", "") != "ambient")
+    surfaces = getattr(scene, "surfaces", ())  # each visibility test loops over the surfaces and the meshes' triangles
+    worst = 2 * n + 40 + sources * (n / 4 + 1 + n + sum(len(getattr(s, "faces", (0,))) for s in surfaces))
+    if worst > LOOP_LIMIT:
+        raise VolkitError(f"step {step:g} gives the isosurface in the medium up to {worst:.0f} loop iterations per pixel, "
+                          f"more than llvmpipe's loop limit of {LOOP_LIMIT}; use a larger step or backend='cpu'")
 
 
 def _path_uniforms(renderer, scene, path, step):  # one pass of volkit.montecarlo's GPU loop (march_path.glsl)
@@ -214,6 +237,9 @@ MARCHERS = _rows(
     GPUMarcher("closed_form", "march_closed_form.glsl", "volkit.march.closed_form"),
     GPUMarcher("isosurface", "march_isosurface.glsl", "volkit.iso.raycast_isosurface", lights="ignored",
                uniforms=_isosurface_uniforms, check=_check_isosurface, named=False),
+    GPUMarcher("iso_medium", "march_iso_medium.glsl", "volkit.iso_medium.IsoInMedium", defines=("VOLKIT_LIGHT_SOURCES",),
+               lights="medium", skip_empty=True, uniforms=_iso_medium_uniforms, check=_smooth_filters_only("iso_medium"),
+               budget=_iso_medium_budget, named=False, light_sources=True),
     GPUMarcher("path_trace", "march_path.glsl", "volkit.montecarlo.path_trace", lights="own",
                uniforms=_path_uniforms, budget=None, moments=True, named=False),
     GPUMarcher("adaptive", "march_adaptive.glsl", "volkit.accel.adaptive",

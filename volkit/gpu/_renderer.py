@@ -592,7 +592,7 @@ class Renderer:
         for more in (row.uniforms(self, scene, params, step), _clip_uniforms(planes),
                      self.phong_inputs(scene, shading, volume_format) if shading is not None else ({}, {}),
                      self.light_inputs(scene, step, shadow_step, reconstruct, classify, lit)
-                     if lit or surfaces or shading is not None else ({}, {}),
+                     if lit or surfaces or shading is not None or row.light_sources else ({}, {}),
                      (self.surface_uniforms(scene), {"u_mesh": self.mesh_texture(scene.surfaces)}) if surfaces
                      else ({}, {})):
             values.update(more[0])

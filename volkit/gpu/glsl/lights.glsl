@@ -1,5 +1,6 @@
 // lights.glsl: single scattering with shadow rays (VOLKIT_LIGHTS), and the light sources
-// the surfaces (VOLKIT_SURFACES, surfaces.glsl) and gradient shading (VOLKIT_PHONG, shade_phong.glsl) see.
+// the surfaces (VOLKIT_SURFACES, surfaces.glsl), gradient shading (VOLKIT_PHONG, shade_phong.glsl) and a
+// marcher that shades a surface of its own (VOLKIT_LIGHT_SOURCES, march_iso_medium.glsl) see.
 //
 // CPU twin: volkit.light.lit_field with volkit.light.shadow_transmittance; the sources:
 // volkit._lights (PointLight, DirectionalLight, SpotLight, ProjectiveLight).incident.
@@ -9,6 +10,12 @@
 // box exit (or the light) with the camera rays' midpoint scheme and the same
 // early termination; a homogeneous volume uses the closed form.
 #if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES) || defined(VOLKIT_PHONG)
+#ifndef VOLKIT_LIGHT_SOURCES
+#define VOLKIT_LIGHT_SOURCES 1
+#endif
+#endif
+
+#ifdef VOLKIT_LIGHT_SOURCES
 #define MAX_LIGHTS 4
 uniform int u_n_lights;
 uniform int u_light_kind[MAX_LIGHTS];  // 0 point, 1 directional, 2 spot, 3 projective light
@@ -38,7 +45,7 @@ vec3 albedo_at(float value) {
 }
 #endif
 
-#if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES) || defined(VOLKIT_PHONG)
+#ifdef VOLKIT_LIGHT_SOURCES
 #ifdef VOLKIT_SURFACES
 float surface_visibility(vec3 p, vec3 w, float dist);  // surfaces.glsl: slide 38's V
 #endif

@@ -26,7 +26,8 @@
 // intervals, one sample per interval where the marcher's rule says (the
 // rule_* hooks of march_midpoint.glsl, march_left_riemann.glsl, ...). A
 // marcher with a loop of its own (isosurface, path tracing, adaptive and
-// stored steps) defines VOLKIT_MARCH_RAY and its own march_ray() instead.
+// stored steps) defines VOLKIT_MARCH_RAY and its own march_ray() instead
+// (and VOLKIT_MARCH_CHORD to call the shared loop, march_chord, for a chord).
 // Lines "//@include FILE.glsl" paste a shipped file (once per shader).
 //
 // Python prepends "#version ...", the marcher's defines, VOLKIT_SKIP_EMPTY when
@@ -145,7 +146,7 @@ void finish(vec3 L, float T, int taken, int evaluated, bool stopped, float depth
 
 //@slot march
 
-#ifndef VOLKIT_MARCH_RAY
+#if !defined(VOLKIT_MARCH_RAY) || defined(VOLKIT_MARCH_CHORD)
 // ---- the shared loop: slide 36 with the rule's hooks -----------------------
 // The rule (the march slot) defines:
 //   const bool rule_jitter       the rule takes the render's jitter offset u
@@ -153,7 +154,9 @@ void finish(vec3 L, float T, int taken, int evaluated, bool stopped, float depth
 //   int  rule_count(int n)       the intervals it marches of the chord's n
 //   int  rule_begin(...)         work before the loop; returns the first interval the loop takes
 //   void rule_sample(...)        sigma_t and Lv of interval k = [s, e] (offsets from t_enter)
-void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
+// A marcher with a loop of its own that marches a chord with a rule too (march_iso_medium.glsl)
+// defines VOLKIT_MARCH_CHORD and the rule's hooks, and calls march_chord.
+void march_chord(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
     float uj = 0.0;
     if (rule_jitter && u_use_jitter != 0) uj = jitter_offset(uint(py * u_size.x + px), u_seed);
     float chord = t_exit - t_enter;
@@ -201,6 +204,12 @@ void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out 
         }
     }
     finish(L, T, taken, evaluated, stopped, depth, radiance, diag);
+}
+#endif
+
+#ifndef VOLKIT_MARCH_RAY
+void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
+    march_chord(px, py, o, d, t_enter, t_exit, radiance, diag);
 }
 #endif
 

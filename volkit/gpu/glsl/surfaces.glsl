@@ -8,6 +8,8 @@
 //   albedo * ambient + sum_lights brdf * E * cos theta_i * T_shadow * V
 // with the normal turned towards the eye (two-sided), T_shadow the medium's shadow ray
 // (lights.glsl) and V = 0 where a surface lies between the point and the light.
+//@include brdf.glsl
+
 #ifdef VOLKIT_SURFACES
 #define MAX_SURFACES 8
 const float SURFACE_EPS = 1e-4;  // volkit._surfaces.SURFACE_EPS
@@ -116,17 +118,9 @@ float surface_visibility(vec3 p, vec3 w, float dist) {
     return surfaces_first_hit(p, w, index, n) >= dist ? 1.0 : 0.0;
 }
 
-// Lambert albedo / pi plus the normalised Blinn-Phong lobe (volkit._surfaces.BlinnPhong).
+// Lambert albedo / pi plus the normalised Blinn-Phong lobe of surface i (brdf.glsl).
 vec3 surface_brdf(int i, vec3 n, vec3 wi, vec3 wo) {
-    vec3 f = u_surf_albedo[i] / 3.141592653589793;
-    if (max(max(u_surf_spec[i].r, u_surf_spec[i].g), u_surf_spec[i].b) > 0.0) {
-        vec3 h = wi + wo;
-        h = h / max(length(h), 1e-30);
-        float nh = clamp(dot(n, h), 0.0, 1.0);
-        float s = u_surf_shine[i];
-        f += u_surf_spec[i] * ((s + 8.0) / (8.0 * 3.141592653589793) * pow(nh, s));
-    }
-    return f;
+    return brdf_blinn_phong(u_surf_albedo[i], u_surf_spec[i], u_surf_shine[i], n, wi, wo);
 }
 
 vec3 surface_radiance(int i, vec3 p, vec3 n, vec3 wo) {
