@@ -49,7 +49,8 @@ def test_legacy_tables_are_views_of_the_registry():
                                     "mip", "minip", "average", "drr"]
     assert dict(classify.CLASSIFIERS) == {"post": classify.post, "pre": classify.pre,
                                           "preintegrated": volkit.preintegrate.preintegrated,
-                                          "post2d": classify.post2d}
+                                          "post2d": classify.post2d,
+                                          "labels": volkit.labels.labels}
     assert set(post.POSTS) == {"srgb", "reinhard", "clamp", "gamma", "linear"}
     assert set(GENERATORS) == set(registry.names("generator"))
     assert GENERATORS["shepp_logan"] is volkit.acquire.shepp_logan

@@ -10,6 +10,8 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.classify` -- pre- and post-classification with a :class:`TransferFunction`, and with a
   :class:`TransferFunction2D` of value and gradient magnitude (``classify="post2d"``)
 * :mod:`volkit.preintegrate` -- pre-integrated classification (a table of whole ray segments)
+* :mod:`volkit.labels` -- label (segmentation) volumes with smooth boundaries (``classify="labels"``)
+* :mod:`volkit.slices` -- axial, coronal and sagittal slice views, window/level, the marched ray on them
 * :mod:`volkit.march` -- front-to-back ray marching and its variants
 * :mod:`volkit.light` -- lights (point, directional, spot, projective), shadow rays, phase functions
 * :mod:`volkit.surface` -- opaque surfaces in the medium (planes, spheres, meshes; Lambert, Blinn-Phong)
@@ -46,7 +48,7 @@ from .scenes import load_scene, scene_names
 __version__ = "0.1.0"
 
 #: Sub-modules imported on first attribute access (``volkit.gpu`` loads the GPU engine only then).
-LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi", "preintegrate")
+LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi", "preintegrate", "labels", "slices")
 
 __all__ = [
     "Volume",

@@ -192,7 +192,8 @@ def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int
     transfer : TransferFunction, optional
         None: the grid's rule alone (also for multi-channel volumes).
     classify : str, callable or None
-        The render's classification: the transfer-function rule applies to all but ``"preintegrated"``;
+        The render's classification: the transfer-function rule applies to all but ``"preintegrated"`` and
+        ``"labels"`` (which reads the transfer function at integer labels only);
         None: a render that does not integrate the transfer function along a continuous value (an
         isosurface, a projection, nearest reconstruction: constant per voxel).
     stacklevel : int
@@ -208,8 +209,8 @@ def default_step(volume: Volume, transfer=None, classify="post", stacklevel: int
     Shading", Graphics Hardware 2001 (section 2: the Nyquist frequency of the classified signal).
     """
     grid = 0.5 * float(volume.spacing.min())
-    if (transfer is None or classify is None or volume.data.ndim != 3 or classify == "preintegrated"
-            or registry.kind_of(classify) == "preintegrated"):
+    if (transfer is None or classify is None or volume.data.ndim != 3 or classify in ("preintegrated", "labels")
+            or registry.kind_of(classify) in ("preintegrated", "labels")):  # labels: the function is read at integers
         return grid
     G = steepest_gradient(volume)
     w = feature_width(transfer)
