@@ -248,6 +248,92 @@ for ax, filt in zip(axes, ["nearest", "trilinear"]):
 lesson.save(fig, "labels")
 
 # %% [markdown]
+# ## 2D transfer functions: value x gradient magnitude (Kniss et al. 2001)
+#
+# A 1D transfer function sees the value alone. Below, a sphere of material B
+# (values 0.45 .. 0.55, a gentle drift as any scanned material has) sits beside
+# a sphere of material C (value 1) in A (value 0). The A-C boundary is a smooth
+# ramp from 0 to 1: it passes through B's values, and any 1D function that
+# shows B paints a shell of B's colour around C. Inside a material the
+# gradient is small, across a boundary large, so Kniss, Kindlmann and Hansen
+# classify by the pair (value, |grad f|): `volkit.TransferFunction2D`, rendered
+# with `classify="post2d"` (the gradient: central differences at the nodes,
+# reconstructed with the render's filter). The joint histogram shows why it
+# works: materials are blobs at |grad| = 0, a boundary between two materials
+# an arch joining them (here a straight line at the ramp's slope, 1 / width,
+# with rounded corners) -- the A-C arch crosses B's value high above B's blob.
+# A box over B's blob picks B; Kniss's triangle widget (apex at zero gradient)
+# picks the A-C boundary above the A-B one.
+
+# %%
+from volkit import BoxWidget, TransferFunction2D, TriangleWidget
+
+n = lesson.size(40, 16)
+g = np.linspace(-1, 1, n)
+X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+
+
+def shell(r, radius, width):
+    """1 inside, 0 outside, a linear ramp of ``width`` across the surface (|grad| = 1 / width)."""
+    return np.clip((radius + 0.5 * width - r) / width, 0.0, 1.0)
+
+
+r_b = np.sqrt((X + 0.45) ** 2 + Y**2 + Z**2)
+r_c = np.sqrt((X - 0.45) ** 2 + Y**2 + Z**2)
+three = Volume((0.5 + 0.05 * Y / 0.35) * shell(r_b, 0.35, 0.2) + shell(r_c, 0.35, 0.3),
+               spacing=2 / (n - 1), origin=(-1, -1, -1), name="A, B and C")
+grad = np.linalg.norm(R.gradient_volume(three).data, axis=-1)
+b_box = BoxWidget((0.4, 0.6), (0.0, 1.0), 6.0, yellow)
+ac_tri = TriangleWidget(0.5, 0.35, (2.6, 4.5), 30.0, blue)  # the A-C ramp has |grad| = 1 / 0.3
+box_2d = TransferFunction2D.from_widgets([b_box], (0, 1), (0, 4.5), name="B box")
+two_d = TransferFunction2D.from_widgets([b_box, ac_tri], (0, 1), (0, 4.5), name="B box + A-C triangle")
+one_d = TransferFunction.from_points([0, 0.38, 0.4, 0.6, 0.62, 1], [0, 0, 6, 6, 0, 0], [yellow] * 6)
+cam3 = volkit.Camera(eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=1.2)
+side = lesson.image(160, 24)
+step3 = lesson.size(0.25, 0.5) * float(three.spacing.min())  # the box's sharp edges would ask a finer default
+renders = {"1D: a box over B's values": volkit.render(volkit.Scene(three, one_d, cam3), 2 * side, side, step=step3,
+                                                      progress=False)}
+for title, tf in [("2D: the box, |grad| <= 1", box_2d), ("2D: box + triangle", two_d)]:
+    renders[title] = volkit.render(volkit.Scene(three, tf, cam3), 2 * side, side, classify="post2d", step=step3,
+                                   progress=False)
+fig, axes = plt.subplots(1, 4, figsize=(15, 3.3), gridspec_kw={"width_ratios": [1.1, 1.5, 1.5, 1.5]})
+h, ve, ge = np.histogram2d(three.data.ravel(), grad.ravel(), bins=lesson.size((64, 48), (32, 24)),
+                           range=((0, 1.05), (0, 4.5)))
+axes[0].imshow(np.log1p(h.T), origin="lower", extent=(ve[0], ve[-1], ge[0], ge[-1]), aspect="auto", cmap="magma")
+(v0, v1), (g0, g1) = b_box.value, b_box.gradient
+axes[0].plot([v0, v1, v1, v0, v0], [g0, g0, g1, g1, g0], color=yellow, lw=2, label="box: material B")
+c, hw, (t0, t1) = ac_tri.center, ac_tri.half_width, ac_tri.gradient
+axes[0].plot([c - hw * t0 / t1, c - hw, c + hw, c + hw * t0 / t1, c - hw * t0 / t1], [t0, t1, t1, t0, t0], color=blue,
+             lw=2, label="triangle: A-C boundary")
+axes[0].plot([c, c - hw * t0 / t1], [0, t0], color=blue, lw=1, ls=":")
+axes[0].plot([c, c + hw * t0 / t1], [0, t0], color=blue, lw=1, ls=":")
+axes[0].set_xlabel("data value")
+axes[0].set_ylabel("|grad f| (value per world unit)")
+axes[0].set_title("joint histogram, log(1 + count)", fontsize=10)
+axes[0].legend(loc="upper right", fontsize=8)
+c_side = (np.arange(2 * side) + 0.5) / side - 1.0 > 0.1  # the image columns of C's sphere (right half)
+for ax, (title, img) in zip(axes[1:], renders.items()):
+    ax.imshow(img.display)
+    ax.set_title(f"{title}\nmean opacity over C's half: {1 - float(img.transmittance[:, c_side].mean()):.3f}", fontsize=10)
+    ax.set_axis_off()
+lesson.save(fig, "transfer_2d")
+for title, img in renders.items():
+    print(f"{title:28s} opacity over C's half {1 - float(img.transmittance[:, c_side].mean()):.4f}")
+
+# %% [markdown]
+# What to look for: on the left of each image B, on the right C. The 1D box
+# lights a yellow shell around C, the A-C boundary where it passes 0.4 .. 0.6,
+# and no 1D function removes it without removing B (they hold the same values;
+# `tests/test_transfer2d.py` proves the boundary keeps at least 1/20 of B's
+# optical depth in a volume like this, whatever the function). The 2D box keeps
+# B and drops the shell: over C's half the opacity falls to 0. Adding the
+# triangle draws the A-C boundary in blue instead, a shell whose thickness in
+# space does not depend on the boundary's contrast (the widget opens with the
+# gradient). B's own rim (the A-B boundary, |grad| = 2.5) is in neither widget,
+# so B looks smaller. In the histogram the blobs at |grad| = 0 are the
+# materials; every boundary is a line or arch above them.
+
+# %% [markdown]
 # ## Several volumes at once (slide 11)
 #
 # Two data sets on their own grids -- say a CT and a functional scan -- can be

@@ -211,3 +211,72 @@ def test_other_bad_input_is_refused():
         volkit.render(Scene(VOLUME, BOX2D, CAMERA), 2, 1)
     with pytest.raises(VolkitError, match="TransferFunction2D"):  # and the other way round
         volkit.render(Scene(VOLUME, TransferFunction.preset("ramp"), CAMERA), 2, 1, classify="post2d")
+
+
+# ---- scene files and the command line ----------------------------------------------------------------------------
+SCENE2D = """
+name = "two_d"
+[volume]
+generator = "gaussian_blobs"
+shape = [10, 10, 10]
+[transfer2d]
+gradient_range = [0.0, 6.0]
+[[transfer2d.widgets]]
+type = "box"
+value = [0.5, 1.0]
+gradient = [0.0, 1.5]
+sigma_t = 4.0
+emission = [1.0, 0.8, 0.2]
+[[transfer2d.widgets]]
+type = "triangle"
+center = 0.4
+half_width = 0.3
+gradient = [1.5, 6.0]
+sigma_t = 6.0
+emission = 0.7
+[camera]
+eye = [0, 0, 4]
+"""
+
+
+def test_a_scene_file_describes_a_2d_transfer_function_and_the_cli_renders_it(tmp_path):
+    """[transfer2d] widgets become a TransferFunction2D and classify defaults to post2d: the command line's image is
+    volkit.render's with classify='post2d', bit for bit."""
+    from volkit.cli import main
+
+    path = tmp_path / "two_d.toml"
+    path.write_text(SCENE2D)
+    scene = volkit.load_scene(path)
+    assert isinstance(scene.transfer, TransferFunction2D) and scene.options["classify"] == "post2d"
+    assert scene.transfer.gradient_range == (0.0, 6.0) and scene.transfer.domain == scene.volume.range
+    box, tri = scene.transfer.widgets
+    assert box == BoxWidget((0.5, 1.0), (0.0, 1.5), 4.0, (1.0, 0.8, 0.2)) and tri.emission == (0.7, 0.7, 0.7)
+    out = tmp_path / "a.npy"
+    assert main(["render", str(path), "--size", "8x6", "--out", str(out), "--quiet", "--step", "0.05"]) == 0
+    ref = volkit.render(scene, 8, 6, classify="post2d", step=0.05)
+    np.testing.assert_array_equal(np.load(out), ref.radiance)
+    assert ref.radiance.max() > 0.05
+
+
+@pytest.mark.parametrize("replace, match", [
+    (("[transfer2d]", "[transfer]\npreset = \"ramp\"\n[transfer2d]"), "exactly one of \\[transfer\\]"),
+    (("gradient_range = [0.0, 6.0]", "gradient_range = [0.0, 0.0]"), "gradient_range must be two finite numbers"),
+    (("gradient_range = [0.0, 6.0]", "gradient_range = [0.0, 6.0]\ntable = []"), "exactly one of"),
+    (('type = "box"', 'type = "disc"'), "type = one of \\['box', 'triangle'\\]"),
+    (("half_width = 0.3", "half_widht = 0.3"), "unknown key\\(s\\) \\['half_widht'\\]"),
+    (("sigma_t = 4.0", "sigma_t = -4.0"), "sigma_t and emission must be finite and >= 0"),
+    (("[camera]", "[render]\nclassify = \"pre\"\n[camera]"), "classify = \"post2d\""),
+])
+def test_bad_2d_scene_files_are_refused(tmp_path, replace, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(SCENE2D.replace(*replace, 1))
+    with pytest.raises(VolkitError, match=match):
+        volkit.load_scene(path)
+
+
+def test_an_empty_table_in_a_scene_file_is_refused(tmp_path):
+    text = SCENE2D.split("[[transfer2d.widgets]]")[0] + "table = []\n[camera]\neye = [0, 0, 4]\n"
+    path = tmp_path / "empty.toml"
+    path.write_text(text)
+    with pytest.raises(VolkitError, match=r"empty or one-node table"):
+        volkit.load_scene(path)

@@ -19,6 +19,19 @@ A scene file has four tables::
     albedo = 0.8             # optional: scattering albedo (number or RGB), needed for lights
     # ... or control points: values = [...], sigma_t = [...], emission = [[r, g, b], ...]
 
+    # [transfer2d] instead of [transfer]: a 2D transfer function of the value and the gradient
+    # magnitude (volkit.TransferFunction2D, rendered with classify = "post2d", the default then)
+    # [transfer2d]
+    # domain = [0.0, 1.0]            # optional; default: the volume's value range
+    # gradient_range = [0.0, 4.0]    # optional; default: 0 to the volume's largest |grad| (value per world unit)
+    # [[transfer2d.widgets]]         # widgets (volkit.BoxWidget, volkit.TriangleWidget) ...
+    # type = "box"                   #   box: value = [lo, hi], gradient = [lo, hi]
+    # value = [0.4, 0.6]             #   triangle: center, half_width, gradient = [lo, hi]
+    # gradient = [0.0, 0.5]          #   both: sigma_t, emission (a number or RGB)
+    # sigma_t = 3.0
+    # emission = [1.0, 0.8, 0.2]
+    # ... or table = [[[sigma_t, r, g, b], ...], ...]: n x m nodes over domain x gradient_range
+
     [camera]                 # no eye and no orbit: an orbit framing the volume's bounds
     eye = [3, 2, 1.5]
     target = [0, 0, 0]
@@ -71,6 +84,7 @@ from .._camera import Camera
 from .._errors import VolkitError
 from .._scene import Scene
 from .._transfer import TransferFunction
+from .._transfer2d import BoxWidget, TransferFunction2D, TriangleWidget
 from .._volume import Volume
 from ..io import load
 
@@ -81,9 +95,13 @@ else:  # pragma: no cover
 
 __all__ = ["load_scene", "scene_names", "parse_scene", "scene_path"]
 
-_TOP = {"name", "background", "volume", "transfer", "camera", "render", "description", "lights", "surfaces", "phase_g"}
+_TOP = {"name", "background", "volume", "transfer", "transfer2d", "camera", "render", "description", "lights", "surfaces", "phase_g"}
 _VOLUME = {"generator", "shape", "bounds", "params", "file", "spacing", "origin", "options"}
 _TRANSFER = {"preset", "domain", "density", "values", "sigma_t", "emission", "albedo"}
+_TRANSFER2D = {"domain", "gradient_range", "widgets", "table"}
+_WIDGETS = {"box": (BoxWidget, {"value", "gradient", "sigma_t", "emission"}, {"value", "gradient", "sigma_t"}),
+            "triangle": (TriangleWidget, {"center", "half_width", "gradient", "sigma_t", "emission"},
+                         {"center", "half_width", "gradient", "sigma_t"})}
 _CAMERA = {"eye", "target", "up", "fov", "projection", "ortho_height", "orbit"}
 _RENDER = {"width", "height", "step", "threshold", "reconstruct", "classify", "march", "post", "seed", "pixel"}
 
@@ -264,6 +282,60 @@ def _transfer(table, volume, source):
         raise VolkitError(f"{source}: [transfer] {exc}") from None
 
 
+def _widget(table, i, source):
+    where = f"transfer2d.widgets[{i}]"
+    if not isinstance(table, dict) or table.get("type") not in _WIDGETS:
+        raise VolkitError(f"{source}: {where} must be a table with type = one of {sorted(_WIDGETS)}")
+    cls, allowed, required = _WIDGETS[table["type"]]
+    fields = {k: v for k, v in table.items() if k != "type"}
+    _check_keys(fields, allowed, where, source)
+    missing = required - set(fields)
+    if missing:
+        raise VolkitError(f"{source}: {where} ({table['type']}) needs {sorted(missing)}")
+    for key in ("value", "gradient"):
+        if key in fields:
+            fields[key] = _num_list(fields[key], f"{where}.{key}", 2, source)
+    for key in ("center", "half_width", "sigma_t"):
+        if key in fields:
+            fields[key] = _number(fields[key], f"{where}.{key}", source)
+    if "emission" in fields and not isinstance(fields["emission"], (int, float)):
+        fields["emission"] = _num_list(fields["emission"], f"{where}.emission", 3, source)
+    try:
+        return cls(**fields)
+    except VolkitError as exc:
+        raise VolkitError(f"{source}: {where}: {exc}") from None
+
+
+def _transfer2d(table, volume, source):
+    """``[transfer2d]``: a :class:`volkit.TransferFunction2D` from widgets or a table of nodes."""
+    _check_keys(table, _TRANSFER2D, "transfer2d", source)
+    if ("widgets" in table) == ("table" in table):
+        raise VolkitError(f"{source}: [transfer2d] needs exactly one of [[transfer2d.widgets]] or table = [...]")
+    lo, hi = volume.range
+    domain = _num_list(table["domain"], "transfer2d.domain", 2, source) if "domain" in table else (lo, hi if hi > lo else lo + 1.0)
+    if "gradient_range" in table:
+        g_range = _num_list(table["gradient_range"], "transfer2d.gradient_range", 2, source)
+    else:
+        if volume.channels != 1:
+            raise VolkitError(f"{source}: [transfer2d] needs a scalar volume, got {volume.channels} channels")
+        top = float(np.linalg.norm(_reconstruct.gradient_volume(volume).data, axis=-1).max())
+        if not top > 0:
+            raise VolkitError(f"{source}: [transfer2d] the volume is constant (|grad| = 0 everywhere): give "
+                              "gradient_range = [lo, hi] with lo < hi, or use a 1D [transfer]")
+        g_range = (0.0, top)
+    try:
+        if "table" in table:
+            return TransferFunction2D.from_table(table["table"], domain, g_range)
+        widgets = table["widgets"]
+        if not isinstance(widgets, list):
+            raise VolkitError("widgets must be an array of tables ([[transfer2d.widgets]])")
+        return TransferFunction2D.from_widgets([_widget(w, i, source) for i, w in enumerate(widgets)], domain, g_range)
+    except VolkitError as exc:
+        if str(exc).startswith(source):
+            raise
+        raise VolkitError(f"{source}: [transfer2d] {exc}") from None
+
+
 _ORBIT = {"distance", "azimuth", "elevation"}
 
 
@@ -374,13 +446,23 @@ def parse_scene(doc: dict, base=Path("."), source: str = "<scene>"):
     Scene
     """
     _check_keys(doc, _TOP, "top level", source)
-    for key in ("volume", "transfer", "camera"):
+    for key in ("volume", "camera"):
         if key not in doc:
             raise VolkitError(f"{source}: missing table [{key}]")
+    if ("transfer" in doc) == ("transfer2d" in doc):
+        raise VolkitError(f"{source}: a scene needs exactly one of [transfer] (value -> optics) or [transfer2d] "
+                          "(value x gradient magnitude -> optics)" + (", not both" if "transfer" in doc else ""))
     volume = _volume(doc["volume"], base, source)
-    transfer = _transfer(doc["transfer"], volume, source)
+    if "transfer" in doc:
+        transfer = _transfer(doc["transfer"], volume, source)
+    else:
+        transfer = _transfer2d(doc["transfer2d"], volume, source)
     camera = _camera(doc["camera"], volume, source)
     options = _render_options(doc.get("render", {}), source)
+    if "transfer2d" in doc:  # a 2D function is classified by post2d (volkit.classify.check_transfer)
+        if options.setdefault("classify", "post2d") != "post2d":
+            raise VolkitError(f"{source}: render.classify = {options['classify']!r} reads the value alone; a "
+                              "[transfer2d] scene is rendered with classify = \"post2d\" (leave it out)")
     bg = doc.get("background", [0.0, 0.0, 0.0])
     bg = _num_list(bg, "background", 3, source)
     lights_doc = doc.get("lights", [])
