@@ -183,6 +183,59 @@ for ax in axes:
 lesson.save(fig, "splatting")
 
 # %% [markdown]
+# ## An isosurface inside the fog (slides 32, 36, 38, 40)
+#
+# The ray caster above sees its surface alone, lit by a headlight. In a scene
+# the surface sits *inside* the medium: the fog in front of it glows and
+# absorbs, and the surface is lit by the scene's lights through the fog.
+# `volkit.iso_medium.isosurface_in_medium(level)` is that marcher: it finds the
+# first crossing of the level, marches the (lit) medium front to back up to it,
+# and composites what lies behind, the surface, as slide 36's `trace()`:
+#
+#     L = L_medium(t_enter, t_hit) + T(t_enter, t_hit) * L_surface
+#     L_surface = albedo * L_ambient + sum_lights f(w_i, w_o) E cos(theta_i) T_shadow V
+#
+# `T_shadow` is the shadow ray's transmittance through the fog (slide 40),
+# `V` is 0 where the isosurface itself (or another surface) lies between the
+# point and the light (slide 38): the blobs shadow each other. Below: the
+# opaque isosurface with a headlight, the lit fog alone, and the two together.
+
+# %%
+from volkit import light as Lt
+from volkit import surface as S
+from volkit.acquire import gaussian_blobs
+from volkit.iso_medium import isosurface_in_medium
+
+fog_volume = gaussian_blobs(shape=(32, 32, 32), centers=[[-0.3, 0, -0.1], [0.3, 0.15, 0.25]], sigmas=[0.3, 0.22])
+fog_tf = TransferFunction.from_points([0, 0.1, 0.5, 1], [0, 0.3, 0.9, 0.9],
+                                      [[0, 0, 0], [0.01, 0.01, 0.02], [0.02, 0.02, 0.04], [0.02, 0.02, 0.04]],
+                                      albedo=[[0.8, 0.85, 0.9]] * 4)
+fog = Scene(fog_volume, fog_tf, Camera.orbit(distance=3.2, azimuth=30, elevation=20, fov=35), background=(0.02, 0.02, 0.03),
+            lights=(Lt.PointLight((1.2, -1.6, 2.2), (30, 26, 22)), Lt.AmbientLight(0.04)))
+fog_backend = "gpu" if gpu.available()[0] else "cpu"
+s = lesson.image(200, 40)
+level = 0.5
+panels = [("opaque, headlight (iso.raycast_isosurface)", dict(march=iso.raycast_isosurface(level))),
+          ("the lit fog alone (front_to_back)", dict(march="front_to_back")),
+          ("isosurface inside the lit fog", dict(march=isosurface_in_medium(level, material=S.Lambert((0.9, 0.6, 0.4)))))]
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+for ax, (title, kw) in zip(axes, panels):
+    img = volkit.render(fog, s, s, backend=fog_backend, **kw)
+    ax.imshow(img.display)
+    ax.set_title(title, fontsize=10)
+    ax.set_axis_off()
+lesson.save(fig, "iso_in_fog")
+
+# %% [markdown]
+# The surface keeps its shape but takes the fog's light: dimmer where the
+# fog between it and the light is thick, dark where the other blob shadows
+# it, and veiled by the glowing fog in front. A pixel that meets the surface
+# is opaque (`T = 0`); elsewhere the render is the front-to-back render of
+# the fog. Not modelled: the surface does not shadow the fog (the fog's own
+# shadow rays see only the scene's surfaces). `tests/test_iso_medium.py`
+# checks a sphere and a plane in a homogeneous box against their closed forms.
+
+# %% [markdown]
 # ## Exercise
 #
 # **Exercise 12** (`exercises/ex12_isosurface.py`): write `isosurface_hit`, the
