@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 0: Volume rendering -- overview, applications, the pipeline
 #
+# **What you will learn**
+#
+# * where volume rendering is used: medicine, biology, simulation, entertainment, industry
+# * the stages of the volume processing pipeline (slide 8) and the volkit module behind each
+# * how to load a shipped scene and render it
+# * how to swap a stage (reconstruction, classification, integrator) by name or for your own function
+#
+# **Slides:** 1-8, 12
+#
 # Volume rendering turns a 3-D field of values into an image (slides 1-12). It
 # is used wherever data fills space: medicine (CT, MRI, PET, ultrasound), biology (light and
 # electron microscopy),
@@ -64,6 +73,10 @@ fig.suptitle("volkit scene presets (CPU reference renderer)")
 lesson.save(fig, "gallery")
 
 # %% [markdown]
+# **Look for** how different the presets look although one renderer draws them all: only the volume, the
+# transfer function and the camera change. Each title gives the volume's shape and the render time.
+
+# %% [markdown]
 # ## The stages are arguments
 #
 # The same scene, four pipelines: swap the reconstruction filter, the
@@ -79,3 +92,8 @@ for ax, kw in zip(axes, variants):
     ax.set_title(", ".join(f"{k}={v}" for k, v in kw.items()) or "defaults", fontsize=9)
     ax.set_axis_off()
 lesson.save(fig, "stages")
+
+# %% [markdown]
+# **Look for** what each swapped stage does to the same ripples: nearest reconstruction breaks the smooth
+# rings into voxel blocks, pre-classification blurs them slightly, and left Riemann sums at a coarse step turn
+# them into noisy bands.

@@ -13,6 +13,17 @@
 # %% [markdown]
 # # Lesson 1: Acquisition and representations
 #
+# **What you will learn**
+#
+# * how CT measures line integrals (the Radon transform) and filtered back-projection inverts them, and what
+#   fewer angles and a lower dose cost
+# * how MRI samples k-space, on lines or on radial spokes, and why skipped samples give ghosts or streaks
+# * how PET, confocal and electron microscopy and ultrasound measure, and the artifact each is known for
+# * procedural volumes (fractal noise) and a simulated fire plume
+# * the grid, curvilinear, tetrahedral and point-cloud representations, and how each is resampled to a grid
+#
+# **Slides:** 8-9, 13-17
+#
 # Before anything is rendered, volume data has to come from somewhere (slides 8-17):
 #
 # * **Simulation and procedural models**: analytic fields, fractal noise, a fire plume.
@@ -64,6 +75,10 @@ for ax, octaves in zip(axes, (1, 3, 6)):
 lesson.save(fig, "perlin_fog")
 
 # %% [markdown]
+# **Look for** detail at finer and finer scales as octaves are added, while the large blobs of the first
+# octave stay where they are.
+
+# %% [markdown]
 # ## CT step by step
 #
 # The phantom holds linear attenuation coefficients in 1/cm: air 0, brain 0.198 (40 HU),
@@ -79,6 +94,10 @@ axes[1].imshow(sino.data[:, :, 0].T, aspect="auto", cmap="gray", origin="lower",
                extent=(0, 180, sino.detector_positions[0], sino.detector_positions[-1]))
 axes[1].set_xlabel("angle (degrees)"), axes[1].set_ylabel("s (cm)"), axes[1].set_title("sinogram p(theta, s)", fontsize=9)
 lesson.save(fig, "ct_sinogram")
+
+# %% [markdown]
+# **Look for** the sine curve each point of the head traces in the sinogram (hence the name); the bright skull
+# draws the widest band.
 
 # %% [markdown]
 # **Back-projection** smears each projection back along its rays. Unfiltered, the sum is
@@ -101,6 +120,10 @@ for row, filtered in enumerate((False, True)):
         ax.set_title(f"{'filtered' if filtered else 'plain'} back-projection, {n} angle(s)", fontsize=8)
         ax.set_xticks([]), ax.set_yticks([])
 lesson.save(fig, "ct_backprojection")
+
+# %% [markdown]
+# **Look for** the blur of plain back-projection, which more angles do not remove, against the sharp slice
+# that the ramp filter gives once there are enough angles.
 
 # %% [markdown]
 # ## Angles, dose and artifacts
@@ -133,6 +156,10 @@ for d in doses:
     ax.loglog(angles, [table[n, d] for n in angles], "o-", label="noise-free" if d is None else f"dose {d:.0e}")
 ax.set_xlabel("number of angles"), ax.set_ylabel("RMSE (1/cm)"), ax.legend(fontsize=7)
 lesson.save(fig, "ct_error_vs_angles_dose")
+
+# %% [markdown]
+# **Look for** the error falling with the number of angles until the photon noise of each dose takes over: the
+# curves flatten, lower doses sooner and higher.
 
 # %%
 with warnings.catch_warnings():
@@ -178,6 +205,11 @@ for ax, (name, m) in zip(axes[1:], masks.items()):
 lesson.save(fig, "mri_kspace")
 
 # %% [markdown]
+# **Look for** the bright centre of k-space (the coarse contrast) and the fine detail far from it; skipping
+# every other line folds a ghost of the head half a field of view over it, random skipping leaves noise
+# instead.
+
+# %% [markdown]
 # **Radial sampling.** Many fast sequences read k-space along spokes through the centre
 # instead of lines. By the Fourier slice theorem each spoke is the 1D Fourier transform of
 # one projection, as in CT. So the reconstruction weights each sample by the k-space area it
@@ -193,6 +225,10 @@ for ax, n_spokes in zip(axes[1:], (int(np.pi / 2 * N), 24, 12)):
     err = np.sqrt(np.mean((rec.data - img.data) ** 2))
     show(ax, rec, 1, f"radial, {n_spokes} spokes (RMSE {err:.3f})", cmap="gray", vmin=0, vmax=img.data.max())
 lesson.save(fig, "mri_radial")
+
+# %% [markdown]
+# **Look for** the streaks that appear once there are fewer spokes than about pi/2 N, instead of the ghost
+# copies of skipped Cartesian lines.
 
 # %% [markdown]
 # Scanners do not sum the non-uniform DFT directly: that costs M N^2 operations. They
@@ -249,6 +285,10 @@ for k in iters:
     print(f"MLEM {k:2d} iterations: RMSE inside the head {err:.3f}, log-likelihood {lls[k - 1]:.1f}")
 
 # %% [markdown]
+# **Look for** the shapes appearing within the first MLEM iterations and the noise growing in the late ones:
+# the reason clinics stop early or smooth.
+
+# %% [markdown]
 # ## Confocal microscopy
 #
 # The point-spread function of a confocal microscope is about three times longer along the
@@ -265,6 +305,10 @@ for ax, v, t in ((axes[0], beads, "beads (x-z section)"), (axes[1], image, "conf
     ax.imshow(v.data[:, j, :].T, origin="lower", cmap="gray", extent=(lo[0], hi[0], lo[2], hi[2]))
     ax.set_title(t, fontsize=9), ax.set_xlabel("x (um)"), ax.set_ylabel("z (um)")
 lesson.save(fig, "confocal")
+
+# %% [markdown]
+# **Look for** round beads stretched along z into grains of rice in the x-z section: the point-spread function
+# is about three times longer along the optical axis.
 
 # %% [markdown]
 # ## Electron tomography: the missing wedge
@@ -287,6 +331,10 @@ spec = np.fft.fftshift(np.abs(np.fft.fft2(wedge60.data[:, :, 1])))
 axes[3].imshow(np.log10(spec.T + 1e-6), origin="lower", cmap="magma")
 axes[3].set_title("its spectrum: the empty wedge", fontsize=9), axes[3].set_xticks([]), axes[3].set_yticks([])
 lesson.save(fig, "missing_wedge")
+
+# %% [markdown]
+# **Look for** the empty wedge in the spectrum and, in the reconstruction, the smearing along the beam and the
+# edges parallel to the beam that are lost.
 
 # %% [markdown]
 # ## Ultrasound: echoes and speckle
@@ -319,6 +367,10 @@ axes[2].set_title(f"speckle: mean/std = {e.mean() / e.std():.3f} (Rayleigh {ultr
 lesson.save(fig, "ultrasound")
 
 # %% [markdown]
+# **Look for** the same grainy speckle in bright and dull tissue alike, the black cyst, and the histogram of
+# the envelope on the Rayleigh curve with mean / std near 1.91.
+
+# %% [markdown]
 # ## A simulation field: a fire plume
 #
 # The Morton-Taylor-Turner plume widens linearly with height while its temperature excess
@@ -335,6 +387,10 @@ for ax, key, unit in ((axes[0], "soot", "kg/m^3"), (axes[1], "temperature", "K")
     ax.set_title(f"{key} ({unit}), x-z section", fontsize=9)
     fig.colorbar(im, ax=ax, shrink=0.8)
 lesson.save(fig, "smoke_plume")
+
+# %% [markdown]
+# **Look for** the plume widening linearly with height while its temperature falls off quickly above the
+# source; the soot is carried up with it.
 
 # %% [markdown]
 # ## Representations and resampling (slides 16-17)
@@ -373,6 +429,10 @@ for ax, (name, rep) in zip(axes[1:], reps.items()):
 axes[0].imshow(truth[:, :, shape[2] // 2].T, origin="lower", cmap="viridis", vmin=-1, vmax=1)
 axes[0].set_title("f on the grid (truth)", fontsize=9), axes[0].set_xticks([]), axes[0].set_yticks([])
 lesson.save(fig, "representations")
+
+# %% [markdown]
+# **Look for** the RMSE in each title: how much of the smooth field each representation keeps when it is
+# resampled to the grid, against the truth on the left.
 
 # %% [markdown]
 # All four representations convert to pyvista (`volkit.grids.to_pyvista`: ImageData,

@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 2: Loading, filtering and resampling
 #
+# **What you will learn**
+#
+# * how to store a scan with its spacing and orientation and load it back
+# * window and level: which values the display shows
+# * what Gaussian, median and edge-preserving bilateral denoising keep and lose
+# * how to clean non-finite values, resample to isotropic voxels and crop
+#
+# **Slides:** 10
+#
 # Raw data is rarely ready to render (slide 10). It has to be **loaded** with the right spacing
 # and orientation, **cleaned** (noise, non-finite values), mapped to a useful **value window**
 # and **resampled** to the grid the renderer wants. Each step in `volkit.filters` takes a
@@ -81,6 +90,11 @@ for ax, preset in zip(axes[1:], ("brain", "bone")):
 lesson.save(fig, "window_level")
 
 # %% [markdown]
+# **Look for** how each window shows a different tissue: the brain window spreads the few HU of soft tissue
+# over the grey scale and clips the skull, the bone window shows the skull and flattens the brain; each title
+# gives the share of voxels clipped.
+
+# %% [markdown]
 # ## Noise reduction
 #
 # Three filters on the noisy scan, compared with the phantom (which we know here):
@@ -125,6 +139,11 @@ for ax, (name, vol) in zip(axes[1:], candidates.items()):
          f"{name}: noise {noise:.0f} HU\nRMSE tissue {rmse_tissue:.0f} HU, skull {rmse_skull:.0f} HU",
          cmap="gray", vmin=0, vmax=1)
 lesson.save(fig, "denoising")
+
+# %% [markdown]
+# **Look for** the noise inside the brain tissue falling with every filter while the thin skull tells them
+# apart: the Gaussian spreads it and the median erases part of it (their skull error grows past the noisy
+# scan's), the bilateral keeps it. The titles give both errors.
 
 # %% [markdown]
 # ## Non-finite values
@@ -175,6 +194,10 @@ for ax, filt in zip(axes[1:], ("nearest", "trilinear", "catmull_rom")):
     side(ax, iso, f"{filt}: {rep.details['old_shape']} -> {rep.details['new_shape']}\nRMSE {err:.0f} HU")
     print(f"{filt:12s} RMSE {err:.1f} HU")
 lesson.save(fig, "resample_isotropic")
+
+# %% [markdown]
+# **Look for** the thick-slice steps along z in the side view, how each reconstruction filter fills them in
+# when resampling to isotropic voxels, and its RMSE in HU in the title.
 
 # %% [markdown]
 # ## Cropping

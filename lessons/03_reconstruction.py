@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 3: Reconstruction filters
 #
+# **What you will learn**
+#
+# * trilinear interpolation as successive linear interpolations (slides 19-20)
+# * what nearest, trilinear and Catmull-Rom reconstruction look like on one slice
+# * how fast each filter's error falls as the grid is refined (its order)
+# * how the filter shows in a rendered image
+#
+# **Slides:** 16, 18-20
+#
 # A volume is a 3-D lattice of samples (slide 16). To render it we need its
 # value *between* the samples: the **reconstruction filter** (slide 18).
 #
@@ -80,6 +89,10 @@ fig.suptitle("Marschner-Lobb at 41^3, slice z = 0")
 lesson.save(fig, "filters_slice")
 
 # %% [markdown]
+# **Look for** the blocks of nearest neighbour, the creases of trilinear along cell edges, and the smaller
+# error of Catmull-Rom in the bottom row (same colour scale for all three).
+
+# %% [markdown]
 # ## Convergence: how fast does the error fall?
 #
 # Halving the spacing h should divide the error by 2 (nearest), 4 (trilinear) or
@@ -112,6 +125,10 @@ for name, e in errors.items():
     print(f"{name:12s} errors: " + ", ".join(f"{x:.2e}" for x in e))
 
 # %% [markdown]
+# **Look for** the slope of each line on the log-log chart: the order of the filter, about 1 for nearest, 2
+# for trilinear and higher for Catmull-Rom.
+
+# %% [markdown]
 # ## In the renderer
 #
 # The same scene rendered with each filter: nearest shows the voxel cubes,
@@ -127,6 +144,10 @@ for ax, name in zip(axes, R.FILTERS):
     ax.set_title(f"{name}: {img.info['seconds']:.2f} s")
     ax.set_axis_off()
 lesson.save(fig, "filters_render")
+
+# %% [markdown]
+# **Look for** the voxel cubes of nearest reconstruction, the grid that trilinear leaves in the iso-band, the
+# smoother Catmull-Rom, and the render time of each in its title.
 
 # %% [markdown]
 # ## Exercise

@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 4: Classification -- from data values to optical properties
 #
+# **What you will learn**
+#
+# * how a transfer function maps a data value to extinction sigma_t and radiance Lv
+# * pre- against post-classification (slide 25), and where they differ
+# * why a sharp transfer function needs a finer step or pre-integration
+# * colour bleeding in pre-classification, label volumes, several volumes in one scene
+#
+# **Slides:** 11, 21-25
+#
 # Measured values ("weird values", slide 12) mean nothing optically. The
 # **classification** (mapping) stage turns them into optical properties
 # (slide 22): here the extinction coefficient sigma_t (per world unit) and the
@@ -61,6 +70,10 @@ fig.suptitle("transfer-function presets: sigma_t (line) and radiance Lv (colour)
 lesson.save(fig, "presets")
 
 # %% [markdown]
+# **Look for** where each preset puts its extinction (the black line) and which colour it gives those values
+# (the strip below): that is what a scene rendered with it shows.
+
+# %% [markdown]
 # ## Pre- versus post-classification
 #
 # For an affine sigma_t and a linear filter the two give the same extinction
@@ -86,6 +99,10 @@ ax.set_title("a thin feature between two voxels")
 lesson.save(fig, "pre_post_cell")
 
 # %% [markdown]
+# **Look for** post-classification finding the thin feature between the two voxels, and pre-classification
+# missing it: interpolated optical properties never reach the peak.
+
+# %% [markdown]
 # The same in a rendered image: the Marschner-Lobb signal with a band transfer
 # function. Pre-classification loses most of the band and shows the voxel grid.
 
@@ -108,6 +125,10 @@ for ax in axes:
 lesson.save(fig, "pre_post_render")
 
 # %% [markdown]
+# **Look for** the band that pre-classification loses and the voxel grid it shows instead; the difference
+# panel says where the two orders disagree.
+
+# %% [markdown]
 # ## Lookup tables
 #
 # The GPU stores a transfer function as a 1-D texture of n entries. Sampling it
@@ -127,6 +148,10 @@ ax.set_ylabel("|sigma_t error|")
 ax.legend()
 ax.set_title("tabulated transfer function error")
 lesson.save(fig, "table_error")
+
+# %% [markdown]
+# **Look for** the error of the tabulated transfer function falling as the table grows, largest where the
+# function bends.
 
 # %% [markdown]
 # ## Sharp transfer functions: finer steps, or pre-integration
@@ -182,6 +207,10 @@ for label, (seconds, rmse, img) in results.items():
     print(f"{label:28s} step {img.info['step']:.4f}  RMSE {rmse:.4f}  {seconds:.3f} s (median)")
 
 # %% [markdown]
+# **Look for** the aliasing (bands and gaps) that a spike in the transfer function leaves at the grid's step,
+# what a finer step and pre-integration each remove, and the RMSE and time in each title.
+
+# %% [markdown]
 # The table costs about a second to build (once per transfer function and step;
 # the GPU uploads it as a 256 x 512 texture and reads it per sample). What error
 # remains comes from the value not being linear between samples: it shrinks as
@@ -222,6 +251,10 @@ for ax, (title, cl) in zip(axes, [("Lv interpolated alone", bleeding_pre), ("opa
 lesson.save(fig, "bleeding")
 
 # %% [markdown]
+# **Look for** the red fringe where the colour is interpolated alone, and how opacity weighting removes it:
+# the share of red light in each title.
+
+# %% [markdown]
 # ## Label volumes
 #
 # A segmentation holds an integer label per voxel, not a measurement: label 1
@@ -246,6 +279,10 @@ for ax, filt in zip(axes, ["nearest", "trilinear"]):
     ax.set_title(f"labels, {filt} reconstruction", fontsize=10)
     ax.set_axis_off()
 lesson.save(fig, "labels")
+
+# %% [markdown]
+# **Look for** the clean label colours with nearest reconstruction, and the wrong colour (label 2's) that
+# trilinear interpolation paints where label 1 meets label 3.
 
 # %% [markdown]
 # ## 2D transfer functions: value x gradient magnitude (Kniss et al. 2001)
@@ -356,6 +393,10 @@ for ax, (title, ls) in zip(axes, [("blob alone", layers[:1]), ("fog alone", laye
     ax.set_title(title)
     ax.set_axis_off()
 lesson.save(fig, "multi_volume")
+
+# %% [markdown]
+# **Look for** the blob and the fog composited in one march where they overlap: the blob seen through the fog,
+# not pasted on top of it.
 
 # %% [markdown]
 # ## Exercise

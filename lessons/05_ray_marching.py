@@ -13,6 +13,16 @@
 # %% [markdown]
 # # Lesson 5: Ray marching the emission-absorption model
 #
+# **What you will learn**
+#
+# * Beer's law and its closed form for a homogeneous medium (slides 30-31)
+# * the front-to-back loop of slide 36, sample by sample along one ray
+# * how the error falls with the step size: midpoint against left Riemann sums
+# * what too large a step does to an image
+# * early ray termination (slide 42): the work it saves and the error it may cost
+#
+# **Slides:** 8, 30-31, 34-36, 42
+#
 # **Beer's law** (slides 30-31): through a segment of constant extinction
 # sigma the transmittance is T = exp(-sigma (x1 - x0)), and a medium of constant
 # volume radiance Lv adds (1 - T) Lv:
@@ -61,6 +71,10 @@ lesson.save(fig, "ray")
 print("pixel:", image.radiance[px[1], px[0]], " traced L:", record.L)
 
 # %% [markdown]
+# **Look for** T falling where sigma_t is large, the contribution T (1 - b) Lv of each sample, and the
+# accumulated L reaching the pixel's colour (the dotted lines) once the background term is added.
+
+# %% [markdown]
 # ## The ray on the slices: axial, coronal, sagittal
 #
 # A clinician reads a CT scan slice by slice before anything is rendered: **axial** (z constant),
@@ -85,6 +99,11 @@ brain = slices.preset_window("brain", units="mu")
 fig = slices.plot_slices(head, ray=ray, window=brain[0], level=brain[1], units="1/cm")
 fig.suptitle(f"the marched ray of pixel (13, 11) on the CT slices, brain window W{brain[0]:.4f} L{brain[1]:.4f} 1/cm")
 lesson.save(fig, "slices")
+
+# %% [markdown]
+# **Look for** on each plane the ray of one pixel from its entry into the head (dot) to its exit (arrow),
+# where it crosses the plane, and its samples near the plane: what the march sees, in the slices a clinician
+# reads.
 
 # %% [markdown]
 # ## A homogeneous medium: the closed form is exact
@@ -138,6 +157,10 @@ ax.set_title("convergence on exponential fog")
 lesson.save(fig, "convergence")
 
 # %% [markdown]
+# **Look for** the slopes: the midpoint rule converges with order 2, left Riemann sums with order 1, so
+# halving the step quarters the midpoint error.
+
+# %% [markdown]
 # ## Images: too large a step
 #
 # Coarse steps show *wood-grain* banding (slices of constant t); jittering the
@@ -161,6 +184,10 @@ for ax, (title, kw) in zip(axes, [("step 0.005 (reference)", dict(step=0.005)), 
     ax.set_title(f"{title}\nRMSE {np.sqrt(np.mean((rad - ref.radiance) ** 2)):.4f}")
     ax.set_axis_off()
 lesson.save(fig, "jitter")
+
+# %% [markdown]
+# **Look for** the wood-grain bands that the coarse step leaves, the noise that jittering the first sample
+# trades them for, and the RMSE against the fine step in each title.
 
 # %% [markdown]
 # ## Early ray termination (slide 42)
@@ -202,6 +229,10 @@ axes[2].set_xlabel("epsilon")
 axes[2].set_ylabel("samples saved [%]")
 axes[2].set_title("the saving, on this scene")
 lesson.save(fig, "early_termination")
+
+# %% [markdown]
+# **Look for** the pixels that stop early (few samples) behind opaque material, the measured error staying
+# under its bound epsilon, and the share of samples saved at each epsilon.
 
 # %% [markdown]
 # ## Exercises

@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 6: The GPU ray marcher
 #
+# **What you will learn**
+#
+# * how slide 36's loop becomes a fragment shader, one invocation per pixel
+# * how the shader is checked against the numpy reference, sample for sample
+# * why hardware texture filtering is not exact
+# * how fast the GPU marcher is against the CPU one
+#
+# **Slides:** 28, 34-36
+#
 # Lesson 5 marched rays in numpy, all pixels of a chunk at once. On a GPU the
 # same loop runs in a **fragment shader**: one invocation per pixel, each
 # marching its own ray through the volume stored as a 3-D texture
@@ -105,6 +114,10 @@ lesson.save(fig, "loop_vs_slides")
 print("\n".join(loop))
 
 # %% [markdown]
+# **Look for** the lines of slide 36 and their twins in the shader, in the same order: interval, midpoint, b,
+# L, T.
+
+# %% [markdown]
 # That loop is the whole algorithm, and it runs every interval of a ray when
 # the fast path below is off. For the midpoint rule, though, all intervals but
 # the last have a simpler form: interval 0 is `[0, (1 - u) step]` and every
@@ -166,6 +179,10 @@ for rec, cls, mx, mn in rows:
     print(f"{rec:10s} {cls:6s} {mx:11.2e} {mn:11.2e}")
 
 # %% [markdown]
+# **Look for** the difference panels: the GPU image against the numpy reference on a log scale, at float32
+# rounding and far below what the eye sees.
+
+# %% [markdown]
 # ### Why nearest needs care
 #
 # Nearest-neighbour reconstruction is discontinuous: at a cell boundary a
@@ -189,6 +206,10 @@ for ax, img, title in ((axes[0], plain, "float32 positions only"), (axes[1], exa
 lesson.save(fig, "nearest_snap")
 
 # %% [markdown]
+# **Look for** the scattered pixels where float32 positions pick the neighbouring voxel, and how the double-
+# precision snap removes them.
+
+# %% [markdown]
 # ## One ray through the GPU image
 #
 # The signature figure: the GPU render, and the per-sample record of one of
@@ -202,6 +223,10 @@ record = volkit.trace_pixel(twin, *px, size, size, seed=3)
 fig = ray_figure(img, record, px, title="GPU render and one of its rays", label="GPU fragment shader")
 lesson.save(fig, "gpu_ray")
 print(f"traced L  = {record.L}\nGPU pixel = {img.radiance[px[1], px[0]]}\n|diff|    = {np.abs(record.L - img.radiance[px[1], px[0]]).max():.2e}")
+
+# %% [markdown]
+# **Look for** the same per-sample curves as lesson 5, now read back from the GPU's ray: the shader marches
+# the loop of slide 36 too.
 
 # %% [markdown]
 # ## Hardware filtering is not exact
@@ -241,6 +266,11 @@ for name, d in err.items():
     print(f"{name:40s} max {d.max():.2e}  mean {d.mean():.2e}")
 
 # %% [markdown]
+# **Look for** how far the texture unit's interpolation strays from the exact (manual) trilinear one: little
+# for float32 textures on this device, more for 8-bit textures and for 8-bit weights as NVIDIA GPUs compute
+# them (the last panel).
+
+# %% [markdown]
 # ## Speed
 #
 # The same image from the numpy reference and from the shader. The full
@@ -267,6 +297,10 @@ lesson.save(fig, "speed")
 for n in names:
     print(f"{n:30s} {1e3 * timings[n][0]:8.1f} ms  {timings[n][1] / timings[n][0] / 1e6:7.1f} M samples/s")
 
+# %% [markdown]
+# **Look for** how many million samples per second the numpy reference and the shader (exact or hardware
+# filtering) reach on this device, each the median of repeated runs.
+
 # %%
 from pathlib import Path
 
@@ -278,6 +312,10 @@ if chart.exists():
     lesson.save(fig, "benchmark")
 else:
     print("run `python benchmarks/bench_gpu.py --out out/bench` for the side-by-side benchmark chart")
+
+# %% [markdown]
+# **Look for** where volkit's shader stands in the full benchmark (it appears once `benchmarks/bench_gpu.py`
+# has run): its time beside the numpy reference, a bare minimal shader and VTK's ray casters.
 
 # %% [markdown]
 # ## Try it

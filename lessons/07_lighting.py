@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 7: Lights, shadows and phase functions
 #
+# **What you will learn**
+#
+# * ambient fog against point lights and the inverse-square law
+# * shadow rays: the transmittance to the light at every sample (slide 40)
+# * phase functions: isotropic against Henyey-Greenstein scattering
+# * what shadow rays cost in heterogeneous smoke, and the same on the GPU
+#
+# **Slides:** 32-33, 37-41
+#
 # So far the volume radiance Lv came straight from the transfer function: the
 # medium glowed. A medium that *scatters* light gets its radiance from the
 # lights (slides 32-41):
@@ -82,6 +91,10 @@ fig.suptitle("the ball casts a volumetric shadow into the fog only when the ligh
 lesson.save(fig, "fog_shadow")
 
 # %% [markdown]
+# **Look for** the volumetric shadow behind the ball: absent under ambient light alone, present once a real
+# light sends shadow rays.
+
+# %% [markdown]
 # ## One ray through the shadow
 #
 # The per-ray plot of a lit medium: sigma_t along the ray, and the *lit* volume
@@ -94,6 +107,10 @@ img = volkit.render(scene, size, size, step=0.03, backend=BACKEND)
 px = (size // 2, int(size * 0.62))
 rec = volkit.trace_pixel(scene, *px, size, size, step=0.03)
 lesson.save(ray_figure(img, rec, px, title="a lit ray: Lv from shadow rays"), "lit_ray")
+
+# %% [markdown]
+# **Look for** Lv rising where the shadow ray sees the light and falling inside the shadow; the sample's
+# colour now comes from the light, not from the transfer function.
 
 # %% [markdown]
 # ## Phase functions: looking into the light
@@ -120,6 +137,10 @@ ax.set_xlabel("cos theta (1 = forward)")
 ax.set_ylabel("phase function [1/sr]")
 ax.legend()
 lesson.save(fig, "phase_functions")
+
+# %% [markdown]
+# **Look for** the fog brightening towards the light as g grows (forward scattering) and darkening as g falls
+# below 0, with the mean radiance in each title.
 
 # %% [markdown]
 # ## Heterogeneous smoke and the cost of shadow rays
@@ -152,6 +173,10 @@ for ax, (title, scene, kw) in zip(axes, [("emission only (no lights)", unlit, {}
 lesson.save(fig, "smoke_cost")
 for title, dt in rows:
     print(f"{title:28s} {dt:6.2f} s")
+
+# %% [markdown]
+# **Look for** what lighting adds to the smoke (depth and self-shadowing) and what it costs: the time in each
+# title falls as the shadow step grows, and the error against the fine shadow step rises.
 
 # %% [markdown]
 # ## The same on the GPU

@@ -13,6 +13,16 @@
 # %% [markdown]
 # # Lesson 8: Monte Carlo volume rendering and multiple scattering
 #
+# **What you will learn**
+#
+# * the radiative transfer equation: absorption, out-scattering, in-scattering and emission (slide 29)
+# * delta tracking: free-flight distances through a heterogeneous medium
+# * two transmittance estimators, charted speed against error
+# * single against multiple scattering, and cinematic rendering of CT data (slide 26)
+# * why Monte Carlo noise falls like 1 / sqrt(samples)
+#
+# **Slides:** 8, 26, 29, 36, 43-44
+#
 # The ray marcher of lesson 5 is deterministic but biased: a step size, a
 # termination threshold, single scattering only. **Full volumetric light
 # simulation** (slides 43-44) follows light through many scattering events;
@@ -123,6 +133,10 @@ print("K:", " ".join(f"{k:6d}" for k in orders))
 print("z:", " ".join(z))
 
 # %% [markdown]
+# **Look for** the path tracer's estimates (with two standard errors) on the partial sums of the geometric
+# series, one more term per collision allowed, approaching the closed form.
+
+# %% [markdown]
 # ## Free-flight distances through a Gaussian blob
 #
 # The first real collision has density sigma_t(t) T(t): delta tracking samples
@@ -158,6 +172,10 @@ ax.legend()
 lesson.save(fig, "free_flight")
 
 # %% [markdown]
+# **Look for** the histogram of delta tracking's collision distances on the exact density sigma_t T, and the
+# escaping share matching the exact transmittance.
+
+# %% [markdown]
 # ## Two transmittance estimators: speed against error
 #
 # Delta tracking estimates T with 0 or 1 (escaped or not); ratio tracking
@@ -190,6 +208,10 @@ ax.set_title(f"estimating T = {T_exact:.4f}")
 lesson.save(fig, "estimators")
 
 # %% [markdown]
+# **Look for** which estimator gives the smaller error for the same time: ratio tracking's continuous weights
+# beat delta tracking's all-or-nothing estimates here.
+
+# %% [markdown]
 # ## Path tracing the lit smoke: single versus multiple scattering
 #
 # With one bounce, the path tracer estimates exactly what the lit ray marcher of
@@ -216,6 +238,10 @@ print(f"mean radiance: marcher {marched.radiance.mean():.4f}, 1 bounce {single.r
       f"16 bounces {multi.radiance.mean():.4f}")
 
 # %% [markdown]
+# **Look for** the light that multiple scattering adds: brighter, softer smoke with lit shadows, against the
+# darker single-scattering march.
+
+# %% [markdown]
 # The fragment shader runs the same path tracer (its own random numbers, so
 # the two agree statistically; the tests check it with a chi-square test).
 # Many more samples per pixel fit in the same time: the noise is gone.
@@ -232,6 +258,9 @@ if gpu.available()[0]:
     ax.set_axis_off()
     lesson.save(fig, "smoke_gpu")
     print(f"GPU, {big_spp} spp: mean radiance {g.radiance.mean():.4f} +- {np.sqrt(np.mean(g.info['stderr'] ** 2) / g.radiance.size):.4f}")
+
+# %% [markdown]
+# **Look for** the noise gone: many more samples per pixel fit in about the same time on the GPU.
 
 # %% [markdown]
 # ## Cinematic rendering (slide 26)
@@ -274,6 +303,10 @@ for ax in axes:
 lesson.save(fig, "cinematic")
 
 # %% [markdown]
+# **Look for** the soft, deep look that multiple scattering gives the CT head (cinematic rendering) against
+# the flatter single-scattering image.
+
+# %% [markdown]
 # ## Noise falls like 1 / sqrt(samples)
 
 # %%
@@ -289,6 +322,9 @@ ax.set_ylabel("RMSE")
 readable_log_ticks(ax.xaxis)
 ax.legend()
 lesson.save(fig, "convergence")
+
+# %% [markdown]
+# **Look for** the error falling along the 1/sqrt(N) line: four times the samples halve the noise.
 
 # %% [markdown]
 # ## Exercise

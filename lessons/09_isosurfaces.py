@@ -13,6 +13,16 @@
 # %% [markdown]
 # # Lesson 9: Indirect volume rendering -- isosurfaces
 #
+# **What you will learn**
+#
+# * indirect volume rendering: the isosurface of a scalar field
+# * marching cubes and rasterization (forward mapping) against ray-cast isosurfaces (backward mapping)
+# * where ray casting misses a surface: the sampling limit
+# * an isosurface inside lit fog: the medium in front composited over the shaded hit
+# * splatting: direct volume rendering in object order
+#
+# **Slides:** 2, 11, 32, 36, 38, 40
+#
 # Direct volume rendering shows the whole volume as a translucent medium.
 # **Indirect** volume rendering first maps the data to geometric primitives
 # (slide 11): the surface where the field crosses an *isovalue*. Two routes:
@@ -100,6 +110,11 @@ for ax in axes:
 lesson.save(fig, "ct_direct_vs_indirect")
 
 # %% [markdown]
+# **Look for** the same bone seen translucent (direct rendering), as a ray-cast surface and as a marching-
+# cubes mesh, with the times in the titles; the last panel is the unblurred +500 HU surface and the share of
+# the head's rays that hit it.
+
+# %% [markdown]
 # ## Do forward and backward mapping see the same surface?
 #
 # The depth along each pixel's ray from the rasterized mesh against the ray
@@ -125,6 +140,10 @@ ax.set_axis_off()
 lesson.save(fig, "depth_agreement")
 
 # %% [markdown]
+# **Look for** how little the mesh's depth and the ray-cast depth differ against the size of a voxel (the
+# title), except at silhouettes: forward and backward mapping see the same surface.
+
+# %% [markdown]
 # ## Where ray casting breaks: the sampling limit
 #
 # The ray caster only sees a crossing if two consecutive samples straddle the
@@ -142,6 +161,10 @@ for ax, step in zip(axes, (0.01, 0.1, 0.4)):
     ax.set_title(f"isovalue 0.5, step {step} ({step / ml.spacing[0]:.1f} voxels)")
     ax.set_axis_off()
 lesson.save(fig, "sampling_limit")
+
+# %% [markdown]
+# **Look for** the thin ripples of the surface vanishing as the step grows (the titles give it in voxels): a
+# ripple that a ray enters and leaves within one step is never seen.
 
 # %% [markdown]
 # ## Forward mapping for direct volume rendering: splatting
@@ -181,6 +204,10 @@ fig.colorbar(im, ax=axes[2], shrink=0.8)
 for ax in axes:
     ax.set_axis_off()
 lesson.save(fig, "splatting")
+
+# %% [markdown]
+# **Look for** how close object-order splatting comes to image-order ray marching, and where they differ (the
+# difference panel).
 
 # %% [markdown]
 # ## An isosurface inside the fog (slides 32, 36, 38, 40)
@@ -225,6 +252,10 @@ for ax, (title, kw) in zip(axes, panels):
     ax.set_title(title, fontsize=10)
     ax.set_axis_off()
 lesson.save(fig, "iso_in_fog")
+
+# %% [markdown]
+# **Look for** the right panel against the other two: the surface of the left panel, now in the light and
+# behind the veil of the fog of the middle one.
 
 # %% [markdown]
 # The surface keeps its shape but takes the fog's light: dimmer where the

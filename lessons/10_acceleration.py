@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 10: Making ray casting fast (slide 42)
 #
+# **What you will learn**
+#
+# * grid traversal with the 3D DDA
+# * empty-space skipping, stored maximum step sizes and bulk integration over homogeneous bricks
+# * each speed-up charted against the error it costs
+# * the same accelerations on the GPU
+#
+# **Slides:** 42
+#
 # * **Early ray termination**: stop when T < epsilon (lesson 5) -- skips work
 #   *behind* opaque material.
 # * **Grid traversal (3D DDA)**: walk exactly the cells a ray crosses.
@@ -63,6 +72,10 @@ ax.set_xlim(0, dims[0])
 ax.set_ylim(0, dims[1])
 ax.set_title(f"3D DDA: {len(cells)} cells, a dot at each boundary crossing")
 lesson.save(fig, "dda")
+
+# %% [markdown]
+# **Look for** the ray visiting exactly the cells it crosses, one dot at each boundary crossing, and no cell
+# twice.
 
 # %% [markdown]
 # ## Empty-space skipping
@@ -133,6 +146,10 @@ for label, dt, err, s in rows:
     print(f"{label:38s} {dt:9.3f} {err:10.2e} {s:10d}")
 
 # %% [markdown]
+# **Look for** the stored step of each brick beside the volume: long in thin bricks, short in dense ones, none
+# in the empty (white) bricks.
+
+# %% [markdown]
 # ## Bulk integration over homogeneous bricks
 #
 # In segmented or piecewise-constant data, whole bricks have one extinction
@@ -176,6 +193,10 @@ print(f"samples {with_bulk.samples.sum()} with bulk, {without.samples.sum()} wit
       f"max |difference| {np.abs(with_bulk.radiance - without.radiance).max():.1e}")
 
 # %% [markdown]
+# **Look for** the bricks crossed in one interval (bulk), those marched and the empty ones, and the samples
+# saved in the title.
+
+# %% [markdown]
 # ## Speed against error
 #
 # Each line is one method over the three step sizes. Skipping moves points
@@ -204,6 +225,10 @@ ax.grid(alpha=0.3, which="both")
 ax.legend()
 ax.set_title("acceleration: time against error")
 lesson.save(fig, "speed_vs_error")
+
+# %% [markdown]
+# **Look for** each method as a curve of time against error: the lower left is better; skipping empty space
+# moves a curve left without moving it up.
 
 # %% [markdown]
 # ## The same on the GPU
@@ -249,6 +274,11 @@ if ok:
     ax.legend()
     ax.set_title("GPU: time against error")
     lesson.save(fig, "gpu_speed_vs_error")
+
+# %% [markdown]
+# **Look for** where each method lands on the GPU, in milliseconds per frame: stored steps are faster than
+# front-to-back at a coarse step but with a larger error, and front-to-back with a smaller step wins at high
+# accuracy.
 
 # %% [markdown]
 # ## Further reading

@@ -13,6 +13,14 @@
 # %% [markdown]
 # # Lesson 11: Physical mapping -- soot and blackbody fire (slide 23)
 #
+# **What you will learn**
+#
+# * Planck's law and the colour of a temperature
+# * an empirical transfer function against a physical mapping of the same plume
+# * how the soot concentration sets the extinction, and how much soot a flame holds
+#
+# **Slides:** 23-24
+#
 # A transfer function is empirical: it assigns colours that need not mean
 # anything physically (slide 24). A **physical mapping** derives the optical
 # properties from the physics:
@@ -60,6 +68,10 @@ axes[1].set_title("blackbody colour")
 lesson.save(fig, "blackbody")
 
 # %% [markdown]
+# **Look for** the peak of Planck's curve moving to shorter wavelengths as the temperature rises (Wien's law),
+# and the colour going from deep red through orange and white to a bluish white.
+
+# %% [markdown]
 # ## The plume: empirical versus physical mapping
 #
 # Left: the `fire` preset applied to the temperature. Middle and right: soot to
@@ -100,6 +112,10 @@ for ax in axes:
 lesson.save(fig, "plume")
 
 # %% [markdown]
+# **Look for** the difference between colours chosen by hand and light computed from physics: at night only
+# the hot core glows, in daylight the soot darkens and scatters.
+
+# %% [markdown]
 # ## How much soot?
 #
 # The mass extinction coefficient sets how opaque the smoke is: thin smoke
@@ -116,6 +132,10 @@ for ax, k in zip(axes, (1e3, 8.7e3, 5e4)):
     ax.set_title(f"k_e = {k / 1e3:g} m^2/g, mean T {img.transmittance.mean():.2f}")
     ax.set_axis_off()
 lesson.save(fig, "soot")
+
+# %% [markdown]
+# **Look for** the flame growing opaque as the extinction per mass k_e rises: the mean transmittance in each
+# title falls.
 
 # %% [markdown]
 # ## Exercise

@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 12: Projections, X-rays, gradient shading and cut-aways
 #
+# **What you will learn**
+#
+# * maximum, minimum and average intensity projections and the X-ray radiograph
+# * clipping planes that cut the volume open
+# * why the radiograph is one projection of the CT scanner (Beer-Lambert)
+# * gradient shading against shadow rays: the look and the cost
+#
+# **Slides:** 8, 11, 30, 36, 40-41
+#
 # The first pictures a radiologist asks for are not light transport at all.
 # A **projection** marches the same rays and the same samples as slide 36 but
 # reduces the *data value* `f` along each ray instead of compositing light:
@@ -93,6 +102,10 @@ print("MIP max", f"{views['mip'].value.max():.3f} 1/cm (bone: 2 mu_water = 0.38)
       "DRR line integral max", f"{views['drr'].value.max():.2f}")
 
 # %% [markdown]
+# **Look for** what each view brings out of the same CT head: the skull on almost every ray of the MIP, a
+# thick radiograph-like slab in the average, and the X-ray picture of the DRR beside the direct rendering.
+
+# %% [markdown]
 # ## MinIP of a slab, with two clipping planes
 #
 # The minimum along a ray through the whole box is the air around the head,
@@ -115,6 +128,10 @@ for ax, name in zip(axes, ("mip", "minip", "average")):
     ax.set_title(f"{name} of a 3 cm slab, 1/cm")
     ax.set_axis_off()
 lesson.save(fig, "slab")
+
+# %% [markdown]
+# **Look for** what the two clipping planes make of the slab's projections: the MinIP now finds the ventricles
+# (1% below brain), the average shows a thick CT slice.
 
 # %% [markdown]
 # ## The radiograph is one projection of the CT scanner
@@ -147,6 +164,10 @@ for ax, shown, title in ((axes[0], drr.transmittance, "DRR, exp(-p)"), (axes[1],
     ax.set_axis_off()
 lesson.save(fig, "drr_vs_radon")
 print(f"DRR vs radon: max |difference| {np.abs(diff).max():.2e} of line integrals up to {radon_image.max():.2f}")
+
+# %% [markdown]
+# **Look for** the radiograph's line integrals matching one projection of the CT scanner (the difference panel
+# is near zero).
 
 # %% [markdown]
 # ## Gradient shading against shadow rays
@@ -192,6 +213,10 @@ for name, (seconds, _) in timed.items():
     print(f"  {name:20s} {seconds * 1e3:8.1f} ms  ({seconds / base:5.1f} x emission-absorption)")
 
 # %% [markdown]
+# **Look for** what gradient shading adds to plain emission-absorption at a fraction of the shadow rays' time
+# (in each title), and what only the shadow rays show: shadows.
+
+# %% [markdown]
 # ## A cut-away
 #
 # `clip=[(normal, offset)]` keeps `normal . x >= offset`. Each ray's
@@ -214,6 +239,10 @@ for ax, shading, title in ((axes[0], None, "cut, emission-absorption"), (axes[1]
     ax.set_title(title)
     ax.set_axis_off()
 lesson.save(fig, "cutaway")
+
+# %% [markdown]
+# **Look for** the ventricles (blue) and the tumour (orange) where the cut opens the skull, plain and
+# gradient-shaded.
 
 # %% [markdown]
 # ## What to take away

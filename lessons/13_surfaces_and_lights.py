@@ -13,6 +13,15 @@
 # %% [markdown]
 # # Lesson 13: Surfaces inside the medium, spot lights and projectors
 #
+# **What you will learn**
+#
+# * slide 36's trace() behind the volume: surfaces lit through fog
+# * the shadows of surfaces and of smoke, on each other
+# * spot lights, projective lights and the inverse-square law (slides 38-39)
+# * Lambert against Blinn-Phong, an isosurface inside the fog, and light bouncing between surfaces (slide 44)
+#
+# **Slides:** 32, 36, 38-40, 44
+#
 # Until now a ray that left the volume saw a constant background. The fog of
 # slides 32-40 hangs in front of *things*: a wall, a floor, a ball. Slide 36's
 # marcher ends with
@@ -98,6 +107,10 @@ fig.suptitle("slide 36's trace(): the wall's radiance, seen through the medium")
 lesson.save(fig, "fog_wall")
 
 # %% [markdown]
+# **Look for** the wall dimmed by the absorbing fog (twice: from the light to the wall and from the wall to
+# the eye), and the veil of in-scattered light that the scattering fog adds.
+
+# %% [markdown]
 # The ray along the camera's axis (it misses the ball, and its wall point is
 # outside the ball's shadow) has a closed form. It crosses the fog's depth
 # `h = 2` at right angles; the light reaches the wall point through the fog
@@ -154,6 +167,9 @@ for ax, (title, tf) in zip(axes, [("no smoke: V alone", empty), ("absorbing smok
 lesson.save(fig, "smoke_floor")
 
 # %% [markdown]
+# **Look for** the ball's hard shadow on the floor (V) and the smoke's soft one (T), alone and together.
+
+# %% [markdown]
 # Seen from the light's side, the floor's shading factor `T * V` (what the
 # light's irradiance is multiplied by): the disc of the ball's shadow has a
 # sharp edge, the smoke's shadow fades out.
@@ -183,6 +199,10 @@ fig.colorbar(im, ax=list(axes), shrink=0.8, label="fraction of the light")
 lesson.save(fig, "floor_shadow_factors")
 
 # %% [markdown]
+# **Look for** the two factors on the floor: V is 0 or 1 (a hard edge), T falls smoothly through the smoke,
+# and the shadow is their product.
+
+# %% [markdown]
 # ## A spot light's cone in fog
 #
 # A spot light (slide 38's anisotropic point light) has the intensity
@@ -210,6 +230,10 @@ axes[1].legend(loc="lower left")
 lesson.save(fig, "spot_cone")
 
 # %% [markdown]
+# **Look for** the cone of light in the fog and its falloff between the inner and the outer angle, the curve
+# on the right.
+
+# %% [markdown]
 # ## A projective light (slide 39)
 #
 # A projector is a point light whose intensity is a picture: a point maps
@@ -235,6 +259,9 @@ show(axes[1], img, "projected onto the wall, through fog")
 lesson.save(fig, "projector")
 
 # %% [markdown]
+# **Look for** the projector's pattern on the wall and the shafts of light that carry it through the fog.
+
+# %% [markdown]
 # ## Lambert and Blinn-Phong
 #
 # The Blinn-Phong BRDF adds a lobe around the mirror direction,
@@ -251,6 +278,10 @@ for ax, (title, mat) in zip(axes, mats):
                   surfaces=(S.Sphere((0, 0, 0), 0.8, mat), S.Plane((0, 0, -0.8), (0, 0, 1), S.Lambert(0.5))))
     show(ax, volkit.render(scene, size, size, backend=BACKEND), title)
 lesson.save(fig, "brdfs")
+
+# %% [markdown]
+# **Look for** the matte Lambert surface against Blinn-Phong's highlight, which narrows and sharpens as the
+# shininess s grows from 16 to 128.
 
 # %% [markdown]
 # ## An isosurface inside the fog
@@ -275,6 +306,10 @@ img = volkit.render(iso_scene, n_iso, n_iso, step=0.04)
 fig, ax = plt.subplots(figsize=(5, 5))
 show(ax, img, f"isosurface (level 0.5, {len(iso_mesh.faces)} triangles) in fog")
 lesson.save(fig, "isosurface_in_fog")
+
+# %% [markdown]
+# **Look for** the isosurface mesh lit like any surface of the scene, seen through the absorbing fog, with its
+# shadow on the floor.
 
 # %% [markdown]
 # ## Light that bounces: path tracing with surfaces (slide 44)
@@ -312,6 +347,9 @@ for ax, bounces in zip(axes[1:], (1, 6)):
 lesson.save(fig, "path_traced_room")
 
 # %% [markdown]
+# **Look for** the green wall tinting the room and the shadows filling with light as the bounces are added.
+
+# %% [markdown]
 # ## The same on the GPU
 #
 # `glsl/surfaces.glsl` is the twin of `volkit.surface`: the same hits, the
@@ -336,6 +374,10 @@ if ok:
     lesson.save(fig, "gpu_parity")
 else:
     print(f"no GPU renderer here: {why}")
+
+# %% [markdown]
+# **Look for** the GPU and CPU images agreeing to rounding (the difference panel), and the times in the
+# titles.
 
 # %% [markdown]
 # ## Exercise

@@ -13,6 +13,16 @@
 # %% [markdown]
 # # Lesson 14: Ask for an accuracy, get the cheapest render -- and where each method breaks
 #
+# **What you will learn**
+#
+# * how to ask for an accuracy and read the plan that reaches it at the least cost
+# * how the planner estimates errors: step halving, Richardson extrapolation, the termination bound, a
+#   pilot's variance
+# * how the planner does on scenes it has not seen
+# * the stability atlas: where each method breaks, the theory that says so, and the fix
+#
+# **Slides:** 34-36, 42-43
+#
 # Every earlier lesson charted a method's time against its error. This one
 # takes the step after the chart: name the error you can accept, and let
 # `volkit.plan` choose the marcher, the step, the acceleration, the
@@ -109,6 +119,10 @@ ax.legend(fontsize=8)
 lesson.save(fig, "plan_hits")
 
 # %% [markdown]
+# **Look for** every planned render under the tolerance line, at its own cost, beside the error of the default
+# settings on the same scene.
+
+# %% [markdown]
 # ## The stability atlas
 #
 # `volkit stability --out DIR` writes one figure per entry. Each pairs a
@@ -126,6 +140,10 @@ for name in ("step_vs_feature", "sharp_tf", "adaptive_sheet", "stored_steps_cap"
     b = S.ENTRIES[name](quick=lesson.quick)
     print(f"{name}: predicted break {b.predicted:.3g}, observed {b.observed:.3g}")
     lesson.save(S.figure(b), f"atlas_{name}")
+
+# %% [markdown]
+# **Look for** in each atlas figure the measured error against the curve or point the theory predicts, where
+# the method breaks, and the fix (or volkit's refusal) beside it.
 
 # %% [markdown]
 # A **sharp transfer function** under post-classification is the same law
@@ -155,6 +173,10 @@ for name in ("float32_exp", "float32_products", "termination", "catmull_rom_over
     lesson.save(S.figure(b), f"atlas_{name}")
 
 # %% [markdown]
+# **Look for** in each atlas figure the measured error against the curve or point the theory predicts, where
+# the method breaks, and the fix (or volkit's refusal) beside it.
+
+# %% [markdown]
 # **Early termination** stops a ray once `T < threshold` and drops what lies
 # behind: at most `threshold * L_max`, at least `b` times that (`b` the last
 # sample's `exp(-sigma dt)`). The planner sets `threshold = tolerance / 10 /
@@ -177,6 +199,10 @@ for name in ("majorant", "ratio_tracking", "bulk_lit", "mlem", "fbp_angles"):
     if b.refused:
         print(f"{name}: refused -- {b.refused[:110]}...")
     lesson.save(S.figure(b), f"atlas_{name}")
+
+# %% [markdown]
+# **Look for** in each atlas figure the measured error against the curve or point the theory predicts, where
+# the method breaks, and the fix (or volkit's refusal) beside it.
 
 # %% [markdown]
 # **Bulk integration** crosses a homogeneous brick in one interval; under a
