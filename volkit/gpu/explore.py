@@ -21,7 +21,12 @@ Controls
       marked in the image, and its numbers are shown below the image. Samples count from 0, as in
       :class:`volkit.RayRecord`, :meth:`Explorer.set_sample` and ``volkit explore --sample``: the screen's
       ``sample 40 of 0..101`` is ``record.t[40]`` of a 102-sample ray. A step redraws only what it moves
-      (blitting onto the figure kept without them), not the whole figure.
+      (blitting onto the figure kept without them), not the whole figure; its numbers are drawn from cached
+      glyphs (:mod:`volkit.gpu._glyphs`);
+    * while a control is dragged (the step slider) the image is rendered ``preview_scale`` times smaller on each
+      side and blitted with the control; the full-size render, the re-traced ray and the plots follow on the
+      mouse release or after an idle moment (:meth:`Explorer.settle`). ``benchmarks/bench_explore.py`` measures
+      each interaction.
 
 Every control is a plain method (:meth:`Explorer.select_pixel`,
 :meth:`Explorer.set_step`, :meth:`Explorer.step_sample`, ...) so tests and
@@ -40,6 +45,7 @@ from .._render import Scene, default_step
 from .._transfer import PRESETS
 from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
+from ._glyphs import GlyphText
 
 __all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES"]
 
@@ -75,6 +81,12 @@ def _project(camera, point, width, height):
     return (u + 1.0) * 0.5 * width - 0.5, (1.0 - v) * 0.5 * height - 0.5
 
 
+def _rgb8(display):
+    """Display values in [0, 1] as 8-bit RGB: what the screen shows, and matplotlib resamples it far faster than
+    float data (no colour-map pass)."""
+    return np.round(np.clip(np.nan_to_num(display), 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
 class Explorer:
     """The explorer's state and callbacks around one matplotlib figure.
 
@@ -100,11 +112,17 @@ class Explorer:
         follow the bricks, so the seed is not used with it).
     fig : matplotlib Figure, optional
         Draw into this figure (default: a new ``pyplot`` figure).
+    preview_scale : int
+        While a control is dragged the image is rendered this many times smaller on each side (default 4: a
+        sixteenth of the pixels) and blitted; the full size follows on the mouse release or after ``idle_ms``
+        without a change.
+    idle_ms : int
+        The idle moment after which a preview is rendered at full size (default 300 ms; backends with timers).
     """
 
     def __init__(self, scene: Scene, width: int = 384, height: int = 384, *, step=None, reconstruct="trilinear",
                  classify="post", hardware_filter=False, seed=None, threshold=1e-3, density=4.0, march="front_to_back",
-                 fig=None):
+                 fig=None, preview_scale=4, idle_ms=300):
         if not isinstance(scene, Scene):
             raise VolkitError(f"explore expects a volkit.Scene, got {type(scene).__name__}")
         if reconstruct not in FILTERS:
@@ -126,9 +144,15 @@ class Explorer:
         self.sample = 0
         self.image = None
         self.renders = 0
+        #: A change while a control is dragged renders at reduced size (:meth:`rerender` ``preview=True``); the
+        #: preview Image is kept here, ``image`` stays the last full-size render until the drag ends.
+        self.preview_scale, self.preview, self.pending = max(1, int(preview_scale)), None, False
         self.autodraw = True  # ask the canvas to redraw after each change (the benchmark times drawing apart)
         self._background, self._capturing = None, False  # the blitting of a sample step (_blit_step)
         self._build(fig)
+        self._idle = self.fig.canvas.new_timer(interval=int(idle_ms))  # no-op timers on Agg: the release settles
+        self._idle.single_shot = True
+        self._idle.add_callback(self.settle)
         self.rerender()
 
     # ---- figure ------------------------------------------------------------------------------------------------
@@ -146,15 +170,17 @@ class Explorer:
         self.im = self.ax_img.imshow(np.zeros((self.height, self.width, 3)), interpolation="nearest")
         self.marker_pixel = self.ax_img.plot([], [], "+", ms=14, mew=2, color="cyan")[0]
         self.marker_sample = self.ax_img.plot([], [], "o", ms=8, mfc="none", mew=1.8, color="orange")[0]
-        self.text = f.text(0.02, 0.225, "click a pixel to trace its ray", fontsize=9, family="monospace", va="top")
+        # the sample's numbers change at every step: drawn from cached glyphs (Agg renders each glyph anew, ~0.3 ms)
+        self.text = f.add_artist(GlyphText(0.02, 0.225, "click a pixel to trace its ray", fontsize=9))
         self.title = f.suptitle("")
         # wrap=True: a long refusal breaks at the window's right edge instead of running off it
         self.hint = f.text(0.53, 0.85, "", fontsize=9, va="bottom", wrap=True)
         self.help = f.text(0.835, 0.175, HELP, fontsize=8, va="top", linespacing=1.5)
 
         ax = f.add_axes([0.08, 0.12, 0.33, 0.03])
-        self.w_step = Slider(ax, "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel)
-        self.w_step.on_changed(lambda v: self.set_step(v * self.voxel))
+        self.w_step = Slider(ax, "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel, valfmt="%.3f")
+        self.w_step.drawon = False  # the explorer draws (a blitted preview while dragged), not the slider
+        self.w_step.on_changed(lambda v: self.set_step(v * self.voxel, preview=self.w_step.drag_active))
         ax = f.add_axes([0.02, 0.01, 0.10, 0.085])
         self.w_filter = RadioButtons(ax, FILTERS, active=FILTERS.index(self.reconstruct))
         self.w_filter.on_clicked(self._widget(self.set_reconstruct, self.w_filter, lambda: self.reconstruct, FILTERS))
@@ -183,6 +209,7 @@ class Explorer:
                              ((self.w_filter, "filter"), (self.w_classify, "classification"),
                               (self.w_preset, "transfer function"), (self.w_march, "marcher"))}
         self.cids = [f.canvas.mpl_connect("button_press_event", self.on_click),
+                     f.canvas.mpl_connect("button_release_event", self.on_release),
                      f.canvas.mpl_connect("key_press_event", self.on_key),
                      f.canvas.mpl_connect("draw_event", self._on_draw)]
 
@@ -213,6 +240,28 @@ class Explorer:
         x, y = int(np.floor(event.xdata + 0.5)), int(np.floor(event.ydata + 0.5))
         if 0 <= x < self.width and 0 <= y < self.height:
             self.select_pixel(x, y)
+
+    def on_release(self, event):
+        """A mouse release: a drag ended, so a pending preview is rendered at full size (:meth:`settle`).
+
+        Parameters
+        ----------
+        event : matplotlib.backend_bases.MouseEvent
+        """
+        self.settle()
+
+    def settle(self):
+        """Render at full size if the image on screen is a preview (a drag's end, or an idle moment).
+
+        Returns
+        -------
+        volkit.Image or None
+            The full-size render, or None when nothing was pending.
+        """
+        self._idle.stop()
+        if not self.pending:
+            return None
+        return self.rerender()
 
     def on_key(self, event):
         """Left/right arrows (or ``,`` / ``.``) step through the samples; home/end jump.
@@ -264,24 +313,45 @@ class Explorer:
         tf = self.base_transfer if self.preset == "scene" else self._preset_tf
         return dataclasses.replace(self.scene, transfer=tf)
 
-    def rerender(self):
+    @property
+    def preview_size(self) -> tuple:
+        """The image size of a preview render while a control is dragged: ``preview_scale`` times smaller."""
+        s = self.preview_scale
+        return max(1, round(self.width / s)), max(1, round(self.height / s))
+
+    def rerender(self, preview: bool = False):
         """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel.
+
+        Parameters
+        ----------
+        preview : bool
+            A change while a control is dragged: render at :attr:`preview_size`, stretched over the image, and
+            redraw only the image and the dragged control (blitted); the ray is not re-traced. The full-size
+            render follows at :meth:`settle` (the mouse release, or ``idle_ms`` without a change).
 
         Returns
         -------
         volkit.Image
-            The new render (also in ``self.image``).
+            The new render (``self.image``; the preview in ``self.preview``).
         """
         scene = self.render_scene
-        self.image = render(scene, self.width, self.height, hardware_filter=self.hardware_filter, seed=self.ray_seed,
-                            diagnostics=False, **self.stages)
-        self._twin = cpu_twin(scene)
+        w, h = self.preview_size if preview else (self.width, self.height)
+        image = render(scene, w, h, hardware_filter=self.hardware_filter, seed=self.ray_seed, diagnostics=False,
+                       **self.stages)
         self.renders += 1
-        self.im.set_data(self.image.display)
-        info = self.image.info
-        self.title.set_text(f"{scene.name}: GPU {self.width}x{self.height}, {self.reconstruct}, {self.classify}-classification, "
-                            f"{self.march}, step {self.step:.4g}{' (hardware filter)' if self.hardware_filter else ''}, "
-                            f"{1e3 * info['seconds']:.0f} ms")
+        self.im.set_data(_rgb8(image.display))
+        info = image.info
+        self.title.set_text(f"{scene.name}: GPU {w}x{h}{' preview' if preview else ''}, {self.reconstruct}, "
+                            f"{self.classify}-classification, {self.march}, step {self.step:.4g}"
+                            f"{' (hardware filter)' if self.hardware_filter else ''}, {1e3 * info['seconds']:.0f} ms")
+        if preview:
+            self.preview, self.pending = image, True
+            self._idle.stop()
+            self._idle.start()
+            self._blit(self._preview_artists())
+            return image
+        self.image, self.preview, self.pending = image, None, False
+        self._twin = cpu_twin(scene)
         if self.pixel is not None:
             self._trace()
         self._draw()
@@ -336,13 +406,15 @@ class Explorer:
         """
         self.set_sample(self.sample + int(delta))
 
-    def set_step(self, step: float):
+    def set_step(self, step: float, preview: bool = False):
         """Change the step size and render again.
 
         Parameters
         ----------
         step : float
             Distance between samples in world units, > 0.
+        preview : bool
+            Render a reduced-size preview (the slider is being dragged; :meth:`rerender`).
 
         Returns
         -------
@@ -352,7 +424,7 @@ class Explorer:
         if not (np.isfinite(step) and step > 0):
             raise VolkitError(f"step must be a positive number of world units, got {step!r}")
         self.step = float(step)
-        return self.rerender()
+        return self.rerender(preview=preview)
 
     def set_reconstruct(self, name: str):
         """Change the reconstruction filter and render again.
@@ -500,36 +572,47 @@ class Explorer:
         """The artists a sample step changes: each plot's highlight line, the sample's marker and its numbers."""
         return [ax.lines[-1] for ax in self.axes] + [self.marker_sample, self.text]
 
+    def _preview_artists(self):
+        """The artists a preview (a dragged control) changes: the image, its markers and the controls that can be
+        dragged (the title and the plots follow at the full-size render)."""
+        return [self.im, self.marker_pixel, self.marker_sample, self.w_step.ax]
+
     def _on_draw(self, event):
         if not self._capturing:
             self._background = None  # a full drawing (a resize, a re-render): capture the background again
 
     def _blit_step(self):
-        """Redraw a sample step by blitting: the figure without the moving artists is kept as a background
-        (captured at the first step after a full drawing), restored, and only :meth:`_moving` drawn on it.
-        Canvases that cannot blit redraw the whole figure."""
+        """Redraw a sample step by blitting only :meth:`_moving` (:meth:`_blit`)."""
+        self._blit(self._moving())
+
+    def _blit(self, moving):
+        """Redraw only ``moving`` by blitting: the figure without them is kept as a background (captured at the
+        first such redraw after a full drawing, once per set of artists), restored, and only they are drawn on
+        it. Canvases that cannot blit redraw the whole figure."""
         if not self.autodraw:
             return
         canvas = self.fig.canvas
         if not (getattr(canvas, "supports_blit", False) and hasattr(canvas, "copy_from_bbox")):
             canvas.draw_idle()
             return
-        moving = self._moving()
-        if self._background is None:
+        key = tuple(id(a) for a in moving)
+        if self._background is None or self._background[0] != key:
+            shown = [a.get_visible() for a in moving]
             for artist in moving:
                 artist.set_visible(False)
             self._capturing = True
             try:
                 canvas.draw()
-                self._background = canvas.copy_from_bbox(self.fig.bbox)
+                self._background = (key, canvas.copy_from_bbox(self.fig.bbox))
             finally:
                 self._capturing = False
-                for artist in moving:
-                    artist.set_visible(True)
+                for artist, v in zip(moving, shown):
+                    artist.set_visible(v)
         else:
-            canvas.restore_region(self._background)
+            canvas.restore_region(self._background[1])
         for artist in moving:
-            self.fig.draw_artist(artist)
+            if artist.get_visible():
+                self.fig.draw_artist(artist)
         canvas.blit(self.fig.bbox)
 
     def _update_plots(self, rec) -> bool:
