@@ -177,3 +177,42 @@ def test_bad_label_volumes_are_refused():
         volkit.render(Scene(Volume(np.full((2, 2, 2), 0.5)), tf, cam), 2, 2, classify="labels", progress=False)
     with pytest.raises(VolkitError, match="sigma must be"):
         vlabels.Labels(-1.0)
+
+
+def _three_labels():
+    """A 12^3 label volume: a ball of label 1 (radius 3.4 voxels) cut by a slab of label 2 (x > 6.6), 0 elsewhere."""
+    g = np.stack(np.meshgrid(*[np.arange(12.0)] * 3, indexing="ij"), axis=-1)
+    data = np.where(np.linalg.norm(g - [5.2, 5.6, 5.4], axis=-1) <= 3.4, 1.0, 0.0)
+    data[(g[..., 0] > 6.6) & (data == 1)] = 2.0
+    tf = TransferFunction.labels([[0, 0, 0], RED, BLUE], [0.0, 0.6, 1.2])
+    cam = Camera(eye=(24.0, -14.0, 10.0), target=(5.5, 5.5, 5.5), fov=30)
+    return Scene(Volume(data, name="labels3"), tf, cam, background=(0.05, 0.05, 0.05))
+
+
+@pytest.mark.parametrize("reconstruct", ["trilinear", "nearest"])
+def test_gpu_smooth_labels_match_the_cpu_twin(gpu_context, reconstruct):
+    """classify_labels.glsl against volkit.labels on the CPU twin, to the parity bounds of docs/ARCHITECTURE.md
+    (max 2e-3, mean 1e-4 on radiance). A sample's label can differ only where two interpolated indicators tie
+    to float32 rounding (about 1e-7), which none of these few thousand samples comes near; the rest is the
+    float32 rounding of the composite."""
+    from volkit import gpu
+
+    scene = _three_labels()
+    img = gpu.render(scene, 24, 24, classify="labels", reconstruct=reconstruct, threshold=0)
+    ref = volkit.render(gpu.cpu_twin(scene), 24, 24, classify="labels", reconstruct=reconstruct, threshold=0,
+                        progress=False)
+    diff = np.abs(img.radiance - ref.radiance)
+    assert img.info["step"] == ref.info["step"] == 0.5
+    assert diff.max() <= 2e-3 and diff.mean() <= 1e-4, (diff.max(), diff.mean())
+    assert ref.radiance[..., 0].max() > 0.2 and ref.radiance[..., 2].max() > 0.2  # both labels in view
+    print(f"{reconstruct}: max {diff.max():.2e}, mean {diff.mean():.2e}")
+
+
+def test_gpu_labels_refuse_more_than_four(gpu_context):
+    from volkit import gpu
+
+    scene = _three_labels()
+    five = Scene(scene.volume.with_data(np.minimum(scene.volume.data * 2, 4)),
+                 TransferFunction.labels(np.eye(3)[[0, 1, 2, 0, 1]], [0.0, 1, 1, 1, 1]), scene.camera)
+    with pytest.raises(VolkitError, match="at most 4 labels"):
+        gpu.render(five, 8, 8, classify="labels")

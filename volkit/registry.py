@@ -170,7 +170,7 @@ ENTRIES = (
        summary="pre-integrated segments (Engel et al. 2001)"),
     _e("classify", "post2d", "volkit.classify:post2d", "classify_post2d.glsl",
        summary="2D transfer function of value and gradient magnitude (Kniss et al. 2001)"),
-    _e("classify", "labels", "volkit.labels:labels", summary="label volumes: the label of the largest interpolated indicator"),
+    _e("classify", "labels", "volkit.labels:labels", "classify_labels.glsl", summary="label volumes: the label of the largest interpolated indicator"),
     _e("march", "front_to_back", "volkit.march:front_to_back", "march_midpoint.glsl", explore=True, summary="midpoint rule (slide 36)"),
     _e("march", "left_riemann", "volkit.march:left_riemann", "march_left_riemann.glsl", summary="left Riemann sum"),
     _e("march", "trapezoid", "volkit.march:trapezoid", "march_trapezoid.glsl", summary="trapezoid rule"),

@@ -23,6 +23,7 @@ from .._surfaces import Mesh, Plane
 from .._volume import Volume
 from .._transfer2d import GRADIENT_TEXELS as _GRADIENT_TEXELS, VALUE_TEXELS as _VALUE_TEXELS
 from ..classify import check_transfer, classified_volume, emission_bound, weighted_volume
+from ..labels import indicator_volume
 from ..march import intersect_box
 from ..preintegrate import preintegration_table
 from ._context import GPUError, get_context
@@ -105,6 +106,7 @@ SAMPLERS = {
     "u_volume": lambda r, scene, fmt: r.volume_texture(scene.volume, fmt)[0],
     "u_volume_quad": lambda r, scene, fmt: r.quad_texture(scene.volume, fmt),
     "u_classified": lambda r, scene, fmt: r.classified_texture(scene.volume, r.tabulated(scene.transfer), fmt),
+    "u_labels": lambda r, scene, fmt: r.labels_texture(scene.volume),
     "u_gradient": lambda r, scene, fmt: r.gradient_texture(scene.volume, fmt),
     "u_transfer2d": lambda r, scene, fmt: r.table2d_texture(scene.transfer),
 }
@@ -270,6 +272,32 @@ class Renderer:
         optical = weighted_volume(source, transfer).data.astype(np.float32)  # (nx, ny, nz, 4): sigma_t, sigma_t Lv
         tex = self._texture3d(np.ascontiguousarray(optical.transpose(2, 1, 0, 3)), 4, "f4")
         return self.classified.put(key, tex, (volume, transfer))
+
+    def labels_texture(self, volume: Volume):
+        """The label indicators as an RGBA float texture (classify_labels.glsl): one channel per label, at most four.
+
+        Parameters
+        ----------
+        volume : Volume
+            A label volume of integers 0 .. 3 (:func:`volkit.labels.label_count`).
+
+        Returns
+        -------
+        moderngl.Texture3D
+        """
+        key = (id(volume), "labels")
+        hit = self.classified.get(key, (volume,))
+        if hit is not None:
+            return hit
+        ind = indicator_volume(volume).data
+        k = ind.shape[-1]
+        if k > 4:
+            raise VolkitError(f"classify='labels' on the GPU takes at most 4 labels (one RGBA texture of indicators); "
+                              f"the volume holds {k}: render it with backend='cpu', or merge labels")
+        rgba = np.zeros(ind.shape[:3] + (4,), dtype=np.float32)
+        rgba[..., :k] = ind
+        tex = self._texture3d(np.ascontiguousarray(rgba.transpose(2, 1, 0, 3)), 4, "f4")
+        return self.classified.put(key, tex, (volume,))
 
     def occupancy_texture(self, volume: Volume, transfer, classify: str, volume_format: str):
         """The brick occupancy grid for empty-space skipping: 1 where sigma_t may be > 0."""

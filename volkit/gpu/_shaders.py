@@ -33,7 +33,7 @@ SLOT_CHOICES = {
     },
     "transfer": {"table": "transfer_table.glsl", "hardware": "transfer_hardware.glsl"},
     "classify": {"post": "classify_post.glsl", "pre": "classify_pre.glsl", "preintegrated": "classify_preintegrated.glsl",
-                 "post2d": "classify_post2d.glsl"},
+                 "post2d": "classify_post2d.glsl", "labels": "classify_labels.glsl"},
     "composite": {"front_to_back": "composite_front_to_back.glsl"},
     "terminate": {"threshold": "terminate_threshold.glsl"},
 }
