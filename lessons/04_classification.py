@@ -262,6 +262,10 @@ lesson.save(fig, "bleeding")
 # gives each label one colour and extinction (a plateau around each integer),
 # and nearest reconstruction keeps every sample on a label; trilinear
 # interpolation would pass from label 1 to label 3 through label 2's colour.
+# Nearest's boundaries are the faces of the voxel boxes, a staircase.
+# `classify="labels"` (`volkit.labels`) interpolates each label's *indicator*
+# (1 on its voxels, 0 elsewhere) instead and takes the label with the largest
+# weight: every voxel keeps its label, and the boundaries are smooth level sets.
 
 # %%
 m = lesson.size(48, 20)
@@ -271,18 +275,20 @@ seg = seg.with_data(np.where(np.arange(m)[:, None, None] > m // 2, 0.0, seg.data
 organs = TransferFunction.labels([[0, 0, 0], [0.95, 0.9, 0.8], [0.9, 0.3, 0.3]], [0.0, 1.5, 6.0])
 seg_scene = volkit.Scene(seg, organs, volkit.Camera.orbit(distance=4.0, azimuth=60, elevation=20), background=(0, 0, 0))
 side = lesson.image(160, 32)
-fig, axes = plt.subplots(1, 2, figsize=(9, 4.6))
-for ax, filt in zip(axes, ["nearest", "trilinear"]):
-    # the grid's step for both (trilinear through label ramps would ask the transfer function's finer one)
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+for ax, (filt, how) in zip(axes, [("nearest", "post"), ("trilinear", "post"), ("trilinear", "labels")]):
+    # the grid's step for all (trilinear through label ramps would ask the transfer function's finer one)
     ax.imshow(volkit.render(seg_scene, side, side, step=0.5 * float(seg.spacing.min()), reconstruct=filt,
-                            progress=False).display)
-    ax.set_title(f"labels, {filt} reconstruction", fontsize=10)
+                            classify=how, progress=False).display)
+    ax.set_title(f"labels, {filt} reconstruction" if how == "post" else 'classify="labels": interpolated indicators',
+                 fontsize=10)
     ax.set_axis_off()
 lesson.save(fig, "labels")
 
 # %% [markdown]
 # **Look for** the clean label colours with nearest reconstruction, and the wrong colour (label 2's) that
-# trilinear interpolation paints where label 1 meets label 3.
+# trilinear interpolation paints where label 1 meets label 3; on the right the same clean colours with
+# rounded instead of stair-stepped edges.
 
 # %% [markdown]
 # ## 2D transfer functions: value x gradient magnitude (Kniss et al. 2001)
