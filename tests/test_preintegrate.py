@@ -45,6 +45,38 @@ def test_a_linear_ramp_through_a_spike_matches_the_closed_form():
     assert abs(np.exp(-tau_post) - np.exp(-tau)) > 0.2  # 0.37 against the true 0.14: the midpoints straddle the peak
 
 
+def test_a_lit_ramp_through_a_spike_matches_the_closed_form():
+    """The ramp above, lit by a directional light travelling along +x (from the eye's side), albedo A: a point at
+    depth x scatters S(x) = E / (4 pi) e^{-tau(x)} (its shadow ray runs back along the camera ray, tau(x) the optical
+    depth from the entry), and the camera sees it through the same e^{-tau(x)}, so the scattered radiance is
+    A E / (4 pi) int sigma e^{-2 tau} dx = A E / (4 pi) (1 - e^{-2 tau}) / 2 in closed form. Lit pre-integration
+    (the albedo pre-integrated like the emission, S averaged over each segment's two ends) is exact for this S:
+    e^{-tau_f} (1 - e^{-dtau}) (S_f + S_b) / 2 = E / (8 pi) (e^{-2 tau_f} - e^{-2 tau_b}), which telescopes. What remains
+    is the shadow rays' midpoint rule across the spike's three kinks (slope jumps 32, 64, 32 per world unit): at most
+    |jump| h^2 / 8 each, 16 h^2 = 2.6e-4 in optical depth at h = 0.004, so S and the scattered radiance (at most
+    A E / (4 pi)) are off by at most 2.6e-4 relative (here the kinks sit alike on the shadow rays' grid, so their
+    errors cancel: measured 6e-17). Post-classification at the same step misses the spike. Both
+    warn that the step is optically thick (the warning's bound is for samples, not segments)."""
+    peak, half, A, E = 8.0, 1.0 / 64.0, 0.7, 3.0
+    tf = TransferFunction.from_points([0, 0.5 - half, 0.5, 0.5 + half, 1], [0, 0, peak, 0, 0], [YELLOW] * 5,
+                                      albedo=[[A] * 3] * 5)
+    base = _ramp_scene(tf)
+    scene = Scene(base.volume, tf, base.camera, background=base.background,
+                  lights=(volkit.light.DirectionalLight((1, 0, 0), E),))
+    tau, c, h = 16.0 * peak * half, E / (4 * np.pi), 0.004
+    bg = np.array(scene.background)
+    expected = np.array(YELLOW) * (1 - np.exp(-tau)) + A * c * (1 - np.exp(-2 * tau)) / 2 + np.exp(-tau) * bg
+    kw = dict(threshold=0, progress=False, shadow_step=h)
+    with pytest.warns(UserWarning, match="optically thick"):
+        pre = volkit.render(scene, 2, 2, classify=Preintegrated(n=65), **kw)
+    tol = A * c * np.expm1(16 * h * h) + 1e-12
+    assert np.abs(pre.radiance - expected).max() <= tol, (np.abs(pre.radiance - expected).max(), tol)
+    assert np.allclose(pre.transmittance, np.exp(-tau), rtol=0, atol=1e-12)
+    with pytest.warns(UserWarning, match="optically thick"):
+        post = volkit.render(scene, 2, 2, step=0.5, **kw)
+    assert np.abs(post.radiance - expected).max() > 100 * tol
+
+
 def _exact_segment(tf, front, back, length):
     """The segment's emitted radiance C and optical depth by an independent ODE integrator (DOP853, rtol 1e-11)."""
     def rhs(t, y):
@@ -124,12 +156,34 @@ def test_a_spike_aliases_under_post_classification_but_not_pre_integration(spike
     assert post > 10 * pre and pre < post4 and pre2 < pre / 2, (post, post4, pre, pre2)
 
 
+def test_lit_pre_integration_converges_to_the_post_classified_lit_render(spike_scene):
+    """The spike scene lit (albedo 0.9, no emission: all its light is scattered) by a directional and an ambient
+    light, at 8 x 8, against post-classification at step / 16. The shadow rays are post-classified marches in both
+    methods (pre-integration takes them at the segment ends), so all renders share a fine shadow step (step / 8),
+    leaving the camera rays' treatment of the spike as the difference.
+
+    Measured (10 x 10): post at the default step 0.022, at step / 2 0.0046; lit pre-integration at the default step
+    0.0024, at step / 2 0.0006. Claims: pre-integration is over 5 times more accurate than post-classification at the
+    same step and beats it at a 2 times finer step (what error remains falls at second order: the value is not
+    linear between samples, and S is averaged over each segment's ends)."""
+    vol, tf = spike_scene.volume, spike_scene.transfer
+    x = np.linspace(*tf.domain, 128)
+    lit_tf = TransferFunction.from_points(x, tf.table(128)[:, 0], np.zeros((128, 3)), albedo=[[0.9, 0.8, 0.7]] * 128)
+    scene = Scene(vol, lit_tf, spike_scene.camera, background=(0, 0, 0),
+                  lights=(volkit.light.DirectionalLight((0.3, -0.5, -1), 4.0), volkit.light.AmbientLight(0.05)))
+    step = volkit._render.default_step(vol)
+    kw = dict(threshold=0, progress=False, shadow_step=step / 8)
+    ref = volkit.render(scene, 8, 8, step=step / 16, **kw).radiance
+    rmse = lambda img: float(np.sqrt(np.mean((img.radiance - ref) ** 2)))  # noqa: E731
+    classify = Preintegrated(n=128)
+    post, post2 = (rmse(volkit.render(scene, 8, 8, step=s, **kw)) for s in (step, step / 2))
+    pre = rmse(volkit.render(scene, 8, 8, step=step, classify=classify, **kw))
+    assert post > 5 * pre and pre < post2, (post, post2, pre)
+
+
 def test_what_it_cannot_preintegrate_is_refused(spike_scene):
     with pytest.raises(VolkitError, match="march='front_to_back'"):
         volkit.render(spike_scene, 4, 4, classify="preintegrated", march="trapezoid", progress=False)
-    lit = volkit.load_scene("smoke_lit")
-    with pytest.raises(VolkitError, match="lit scene"):
-        volkit.render(lit, 4, 4, classify="preintegrated", progress=False)
     with pytest.raises(VolkitError, match="n must be >= 2"):
         preintegration_table(spike_scene.transfer, 0.1, n=1)
 

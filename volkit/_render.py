@@ -354,7 +354,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
         return classify(volume, transfer, points, reconstruct)
 
     if registry.kind_of(classify) == "preintegrated":  # whole segments from a table (volkit.preintegrate)
-        field = classify.field(volume, transfer, reconstruct, step, march=march, lit=scene.lit)
+        field = classify.field(volume, transfer, reconstruct, step, march=march)
     shading = resolve_shading(shading)
     if shading is not None and not getattr(march, "composites", True):
         raise VolkitError(f"march={getattr(march, '__name__', march)!r} projects data values and does not shade samples; "
@@ -370,6 +370,8 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
                                  shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
                                  threshold=threshold, homogeneous=homogeneous and shadow is None,
                                  occluders=scene.surfaces, clip=clip)
+        if registry.kind_of(classify) == "preintegrated":  # the albedo pre-integrated, the lights at segment ends
+            field = classify.lit_field(field, step)
     if callable(getattr(march, "bind_shadows", None)):  # a marcher that shades a surface of its own (volkit.iso_medium)
         march = march.bind_shadows(shadow, step if shadow_step is None else check_positive(shadow_step, "shadow_step"),
                                    threshold, clip, homogeneous and shadow is None)

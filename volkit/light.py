@@ -228,8 +228,25 @@ class LitField:
         if not scatters.any():
             return value, sigma_t, radiance
         idx = np.flatnonzero(scatters)
-        p, w_o = points[idx], directions[idx]
-        inscatter = np.broadcast_to(self.ambient, (len(idx), 3)).copy()
+        radiance[idx] += albedo[idx] * self.inscattered(points[idx], directions[idx])
+        return value, sigma_t, radiance
+
+    def inscattered(self, points, directions):
+        """The light scattered towards the viewer per unit albedo: ``L_ambient + sum phase(cos) E T`` (module notes).
+
+        GPU twin: ``inscattered`` in ``glsl/lights.glsl``.
+
+        Parameters
+        ----------
+        points, directions : (M, 3)
+            Where, and the unit directions of the rays that see them.
+
+        Returns
+        -------
+        (M, 3) radiance (``Lv = Le + albedo * inscattered``)
+        """
+        p, w_o = points, directions
+        inscatter = np.broadcast_to(self.ambient, (len(p), 3)).copy()
         for light in self.lights:
             if isinstance(light, AmbientLight):
                 continue
@@ -241,8 +258,7 @@ class LitField:
                 T = T * _visibility(self.occluders, p, to_light, dist)
             cos = np.sum(to_light * w_o, axis=-1)  # light travels along -to_light, reaches the eye along -w_o
             inscatter += (self.phase(cos) * T)[:, None] * E
-        radiance[idx] += albedo[idx] * inscatter
-        return value, sigma_t, radiance
+        return inscatter
 
     @property
     def ambient(self) -> np.ndarray:

@@ -318,8 +318,9 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             sig = 0.5 * (s_[:, :kb] + s_[:, kb:])
             emi = 0.5 * (e_[:, :kb] + e_[:, kb:])
         elif segmented:  # a pre-integrated field (volkit.preintegrate): each interval whole, from its two ends
+            lit = (np.repeat(da, kb, axis=1).reshape(-1, 3),) if getattr(field, "needs_direction", False) else ()
             v_, s_, e_ = field.segment((oa + start[..., None] * da).reshape(-1, 3),
-                                       (oa + end[..., None] * da).reshape(-1, 3), dt.reshape(-1))
+                                       (oa + end[..., None] * da).reshape(-1, 3), dt.reshape(-1), *lit)
             val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
         elif occupied is not None:  # evaluate only samples in occupied space
             flat = pts.reshape(-1, 3)

@@ -40,6 +40,12 @@ the interval ends, up to the colour's substep error. Approximate: trilinear
 interpolation is cubic along an oblique ray, and values between nodes are
 interpolated in the table.
 
+In a lit scene (:class:`LitPreintegratedField`) the albedo is pre-integrated
+the same way (:func:`albedo_table`) and the light each segment scatters is
+taken at its two ends (their shadow rays) and averaged: exact where that light
+is constant along the segment, second order in the step where it changes
+smoothly. The shadow rays themselves are marched samples (post-classified).
+
 References
 ----------
 K. Engel, M. Kraus, T. Ertl, "High-Quality Pre-Integrated Volume Rendering Using
@@ -61,7 +67,8 @@ from ._errors import VolkitError
 from ._transfer import TransferFunction
 from .classify import post
 
-__all__ = ["PreintegrationTable", "preintegration_table", "lookup", "span_integrals", "segment", "Preintegrated", "PreintegratedField", "preintegrated"]
+__all__ = ["PreintegrationTable", "preintegration_table", "albedo_table", "lookup", "span_integrals", "segment", "Preintegrated",
+           "PreintegratedField", "LitPreintegratedField", "preintegrated"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -446,6 +453,107 @@ class PreintegratedField:
         return 0.5 * (sf + sb), sigma, emission
 
 
+def albedo_table(transfer: TransferFunction, step: float, n: int = 256, substeps: int = 1) -> PreintegrationTable:
+    """The albedo pre-integrated like the emission: :func:`preintegration_table` of ``transfer`` with its albedo as
+    the colour.
+
+    Its ``emission`` is then the segment's ``sigma_t``-weighted, self-attenuated mean albedo: a segment scatters
+    ``(1 - exp(-tau)) a_eff S`` of an in-scattered light ``S`` constant along it.
+
+    GPU twin: layers 2 and 3 of the texture ``u_preintegrated`` (``classify_segment_albedo`` in
+    ``glsl/classify_preintegrated.glsl``).
+
+    Parameters
+    ----------
+    transfer : TransferFunction
+    step : float
+    n, substeps : int
+        As for :func:`preintegration_table`.
+
+    Returns
+    -------
+    PreintegrationTable
+    """
+    x = np.linspace(transfer.domain[0], transfer.domain[1], int(n))
+    scattering = TransferFunction.from_points(x, transfer.table(n)[:, 0], transfer.albedo(x), name=f"{transfer.name}:albedo")
+    return preintegration_table(scattering, step, n, substeps)
+
+
+@dataclass(frozen=True, eq=False)
+class LitPreintegratedField:
+    """A pre-integrated field in a lit scene: segments with their in-scattered light (slides 37-40).
+
+    Post-classified, a sample's radiance is ``Le + a S`` with ``S`` the light it
+    scatters per unit albedo (:meth:`volkit.light.LitField.inscattered`: the
+    ambient light and each light's ``phase E T_shadow``). A segment from ``s_f``
+    to ``s_b`` emits ``int T(s) sigma_t (Le + a S) ds``: the emission part is the
+    table's (:class:`PreintegratedField`), the scattering part is taken with
+    ``S`` evaluated at the segment's two ends (its shadow rays) and averaged::
+
+        Lv_eff = Le_eff + a_eff (S(front) + S(back)) / 2
+
+    with ``a_eff`` from :func:`albedo_table`. Exact where ``S`` is constant over the
+    segment; where ``S`` changes by ``dS`` along it, the error is the difference
+    between ``dS / 2`` and the change the segment's weight ``T sigma_t a`` sees on
+    average: second order in the step for a smooth medium (``dS tau / 12`` in a
+    homogeneous segment of optical depth ``tau``; an ``S`` decaying as the segment's
+    own ``T`` does, light from behind the eye, is exact), at most ``|dS| / 2`` where
+    a transfer-function feature puts the weight at one end. Shadow rays are marched
+    from the segment ends only (one per interval edge; an edge shared by two
+    segments is evaluated once) and only for segments that scatter.
+
+    GPU twin: ``glsl/march_preintegrated.glsl`` with ``VOLKIT_LIGHTS`` (``inscattered`` of ``glsl/lights.glsl``).
+
+    Parameters
+    ----------
+    lit : volkit.light.LitField
+        The lit field over the :class:`PreintegratedField` (its lights, phase function and shadow rays).
+    albedo : PreintegrationTable
+        :func:`albedo_table` of the transfer function at the render's step.
+    """
+
+    lit: Any
+    albedo: PreintegrationTable
+    needs_segment: ClassVar[bool] = True
+    needs_direction: ClassVar[bool] = True
+
+    @property
+    def base(self):
+        """The unlit field (shadow rays cross it; surfaces and isosurfaces read it)."""
+        return self.lit.base
+
+    def __call__(self, points, directions):
+        return self.lit(points, directions)
+
+    def segment(self, front, back, dt, directions):
+        """The interval from ``front`` to ``back`` (world points) of length ``dt`` seen along ``directions``, lit.
+
+        Parameters
+        ----------
+        front, back, directions : (M, 3)
+        dt : (M,)
+
+        Returns
+        -------
+        value : (M,) the mean of the two end values
+        sigma_t : (M,) the segment's mean extinction
+        emission : (M, 3) its radiance per opacity, in-scattered light included
+        """
+        pre = self.lit.base
+        sf = pre.reconstruct(pre.volume, front)
+        sb = pre.reconstruct(pre.volume, back)
+        sigma, emission = pre.table.lookup(sf, sb, dt)
+        _, a_eff = self.albedo.lookup(sf, sb, dt)
+        idx = np.flatnonzero((a_eff.max(axis=-1) > 0) & (sigma > 0))
+        if idx.size:
+            ends = np.concatenate([np.concatenate([front[idx], back[idx]]), np.concatenate([directions[idx]] * 2)], axis=1)
+            unique, where = np.unique(ends, axis=0, return_inverse=True)  # an edge shared by two segments: once
+            S = self.lit.inscattered(unique[:, :3], unique[:, 3:])[where.reshape(-1)]
+            emission = emission.copy()
+            emission[idx] += a_eff[idx] * 0.5 * (S[:idx.size] + S[idx.size:])
+        return 0.5 * (sf + sb), sigma, emission
+
+
 #: The marchers a pre-integrated field works with (the midpoint rule's intervals; the closed form of a constant volume).
 SEGMENT_MARCHERS = ("front_to_back", "closed_form")
 
@@ -479,7 +587,7 @@ class Preintegrated:
     def __call__(self, volume, transfer, points, reconstruct):
         return post(volume, transfer, points, reconstruct)
 
-    def field(self, volume, transfer, reconstruct, step, march=None, lit=False) -> PreintegratedField:
+    def field(self, volume, transfer, reconstruct, step, march=None) -> PreintegratedField:
         """The pre-integrated field of a render; refuses what it cannot pre-integrate.
 
         Parameters
@@ -490,16 +598,11 @@ class Preintegrated:
         step : float
         march : callable, optional
             The render's marcher: only the midpoint rule (and the closed form) composite segments.
-        lit : bool
-            A lit scene (refused: the in-scattered light is not in the table).
 
         Returns
         -------
         PreintegratedField
         """
-        if lit:
-            raise VolkitError("classify='preintegrated' integrates emission and absorption only; a lit scene's "
-                              "in-scattered light is not in the table: use classify='post' (or 'pre') with lights")
         if volume.channels != 1:
             raise VolkitError(f"classify='preintegrated' needs a scalar volume, got {volume.channels} channels")
         name = getattr(march, "__name__", None)
@@ -507,6 +610,22 @@ class Preintegrated:
             raise VolkitError(f"classify='preintegrated' composites whole intervals with march='front_to_back' "
                               f"(or the closed form); got march={name or march!r}: use march='front_to_back'")
         return PreintegratedField(volume, transfer, reconstruct, preintegration_table(transfer, step, self.n, self.substeps))
+
+    def lit_field(self, lit, step) -> "LitPreintegratedField":
+        """The lit field of a pre-integrated render: ``lit`` (a :class:`volkit.light.LitField` over :meth:`field`'s
+        field) with the albedo pre-integrated too (:func:`albedo_table`).
+
+        Parameters
+        ----------
+        lit : volkit.light.LitField
+            Its ``base`` is the render's :class:`PreintegratedField`.
+        step : float
+
+        Returns
+        -------
+        LitPreintegratedField
+        """
+        return LitPreintegratedField(lit, albedo_table(lit.base.transfer, step, self.n, self.substeps))
 
 
 #: The registry's ``classify="preintegrated"``: 256 nodes, one piece per cell.
