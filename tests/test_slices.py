@@ -185,8 +185,19 @@ def test_plot_slices_shows_the_windowed_slices_the_ray_and_a_colourbar_in_data_u
         assert figure_problems(fig) == []
     finally:
         plt.close(fig)
+    # Into given axes (an application's panel), one view, no colourbar: redrawn twice, nothing piles up but the lines.
+    fig, ax = plt.subplots()
+    try:
+        for _ in range(2):
+            ax.clear()
+            assert slices.plot_slices(vol, ray=rec, axes=ax, views=["sagittal"], colorbar=False) is fig
+        assert len(fig.axes) == 1 and len(ax.get_images()) == 1 and ax.get_title().startswith("sagittal")
+    finally:
+        plt.close(fig)
     with pytest.raises(VolkitError, match="both window and level"):
         slices.plot_slices(vol, window=1.0)
+    with pytest.raises(VolkitError, match="one axes per view"):
+        slices.plot_slices(vol, axes=[None, None])
     with pytest.raises(VolkitError, match="RayRecord"):
         slices.plot_slices(vol, ray="centre")
 

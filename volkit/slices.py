@@ -497,7 +497,7 @@ def _draw_segment(ax, segment, extent):
 
 
 def plot_slices(volume, *, ray=None, window=None, level=None, axes=None, positions=None, views=tuple(VIEWS),
-                reconstruct="trilinear", convention="radiological", cmap="gray", units="data units"):
+                reconstruct="trilinear", convention="radiological", cmap="gray", units="data units", colorbar=True):
     """The three views of a volume under a window, the marched ray and its samples drawn, a colourbar in data units.
 
     Each view shows :func:`window_level` of its :func:`slice_plane`, dashed lines where the other two planes
@@ -527,6 +527,8 @@ def plot_slices(volume, *, ray=None, window=None, level=None, axes=None, positio
         The colour map of the display values.
     units : str
         Names the data's units on the colourbar (e.g. ``"HU"``, ``"1/cm"``).
+    colorbar : bool
+        Add the colourbar (default True); an application redrawing the same axes (the explorer) adds it once.
 
     Returns
     -------
@@ -595,8 +597,9 @@ def plot_slices(volume, *, ray=None, window=None, level=None, axes=None, positio
         at = where[name]
         node = f" (node {at})" if _is_index(at) else ""
         ax.set_title(f"{name}, {_AXIS_NAMES[view.normal]} = {planes[name]:.3g}{node}", fontsize=9)
-    cbar = fig.colorbar(ScalarMappable(Normalize(level - 0.5 * window, level + 0.5 * window), cmap=cmap), ax=axes,
-                        shrink=0.85)
-    cbar.set_label(f"{volume.name} [{units}], W {window:.3g} L {level:.3g}", fontsize=8)
-    cbar.ax.tick_params(labelsize=7)
+    if colorbar:
+        cbar = fig.colorbar(ScalarMappable(Normalize(level - 0.5 * window, level + 0.5 * window), cmap=cmap), ax=axes,
+                            shrink=0.85)
+        cbar.set_label(f"{volume.name} [{units}], W {window:.3g} L {level:.3g}", fontsize=8)
+        cbar.ax.tick_params(labelsize=7)
     return fig
