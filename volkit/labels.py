@@ -139,8 +139,9 @@ class Labels:
         return "labels" if self.sigma == 0 else f"labels(sigma={self.sigma:g})"
 
     def __call__(self, volume, transfer, points, reconstruct):
-        weights = np.asarray(reconstruct(indicator_volume(volume, self.sigma), points))
-        k = label_count(volume)
+        indicators = indicator_volume(volume, self.sigma)  # checks the labels once per volume (cached)
+        weights = np.asarray(reconstruct(indicators, points))
+        k = indicators.channels
         label = np.argmax(weights, axis=-1)
         sigma_t, emission = transfer(np.arange(k, dtype=np.float64))
         sigma_t, emission = np.asarray(sigma_t, dtype=np.float64), np.asarray(emission, dtype=np.float64)
