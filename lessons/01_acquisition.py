@@ -432,7 +432,7 @@ lesson.save(fig, "representations")
 
 # %% [markdown]
 # **Look for** the RMSE in each title: how much of the smooth field each representation keeps when it is
-# resampled to the grid, against the truth on the left.
+# resampled to the grid, against the truth on the left. The point cloud's average over a radius blurs most.
 
 # %% [markdown]
 # All four representations convert to pyvista (`volkit.grids.to_pyvista`: ImageData,

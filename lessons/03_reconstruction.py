@@ -89,8 +89,9 @@ fig.suptitle("Marschner-Lobb at 41^3, slice z = 0")
 lesson.save(fig, "filters_slice")
 
 # %% [markdown]
-# **Look for** the blocks of nearest neighbour, the creases of trilinear along cell edges, and the smaller
-# error of Catmull-Rom in the bottom row (same colour scale for all three).
+# **Look for** the blocks of nearest neighbour and the damped outer rings of trilinear, and in the bottom row
+# (one colour scale for all three) the error falling from nearest to trilinear to Catmull-Rom, largest where
+# the rings are finest.
 
 # %% [markdown]
 # ## Convergence: how fast does the error fall?

@@ -286,9 +286,9 @@ for ax, (filt, how) in zip(axes, [("nearest", "post"), ("trilinear", "post"), ("
 lesson.save(fig, "labels")
 
 # %% [markdown]
-# **Look for** the clean label colours with nearest reconstruction, and the wrong colour (label 2's) that
-# trilinear interpolation paints where label 1 meets label 3; on the right the same clean colours with
-# rounded instead of stair-stepped edges.
+# **Look for** the clean label colours with nearest reconstruction, the blend that trilinear interpolation of
+# the label numbers makes at the white-red border (a value like 1.5 is no organ at all); on the right the same
+# clean colours with rounded instead of stair-stepped edges.
 
 # %% [markdown]
 # ## 2D transfer functions: value x gradient magnitude (Kniss et al. 2001)

@@ -347,7 +347,8 @@ for ax, bounces in zip(axes[1:], (1, 6)):
 lesson.save(fig, "path_traced_room")
 
 # %% [markdown]
-# **Look for** the green wall tinting the room and the shadows filling with light as the bounces are added.
+# **Look for** the one-bounce path tracer matching the marcher up to its noise, then, with more bounces, the
+# green wall tinting the room and the shadows filling with light.
 
 # %% [markdown]
 # ## The same on the GPU

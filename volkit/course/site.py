@@ -266,10 +266,11 @@ def _lesson_page(run: _Run, header: LessonHeader, nav: str, exercises: list) -> 
     md = _markdown()
     images: list = []
     parts = []
+    first = next((j for j, c in enumerate(run.nb.cells) if c.cell_type == "markdown"), None)
     for i, cell in enumerate(run.nb.cells):
         if cell.cell_type == "markdown":
             parts.append(md.render(cell.source))
-            if i == next(j for j, c in enumerate(run.nb.cells) if c.cell_type == "markdown") and exercises:
+            if i == first and exercises:  # under the lesson's opening cell: its exercises
                 links = ", ".join(f'<a href="exercises/{e["file"]}">exercise {e["number"]}</a> ({html.escape(e["title"])})'
                                   for e in exercises)
                 parts.append(f'<p class="meta">Exercises: {links}</p>\n')
