@@ -19,8 +19,9 @@
 # * pre- against post-classification (slide 25), and where they differ
 # * why a sharp transfer function needs a finer step or pre-integration
 # * colour bleeding in pre-classification, label volumes, several volumes in one scene
+# * 2D transfer functions over the value and the gradient magnitude (Kniss et al.)
 #
-# **Slides:** 11, 21-25
+# **Slides:** 11, 18, 21-25
 #
 # Measured values ("weird values", slide 12) mean nothing optically. The
 # **classification** (mapping) stage turns them into optical properties

@@ -17,11 +17,12 @@
 #
 # * Beer's law and its closed form for a homogeneous medium (slides 30-31)
 # * the front-to-back loop of slide 36, sample by sample along one ray
+# * the marched ray on the axial, coronal and sagittal slices of a CT scan, through a window
 # * how the error falls with the step size: midpoint against left Riemann sums
 # * what too large a step does to an image
 # * early ray termination (slide 42): the work it saves and the error it may cost
 #
-# **Slides:** 8, 30-31, 34-36, 42
+# **Slides:** 8-10, 30-31, 34-36, 42
 #
 # **Beer's law** (slides 30-31): through a segment of constant extinction
 # sigma the transmittance is T = exp(-sigma (x1 - x0)), and a medium of constant
