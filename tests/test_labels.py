@@ -216,3 +216,21 @@ def test_gpu_labels_refuse_more_than_four(gpu_context):
                  TransferFunction.labels(np.eye(3)[[0, 1, 2, 0, 1]], [0.0, 1, 1, 1, 1]), scene.camera)
     with pytest.raises(VolkitError, match="at most 4 labels"):
         gpu.render(five, 8, 8, classify="labels")
+
+
+def test_the_blended_alternative_is_pre_classification():
+    """The docstring's claim: pre-classification with trilinear reconstruction of a label volume is the blend of
+    the labels' extinctions and (extinction-weighted) radiances by the interpolated indicators. Independent
+    sums over the indicators against volkit.classify.pre, to rounding (1e-12 on O(1) values)."""
+    from volkit.classify import pre
+
+    data = np.random.default_rng(8).integers(0, 3, size=(6, 5, 4)).astype(float)
+    vol = Volume(data)
+    sig, emi = np.array([0.0, 1.0, 2.5]), np.array([[0, 0, 0], RED, BLUE])
+    tf = TransferFunction.labels(emi, sig)
+    pts = np.random.default_rng(9).uniform(0, 1, size=(200, 3)) * (np.array(vol.shape) - 1)
+    w = trilinear(vlabels.indicator_volume(vol), pts)  # (200, 3)
+    sigma = w @ sig
+    lv = (w * sig) @ emi / np.where(sigma > 0, sigma, 1.0)[:, None]
+    _, s_pre, e_pre = pre(vol, tf, pts, trilinear)
+    assert np.abs(s_pre - sigma).max() < 1e-12 and np.abs(e_pre - lv).max() < 1e-12
