@@ -183,8 +183,9 @@ def _volume(volume, what: str) -> Volume:
     if not isinstance(volume, Volume):
         raise VolkitError(f"{what} expects a volkit.Volume (or a Scene), got {type(volume).__name__}")
     if volume.oblique:
-        raise VolkitError(f"{what} needs an axis-aligned grid, got an oblique volume; resample it onto the world "
-                          "axes first (volkit.filters.resample of a volume built without direction=)")
+        raise VolkitError(f"{what} cuts along the array axes and needs an axis-aligned grid, got the oblique volume "
+                          f"{volume.name!r}; snap it onto the world axes with volume.replace(direction=None) (or "
+                          "volkit.io.load(..., oblique='snap'))")
     if volume.channels != 1:
         raise VolkitError(f"{what} shows a scalar volume, got {volume.channels} channels; pick one with "
                           "volume.with_data(volume.data[..., c])")
