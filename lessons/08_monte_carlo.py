@@ -208,8 +208,8 @@ ax.set_title(f"estimating T = {T_exact:.4f}")
 lesson.save(fig, "estimators")
 
 # %% [markdown]
-# **Look for** which estimator gives the smaller error for the same time: ratio tracking's continuous weights
-# beat delta tracking's all-or-nothing estimates here.
+# **Look for** which estimator reaches a given error in less time (lower and further left is better), and what
+# the looser majorant sigma_max = 6 costs each of them.
 
 # %% [markdown]
 # ## Path tracing the lit smoke: single versus multiple scattering

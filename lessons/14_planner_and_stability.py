@@ -119,8 +119,9 @@ ax.legend(fontsize=8)
 lesson.save(fig, "plan_hits")
 
 # %% [markdown]
-# **Look for** every planned render under the tolerance line, at its own cost, beside the error of the default
-# settings on the same scene.
+# **Look for** every planned render (blue) under the tolerance line, and the default settings (grey) above it
+# where the default step is too coarse (a sharp transfer function), or far below it where the default is more
+# accurate than asked and the plan takes a larger step.
 
 # %% [markdown]
 # ## The stability atlas
