@@ -417,3 +417,8 @@ lesson.save(fig, "multi_volume")
 # pieces)`: cut the segment into pieces, classify their middles and composite
 # them front to back; `volkit.preintegrate.preintegration_table` computes all
 # entries at once.
+#
+# **Exercise 23** (`exercises/ex23_transfer2d.py`): the bilinear lookup of a 2D
+# transfer function's table, `lookup(table, domain, gradient_range, value,
+# gradient)`, clamped at the edges; wrap it in a `TransferFunction2D` and render
+# the scene above with `classify="post2d"`.

@@ -133,6 +133,7 @@ REIMPLEMENTED = {
     "20": ("volkit.project.project",),
     "21": ("volkit.preintegrate.segment",),
     "22": ("volkit.surface.shade",),
+    "23": ("volkit._transfer2d.lookup",),
 }
 
 
