@@ -3,7 +3,6 @@ build failing with one line on a lesson that raises, a broken link and a missing
 executed here (CI builds the real site with ``make site``)."""
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +10,7 @@ import pytest
 
 from volkit import VolkitError
 from volkit.cli import main
-from volkit.course.site import SiteError, build_site, check_site, lesson_header
+from volkit.course.site import MARKER, SiteError, build_site, check_site, lesson_header
 
 HEADER = ("# ---\n# jupyter:\n#   jupytext:\n#     text_representation:\n#       extension: .py\n#       format_name: percent\n"
           "#   kernelspec:\n#     display_name: Python 3\n#     language: python\n#     name: python3\n# ---\n\n")
@@ -122,15 +121,21 @@ def test_pages_figures_index_and_downloads(site):
     assert sorted(ln.split()[1] for ln in site["log"] if ln.startswith("ok")) == ["01_line", "02_plain"]
 
 
-def test_check_site_finds_a_missing_image_and_a_broken_link(site, tmp_path):
-    """The check that ends every build, on a copy of the built site with one figure deleted and one link bent."""
-    copy = tmp_path / "site"
-    shutil.copytree(site["out"], copy)
-    (copy / "01_line" / "figure_1.png").unlink()
-    index = copy / "index.html"
-    index.write_text(index.read_text().replace('href="02_plain.html"', 'href="02_gone.html#top"'))
-    assert check_site(copy) == ["missing image in 01_line.html: 01_line/figure_1.png",
-                                "broken link in index.html: 02_gone.html#top"]
+def test_check_site_finds_a_missing_image_and_a_broken_link(tmp_path):
+    """The check that ends every build, on a hand-made site: every kind of reference it reads or leaves alone."""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "fig.png").write_bytes(PNG)
+    (tmp_path / "b.html").write_text('<p><a href="index.html#top">up</a> <a href="#here">here</a></p>')
+    (tmp_path / "index.html").write_text(
+        '<link rel="stylesheet" href="style.css"><a href="b.html">b</a> <a href="https://example.org/x.html">web</a> '
+        '<a href="mailto:someone@example.org">mail</a> <img src="a/fig.png"> <img src="data:image/png;base64,AAAA">')
+    (tmp_path / "style.css").write_text("")
+    assert check_site(tmp_path) == []
+    (tmp_path / "a" / "fig.png").unlink()
+    (tmp_path / "b.html").write_text('<a href="gone.html?x=1#top">gone</a> <a href="../../outside.html">out</a>')
+    assert check_site(tmp_path) == ["broken link in b.html: gone.html?x=1#top",
+                                    "broken link in b.html: ../../outside.html (points outside the site)",
+                                    "missing image in index.html: a/fig.png"]
 
 
 def test_lesson_header_fields(tmp_path):
@@ -144,13 +149,15 @@ def test_lesson_header_fields(tmp_path):
     assert lesson_header(path).learn == [] and lesson_header(path).slides == ""
 
 
-def test_a_lesson_that_raises_fails_the_build_in_one_line(site, tmp_path, capsys):
+def test_a_lesson_that_raises_fails_the_build_in_one_line(tmp_path, capsys):
     """Through the command line: exit status 2, one line naming the lesson, the cell and the error; the
     previous site is left as it was."""
     root = course(tmp_path / "course", {"03_bad.py": HEADER + "# %% [markdown]\n# # Bad\n\n# %%\nx = 1\n\n# %%\n"
                                                                "y = x / 0\n"})
-    previous = tmp_path / "site"
-    shutil.copytree(site["out"], previous)
+    previous = tmp_path / "site"  # a site an earlier build wrote
+    previous.mkdir()
+    (previous / MARKER).write_text("")
+    (previous / "index.html").write_text("<p>the previous site</p>")
     before = {p: p.read_bytes() for p in previous.rglob("*") if p.is_file()}
     code = main(["site", "--root", str(root), "--out", str(previous), "--timeout", "120"])
     err = capsys.readouterr().err.strip().splitlines()
