@@ -20,8 +20,9 @@
 # * why a sharp transfer function needs a finer step or pre-integration
 # * colour bleeding in pre-classification, label volumes, several volumes in one scene
 # * 2D transfer functions over the value and the gradient magnitude (Kniss et al.)
+# * a coloured extinction (sigma_t per RGB channel, Beer's law per channel) that tints what lies behind it
 #
-# **Slides:** 11, 18, 21-25
+# **Slides:** 11, 18, 21-25, 31
 #
 # Measured values ("weird values", slide 12) mean nothing optically. The
 # **classification** (mapping) stage turns them into optical properties
@@ -404,6 +405,45 @@ lesson.save(fig, "multi_volume")
 # %% [markdown]
 # **Look for** the blob and the fog composited in one march where they overlap: the blob seen through the fog,
 # not pasted on top of it.
+
+# %% [markdown]
+# ## Coloured extinction: a medium that tints what lies behind it
+#
+# One sigma_t dims every channel alike: behind a grey medium a white
+# background turns grey. Give sigma_t one value per RGB channel (control
+# points of shape (n, 3)) and each channel has its own transmittance,
+# T_c = exp(-integral of sigma_c dt): a medium that absorbs blue most tints
+# white light orange, as tea or stained glass do. The marchers keep T per
+# channel (`front_to_back`, `left_riemann`, `trapezoid` and `closed_form`, on
+# the CPU and the GPU), `Image.transmittance` holds the three, and early
+# termination waits until every channel is below the threshold. The stages
+# that carry one transmittance (shadow rays of lights and surfaces, the
+# projections, pre-classification, the path tracer) refuse it by name
+# rather than average the channels.
+
+# %%
+tea = gaussian_blobs(shape=(24, 24, 24), sigmas=(0.35,))
+dark = [[0, 0, 0], [0, 0, 0]]  # no emission: only what the medium lets through
+media = [("grey: sigma_t = 2.4", TransferFunction.from_points([0, 1], [0, 2.4], dark)),
+         ("tinted: sigma_t = (0.8, 2.4, 5.0)", TransferFunction.from_points([0, 1], [[0, 0, 0], [0.8, 2.4, 5.0]], dark))]
+cam = volkit.Camera.orbit(distance=3.5, azimuth=30, elevation=15, fov=40)
+fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
+for ax, (title, tf) in zip(axes, media):
+    img = volkit.render(volkit.Scene(tea, tf, cam, background=(1, 1, 1)), size, size, progress=False)
+    ax.imshow(img.display)
+    ax.set_title(title, fontsize=10)
+    ax.set_axis_off()
+row = img.transmittance[size // 2]  # the tinted render's middle row: T per channel
+for c, colour in enumerate("rgb"):
+    axes[2].plot(row[:, c], colour, label=f"T_{colour}")
+axes[2].set_xlabel("pixel column")
+axes[2].set_title("tinted: T per channel, middle row", fontsize=10)
+axes[2].legend()
+lesson.save(fig, "tinted_medium")
+
+# %% [markdown]
+# **Look for** the white background turned orange behind the tinted medium and grey behind the grey one,
+# and the three transmittances apart wherever the medium is: red passes most, blue least.
 
 # %% [markdown]
 # ## Exercise

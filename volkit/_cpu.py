@@ -91,7 +91,7 @@ def render(
     done = np.cumsum(per_ray)
     n = width * height
     L = np.zeros((n, 3))
-    T = np.ones(n)
+    T = np.ones((n, 3)) if getattr(field_fn, "rgb_extinction", False) else np.ones(n)  # (n, 3): per channel
     samples = np.zeros(n, dtype=np.int64)
     depth = np.zeros(n)
     value = None  # the projected data value, where the marcher returns one (volkit.project)
@@ -114,7 +114,7 @@ def render(
     bar.close()
     elapsed = time.perf_counter() - t0
     if not (np.all(np.isfinite(L)) and np.all(np.isfinite(T))):
-        bad = int(np.count_nonzero(~np.isfinite(L).all(axis=1) | ~np.isfinite(T)))
+        bad = int(np.count_nonzero(~np.isfinite(L).all(axis=1) | ~np.isfinite(T.reshape(n, -1)).all(axis=1)))
         raise VolkitError(f"render produced {bad} non-finite pixel(s); a stage returned NaN or inf (check the transfer function and any custom stage)")
     info = dict(step=step, seconds=elapsed, samples=int(samples.sum()), backend="cpu", threshold=threshold, seed=seed,
                 reconstruct=getattr(reconstruct, "__name__", reconstruct), classify=getattr(classify, "__name__", classify),
@@ -123,7 +123,7 @@ def render(
         info["shading"] = getattr(shading, "__name__", shading)
     if planes:
         info["clip"] = [(p.normal, p.offset) for p in planes]
-    return Image(L.reshape(height, width, 3), T.reshape(height, width), samples.reshape(height, width),
+    return Image(L.reshape(height, width, 3), T.reshape(height, width, *T.shape[1:]), samples.reshape(height, width),
                  depth.reshape(height, width), post=post_fn, info=info,
                  value=None if value is None else value.reshape(height, width))
 
@@ -205,7 +205,8 @@ def trace(
         raise VolkitError("trace: the marcher returned no record; a custom marcher must support record=True")
     return RayRecord(t=r["t"], dt=r["dt"], position=r["position"], value=r["value"], sigma_t=r["sigma_t"],
                      emission=r["emission"], transmittance=r["transmittance"], contribution=r["contribution"],
-                     radiance=r["radiance"], L=res.radiance[0], T=float(res.transmittance[0]), origin=o, direction=d,
+                     radiance=r["radiance"], L=res.radiance[0], origin=o, direction=d,
+                     T=float(res.transmittance[0]) if np.ndim(res.transmittance) == 1 else res.transmittance[0],
                      t_enter=float(te[0]), t_exit=float(tx[0]), terminated=bool(res.terminated[0]),
                      background=np.asarray(scene.background), step=step)
 

@@ -24,6 +24,7 @@ from ._budget import Progress
 from ._errors import VolkitError, check_positive, check_seed
 from ._majorant import majorant
 from ._scene import Image, RayRecord, Scene
+from ._transfer import rgb_extinction_error
 from ._volume import Volume
 
 __all__ = ["Scene", "Image", "RayRecord", "jitter_offsets", "pcg_hash", "default_step", "resolve_step", "resolve_march",
@@ -119,7 +120,8 @@ def feature_width(transfer, n: int = 256) -> float:
     Read on its ``n``-entry table (:meth:`TransferFunction.table`, the GPU's), so a function and its tabulation
     give the same width and both engines the same default step. A feature (a rise and a fall) is at least
     twice this wide; for a spike of half width ``w`` at full height it is ``w``. Extinction only: the
-    colour's changes show where ``sigma_t`` makes them visible. ``inf`` for a constant ``sigma_t``.
+    colour's changes show where ``sigma_t`` makes them visible. ``inf`` for a constant ``sigma_t``; an RGB
+    extinction's narrowest channel.
     A 2D function (:class:`volkit.TransferFunction2D`) is read along its value axis, on each
     gradient-magnitude row of its table, and the narrowest row counts (the gradient axis is not read).
 
@@ -139,10 +141,13 @@ def feature_width(transfer, n: int = 256) -> float:
 def _row_widths(transfer, n: int = 256) -> np.ndarray:
     """:func:`feature_width` per gradient-magnitude row of the table (one row for a 1D function)."""
     v = np.linspace(*transfer.domain, n)
-    sigma = transfer.table(n)[..., 0].reshape(n, -1)  # (n, rows)
+    table = transfer.table(n)
+    rgb = table.ndim == 2 and table.shape[1] == 6  # an RGB extinction: (sigma_r, sigma_g, sigma_b, r, g, b)
+    sigma = table[:, :3] if rgb else table[..., 0].reshape(n, -1)  # (n, rows), or (n, channels)
     slope = np.max(np.abs(np.diff(sigma, axis=0)), axis=0) / (v[1] - v[0])
     spread = sigma.max(axis=0) - sigma.min(axis=0)
-    return np.divide(spread, slope, out=np.full(slope.shape, np.inf), where=slope > 0)
+    widths = np.divide(spread, slope, out=np.full(slope.shape, np.inf), where=slope > 0)
+    return widths.min(keepdims=True) if rgb else widths  # the narrowest channel
 
 
 def _feature_step(transfer, G: float, n: int = 256) -> float:
@@ -342,7 +347,12 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     if callable(getattr(march, "bind", None)):  # a marcher value that takes defaults from the scene (volkit.project)
         march = march.bind(scene)
     _classify.check_transfer(scene.transfer, classify)  # a 2D transfer function takes post2d, and post2d only it
-    _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg)
+    rgb = _rgb_transfer(scene)
+    if rgb:  # refused before the probe: pre-integration's table would fail there less clearly
+        check_rgb_extinction(scene, _march_name(march), classify_arg, shading)
+    if _validate.check_stages(scene.volume, scene.transfer, reconstruct, classify, march, classify_arg=classify_arg):
+        rgb = True  # a classifier of one's own that gives an RGB extinction
+        check_rgb_extinction(scene, _march_name(march), classify_arg, shading)
     # the transfer function's rule where the marcher integrates it (not an isosurface's hit, not a projection)
     # along a continuous value (nearest reconstruction is constant per voxel: the grid's rule resolves it)
     integrates = (getattr(march, "composites", True) and registry.kind_of(march) != "isosurface"
@@ -355,6 +365,8 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
 
     if registry.kind_of(classify) == "preintegrated":  # whole segments from a table (volkit.preintegrate)
         field = classify.field(volume, transfer, reconstruct, step, march=march)
+    if rgb:
+        field.rgb_extinction = True  # the marcher keeps one transmittance per channel (volkit.march)
     shading = resolve_shading(shading)
     if shading is not None and not getattr(march, "composites", True):
         raise VolkitError(f"march={getattr(march, '__name__', march)!r} projects data values and does not shade samples; "
@@ -376,6 +388,64 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
         march = march.bind_shadows(shadow, step if shadow_step is None else check_positive(shadow_step, "shadow_step"),
                                    threshold, clip, homogeneous and shadow is None)
     return field, march, step
+
+
+def _rgb_transfer(scene) -> bool:
+    """Whether the scene's transfer function gives an RGB extinction (a multi-channel volume's classifier decides)."""
+    transfer = scene.transfer
+    return scene.volume.channels == 1 and bool(getattr(transfer, "rgb_extinction", False))
+
+
+def _march_name(march) -> str:
+    kind = registry.kind_of(march)
+    if kind is not None:
+        return kind
+    for name in registry.names("march", rgb=True):  # the reference functions, by identity
+        if march is registry.get("march", name):
+            return name
+    return getattr(march, "__name__", type(march).__name__)
+
+
+def check_rgb_extinction(scene, march, classify, shading=None) -> None:
+    """Refuse, by name, what cannot carry an RGB extinction (one transmittance per channel); both engines call it.
+
+    The marchers of :data:`volkit.march.RGB_MARCHERS` under ``classify="post"`` (or a classifier function) carry
+    it; the other classifications (pre-classification, pre-integration, labels, 2D), lit media (scalar shadow
+    rays), gradient shading and surfaces (their shadow rays) are refused, never averaged.
+
+    Parameters
+    ----------
+    scene : Scene
+    march : str
+        The marcher's name (a registry name or a spec value's ``kind``).
+    classify : str or callable
+        The render's classification, as passed.
+    shading : optional
+        The render's gradient shading.
+
+    Raises
+    ------
+    VolkitError
+        Naming the stage and the fix.
+    """
+    carriers = registry.names("march", rgb=True)
+    if (isinstance(classify, str) and classify != "post") or registry.kind_of(classify) is not None:
+        reason = (f"classify={classify!r} classifies with one extinction per voxel, segment or label: use "
+                  "classify='post' (or a classifier of one's own)")
+    elif march not in carriers:
+        reason = (f"march={march!r} carries one transmittance per ray: use march= one of "
+                  f"{', '.join(repr(m) for m in carriers)}, or a scalar sigma_t")
+    elif scene.lit:
+        reason = ("a lit medium (lights and an albedo) marches shadow rays with one transmittance: render it unlit "
+                  "(no albedo) or give it a scalar sigma_t")
+    elif shading is not None:
+        reason = "gradient shading (shading=) is not carried with it: render without shading= or give it a scalar sigma_t"
+    elif scene.surfaces:
+        reason = ("surfaces (Scene.surfaces) are lit through shadow rays with one transmittance: render without "
+                  "surfaces or give the medium a scalar sigma_t")
+    else:
+        return
+    raise rgb_extinction_error(scene.transfer, reason)
 
 
 def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0, march=None,

@@ -96,7 +96,7 @@ class Image:
     """
 
     radiance: np.ndarray  # (H, W, 3) linear
-    transmittance: np.ndarray  # (H, W)
+    transmittance: np.ndarray  # (H, W); (H, W, 3) for an RGB extinction (one per channel, volkit.march)
     samples: np.ndarray  # (H, W) samples taken per pixel
     depth: np.ndarray  # (H, W) ray parameter where marching stopped
     post: Callable = _post.default
@@ -139,7 +139,7 @@ class RayRecord:
     contribution: np.ndarray
     radiance: np.ndarray
     L: np.ndarray
-    T: float
+    T: float  # (3,) for an RGB extinction
     origin: np.ndarray
     direction: np.ndarray
     t_enter: float
@@ -156,12 +156,20 @@ class RayRecord:
         cols = {"i": np.arange(len(self)), "t": self.t, "dt": self.dt}
         for a, c in enumerate("xyz"):
             cols[f"position_{c}"] = self.position[:, a]
-        cols["value"], cols["sigma_t"] = self.value, self.sigma_t
+        cols["value"] = self.value
+        per_channel = np.ndim(self.sigma_t) == 2  # an RGB extinction: sigma_t and T per channel
+
+        def put(name, arr, split):
+            if split:
+                for a, c in enumerate("rgb"):
+                    cols[f"{name}_{c}"] = arr[:, a]
+            else:
+                cols[name] = arr
+
+        put("sigma_t", self.sigma_t, per_channel)
         for name in ("emission", "contribution", "radiance"):
-            arr = getattr(self, name)
-            for a, c in enumerate("rgb"):
-                cols[f"{name}_{c}"] = arr[:, a]
-        cols["transmittance"] = self.transmittance
+            put(name, getattr(self, name), True)
+        put("transmittance", self.transmittance, per_channel)
         return cols
 
     def to_csv(self) -> str:
@@ -175,6 +183,7 @@ class RayRecord:
         out = {k: np.asarray(getattr(self, k)).tolist() for k in
                ("t", "dt", "position", "value", "sigma_t", "emission", "transmittance", "contribution", "radiance", "L",
                 "origin", "direction", "background")}
-        out.update(T=float(self.T), t_enter=float(self.t_enter), t_exit=float(self.t_exit),
-                   terminated=bool(self.terminated), step=float(self.step), samples=len(self))
+        out.update(T=float(self.T) if np.ndim(self.T) == 0 else np.asarray(self.T).tolist(),
+                   t_enter=float(self.t_enter), t_exit=float(self.t_exit), terminated=bool(self.terminated),
+                   step=float(self.step), samples=len(self))
         return out

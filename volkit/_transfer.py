@@ -8,7 +8,23 @@ import numpy as np
 
 from ._errors import VolkitError
 
-__all__ = ["TransferFunction", "PRESETS"]
+__all__ = ["TransferFunction", "PRESETS", "rgb_extinction_error"]
+
+
+def rgb_extinction_error(transfer, reason: str) -> VolkitError:
+    """The refusal of a stage that cannot carry an RGB extinction: what the medium is, then ``reason`` (the stage, the fix).
+
+    Parameters
+    ----------
+    transfer : TransferFunction
+    reason : str
+
+    Returns
+    -------
+    VolkitError
+    """
+    return VolkitError(f"the transfer function {getattr(transfer, 'name', '?')!r} gives one extinction per RGB channel "
+                       f"(sigma_t of shape (n, 3), a tinting medium); {reason}")
 
 
 def _control_array(x, name: str, n: int, width: int | None) -> np.ndarray:
@@ -40,7 +56,10 @@ class TransferFunction:
 
     * ``sigma_t`` (shape ``values.shape``): the extinction coefficient in
       **1 / world unit** (not per sample, so the image does not change when
-      the step size does);
+      the step size does); or, for a *coloured* medium that tints what lies
+      behind it, one extinction per RGB channel (shape ``values.shape + (3,)``,
+      :attr:`rgb_extinction`): the marchers that carry it keep one
+      transmittance per channel, every other stage refuses it by name;
     * ``emission`` (shape ``values.shape + (3,)``): the volume radiance ``Lv``
       of the slides (RGB), the radiance a homogeneous slab of this material
       tends to when it becomes optically thick.
@@ -76,6 +95,7 @@ class TransferFunction:
         self.name = name
         self._albedo = albedo
         self.points = None  # control points (values, sigma_t, emission) when built from points
+        self._rgb = None  # whether sigma_t is per channel (rgb_extinction), found on first use
 
     @classmethod
     def from_points(cls, values, sigma_t, emission, name: str = "points", albedo=None) -> "TransferFunction":
@@ -84,7 +104,8 @@ class TransferFunction:
         Parameters
         ----------
         values : (n,) strictly increasing data values, n >= 2
-        sigma_t : (n,) extinction (1/world unit) at each control point, >= 0
+        sigma_t : (n,) or (n, 3) extinction (1/world unit) at each control point, >= 0; (n, 3) gives one
+            extinction per RGB channel (a tinting medium, :attr:`rgb_extinction`)
         emission : (n, 3) or (n,) radiance at each control point, >= 0
         albedo : (n, 3) or (n,), optional, in [0, 1]
 
@@ -110,7 +131,7 @@ class TransferFunction:
                 f">= value[{k + 1}]={v[k + 1]:g}: sort them (and merge duplicates)"
             )
         n = v.size
-        s = _control_array(sigma_t, "sigma_t", n, None)
+        s = _control_array(sigma_t, "sigma_t", n, 3 if np.ndim(sigma_t) == 2 else None)
         e = _control_array(emission, "emission", n, 3)
         a = None
         if albedo is not None:
@@ -120,7 +141,7 @@ class TransferFunction:
 
         def func(x):
             x = np.asarray(x, dtype=np.float64)
-            sig = np.interp(x, v, s)
+            sig = np.interp(x, v, s) if s.ndim == 1 else np.stack([np.interp(x, v, s[:, c]) for c in range(3)], axis=-1)
             emi = np.stack([np.interp(x, v, e[:, c]) for c in range(3)], axis=-1)
             return sig, emi
 
@@ -206,10 +227,11 @@ class TransferFunction:
         return sig, emi
 
     def _check_output(self, values, sig, emi):
-        if sig.shape != values.shape or emi.shape != values.shape + (3,):
+        if sig.shape not in (values.shape, values.shape + (3,)) or emi.shape != values.shape + (3,):
             raise VolkitError(
                 f"transfer function {self.name!r} returned shapes sigma_t {sig.shape}, emission {emi.shape} for values "
-                f"of shape {values.shape}; expected {values.shape} and {values.shape + (3,)}"
+                f"of shape {values.shape}; expected {values.shape} (or {values.shape + (3,)}, one extinction per RGB "
+                f"channel) and {values.shape + (3,)}"
             )
         if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(emi))):
             raise VolkitError(f"transfer function {self.name!r} returned NaN or inf; it must be finite for every value")
@@ -218,6 +240,20 @@ class TransferFunction:
                 f"transfer function {self.name!r} returned negative sigma_t or emission (min {min(sig.min(), emi.min()):.3g}); "
                 "extinction and radiance are >= 0: clip them (np.maximum(x, 0))"
             )
+
+    @property
+    def rgb_extinction(self) -> bool:
+        """True when ``sigma_t`` has one value per RGB channel (a coloured medium that tints what lies behind it).
+
+        Control points: the shape of their ``sigma_t``; an analytic function: the shape it returns at the domain's
+        ends (evaluated once).
+        """
+        if self._rgb is None:
+            if self.points is not None:
+                self._rgb = self.points[1].ndim == 2
+            else:
+                self._rgb = self(np.asarray(self.domain))[0].ndim == 2
+        return self._rgb
 
     @property
     def scatters(self) -> bool:
@@ -240,7 +276,9 @@ class TransferFunction:
 
         Returns an ``(n, 4)`` float64 array of ``(sigma_t, r, g, b)``: the 1-D
         texture the GPU renderer uploads. Sampling it with linear filtering
-        at texel centres reproduces :meth:`tabulate` ``(n)`` exactly.
+        at texel centres reproduces :meth:`tabulate` ``(n)`` exactly. With an
+        RGB extinction (:attr:`rgb_extinction`) it is ``(n, 6)``:
+        ``(sigma_r, sigma_g, sigma_b, r, g, b)``, the extinction first as always.
         """
         if int(n) < 2:
             raise VolkitError(f"table size must be >= 2, got {n}")
@@ -258,7 +296,8 @@ class TransferFunction:
         t = self.table(n)
         x = np.linspace(self.domain[0], self.domain[1], int(n))
         albedo = self.albedo(x) if self.scatters else None
-        return TransferFunction.from_points(x, t[:, 0], t[:, 1:], name=f"{self.name}[{int(n)}]", albedo=albedo)
+        sigma = t[:, :3] if t.shape[1] == 6 else t[:, 0]  # the RGB extinction's three columns
+        return TransferFunction.from_points(x, sigma, t[:, -3:], name=f"{self.name}[{int(n)}]", albedo=albedo)
 
     def __repr__(self) -> str:
         return f"TransferFunction(name={self.name!r}, domain={self.domain})"

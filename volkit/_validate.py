@@ -28,7 +28,8 @@ __all__ = ["SIGNATURES", "stage_name", "probe_points", "check_stages", "check_ma
 
 SIGNATURES = {
     "reconstruct": "reconstruct(volume, points) -> values, shape points.shape[:-1] (+ (channels,) for a multi-channel volume)",
-    "classify": "classify(volume, transfer, points, reconstruct) -> (value, sigma_t, emission), shapes (N,), (N,), (N, 3)",
+    "classify": ("classify(volume, transfer, points, reconstruct) -> (value, sigma_t, emission), shapes (N,), (N,) "
+                 "(or (N, 3): one extinction per RGB channel), (N, 3)"),
     "march": ("march(field, origins, directions, t_enter, t_exit, step, background, *, threshold, jitter, record) "
               "-> MarchResult (radiance (N, 3), transmittance (N,), samples (N,), depth (N,))"),
 }
@@ -131,7 +132,8 @@ def check_stages(volume, transfer, reconstruct, classify, march=None, *, classif
 
     Returns
     -------
-    None
+    bool
+        True when the classification gives one extinction per RGB channel (``sigma_t`` of shape ``(N, 3)``).
         Raises :class:`volkit.VolkitError` on the first stage that does not meet its contract.
     """
     points = probe_points(volume)
@@ -141,7 +143,7 @@ def check_stages(volume, transfer, reconstruct, classify, march=None, *, classif
     _check_values("reconstruct", reconstruct, "values", values, points, [(n,)] if channels == 1 else [(n, channels)])
     _check_callable(classify, "classify", (volume, transfer, points, reconstruct))
     try:
-        _check_classify(classify, volume, transfer, points, reconstruct)
+        rgb = _check_classify(classify, volume, transfer, points, reconstruct)
     except VolkitError as exc:
         if channels > 1 and isinstance(classify_arg, str):  # a library classifier on a multi-channel volume
             raise VolkitError(
@@ -156,6 +158,7 @@ def check_stages(volume, transfer, reconstruct, classify, march=None, *, classif
         o, d = points[:1], np.array([[0.0, 0.0, 1.0]])
         _check_callable(march, "march", (None, o, d, np.zeros(1), np.ones(1), 1.0, np.zeros(3)),
                         dict(threshold=0.0, jitter=None))
+    return rgb
 
 
 def _check_classify(classify, volume, transfer, points, reconstruct):
@@ -166,8 +169,9 @@ def _check_classify(classify, volume, transfer, points, reconstruct):
         raise VolkitError(f"classify stage {stage_name(classify)} returned {got}; expected {SIGNATURES['classify']}")
     value, sigma_t, emission = out
     _check_values("classify", classify, "value", value, points, [(n,)])
-    _check_values("classify", classify, "sigma_t", sigma_t, points, [(n,)], nonnegative=True)
+    sigma_t = _check_values("classify", classify, "sigma_t", sigma_t, points, [(n,), (n, 3)], nonnegative=True)
     _check_values("classify", classify, "emission", emission, points, [(n, 3)])
+    return sigma_t.ndim == 2
 
 
 def check_march_result(res, n: int, march) -> None:
@@ -192,19 +196,21 @@ def check_march_result(res, n: int, march) -> None:
     shapes = {"radiance": (n, 3), "transmittance": (n,), "samples": (n,), "depth": (n,)}
     for key, shape in shapes.items():
         got = np.shape(getattr(res, key))
-        if got != shape:
+        if got != shape and not (key == "transmittance" and got == (n, 3)):  # (n, 3): an RGB extinction
             raise VolkitError(f"march stage {stage_name(march)} returned {key} of shape {got} for {n} rays; "
                               f"expected {shape}: {SIGNATURES['march']}")
     L = np.asarray(res.radiance, dtype=np.float64)
     T = np.asarray(res.transmittance, dtype=np.float64)
-    bad = ~np.isfinite(L).all(axis=1) | ~np.isfinite(T)
+    Tc = T.reshape(n, -1)  # an RGB extinction's (n, 3): every channel checked
+    bad = ~np.isfinite(L).all(axis=1) | ~np.isfinite(Tc).all(axis=1)
     if bad.any():
         i = int(np.argmax(bad))
         raise VolkitError(f"march stage {stage_name(march)} returned non-finite values (NaN or inf) for ray {i} of the chunk "
-                          f"(L = {L[i].tolist()}, T = {T[i]}); a stage returned a non-finite value")
-    out = (T < 0) | (T > 1 + 1e-9)  # exp(-tau) products with tau >= 0 stay in [0, 1]; 1e-9 absorbs rounding
+                          f"(L = {L[i].tolist()}, T = {T[i].tolist()}); a stage returned a non-finite value")
+    out = ((Tc < 0) | (Tc > 1 + 1e-9)).any(axis=1)  # exp(-tau) products with tau >= 0 stay in [0, 1]; 1e-9: rounding
     if out.any():
         i = int(np.argmax(out))
-        raise VolkitError(f"march stage {stage_name(march)} returned transmittance T = {T[i]:.6g} for ray {i} of the "
+        worst = Tc[i][np.argmax(np.abs(Tc[i] - 0.5))]
+        raise VolkitError(f"march stage {stage_name(march)} returned transmittance T = {worst:.6g} for ray {i} of the "
                           "chunk; T lies in [0, 1] (T > 1 means some sample had sigma_t < 0: clip the classification's "
                           "sigma_t with np.maximum(s, 0))")

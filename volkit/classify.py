@@ -5,7 +5,10 @@ A classification function has the signature::
     classify(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)
 
 with ``value`` and ``sigma_t`` of shape ``points.shape[:-1]`` and ``emission``
-of shape ``points.shape[:-1] + (3,)``. Two references (slide 25):
+of shape ``points.shape[:-1] + (3,)``; a coloured medium's ``sigma_t`` may have
+one value per RGB channel, shape ``points.shape[:-1] + (3,)``
+(:attr:`volkit.TransferFunction.rgb_extinction`: ``post`` passes it through,
+``pre`` refuses it). Two references (slide 25):
 
 ``post``
     Post-classification: reconstruct the data value at the point, then
@@ -44,7 +47,7 @@ import numpy as np
 
 import volkit.registry as registry
 from ._errors import VolkitError
-from ._transfer import TransferFunction
+from ._transfer import TransferFunction, rgb_extinction_error
 from ._transfer2d import TransferFunction2D
 from ._volume import Volume
 from .reconstruct import gradient_volume
@@ -67,7 +70,7 @@ def post(volume: Volume, transfer: TransferFunction, points, reconstruct):
     Returns
     -------
     value : (M,) reconstructed data value
-    sigma_t : (M,) extinction
+    sigma_t : (M,) extinction, or (M, 3) for an RGB extinction (:attr:`TransferFunction.rgb_extinction`)
     emission : (M, 3) volume radiance ``Lv``
     """
     value = reconstruct(volume, points)
@@ -164,6 +167,9 @@ def classified_volume(volume: Volume, transfer: TransferFunction) -> Volume:
     Volume
         Four channels ``(sigma_t, r, g, b)`` per node (cached per volume and transfer function).
     """
+    if transfer.rgb_extinction:
+        raise rgb_extinction_error(transfer, "pre-classification (classify='pre') stores one extinction per voxel: "
+                                   "use classify='post'")
     per_volume = _CLASSIFIED.setdefault(volume, {})
     key = id(transfer)
     hit = per_volume.get(key)

@@ -44,6 +44,15 @@ Reference marchers:
     One interval over the whole chord: exact for a homogeneous medium
     (Beer's law, slides 30-31), wrong otherwise.
 
+Coloured extinction: a field whose ``sigma_t`` has one value per RGB channel
+(shape ``(M, 3)``, :attr:`volkit.TransferFunction.rgb_extinction`; flagged
+``field.rgb_extinction = True`` by the render) makes the reference marchers
+keep one transmittance per channel, ``T_c *= exp(-sigma_c dt)`` and
+``L_c += T_c (1 - b_c) Lv_c``: the medium tints what lies behind it.
+``MarchResult.transmittance`` is then ``(N, 3)``, and early termination tests
+the largest channel, ``max_c T_c < threshold`` (so the bias bound below holds
+for every channel).
+
 Early ray termination (slide 42): after ``T *= b``, if ``T < threshold`` the
 ray stops and returns ``L`` as it is, *without* the remaining volume and the
 background. This is biased: the dropped radiance is at most ``threshold``
@@ -74,9 +83,13 @@ __all__ = [
     "MARCHERS",
     "get_marcher",
     "DEFAULT_THRESHOLD",
+    "RGB_MARCHERS",
 ]
 
 DEFAULT_THRESHOLD = 1e-3
+#: The marchers that carry an RGB extinction (one transmittance per channel, module notes), on both engines
+#: (registry entries with ``rgb=True``); every other one refuses it by name (:func:`volkit._render.check_rgb_extinction`).
+RGB_MARCHERS = registry.names("march", rgb=True)
 _SLIVER = 1e-9  # remainders below this fraction of a step join the last interval
 _BLOCK = 32  # steps evaluated together per vectorized block
 
@@ -170,7 +183,7 @@ class MarchResult:
     """What a marcher returns for ``N`` rays."""
 
     radiance: np.ndarray  # (N, 3) radiance reaching the origin, background included
-    transmittance: np.ndarray  # (N,) transmittance of the marched part of the ray
+    transmittance: np.ndarray  # (N,) transmittance of the marched part of the ray; (N, 3) for an RGB extinction
     samples: np.ndarray  # (N,) number of samples taken (diagnostics)
     terminated: np.ndarray  # (N,) True where early termination stopped the ray
     depth: np.ndarray  # (N,) ray parameter where marching stopped (t_exit, or the termination point)
@@ -207,17 +220,19 @@ def composite(T, sigma_t, dt):
 
     Parameters
     ----------
-    T : (N,) transmittance in front of the block
-    sigma_t : (N, K) extinction of each sample
+    T : (N,) transmittance in front of the block; (N, 3) for an RGB extinction
+    sigma_t : (N, K) extinction of each sample; (N, K, 3) for an RGB extinction (one per channel)
     dt : (N, K) interval lengths (0 past a ray's last interval)
 
     Returns
     -------
-    weight : (N, K)
+    weight : (N, K), or (N, K, 3) per channel
         ``T_before (1 - b)`` of each sample: its share of the radiance ``Lv``.
-    t_after : (N, K)
+    t_after : (N, K), or (N, K, 3) per channel
         The transmittance after each sample.
     """
+    if np.ndim(sigma_t) == 3:  # an RGB extinction: the same recurrence per channel
+        dt = dt[..., None]
     b = np.exp(-(sigma_t * dt))
     t_after = T[:, None] * np.cumprod(b, axis=1)
     t_before = np.concatenate([T[:, None], t_after[:, :-1]], axis=1)
@@ -234,7 +249,8 @@ def terminate(t_after, valid, threshold):
 
     Parameters
     ----------
-    t_after : (N, K) transmittance after each sample (:func:`composite`)
+    t_after : (N, K) transmittance after each sample (:func:`composite`); (N, K, 3) per channel, where the
+        largest channel is tested
     valid : (N, K) bool, the samples that exist (inside each ray's intervals)
     threshold : float, 0 disables termination
 
@@ -249,6 +265,8 @@ def terminate(t_after, valid, threshold):
     """
     if not threshold > 0.0:
         return valid, np.zeros(len(t_after), dtype=bool), np.zeros(len(t_after), dtype=np.int64)
+    if np.ndim(t_after) == 3:  # RGB: the ray stops when every channel is below the threshold
+        t_after = t_after.max(axis=-1)
     below = (t_after < threshold) & valid
     earlier = (np.cumsum(below, axis=1) - below) > 0
     return valid & ~earlier, below.any(axis=1), np.argmax(below, axis=1)
@@ -274,7 +292,8 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
     if rule == "single":
         n = np.minimum(n, 1)
     L = np.zeros((n_rays, 3))
-    T = np.ones(n_rays)
+    rgb = bool(getattr(field, "rgb_extinction", False))  # one transmittance per channel (module notes)
+    T = np.ones((n_rays, 3)) if rgb else np.ones(n_rays)
     taken = np.zeros(n_rays, dtype=np.int64)
     terminated = np.zeros(n_rays, dtype=bool)
     depth = np.where(n > 0, tx, te)
@@ -313,7 +332,7 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
         if rule == "trapezoid":  # average the interval's two ends
             edges = np.concatenate([start, end], axis=1)
             v_, s_, e_ = evaluate((oa + edges[..., None] * da).reshape(-1, 3), da, 2 * kb)
-            v_, s_, e_ = v_.reshape(m, 2 * kb), s_.reshape(m, 2 * kb), e_.reshape(m, 2 * kb, 3)
+            v_, s_, e_ = v_.reshape(m, 2 * kb), s_.reshape(m, 2 * kb, *np.shape(s_)[1:]), e_.reshape(m, 2 * kb, 3)
             val = 0.5 * (v_[:, :kb] + v_[:, kb:])
             sig = 0.5 * (s_[:, :kb] + s_[:, kb:])
             emi = 0.5 * (e_[:, :kb] + e_[:, kb:])
@@ -333,14 +352,26 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             evaluated_samples[0] += int(occ.sum())
         else:
             v_, s_, e_ = evaluate(pts.reshape(-1, 3), da, kb)
-            val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb), e_.reshape(m, kb, 3)
+            val, sig, emi = v_.reshape(m, kb), s_.reshape(m, kb, *np.shape(s_)[1:]), e_.reshape(m, kb, 3)
+        if sig.ndim == 3 and not rgb:  # an RGB extinction from a field that did not say so (a direct call)
+            if k0:
+                raise VolkitError("march: the field returned an RGB extinction (sigma_t of shape (M, 3)) after scalar "
+                                  "ones; a field gives one kind for every point (flag it field.rgb_extinction = True)")
+            rgb, T = True, np.ones((n_rays, 3))
+        if rgb and sig.ndim == 2:  # a grey sample of a coloured field: the same extinction in every channel
+            sig = np.repeat(sig[..., None], 3, axis=-1)
         weight, t_after = composite(T[active], sig, dt)
         include, stop, first = terminate(t_after, valid, threshold)
-        weight = np.where(include, weight, 0.0)  # T (1 - b) of each sample up to the terminating one
-        L[active] += np.matmul(weight[:, None, :], emi)[:, 0, :]  # sum_k weight_k Lv_k, per channel
-        taken[active] += include.sum(axis=1)
         rows = np.arange(len(active))
-        T[active] = np.where(stop, t_after[rows, first], t_after[:, -1])
+        if rgb:
+            weight = np.where(include[..., None], weight, 0.0)  # per channel: T_c (1 - b_c)
+            L[active] += np.sum(weight * emi, axis=1)
+            T[active] = np.where(stop[:, None], t_after[rows, first], t_after[:, -1])
+        else:
+            weight = np.where(include, weight, 0.0)  # T (1 - b) of each sample up to the terminating one
+            L[active] += np.matmul(weight[:, None, :], emi)[:, 0, :]  # sum_k weight_k Lv_k, per channel
+            T[active] = np.where(stop, t_after[rows, first], t_after[:, -1])
+        taken[active] += include.sum(axis=1)
         if stop.any():
             terminated[active[stop]] = True
             depth[active[stop]] = end[rows, first][stop]
@@ -353,18 +384,19 @@ def _march(rule, field, origins, directions, t_enter, t_exit, step, background, 
             rec["sigma_t"].append(sig[0][sel])
             rec["emission"].append(emi[0][sel])
             rec["transmittance"].append(t_after[0][sel])
-            rec["contribution"].append(weight[0][sel, None] * emi[0][sel])
+            rec["contribution"].append((weight[0][sel] if rgb else weight[0][sel, None]) * emi[0][sel])
         k0 += block
         keep = ~stop & (k0 < n[active])
         active = active[keep]
 
-    L += np.where(terminated, 0.0, T)[:, None] * bg
+    L += (np.where(terminated[:, None], 0.0, T) if rgb else np.where(terminated, 0.0, T)[:, None]) * bg
     result = MarchResult(L, T, taken, terminated, depth)
     if occupied is not None:
         result.evaluated = evaluated_samples[0]
     if record:
         r = {key: np.concatenate(parts) if parts else np.zeros((0,)) for key, parts in rec.items()}
-        for key, width in (("position", 3), ("emission", 3), ("contribution", 3)):
+        for key, width in (("position", 3), ("emission", 3), ("contribution", 3)) + (
+                (("sigma_t", 3), ("transmittance", 3)) if rgb else ()):
             r[key] = r[key].reshape(-1, width)
         r["radiance"] = np.cumsum(r["contribution"], axis=0)
         result.record = r

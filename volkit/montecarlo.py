@@ -62,6 +62,7 @@ from ._camera import check_image_size
 from ._errors import VolkitError, check_seed
 from ._majorant import majorant, reconstructed_range
 from ._scene import Image, Scene
+from ._transfer import rgb_extinction_error
 
 __all__ = [
     "majorant",
@@ -488,6 +489,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         raise VolkitError("spp and max_bounces must be >= 1")
     seed = check_seed(seed)
     planes = _clip.clip_planes(clip)
+    if scene.volume.channels == 1 and getattr(scene.transfer, "rgb_extinction", False):
+        raise rgb_extinction_error(scene.transfer, "the path tracer samples free flights against one extinction: "
+                                   "render it with volkit.render(march='front_to_back') or give it a scalar sigma_t")
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 

@@ -94,6 +94,9 @@ class Entry:
         Offered as a button in the explorer (:mod:`volkit.gpu.explore`; a GPU twin and, for a factory, a preset).
     summary : str
         One line for help texts.
+    rgb : bool
+        A marcher that carries an RGB extinction (one transmittance per channel, :mod:`volkit.march`), on both
+        engines; the others refuse it (:func:`volkit._render.check_rgb_extinction`).
     """
 
     kind: str
@@ -104,6 +107,7 @@ class Entry:
     preset: str | None = None
     explore: bool = False
     summary: str = ""
+    rgb: bool = False
 
     def load(self):
         """The object at :attr:`target` (imported on first use).
@@ -171,10 +175,12 @@ ENTRIES = (
     _e("classify", "post2d", "volkit.classify:post2d", "classify_post2d.glsl",
        summary="2D transfer function of value and gradient magnitude (Kniss et al. 2001)"),
     _e("classify", "labels", "volkit.labels:labels", "classify_labels.glsl", summary="label volumes: the label of the largest interpolated indicator"),
-    _e("march", "front_to_back", "volkit.march:front_to_back", "march_midpoint.glsl", explore=True, summary="midpoint rule (slide 36)"),
-    _e("march", "left_riemann", "volkit.march:left_riemann", "march_left_riemann.glsl", summary="left Riemann sum"),
-    _e("march", "trapezoid", "volkit.march:trapezoid", "march_trapezoid.glsl", summary="trapezoid rule"),
-    _e("march", "closed_form", "volkit.march:closed_form", "march_closed_form.glsl", summary="Beer's law over the chord"),
+    _e("march", "front_to_back", "volkit.march:front_to_back", "march_midpoint.glsl", explore=True, summary="midpoint rule (slide 36)",
+       rgb=True),
+    _e("march", "left_riemann", "volkit.march:left_riemann", "march_left_riemann.glsl", summary="left Riemann sum", rgb=True),
+    _e("march", "trapezoid", "volkit.march:trapezoid", "march_trapezoid.glsl", summary="trapezoid rule", rgb=True),
+    _e("march", "closed_form", "volkit.march:closed_form", "march_closed_form.glsl", summary="Beer's law over the chord",
+       rgb=True),
     _e("march", "adaptive", "volkit.accel:Adaptive", "march_adaptive.glsl", factory=True, preset="volkit.accel:Adaptive.preset", explore=True,
        summary="step grows as T falls"),
     _e("march", "stored_steps", "volkit.accel:StoredSteps", "march_stored.glsl", factory=True,

@@ -34,6 +34,7 @@ from ._camera import check_image_size
 from ._errors import VolkitError
 from ._oblique import require_axis_aligned as _require_axis_aligned
 from ._scene import Image, Scene
+from ._transfer import rgb_extinction_error
 from .classify import classified_volume
 
 __all__ = ["render", "project", "sheets"]
@@ -163,6 +164,9 @@ def render(scene, width=128, height=128, *, footprint=FOOTPRINT_SIGMA, backend="
     -------
     Image
     """
+    if isinstance(scene, Scene) and scene.volume.channels == 1 and getattr(scene.transfer, "rgb_extinction", False):
+        raise rgb_extinction_error(scene.transfer, "splatting composites one opacity per splat: render it with "
+                                   "volkit.render(march='front_to_back') or give it a scalar sigma_t")
     if backend == "gpu":  # the GPU engine, by name: a stage module imports no engine
         return registry.engine("gpu").splat(scene, width, height, footprint=footprint)
     if backend != "cpu":

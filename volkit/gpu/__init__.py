@@ -221,6 +221,11 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     with Lambert or Blinn-Phong BRDFs, the chord of each ray clipped at its first hit;
     the path tracer sees them too (diffuse bounces); the projections refuse them.
 
+    A coloured medium (sigma_t per RGB channel, :attr:`volkit.TransferFunction.rgb_extinction`)
+    is marched as on the CPU with one transmittance per channel (``glsl/extinction_rgb.glsl``)
+    by ``front_to_back``, ``left_riemann``, ``trapezoid`` and ``closed_form`` under post-classification;
+    ``transmittance`` is then (H, W, 3). What cannot carry it refuses it by name.
+
     Returns
     -------
     volkit.Image

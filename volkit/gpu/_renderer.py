@@ -17,9 +17,10 @@ import volkit.registry as registry
 from .._camera import check_image_size
 from .._oblique import require_axis_aligned
 from .._errors import VolkitError, check_positive, check_seed, check_threshold
-from .._render import resolve_shading, _thickest, is_homogeneous, resolve_march, resolve_step
+from .._render import resolve_shading, _thickest, check_rgb_extinction, is_homogeneous, resolve_march, resolve_step
 from .._scene import Image, Scene
 from .._surfaces import Mesh, Plane
+from .._transfer import rgb_extinction_error
 from .._volume import Volume
 from .._transfer2d import GRADIENT_TEXELS as _GRADIENT_TEXELS, VALUE_TEXELS as _VALUE_TEXELS
 from ..classify import check_transfer, classified_volume, emission_bound, weighted_volume
@@ -109,6 +110,7 @@ SAMPLERS = {
     "u_labels": lambda r, scene, fmt: r.labels_texture(scene.volume),
     "u_gradient": lambda r, scene, fmt: r.gradient_texture(scene.volume, fmt),
     "u_transfer2d": lambda r, scene, fmt: r.table2d_texture(scene.transfer),
+    "u_extinction": lambda r, scene, fmt: r.extinction_texture(scene.transfer),
 }
 
 
@@ -319,7 +321,7 @@ class Renderer:
             # texels j0 - 1 .. j1 + 1 around the value range (one texel of slack for float32 rounding)
             j0 = np.clip(np.floor(f(ranges[0])).astype(np.int64) - 1, 0, TABLE_SIZE - 1)
             j1 = np.clip(np.ceil(f(ranges[1])).astype(np.int64) + 1, 0, TABLE_SIZE - 1)
-            nonzero = np.concatenate([[0], np.cumsum(table[:, 0] > 0)])
+            nonzero = np.concatenate([[0], np.cumsum((table[:, :-3] > 0).any(axis=1))])  # any channel's extinction
             occupied = nonzero[j1 + 1] - nonzero[j0] > 0
         data = np.ascontiguousarray((occupied * 255).astype(np.uint8).transpose(2, 1, 0))
         tex = self._texture3d(data, 1, "nu1")
@@ -373,7 +375,10 @@ class Renderer:
         hit = self.tables.get(key, (transfer,))
         if hit is not None:
             return hit
-        table = transfer.table(n).astype(np.float32)
+        table = transfer.table(n)
+        if table.shape[1] == 6:  # an RGB extinction: (largest sigma, r, g, b) here, the three in extinction_texture
+            table = np.column_stack([table[:, :3].max(axis=1), table[:, 3:]])
+        table = table.astype(np.float32)
         tex = self.ctx.texture((n, 1), 4, np.ascontiguousarray(table).tobytes(), dtype="f4")
         tex.repeat_x = tex.repeat_y = False
         import moderngl
@@ -419,6 +424,19 @@ class Renderer:
             grad = _reconstruct.gradient_volume(quantize(volume, volume_format)).data.astype(np.float32)
             tex = self.volumes.put(key, self._texture3d(np.ascontiguousarray(grad.transpose(2, 1, 0, 3)), 3, "f4"), (volume,))
         return tex
+
+    def extinction_texture(self, transfer, n=TABLE_SIZE):
+        """An RGB extinction's table, ``(sigma_r, sigma_g, sigma_b, 0)`` on the n table nodes (extinction_rgb.glsl)."""
+        key = ("extinction", id(transfer), n)
+        hit = self.tables.get(key, (transfer,))
+        if hit is not None:
+            return hit
+        table = transfer.table(n)
+        sigma = table[:, :3] if table.shape[1] == 6 else np.repeat(table[:, :1], 3, axis=1)
+        data = np.concatenate([sigma, np.zeros((n, 1))], axis=1).astype(np.float32)
+        tex = self.ctx.texture((n, 1), 4, np.ascontiguousarray(data).tobytes(), dtype="f4")
+        tex.repeat_x = tex.repeat_y = False
+        return self.tables.put(key, tex, (transfer,))
 
     def albedo_texture(self, transfer, n=TABLE_SIZE):
         """The scattering albedo on the transfer function's table nodes, an n x 1 RGBA texture."""
@@ -538,8 +556,8 @@ class Renderer:
         tex.repeat_x = tex.repeat_y = tex.repeat_z = False
         return tex
 
-    def target(self, width, height, diagnostics):
-        key = (width, height, diagnostics)
+    def target(self, width, height, diagnostics, transmittance=False):
+        key = (width, height, diagnostics) + (("rgb",) if transmittance else ())
         hit = self.targets.get(key)
         if hit is not None:
             return hit
@@ -548,7 +566,9 @@ class Renderer:
             raise GPUError(f"image {width}x{height} exceeds this GPU's render-target limit {limit}; render smaller tiles")
         color = self.ctx.renderbuffer((width, height), 4, dtype="f4")
         attachments = [color]
-        if diagnostics:
+        if diagnostics or transmittance:
+            attachments.append(self.ctx.renderbuffer((width, height), 4, dtype="f4"))
+        if transmittance:  # an RGB extinction's T per channel (extinction_rgb.glsl)
             attachments.append(self.ctx.renderbuffer((width, height), 4, dtype="f4"))
         fbo = self.ctx.framebuffer(color_attachments=attachments)
         return self.targets.put(key, (fbo, *attachments))
@@ -601,6 +621,7 @@ class Renderer:
         width, height = check_image_size(width, height)
         check_transfer(scene.transfer, classify)  # a 2D transfer function takes post2d, and post2d only it
         row, params = self.marcher(march, scene, reconstruct, classify, seed, hardware_filter)
+        rgb = self.coloured(scene, row, classify, shading, slots)
         shading = self.shading(shading, row, classify)
         lit = False if shading is not None else self.lighting(row, scene, reconstruct, classify, hardware_filter)
         surfaces = self.surfacing(row, scene)
@@ -615,7 +636,8 @@ class Renderer:
         planes = self.clipping(clip, row, reconstruct)
         prog, vao = self.program(snippets, row, (("VOLKIT_SKIP_EMPTY",) if skip else ()) + (("VOLKIT_LIGHTS",) if lit else ())
                                  + (("VOLKIT_SURFACES",) if surfaces else ()) + (("VOLKIT_CLIP",) if planes else ())
-                                 + (("VOLKIT_PHONG",) if shading is not None else ()))
+                                 + (("VOLKIT_PHONG",) if shading is not None else ())
+                                 + (("VOLKIT_RGB_EXTINCTION",) if rgb else ()))
         values, textures = self.inputs(prog, scene, width, height, step, threshold, seed, volume_format, skip)
         for more in (row.uniforms(self, scene, params, step), _clip_uniforms(planes),
                      self.phong_inputs(scene, shading, volume_format) if shading is not None else ({}, {}),
@@ -631,7 +653,7 @@ class Renderer:
         # the second target: diagnostics, the path tracer's moments, or a projection's values
         second = bool(diagnostics) or row.moments or row.value
         t_setup = time.perf_counter()
-        rad, diag = self.draw(prog, vao, values, textures, width, height, second)
+        rad, diag, trans = self.draw(prog, vao, values, textures, width, height, second, rgb)
         t_draw = time.perf_counter()
         info = dict(step=step, setup_seconds=t_setup - t0, draw_seconds=t_draw - t_setup, skip_empty=skip is not None,
                     backend="gpu", threshold=threshold, seed=seed, reconstruct=_label(reconstruct),
@@ -642,7 +664,7 @@ class Renderer:
             info["clip"] = [(p.normal, p.offset) for p in planes]
         if shading is not None:
             info["shading"] = shading.__name__
-        img = _image(rad, diag, row, params, bool(diagnostics), post_fn, info)
+        img = _image(rad, diag, row, params, bool(diagnostics), post_fn, info, trans)
         img.info.update(seconds=time.perf_counter() - t0, read_seconds=time.perf_counter() - t_draw)
         return img
 
@@ -675,6 +697,34 @@ class Renderer:
                        lit=bool(getattr(scene, "lit", False)))
         row.check(params, options)
         return row, params
+
+    @staticmethod
+    def coloured(scene, row, classify, shading, slots) -> bool:
+        """Whether the medium has an RGB extinction (``VOLKIT_RGB_EXTINCTION``); refuses, by name, what cannot carry it.
+
+        The CPU's refusals (:func:`volkit._render.check_rgb_extinction`), and the slots whose scalar contract
+        would be bypassed (a custom classify, transfer or composite).
+
+        Parameters
+        ----------
+        scene : volkit.Scene
+        row : GPUMarcher
+        classify : str
+        shading : as for :func:`volkit.gpu.render`
+        slots : dict or None
+
+        Returns
+        -------
+        bool
+        """
+        if not getattr(scene.transfer, "rgb_extinction", False):  # (a 2D transfer function has none)
+            return False
+        check_rgb_extinction(scene, row.name, classify, shading)
+        custom = sorted(set(user_snippets(slots)) & {"classify", "transfer", "composite"})
+        if custom:
+            raise rgb_extinction_error(scene.transfer, f"a custom {custom[0]!r} slot has the scalar contract (one "
+                                       "sigma_t, one T); render it with the shipped slots or a scalar sigma_t")
+        return True
 
     @staticmethod
     def lighting(row, scene, reconstruct, classify, hardware_filter) -> bool:
@@ -944,7 +994,7 @@ class Renderer:
         if shadow_step is not None:
             self.check_loop_budget(scene, width, height, step, shadow_step)
 
-    def draw(self, prog, vao, values, textures, width, height, second):
+    def draw(self, prog, vao, values, textures, width, height, second, third=False):
         """Set the uniforms, bind the textures, draw the full-screen triangle and read the targets back.
 
         Returns
@@ -953,8 +1003,11 @@ class Renderer:
             Rows from the top: (L.r, L.g, L.b, T).
         second : ndarray (height, width, 4) float32 or None
             The second target (diagnostics or moments), when ``second``.
+        third : ndarray (height, width, 4) float32 or None
+            An RGB extinction's transmittance per channel (``third``; ``second`` is then read too).
         """
-        fbo = self.target(width, height, bool(second))
+        second = bool(second) or bool(third)
+        fbo = self.target(width, height, second, bool(third))
         for name, value in values.items():
             if name in prog:
                 prog[name].value = value
@@ -973,7 +1026,7 @@ class Renderer:
             data = fbo[0].read(components=4, attachment=attachment, dtype="f4")
             return np.frombuffer(data, dtype=np.float32).reshape(height, width, 4)[::-1]
 
-        return read(0), (read(1) if second else None)
+        return read(0), (read(1) if second else None), (read(2) if third else None)
 
 
 def _light_row(light):
@@ -1038,10 +1091,14 @@ def _diagnostics(diag):
             int(diag[..., 3].astype(np.int64).sum()))
 
 
-def _image(rad, diag, row, params, diagnostics, post_fn, info) -> Image:
-    """The Image of the read-back targets (``info`` completed with what they hold)."""
+def _image(rad, diag, row, params, diagnostics, post_fn, info, transmittance=None) -> Image:
+    """The Image of the read-back targets (``info`` completed with what they hold); ``transmittance``: T per channel."""
     L, T = _radiance(rad)
-    height, width = T.shape
+    if transmittance is not None:  # an RGB extinction (extinction_rgb.glsl): (height, width, 3)
+        T = np.asarray(transmittance[..., :3], dtype=np.float64)
+        if not np.all(np.isfinite(T)):
+            raise VolkitError("GPU render produced non-finite transmittance; a shader slot returned NaN or inf")
+    height, width = T.shape[:2]
     if row.moments:  # the path tracer: the alpha channel counts the samples each pixel completed
         samples, depth, terminated, evaluated = _no_diagnostics(height, width)
         info.update(_path_info(L, diag, params), done=T.astype(np.int64), backend="gpu-montecarlo", diagnostics=False)

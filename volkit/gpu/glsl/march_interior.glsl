@@ -15,9 +15,9 @@
 // straddle bricks). Marches k = 0 .. n-2 and returns the next k for the general
 // loop (n - 1), or, with stopped = true, the interval after the one that stopped
 // the ray. taken/evaluated count as in main().
-int march_interior(int n, float uj, vec3 g_enter, vec3 dg, inout vec3 L, inout float T,
+int march_interior(int n, float uj, vec3 g_enter, vec3 dg, inout vec3 L, inout SPECTRUM T,
                    inout int taken, inout int evaluated, out bool stopped) {
-    float sigma_t;
+    SPECTRUM sigma_t;
     vec3 Lv;
     g_interior = true;
     stopped = false;
@@ -42,7 +42,7 @@ int march_interior(int n, float uj, vec3 g_enter, vec3 dg, inout vec3 L, inout f
             }
 #endif
             vec3 L0 = L;
-            float T0 = T;
+            SPECTRUM T0 = T;
             sample_at(g_enter + (float(k) + half_u) * dgs, k, 0, sigma_t, Lv);
             composite(L, T, sigma_t, Lv, u_step);
             sample_at(g_enter + (float(k + 1) + half_u) * dgs, k + 1, 0, sigma_t, Lv);

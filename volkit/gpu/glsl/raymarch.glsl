@@ -34,8 +34,10 @@
 // empty-space skipping is on (shipped stages, midpoint rule),
 // VOLKIT_LIGHTS for lit scenes (single scattering with shadow rays),
 // VOLKIT_SURFACES for scenes with opaque surfaces (surfaces.glsl),
-// VOLKIT_CLIP for clipping planes (clip_planes.glsl) and VOLKIT_PHONG for
-// gradient shading (shade_phong.glsl).
+// VOLKIT_CLIP for clipping planes (clip_planes.glsl), VOLKIT_PHONG for
+// gradient shading (shade_phong.glsl) and VOLKIT_RGB_EXTINCTION for an
+// extinction per RGB channel (extinction_rgb.glsl: SPECTRUM, the type of
+// sigma_t and T in the shared loop, is then vec3, else float).
 
 uniform sampler3D u_volume;      // the scalar volume, texel (i, j, k) = node (i, j, k)
 uniform sampler3D u_volume_quad; // texel (i, j, k) = nodes (i|i+1, j|j+1, k) as (x, y, z, w), see reconstruct_trilinear.glsl
@@ -61,7 +63,7 @@ uniform vec3 u_background;       // radiance behind the volume
 uniform int u_use_jitter;        // 1 when the render has a seed
 uniform uint u_seed;
 
-layout(location = 0) out vec4 out_radiance;  // (L.r, L.g, L.b, T)
+layout(location = 0) out vec4 out_radiance;  // (L.r, L.g, L.b, T) (RGB extinction: T's largest channel)
 layout(location = 1) out vec4 out_diag;      // (samples taken, depth, terminated, samples evaluated)
 
 // Points this close outside the node-centred bounds (in voxels) count as
@@ -95,6 +97,8 @@ float reconstruct_volume(vec3 g) { return reconstruct(u_volume, g).r; }
 
 //@slot terminate
 
+//@include extinction_rgb.glsl
+
 //@include snap_nearest.glsl
 
 //@include intersect_box.glsl
@@ -116,12 +120,18 @@ vec3 g_background;
 
 // The classified volume at grid point g, the k-th interval's point "which"
 // (0 its midpoint, 1 its start, 2 its end); with lights, the light it scatters.
-void sample_at(vec3 g, int k, int which, out float sigma_t, out vec3 Lv) {
+void sample_at(vec3 g, int k, int which, out SPECTRUM sigma_t, out vec3 Lv) {
 #ifdef VOLKIT_SNAP_NEAREST
     g = snap_nearest(g, k, which);
 #endif
     float value;
+#ifdef VOLKIT_RGB_EXTINCTION
+    float sigma_any;
+    classify(g, value, sigma_any, Lv);
+    sigma_t = extinction_rgb(value);  // the extinction per channel (extinction_rgb.glsl)
+#else
     classify(g, value, sigma_t, Lv);
+#endif
 #ifdef VOLKIT_LIGHTS
     Lv = lit_radiance(g, value, sigma_t, Lv, g_ray_dir);
 #endif
@@ -138,9 +148,14 @@ int interval_count(float chord, float uj) {
 }
 
 // A marched ray's outputs: the background behind it unless it terminated, and the diagnostics.
-void finish(vec3 L, float T, int taken, int evaluated, bool stopped, float depth, out vec4 radiance, out vec4 diag) {
+void finish(vec3 L, SPECTRUM T, int taken, int evaluated, bool stopped, float depth, out vec4 radiance, out vec4 diag) {
     if (!stopped) L += T * g_background;
+#ifdef VOLKIT_RGB_EXTINCTION
+    radiance = vec4(L, spectrum_max(T));
+    out_transmittance = vec4(T, 0.0);  // the third target: T per channel
+#else
     radiance = vec4(L, T);
+#endif
     diag = vec4(float(taken), depth, stopped ? 1.0 : 0.0, float(evaluated));
 }
 
@@ -154,6 +169,7 @@ void finish(vec3 L, float T, int taken, int evaluated, bool stopped, float depth
 //   int  rule_count(int n)       the intervals it marches of the chord's n
 //   int  rule_begin(...)         work before the loop; returns the first interval the loop takes
 //   void rule_sample(...)        sigma_t and Lv of interval k = [s, e] (offsets from t_enter)
+// (T and sigma_t are SPECTRUM: float, or vec3 with VOLKIT_RGB_EXTINCTION for the rules that carry it)
 // A marcher with a loop of its own that marches a chord with a rule too (march_iso_medium.glsl)
 // defines VOLKIT_MARCH_CHORD and the rule's hooks, and calls march_chord.
 void march_chord(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out vec4 radiance, out vec4 diag) {
@@ -166,7 +182,7 @@ void march_chord(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, ou
     nd = rule_count(nd);
 #endif
     vec3 L = vec3(0.0);
-    float T = 1.0;
+    SPECTRUM T = SPECTRUM(1.0);
     int taken = 0;      // samples of the CPU's loop, skipped ones included
     int evaluated = 0;  // samples actually evaluated (empty-space skipping leaves some out)
     bool stopped = false;
@@ -191,7 +207,7 @@ void march_chord(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, ou
             continue;
         }
 #endif
-        float sigma_t;
+        SPECTRUM sigma_t;
         vec3 Lv;
         rule_sample(k, s, e, g_enter, dg, sigma_t, Lv);
         evaluated += 1;
