@@ -108,6 +108,23 @@ def test_an_analytic_transfer_function_may_return_an_rgb_extinction():
     np.testing.assert_allclose(img.radiance, volkit.render(points, 4, 4).radiance, rtol=1e-13)
 
 
+def test_a_classifier_of_ones_own_may_return_an_rgb_extinction():
+    # the boundary's probe (volkit._validate.check_stages) sees sigma_t of shape (N, 3) and the render marches per
+    # channel: the scalar slab's classifier with the extinction scaled per channel gives the closed form
+    scene = _slab(sigma=1.0)
+    assert not scene.transfer.rgb_extinction
+
+    def tinted(volume, transfer, points, reconstruct):
+        value, sigma, emission = volkit.classify.post(volume, transfer, points, reconstruct)
+        return value, sigma[:, None] * SIG, emission
+
+    img = volkit.render(scene, 4, 4, classify=tinted, march="front_to_back", threshold=0.0)
+    want, T = _closed_form()
+    np.testing.assert_allclose(img.radiance, np.broadcast_to(want, (4, 4, 3)), rtol=1e-13)
+    with pytest.raises(VolkitError, match=r"^the classification gives one extinction .* march='mip' carries one"):
+        volkit.render(scene, 4, 4, classify=tinted, march="mip")
+
+
 def test_what_cannot_carry_an_rgb_extinction_refuses_it_by_name():
     scene = _slab()
     blob = _blobs([[0, 0, 0], [0.2, 0.5, 1.0], [2.0, 4.0, 8.0]])

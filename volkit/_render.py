@@ -445,7 +445,7 @@ def check_rgb_extinction(scene, march, classify, shading=None) -> None:
                   "surfaces or give the medium a scalar sigma_t")
     else:
         return
-    raise rgb_extinction_error(scene.transfer, reason)
+    raise rgb_extinction_error(scene.transfer if _rgb_transfer(scene) else None, reason)
 
 
 def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow_step=None, threshold=0.0, march=None,

@@ -16,15 +16,18 @@ def rgb_extinction_error(transfer, reason: str) -> VolkitError:
 
     Parameters
     ----------
-    transfer : TransferFunction
+    transfer : TransferFunction or None
+        The transfer function that gives it; None: the classification does (a classifier of one's own).
     reason : str
 
     Returns
     -------
     VolkitError
     """
-    return VolkitError(f"the transfer function {getattr(transfer, 'name', '?')!r} gives one extinction per RGB channel "
-                       f"(sigma_t of shape (n, 3), a tinting medium); {reason}")
+    source = ("the classification" if transfer is None
+              else f"the transfer function {getattr(transfer, 'name', '?')!r}")
+    return VolkitError(f"{source} gives one extinction per RGB channel (sigma_t of shape (n, 3), a tinting medium); "
+                       f"{reason}")
 
 
 def _control_array(x, name: str, n: int, width: int | None) -> np.ndarray:
