@@ -280,3 +280,12 @@ def test_an_empty_table_in_a_scene_file_is_refused(tmp_path):
     path.write_text(text)
     with pytest.raises(VolkitError, match=r"empty or one-node table"):
         volkit.load_scene(path)
+
+
+def test_the_planner_and_the_path_tracer_refuse_a_2d_function_by_name():
+    """Both bound a 1D function (its radiance, its majorant): a 2D one is refused up front, not deep inside."""
+    scene = Scene(VOLUME, BOX2D, CAMERA)
+    with pytest.raises(VolkitError, match="planner bounds a 1D transfer function"):
+        volkit.render(scene, 4, 4, classify="post2d", tolerance=1e-2)
+    with pytest.raises(VolkitError, match="majorant .* 1D transfer"):
+        volkit.montecarlo.path_trace(scene, 4, 4, spp=1, classify="post2d")

@@ -36,6 +36,9 @@ def majorant(scene, classify="post", reconstruct="trilinear") -> float:
     float
     """
     tf, vol = scene.transfer, scene.volume
+    if getattr(tf, "gradient_range", None) is not None:  # a volkit.TransferFunction2D
+        raise VolkitError("the majorant (delta tracking, path tracing, the thick-step check) is bounded for 1D transfer "
+                          "functions; a 2D one (value x gradient magnitude) renders with volkit.render(classify='post2d')")
     if classify in ("pre", pre):
         sigma = classified_volume(vol, tf).data[..., 0]
         return max(reconstructed_range(sigma, reconstruct)[1], 0.0)

@@ -529,6 +529,9 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     t_start = time.perf_counter()
     if not isinstance(scene, Scene):
         raise VolkitError(f"plan expects a volkit.Scene, got {type(scene).__name__}")
+    if getattr(scene.transfer, "gradient_range", None) is not None:  # a volkit.TransferFunction2D
+        raise VolkitError("the planner bounds a 1D transfer function's radiance and extinction; a 2D one (value x "
+                          "gradient magnitude) is not planned: render it with classify='post2d' and a step")
     tolerance = check_positive(tolerance, "tolerance", "the largest image error allowed, e.g. 1e-3")
     if metric not in METRICS:
         raise VolkitError(f"plan: metric must be one of {', '.join(METRICS)}, got {metric!r}")
