@@ -13,6 +13,9 @@ render, and the cases where the plan is slower than the default although the def
 better (the planner's goal is none). Writes ``plan_hits.png`` (time against error, plan and default joined
 per scene) and ``plan_bench.json`` into ``--out``.
 
+Lit scenes are planned with ``scattering="single"`` (the model these references converge to; a plan with
+multiple scattering is checked against converged path traces in ``tests/test_plan.py``).
+
 Run: ``python benchmarks/bench_plan.py --out out/bench`` (``make bench-plan``); ``--backend gpu`` on a GPU.
 """
 
@@ -45,9 +48,9 @@ def timed(fn, repeat):
     return out, statistics.median(wall), statistics.median(cpu)
 
 
-def run_case(scene, size, tol, backend, repeat):
+def run_case(scene, size, tol, backend, repeat, scattering="single"):
     w = h = max(8, size // 2) if scene.lit else size
-    p = volkit.plan(scene, w, h, tol, backend=backend)
+    p = volkit.plan(scene, w, h, tol, backend=backend, scattering=scattering, cache=False)
     planned, t_plan, c_plan = timed(lambda: p.render(scene), repeat)
     default, t_default, c_default = timed(lambda: volkit.render(scene, w, h, backend=backend), repeat)
     ref, ref_bound = converged(scene, w, h, tol, backend)
@@ -99,6 +102,9 @@ def main(argv=None) -> int:
     parser.add_argument("--backend", default="cpu", choices=("cpu", "gpu"))
     parser.add_argument("--no-presets", action="store_true", help="generated scenes only")
     parser.add_argument("--only", nargs="*", metavar="SCENE", help="only these scenes (names as printed)")
+    parser.add_argument("--scattering", default="single", choices=("single", "auto"),
+                        help="the planner's scattering model (default single: the references are the lit marcher's "
+                             "converged single scattering; multiple scattering is tested in tests/test_plan.py)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")  # thick-step warnings of the default render on lit scenes: measured, not shown
     scenes = [] if args.no_presets else [volkit.load_scene(n) for n in volkit.scene_names()]
@@ -110,7 +116,7 @@ def main(argv=None) -> int:
     print(head)
     for scene in scenes:
         try:
-            r = run_case(scene, args.size, args.tolerance, args.backend, args.repeat)
+            r = run_case(scene, args.size, args.tolerance, args.backend, args.repeat, args.scattering)
         except volkit.VolkitError as exc:
             print(f"{scene.name:16}refused: {exc}")
             rows.append(dict(scene=scene.name, refused=str(exc)))

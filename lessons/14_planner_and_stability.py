@@ -99,7 +99,7 @@ cases = generated_scenes(lesson.size(10, 5), seed=4, n=lesson.size(24, 16))
 rows = []
 for s in cases:
     w = 8 if s.lit else size // 2
-    q = volkit.plan(s, w, w, 1e-3)
+    q = volkit.plan(s, w, w, 1e-3, scattering="single")  # the lit marcher's model: its converged image is the reference
     r, _ = converged(s, w, w, 1e-3)
     img, dflt = q.render(s), volkit.render(s, w, w)
     rows.append((s.name, q.method, image_error(img.radiance, r), image_error(dflt.radiance, r)))
@@ -122,6 +122,49 @@ lesson.save(fig, "plan_hits")
 # **Look for** every planned render (blue) under the tolerance line, and the default settings (grey) above it
 # where the default step is too coarse (a sharp transfer function), or far below it where the default is more
 # accurate than asked and the plan takes a larger step.
+#
+# Two more rows of every table. The **default render** (`volkit.render`
+# with no settings) is always a candidate, its error measured on the preview
+# against the reference: where it meets the tolerance, another candidate
+# replaces it only when predicted at least 20% faster, so the plan is never
+# slower than asking for nothing. And candidates whose cheapest preview (the
+# largest step they may take) already takes longer than the fastest kept
+# plan are not measured further ("cannot be the fastest": branch and bound).
+#
+# ## When single scattering is not enough
+#
+# Every marcher computes *single* scattering: light from the lights, shadowed,
+# scattered once towards the eye. In a dense, bright medium light scatters
+# many times -- about `1 / (1 - albedo)` times before it is absorbed, once the
+# medium is optically thick. For a lit scene the planner traces two small
+# pilots, paths of one bounce and paths of up to 64, and measures what the
+# further bounces add (their difference, with the pilots' noise removed).
+# Where that exceeds half the tolerance no marcher can meet it and the plan
+# path traces with multiple scattering, its sample count from the pilot's
+# variance; otherwise the table says "single scattering suffices: multiple
+# scattering adds < X".
+
+# %%
+import volkit.montecarlo as mc
+
+
+def lit_cube(sigma, albedo):
+    vol = volkit.Volume(np.ones((8, 8, 8)), spacing=2 / 7, origin=(-1, -1, -1))
+    tf = volkit.TransferFunction.from_points([0, 1], [sigma, sigma], [[0, 0, 0]] * 2, albedo=[[albedo] * 3] * 2)
+    return volkit.Scene(vol, tf, volkit.Camera.orbit(distance=4.0, azimuth=30, elevation=25),
+                        lights=(volkit.light.DirectionalLight(direction=(0.3, -1.0, 0.2), irradiance=(1, 1, 1)),))
+
+
+for sigma, albedo, tol in ((4.0, 0.95, 0.02), (0.02, 0.9, 2e-3)):
+    cube = lit_cube(sigma, albedo)
+    q = volkit.plan(cube, 8, 8, tol)
+    print(f"optical depth {2 * sigma:g}, albedo {albedo}: {q.method}"
+          f"{f' ({q.spp} spp, {q.bounces} bounces)' if q.bounces else ''} -- {q.notes[-1]}")
+    if q.bounces:
+        full = mc.path_trace(cube, 8, 8, spp=lesson.size(1000, 200), max_bounces=q.bounces, seed=9).radiance
+        once, _ = converged(cube, 8, 8, tol)
+        print(f"  planned render vs converged multiple scattering: {image_error(q.render(cube).radiance, full):.2g}; "
+              f"single scattering's converged image: {image_error(once, full):.2g} (tolerance {tol:g})")
 
 # %% [markdown]
 # ## The stability atlas

@@ -15,7 +15,7 @@ import pytest
 
 import volkit
 from volkit import VolkitError, load_scene
-from volkit._plan import DEFAULT_MARGIN, converged, image_error, plan
+from volkit._plan import DEFAULT_MARGIN, PRUNE, converged, image_error, plan
 from volkit._render import resolve_step
 from volkit.cli import main
 from volkit.plan_scenes import generated_scenes
@@ -38,8 +38,11 @@ BY_NAME = {s.name: s for s in CASES}
 
 @functools.lru_cache(maxsize=None)
 def planned(name, size=SIZE):
-    """One plan per scene and size, shared by the tests that read it (planning renders a dozen previews)."""
-    return plan(BY_NAME[name], size, size, TOL)
+    """One plan per scene and size, shared by the tests that read it (planning renders a dozen previews).
+
+    Single scattering: these tests check the marchers' model against the lit marcher's converged image
+    (multiple scattering is tested on its own scenes below)."""
+    return plan(BY_NAME[name], size, size, TOL, scattering="single")
 
 
 @pytest.mark.parametrize("scene", CASES, ids=[s.name for s in CASES])
@@ -118,6 +121,29 @@ def test_the_default_candidates_error_is_measured_not_assumed():
     assert actual <= d.error + TOL / 20
 
 
+def test_a_candidate_is_cut_only_when_its_cheapest_preview_is_slower_than_a_kept_plan():
+    # branch and bound: no planned step exceeds 2 h0 and the image has at least the preview's rays, so the
+    # preview's time at 2 h0 bounds the candidate's render time from below; a cut one must exceed PRUNE times
+    # the fastest kept candidate of its moment, which is at least the fastest kept one of the finished table
+    for name in ("fog", "blobs", "random_blobs-0"):
+        p = planned(name)
+        fastest = min(c.seconds for c in p.candidates if c.kept)
+        for c in p.candidates:
+            if "cannot be the fastest" in c.reason:
+                assert not c.kept and not c.chosen and c.seconds > PRUNE * fastest, p.table()
+
+
+def test_an_equal_scene_reuses_its_plan_and_a_changed_one_does_not():
+    first = plan(load_scene("fog"), 8, 8, TOL)
+    again = plan(load_scene("fog"), 8, 8, TOL)  # loaded anew: other objects, the same content
+    assert "reused the plan" in again.notes[-1] and again.candidates == first.candidates
+    changed = load_scene("fog")
+    changed.background = (0.2, 0.0, 0.0)
+    other = plan(changed, 8, 8, TOL)
+    assert not any("reused" in n for n in other.notes)
+    assert not any("reused" in n for n in plan(load_scene("fog"), 8, 8, TOL, cache=False).notes)
+
+
 def test_a_tighter_tolerance_never_plans_a_larger_step():
     scene = BY_NAME["fog"]
     loose, tight = plan(scene, SIZE, SIZE, 1e-2), planned("fog")
@@ -142,7 +168,8 @@ def test_tolerance_and_the_settings_it_chooses_are_not_combined(kw, match):
 
 
 @pytest.mark.parametrize("kw, match", [(dict(tolerance=0.0), "tolerance"), (dict(tolerance=TOL, metric="l2"), "metric"),
-                                       (dict(tolerance=TOL, units="srgb"), "units")])
+                                       (dict(tolerance=TOL, units="srgb"), "units"),
+                                       (dict(tolerance=TOL, scattering="double"), "scattering")])
 def test_bad_planner_arguments_are_named(kw, match):
     with pytest.raises(VolkitError, match=match):
         plan(load_scene("constant"), 8, 8, **kw)
@@ -172,7 +199,57 @@ def test_the_gpu_plan_is_within_the_tolerance_of_the_converged_gpu_image(gpu_con
 def test_a_gpu_plan_of_a_lit_scene_drops_the_marchers_the_gpu_does_not_light(gpu_context):
     # the GPU lights front-to-back marching only: the planner must drop the other candidates with the engine's
     # reason instead of failing (it raised "GPU lighting supports front_to_back marching ..." from a preview)
-    p = plan(LIT, 8, 8, TOL, backend="gpu")
+    p = plan(LIT, 8, 8, TOL, backend="gpu", scattering="single")
     dropped = {c.name: c.reason for c in p.candidates if not c.kept}
     assert "GPU lighting supports front_to_back" in dropped["trapezoid"]
     assert p.method in ("front_to_back", "shadow_2x", "skip_empty", "path_trace")
+
+
+def lit_cube(sigma, albedo, n=8):
+    """A homogeneous cube of extinction ``sigma`` (optical depth 2 sigma across) and grey albedo under a
+    directional light of irradiance 1: multiple scattering grows with albedo x optical depth."""
+    vol = volkit.Volume(np.ones((n, n, n)), spacing=2 / (n - 1), origin=(-1, -1, -1))
+    tf = volkit.TransferFunction.from_points([0.0, 1.0], [sigma, sigma], [[0, 0, 0]] * 2,
+                                             albedo=[[albedo] * 3] * 2)
+    return volkit.Scene(vol, tf, volkit.Camera.orbit(distance=4.0, azimuth=30, elevation=25),
+                        lights=(volkit.light.DirectionalLight(direction=(0.3, -1.0, 0.2), irradiance=(1.0, 1.0, 1.0)),),
+                        name="lit_cube")
+
+
+def test_a_dense_high_albedo_medium_is_path_traced_with_multiple_scattering():
+    # albedo 0.95, optical depth 8 across: a path scatters ~1 / (1 - 0.95) = 20 times before it is absorbed, so
+    # single scattering (the marchers' model) misses most of the light
+    import volkit.montecarlo as mc
+
+    scene, tol = lit_cube(4.0, 0.95), 0.02
+    p = plan(scene, 8, 8, tol)
+    assert p.method == "path_trace" and p.bounces == volkit._plan.MS_BOUNCES and p.spp >= 1, p.table()
+    dropped = {c.name: c for c in p.candidates if not c.kept}
+    assert "misses multiple scattering" in dropped["front_to_back"].reason
+    ref = mc.path_trace(scene, 8, 8, spp=400, max_bounces=volkit._plan.MS_BOUNCES, seed=99)
+    single, single_error = reference(scene, 8, 8, tol=tol)
+    # the break is real: the converged single-scattering image is off by more than the tolerance (the converged
+    # path trace's own noise, rms stderr ~0.004 at 400 spp, cannot account for it)
+    assert single_error < tol / 20 and image_error(single, ref.radiance) > tol
+    noise_ref = float(np.sqrt(np.mean(ref.info["stderr"] ** 2)))
+    assert noise_ref < tol / 4
+    image = p.render(scene, seed=5)
+    # statistically: E[err^2] = sigma^2 / spp + noise_ref^2, with spp chosen for sigma / sqrt(spp) = tol / 2 from
+    # the pilot's variance: ~0.56 tol expected; the tolerance leaves a factor 1.8 for the pilot's estimate of sigma
+    assert image_error(image.radiance, ref.radiance) <= tol, p.table()
+
+
+def test_a_thin_medium_keeps_single_scattering_and_says_by_how_much():
+    import volkit.montecarlo as mc
+
+    scene, tol = lit_cube(0.02, 0.9), 2e-3
+    p = plan(scene, 8, 8, tol)
+    assert p.bounces is None and p.method != "path_trace", p.table()
+    note = next(n for n in p.notes if n.startswith("single scattering suffices: multiple scattering adds <"))
+    bound = float(note.split("adds < ")[1].split(" ")[0])
+    assert bound <= tol / 2  # what it claims is within what a candidate may spend
+    # and the single-scattering plan is within the tolerance of the converged multiple-scattering answer
+    # (optical depth 0.04: further bounces add ~ albedo x tau = 4% of the single-scattered light, ~1e-4 here;
+    # the reference's noise at 256 spp is ~7e-4 rms)
+    ref = mc.path_trace(scene, 8, 8, spp=256, max_bounces=volkit._plan.MS_BOUNCES, seed=99)
+    assert image_error(p.render(scene).radiance, ref.radiance) <= tol, p.table()

@@ -64,10 +64,15 @@ L. F. Richardson, "The deferred approach to the limit", Phil. Trans. R. Soc. A 2
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
 import time
+import types
 import warnings
-from dataclasses import dataclass, field
+import weakref
+from collections import OrderedDict
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -79,6 +84,7 @@ from ._cpu import render as _cpu_render
 from ._errors import VolkitError, check_positive
 from ._render import _thickest, is_homogeneous, resolve_march, resolve_step
 from ._scene import Image, Scene
+from ._volume import Volume
 
 __all__ = ["plan", "Plan", "Candidate", "METRICS", "UNITS", "THRESHOLDS", "ORDERS", "DEFAULT_MARGIN", "image_error",
            "converged"]
@@ -89,13 +95,23 @@ METRICS = ("rmse", "max")
 UNITS = ("linear", "display")
 #: Early-termination thresholds the planner chooses from (largest first).
 THRESHOLDS = (0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.0)
-#: The known order of each marcher's step error (the observed order is clipped to it).
+#: The known order of each marcher's step error (the observed order is clipped to it). Nearest-neighbour
+#: reconstruction makes the integrand jump at the cell faces: the midpoint rule is first order there.
 ORDERS = {"front_to_back": 2, "trapezoid": 2, "left_riemann": 1, "skip_empty": 2, "adaptive": 2,
-          "stored_steps": 2, "nearest": 2, "shadow_2x": 2, "preintegrated": 2}
+          "stored_steps": 2, "nearest": 1, "shadow_2x": 2, "preintegrated": 2}
+PRUNE = 1.25  # a candidate whose cheapest preview takes PRUNE x the fastest kept plan is not measured further
 DEFAULT_MARGIN = 0.2  # another candidate replaces the default render only when predicted this much faster
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
 TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
 _MIN_ORDER = 0.5
+#: The marcher-model candidates, dropped together where multiple scattering exceeds what a candidate may spend.
+SINGLE_SCATTERING = ("front_to_back", "default", "closed_form", "trapezoid", "left_riemann", "skip_empty", "adaptive",
+                     "stored_steps", "nearest", "preintegrated", "shadow_2x", "path_trace")
+MS_BOUNCES = 64  # the multiple-scattering model: paths of up to this many collisions (Russian roulette ends most sooner)
+SCATTERING = ("auto", "single", "multiple")
+CACHE_SIZE = 16  # plans kept for reuse (plan(..., cache=True))
+_CACHE: OrderedDict = OrderedDict()
+_VOLUME_DIGESTS: dict = {}  # id(volume) -> (weak reference, content digest)
 MIN_STEP = 64  # steps below h0 / MIN_STEP are not planned (the estimate is extrapolated 32x down at most)
 
 
@@ -131,6 +147,9 @@ class Plan:
         What ``render(march=...)`` gets (None for the path tracer).
     step, reconstruct, classify, threshold, shadow_step, spp
         The render's settings (``shadow_step`` None when unlit, ``spp`` None unless path traced).
+    bounces : int or None
+        The path tracer's collisions per path: 1 (single scattering, the marcher's model) or
+        :data:`MS_BOUNCES` (multiple scattering); None unless path traced.
     acceleration : str
         ``"none"``, ``"empty-space skipping"``, ``"adaptive steps"``, ``"stored steps"`` (early termination is ``threshold``).
     predicted_seconds, predicted_error : float
@@ -164,6 +183,7 @@ class Plan:
     candidates: tuple = ()
     notes: tuple = ()
     planning_seconds: float = 0.0
+    bounces: int | None = None
 
     def render_kwargs(self) -> dict:
         """The keyword arguments of ``volkit.render`` that reproduce this plan (marcher plans only).
@@ -202,7 +222,8 @@ class Plan:
         if self.spp is not None:
             import volkit.montecarlo as montecarlo  # a stage, loaded only when a plan path traces
 
-            image = montecarlo.path_trace(scene, self.width, self.height, spp=self.spp, max_bounces=1, seed=seed,
+            image = montecarlo.path_trace(scene, self.width, self.height, spp=self.spp, max_bounces=self.bounces or 1,
+                                          seed=seed,
                                           reconstruct=self.reconstruct, classify=self.classify, backend=self.backend,
                                           progress=progress)
         else:
@@ -233,7 +254,7 @@ class Plan:
         terms = ", ".join(f"{k} {v:.2g}" for k, v in self.error_terms.items())
         rows.append(f"chosen: {self.method}, step {_fmt(self.step)}, {self.reconstruct}, threshold {self.threshold:g}"
                     f"{'' if self.shadow_step is None else f', shadow step {self.shadow_step:.4g}'}"
-                    f"{'' if self.spp is None else f', {self.spp} spp'}; predicted {self.predicted_seconds:.3g} s, "
+                    f"{'' if self.spp is None else f', {self.spp} spp, {self.bounces or 1} bounce(s)'}; predicted {self.predicted_seconds:.3g} s, "
                     f"error {self.predicted_error:.2g} ({terms}); planned in {self.planning_seconds:.2f} s")
         rows += [f"note: {n}" for n in self.notes]
         return "\n".join(rows)
@@ -441,13 +462,31 @@ class _Measured:
         return 0.0 if self.exact else self.fine_error * (h / self.h_fine) ** self.order
 
 
-def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1.0, classify=None):
+class _Pruned(Exception):
+    """A candidate whose cheapest preview already takes longer than the fastest kept candidate's full render."""
+
+    def __init__(self, seconds):
+        super().__init__(seconds)
+        self.seconds = seconds
+
+
+def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1.0, classify=None, ceiling=np.inf,
+             reference=None):
     """Render the preview at 2 h0, h0, h0 / 2 and, while the observed order is below 3/4 of the known one (the
-    steps are not yet in the asymptotic range, e.g. a sharp transfer function), at halved steps down to h0 / 16."""
+    steps are not yet in the asymptotic range, e.g. a sharp transfer function), at halved steps down to h0 / 16.
+
+    Two cuts save previews that cannot change the plan. Branch and bound (CPU): no planned step exceeds 2 h0 and
+    the image has at least the preview's rays, so the preview's time at 2 h0 bounds the full render's from
+    below; above ``PRUNE * ceiling`` (the fastest kept candidate's predicted time) it raises :class:`_Pruned`.
+    And no halving when the model error alone must exceed the share of the tolerance a candidate may spend: with an order of at least 1/2 the limit
+    lies within ``d2 / (sqrt 2 - 1)`` of the finest image, so ``|finest - reference| - d2 / (sqrt 2 - 1)``
+    bounds the distance of the limits from below."""
     steps, images, seconds, evaluated = [], [], [], []
     for h in ctx.levels:
         img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify, samples=evaluated)
         steps.append(h), images.append(img), seconds.append(sec)
+        if len(steps) == 1 and ctx.backend == "cpu" and sec > PRUNE * ceiling:  # (a GPU's first render compiles)
+            raise _Pruned(sec)
     floor = 1e-4 * ctx.tolerance
     while True:
         d1 = image_error(images[-3], images[-2], ctx.metric)
@@ -458,6 +497,9 @@ def _measure(ctx, name, march_at, known_order, reconstruct=None, shadow_factor=1
         observed = math.log2(d1 / d2) if d2 > 0 and d1 > 0 else known_order
         if observed >= 0.75 * known_order or steps[-1] <= ctx.h0 / 16 or d2 <= floor:
             break
+        if reference is not None and (image_error(images[-1], reference, ctx.metric) - d2 / (2.0**_MIN_ORDER - 1.0)
+                                      > SAFETY * ctx.tolerance):
+            break  # its model error exceeds what a candidate may spend whatever the order: consider() drops it
         h = 0.5 * steps[-1]
         img, sec = ctx.preview(march_at(h), h, reconstruct, shadow_factor, classify=classify, samples=evaluated)
         steps.append(h), images.append(img), seconds.append(sec)
@@ -494,7 +536,8 @@ def _best_step(ctx, m: _Measured, budget):
 
 
 def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1e-3, *, metric: str = "rmse",
-         units: str = "linear", backend: str = "cpu", reconstruct: str = "trilinear", classify: str = "post") -> Plan:
+         units: str = "linear", backend: str = "cpu", reconstruct: str = "trilinear", classify: str = "post",
+         scattering: str = "auto", cache: bool = True) -> Plan:
     """Plan the cheapest render of ``scene`` whose error stays under ``tolerance`` (see the module notes).
 
     Parameters
@@ -513,6 +556,16 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     reconstruct : "nearest", "trilinear" or "catmull_rom"
         The model's reconstruction (the converged answer is defined with it).
     classify : "post" or "pre"
+    scattering : "auto", "single" or "multiple"
+        Lit scenes: ``"auto"`` estimates what multiple scattering adds (pilot path tracings of 1 and
+        :data:`MS_BOUNCES` bounces) and path traces where it exceeds half the tolerance, else counts it in the
+        single-scattering candidates' error; ``"single"`` plans the marcher's single-scattering model (the
+        converged answer is the lit marcher's); ``"multiple"`` path traces with multiple scattering.
+    cache : bool
+        Reuse the plan made earlier for an equal scene and the same arguments (this process, the last
+        :data:`CACHE_SIZE` plans). Scenes are compared by content: the volume's data, arrays, numbers, names, a
+        Python function by its code and the values it closes over (a transfer function from points); pass False
+        after changing what a function reads from elsewhere (a global, a mutated object it closes over).
 
     Returns
     -------
@@ -527,6 +580,64 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     'closed_form'
     """
     t_start = time.perf_counter()
+    key, refs = None, []
+    if cache and isinstance(scene, Scene):
+        try:
+            key = _fingerprint((scene, width, height, tolerance, metric, units, backend, reconstruct, classify,
+                                scattering), refs)
+        except TypeError:  # something in the scene that can be neither compared nor referenced: plan afresh
+            key = None
+    hit = _CACHE.get(key) if key is not None else None
+    if hit is not None and all(r() is not None for r in hit[0]):
+        _CACHE.move_to_end(key)
+        return replace(hit[1], planning_seconds=time.perf_counter() - t_start,
+                       notes=hit[1].notes + (f"reused the plan made for an equal scene ({hit[1].planning_seconds:.2f} s)",))
+    made = _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconstruct, classify, scattering)
+    if key is not None:
+        _CACHE[key] = (refs, made)
+        while len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return made
+
+
+def _fingerprint(x, refs, depth=0):
+    """A hashable summary of ``x`` by content: arrays by a digest of their bytes, numbers and strings as they
+    are, containers and objects (their attributes) recursively, a volume (immutable) once per object, a Python
+    function by its code, defaults and closure (a transfer function from points holds its arrays there); other
+    callables, and anything nested deeper than 8, by identity, with a weak reference appended to ``refs`` so a
+    cached plan is not reused once they are gone. TypeError for what can be neither."""
+    if isinstance(x, (str, bool, int, float, type(None))):
+        return x
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return ("array", x.dtype.str, x.shape, hashlib.blake2b(np.ascontiguousarray(x).tobytes(), digest_size=16).digest())
+    if isinstance(x, Volume):  # immutable: its digest is computed once per volume object
+        known = _VOLUME_DIGESTS.get(id(x))
+        if known is None or known[0]() is not x:
+            known = (weakref.ref(x), _fingerprint(vars(x), []))
+            _VOLUME_DIGESTS[id(x)] = known
+            weakref.finalize(x, _VOLUME_DIGESTS.pop, id(x), None)
+        return ("volume", known[1])
+    deeper = depth + 1
+    if depth < 8:
+        if isinstance(x, (tuple, list)):
+            return (type(x).__name__,) + tuple(_fingerprint(v, refs, deeper) for v in x)
+        if isinstance(x, dict):
+            return ("dict",) + tuple(sorted((str(k), _fingerprint(v, refs, deeper)) for k, v in x.items()))
+        if isinstance(x, types.FunctionType):
+            cells = tuple(c.cell_contents for c in x.__closure__ or ())
+            refs.append(weakref.ref(x.__code__))
+            return ("function", id(x.__code__), _fingerprint((x.__defaults__, x.__kwdefaults__, cells), refs, deeper))
+        if hasattr(x, "__dict__") and not inspect.isroutine(x) and not isinstance(x, type):
+            return (type(x).__module__, type(x).__qualname__, _fingerprint(vars(x), refs, deeper))
+    refs.append(weakref.ref(x))  # TypeError where x cannot be referenced weakly
+    return ("id", type(x).__qualname__, id(x))
+
+
+def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconstruct, classify, scattering) -> Plan:
+    """:func:`plan` without its cache."""
+    t_start = time.perf_counter()
     if not isinstance(scene, Scene):
         raise VolkitError(f"plan expects a volkit.Scene, got {type(scene).__name__}")
     if getattr(scene.transfer, "gradient_range", None) is not None:  # a volkit.TransferFunction2D
@@ -537,6 +648,8 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         raise VolkitError(f"plan: metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if units not in UNITS:
         raise VolkitError(f"plan: units must be one of {', '.join(UNITS)}, got {units!r}")
+    if scattering not in SCATTERING:
+        raise VolkitError(f"plan: scattering must be one of {', '.join(SCATTERING)}, got {scattering!r}")
     if backend not in ("cpu", "gpu"):
         registry.engine(backend)  # the error names the backends
     for kind, value in (("reconstruct", reconstruct), ("classify", classify)):
@@ -567,6 +680,36 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
             chosen_cfg[len(candidates) - 1] = cfg
         return len(candidates) - 1
 
+    ms, ms_term = None, 0.0
+    if scene.lit and scattering != "single":
+        try:
+            ms = _scattering(ctx, target)
+        except VolkitError as exc:
+            if scattering == "multiple":
+                raise
+            notes.append(f"multiple scattering not estimated (the path tracer is refused here: {exc})")
+    if ms is not None and (scattering == "multiple" or ms.estimate > target):  # (settled by the band, or at 256 spp)
+        why = ("scattering='multiple' asked for" if ms.estimate <= target else
+               f"single scattering misses multiple scattering's {ms.estimate:.2g} > {target:.2g} (half the tolerance)")
+        for name in SINGLE_SCATTERING:
+            add(name, None, np.nan, ms.estimate, False, why)
+        pick = _consider_multiple_scattering(ctx, ms, target, add)
+        c = candidates[pick]
+        candidates[pick] = replace(c, reason=c.reason + "; chosen: the only candidate with multiple scattering",
+                                   chosen=True)
+        notes.append(f"multiple scattering adds {ms.estimate:.2g} (upper bound {ms.upper:.2g}; {ms.spp}-spp pilots "
+                     f"of {MS_BOUNCES} and 1 bounces)")
+        return Plan(scene.name, width, height, tolerance, metric, units, backend, "path_trace", None, None, reconstruct,
+                    classify, 0.0, None, c.spp, "none", c.seconds, c.error, dict(monte_carlo=c.error),
+                    tuple(candidates), tuple(notes), time.perf_counter() - t_start, bounces=MS_BOUNCES)
+    if ms is not None:
+        ms_term = ms.estimate
+        notes.append(f"single scattering suffices: multiple scattering adds < {ms.upper:.2g} ({metric}; estimate "
+                     f"{ms.estimate:.2g}, counted in the single-scattering candidates' error; {ms.spp}-spp pilots of "
+                     f"{MS_BOUNCES} and 1 bounces)")
+    elif scene.lit and scattering == "single":
+        notes.append("scattering='single': the model is the lit marcher's single scattering")
+
     # the reference: front-to-back with the requested filter
     import volkit.accel as accel  # a stage module, loaded only when planning
 
@@ -579,11 +722,18 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     thick = (1.0 / _thickest(scene, classify, reconstruct)) if scene.lit else np.inf
 
     def measure(name, *args, **kw):
-        """``_measure``, or None with the candidate dropped where the engine refuses it (e.g. GPU lighting)."""
+        """``_measure``, or None with the candidate dropped where the engine refuses it (e.g. GPU lighting) or
+        where it cannot be the fastest (branch and bound on its cheapest preview)."""
+        fastest = min((c.seconds for c in candidates if c.kept and np.isfinite(c.seconds)), default=np.inf)
         try:
-            return _measure(ctx, name, *args, **kw)
+            return _measure(ctx, name, *args, ceiling=fastest, reference=ref.limit, **kw)
         except VolkitError as exc:
             add(name, None, np.nan, np.nan, False, f"refused here: {exc}")
+            return None
+        except _Pruned as cut:
+            add(name, None, cut.seconds, np.nan, False,
+                f"cannot be the fastest: {cut.seconds:.3g} s on the preview alone at its largest step, over "
+                f"{PRUNE:g} x the fastest kept ({fastest:.3g} s)")
             return None
 
     def model_of(m):
@@ -592,7 +742,7 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     def consider(name, m, march_at, model=0.0, extra="", reconstruct_=None, classify_=None):
         if m is None:
             return
-        budget = target - model - term
+        budget = target - model - term - ms_term
         h = _best_step(ctx, m, budget)
         if h is not None and m.shadow_factor * h >= thick:
             h = 0.99 * thick / m.shadow_factor
@@ -605,16 +755,17 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
             add(name, None, np.nan, m.fine_error + model + term, False,
                 f"would need a step below h0 / {MIN_STEP} (observed order {m.order:.2g}){extra}")
             return
-        error = m.error_at(h) + model + term
+        error = m.error_at(h) + model + term + ms_term
         seconds = _predict_time(ctx, m, h)
         why = (f"observed order {m.order:.2g}" if not m.exact else "exact at this tolerance") + extra
         add(name, h, seconds, error, True, why,
             dict(march=march_at(h), step=h, reconstruct=reconstruct_ or reconstruct, classify=classify_ or classify,
                  shadow_factor=m.shadow_factor,
-                 terms=dict(discretization=m.error_at(h), model=model, termination=term)))
+                 terms=dict(discretization=m.error_at(h), model=model, termination=term,
+                            **({"multiple_scattering": ms_term} if ms is not None else {}))))
 
     consider("front_to_back", ref, lambda h: "front_to_back")
-    default = _consider_default(ctx, ref, target, term, add)
+    default = _consider_default(ctx, ref, target, term + ms_term, add)
 
     # the closed form: exact for a homogeneous unlit volume, one sample per ray
     if scene.lit:
@@ -678,7 +829,11 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
         m = measure("shadow_2x", lambda h: "front_to_back", ORDERS["shadow_2x"], shadow_factor=2.0)
         consider("shadow_2x", m, lambda h: "front_to_back", model_of(m),
                  "; shadow step twice the step")
-        _consider_path_tracing(ctx, ref, target, add)
+        _consider_path_tracing(ctx, ref, target, add, ms_term=ms_term,
+                               pilot=None if ms is None else (ms.single, ms.per_single_path * 2 * ms.spp * ctx.pw * ctx.ph,
+                                                              ms.spp, ms.var_single))
+        if ms is not None:
+            _consider_multiple_scattering(ctx, ms, target, add)
     else:
         add("path_trace", None, np.nan, np.nan, False, "no scattering: the marcher converges deterministically")
 
@@ -723,7 +878,8 @@ def plan(scene: Scene, width: int = 256, height: int = 256, tolerance: float = 1
     if chosen.spp is not None:
         return Plan(scene.name, width, height, tolerance, metric, units, backend, "path_trace", None, None, reconstruct,
                     classify, 0.0, None, chosen.spp, "none", chosen.seconds, chosen.error,
-                    dict(monte_carlo=chosen.error), tuple(candidates), tuple(notes), time.perf_counter() - t_start)
+                    dict(monte_carlo=chosen.error), tuple(candidates), tuple(notes), time.perf_counter() - t_start,
+                    bounces=MS_BOUNCES if chosen.name == "path_trace_multiple" else 1)
     cfg = chosen_cfg[pick]
     accel_name = {"skip_empty": "empty-space skipping", "adaptive": "adaptive steps",
                   "stored_steps": "stored steps"}.get(chosen.name, "none")
@@ -769,35 +925,123 @@ def _consider_default(ctx, ref: _Measured, target, term, add):
                     threshold=_march.DEFAULT_THRESHOLD, terms=dict(measured=measured, termination=term)))
 
 
-def _consider_path_tracing(ctx, ref: _Measured, target, add):
-    """The path tracer (one bounce: the marcher's single scattering): spp from a pilot's variance, checked for bias."""
+def _pilot(ctx, bounces, spp, seeds=(1, 2)):
+    """Two path-traced previews of ``spp`` samples (independent seeds) in the error's units, their time, and the
+    per-sample variance per pixel from the samples themselves (linear units; None otherwise)."""
     import volkit.montecarlo as montecarlo  # a stage module, loaded only for lit scenes
 
-    pilot_spp = 4
-    runs, seconds = [], 0.0
-    for seed in (1, 2):
+    runs, seconds, variance = [], 0.0, []
+    for seed in seeds:
         t = ctx.clock()
-        try:
-            img = montecarlo.path_trace(ctx.scene, ctx.pw, ctx.ph, spp=pilot_spp, max_bounces=1, seed=seed,
-                                        reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
-                                        progress=False)
-        except VolkitError as exc:
-            add("path_trace", None, np.nan, np.nan, False, f"refused here: {exc}")
-            return
+        img = montecarlo.path_trace(ctx.scene, ctx.pw, ctx.ph, spp=spp, max_bounces=bounces, seed=seed,
+                                    reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
+                                    progress=False)
         seconds += ctx.clock() - t
         runs.append(ctx.convert(img.radiance))
+        stderr = img.info.get("stderr")
+        variance.append(None if stderr is None or ctx.units != "linear" else spp * np.asarray(stderr) ** 2)
+    return runs, seconds, (None if any(v is None for v in variance) else 0.5 * (variance[0] + variance[1]))
+
+
+def _spp_for(ctx, runs, pilot_spp, target, var_sample=None):
+    """Samples per pixel for an error ``target`` from two pilot means, and the noise of their mean (the check's).
+
+    The per-sample variance is the samples' own per pixel (``Image.info["stderr"]``, linear units), else
+    ``pilot_spp (a - b)^2 / 2`` (two independent means of ``pilot_spp`` samples); RMSE: ``spp = mean(var) / target^2``; max: with the ``sqrt(2 ln N)`` quantile of the largest of
+    ``N`` normal errors, on the 99.9th percentile of the variance, doubled."""
     a, b = runs
-    var_sample = pilot_spp * 0.5 * (a - b) ** 2  # per-sample variance from two independent means of pilot_spp samples
-    mean = 0.5 * (a + b)
+    if var_sample is None:
+        var_sample = pilot_spp * 0.5 * (a - b) ** 2
     n_pix = ctx.width * ctx.height * 3
     if ctx.metric == "rmse":
         spp = float(np.mean(var_sample)) / target**2
-        noise_of_check = math.sqrt(float(np.mean(var_sample)) / (2 * pilot_spp))
+        noise = math.sqrt(float(np.mean(var_sample)) / (2 * pilot_spp))
     else:
         z = math.sqrt(2.0 * math.log(max(n_pix, 2)))
         spp = (z / target) ** 2 * float(np.quantile(var_sample, 0.999)) * 2.0
-        noise_of_check = z * math.sqrt(float(np.max(var_sample)) / (2 * pilot_spp))
-    spp = max(1, int(math.ceil(spp)))
+        noise = z * math.sqrt(float(np.max(var_sample)) / (2 * pilot_spp))
+    return max(1, int(math.ceil(spp))), noise
+
+
+@dataclass
+class _Scattering:
+    """The multiple-scattering pilot: what paths of up to ``MS_BOUNCES`` collisions add to single scattering."""
+
+    estimate: float  # the contribution's size (the metric, noise removed)
+    upper: float  # its upper confidence bound
+    spp: int  # samples per pixel of each of the four pilots
+    runs: list  # the two multiple-scattering pilot means
+    single: list  # the two single-scattering pilot means
+    per_path: float  # seconds per multiple-scattering path (per pixel sample)
+    per_single_path: float
+    var_multi: object = None  # per-sample variances per pixel (the path tracer's own), or None
+    var_single: object = None
+
+
+def _scattering(ctx, target):
+    """Estimate the multiple-scattering contribution from pilot path tracings of 1 and of ``MS_BOUNCES`` bounces.
+
+    ``d = mean_multi - mean_single`` per pixel, with variance ``v = ((m1 - m2)^2 + (s1 - s2)^2) / 4`` from the
+    pilots' pairs of independent runs. RMSE: ``mean(d^2 - v)`` is unbiased for the contribution's mean square
+    (the estimate); less two standard errors over the pixels (channels averaged per pixel: a grey medium's are
+    one measurement) it is the lower bound, and ``sqrt(mean(d^2))``, which also holds the pilots' noise, the upper
+    one (no variance estimate enters it, so a heavy-tailed pilot cannot make it too small); max:
+    ``max(|d| -+ 3 sqrt(v))``. While ``target`` lies between the bounds the pilots double, to 256 samples per
+    pixel; then the estimate decides."""
+    spp = 16
+    while True:
+        multi, t_multi, var_multi = _pilot(ctx, MS_BOUNCES, spp, seeds=(101 + spp, 102 + spp))
+        single, t_single, var_single = _pilot(ctx, 1, spp, seeds=(1 + spp, 2 + spp))
+        d = 0.5 * (multi[0] + multi[1]) - 0.5 * (single[0] + single[1])
+        v = ((multi[0] - multi[1]) ** 2 + (single[0] - single[1]) ** 2) / 4.0
+        if ctx.metric == "rmse":
+            per_pixel = np.mean(d * d - v, axis=-1).reshape(-1)
+            ms2 = float(np.mean(per_pixel))
+            band = 2.0 * float(np.std(per_pixel)) / math.sqrt(max(1, per_pixel.size - 1))
+            estimate = math.sqrt(max(0.0, ms2))
+            lower, upper = math.sqrt(max(0.0, ms2 - band)), math.sqrt(float(np.mean(d * d)))
+        else:
+            estimate = float(np.max(np.abs(d)))
+            lower = max(0.0, float(np.max(np.abs(d) - 3.0 * np.sqrt(v))))
+            upper = float(np.max(np.abs(d) + 3.0 * np.sqrt(v)))
+        if lower > target or upper <= target or spp >= 256:
+            paths = 2 * spp * ctx.pw * ctx.ph
+            return _Scattering(estimate, upper, spp, multi, single, t_multi / paths, t_single / paths, var_multi,
+                               var_single)
+        spp *= 2
+
+
+def _consider_multiple_scattering(ctx, ms: _Scattering, target, add):
+    """The path tracer with multiple scattering (up to ``MS_BOUNCES`` collisions): spp from its pilot's variance."""
+    spp, _ = _spp_for(ctx, ms.runs, ms.spp, target, ms.var_multi)
+    predicted = ms.per_path * spp * ctx.width * ctx.height
+    return add("path_trace_multiple", None, predicted, target, True,
+               f"multiple scattering adds {ms.estimate:.2g}: paths of up to {MS_BOUNCES} collisions, variance from a "
+               f"{ms.spp}-spp pilot", spp=spp)
+
+
+def _consider_path_tracing(ctx, ref: _Measured, target, add, pilot=None, ms_term=0.0):
+    """The path tracer (one bounce: the marcher's single scattering): spp from a pilot's variance, checked for bias.
+
+    ``pilot`` is ``(runs, seconds, spp, variance)`` of single-scattering pilots already traced (the scattering
+    estimate's);
+    ``ms_term`` the multiple scattering a single-scattering render misses (added to its error)."""
+    if pilot is None:
+        pilot_spp = 4
+        try:
+            runs, seconds, variance = _pilot(ctx, 1, pilot_spp)
+        except VolkitError as exc:
+            add("path_trace", None, np.nan, np.nan, False, f"refused here: {exc}")
+            return
+    else:
+        runs, seconds, pilot_spp, variance = pilot
+    a, b = runs
+    mean = 0.5 * (a + b)
+    budget = target - ms_term
+    if budget <= 0:
+        add("path_trace", None, np.nan, ms_term, False, f"single scattering misses multiple scattering's {ms_term:.2g}")
+        return
+    spp, noise_of_check = _spp_for(ctx, runs, pilot_spp, budget, variance)
     per_path = seconds / (2 * pilot_spp * ctx.pw * ctx.ph)
     predicted = per_path * spp * ctx.width * ctx.height
     bias = image_error(mean, ref.limit, ctx.metric)
