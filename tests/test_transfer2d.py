@@ -180,6 +180,18 @@ def test_gpu_twin_matches_the_cpu_on_the_showcase():
     assert c.radiance[..., 2].max() > 0.1 and c.radiance[..., 0].max() > 0.1  # both widgets are on screen
 
 
+def test_gpu_gradient_shading_of_a_2d_classification_matches_the_cpu():
+    """shading='phong' over post2d: both read the one gradient texture (declared once in the shader); the parity
+    bounds of the test above (the normals are float32 too: ~1e-6 relative, the shading factors of order 1)."""
+    from volkit import gpu
+
+    scene = Scene(VOLUME, BOX2D, Camera(eye=(2.2, 1.1, -2.6), target=(0, 0, 0), up=(0, 1, 0), fov=30))
+    g = volkit.render(scene, 8, 8, classify="post2d", shading="phong", step=0.02, backend="gpu")
+    c = volkit.render(gpu.cpu_twin(scene), 8, 8, classify="post2d", shading="phong", step=0.02)
+    diff = np.abs(g.radiance - c.radiance)
+    assert diff.max() < 2e-3 and diff.mean() < 1e-4 and c.radiance.max() > 0.1, (diff.max(), diff.mean())
+
+
 def test_gpu_refuses_mismatched_transfer_functions():
     with pytest.raises(VolkitError, match="post2d"):
         volkit.render(Scene(VOLUME, BOX2D, CAMERA), 4, 4, backend="gpu")

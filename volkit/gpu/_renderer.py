@@ -20,7 +20,7 @@ from .._errors import VolkitError, check_positive, check_seed, check_threshold
 from .._render import resolve_shading, _thickest, check_rgb_extinction, is_homogeneous, resolve_march, resolve_step
 from .._scene import Image, Scene
 from .._surfaces import Mesh, Plane
-from .._transfer import rgb_extinction_error
+from .._transfer import TransferFunction, rgb_extinction_error
 from .._volume import Volume
 from .._transfer2d import GRADIENT_TEXELS as _GRADIENT_TEXELS, VALUE_TEXELS as _VALUE_TEXELS
 from ..classify import check_transfer, classified_volume, emission_bound, weighted_volume
@@ -103,7 +103,7 @@ def _quantized(volume: Volume, volume_format: str):
 #: The template's textures by sampler uniform, each built (and cached) only for a program that reads it:
 #: ``(renderer, scene, volume_format) -> texture``. A stage that reads a new texture adds one entry.
 SAMPLERS = {
-    "u_transfer": lambda r, scene, fmt: r.table_texture(scene.transfer),
+    "u_transfer": lambda r, scene, fmt: r.table_texture(_one_d(scene.transfer)),
     "u_volume": lambda r, scene, fmt: r.volume_texture(scene.volume, fmt)[0],
     "u_volume_quad": lambda r, scene, fmt: r.quad_texture(scene.volume, fmt),
     "u_classified": lambda r, scene, fmt: r.classified_texture(scene.volume, r.tabulated(scene.transfer), fmt),
@@ -112,6 +112,15 @@ SAMPLERS = {
     "u_transfer2d": lambda r, scene, fmt: r.table2d_texture(scene.transfer),
     "u_extinction": lambda r, scene, fmt: r.extinction_texture(scene.transfer),
 }
+
+
+#: What the 1D table slot holds under a 2D transfer function: classify_post2d.glsl never calls transfer(), so a
+#: compiler that keeps u_transfer active (the GLSL spec allows it) binds this empty table, not a 2D function's.
+_NO_1D_TABLE = TransferFunction.from_points([0.0, 1.0], [0.0, 0.0], [[0.0, 0.0, 0.0]] * 2, name="unused (2D transfer)")
+
+
+def _one_d(transfer):
+    return _NO_1D_TABLE if getattr(transfer, "gradient_range", None) is not None else transfer
 
 
 class _Cache:
@@ -857,8 +866,8 @@ class Renderer:
         if shading is not None and (row.lights in ("ignored", "own") or row.value):
             raise VolkitError(f"march={row.name!r} does not shade samples; gradient shading takes a compositing marcher "
                               "(front_to_back, trapezoid, adaptive, ...)")
-        if shading is not None and classify not in ("post", "pre"):
-            raise VolkitError(f"gradient shading on the GPU takes classify='post' or 'pre', not {classify!r}")
+        if shading is not None and classify not in ("post", "pre", "post2d"):
+            raise VolkitError(f"gradient shading on the GPU takes classify='post', 'pre' or 'post2d', not {classify!r}")
         return shading
 
     def phong_inputs(self, scene, phong, volume_format):

@@ -11,6 +11,7 @@
 // over the ranges); transfer2d() interpolates it bilinearly in float32 from
 // texelFetch (along the value axis, then the gradient axis), clamped to the
 // edge texels outside the ranges: the CPU's lookup on transfer.tabulate(n, m).
+#define VOLKIT_GRADIENT_TEXTURE 1     // shade_phong.glsl reads the same texture and does not declare it again
 uniform sampler3D u_gradient;    // (df/dx, df/dy, df/dz) per node
 uniform sampler2D u_transfer2d;  // (sigma_t, r, g, b) per (value, |grad|) node
 uniform ivec2 u_tf2d_size;       // (n, m) texels

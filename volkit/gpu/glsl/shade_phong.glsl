@@ -12,7 +12,10 @@
 // l = v, E = 1 when there are none. Unshaded where |grad| <= u_phong_floor.
 // No shadow rays.
 #ifdef VOLKIT_PHONG
+#ifndef VOLKIT_GRADIENT_TEXTURE  // declared once (classify_post2d.glsl reads it too)
+#define VOLKIT_GRADIENT_TEXTURE 1
 uniform sampler3D u_gradient;           // (df/dx, df/dy, df/dz) per node, world units
+#endif
 uniform vec4 u_phong;                   // (k_a, k_d, k_s, shininess)
 uniform float u_phong_floor;            // gradient magnitude below which no normal is defined
 
