@@ -204,3 +204,26 @@ def test_gpu_parity(gpu_context, spike_scene, kw):
     assert np.array_equal(img.samples, ref.samples)
     with pytest.raises(VolkitError, match="march='front_to_back'"):
         gpu.render(spike_scene, 4, 4, classify="preintegrated", march="trapezoid")
+
+
+def test_gpu_parity_lit(gpu_context, spike_scene):
+    """Lit pre-integration on the GPU (the albedo table in layers 2-3 of the texture, the in-scattered light at the
+    interval edges) against its CPU twin, with jitter: a directional, a point and an ambient light, emission and
+    albedo both. Tolerances of the parity tests of tests/test_gpu_light.py (max 2e-3, mean 1e-4); the light must
+    matter (the lit render differs from the unlit one by more than 0.05)."""
+    from volkit import gpu
+
+    vol, tf = spike_scene.volume, spike_scene.transfer
+    x = np.linspace(*tf.domain, 128)
+    table = tf.table(128)
+    lit_tf = TransferFunction.from_points(x, table[:, 0], 0.3 * table[:, 1:], albedo=[[0.9, 0.8, 0.7]] * 128)
+    lights = (volkit.light.DirectionalLight((0.3, -0.5, -1), 4.0), volkit.light.PointLight((1, 1, 2), (5, 5, 5)),
+              volkit.light.AmbientLight(0.05))
+    scene = Scene(vol, lit_tf, spike_scene.camera, background=(0.05, 0, 0), lights=lights)
+    img = gpu.render(scene, 16, 16, classify="preintegrated", seed=3)
+    ref = volkit.render(gpu.cpu_twin(scene), 16, 16, classify="preintegrated", progress=False, seed=3)
+    unlit = volkit.render(gpu.cpu_twin(Scene(vol, lit_tf, scene.camera, background=scene.background)), 16, 16,
+                          classify="preintegrated", progress=False, seed=3)
+    assert np.abs(ref.radiance - unlit.radiance).max() > 0.05
+    d = np.abs(img.radiance - ref.radiance)
+    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())

@@ -363,6 +363,7 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     def field(points):
         return classify(volume, transfer, points, reconstruct)
 
+    samples = field  # classified points (the shadow rays of a lit pre-integrated render march these)
     if registry.kind_of(classify) == "preintegrated":  # whole segments from a table (volkit.preintegrate)
         field = classify.field(volume, transfer, reconstruct, step, march=march)
     if rgb:
@@ -378,12 +379,13 @@ def _stages(scene, step, reconstruct, classify, march, shadow=None, shadow_step=
     elif scene.lit:  # only then: no shadow rays without lights, no scattering without albedo
         shadow_step = step if shadow_step is None else check_positive(shadow_step, "shadow_step")
         _light.warn_thick_steps(_thickest(scene, classify_arg, reconstruct_arg), step, shadow_step, stacklevel=stacklevel)
-        field = _light.lit_field(field, transfer, scene.lights, *volume.bounds, phase=scene.phase or _light.isotropic,
-                                 shadow=shadow or _light.shadow_transmittance, shadow_step=shadow_step,
-                                 threshold=threshold, homogeneous=homogeneous and shadow is None,
+        segments = field if registry.kind_of(classify) == "preintegrated" else None
+        field = _light.lit_field(field if segments is None else samples, transfer, scene.lights, *volume.bounds,
+                                 phase=scene.phase or _light.isotropic, shadow=shadow or _light.shadow_transmittance,
+                                 shadow_step=shadow_step, threshold=threshold, homogeneous=homogeneous and shadow is None,
                                  occluders=scene.surfaces, clip=clip)
-        if registry.kind_of(classify) == "preintegrated":  # the albedo pre-integrated, the lights at segment ends
-            field = classify.lit_field(field, step)
+        if segments is not None:  # the albedo pre-integrated, the lights at segment ends
+            field = classify.lit_field(field, segments, step)
     if callable(getattr(march, "bind_shadows", None)):  # a marcher that shades a surface of its own (volkit.iso_medium)
         march = march.bind_shadows(shadow, step if shadow_step is None else check_positive(shadow_step, "shadow_step"),
                                    threshold, clip, homogeneous and shadow is None)

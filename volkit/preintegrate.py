@@ -500,19 +500,24 @@ class LitPreintegratedField:
     own ``T`` does, light from behind the eye, is exact), at most ``|dS| / 2`` where
     a transfer-function feature puts the weight at one end. Shadow rays are marched
     from the segment ends only (one per interval edge; an edge shared by two
-    segments is evaluated once) and only for segments that scatter.
+    segments is evaluated once) and only for segments that scatter; they march
+    post-classified samples (a sharp transfer function needs a fine ``shadow_step``).
 
     GPU twin: ``glsl/march_preintegrated.glsl`` with ``VOLKIT_LIGHTS`` (``inscattered`` of ``glsl/lights.glsl``).
 
     Parameters
     ----------
     lit : volkit.light.LitField
-        The lit field over the :class:`PreintegratedField` (its lights, phase function and shadow rays).
+        The lit field over the post-classified samples (its lights, phase function and shadow rays, which march
+        samples as on the GPU).
+    segments : PreintegratedField
+        The unlit segments.
     albedo : PreintegrationTable
         :func:`albedo_table` of the transfer function at the render's step.
     """
 
     lit: Any
+    segments: PreintegratedField
     albedo: PreintegrationTable
     needs_segment: ClassVar[bool] = True
     needs_direction: ClassVar[bool] = True
@@ -539,7 +544,7 @@ class LitPreintegratedField:
         sigma_t : (M,) the segment's mean extinction
         emission : (M, 3) its radiance per opacity, in-scattered light included
         """
-        pre = self.lit.base
+        pre = self.segments
         sf = pre.reconstruct(pre.volume, front)
         sb = pre.reconstruct(pre.volume, back)
         sigma, emission = pre.table.lookup(sf, sb, dt)
@@ -611,21 +616,23 @@ class Preintegrated:
                               f"(or the closed form); got march={name or march!r}: use march='front_to_back'")
         return PreintegratedField(volume, transfer, reconstruct, preintegration_table(transfer, step, self.n, self.substeps))
 
-    def lit_field(self, lit, step) -> "LitPreintegratedField":
-        """The lit field of a pre-integrated render: ``lit`` (a :class:`volkit.light.LitField` over :meth:`field`'s
-        field) with the albedo pre-integrated too (:func:`albedo_table`).
+    def lit_field(self, lit, segments, step) -> "LitPreintegratedField":
+        """The lit field of a pre-integrated render: :meth:`field`'s segments with the albedo pre-integrated too
+        (:func:`albedo_table`) and the light ``lit`` scatters.
 
         Parameters
         ----------
         lit : volkit.light.LitField
-            Its ``base`` is the render's :class:`PreintegratedField`.
+            The scene's lit field over the post-classified samples (its shadow rays march them).
+        segments : PreintegratedField
+            :meth:`field`'s field.
         step : float
 
         Returns
         -------
         LitPreintegratedField
         """
-        return LitPreintegratedField(lit, albedo_table(lit.base.transfer, step, self.n, self.substeps))
+        return LitPreintegratedField(lit, segments, albedo_table(segments.transfer, step, self.n, self.substeps))
 
 
 #: The registry's ``classify="preintegrated"``: 256 nodes, one piece per cell.

@@ -219,7 +219,9 @@ def _projection(name):
 
 def _preintegrated_uniforms(renderer, scene, params, step):  # classify_preintegrated.glsl's table
     n = 256  # the transfer table's texels (the CPU twin's transfer.tabulate(256))
-    return {"u_pi_n": n, "u_pi_step": float(step)}, {"u_preintegrated": renderer.preintegration_texture(scene.transfer, step, n)}
+    lit = bool(getattr(scene, "lit", False))  # the albedo table too (volkit.preintegrate.albedo_table)
+    return {"u_pi_n": n, "u_pi_step": float(step)}, {"u_preintegrated": renderer.preintegration_texture(scene.transfer, step, n,
+                                                                                                        lit)}
 
 
 def _rows(*rows):
@@ -249,7 +251,7 @@ MARCHERS = _rows(
     # the intensity projections and the radiograph (volkit.project): projection_loop.glsl with each one's hooks
     *(_projection(name) for name in ("mip", "minip", "average", "drr")),
     # classify="preintegrated" (classify_row): the midpoint rule's intervals, each looked up whole
-    GPUMarcher("preintegrated", "march_preintegrated.glsl", "volkit.preintegrate.PreintegratedField",
+    GPUMarcher("preintegrated", "march_preintegrated.glsl", "volkit.preintegrate.PreintegratedField", lights="medium",
                uniforms=_preintegrated_uniforms, named=False),
 )
 

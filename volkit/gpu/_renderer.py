@@ -26,7 +26,7 @@ from .._transfer2d import GRADIENT_TEXELS as _GRADIENT_TEXELS, VALUE_TEXELS as _
 from ..classify import check_transfer, classified_volume, emission_bound, weighted_volume
 from ..labels import indicator_volume
 from ..march import intersect_box
-from ..preintegrate import preintegration_table
+from ..preintegrate import albedo_table, preintegration_table
 from ._context import GPUError, get_context
 from ._marchers import LOOP_LIMIT, classify_row, marcher_spec, param
 from ._meshes import loop_iterations, pack_triangles
@@ -351,20 +351,25 @@ class Renderer:
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.step_grids.put(id(grid), tex, (grid,))
 
-    def preintegration_texture(self, transfer, step, n=TABLE_SIZE):
+    def preintegration_texture(self, transfer, step, n=TABLE_SIZE, lit=False):
         """The pre-integration table of ``transfer`` at ``step`` as an n x 2n float texture (classify_preintegrated.glsl).
 
-        Built from the tabulated transfer function (:meth:`tabulated`), the table the CPU twin builds.
+        Built from the tabulated transfer function (:meth:`tabulated`), the table the CPU twin builds; ``lit``:
+        n x 4n, the albedo table (:func:`volkit.preintegrate.albedo_table`) in rows 2n .. 4n.
         """
-        key = ("preintegrated", id(transfer), float(step), n)
+        key = ("preintegrated", id(transfer), float(step), n, bool(lit))
         hit = self.tables.get(key, (transfer,))
         if hit is not None:
             return hit
-        table = preintegration_table(self.tabulated(transfer, n), step, n)
-        nodes = np.concatenate([table.sigma[..., None], table.emission[:, :, 0]], axis=-1)  # row i, column j
-        corr = np.concatenate([np.zeros((n, n, 1)), table.emission[:, :, 1] - table.emission[:, :, 0]], axis=-1)
-        data = np.ascontiguousarray(np.concatenate([nodes, corr], axis=0).astype(np.float32))  # (2n, n, 4)
-        tex = self.ctx.texture((n, 2 * n), 4, data.tobytes(), dtype="f4")
+        tables = [preintegration_table(self.tabulated(transfer, n), step, n)]
+        if lit:
+            tables.append(albedo_table(self.tabulated(transfer, n), step, n))
+        layers = []
+        for table in tables:
+            layers.append(np.concatenate([table.sigma[..., None], table.emission[:, :, 0]], axis=-1))  # row i, column j
+            layers.append(np.concatenate([np.zeros((n, n, 1)), table.emission[:, :, 1] - table.emission[:, :, 0]], axis=-1))
+        data = np.ascontiguousarray(np.concatenate(layers, axis=0).astype(np.float32))  # (2n or 4n, n, 4)
+        tex = self.ctx.texture((n, len(layers) * n), 4, data.tobytes(), dtype="f4")
         tex.repeat_x = tex.repeat_y = False
         import moderngl
 
@@ -755,11 +760,11 @@ class Renderer:
             return lit
         bad = [f"march={row.name!r}"] if row.lights != "medium" else []
         bad += [f"reconstruct={reconstruct!r}"] if reconstruct != "trilinear" else []
-        bad += [f"classify={classify!r}"] if classify not in ("post", "pre") else []
+        bad += [f"classify={classify!r}"] if classify not in ("post", "pre", "preintegrated") else []
         bad += ["hardware_filter=True"] if hardware_filter else []
         if bad:
             raise VolkitError(f"GPU lighting supports front_to_back marching with trilinear reconstruction and "
-                              f"post/pre classification; got {', '.join(bad)} (use backend='cpu')")
+                              f"post, pre or preintegrated classification; got {', '.join(bad)} (use backend='cpu')")
         return True
 
     @staticmethod

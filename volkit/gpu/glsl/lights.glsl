@@ -152,10 +152,9 @@ void light_incident(int i, vec3 p, out vec3 w, out float dist, out vec3 E) {
 
 #ifdef VOLKIT_LIGHTS
 
-vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
-    vec3 a = albedo_at(value);
-    if (!(max(max(a.r, a.g), a.b) > 0.0 && sigma_t > 0.0)) return Lv;
-    vec3 p = u_origin + g * u_spacing;
+// The light scattered towards the viewer per unit albedo at p, seen along d: ambient + sum phase E T_shadow V
+// (LitField.inscattered of volkit/light.py).
+vec3 inscattered(vec3 p, vec3 d) {
     vec3 inscatter = u_ambient;
     for (int i = 0; i < u_n_lights; ++i) {
         vec3 w, E;
@@ -167,6 +166,12 @@ vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
 #endif
         inscatter += phase_hg(dot(w, d)) * T * E;
     }
-    return Lv + a * inscatter;
+    return inscatter;
+}
+
+vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
+    vec3 a = albedo_at(value);
+    if (!(max(max(a.r, a.g), a.b) > 0.0 && sigma_t > 0.0)) return Lv;
+    return Lv + a * inscattered(u_origin + g * u_spacing, d);
 }
 #endif
