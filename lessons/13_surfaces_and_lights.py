@@ -302,7 +302,7 @@ iso_scene = Scene(*fog(0.25, bounds=((-1.5, -1.5, -1.0), (1.5, 1.5, 1.5))),
                   lights=(Lt.PointLight((1.0, -1.0, 1.4), 30.0), Lt.AmbientLight(0.05)),
                   surfaces=(iso_mesh, S.Plane((0, 0, -0.9), (0, 0, 1), S.Lambert(0.7))))
 n_iso = lesson.size(128, 32)
-img = volkit.render(iso_scene, n_iso, n_iso, step=0.04)
+img = volkit.render(iso_scene, n_iso, n_iso, step=0.04, backend=BACKEND)  # meshes render on the GPU too
 fig, ax = plt.subplots(figsize=(5, 5))
 show(ax, img, f"isosurface (level 0.5, {len(iso_mesh.faces)} triangles) in fog")
 lesson.save(fig, "isosurface_in_fog")

@@ -15,7 +15,7 @@ from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit import light as Lt
 from volkit import surface as S
 from volkit.acquire import constant, gaussian_blobs
-from volkit.gpu._meshes import MAX_TRIANGLES
+from volkit.gpu._meshes import BLOCK, MAX_TRIANGLES
 
 pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 MAX_TOL, MEAN_TOL = 2e-3, 1e-4
@@ -86,8 +86,8 @@ def test_the_gpu_spot_cone_and_projected_texels_match_their_closed_forms():
                                atol=1e-7)
 
 
-def _icosphere(center, radius, material):
-    """The icosahedron's 20 faces split in 4 and pushed onto the sphere: 80 triangles, outward winding."""
+def _icosphere(center, radius, material, subdivisions=1):
+    """The icosahedron's 20 faces split in 4 per subdivision and pushed onto the sphere (80 triangles for one)."""
     p = (1 + 5**0.5) / 2
     v = [[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p], [0, -1, -p], [0, 1, -p],
          [p, 0, -1], [p, 0, 1], [-p, 0, -1], [-p, 0, 1]]
@@ -95,7 +95,7 @@ def _icosphere(center, radius, material):
          [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10],
          [8, 6, 7], [9, 8, 1]]
     v = [np.asarray(x, float) / np.linalg.norm(x) for x in v]
-    mid, faces = {}, []
+    mid = {}
 
     def middle(a, b):
         if (min(a, b), max(a, b)) not in mid:
@@ -104,10 +104,13 @@ def _icosphere(center, radius, material):
             mid[min(a, b), max(a, b)] = len(v) - 1
         return mid[min(a, b), max(a, b)]
 
-    for a, b, c in f:
-        ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
-        faces += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-    return S.Mesh(np.asarray(center) + radius * np.asarray(v), faces, material)
+    for _ in range(subdivisions):  # a face's four children stay together: consecutive triangles are neighbours
+        faces = []
+        for a, b, c in f:
+            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+            faces += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+        f = faces
+    return S.Mesh(np.asarray(center) + radius * np.asarray(v), f, material)
 
 
 def test_a_triangle_mesh_behind_fog_under_a_light_matches_the_cpu_mesh():
@@ -131,6 +134,21 @@ def test_a_triangle_mesh_behind_fog_under_a_light_matches_the_cpu_mesh():
     bare = volkit.render(Scene(scene.volume, scene.transfer, scene.camera, background=scene.background,
                                lights=scene.lights, surfaces=scene.surfaces[:1]), 32, 32, backend="gpu")
     assert np.abs(bare.radiance - img.radiance).reshape(-1, 3)[index != 1].max() > 1e-2
+
+
+def test_a_mesh_in_many_blocks_matches_the_cpu_which_tests_every_triangle():
+    # 320 triangles in blocks of 32 (gpu._meshes.BLOCK): a block is skipped when the ray misses its box or enters it
+    # beyond the nearest hit so far; the CPU tests every triangle, so a wrongly skipped block shows as a pixel of
+    # the floor (or the background) where the CPU sees the mesh: the parity bounds of _compare hold only without.
+    base = _smoke_over_a_floor(albedo=False)
+    mesh = _icosphere((0.07, -0.11, -0.3), 0.6, S.BlinnPhong((0.3, 0.5, 0.8), 0.3, 32), subdivisions=2)
+    assert len(mesh.faces) == 10 * BLOCK
+    scene = Scene(base.volume, base.transfer, base.camera, background=base.background, lights=base.lights[2:],
+                  surfaces=(mesh, base.surfaces[0]))
+    img, ref = _compare(scene, 24, 24)
+    origins, dirs = scene.camera.rays(24, 24)
+    _, index, _ = S.first_hit(scene.surfaces, origins.reshape(-1, 3), dirs.reshape(-1, 3))
+    assert (index == 0).sum() > 40 and (index == 1).sum() > 40  # the mesh and the floor both in view
 
 
 def test_what_the_gpu_cannot_do_with_surfaces_is_refused():

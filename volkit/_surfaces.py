@@ -232,7 +232,7 @@ class Mesh:
 
     Hits by the Moller-Trumbore test (T. Moller, B. Trumbore, "Fast, minimum
     storage ray-triangle intersection", JGT 2(1), 1997) against every
-    triangle, in blocks (on the GPU by brute force per pixel, ``glsl/surfaces.glsl``, up to
+    triangle, in blocks (on the GPU per pixel in blocks with bounding boxes, ``glsl/surfaces.glsl``, up to
     :data:`volkit.gpu._meshes.MAX_TRIANGLES` triangles in a scene). Build one
     from a ``trimesh.Trimesh`` with :meth:`from_trimesh`, or from an isosurface
     with :func:`volkit.surface.isosurface_mesh`.

@@ -217,7 +217,7 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
 
     Scenes with surfaces (``Scene.surfaces``, :mod:`volkit.surface`) are shaded as
     on the CPU (``glsl/surfaces.glsl``): up to eight planes, spheres and triangle
-    meshes (up to 4096 triangles in all, intersected by brute force: :mod:`volkit.gpu._meshes`)
+    meshes (up to 4096 triangles in all, tested in blocks of 32 with their boxes: :mod:`volkit.gpu._meshes`)
     with Lambert or Blinn-Phong BRDFs, the chord of each ray clipped at its first hit;
     the path tracer sees them too (diffuse bounces); the projections refuse them.
 

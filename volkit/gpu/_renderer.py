@@ -822,14 +822,14 @@ class Renderer:
                 "u_surf_tris": [span[:2] for span in spans] + [(0, 0)] * pad, "u_surf_iters": loop_iterations(surfaces)}
 
     def mesh_texture(self, surfaces):
-        """The scene's mesh triangles as a (4, F) float texture (:func:`volkit.gpu._meshes.pack_triangles`), cached."""
+        """The scene's mesh triangles as a (6, F) float texture (:func:`volkit.gpu._meshes.pack_triangles`), cached."""
         meshes = tuple(s for s in surfaces if isinstance(s, Mesh))
         key = ("mesh",) + tuple(id(m) for m in meshes)
         hit = self.tables.get(key, meshes)
         if hit is not None:
             return hit
         rows, _ = pack_triangles(meshes)
-        tex = self.ctx.texture((4, len(rows)), 4, rows.tobytes(), dtype="f4")
+        tex = self.ctx.texture((rows.shape[1], len(rows)), 4, rows.tobytes(), dtype="f4")
         import moderngl
 
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)

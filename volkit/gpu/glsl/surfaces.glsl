@@ -20,50 +20,55 @@ uniform vec3 u_surf_a[MAX_SURFACES];       // plane: a point on it; sphere: cent
 uniform vec4 u_surf_b[MAX_SURFACES];       // plane: (unit normal, -); sphere: (radius, -, -, -); mesh: (upper corner, -)
 uniform ivec2 u_surf_tris[MAX_SURFACES];   // mesh: (first row in u_mesh, triangles)
 uniform int u_surf_iters;                  // loop iterations of one surfaces_first_hit (surfaces + triangles)
-uniform sampler2D u_mesh;                  // the meshes' triangles, one row each: v0, e1, e2, unit normal
-                                           // (volkit.gpu._meshes.pack_triangles)
+uniform sampler2D u_mesh;                  // the meshes' triangles, one row each: v0, e1, e2, unit normal, and
+                                           // a block's box (lo, hi) on its first row (volkit.gpu._meshes)
+const int MESH_BLOCK = 32;                 // volkit.gpu._meshes.BLOCK
 uniform vec3 u_surf_albedo[MAX_SURFACES];  // diffuse reflectance (Lambert, Blinn-Phong)
 uniform vec3 u_surf_spec[MAX_SURFACES];    // Blinn-Phong specular reflectance (0: Lambert)
 uniform float u_surf_shine[MAX_SURFACES];  // Blinn-Phong exponent
 
-// Does the ray o + t d (t >= 0) meet the box [lo, hi]? (a zero direction component: inside its slab or not)
-bool mesh_box(vec3 o, vec3 d, vec3 lo, vec3 hi) {
-    float near = 0.0, far = 3.0e38;
-    for (int a = 0; a < 3; ++a) {
-        if (d[a] == 0.0) {
-            if (o[a] < lo[a] || o[a] > hi[a]) return false;
-        } else {
-            float t0 = (lo[a] - o[a]) / d[a], t1 = (hi[a] - o[a]) / d[a];
-            near = max(near, min(t0, t1));
-            far = min(far, max(t0, t1));
-        }
-    }
-    return far >= near;
+// Where the ray o + t d (t >= 0) enters the box [lo, hi] (t = 0 from inside), SURFACE_NONE if it misses.
+// Conservative, never exact: a zero direction component divides by 1e-30 instead (inside its slab: a huge
+// interval; outside: an entry point beyond any hit), and the boxes are widened by SURFACE_EPS, far beyond the
+// float32 rounding of these products. No loop (llvmpipe counts loop iterations, volkit.gpu._meshes).
+float box_entry(vec3 o, vec3 d, vec3 lo, vec3 hi) {
+    vec3 inv = 1.0 / mix(d, vec3(1e-30), equal(d, vec3(0.0)));
+    vec3 t0 = (lo - o) * inv, t1 = (hi - o) * inv;
+    vec3 tn = min(t0, t1), tf = max(t0, t1);
+    float near = max(max(tn.x, tn.y), max(tn.z, 0.0));
+    float far = min(min(tf.x, tf.y), tf.z);
+    return far >= near ? near : SURFACE_NONE;
 }
 
 // Mesh i: the nearest triangle beyond SURFACE_EPS by Moller-Trumbore (CPU twin: volkit._surfaces.Mesh.intersect;
-// the first triangle wins a tie, as there), every triangle in turn.
+// the first triangle wins a tie, as there). The triangles go in blocks of MESH_BLOCK rows, each with its box in
+// texels 4 and 5 of its first row: a block whose box the ray misses, or enters beyond the nearest hit so far
+// (every triangle inside lies SURFACE_EPS further), is skipped; the others are tested triangle by triangle.
 float mesh_hit(int i, vec3 o, vec3 d, out vec3 n) {
-    if (!mesh_box(o, d, u_surf_a[i], u_surf_b[i].xyz)) return SURFACE_NONE;
+    if (box_entry(o, d, u_surf_a[i], u_surf_b[i].xyz) == SURFACE_NONE) return SURFACE_NONE;
     float best = SURFACE_NONE;
     int which = -1;
     int first = u_surf_tris[i].x, last = u_surf_tris[i].x + u_surf_tris[i].y;
-    for (int j = first; j < last; ++j) {
-        vec3 v0 = texelFetch(u_mesh, ivec2(0, j), 0).xyz;
-        vec3 e1 = texelFetch(u_mesh, ivec2(1, j), 0).xyz;
-        vec3 e2 = texelFetch(u_mesh, ivec2(2, j), 0).xyz;
-        vec3 p = cross(d, e2);
-        float det = dot(e1, p);
-        if (!(abs(det) > 1e-14)) continue;
-        float inv = 1.0 / det;
-        vec3 tv = o - v0;
-        float u = dot(tv, p) * inv;
-        vec3 q = cross(tv, e1);
-        float w = dot(d, q) * inv;
-        float t = dot(e2, q) * inv;
-        if (u >= 0.0 && w >= 0.0 && u + w <= 1.0 && t > SURFACE_EPS && t < best) {
-            best = t;
-            which = j;
+    for (int j0 = first; j0 < last; j0 += MESH_BLOCK) {
+        vec3 lo = texelFetch(u_mesh, ivec2(4, j0), 0).xyz, hi = texelFetch(u_mesh, ivec2(5, j0), 0).xyz;
+        if (!(box_entry(o, d, lo, hi) < best)) continue;
+        for (int j = j0; j < min(j0 + MESH_BLOCK, last); ++j) {
+            vec3 v0 = texelFetch(u_mesh, ivec2(0, j), 0).xyz;
+            vec3 e1 = texelFetch(u_mesh, ivec2(1, j), 0).xyz;
+            vec3 e2 = texelFetch(u_mesh, ivec2(2, j), 0).xyz;
+            vec3 p = cross(d, e2);
+            float det = dot(e1, p);
+            if (!(abs(det) > 1e-14)) continue;
+            float inv = 1.0 / det;
+            vec3 tv = o - v0;
+            float u = dot(tv, p) * inv;
+            vec3 q = cross(tv, e1);
+            float w = dot(d, q) * inv;
+            float t = dot(e2, q) * inv;
+            if (u >= 0.0 && w >= 0.0 && u + w <= 1.0 && t > SURFACE_EPS && t < best) {
+                best = t;
+                which = j;
+            }
         }
     }
     if (which >= 0) n = texelFetch(u_mesh, ivec2(3, which), 0).xyz;
