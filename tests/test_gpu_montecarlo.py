@@ -60,6 +60,35 @@ def test_multiple_scattering_gpu_against_cpu_path_tracer():
     assert MC.path_trace(scene, 2, 2, spp=1, seed=1, backend="gpu").info["backend"] == "gpu-montecarlo"
 
 
+def test_local_majorants_on_the_gpu_give_the_global_image():
+    # smoke_lit (three puffs: bricks of very different majorants), 8 bounces: the GPU with local majorants
+    # (a DDA over the bricks in march_path.glsl) against the GPU with the global one, 8 seeds each
+    # (Welch per tile, pooled_pvalue); it evaluates the field far less often, the mean is the same.
+    scene = volkit.load_scene("smoke_lit")
+    loc = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=48, max_bounces=8, seed=s, backend="gpu"), range(20, 28))
+    glo = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=48, max_bounces=8, seed=s, backend="gpu",
+                                                 majorants="global"), range(30, 38))
+    assert pooled_pvalue(loc, glo) > ALPHA
+    img = MC.path_trace(scene, 2, 2, spp=1, seed=1, backend="gpu")
+    assert img.info["majorants"] == "local" and img.info["majorant_ratio"] <= 1 + 1e-5
+
+
+@pytest.mark.parametrize("classify, recon", [("post", "trilinear"), ("pre", "trilinear"), ("post", "catmull_rom")])
+def test_the_gpu_refuses_a_brick_majorant_below_the_extinction(classify, recon):
+    # The shader reports the largest sigma_t / (its brick's majorant) it met. With the grid the GPU builds
+    # (gpu_majorant_grid: the twin's transfer table, a one-voxel apron, float32 slack) it stays <= 1 and
+    # comes close to 1 (the bricks are tight where the smoke is dense); with half of it, the image is refused.
+    scene = volkit.load_scene("smoke_lit")
+    twin = gpu.cpu_twin(scene)
+    grid = MC.gpu_majorant_grid(scene, twin, classify, recon)
+    assert grid.sigma.size > 1 and grid.sigma.mean() < 0.5 * grid.maximum
+    img = MC._gpu_path_trace(scene, 8, 8, 8, 4, 1, recon, classify, grid)
+    assert 0.5 < img.info["majorant_ratio"] <= 1 + 1e-5
+    low = MC.MajorantGrid(0.5 * grid.sigma, grid.brick, grid.volume)
+    with pytest.raises(VolkitError, match="times the majorant of its brick"):
+        MC._gpu_path_trace(scene, 8, 8, 8, 4, 1, recon, classify, low)
+
+
 def test_gpu_path_tracer_is_seeded():
     scene = _small_scene(True)
     a = MC.path_trace(scene, 5, 5, spp=16, max_bounces=4, seed=2, backend="gpu")
@@ -157,11 +186,15 @@ def test_a_dense_scene_at_64_bounces_is_rendered_and_matches_the_cpu():
     # steps per sample"). Now passes end where the shader's own iteration count reaches
     # the driver's cap, and the estimate matches the CPU's (per-pixel chi-square: light-tailed here, the light is
     # outside the medium and roulette keeps every weight <= 1; pooled_pvalue would need 8 renders per engine,
-    # 4x the time of this slow test).
+    # 4x the time of this slow test). One z per pixel, not per channel: the channels come from the same paths
+    # (here nearly the same numbers), so 27 channel z-scores are 9 independent ones counted three times and
+    # their chi-square with 27 degrees of freedom fails a correct renderer far more often than alpha. The
+    # channels' mean has a standard error of at most the mean of theirs (the triangle inequality): conservative.
     base = _small_scene(True)
     tf = volkit.TransferFunction.from_points([0, 1], [0, 25.0], [[0.0] * 3] * 2, albedo=[[0.95] * 3] * 2)
     scene = volkit.Scene(base.volume, tf, base.camera, background=base.background, lights=base.lights, phase=base.phase)
     g = MC.path_trace(scene, 3, 3, spp=512, max_bounces=64, seed=5, backend="gpu")
     c = MC.path_trace(gpu.cpu_twin(scene), 3, 3, spp=512, max_bounces=64, seed=6)
-    z = (g.radiance - c.radiance) / np.sqrt(g.info["stderr"] ** 2 + c.info["stderr"] ** 2)
+    se = np.sqrt(g.info["stderr"].mean(axis=-1) ** 2 + c.info["stderr"].mean(axis=-1) ** 2)
+    z = (g.radiance.mean(axis=-1) - c.radiance.mean(axis=-1)) / se
     assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA

@@ -114,15 +114,16 @@ def seeded_renders(render, seeds):
     return np.stack([render(seed).radiance for seed in seeds])
 
 
-@pytest.mark.parametrize("lit, factor", [(False, 1.0), (True, 1.0), (True, 3.0)])
+@pytest.mark.parametrize("lit, factor", [(False, None), (True, None), (True, 3.0)])
 def test_path_tracer_agrees_with_the_ray_marcher(lit, factor):
     # With one bounce, the path tracer estimates exactly what the lit marcher
     # integrates. The marcher at a fine step (threshold 0) has a bias far below
     # the Monte Carlo standard error; 8 seeds x 75 spp against it (pooled_pvalue).
-    # factor 3: an over-estimated majorant only adds null collisions, the mean is the same.
+    # factor None: the local majorants (the default); 3: a constant 3 x the global majorant,
+    # which only adds null collisions, the mean is the same.
     scene = _small_scene(lit)
     w = h = 6
-    smax = factor * MC.majorant(scene)
+    smax = None if factor is None else factor * MC.majorant(scene)
     ims = seeded_renders(lambda s: MC.path_trace(scene, w, h, spp=75, max_bounces=1, seed=s, sigma_max=smax), range(5, 13))
     ref = volkit.render(scene, w, h, step=0.005, threshold=0.0, shadow_step=0.005)
     assert pooled_pvalue(ims, ref.radiance) > ALPHA
@@ -214,3 +215,148 @@ def test_path_tracer_needs_a_seed():
 
     with pytest.raises(volkit.VolkitError, match="every random choice takes a seed"):
         montecarlo.path_trace(volkit.load_scene("smoke_lit"), 4, 4, spp=1, seed=None)
+
+
+# ---- local majorants (volkit.montecarlo.majorant_grid, the trackers' brick walk) ------------------------------------
+def _noisy_scene():
+    """Smoothed noise (its range varies from brick to brick; Catmull-Rom overshoots it) and a peaked extinction."""
+    from scipy.ndimage import gaussian_filter
+
+    data = gaussian_filter(np.random.default_rng(5).uniform(0, 1, (13, 11, 9)), 1.2)
+    data = (data - data.min()) / np.ptp(data)
+    tf = TransferFunction.from_points([0, 0.5, 0.8, 1], [0, 0.5, 5.0, 1.0], [[0.0] * 3] * 4)
+    return Scene(volkit.Volume(data, spacing=(0.1, 0.12, 0.15)), tf, Camera(eye=(0, -3, 0), target=(0, 0, 0), up=(0, 0, 1)))
+
+
+def _brick_face_points(grid, rng, n):
+    """Random points of the volume, half of them moved onto a brick face (where two bricks meet)."""
+    vol = grid.volume
+    g = rng.uniform(0, 1, (n, 3)) * (np.asarray(vol.shape) - 1)
+    axis = rng.integers(0, 3, n // 2)
+    faces = np.round(g[: n // 2, :] / grid.brick) * grid.brick
+    g[np.arange(n // 2), axis] = np.minimum(faces[np.arange(n // 2), axis], np.asarray(vol.shape)[axis] - 1)
+    return vol.index_to_world(g)
+
+
+@pytest.mark.parametrize("classify", ["post", "pre"])
+@pytest.mark.parametrize("recon", ["nearest", "trilinear", "catmull_rom"])
+def test_a_brick_majorant_bounds_the_reconstructed_extinction_in_its_brick(classify, recon):
+    # Every sampled point, on brick faces too, has sigma_t at most its brick's majorant (the filter's
+    # overshoot included: catmull_rom on noise leaves the voxel range); the grid's maximum is the global
+    # majorant, and the bricks are local: their mean is well below it.
+    scene = _noisy_scene()
+    f = volkit.reconstruct.get_filter(recon)
+    cls = volkit.classify.get_classifier(classify)
+    for brick in (1, 3):
+        grid = MC.majorant_grid(scene, classify, recon, brick=brick)
+        pts = _brick_face_points(grid, np.random.default_rng(brick), 10000)
+        s = cls(scene.volume, scene.transfer, pts, f)[1]
+        assert np.all(s <= grid.at(pts) * (1 + 1e-12))
+        assert grid.maximum == pytest.approx(MC.majorant(scene, classify, recon), rel=1e-12)
+        # with an apron (the GPU's), a point a little across a face is covered by the brick it came from
+        apron = MC.majorant_grid(scene, classify, recon, brick=brick, apron=1)
+        assert np.all(apron.sigma >= grid.sigma)
+        nudged = pts + np.random.default_rng(9).normal(0, 1e-4, pts.shape) * scene.volume.spacing
+        assert np.all(cls(scene.volume, scene.transfer, nudged, f)[1] <= apron.at(pts) * (1 + 1e-12))
+    assert MC.majorant_grid(scene, classify, recon, brick=1).sigma.mean() < 0.8 * grid.maximum
+
+
+def test_the_brick_walk_cuts_rays_at_every_brick_face():
+    # Segments of one ray are contiguous from t_enter to t_exit, each inside one brick (its midpoint's brick
+    # carries its majorant), on random rays and on the hard cases: axis-parallel rays, a ray starting on a
+    # brick face moving backwards (it belongs to the brick behind the face), empty segments.
+    scene = _noisy_scene()
+    grid = MC.majorant_grid(scene, brick=3)
+    rng = np.random.default_rng(2)
+    n = 3000
+    o = scene.volume.index_to_world(rng.uniform(0, 1, (n, 3)) * (np.asarray(scene.volume.shape) - 1))
+    d = rng.normal(size=(n, 3))
+    d[:300, 1:] = 0.0  # along x only
+    d[300:600, 0] = 0.0
+    o[600:700, 0] = scene.volume.origin[0] + 3 * grid.brick * scene.volume.spacing[0]  # on a brick face ...
+    d[600:700, 0] = -np.abs(d[600:700, 0])  # ... moving to the brick below it
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    te, tx = volkit.march.intersect_box(o, d, *scene.volume.bounds)
+    te[:50] = tx[:50]  # empty segments
+    starts, ends, sigma = MC._brick_segments(grid, o, d, te, tx)
+    np.testing.assert_array_equal(starts[:, 0], te)
+    np.testing.assert_array_equal(ends[:, 1:] >= starts[:, 1:], True)
+    np.testing.assert_array_equal(starts[:, 1:], ends[:, :-1])
+    np.testing.assert_allclose(ends.max(axis=1), tx, rtol=0, atol=1e-12)
+    real = ends > starts + 1e-9
+    mid = 0.5 * (starts + ends)
+    at = grid.at(o[:, None, :] + mid[..., None] * d[:, None, :])
+    np.testing.assert_array_equal(at[real], sigma[real])
+    assert real[600:700].sum(axis=1).min() >= 1 and not real[:50].any()
+
+
+def _box_grid(field_max, brick_world=0.25):
+    """A MajorantGrid over [-1, 1]^3 whose bricks hold exact maxima of an analytic field (field_max(lo, hi))."""
+    n = int(round(2 / brick_world))
+    vol = volkit.Volume(np.zeros((n + 1,) * 3), spacing=brick_world, origin=(-1, -1, -1))
+    e = np.linspace(-1, 1, n + 1)
+    lo = np.stack(np.meshgrid(e[:-1], e[:-1], e[:-1], indexing="ij"), -1)
+    return MC.MajorantGrid(field_max(lo, lo + brick_world), 1, vol)
+
+
+def _blob_brick_max(k=3.0, a=1.0, s=0.3):
+    def field_max(lo, hi):  # the Gaussian's maximum over a box: at the box's point closest to the centre
+        c = np.clip(0.0, lo, hi)
+        return k * a * np.exp(-np.sum(c * c, axis=-1) / (2 * s * s))
+    return field_max
+
+
+def test_local_majorant_tracking_is_unbiased_and_needs_fewer_field_evaluations():
+    # The same closed forms as with one majorant (free-flight CDF by chi-square, T by t-tests) with a
+    # majorant per brick that is exactly the blob's maximum over the brick (independent of the code under test).
+    field, tau, smax = _blob()
+    grid = _box_grid(_blob_brick_max())
+    assert grid.maximum <= smax and grid.sigma.mean() < 0.2 * smax
+    n = 40000
+    O, D, TE, TX, o, d, te, tx = _one_ray(n)
+    calls = []
+
+    def counted(p):
+        calls.append(len(p))
+        return field(p)
+
+    hit, t, *_ = MC.free_flight(counted, O, D, TE, TX, grid, np.random.default_rng(1))
+    edges = np.linspace(te, tx, 21)
+    cdf = 1 - np.exp(-np.array([tau(o, d, te, e) for e in edges]))
+    probs = np.append(np.diff(cdf), 1 - cdf[-1])
+    counts = np.append(np.histogram(t[hit], bins=edges)[0], np.count_nonzero(~hit))
+    assert stats.chisquare(counts, probs * n).pvalue > ALPHA
+    local_calls = sum(calls)
+    calls.clear()
+    MC.free_flight(counted, O, D, TE, TX, smax, np.random.default_rng(1))
+    assert local_calls < 0.7 * sum(calls)  # fewer null collisions: the point of local majorants
+    T = np.exp(-tau(o, d, te, tx))
+    m = 20000
+    dt = MC.delta_tracking_transmittance(field, O[:m], D[:m], TE[:m], TX[:m], grid, np.random.default_rng(2))
+    rt = MC.ratio_tracking_transmittance(field, O[:m], D[:m], TE[:m], TX[:m], grid, np.random.default_rng(3))
+    for est in (dt, rt):
+        assert stats.ttest_1samp(est, T).pvalue > ALPHA
+    assert set(np.unique(dt)) <= {0.0, 1.0} and rt.var() < dt.var()  # ratio tracking: delta tracking Rao-Blackwellized
+
+
+def test_a_too_small_brick_majorant_is_refused():
+    # Half the exact brick maxima: some tentative collision meets sigma_t above its brick's bound.
+    field, _, _ = _blob()
+    grid = _box_grid(_blob_brick_max())
+    low = MC.MajorantGrid(0.5 * grid.sigma, grid.brick, grid.volume)
+    O, D, TE, TX, *_ = _one_ray(200)
+    for track in (MC.free_flight, MC.ratio_tracking_transmittance):
+        with pytest.raises(VolkitError, match="exceeds the majorant of its brick"):
+            track(field, O, D, TE, TX, low, np.random.default_rng(0))
+
+
+def test_local_and_global_majorants_give_the_same_image():
+    # Multiple scattering (8 bounces) on a scene whose bricks differ (smoke_lit: three puffs), 8 seeds each
+    # (Welch per tile, pooled_pvalue); the local tracker evaluates the field far less often.
+    scene = volkit.load_scene("smoke_lit")
+    loc = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=40, max_bounces=8, seed=s), range(20, 28))
+    glo = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=40, max_bounces=8, seed=s, majorants="global"),
+                         range(30, 38))
+    assert pooled_pvalue(loc, glo) > ALPHA
+    with pytest.raises(VolkitError, match="majorants must be one of 'local', 'global'"):
+        MC.path_trace(scene, 2, 2, spp=1, majorants="brick")

@@ -2,16 +2,28 @@
 
 Low in the layers (numpy, classification, errors only), so the marchers, the path
 tracers and the GPU twin can all ask it; :mod:`volkit.montecarlo` re-exports it.
+
+:func:`majorant` is one constant for the whole volume; :func:`majorant_grid` one
+per brick of voxels (local majorants: Novak et al., "Residual ratio tracking for
+estimating attenuation in participating media", ACM TOG 33(6), 2014, and "Monte
+Carlo methods for volumetric light transport simulation", CGF 37(2), 2018;
+pbrt-v4's ``DDAMajorantIterator``). Trackers walk the bricks a ray crosses and
+sample tentative collisions at each brick's own rate, so thin regions cost few
+null collisions while a dense puff elsewhere keeps its tight bound.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from .classify import classified_volume, pre
 from ._errors import VolkitError
 
-__all__ = ["majorant", "reconstructed_range"]
+__all__ = ["majorant", "reconstructed_range", "MajorantGrid", "majorant_grid", "brick_value_ranges", "BRICK"]
+
+BRICK = 4  # cells per brick edge of the default majorant grid (smoke_lit: mean majorant 0.63 vs 5.98 global)
 
 
 def majorant(scene, classify="post", reconstruct="trilinear") -> float:
@@ -105,3 +117,218 @@ def reconstructed_range(data, reconstruct="trilinear", chunk=16) -> tuple[float,
                 for bz in _bezier_segments(by, 2):
                     lo, hi = min(lo, float(bz.min())), max(hi, float(bz.max()))
     return lo, hi
+
+
+@dataclass(frozen=True, eq=False)
+class MajorantGrid:
+    """Per-brick majorants of a volume's extinction: ``sigma[b] >= sigma_t(x)`` for every x in brick ``b``.
+
+    Brick ``(i, j, k)`` covers the cells ``i * brick .. (i + 1) * brick`` (and so on per axis) of
+    ``volume``'s grid, in its index frame (oblique grids included). Points outside the grid
+    belong to the nearest brick.
+
+    Parameters
+    ----------
+    sigma : (bx, by, bz) array
+        The majorant of each brick, >= 0 (0: no medium there, trackers skip the brick).
+    brick : int
+        Cells per brick edge.
+    volume : volkit.Volume
+        The volume whose index frame the bricks follow.
+    """
+
+    sigma: np.ndarray
+    brick: int
+    volume: object
+
+    def __post_init__(self):
+        sigma = np.array(self.sigma, dtype=np.float64)
+        if sigma.ndim != 3 or not np.all(np.isfinite(sigma)) or np.any(sigma < 0):
+            raise VolkitError("MajorantGrid: sigma must be a 3-D array of finite majorants >= 0")
+        if int(self.brick) < 1:
+            raise VolkitError(f"MajorantGrid: brick must be >= 1 cells, got {self.brick!r}")
+        sigma.setflags(write=False)
+        object.__setattr__(self, "sigma", sigma)
+        object.__setattr__(self, "brick", int(self.brick))
+
+    @classmethod
+    def constant(cls, volume, sigma_max: float) -> "MajorantGrid":
+        """One brick over the whole volume with majorant ``sigma_max`` (the global majorant as a grid).
+
+        Parameters
+        ----------
+        volume : volkit.Volume
+        sigma_max : float
+
+        Returns
+        -------
+        MajorantGrid
+        """
+        return cls(np.full((1, 1, 1), float(sigma_max)), max(max(volume.shape) - 1, 1), volume)
+
+    @property
+    def maximum(self) -> float:
+        """The largest brick majorant: a global majorant."""
+        return float(self.sigma.max())
+
+    def to_bricks(self, points) -> np.ndarray:
+        """Continuous brick coordinates of world points ``(..., 3)`` (brick ``b`` spans ``[b, b + 1)``)."""
+        return self.volume.world_to_index(points) / self.brick
+
+    def direction_to_bricks(self, directions) -> np.ndarray:
+        """World directions ``(..., 3)`` in brick coordinates per unit distance (the linear part of :meth:`to_bricks`)."""
+        d = np.asarray(directions, dtype=np.float64)
+        return (d @ self.volume.direction) / (self.volume.spacing * self.brick)
+
+    def index(self, points) -> np.ndarray:
+        """The brick ``(i, j, k)`` of each world point ``(..., 3)``, clamped to the grid.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 3)
+
+        Returns
+        -------
+        ndarray of int64, shape (..., 3)
+        """
+        q = np.floor(self.to_bricks(points))
+        return np.clip(q, 0, np.asarray(self.sigma.shape) - 1).astype(np.int64)
+
+    def at(self, points) -> np.ndarray:
+        """The majorant of each world point's brick.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 3)
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        b = self.index(points)
+        return self.sigma[b[..., 0], b[..., 1], b[..., 2]]
+
+
+def _brick_reduce(a, brick, nbricks, pad_lo, pad_hi, reduce):
+    """Per brick along each of the first three axes, ``reduce`` of ``a`` over entries ``b brick - pad_lo .. (b + 1) brick + pad_hi``."""
+    for axis in range(3):
+        n = a.shape[axis]
+        parts = []
+        for b in range(nbricks[axis]):
+            sl = [slice(None)] * a.ndim
+            sl[axis] = slice(max(b * brick - pad_lo, 0), max(min((b + 1) * brick + pad_hi + 1, n), 1))
+            parts.append(reduce(a[tuple(sl)], axis=axis, keepdims=True))
+        a = np.concatenate(parts, axis=axis)
+    return a
+
+
+def _cell_hulls(data, chunk=16):
+    """Per cell, bounds of the Catmull-Rom tricubic over it: the extremes of its 64 Bezier control values."""
+    nx = data.shape[0]
+    los, his = [], []
+    for c0 in range(0, nx - 1, chunk):  # cells c0 .. c1-1 along x read nodes c0-1 .. c1+1 (as reconstructed_range)
+        c1 = min(c0 + chunk, nx - 1)
+        rows = np.clip(np.arange(c0 - 1, c1 + 2), 0, nx - 1)
+        lo = hi = None
+        for bx in _bezier_segments(data[rows], 0):
+            for by in _bezier_segments(bx[1:-1], 1):
+                for bz in _bezier_segments(by, 2):
+                    lo = bz if lo is None else np.minimum(lo, bz)
+                    hi = bz if hi is None else np.maximum(hi, bz)
+        los.append(lo)
+        his.append(hi)
+    return np.concatenate(los, axis=0), np.concatenate(his, axis=0)
+
+
+def brick_value_ranges(data, reconstruct="trilinear", brick=BRICK, apron=0):
+    """Per brick, bounds ``(lo, hi)`` of the field a filter reconstructs from ``data`` inside the brick, overshoot included.
+
+    Nearest and trilinear reconstruction inside the brick read its nodes
+    ``b brick .. (b + 1) brick`` (per axis), whose range bounds every convex combination of
+    them; Catmull-Rom is bounded on each cell by its Bezier control values
+    (:func:`reconstructed_range`), taken over the brick's cells. With ``apron = a`` the
+    bounds also hold ``a`` voxels around each brick, so a point that rounding places in the
+    neighbouring brick (float32 on the GPU) is still covered.
+
+    Parameters
+    ----------
+    data : (nx, ny, nz) array of node samples
+    reconstruct : "nearest", "trilinear" or "catmull_rom" (or those functions)
+    brick : cells per brick edge
+    apron : voxels around each brick that its bounds cover too
+
+    Returns
+    -------
+    lo, hi : arrays of shape ``ceil((shape - 1) / brick)`` (at least 1 per axis)
+    """
+    data = np.asarray(data, dtype=np.float64)
+    name = getattr(reconstruct, "__name__", reconstruct)
+    nbricks = [max(-(-(n - 1) // brick), 1) for n in data.shape[:3]]
+    if name in ("nearest", "trilinear") or (name == "catmull_rom" and min(data.shape[:3]) < 2):
+        return (_brick_reduce(data, brick, nbricks, apron, apron, np.min),
+                _brick_reduce(data, brick, nbricks, apron, apron, np.max))
+    if name != "catmull_rom":
+        raise VolkitError(f"no bound on the overshoot of reconstruct={name!r}; use nearest, trilinear or "
+                          "catmull_rom, or pass sigma_max=... yourself")
+    lo, hi = _cell_hulls(data)
+    return (_brick_reduce(lo, brick, nbricks, apron, apron - 1, np.min),
+            _brick_reduce(hi, brick, nbricks, apron, apron - 1, np.max))
+
+
+def _transfer_max(tf, lo, hi):
+    """The largest ``sigma_t`` the transfer function takes over each value range ``[lo, hi]``.
+
+    Exact for piecewise-linear functions (the maximum is at an end or a control point
+    inside); analytic ones are sampled densely (4097 values over the whole range, as
+    :func:`majorant` does).
+    """
+    if tf.points is not None:
+        knots, sig = tf.points[0], tf.points[1]
+    else:
+        knots = np.linspace(lo.min(), hi.max(), 4097)
+        sig = tf(knots)[0]
+    out = np.maximum(tf(lo.ravel())[0], tf(hi.ravel())[0]).reshape(lo.shape)
+    for x, s in zip(knots, sig):
+        out = np.where((lo < x) & (x < hi) & (s > out), s, out)
+    return out
+
+
+def majorant_grid(scene, classify="post", reconstruct="trilinear", brick=BRICK, apron=0, slack=0.0) -> MajorantGrid:
+    """Local majorants: per brick of ``brick`` cells the largest extinction the reconstruction reaches there.
+
+    The per-brick version of :func:`majorant` (whose value is the grid's maximum).
+    Post-classification: the transfer function's maximum over each brick's reconstructed
+    value range (:func:`brick_value_ranges`, the filter's overshoot included); pre-classification: the bound of the reconstructed per-voxel extinction.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    classify : "post" or "pre" (or those functions; other classifiers are treated as post)
+    reconstruct : "nearest", "trilinear" or "catmull_rom" (or those functions)
+    brick : int
+        Cells per brick edge (smaller: tighter majorants, more bricks to cross).
+    apron : int
+        Voxels around each brick its majorant covers too (:func:`brick_value_ranges`; the GPU uses 1).
+    slack : float
+        Post-classification: widen each value range by this much on both sides (the GPU
+        passes a little, for its float32 values).
+
+    Returns
+    -------
+    MajorantGrid
+
+    References
+    ----------
+    J. Novak, A. Selle, W. Jarosz, "Residual ratio tracking for estimating attenuation in
+    participating media", ACM TOG 33(6), 2014; M. Pharr, W. Jakob, G. Humphreys, "Physically
+    Based Rendering", 4th ed., 2023, section 11.4 (majorant grids, DDA).
+    """
+    brick = int(brick)
+    if brick < 1:
+        raise VolkitError(f"brick must be >= 1 cells, got {brick}")
+    tf, vol = scene.transfer, scene.volume
+    if classify in ("pre", pre):
+        lo, hi = brick_value_ranges(classified_volume(vol, tf).data[..., 0], reconstruct, brick, apron)
+        return MajorantGrid(np.maximum(hi, 0.0), brick, vol)
+    lo, hi = brick_value_ranges(vol.data, reconstruct, brick, apron)
+    return MajorantGrid(_transfer_max(tf, lo - slack, hi + slack), brick, vol)

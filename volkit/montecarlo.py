@@ -60,12 +60,14 @@ import volkit._surfaces as _surfaces
 from ._budget import Progress as _Progress
 from ._camera import check_image_size
 from ._errors import VolkitError, check_seed
-from ._majorant import majorant, reconstructed_range
+from ._majorant import MajorantGrid, majorant, majorant_grid, reconstructed_range
 from ._scene import Image, Scene
 from ._transfer import rgb_extinction_error
 
 __all__ = [
     "majorant",
+    "majorant_grid",
+    "MajorantGrid",
     "reconstructed_range",
     "checked_majorant",
     "free_flight",
@@ -132,6 +134,23 @@ def check_majorant_seen(sigma_seen: float, sigma_max: float, where: str = "the G
                           "(see volkit.montecarlo.majorant)")
 
 
+def check_majorant_ratio(ratio: float, grid: "MajorantGrid", where: str = "the GPU path tracer"):
+    """Raise when a tracker met ``sigma_t`` above its brick's majorant (the GPU reports the largest ratio it met).
+
+    Parameters
+    ----------
+    ratio : the largest ``sigma_t / majorant`` at a tentative collision
+    grid : the majorants the trackers used (one brick: the global majorant)
+    where : who met it (for the message)
+    """
+    if grid.sigma.size == 1:
+        check_majorant_seen(ratio * grid.maximum, grid.maximum, where)
+    elif ratio > 1.0 + 1e-5:  # float32 rounding of the GPU's reconstruction stays below 1e-6
+        raise VolkitError(f"{where} met sigma_t = {ratio:.4g} times the majorant of its brick: the majorant grid does "
+                          "not bound the field and the image would be biased; build it with "
+                          "volkit.montecarlo.majorant_grid, or pass a constant sigma_max (volkit.montecarlo.majorant)")
+
+
 def _check_rng(rng):
     if isinstance(rng, np.random.Generator):
         return rng
@@ -140,59 +159,144 @@ def _check_rng(rng):
     return np.random.default_rng(check_seed(rng, "seed"))
 
 
-def _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, mode):
-    """Tentative collisions at rate sigma_max for all rays at once; see the module notes.
+_NO_CUT = 1e300  # a face the ray does not cross (finite: its bits must stay a number after tagging)
 
-    The rays still in flight are kept as compact arrays (in their original order, so the random
-    numbers go to the same rays as with index gathers) and shrunk as rays leave or collide.
-    ``field`` may return ``None`` for the emission (ratio tracking needs sigma_t only; the caller
+
+def _brick_segments(grid, o, d, t0, t1):
+    """The bricks of ``grid`` each ray crosses on ``[t0, t1]``, as segments of constant majorant.
+
+    A 3-D DDA (Amanatides and Woo 1987) in closed form: the ray meets the inner brick faces of
+    axis ``a`` (brick coordinate ``j = 1 .. dims_a - 1``) at ``t = t0 + (j - q_a) / dq_a``, and
+    each face it crosses moves it one brick along ``a`` (the flat brick index by ``+-`` that
+    axis's stride). The crossings inside ``(t0, t1)``, sorted, cut the ray into pieces, each in
+    one brick. Returns ``(starts, ends, sigma)``, each ``(n, K)``: row ``r``'s segment ``k`` runs
+    from ``starts[r, k]`` to ``ends[r, k]`` with majorant ``sigma[r, k]``; rows with fewer pieces
+    are padded with empty ones at ``t1``.
+
+    The sort carries each crossing's axis in the two lowest bits of its (positive) float64,
+    whose bit patterns sort as integers in the same order as the numbers: one integer sort
+    instead of an argsort and gathers, for a change of the crossing times below 4 ulp.
+    """
+    dims = np.asarray(grid.sigma.shape)
+    strides = np.array([dims[1] * dims[2], dims[2], 1])
+    q = grid.to_bricks(o + t0[:, None] * d)
+    dq = grid.direction_to_bricks(d)
+    # the first brick: the one the ray moves into from t0 (a start on a face belongs to the brick ahead)
+    b = np.clip(np.where(dq < 0, np.ceil(q) - 1, np.floor(q)), 0, dims - 1).astype(np.int64)
+    flat = b @ strides
+    axes = [a for a in range(3) if dims[a] > 1]
+    if not axes:
+        return t0[:, None], t1[:, None], grid.sigma.ravel()[flat][:, None]
+    moving = dq != 0
+    inv = 1.0 / np.where(moving, dq, 1.0)
+    cuts, codes = [], []
+    for a in axes:
+        c = t0[:, None] + (np.arange(1, dims[a]) - q[:, a, None]) * inv[:, a, None]
+        cross = moving[:, a, None] & (c > t0[:, None]) & (c < t1[:, None])
+        cuts.append(np.where(cross, c, _NO_CUT))
+        codes.append(np.where(cross, a, 3))
+    bits = np.concatenate(cuts, axis=1).view(np.int64)
+    bits = (bits & ~np.int64(3)) | np.concatenate(codes, axis=1)
+    bits.sort(axis=1)
+    keep = int(np.count_nonzero((bits & 3) != 3, axis=1).max())  # no ray crosses more faces than this
+    bits = bits[:, :keep]
+    code = bits & 3
+    c = np.minimum((bits & ~np.int64(3)).view(np.float64), t1[:, None])  # the padding: empty pieces at t1
+    moves = np.concatenate([np.where(dq > 0, strides, -strides), np.zeros((len(o), 1), np.int64)], axis=1)
+    step = np.take_along_axis(moves, code, axis=1)
+    starts = np.concatenate([t0[:, None], c], axis=1)
+    ends = np.concatenate([c, t1[:, None]], axis=1)
+    flat = np.concatenate([flat[:, None], flat[:, None] + np.cumsum(step, axis=1)], axis=1)
+    return starts, ends, grid.sigma.ravel()[flat]
+
+
+_GRID_CHUNK = 1 << 15  # rays tracked together through a majorant grid: (rays, bricks crossed) arrays stay small
+
+
+def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
+    """Tentative collisions for all rays at once: delta tracking (``mode="delta"``) or ratio tracking ("ratio").
+
+    ``majorant`` is a constant or a :class:`MajorantGrid` (local majorants). Along a ray the majorant is
+    then piecewise constant (one value per brick, :func:`_brick_segments`; one segment for a constant), so
+    tentative collisions are a Poisson process of that rate: with ``C(t)`` the majorant's optical depth from
+    ``t_enter``, the collisions lie where ``C`` reaches ``u = E_1, E_1 + E_2, ...`` (``E_i`` exponential of
+    mean 1), in segment ``k`` (where ``C(start_k) < u <= C(end_k)``) at ``t = start_k + (u - C(start_k)) /
+    sigma_k``. Bricks of majorant 0 get none. Each collision is real with probability ``sigma_t / sigma_k``
+    (delta tracking) or weighs the estimate by ``1 - sigma_t / sigma_k`` (ratio tracking).
+
+    The rays still in flight are kept as compact arrays (in their original order) and shrunk as rays leave
+    or collide. ``field`` may return ``None`` for the emission (ratio tracking needs sigma_t only; the caller
     then classifies the collisions itself).
     """
     o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
     d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
     t0 = np.asarray(t_enter, dtype=np.float64).reshape(-1)
     tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
-    sigma_max = float(sigma_max)
-    if not (np.isfinite(sigma_max) and sigma_max > 0):
-        raise VolkitError(f"sigma_max must be a positive finite majorant, got {sigma_max!r}")
+    grid = majorant if isinstance(majorant, MajorantGrid) else None
+    if grid is not None and grid.sigma.min() == grid.maximum:  # one value everywhere: no bricks to walk
+        grid, majorant = None, max(grid.maximum, 1e-300)
+    if grid is None:
+        majorant = float(majorant)
+        if not (np.isfinite(majorant) and majorant > 0):
+            raise VolkitError(f"sigma_max must be a positive finite majorant, got {majorant!r}")
     n = len(o)
-    weight = np.ones(n)  # ratio tracking: running product of null-collision probabilities
-    collided = np.zeros(n, dtype=bool)
-    t_hit = tx.copy()
-    value = np.zeros(n)
-    sigma = np.zeros(n)
-    emission = np.zeros((n, 3))
-    idx = np.flatnonzero(tx > t0)  # the rays in flight, and their compact state:
-    o_a, d_a, t_a, tx_a, w_a = o[idx], d[idx], t0[idx].copy(), tx[idx], np.ones(idx.size)
-    iters = 0
-    while idx.size:
-        iters += 1
-        if iters > _MAX_ITER:
-            raise VolkitError("tracking did not finish; is sigma_max far too small for the chord length?")
-        t_a += rng.exponential(1.0 / sigma_max, size=idx.size)
-        inside = t_a < tx_a
-        if not inside.all():
-            if mode == "ratio":
-                weight[idx[~inside]] = w_a[~inside]
-                w_a = w_a[inside]
-            idx, o_a, d_a, t_a, tx_a = idx[inside], o_a[inside], d_a[inside], t_a[inside], tx_a[inside]
-            if not idx.size:
-                break
-        v, s, e = field(o_a + t_a[:, None] * d_a)
-        if np.any(s > sigma_max * (1 + 1e-9)):
-            raise VolkitError(f"sigma_t = {s.max():.4g} exceeds the majorant sigma_max = {sigma_max:.4g}; "
-                              f"tracking is biased then: raise sigma_max to at least {s.max():.4g} (see volkit.montecarlo.majorant)")
-        if mode == "ratio":
-            w_a *= 1.0 - s / sigma_max
+    weight, collided, t_hit = np.ones(n), np.zeros(n, dtype=bool), tx.copy()
+    value, sigma, emission = np.zeros(n), np.zeros(n), np.zeros((n, 3))
+    chunk = _GRID_CHUNK if grid is not None else max(n, 1)
+    for c0 in range(0, n, chunk):
+        go = np.flatnonzero(tx[c0:c0 + chunk] > t0[c0:c0 + chunk]) + c0
+        if not go.size:
             continue
-        real = rng.random(idx.size) < s / sigma_max
-        if real.any():
-            hit = idx[real]
-            collided[hit], t_hit[hit], value[hit], sigma[hit] = True, t_a[real], v[real], s[real]
-            if e is not None:
-                emission[hit] = e[real]
-            stay = ~real
-            idx, o_a, d_a, t_a, tx_a = idx[stay], o_a[stay], d_a[stay], t_a[stay], tx_a[stay]
+        if grid is None:
+            starts, ends, smaj = t0[go, None], tx[go, None], np.full((go.size, 1), majorant)
+        else:
+            starts, ends, smaj = _brick_segments(grid, o[go], d[go], t0[go], tx[go])
+        cum = np.cumsum(smaj * (ends - starts), axis=1)  # the majorant's optical depth at each segment's end
+        total = cum[:, -1]
+        # the rays in flight (rows of the segment arrays) and their compact state: u, the ratio-tracking
+        # weight, and their current segment (its majorant, its optical depth at the end, and t = a + u / sigma)
+        rows, u, w = np.arange(go.size), np.zeros(go.size), np.ones(go.size)
+        o_a, d_a = o[go], d[go]
+        sk, endc, a = np.zeros(go.size), np.full(go.size, -1.0), np.zeros(go.size)
+        iters = 0
+        while rows.size:
+            iters += 1
+            if iters > _MAX_ITER:
+                raise VolkitError("tracking did not finish; is sigma_max far too small for the chord length?")
+            u += rng.exponential(1.0, size=rows.size)
+            inside = u < total[rows]
+            if not inside.all():
+                if mode == "ratio":
+                    weight[go[rows[~inside]]] = w[~inside]
+                    w = w[inside]
+                rows, u, o_a, d_a, sk, endc, a = (x[inside] for x in (rows, u, o_a, d_a, sk, endc, a))
+                if not rows.size:
+                    break
+            moved = np.flatnonzero(u > endc)  # past the current segment: find the one where C reaches u
+            if moved.size:
+                r = rows[moved]
+                k = np.count_nonzero(cum[r] < u[moved, None], axis=1)
+                sk[moved], endc[moved] = smaj[r, k], cum[r, k]
+                a[moved] = starts[r, k] - (cum[r, k] - smaj[r, k] * (ends[r, k] - starts[r, k])) / sk[moved]
+            t = a + u / sk
+            v, s, e = field(o_a + t[:, None] * d_a)
+            if np.any(s > sk * (1 + 1e-9)):
+                i = int(np.argmax(s / sk))
+                where = "sigma_max" if grid is None else "of its brick"
+                raise VolkitError(f"sigma_t = {s[i]:.4g} exceeds the majorant {where} = {sk[i]:.4g}; tracking is biased "
+                                  f"then: raise sigma_max to at least {s.max():.4g} (see volkit.montecarlo.majorant)"
+                                  + ("" if grid is None else ", or build the grid with volkit.montecarlo.majorant_grid"))
+            if mode == "ratio":
+                w *= 1.0 - s / sk
+                continue
+            real = rng.random(rows.size) < s / sk
+            if real.any():
+                hit = go[rows[real]]
+                collided[hit], t_hit[hit], value[hit], sigma[hit] = True, t[real], v[real], s[real]
+                if e is not None:
+                    emission[hit] = e[real]
+                stay = ~real
+                rows, u, o_a, d_a, sk, endc, a = (x[stay] for x in (rows, u, o_a, d_a, sk, endc, a))
     return collided, t_hit, value, sigma, emission, weight
 
 
@@ -207,9 +311,9 @@ def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
         The rays ``origin + t * direction`` (unit directions: ``t`` is a distance).
     t_enter, t_exit : array_like, shape (N,)
         The segment of each ray to track.
-    sigma_max : float
+    sigma_max : float or MajorantGrid
         A majorant, positive and finite: at least ``sigma_t`` everywhere on the segments (the tracking is
-        unbiased only then).
+        unbiased only then); or local majorants, one per brick (:func:`majorant_grid`).
     rng : numpy.random.Generator or int
         A seeded generator, or the seed of one.
 
@@ -329,6 +433,9 @@ class PathTracePass(registry.MarchSpec):
         Loop iterations a pixel may take in this pass (``Renderer.loop_budget()``), >= 1.
     first : (height, width) int array
         Per pixel the first sample index of this pass (row 0 at the top); read-only.
+    majorants : MajorantGrid or None
+        Local majorants (:func:`majorant_grid`), uploaded as a 3-D texture; None: ``sigma_max``
+        everywhere (a grid of one brick).
     """
 
     spp: int
@@ -337,6 +444,7 @@ class PathTracePass(registry.MarchSpec):
     sigma_max: float
     budget: int
     first: np.ndarray = _field(compare=False, repr=False)
+    majorants: MajorantGrid | None = _field(default=None, compare=False, repr=False)
     kind: ClassVar[str] = "path_trace"
     jitters: ClassVar[bool] = False
 
@@ -355,6 +463,9 @@ class PathTracePass(registry.MarchSpec):
             raise VolkitError("PathTracePass: first must be a (height, width) array of sample indices >= 0")
         first.setflags(write=False)
         object.__setattr__(self, "first", first)
+        if self.majorants is not None and not isinstance(self.majorants, MajorantGrid):
+            raise VolkitError(f"PathTracePass: majorants must be a volkit.montecarlo.MajorantGrid or None, "
+                              f"got {type(self.majorants).__name__}")
 
     def _label(self) -> dict:
         return {"spp": self.spp, "max_bounces": self.max_bounces}
@@ -365,9 +476,41 @@ class PathTracePass(registry.MarchSpec):
                           "volkit.montecarlo.path_trace(scene, ...) (backend='cpu')")
 
 
+GPU_BRICK = 4  # cells per brick of the GPU tracker's majorant grid
+
+
+def gpu_majorant_grid(scene, twin, classify="post", reconstruct="trilinear", brick=None) -> MajorantGrid:
+    """The local majorants the GPU path tracer uses: :func:`majorant_grid` of what the GPU classifies, with margins.
+
+    The GPU samples ``twin``'s tabulated transfer function (:func:`volkit.gpu.cpu_twin`) in float32,
+    so each brick's bound also covers one voxel around it (a point that rounding places across a
+    brick face) and value ranges widened by ``1e-5`` of the data's range (float32 values at the
+    nodes). Pre-classification: the bound of both the twin's and the scene's own classified nodes
+    (the GPU's texture classifies the nodes with the scene's transfer function).
+
+    Parameters
+    ----------
+    scene, twin : volkit.Scene (the scene and its CPU twin)
+    classify, reconstruct : str
+    brick : int (default :data:`GPU_BRICK`)
+
+    Returns
+    -------
+    MajorantGrid
+    """
+    brick = GPU_BRICK if brick is None else int(brick)
+    lo, hi = twin.volume.range
+    grid = majorant_grid(twin, classify, reconstruct, brick, apron=1, slack=1e-5 * max(hi - lo, 1e-300))
+    if classify == "pre":
+        own = majorant_grid(Scene(twin.volume, scene.transfer, scene.camera), classify, reconstruct, brick, apron=1)
+        grid = MajorantGrid(np.maximum(grid.sigma, own.sigma) * (1 + 1e-6), brick, twin.volume)
+    return grid
+
+
 def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None, clip=None):
     """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant.
 
+    ``smax``: a constant (the global majorant) or a :class:`MajorantGrid` (local majorants).
     Sample ``s`` of a pixel draws its random numbers from a hash of (seed, pixel, s)
     (``glsl/march_path.glsl``), so its value does not depend on the pass computing it.
     Each pass runs every pixel that is not done from its next sample index until the
@@ -380,15 +523,17 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     gpu = registry.engine("gpu")  # by name: a stage module imports no engine
     t0 = time.perf_counter()
     budget = int(budget or gpu.default_renderer().loop_budget())
+    grid = smax if isinstance(smax, MajorantGrid) else MajorantGrid.constant(scene.volume, smax)
     first = np.zeros((height, width), dtype=np.int64)
     sums, sums2 = np.zeros((height, width, 3)), np.zeros((height, width, 3))
     passes, seen = 0, 0.0
     while np.any(first < spp):
-        spec = PathTracePass(spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=smax, budget=budget, first=first)
+        spec = PathTracePass(spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=max(grid.maximum, 1e-12),
+                             budget=budget, first=first, majorants=grid)
         img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec, clip=clip)
         info = img.info
-        check_majorant_seen(info["sigma_seen"], smax)
-        seen = max(seen, info["sigma_seen"])
+        check_majorant_ratio(info["majorant_ratio"], grid)
+        seen = max(seen, info["majorant_ratio"])
         if np.any((info["done"] == 0) & (first < spp)):
             raise VolkitError(f"one path of this scene needs more loop iterations than the GPU driver allows a pixel "
                               f"({info['budget']}, llvmpipe's cap); lower max_bounces or use backend='cpu'")
@@ -398,8 +543,11 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     img.radiance = mean
     for key in ("sums", "sums2", "done"):
         del img.info[key]
+    local = grid.sigma.size > 1
     img.info.update(spp=spp, seed=seed, passes=passes, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / spp),
-                    sigma_seen=seen)
+                    majorant_ratio=seen, majorants="local" if local else "global", sigma_max=grid.maximum)
+    if not local:
+        img.info["sigma_seen"] = seen * grid.maximum  # the largest sigma_t met
     return img
 
 
@@ -455,8 +603,18 @@ def _surface_event(scene, paths, t, index, normal, o, d, L, beta, transmit, rng,
     return keep
 
 
+CPU_BRICK = 8  # cells per brick of the numpy tracker's majorant grid (at most; small volumes get 4 bricks per axis)
+
+
+def _cpu_brick(volume) -> int:
+    return int(np.clip((max(volume.shape) - 1) // 4, 1, CPU_BRICK))
+
+MAJORANTS = ("local", "global")  # path_trace(majorants=...): one majorant per brick, or one for the volume
+
+
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
-               classify="post", sigma_max=None, batch=1 << 18, progress=None, backend="cpu", clip=None):
+               classify="post", sigma_max=None, majorants="local", batch=1 << 18, progress=None, backend="cpu",
+               clip=None):
     """Render a scene by volumetric path tracing (see the module notes).
 
     Parameters
@@ -465,7 +623,13 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     spp : samples (paths) per pixel
     max_bounces : collisions per path; 1 = emission plus single scattering
     seed : every random number comes from ``np.random.default_rng(seed)``
-    sigma_max : majorant; default :func:`majorant`; a smaller one is refused (:func:`checked_majorant`)
+    sigma_max : float, optional
+        A constant majorant (then no grid is used); a value below :func:`majorant` is refused
+        (:func:`checked_majorant`).
+    majorants : "local" or "global"
+        Without ``sigma_max``: "local" tracks with one majorant per brick (:func:`majorant_grid`,
+        fewer null collisions where the medium is thin), "global" with :func:`majorant` everywhere.
+        The estimate's mean is the same; the time per sample is not.
     backend : "cpu" (numpy) or "gpu" (the fragment-shader twin: the same estimator
         with its own random numbers, so the two agree statistically, not bitwise)
     clip : list of planes ``(normal, offset)``, optional
@@ -492,12 +656,18 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     if scene.volume.channels == 1 and getattr(scene.transfer, "rgb_extinction", False):
         raise rgb_extinction_error(scene.transfer, "the path tracer samples free flights against one extinction: "
                                    "render it with volkit.render(march='front_to_back') or give it a scalar sigma_t")
+    if majorants not in MAJORANTS:
+        raise VolkitError(f"majorants must be one of {', '.join(map(repr, MAJORANTS))}, got {majorants!r}")
+    local = sigma_max is None and majorants == "local"
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
 
         if not (isinstance(reconstruct, str) and isinstance(classify, str)):
             raise VolkitError("the GPU path tracer takes stage names (reconstruct, classify), not Python functions")
-        smax = checked_majorant(gpu.cpu_twin(scene), sigma_max, classify, reconstruct)  # the GPU's tabulated classification
+        twin = gpu.cpu_twin(scene)  # the GPU's tabulated classification
+        smax = checked_majorant(twin, sigma_max, classify, reconstruct)
+        if local:
+            smax = gpu_majorant_grid(scene, twin, classify, reconstruct)
         return _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, clip=clip)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
@@ -506,6 +676,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     cls = _classify.get_classifier(classify)
     vol, tf = scene.volume, scene.transfer
     sigma_max = checked_majorant(scene, sigma_max, classify, reconstruct)  # 1e-12 for an empty medium
+    maj = majorant_grid(scene, classify, reconstruct, _cpu_brick(vol)) if local else sigma_max  # what the trackers use
 
     def field(p):
         return cls(vol, tf, p, recon)
@@ -531,7 +702,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
 
     def transmit(x, to_light, dist):  # ratio-tracked shadow rays through the (clipped) medium
         te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
-        return ratio_tracking_transmittance(tracked, x, to_light, te2, np.minimum(tx2, dist), sigma_max, rng)
+        return ratio_tracking_transmittance(tracked, x, to_light, te2, np.minimum(tx2, dist), maj, rng)
 
     o_all, d_all = scene.camera.rays(width, height)
     o_all, d_all = o_all.reshape(-1, 3), d_all.reshape(-1, 3)
@@ -552,7 +723,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
             ts, si, sn = _surfaces.first_hit(scene.surfaces, o[alive], d[alive])  # all inf without surfaces
             if scene.surfaces:
                 tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
-            hit, t, v, sig, emi = free_flight(tracked, o[alive], d[alive], te, tx, sigma_max, rng)
+            hit, t, v, sig, emi = free_flight(tracked, o[alive], d[alive], te, tx, maj, rng)
             if emission_at is not None and hit.any():
                 emi[hit] = emission_at(v[hit])
             on_surface = ~hit & np.isfinite(ts)
@@ -598,6 +769,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     mean = acc / spp
     var = np.maximum(acc2 / spp - mean * mean, 0.0) * spp / max(spp - 1, 1)
     info = dict(spp=spp, max_bounces=max_bounces, seed=seed, sigma_max=sigma_max, seconds=time.perf_counter() - t0,
+                majorants="local" if local else "global",
                 backend="cpu-montecarlo", stderr=np.sqrt(var / spp).reshape(height, width, 3))
     zeros = np.zeros((height, width))
     return Image(mean.reshape(height, width, 3), zeros, zeros.astype(np.int64), zeros, post=_post.default, info=info)

@@ -26,6 +26,7 @@ import numpy as np
 
 import volkit.registry as registry
 from .._errors import VolkitError
+from .._majorant import MajorantGrid
 
 __all__ = ["GPUMarcher", "MARCHERS", "CLASSIFY_ROWS", "classify_row", "marcher_spec", "string_marchers", "param",
            "chord_budget", "LOOP_LIMIT"]
@@ -180,9 +181,14 @@ def _iso_medium_budget(scene, step):
 
 
 def _path_uniforms(renderer, scene, path, step):  # one pass of volkit.montecarlo's GPU loop (march_path.glsl)
-    return {"u_spp": int(param(path, "spp")), "u_max_bounces": int(param(path, "max_bounces")),
-            "u_sigma_max": float(param(path, "sigma_max")), "u_seed": int(param(path, "seed")) % 2**32,
-            "u_iter_budget": int(param(path, "budget"))}, {"u_first": renderer.first_sample_texture(param(path, "first"))}
+    grid = param(path, "majorants")
+    if grid is None:  # the global majorant: a grid of one brick
+        grid = MajorantGrid.constant(scene.volume, float(param(path, "sigma_max")))
+    scale = 1.0 / (grid.volume.spacing * grid.brick)  # world -> brick coordinates (axis-aligned on the GPU)
+    return ({"u_spp": int(param(path, "spp")), "u_max_bounces": int(param(path, "max_bounces")),
+             "u_seed": int(param(path, "seed")) % 2**32, "u_iter_budget": int(param(path, "budget")),
+             "u_maj_bricks": tuple(int(b) for b in grid.sigma.shape), "u_maj_scale": tuple(float(x) for x in scale)},
+            {"u_first": renderer.first_sample_texture(param(path, "first")), "u_majorant": renderer.majorant_texture(grid)})
 
 
 def _adaptive_uniforms(renderer, scene, adaptive, step):

@@ -351,6 +351,17 @@ class Renderer:
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.step_grids.put(id(grid), tex, (grid,))
 
+    def majorant_texture(self, grid):
+        """A ``volkit.montecarlo.MajorantGrid``'s per-brick majorants as a float texture (march_path.glsl, texelFetch)."""
+        hit = self.step_grids.get(("majorants", id(grid)), (grid,))
+        if hit is not None:
+            return hit
+        tex = self._texture3d(np.ascontiguousarray(grid.sigma.astype(np.float32).transpose(2, 1, 0)), 1, "f4")
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.step_grids.put(("majorants", id(grid)), tex, (grid,))
+
     def preintegration_texture(self, transfer, step, n=TABLE_SIZE, lit=False):
         """The pre-integration table of ``transfer`` at ``step`` as an n x 2n float texture (classify_preintegrated.glsl).
 
@@ -1136,7 +1147,8 @@ def _path_info(L, diag, path):
     """One path-tracing pass: per pixel the sums of L (first target) and L^2 (second) over the samples it completed."""
     return dict(spp=int(param(path, "spp")), max_bounces=int(param(path, "max_bounces")), seed=int(param(path, "seed")),
                 sigma_max=float(param(path, "sigma_max")), sums=L, sums2=diag[..., :3].astype(np.float64),
-                budget=int(param(path, "budget")), sigma_seen=float(diag[..., 3].max()))  # the largest sigma_t met
+                budget=int(param(path, "budget")),
+                majorant_ratio=float(diag[..., 3].max()))  # the largest sigma_t / majorant met
 
 
 def _explain(log: str, origins: dict, max_lines: int = 12) -> str:

@@ -2,7 +2,9 @@
 //
 // CPU twin: volkit.montecarlo.path_trace.
 //
-// Delta tracking against the majorant u_sigma_max; at a real collision the
+// Delta tracking against local majorants (one per brick of u_majorant, a
+// MajorantGrid of volkit.montecarlo.majorant_grid; the global majorant is a grid
+// of one brick); at a real collision the
 // emission, then (lit scenes) next-event estimation with ratio-tracked shadow
 // rays, then Russian roulette on the throughput's largest channel and a Henyey-Greenstein
 // direction. The background is seen by camera rays only. Statistically, not
@@ -15,6 +17,13 @@
 // index) only: not on the pass that computes it, and no two samples, pixels or
 // seeds share a stream.
 //
+// Local majorants (Novak et al. 2014, 2018; pbrt-v4's DDAMajorantIterator): a 3-D DDA
+// (Amanatides and Woo 1987) walks the bricks a ray crosses; in each, tentative
+// collisions come at the brick's own rate, and a sample that passes the brick's
+// far face restarts there in the next brick (the exponential is memoryless), so a
+// thin brick costs few null collisions and an empty one none. CPU twin of the
+// walk: volkit.montecarlo._brick_segments.
+//
 // Passes: llvmpipe ends every loop of a fragment once all its loops together
 // have iterated 65535 times (one counter per shader, measured), silently. So each
 // loop iteration here counts against u_iter_budget (below that cap on llvmpipe,
@@ -25,11 +34,13 @@
 #define VOLKIT_MARCH_RAY 1
 uniform int u_spp;          // samples per pixel in all: indices u_first .. u_spp - 1 are left
 uniform int u_max_bounces;
-uniform float u_sigma_max;
+uniform sampler3D u_majorant; // one texel per brick: its majorant (texelFetch, brick (i, j, k) at texel (i, j, k))
+uniform ivec3 u_maj_bricks;    // bricks per axis
+uniform vec3 u_maj_scale;      // world -> brick coordinates: (p - u_origin) * u_maj_scale
 uniform int u_iter_budget;  // loop iterations this pixel may take in this pass
 uniform isampler2D u_first; // per pixel (row 0 at the top): the first sample index of this pass
 uvec4 rng_state;            // (pixel, sample, seed, counter)
-float g_sigma_seen = 0.0;   // the largest sigma_t met at a tentative collision (Python refuses > u_sigma_max)
+float g_ratio_seen = 0.0;   // the largest sigma_t / majorant met at a tentative collision (Python refuses > 1)
 int g_iters = 0;            // loop iterations so far in this pixel
 bool g_cut = false;         // the budget ran out (or a loop ended without finishing): drop the sample in flight
 
@@ -67,18 +78,83 @@ void field_at(vec3 p, out float value, out float sigma_t, out vec3 Le) {
     classify((p - u_origin) * u_inv_spacing, value, sigma_t, Le);
 }
 
+// A ray's walk through the majorant bricks: where it is (t), the brick it is in and its majorant.
+struct Walk {
+    float t, t_exit;  // the current distance and the end of the segment
+    float sigma;      // the majorant of the current brick
+    float t_end;      // where the ray leaves the current brick (or the segment)
+    ivec3 b, step;    // the current brick, the brick step per axis
+    vec3 t_next, t_delta;  // the distance to the next face per axis, and between faces
+};
+
+void walk_brick(inout Walk w) {
+    w.sigma = texelFetch(u_majorant, w.b, 0).r;
+    w.t_end = min(min(min(w.t_next.x, w.t_next.y), w.t_next.z), w.t_exit);
+}
+
+Walk walk_begin(vec3 o, vec3 d, float t_enter, float t_exit) {
+    Walk w;
+    w.t = t_enter;
+    w.t_exit = t_exit;
+    vec3 q = (o + t_enter * d - u_origin) * u_maj_scale, dq = d * u_maj_scale;
+    for (int a = 0; a < 3; ++a) {  // the brick the ray moves into from t_enter (a start on a face: the one ahead)
+        float c = dq[a] < 0.0 ? ceil(q[a]) - 1.0 : floor(q[a]);
+        w.b[a] = clamp(int(c), 0, u_maj_bricks[a] - 1);
+        w.step[a] = dq[a] > 0.0 ? 1 : -1;
+        w.t_delta[a] = dq[a] != 0.0 ? 1.0 / abs(dq[a]) : 3.0e38;
+        w.t_next[a] = dq[a] != 0.0 ? t_enter + (float(w.b[a] + (dq[a] > 0.0 ? 1 : 0)) - q[a]) / dq[a] : 3.0e38;
+    }
+    walk_brick(w);
+    return w;
+}
+
+// Into the next brick; false once the ray has left the segment.
+bool walk_next(inout Walk w) {
+    if (w.t_end >= w.t_exit) return false;
+    w.t = w.t_end;
+    int a = w.t_next.x <= w.t_next.y ? (w.t_next.x <= w.t_next.z ? 0 : 2) : (w.t_next.y <= w.t_next.z ? 1 : 2);
+    w.b[a] += w.step[a];
+    w.t_next[a] += w.t_delta[a];
+    if (w.b[a] < 0 || w.b[a] >= u_maj_bricks[a]) {  // rounding at the far face: stay in the last brick
+        w.b[a] -= w.step[a];
+        w.t_next[a] = 3.0e38;
+    }
+    walk_brick(w);
+    return true;
+}
+
+// The next tentative collision (at w.t, majorant w.sigma); false once the ray has left the segment
+// (or the budget ran out: g_cut).
+bool tentative(inout Walk w) {
+    for (int i = 0; i < 1000000000; ++i) {
+        if (!tick()) return false;
+        if (w.sigma > 0.0) {
+            float dt = -log(1.0 - rnd()) / w.sigma;
+            if (w.t + dt < w.t_end) {
+                w.t += dt;
+                return true;
+            }
+        }
+        if (!walk_next(w)) return false;
+    }
+    g_cut = true;  // ended by the driver, not by the medium
+    return false;
+}
+
 bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out float value, out vec3 Le) {
     t = t_enter;
     value = 0.0;
     Le = vec3(0.0);
+    Walk w = walk_begin(o, d, t_enter, t_exit);
     for (int i = 0; i < 1000000000; ++i) {
-        if (!tick()) return false;
-        t -= log(1.0 - rnd()) / u_sigma_max;
-        if (t >= t_exit) return false;
+        if (!tentative(w)) return false;
         float sigma_t;
-        field_at(o + t * d, value, sigma_t, Le);
-        g_sigma_seen = max(g_sigma_seen, sigma_t);
-        if (rnd() < sigma_t / u_sigma_max) return true;
+        field_at(o + w.t * d, value, sigma_t, Le);
+        g_ratio_seen = max(g_ratio_seen, sigma_t / w.sigma);
+        if (rnd() * w.sigma < sigma_t) {
+            t = w.t;
+            return true;
+        }
     }
     g_cut = true;  // ended by the driver, not by the medium
     return false;
@@ -86,16 +162,16 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
 
 #if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
 float ratio_tracking(vec3 o, vec3 d, float t_enter, float t_exit) {
-    float t = t_enter, T = 1.0;
+    float T = 1.0;
+    if (!(t_exit > t_enter)) return T;
+    Walk w = walk_begin(o, d, t_enter, t_exit);
     for (int i = 0; i < 1000000000; ++i) {
-        if (!tick()) return 0.0;
-        t -= log(1.0 - rnd()) / u_sigma_max;
-        if (t >= t_exit) return T;
+        if (!tentative(w)) return g_cut ? 0.0 : T;
         float value, sigma_t;
         vec3 Le;
-        field_at(o + t * d, value, sigma_t, Le);
-        g_sigma_seen = max(g_sigma_seen, sigma_t);
-        T *= 1.0 - sigma_t / u_sigma_max;
+        field_at(o + w.t * d, value, sigma_t, Le);
+        g_ratio_seen = max(g_ratio_seen, sigma_t / w.sigma);
+        T *= 1.0 - sigma_t / w.sigma;
     }
     g_cut = true;  // ended by the driver, not by the medium
     return 0.0;
@@ -264,5 +340,5 @@ void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out 
     vec3 sum, sum2;
     int done = path_trace(o, d, uint(py * u_size.x + px), texelFetch(u_first, ivec2(px, py), 0).r, sum, sum2);
     radiance = vec4(sum, float(done));
-    diag = vec4(sum2, g_sigma_seen);  // the sums of L^2 (standard error), the largest sigma_t met
+    diag = vec4(sum2, g_ratio_seen);  // the sums of L^2 (standard error), the largest sigma_t / majorant met
 }
