@@ -218,6 +218,30 @@ for label, (seconds, rmse, img) in results.items():
 # remains comes from the value not being linear between samples: it shrinks as
 # the step shrinks.
 #
+# **With lights** (lesson 07) a segment also scatters: `Lv = Le + albedo * S`,
+# with `S` the light arriving through the shadow rays. Pre-integration keeps its
+# table for `Le` and builds a second one for the albedo
+# (`volkit.preintegrate.albedo_table`: the segment's extinction-weighted,
+# self-attenuated mean albedo), and takes `S` at the segment's two ends (one
+# shadow ray per interval edge), averaged. That is exact where `S` is constant
+# along the segment and second order in the step where it changes smoothly; the
+# shadow rays themselves are marched samples, so they want a fine `shadow_step`
+# through a spike. The same spike, lit from above, all at a fine shadow step:
+
+# %%
+lit_spike = TransferFunction.from_points([lo, c - w, c, c + w, hi], [0, 0, 20, 0, 0], [[0, 0, 0]] * 5,
+                                         albedo=[[0.9, 0.8, 0.7]] * 5)
+lit_scene = volkit.Scene(blob, lit_spike, spike_scene.camera, background=(0, 0, 0),
+                         lights=(volkit.light.DirectionalLight((0.3, -0.5, -1), 4.0), volkit.light.AmbientLight(0.05)))
+lit_side = lesson.size(48, 12)
+lit_kw = dict(threshold=0, progress=False, shadow_step=grid_step / 8)
+lit_ref = volkit.render(lit_scene, lit_side, lit_side, step=grid_step / 16, **lit_kw).radiance
+for label, kw in {"post, grid step": dict(step=grid_step), "post, step / 2": dict(step=grid_step / 2),
+                  "pre-integrated, grid step": dict(step=grid_step, classify=table)}.items():
+    img = volkit.render(lit_scene, lit_side, lit_side, **lit_kw, **kw)
+    print(f"lit, {label:26s} RMSE {float(np.sqrt(np.mean((img.radiance - lit_ref) ** 2))):.4f}")
+
+# %% [markdown]
 # ## Colour bleeding in pre-classification
 #
 # Pre-classification interpolates classified voxels. Interpolating `sigma_t`

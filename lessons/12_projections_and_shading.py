@@ -183,9 +183,11 @@ print(f"DRR vs radon: max |difference| {np.abs(diff).max():.2e} of line integral
 # One gradient per sample instead of a shadow march: far cheaper, but no
 # shadows (a light behind the skull still lights the brain) and noise where
 # the gradient is small (flat tissue has no well-defined normal; where it
-# vanishes the sample is left unshaded). Below, the same head and light: plain
-# emission-absorption, gradient shading, and single scattering with shadow
-# rays (the same colours as albedo), each timed as the median of repeats.
+# vanishes the sample is left unshaded). The lights are the scene's own, on
+# both engines: point, directional, spot (`E` follows the cone) and projective
+# (`E` is the projected texture), as for the shadow rays. Below, the same head
+# and light: plain emission-absorption, gradient shading, and single scattering
+# with shadow rays (the same colours as albedo), each timed as the median of repeats.
 
 # %%
 sun = Lt.DirectionalLight(direction=(-0.5, 0.6, -0.6), irradiance=(2.5, 2.4, 2.2))
