@@ -347,15 +347,15 @@ def shell(r, radius, width):
     return np.clip((radius + 0.5 * width - r) / width, 0.0, 1.0)
 
 
-r_b = np.sqrt((X + 0.45) ** 2 + Y**2 + Z**2)
-r_c = np.sqrt((X - 0.45) ** 2 + Y**2 + Z**2)
-three = Volume((0.5 + 0.05 * Y / 0.35) * shell(r_b, 0.35, 0.2) + shell(r_c, 0.35, 0.3),
+r_b = np.sqrt((X + 0.5) ** 2 + Y**2 + Z**2)
+r_c = np.sqrt((X - 0.5) ** 2 + Y**2 + Z**2)
+three = Volume((0.5 + 0.05 * Y / 0.3) * shell(r_b, 0.3, 0.3) + shell(r_c, 0.3, 0.2),
                spacing=2 / (n - 1), origin=(-1, -1, -1), name="A, B and C")
 grad = np.linalg.norm(R.gradient_volume(three).data, axis=-1)
 b_box = BoxWidget((0.4, 0.6), (0.0, 1.0), 6.0, yellow)
-ac_tri = TriangleWidget(0.5, 0.35, (2.6, 4.5), 30.0, blue)  # the A-C ramp has |grad| = 1 / 0.3
-box_2d = TransferFunction2D.from_widgets([b_box], (0, 1), (0, 4.5), name="B box")
-two_d = TransferFunction2D.from_widgets([b_box, ac_tri], (0, 1), (0, 4.5), name="B box + A-C triangle")
+ac_tri = TriangleWidget(0.5, 0.35, (2.5, 6.0), 30.0, blue)  # A-C: |grad| = 1 / 0.2; A-B: at most 0.55 / 0.3
+box_2d = TransferFunction2D.from_widgets([b_box], (0, 1), (0, 6.0), name="B box")
+two_d = TransferFunction2D.from_widgets([b_box, ac_tri], (0, 1), (0, 6.0), name="B box + A-C triangle")
 one_d = TransferFunction.from_points([0, 0.38, 0.4, 0.6, 0.62, 1], [0, 0, 6, 6, 0, 0], [yellow] * 6)
 cam3 = volkit.Camera(eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=1.2)
 side = lesson.image(160, 24)
@@ -365,9 +365,9 @@ renders = {"1D: a box over B's values": volkit.render(volkit.Scene(three, one_d,
 for title, tf in [("2D: the box, |grad| <= 1", box_2d), ("2D: box + triangle", two_d)]:
     renders[title] = volkit.render(volkit.Scene(three, tf, cam3), 2 * side, side, classify="post2d", step=step3,
                                    progress=False)
-fig, axes = plt.subplots(1, 4, figsize=(15, 3.3), gridspec_kw={"width_ratios": [1.1, 1.5, 1.5, 1.5]})
+fig, axes = plt.subplots(1, 4, figsize=(13, 2.9), gridspec_kw={"width_ratios": [1.1, 1.5, 1.5, 1.5]})
 h, ve, ge = np.histogram2d(three.data.ravel(), grad.ravel(), bins=lesson.size((64, 48), (32, 24)),
-                           range=((0, 1.05), (0, 4.5)))
+                           range=((0, 1.05), (0, 6.0)))
 axes[0].imshow(np.log1p(h.T), origin="lower", extent=(ve[0], ve[-1], ge[0], ge[-1]), aspect="auto", cmap="magma")
 (v0, v1), (g0, g1) = b_box.value, b_box.gradient
 axes[0].plot([v0, v1, v1, v0, v0], [g0, g0, g1, g1, g0], color=yellow, lw=2, label="box: material B")
@@ -398,7 +398,7 @@ for title, img in renders.items():
 # B and drops the shell: over C's half the opacity falls to 0. Adding the
 # triangle draws the A-C boundary in blue instead, a shell whose thickness in
 # space does not depend on the boundary's contrast (the widget opens with the
-# gradient). B's own rim (the A-B boundary, |grad| = 2.5) is in neither widget,
+# gradient). B's own rim (the A-B boundary, |grad| 1.5 .. 1.8) is in neither widget,
 # so B looks smaller. In the histogram the blobs at |grad| = 0 are the
 # materials; every boundary is a line or arch above them.
 

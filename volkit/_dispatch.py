@@ -67,7 +67,8 @@ def render(
         A ``reconstruct`` name of :mod:`volkit.registry` (``"nearest"``, ``"trilinear"``
         (default), ``"catmull_rom"``), or a function.
     classify : name or callable ``(volume, transfer, points, reconstruct) -> (value, sigma_t, emission)``
-        ``"post"`` (default), ``"pre"`` or ``"preintegrated"`` (:mod:`volkit.preintegrate`).
+        ``"post"`` (default), ``"pre"`` or ``"preintegrated"`` (:mod:`volkit.preintegrate`); ``"post2d"`` for a
+        scene whose transfer function is a :class:`volkit.TransferFunction2D` (value x gradient magnitude).
     march : name, spec value or callable, see :mod:`volkit.march`
         ``"front_to_back"``, ``"left_riemann"``, ``"trapezoid"``, ``"closed_form"``, a spec
         value (``volkit.accel.adaptive(...)``, ``volkit.accel.stored_steps(...)``,
