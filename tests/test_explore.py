@@ -26,11 +26,12 @@ def explorer(gpu_context):
 
 
 def click(ex, x, y, button=1):
-    """A mouse press at the centre of image pixel (x, y), in display coordinates, through the canvas."""
+    """A mouse press and release at the centre of image pixel (x, y), in display coordinates, through the canvas
+    (the release of a press that did not move selects the pixel; a drag orbits)."""
     ex.fig.canvas.draw()
     dx, dy = ex.ax_img.transData.transform((x, y))
-    event = MouseEvent("button_press_event", ex.fig.canvas, dx, dy, button=button)
-    ex.fig.canvas.callbacks.process("button_press_event", event)
+    for name in ("button_press_event", "button_release_event"):
+        ex.fig.canvas.callbacks.process(name, MouseEvent(name, ex.fig.canvas, dx, dy, button=button))
 
 
 def key(ex, name):
@@ -55,8 +56,8 @@ def test_click_shows_that_rays_samples(explorer):
     assert np.abs(expected.L - ex.image.radiance[17, 20]).max() <= 2e-3
     assert f"({20}, {17})" in ex.hint.get_text()
     # A click outside the image changes nothing.
-    event = MouseEvent("button_press_event", ex.fig.canvas, 1, 1, button=1)
-    ex.fig.canvas.callbacks.process("button_press_event", event)
+    for name in ("button_press_event", "button_release_event"):
+        ex.fig.canvas.callbacks.process(name, MouseEvent(name, ex.fig.canvas, 1, 1, button=1))
     assert ex.pixel == (20, 17)
 
 
@@ -151,7 +152,7 @@ def test_the_screen_names_its_controls(explorer):
     help_text = ex.help.get_text()
     assert "arrow keys" in help_text and "Home" in help_text and "count from 0" in help_text
     radios = {"filter": ex.w_filter, "classification": ex.w_classify, "transfer function": ex.w_preset,
-              "marcher": ex.w_march}
+              "marcher": ex.w_march, "light": ex.w_light}
     labels = ex.group_labels
     assert {name: t.get_text() for name, t in labels.items()} == {name: name for name in radios}
     visible = [ax for ax in ex.fig.axes if ax.get_visible()]
@@ -208,12 +209,14 @@ def test_marcher_control_switches_render_and_trace_together(gpu_context):
         # a refused combination from the window: reported, and the radio button set back
         ex.w_filter.set_active(0)  # nearest
         assert ex.reconstruct == "trilinear" and "not available" in ex.hint.get_text()
-        with pytest.raises(volkit.VolkitError, match="continuous filter"):
+        with pytest.raises(volkit.VolkitError, match="supports trilinear and catmull_rom"):  # the GPU's refusal
             ex.set_reconstruct("nearest")
+        assert ex.reconstruct == "trilinear" and ex.march == "stored_steps"  # unchanged
         ex.set_march("front_to_back")
         ex.set_reconstruct("nearest")
-        with pytest.raises(volkit.VolkitError, match="continuous filter"):
+        with pytest.raises(volkit.VolkitError, match="supports trilinear and catmull_rom"):
             ex.set_march("stored_steps")
+        assert ex.march == "front_to_back"
     finally:
         ex.close()
 

@@ -9,6 +9,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import dataclasses
+
 import numpy as np
 import pytest
 from matplotlib.backend_bases import KeyEvent, MouseEvent
@@ -89,3 +91,125 @@ def test_a_dragged_slider_previews_small_and_settles_at_full_size(gpu_context, b
         assert ex.settle() is None  # nothing pending
     finally:
         ex.close()
+
+
+@pytest.fixture(scope="module")
+def ex(gpu_context, blobs):
+    """One explorer for the tests below (each puts back what it changes); no full drawings (autodraw off)."""
+    from volkit.gpu.explore import Explorer
+
+    explorer = Explorer(blobs, W, H, fig=agg_figure())
+    explorer.autodraw = False
+    yield explorer
+    explorer.close()
+
+
+def direct(scene, **kw):
+    return gpu.render(scene, W, H, diagnostics=False, **kw).radiance
+
+
+def test_dragging_the_transfer_functions_points(ex, blobs):
+    """Item 8: a sigma_t point dragged by the mouse changes the transfer function the render uses: the image is the
+    GPU render of the same control points built directly (the same 256-entry table: bitwise). Dragged to 0 at every
+    point, nothing absorbs or emits (the emission enters as sigma_t * Lv), so every pixel is the background: T = 1
+    exactly and L = T * background, equal up to float32's rounding of the background (relative 6e-8)."""
+    ed = ex.tf_editor
+    v, s, e = (np.array(a) for a in blobs.transfer.points)  # the fire preset's control points
+    assert np.array_equal(ed.values, v) and np.array_equal(ed.sigma_t, s)
+    line = ed.lines[0]  # sigma_t
+    i = int(np.argmax(s))
+    try:
+        mouse(ex, "button_press_event", ed.ax, v[i], s[i])
+        mouse(ex, "motion_notify_event", ed.ax, v[i], 0.5 * s[i])
+        assert ex.pending and ex.preview.radiance.shape == (10, 12, 3)  # a preview while dragged
+        mouse(ex, "button_release_event", ed.ax, v[i], 0.5 * s[i])
+        assert not ex.pending and ex.edited is not None
+        s2 = np.asarray(line.get_ydata())
+        # the point went where the mouse went, to a pixel (matplotlib's events carry whole pixels)
+        pixel = np.diff(ed.ax.get_ylim())[0] / ed.ax.get_window_extent().height
+        assert abs(s2[i] - 0.5 * s[i]) <= pixel and np.array_equal(np.delete(s2, i), np.delete(s, i))
+        tf = volkit.TransferFunction.from_points(v, s2, e)
+        assert np.array_equal(ex.image.radiance, direct(dataclasses.replace(blobs, transfer=tf), **ex.stages))
+        for k in range(len(v)):  # every point down to 0 (below the axis: clipped to 0)
+            mouse(ex, "button_press_event", ed.ax, ed.values[k], ed.sigma_t[k])
+            mouse(ex, "motion_notify_event", ed.ax, ed.values[k], -1.0)
+            mouse(ex, "button_release_event", ed.ax, ed.values[k], -1.0)
+        assert np.all(ed.sigma_t == 0) and np.all(ex.edited(np.linspace(0, 1, 11))[0] == 0)
+        assert np.allclose(ex.image.radiance, np.array(blobs.background), rtol=1e-7, atol=0)
+    finally:
+        ex.set_preset("scene")  # back to the scene's transfer function (the editor reloads it)
+    assert ex.edited is None and np.array_equal(ed.sigma_t, s)
+
+
+def test_dragging_the_image_orbits_the_camera(ex, blobs):
+    """Item 8: a drag across half the image's width turns the camera by 90 degrees about its up axis (the scene
+    follows the mouse: the camera moves the other way). blobs' camera is Camera.orbit(azimuth 35, elevation 20,
+    distance 4.2, up z), so the drag gives Camera.orbit(azimuth -55): the same eye to rounding (1e-12), and the
+    image is the direct GPU render with that camera to float32 rounding of the ray setup (1e-5). A drag is not a
+    click: no pixel is selected."""
+    box = ex.ax_img.get_window_extent()
+    x0, y0 = box.x0 + 0.25 * box.width, box.y0 + 0.5 * box.height
+    canvas = ex.fig.canvas
+    pixel = ex.pixel
+    try:
+        events = [MouseEvent(name, canvas, x, y0, button=1) for name, x in (
+            ("button_press_event", x0), ("motion_notify_event", x0 + 0.3 * box.width),
+            ("motion_notify_event", x0 + 0.5 * box.width), ("button_release_event", x0 + 0.5 * box.width))]
+        for event in events[:3]:
+            canvas.callbacks.process(event.name, event)
+        assert ex.pending  # previews while dragged
+        canvas.callbacks.process(events[3].name, events[3])
+        # events carry whole pixels: the turn is 180 degrees times the distance they delivered over the width (~90)
+        turn = -180.0 * (events[3].x - events[0].x) / box.width
+        assert turn == pytest.approx(-90.0, abs=180.0 / box.width)
+        expected = volkit.Camera.orbit(target=(0, 0, 0), distance=4.2, azimuth=35 + turn, elevation=20, fov=40)
+        assert np.allclose(ex.camera.eye, expected.eye, atol=1e-12, rtol=0)
+        assert np.array_equal(ex.camera.target, expected.target) and np.array_equal(ex.camera.up, expected.up)
+        reference = direct(dataclasses.replace(blobs, camera=expected), **ex.stages)
+        assert np.abs(ex.image.radiance - reference).max() <= 1e-5
+        assert np.abs(ex.image.radiance - direct(blobs, **ex.stages)).max() > 0.05  # it did turn
+        assert ex.pixel == pixel and not ex.pending
+        # the method turns by exactly 90 degrees: the direct render with the camera at azimuth 35 + 90
+        ex.reset_camera()
+        ex.orbit(90.0)
+        expected = volkit.Camera.orbit(target=(0, 0, 0), distance=4.2, azimuth=125, elevation=20, fov=40)
+        assert np.allclose(ex.camera.eye, expected.eye, atol=1e-12, rtol=0)
+        assert np.abs(ex.image.radiance - direct(dataclasses.replace(blobs, camera=expected), **ex.stages)).max() <= 1e-5
+        # up and down change the elevation, stopping short of the pole
+        ex.orbit(0.0, 500.0)
+        el = np.degrees(np.arcsin((ex.camera.eye - ex.camera.target)[2] / 4.2))
+        assert el == pytest.approx(89.0)
+    finally:
+        ex.reset_camera()
+
+
+def test_marcher_and_light_buttons_come_from_the_registry(ex, blobs):
+    """Item 8: a button for every GPU marcher a name builds and every light kind with a default (registry
+    entries, not a hand list). A click on the 'point' button lights the scene with PointLight.preset and the
+    transfer function gains albedo 0.8: the direct GPU render of that scene, bitwise. A refused combination (a lit
+    scene on the adaptive marcher) is a message, the button set back, no exception."""
+    from volkit import registry
+    from volkit._lights import PointLight
+
+    marchers = [t.get_text() for t in ex.w_march.labels]
+    assert tuple(marchers) == registry.selectable("march", gpu=True)
+    lights = [t.get_text() for t in ex.w_light.labels]
+    assert lights == ["none"] + [e.name for e in registry.entries("light", gpu=True) if e.preset]
+    assert {"point", "directional", "ambient", "spot", "projective"} <= set(lights)
+    label = ex.w_light.labels[lights.index("point")]
+    cx, cy = label.get_window_extent(ex.fig.canvas.get_renderer()).get_points().mean(axis=0)
+    canvas = ex.fig.canvas
+    try:
+        for name in ("button_press_event", "button_release_event"):
+            canvas.callbacks.process(name, MouseEvent(name, canvas, cx, cy, button=1))
+        assert ex.light == "point"
+        lit = dataclasses.replace(blobs, lights=(PointLight.preset(blobs),),
+                                  transfer=volkit.TransferFunction.preset("fire", density=4.0, albedo=0.8))
+        assert np.array_equal(ex.image.radiance, direct(lit, **ex.stages))
+        assert np.abs(ex.image.radiance - direct(blobs, **ex.stages)).max() > 0.01  # the light shows
+        ex.w_march.set_active(marchers.index("adaptive"))
+        assert ex.march == "front_to_back" and ex.w_march.value_selected == "front_to_back"
+        assert "not available: GPU lighting supports front_to_back" in ex.hint.get_text()
+    finally:
+        ex.set_light("none")
+    assert ex.render_scene.lights == ()

@@ -48,8 +48,51 @@ def _vec(value, name):
     return a
 
 
+#: The irradiance a default light (``preset``) delivers at the volume's centre: ``4 pi``, so that a thick medium
+#: of albedo 1 under the isotropic phase function scatters radiance of about 1 towards the camera.
+PRESET_IRRADIANCE = 4.0 * np.pi
+
+
+def _key_light(scene):
+    """Where a default light (the classes' ``preset``) stands for ``scene``: above and to the right of the camera,
+    looking at the volume.
+
+    Returns ``(position, centre, distance, radius)``: the light's position, the volume's centre, their distance
+    (2.5 times the radius) and the radius of the volume's bounding sphere.
+    """
+    lower, upper = (np.asarray(b, dtype=np.float64) for b in scene.volume.bounds)
+    centre = 0.5 * (lower + upper)
+    radius = 0.5 * float(np.linalg.norm(upper - lower))
+    cam = scene.camera
+    towards = -cam.forward + 0.8 * cam.right + cam.true_up
+    distance = 2.5 * radius
+    return centre + distance * towards / np.linalg.norm(towards), centre, distance, radius
+
+
+class _Preset:
+    """The registry's ``preset`` of a light kind: a default light for a scene (the explorer's light choice)."""
+
+    @classmethod
+    def preset(cls, scene, classify="post"):
+        """A default light of this kind for ``scene``, placed by :func:`_key_light` (above and to the right of the
+        camera, ``PRESET_IRRADIANCE`` at the volume's centre; ambient light: radiance 1).
+
+        Parameters
+        ----------
+        scene : volkit.Scene
+        classify : str
+            Unused (the registry's preset signature).
+
+        Returns
+        -------
+        light
+            An instance of this class.
+        """
+        return cls._placed(scene, *_key_light(scene))
+
+
 @dataclass
-class PointLight:
+class PointLight(_Preset):
     """An isotropic point light of radiant intensity ``intensity`` (RGB, per steradian) at ``position``."""
 
     position: tuple
@@ -59,6 +102,10 @@ class PointLight:
     def __post_init__(self):
         self.position = _vec(self.position, "PointLight position")
         self.intensity = _rgb(self.intensity, "PointLight intensity")
+
+    @classmethod
+    def _placed(cls, scene, position, centre, distance, radius):
+        return cls(position, PRESET_IRRADIANCE * distance**2)
 
     def incident(self, points):
         """``(to_light, distance, E)``: unit directions towards the light, distances, unshadowed irradiance ``I / d^2``.
@@ -76,7 +123,7 @@ class PointLight:
 
 
 @dataclass
-class DirectionalLight:
+class DirectionalLight(_Preset):
     """A distant light: parallel rays travelling along ``direction``, irradiance ``irradiance`` (RGB) across the beam."""
 
     direction: tuple = (0.0, 0.0, -1.0)
@@ -91,6 +138,10 @@ class DirectionalLight:
         self.direction = d / n
         self.irradiance = _rgb(self.irradiance, "DirectionalLight irradiance")
 
+    @classmethod
+    def _placed(cls, scene, position, centre, distance, radius):
+        return cls(centre - position, PRESET_IRRADIANCE)
+
     def incident(self, points):
         """``(to_light, distance, E)`` at ``points`` (M, 3): ``-direction``, ``inf`` and the constant irradiance."""
         m = len(points)
@@ -99,7 +150,7 @@ class DirectionalLight:
 
 
 @dataclass
-class AmbientLight:
+class AmbientLight(_Preset):
     """Constant light from every direction, everywhere, never shadowed (slide 32)."""
 
     radiance: tuple = (0.2, 0.2, 0.2)
@@ -107,6 +158,10 @@ class AmbientLight:
 
     def __post_init__(self):
         self.radiance = _rgb(self.radiance, "AmbientLight radiance")
+
+    @classmethod
+    def _placed(cls, scene, position, centre, distance, radius):
+        return cls(1.0)  # the in-scattered radiance of albedo 1 is 1
 
 
 def smoothstep(edge0, edge1, x):
@@ -141,7 +196,7 @@ def _unit(value, name):
 
 
 @dataclass
-class SpotLight:
+class SpotLight(_Preset):
     """A spot light at ``position`` shining along ``direction``: a point light whose intensity is a cone.
 
     ``I(omega) = intensity * smoothstep(cos(outer_angle), cos(inner_angle), cos alpha)``
@@ -181,6 +236,11 @@ class SpotLight:
                               f"outer_angle > 0, got inner_angle={self.inner_angle!r}, outer_angle={self.outer_angle!r}")
         self.inner_angle, self.outer_angle = inner, outer
 
+    @classmethod
+    def _placed(cls, scene, position, centre, distance, radius):
+        outer = float(np.degrees(np.arctan(radius / distance)))  # the cone's edge grazes the bounding sphere
+        return cls(position, centre - position, PRESET_IRRADIANCE * distance**2, 0.6 * outer, outer)
+
     @property
     def cos_cone(self):
         """``(cos outer_angle, cos inner_angle)``: where the falloff is 0 and 1."""
@@ -204,7 +264,7 @@ class SpotLight:
 
 
 @dataclass
-class ProjectiveLight:
+class ProjectiveLight(_Preset):
     """A projector (slide 39): a point light whose intensity is an image projected through its frustum.
 
     The light sits at ``position`` looking at ``target`` (``up`` fixes its roll,
@@ -264,6 +324,12 @@ class ProjectiveLight:
             raise VolkitError("ProjectiveLight up must not be parallel to the direction it looks in")
         right = right / np.linalg.norm(right)
         self._frame = (fwd, right, np.cross(right, fwd))
+
+    @classmethod
+    def _placed(cls, scene, position, centre, distance, radius):
+        checker = (np.add.outer(np.arange(8), np.arange(8)) % 2).astype(np.float64)  # slide 39's projected pattern
+        fov = 2.0 * float(np.degrees(np.arctan(radius / distance)))
+        return cls(position, centre, checker, scene.camera.true_up, fov, PRESET_IRRADIANCE * distance**2)
 
     @property
     def frame(self):

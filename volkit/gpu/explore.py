@@ -1,21 +1,27 @@
 """The interactive explorer of the lectures: a GPU render and the ray behind any pixel.
 
-``volkit explore SCENE`` (or :func:`explore` in a notebook with an
-interactive matplotlib backend such as ``%matplotlib widget``) opens a
-window with the fragment-shader render on the left and, once a pixel is
-clicked, the per-sample plots of that pixel's ray on the right (extinction,
-transmittance, contributions, accumulated radiance; :func:`volkit.figures.plot_ray`).
+``volkit explore SCENE`` (or :func:`explore` in a notebook with an interactive matplotlib backend, ipympl's
+``%matplotlib widget``: the explorer uses matplotlib's own widgets and events only, no desktop toolkit) opens a
+window with the fragment-shader render on the left and, once a pixel is clicked, the per-sample plots of that
+pixel's ray on the right (extinction, transmittance, contributions, accumulated radiance;
+:func:`volkit.figures.plot_ray`).
 
 Controls
     * click a pixel: trace its ray (the CPU reference with the GPU's
       tabulated transfer function and the same jitter, so the traced ``L``
-      is the GPU pixel; both are printed in the title);
-    * ``step`` slider: sample distance in voxels; radio buttons: the
-      reconstruction filter, pre/post classification, the transfer-function
-      preset, the marcher (front-to-back, adaptive steps, stored per-brick
-      steps of slide 42); check box: hardware texture filtering. Each change
-      re-renders (a combination the GPU does not support is reported under
-      the plots and undone);
+      is the GPU pixel; both are printed above the plots);
+    * drag on the image: orbit the camera about its target (a drag across the whole image turns it by 180
+      degrees about the camera's up axis; up and down change the elevation, stopping short of the poles;
+      :meth:`Explorer.orbit`);
+    * the transfer-function editor (under the plots): the data's histogram with ``sigma_t`` (black, left axis)
+      and the emission's red, green and blue (right axis) through their control points; drag a point up or
+      down to change it, left or right to move it along the data values (:mod:`volkit.gpu._tf_editor`,
+      :meth:`Explorer.set_tf_point`);
+    * ``step`` slider: sample distance in voxels; radio buttons: the reconstruction filter, the
+      classification, the transfer-function preset, the marcher (every GPU marcher a name alone builds,
+      :data:`MARCH_CHOICES`) and the light (the scene's, none, or a default one of each kind the GPU lights,
+      :data:`LIGHTS`); check box: hardware texture filtering. Each change re-renders; a combination the GPU
+      refuses is reported above the plots (wrapped at the window's edge) and undone;
     * ``<`` / ``>`` buttons or the left/right arrow keys: advance the march one
       sample at a time; the current sample is highlighted in the plots and
       marked in the image, and its numbers are shown below the image. Samples count from 0, as in
@@ -23,14 +29,14 @@ Controls
       ``sample 40 of 0..101`` is ``record.t[40]`` of a 102-sample ray. A step redraws only what it moves
       (blitting onto the figure kept without them), not the whole figure; its numbers are drawn from cached
       glyphs (:mod:`volkit.gpu._glyphs`);
-    * while a control is dragged (the step slider) the image is rendered ``preview_scale`` times smaller on each
-      side and blitted with the control; the full-size render, the re-traced ray and the plots follow on the
-      mouse release or after an idle moment (:meth:`Explorer.settle`). ``benchmarks/bench_explore.py`` measures
-      each interaction.
+    * while a control is dragged (the step slider, a transfer-function point, the orbit) the image is rendered
+      ``preview_scale`` times smaller on each side and blitted with the control; the full-size render, the
+      re-traced ray and the plots follow on the mouse release or after an idle moment (:meth:`Explorer.settle`).
+      ``benchmarks/bench_explore.py`` measures each interaction.
 
-Every control is a plain method (:meth:`Explorer.select_pixel`,
-:meth:`Explorer.set_step`, :meth:`Explorer.step_sample`, ...) so tests and
-lessons can drive it without a window.
+Every control is a plain method (:meth:`Explorer.select_pixel`, :meth:`Explorer.set_step`,
+:meth:`Explorer.orbit`, :meth:`Explorer.set_tf_point`, :meth:`Explorer.set_light`, :meth:`Explorer.step_sample`,
+...) so tests and lessons can drive it without a window.
 """
 
 from __future__ import annotations
@@ -39,28 +45,44 @@ import dataclasses
 
 import numpy as np
 
-from .. import TransferFunction, load_scene, registry, trace_pixel
+from .. import Camera, TransferFunction, load_scene, registry, trace_pixel
 from .._errors import VolkitError
 from .._render import Scene, default_step
 from .._transfer import PRESETS
 from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
 from ._glyphs import GlyphText
+from ._tf_editor import TFEditor
 
-__all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES"]
+__all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES", "LIGHTS",
+           "orbit_camera"]
 
 #: The explorer's buttons, from :mod:`volkit.registry`: the stages with a GPU twin.
 FILTERS = registry.names("reconstruct", gpu=True)
 CLASSIFIERS = registry.names("classify", gpu=True)
-#: The marchers the explorer offers (GPU twins with default parameters); see :meth:`Explorer.set_march`.
+#: The marchers with ``explore=True`` in the registry (the explorer's buttons before every GPU marcher had one).
 MARCHERS = registry.names("march", explore=True)
-#: Every marcher the explorer can run (``Explorer(march=)``, ``volkit explore --march``): the GPU marchers a name alone
-#: builds; one that has no button gets one of its own while it is chosen.
+#: Every marcher the explorer can run (``Explorer(march=)``, ``volkit explore --march``, the marcher buttons): the GPU
+#: marchers a name alone builds.
 MARCH_CHOICES = registry.selectable("march", gpu=True)
+#: The light buttons besides "scene" and "none": each light kind the GPU renders that has a default for a scene
+#: (the registry's ``preset``: above and to the right of the camera).
+LIGHTS = tuple(e.name for e in registry.entries("light", gpu=True) if e.preset is not None)
+#: The albedo a chosen light gives a transfer function that does not scatter (a light needs a scattering medium).
+LIGHT_ALBEDO = 0.8
+#: Where things are in the window (figure fractions: left, bottom, width, height).
+LAYOUT = dict(
+    image=(0.02, 0.40, 0.37, 0.54), plots=(0.45, 0.50, 0.53, 0.405), tf=(0.45, 0.29, 0.30, 0.15),
+    slider=(0.08, 0.305, 0.25, 0.022), filter=(0.02, 0.145, 0.075, 0.085), classify=(0.02, 0.01, 0.075, 0.105),
+    hw=(0.105, 0.19, 0.10, 0.04), prev=(0.105, 0.13, 0.045, 0.04), next=(0.16, 0.13, 0.045, 0.04),
+    preset=(0.215, 0.01, 0.085, 0.22), march=(0.31, 0.01, 0.085, 0.22), light=(0.405, 0.01, 0.075, 0.16),
+)
 
 
 #: The controls, on screen beside the marcher buttons.
 HELP = ("click a pixel: trace its ray\n"
+        "drag on the image: orbit\n"
+        "drag the transfer function's points\n"
         "\u2190 / \u2192 arrow keys (or < >):\n   one sample back / on\n"
         "Home / End: first / last sample\n"
         "samples count from 0")
@@ -87,6 +109,53 @@ def _rgb8(display):
     return np.round(np.clip(np.nan_to_num(display), 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
+#: The elevation an orbit stops at, short of the poles (where the up vector would be the viewing direction).
+MAX_ELEVATION = 89.0
+
+
+def orbit_camera(camera: Camera, azimuth: float, elevation: float = 0.0) -> Camera:
+    """The camera moved on the sphere about its target: ``azimuth`` degrees about its up axis (right-handed, as
+    :meth:`volkit.Camera.orbit`'s azimuth) and ``elevation`` degrees towards up (clipped at +-``MAX_ELEVATION``).
+
+    Parameters
+    ----------
+    camera : volkit.Camera
+    azimuth, elevation : float
+        Degrees.
+
+    Returns
+    -------
+    volkit.Camera
+        Same target, distance, up vector, field of view and projection.
+    """
+    up = camera.up / np.linalg.norm(camera.up)
+    offset = camera.eye - camera.target
+    distance = float(np.linalg.norm(offset))
+    along = float(offset @ up)
+    level = offset - along * up
+    if np.linalg.norm(level) < 1e-12 * distance:  # looking along the up axis: any horizontal direction
+        level = np.cross(up, camera.right)
+    level = level / np.linalg.norm(level)
+    el = np.clip(np.degrees(np.arcsin(np.clip(along / distance, -1.0, 1.0))) + float(elevation),
+                 -MAX_ELEVATION, MAX_ELEVATION)
+    az = np.radians(float(azimuth))
+    level = np.cos(az) * level + np.sin(az) * np.cross(up, level)
+    el = np.radians(el)
+    eye = camera.target + distance * (np.cos(el) * level + np.sin(el) * up)
+    return Camera(eye=eye, target=camera.target, up=camera.up, fov=camera.fov, projection=camera.projection,
+                  ortho_height=camera.ortho_height)
+
+
+def _scattering(tf: TransferFunction) -> TransferFunction:
+    """``tf`` with the constant albedo ``LIGHT_ALBEDO`` (its sigma_t and emission unchanged)."""
+    albedo = np.full(3, LIGHT_ALBEDO)
+    if tf.points is not None:
+        v, s, e = tf.points
+        return TransferFunction.from_points(v, s, e, name=tf.name, albedo=np.repeat(albedo[None], len(v), axis=0))
+    return TransferFunction(tf, domain=tf.domain, name=tf.name,
+                            albedo=lambda x: np.broadcast_to(albedo, np.shape(x) + (3,)).copy())
+
+
 class Explorer:
     """The explorer's state and callbacks around one matplotlib figure.
 
@@ -106,7 +175,7 @@ class Explorer:
         Early-termination threshold.
     density : float
         ``sigma_t`` multiplier of the transfer-function presets picked in the window.
-    march : one of :data:`MARCH_CHOICES` (the buttons: :data:`MARCHERS`, and this one)
+    march : one of :data:`MARCH_CHOICES`
         ``adaptive`` is ``volkit.accel.adaptive(power=1, max_factor=4)``; ``stored_steps`` is
         ``volkit.accel.stored_steps(StepGrid(scene, tau_max=0.05))`` (no jitter: its intervals
         follow the bricks, so the seed is not used with it).
@@ -129,16 +198,23 @@ class Explorer:
             raise VolkitError(registry.unknown("reconstruct", reconstruct, FILTERS))
         if classify not in CLASSIFIERS:
             raise VolkitError(registry.unknown("classify", classify, CLASSIFIERS))
-        self._check_march(march, reconstruct)
+        self._check_march(march)
         self.march = march
         self._marcher = None
         self.scene, self.base_transfer = scene, scene.transfer
+        self.camera = scene.camera
         self.width, self.height = int(width), int(height)
         self.voxel = default_step(scene.volume) * 2.0  # the smallest spacing
         self.step = float(step if step is not None else (scene.options.get("step") or default_step(scene.volume)))
         self.reconstruct, self.classify, self.hardware_filter = reconstruct, classify, bool(hardware_filter)
         self.seed, self.threshold, self.density = seed, float(threshold), float(density)
         self.preset = "scene"
+        #: "scene" (its own lights), "none", or one of LIGHTS (its registry preset for this scene).
+        self.light = "scene" if scene.lights else "none"
+        self.light_choices = (("scene",) if scene.lights else ()) + ("none",) + LIGHTS
+        self._light_value = None
+        #: The transfer function the editor made (None until a point is moved; a preset or "scene" resets it).
+        self.edited = None
         self.pixel = None
         self.record = None
         self.sample = 0
@@ -149,6 +225,7 @@ class Explorer:
         self.preview_scale, self.preview, self.pending = max(1, int(preview_scale)), None, False
         self.autodraw = True  # ask the canvas to redraw after each change (the benchmark times drawing apart)
         self._background, self._capturing = None, False  # the blitting of a sample step (_blit_step)
+        self._press = None  # (x, y, camera, orbiting) while the mouse button is down on the image
         self._build(fig)
         self._idle = self.fig.canvas.new_timer(interval=int(idle_ms))  # no-op timers on Agg: the release settles
         self._idle.single_shot = True
@@ -160,61 +237,71 @@ class Explorer:
         import matplotlib.pyplot as plt
         from matplotlib.widgets import Button, CheckButtons, RadioButtons, Slider
 
-        self.fig = fig if fig is not None else plt.figure(figsize=(13, 7.4))
+        self.fig = fig if fig is not None else plt.figure(figsize=(15, 9.5))
         f = self.fig
-        self.ax_img = f.add_axes([0.02, 0.27, 0.44, 0.66])
+        self.ax_img = f.add_axes(LAYOUT["image"])
         self.ax_img.set_axis_off()
-        self.axes = [f.add_axes([0.53, 0.70 - 0.145 * i, 0.45, 0.135]) for i in range(4)]
+        self.ax_img.set_navigate(False)  # a drag orbits the camera (no pan or zoom of the toolbar)
+        left, bottom, width, height = LAYOUT["plots"]
+        h = height / 4
+        self.axes = [f.add_axes([left, bottom + (3 - i) * h + 0.012, width, h - 0.012]) for i in range(4)]
         for ax in self.axes:
             ax.set_visible(False)
-        self.im = self.ax_img.imshow(np.zeros((self.height, self.width, 3)), interpolation="nearest")
+        self.im = self.ax_img.imshow(np.zeros((self.height, self.width, 3), dtype=np.uint8), interpolation="nearest")
         self.marker_pixel = self.ax_img.plot([], [], "+", ms=14, mew=2, color="cyan")[0]
         self.marker_sample = self.ax_img.plot([], [], "o", ms=8, mfc="none", mew=1.8, color="orange")[0]
         # the sample's numbers change at every step: drawn from cached glyphs (Agg renders each glyph anew, ~0.3 ms)
-        self.text = f.add_artist(GlyphText(0.02, 0.225, "click a pixel to trace its ray", fontsize=9))
-        self.title = f.suptitle("")
+        x0, y0 = LAYOUT["image"][0], LAYOUT["image"][1] - 0.01
+        self.text = f.add_artist(GlyphText(x0, y0, "click a pixel to trace its ray", fontsize=9))
+        self.title = f.suptitle("", fontsize=11)
         # wrap=True: a long refusal breaks at the window's right edge instead of running off it
-        self.hint = f.text(0.53, 0.85, "", fontsize=9, va="bottom", wrap=True)
-        self.help = f.text(0.835, 0.175, HELP, fontsize=8, va="top", linespacing=1.5)
+        self.hint = f.text(left, bottom + height + 0.005, "", fontsize=9, va="bottom", wrap=True)
+        self.help = f.text(0.80, 0.44, HELP, fontsize=8, va="top", linespacing=1.5)
 
-        ax = f.add_axes([0.08, 0.12, 0.33, 0.03])
-        self.w_step = Slider(ax, "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel, valfmt="%.3f")
+        self.ax_tf = f.add_axes(LAYOUT["tf"])
+        self.ax_tf.set_title("transfer function: drag the points", fontsize=8, loc="left", pad=2)
+        data = self.scene.volume.data
+        self.tf_editor = TFEditor(self.ax_tf, data if data.ndim == 3 else data[..., 0], self._tf_changed)
+        self.tf_editor.load(self.base_transfer)
+        self.w_step = Slider(f.add_axes(LAYOUT["slider"]), "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel,
+                             valfmt="%.3f")
         self.w_step.drawon = False  # the explorer draws (a blitted preview while dragged), not the slider
         self.w_step.on_changed(lambda v: self.set_step(v * self.voxel, preview=self.w_step.drag_active))
-        ax = f.add_axes([0.02, 0.01, 0.10, 0.085])
-        self.w_filter = RadioButtons(ax, FILTERS, active=FILTERS.index(self.reconstruct))
+        self.w_filter = RadioButtons(f.add_axes(LAYOUT["filter"]), FILTERS, active=FILTERS.index(self.reconstruct))
         self.w_filter.on_clicked(self._widget(self.set_reconstruct, self.w_filter, lambda: self.reconstruct, FILTERS))
-        ax = f.add_axes([0.13, 0.01, 0.06, 0.085])
-        self.w_classify = RadioButtons(ax, ("post", "pre"), active=("post", "pre").index(self.classify))
-        self.w_classify.on_clicked(self.set_classify)
+        self.w_classify = RadioButtons(f.add_axes(LAYOUT["classify"]), CLASSIFIERS,
+                                       active=CLASSIFIERS.index(self.classify))
+        self.w_classify.on_clicked(self._widget(self.set_classify, self.w_classify, lambda: self.classify, CLASSIFIERS))
         presets = ("scene",) + tuple(sorted(PRESETS))
-        ax = f.add_axes([0.53, 0.005, 0.13, 0.168])
-        self.w_preset = RadioButtons(ax, presets, active=0)
-        self.w_preset.on_clicked(self.set_preset)
-        ax = f.add_axes([0.68, 0.005, 0.14, 0.12])
-        buttons = MARCHERS if self.march in MARCHERS else MARCHERS + (self.march,)
-        self.w_march = RadioButtons(ax, buttons, active=buttons.index(self.march))
-        self.w_march.on_clicked(self._widget(self.set_march, self.w_march, lambda: self.march, buttons))
-        ax = f.add_axes([0.20, 0.01, 0.12, 0.05])
-        self.w_hw = CheckButtons(ax, ["hardware filter"], [self.hardware_filter])
+        self.w_preset = RadioButtons(f.add_axes(LAYOUT["preset"]), presets, active=0)
+        self.w_preset.on_clicked(self._widget(self.set_preset, self.w_preset, lambda: self.preset, presets))
+        self.w_march = RadioButtons(f.add_axes(LAYOUT["march"]), MARCH_CHOICES, active=MARCH_CHOICES.index(self.march))
+        self.w_march.on_clicked(self._widget(self.set_march, self.w_march, lambda: self.march, MARCH_CHOICES))
+        lights = self.light_choices
+        self.w_light = RadioButtons(f.add_axes(LAYOUT["light"]), lights, active=lights.index(self.light))
+        self.w_light.on_clicked(self._widget(self.set_light, self.w_light, lambda: self.light, lights))
+        for radio in (self.w_filter, self.w_classify, self.w_preset, self.w_march, self.w_light):
+            for label in radio.labels:
+                label.set_fontsize(8)
+        self.w_hw = CheckButtons(f.add_axes(LAYOUT["hw"]), ["hardware filter"], [self.hardware_filter])
         self.w_hw.on_clicked(lambda label: self.set_hardware_filter(not self.hardware_filter))
-        ax = f.add_axes([0.34, 0.02, 0.04, 0.05])
-        self.w_prev = Button(ax, "<")
+        self.w_prev = Button(f.add_axes(LAYOUT["prev"]), "<")
         self.w_prev.on_clicked(lambda event: self.step_sample(-1))
-        ax = f.add_axes([0.39, 0.02, 0.04, 0.05])
-        self.w_next = Button(ax, ">")
+        self.w_next = Button(f.add_axes(LAYOUT["next"]), ">")
         self.w_next.on_clicked(lambda event: self.step_sample(+1))
         #: The radio groups' names on screen (label -> matplotlib Text above the group).
         self.group_labels = {label: radio.ax.set_title(label, fontsize=8, loc="left", pad=2) for radio, label in
                              ((self.w_filter, "filter"), (self.w_classify, "classification"),
-                              (self.w_preset, "transfer function"), (self.w_march, "marcher"))}
-        self.cids = [f.canvas.mpl_connect("button_press_event", self.on_click),
+                              (self.w_preset, "transfer function"), (self.w_march, "marcher"),
+                              (self.w_light, "light"))}
+        self.cids = [f.canvas.mpl_connect("button_press_event", self.on_press),
+                     f.canvas.mpl_connect("motion_notify_event", self.on_motion),
                      f.canvas.mpl_connect("button_release_event", self.on_release),
                      f.canvas.mpl_connect("key_press_event", self.on_key),
                      f.canvas.mpl_connect("draw_event", self._on_draw)]
 
     def _widget(self, setter, radio, current, choices):
-        """A radio-button callback: a refused choice is reported under the plots and the button set back."""
+        """A radio-button callback: a refused choice is reported above the plots and the button set back."""
         def callback(label):
             before = current()
             try:
@@ -227,27 +314,62 @@ class Explorer:
         return callback
 
     # ---- events ------------------------------------------------------------------------------------------------
-    def on_click(self, event):
-        """A mouse click: select the pixel under it when it is in the image.
+    def _drag_threshold(self):
+        return 4.0 * self.fig.dpi / 100.0  # pixels the mouse moves before a press on the image becomes an orbit
+
+    def on_press(self, event):
+        """A mouse press: on the image it starts a click or an orbit; on the transfer function it picks a point.
 
         Parameters
         ----------
         event : matplotlib.backend_bases.MouseEvent
-            The click (``inaxes``, ``xdata``, ``ydata`` in image coordinates); clicks elsewhere are ignored.
         """
-        if event.inaxes is not self.ax_img or event.xdata is None:
+        if event.button != 1:
             return
-        x, y = int(np.floor(event.xdata + 0.5)), int(np.floor(event.ydata + 0.5))
-        if 0 <= x < self.width and 0 <= y < self.height:
-            self.select_pixel(x, y)
+        if event.inaxes is self.ax_img and event.xdata is not None:
+            self._press = (event.x, event.y, event.xdata, event.ydata, self.camera, False)
+        elif event.inaxes in self.tf_editor.artists:
+            self.tf_editor.on_mouse(event)
+
+    def on_motion(self, event):
+        """A mouse motion: orbits while the image is dragged, moves a dragged transfer-function point.
+
+        A drag across the image's width turns the camera by 180 degrees about its up axis, one across its height
+        by 180 degrees of elevation (clipped short of the poles); the scene follows the mouse.
+
+        Parameters
+        ----------
+        event : matplotlib.backend_bases.MouseEvent
+        """
+        if self.tf_editor.on_mouse(event):
+            return
+        if self._press is None or event.x is None:
+            return
+        x0, y0, px, py, camera, orbiting = self._press
+        dx, dy = event.x - x0, event.y - y0
+        if not orbiting and np.hypot(dx, dy) < self._drag_threshold():
+            return
+        self._press = (x0, y0, px, py, camera, True)
+        box = self.ax_img.get_window_extent()
+        self.camera = orbit_camera(camera, -180.0 * dx / box.width, -180.0 * dy / box.height)
+        self._new_camera(preview=True)
 
     def on_release(self, event):
-        """A mouse release: a drag ended, so a pending preview is rendered at full size (:meth:`settle`).
+        """A mouse release: a click on the image selects its pixel; a drag ended, so a pending preview is rendered
+        at full size (:meth:`settle`).
 
         Parameters
         ----------
         event : matplotlib.backend_bases.MouseEvent
         """
+        press, self._press = self._press, None
+        self.tf_editor.on_mouse(event)
+        if press is not None and not press[5]:
+            x, y = int(np.floor(press[2] + 0.5)), int(np.floor(press[3] + 0.5))
+            if 0 <= x < self.width and 0 <= y < self.height:
+                self.settle()
+                self.select_pixel(x, y)
+                return
         self.settle()
 
     def settle(self):
@@ -284,6 +406,7 @@ class Explorer:
     # ---- state changes -----------------------------------------------------------------------------------------
     @property
     def stages(self) -> dict:
+        """The stage arguments of the render and the traces (step, filter, classification, marcher, threshold)."""
         return dict(step=self.step, reconstruct=self.reconstruct, classify=self.classify, march=self._march_stage(),
                     threshold=self.threshold)
 
@@ -300,24 +423,57 @@ class Explorer:
         return self._marcher
 
     @staticmethod
-    def _check_march(march, reconstruct):
+    def _check_march(march):
         if march not in MARCH_CHOICES:
             raise VolkitError(registry.unknown("march", march, MARCH_CHOICES))
-        if march != "front_to_back" and reconstruct == "nearest":
-            raise VolkitError(f"the GPU {march} marcher needs a continuous filter (trilinear or catmull_rom), not nearest")
+
+    @property
+    def transfer(self) -> TransferFunction:
+        """The transfer function rendered: the editor's, else the preset's, else the scene's."""
+        if self.edited is not None:
+            return self.edited
+        return self.base_transfer if self.preset == "scene" else self._preset_tf
+
+    @property
+    def lights(self) -> tuple:
+        """The lights rendered: the scene's, none, or the chosen kind's default for this scene."""
+        if self.light == "scene":
+            return self.scene.lights
+        if self.light == "none":
+            return ()
+        if self._light_value is None:
+            self._light_value = registry.build("light", self.light, self.scene)
+        return (self._light_value,)
 
     @property
     def render_scene(self) -> Scene:
-        """The scene with the transfer function picked in the window; everything else (lights, phase, surfaces,
-        camera, background, options) is the scene's own."""
-        tf = self.base_transfer if self.preset == "scene" else self._preset_tf
-        return dataclasses.replace(self.scene, transfer=tf)
+        """The scene as the window shows it: the chosen transfer function, camera and lights (a chosen light gives a
+        medium without albedo the albedo ``LIGHT_ALBEDO``); the phase, surfaces, background and options are the
+        scene's own."""
+        tf, lights = self.transfer, self.lights
+        if lights and self.light not in ("scene", "none") and not tf.scatters:
+            tf = _scattering(tf)
+        return dataclasses.replace(self.scene, transfer=tf, camera=self.camera, lights=lights)
 
     @property
     def preview_size(self) -> tuple:
         """The image size of a preview render while a control is dragged: ``preview_scale`` times smaller."""
         s = self.preview_scale
         return max(1, round(self.width / s)), max(1, round(self.height / s))
+
+    def _apply(self, preview=False, **changes):
+        """Set attributes and render; a render the GPU refuses restores them and raises its error."""
+        old = {k: getattr(self, k) for k in changes}
+        for k, v in changes.items():
+            setattr(self, k, v)
+        self._marcher = None  # the stored steps bound the classified volume of the scene as it is now
+        try:
+            return self.rerender(preview=preview)
+        except VolkitError:
+            for k, v in old.items():
+                setattr(self, k, v)
+            self._marcher = None
+            raise
 
     def rerender(self, preview: bool = False):
         """Render with the current controls on the GPU, refresh the image and re-trace the selected pixel.
@@ -341,8 +497,9 @@ class Explorer:
         self.renders += 1
         self.im.set_data(_rgb8(image.display))
         info = image.info
+        light = "" if not scene.lit else f", lit ({self.light})"
         self.title.set_text(f"{scene.name}: GPU {w}x{h}{' preview' if preview else ''}, {self.reconstruct}, "
-                            f"{self.classify}-classification, {self.march}, step {self.step:.4g}"
+                            f"{self.classify}-classification, {self.march}, step {self.step:.4g}{light}"
                             f"{' (hardware filter)' if self.hardware_filter else ''}, {1e3 * info['seconds']:.0f} ms")
         if preview:
             self.preview, self.pending = image, True
@@ -423,8 +580,7 @@ class Explorer:
         """
         if not (np.isfinite(step) and step > 0):
             raise VolkitError(f"step must be a positive number of world units, got {step!r}")
-        self.step = float(step)
-        return self.rerender(preview=preview)
+        return self._apply(preview=preview, step=float(step))
 
     def set_reconstruct(self, name: str):
         """Change the reconstruction filter and render again.
@@ -432,7 +588,7 @@ class Explorer:
         Parameters
         ----------
         name : str
-            A filter of the GPU (``FILTERS``); ``nearest`` only with the front-to-back marcher.
+            A filter of the GPU (``FILTERS``); a marcher that needs a continuous filter refuses ``nearest``.
 
         Returns
         -------
@@ -441,17 +597,15 @@ class Explorer:
         """
         if name not in FILTERS:
             raise VolkitError(registry.unknown("reconstruct", name, FILTERS))
-        self._check_march(self.march, name)
-        self.reconstruct = name
-        return self.rerender()
+        return self._apply(reconstruct=name)
 
     def set_classify(self, name: str):
-        """Change the classification order and render again.
+        """Change the classification and render again.
 
         Parameters
         ----------
         name : str
-            ``"pre"`` or ``"post"`` (``CLASSIFIERS``).
+            One of ``CLASSIFIERS`` (the GPU's: post, pre, pre-integrated, ...).
 
         Returns
         -------
@@ -460,9 +614,7 @@ class Explorer:
         """
         if name not in CLASSIFIERS:
             raise VolkitError(registry.unknown("classify", name, CLASSIFIERS))
-        self.classify = name
-        self._marcher = None  # the stored steps bound the classified volume
-        return self.rerender()
+        return self._apply(classify=name)
 
     def set_march(self, name: str):
         """Change the marcher and render again.
@@ -470,21 +622,19 @@ class Explorer:
         Parameters
         ----------
         name : str
-            One of :data:`MARCH_CHOICES` (the buttons offer :data:`MARCHERS`: front-to-back, adaptive and stored
-            per-brick steps of lesson 10, the projections).
+            One of :data:`MARCH_CHOICES` (front-to-back, the other rules, adaptive and stored per-brick steps of
+            lesson 10, the projections); a combination the GPU refuses raises its error, the state unchanged.
 
         Returns
         -------
         volkit.Image
             The new GPU render (:meth:`rerender`).
         """
-        self._check_march(name, self.reconstruct)
-        self.march = name
-        self._marcher = None
-        return self.rerender()
+        self._check_march(name)
+        return self._apply(march=name)
 
     def set_preset(self, name: str):
-        """Change the transfer function and render again.
+        """Change the transfer function and render again (the editor shows the new one's points).
 
         Parameters
         ----------
@@ -498,10 +648,102 @@ class Explorer:
             The new GPU render (:meth:`rerender`).
         """
         if name != "scene":
+            if name not in PRESETS:
+                raise VolkitError(f"unknown transfer-function preset {name!r}; choose scene or one of "
+                                  f"{', '.join(sorted(PRESETS))}")
             self._preset_tf = TransferFunction.preset(name, domain=self.base_transfer.domain, density=self.density)
-        self.preset = name
-        self._marcher = None  # new bounds for the stored steps
-        return self.rerender()
+        image = self._apply(preset=name, edited=None)
+        self.tf_editor.load(self.transfer)
+        return image
+
+    def set_tf_point(self, i: int, *, value=None, sigma_t=None, emission=None, preview=False):
+        """Move control point ``i`` of the transfer function (as dragging it in the editor does) and render.
+
+        Parameters
+        ----------
+        i : int
+            The point's index in the editor (the transfer function's own control points, or samples of it).
+        value : float, optional
+            Its data value (kept between its neighbours; the end points stay).
+        sigma_t : float, optional
+            Its extinction.
+        emission : (3,) floats, optional
+            Its colour (each channel clipped to the editor's axis).
+        preview : bool
+            A drag in progress: a reduced-size preview (:meth:`rerender`).
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render.
+        """
+        ed = self.tf_editor
+        if emission is not None:
+            e = np.asarray(emission, dtype=np.float64).reshape(-1)
+            if e.shape != (3,):
+                raise VolkitError(f"set_tf_point: emission must be 3 numbers (RGB), got {emission!r}")
+            for c in range(3):
+                ed.move(c + 1, i, y=e[c], preview=None)
+        if value is not None or sigma_t is not None or emission is None:
+            ed.move("sigma_t", i, value=value, y=sigma_t, preview=None)
+        return self._tf_changed(ed.tf, preview)
+
+    def _tf_changed(self, tf, preview):
+        """The editor's callback: render with its transfer function (``preview=None``: not yet, more moves follow)."""
+        if preview is None:
+            return None
+        return self._apply(preview=bool(preview), edited=tf)
+
+    def set_light(self, name: str):
+        """Light the scene with its own lights, none, or the default light of one kind, and render again.
+
+        Parameters
+        ----------
+        name : str
+            ``"scene"`` (when it has lights), ``"none"`` or one of :data:`LIGHTS` (the registry's preset: above and
+            to the right of the camera; a medium without albedo gets ``LIGHT_ALBEDO``).
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render (:meth:`rerender`); a combination the GPU refuses raises its error, unchanged.
+        """
+        if name not in self.light_choices:
+            raise VolkitError(f"unknown light {name!r}; choose one of {', '.join(self.light_choices)}")
+        self._light_value = None
+        return self._apply(light=name)
+
+    def orbit(self, azimuth: float, elevation: float = 0.0, preview: bool = False):
+        """Move the camera on its sphere about the target (:func:`orbit_camera`) and render again.
+
+        Parameters
+        ----------
+        azimuth, elevation : float
+            Degrees about the camera's up axis (right-handed) and towards it.
+        preview : bool
+            A drag in progress: a reduced-size preview.
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render.
+        """
+        self.camera = orbit_camera(self.camera, azimuth, elevation)
+        return self._new_camera(preview)
+
+    def reset_camera(self):
+        """Back to the scene's camera, and render again.
+
+        Returns
+        -------
+        volkit.Image
+        """
+        self.camera = self.scene.camera
+        return self._new_camera(False)
+
+    def _new_camera(self, preview):
+        # a chosen light stays where its preset put it for the scene's own camera: orbiting shows the shadowed side
+        return self.rerender(preview=preview)
 
     def set_hardware_filter(self, on: bool):
         """Filter with the GPU's texture unit or with the shader's exact interpolation, and render again.
@@ -517,8 +759,7 @@ class Explorer:
         volkit.Image
             The new GPU render (:meth:`rerender`).
         """
-        self.hardware_filter = bool(on)
-        return self.rerender()
+        return self._apply(hardware_filter=bool(on))
 
     # ---- drawing -----------------------------------------------------------------------------------------------
     def _draw(self, plots=True):
@@ -548,7 +789,7 @@ class Explorer:
         if len(rec):
             i = self.sample
             p = rec.position[i]
-            xy = _project(self.scene.camera, p, self.width, self.height)
+            xy = _project(self.camera, p, self.width, self.height)
             self.marker_sample.set_data(*(([xy[0]], [xy[1]]) if xy else ([], [])))
             self.text.set_text(
                 f"sample {i} of 0..{len(rec) - 1}  t = {rec.t[i]:.4f}  dt = {rec.dt[i]:.4f}  "
@@ -575,7 +816,7 @@ class Explorer:
     def _preview_artists(self):
         """The artists a preview (a dragged control) changes: the image, its markers and the controls that can be
         dragged (the title and the plots follow at the full-size render)."""
-        return [self.im, self.marker_pixel, self.marker_sample, self.w_step.ax]
+        return [self.im, self.marker_pixel, self.marker_sample, self.w_step.ax] + self.tf_editor.artists
 
     def _on_draw(self, event):
         if not self._capturing:
