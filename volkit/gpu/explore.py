@@ -423,7 +423,9 @@ class Explorer:
         return self._marcher
 
     @staticmethod
-    def _check_march(march):
+    def _check_march(march, reconstruct=None):
+        """An unknown marcher name is refused here; a combination the GPU does not run (``reconstruct``, lights) is
+        refused by the engine at the render, with its own message."""
         if march not in MARCH_CHOICES:
             raise VolkitError(registry.unknown("march", march, MARCH_CHOICES))
 
