@@ -146,6 +146,24 @@ def test_the_2d_transfer_function_separates_b_from_the_boundary():
     assert 1 - np.exp(-tau_ac) < 1e-3
 
 
+def test_the_rendered_images_differ_over_the_boundary_region_only():
+    """A 16 x 8 view of the whole slab: the columns over B (x < -0.19) and over the A-C boundary (x > 0.19; the seam's
+    gradient reaches two nodes, 0.125, plus half a pixel) -- B is visible in both renders (alpha > 0.9: tau = 3 from
+    the box's sigma 3 over B's unit depth), the A-C region at alpha = 1 - exp(-0.315) = 0.27 under the 1D box (the
+    box's closed form above, 2% quadrature) and < 1e-3 under the 2D one."""
+    cam = Camera(eye=(0, 0, -3), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=0.5)
+    x = -(2 * (np.arange(16) + 0.5) / 16 - 1) * 0.5  # the pixel columns' x (the camera's right is -x)
+    box = TransferFunction.from_points([0.0, 0.39, 0.4, 0.6, 0.61, 1.0], [0, 0, 3, 3, 0, 0], [YELLOW] * 6)
+    alpha = {}
+    for label, tf, classify in (("1d", box, "post"), ("2d", BOX2D, "post2d")):
+        img = volkit.render(Scene(VOLUME, tf, cam), 16, 8, classify=classify, step=0.005, threshold=0.0)
+        alpha[label] = 1 - img.transmittance
+    b, ac = x < -0.19, x > 0.19
+    assert alpha["1d"][:, b].min() > 0.9 and alpha["2d"][:, b].min() > 0.9
+    np.testing.assert_allclose(alpha["1d"][:, ac], 1 - np.exp(-0.315), rtol=0.02)
+    assert alpha["2d"][:, ac].max() < 1e-3
+
+
 def test_a_triangle_widget_gives_a_boundary_the_same_thickness_whatever_its_contrast():
     """A linear ramp of slope g through the triangle (centre 0.5, half width 0.1 at the top gradient 4): the
     samples have |grad| = g, the tent spans 0.5 +- 0.1 g / 4 in value, 0.1 / 4 either side in z: tau = sigma * 0.025
