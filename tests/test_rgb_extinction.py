@@ -125,6 +125,16 @@ def test_a_classifier_of_ones_own_may_return_an_rgb_extinction():
         volkit.render(scene, 4, 4, classify=tinted, march="mip")
 
 
+def test_a_scene_file_gives_an_rgb_extinction_as_rgb_control_points(tmp_path):
+    text = (volkit.scenes.scene_path("constant").read_text()
+            .replace("sigma_t = [1.5, 1.5]", "sigma_t = [[0.3, 1.1, 2.5], [0.3, 1.1, 2.5]]"))
+    path = tmp_path / "tint.toml"
+    path.write_text(text)
+    scene = volkit.scenes.load_scene(path)
+    assert scene.transfer.rgb_extinction
+    np.testing.assert_array_equal(scene.transfer(np.array([1.0]))[0], [SIG])
+
+
 def test_what_cannot_carry_an_rgb_extinction_refuses_it_by_name():
     scene = _slab()
     blob = _blobs([[0, 0, 0], [0.2, 0.5, 1.0], [2.0, 4.0, 8.0]])

@@ -18,6 +18,7 @@ A scene file has four tables::
     density = 4.0            # multiplies sigma_t
     albedo = 0.8             # optional: scattering albedo (number or RGB), needed for lights
     # ... or control points: values = [...], sigma_t = [...], emission = [[r, g, b], ...]
+    # (sigma_t = [[r, g, b], ...]: one extinction per channel, a medium that tints what lies behind it)
 
     # [transfer2d] instead of [transfer]: a 2D transfer function of the value and the gradient
     # magnitude (volkit.TransferFunction2D, rendered with classify = "post2d", the default then)
