@@ -224,8 +224,9 @@ lesson.save(fig, "splatting")
 #
 # `T_shadow` is the shadow ray's transmittance through the fog (slide 40),
 # `V` is 0 where the isosurface itself (or another surface) lies between the
-# point and the light (slide 38): the blobs shadow each other. Below: the
-# opaque isosurface with a headlight, the lit fog alone, and the two together.
+# point and the light (slide 38): the blobs shadow each other, and they shadow
+# the fog behind them (the fog's shadow rays see the isosurface too). Below:
+# the opaque isosurface with a headlight, the lit fog alone, and the two together.
 
 # %%
 from volkit import light as Lt
@@ -262,9 +263,10 @@ lesson.save(fig, "iso_in_fog")
 # fog between it and the light is thick, dark where the other blob shadows
 # it, and veiled by the glowing fog in front. A pixel that meets the surface
 # is opaque (`T = 0`); elsewhere the render is the front-to-back render of
-# the fog. Not modelled: the surface does not shadow the fog (the fog's own
-# shadow rays see only the scene's surfaces). `tests/test_iso_medium.py`
-# checks a sphere and a plane in a homogeneous box against their closed forms.
+# the fog, darker in the surface's shadow. Not modelled: the isosurface does
+# not shadow the scene's own surfaces (planes, spheres, meshes).
+# `tests/test_iso_medium.py` checks a sphere, two spheres and a plane in a
+# homogeneous box against their closed forms, the sphere's shadow in the fog too.
 
 # %% [markdown]
 # ## Exercise

@@ -1,7 +1,8 @@
 """The isosurface inside the medium (volkit.iso_medium, march=isosurface_in_medium(level)) and its GLSL twin.
 
 Against closed forms: an exact sphere (an analytic reconstruction of |p|) in a homogeneous emitting, absorbing box
-under a directional light and under the headlight; a plane (a linear field, which trilinear interpolation
+under a directional light and under the headlight, shadowing itself and the lit medium; a plane (a linear field,
+which trilinear interpolation
 reproduces exactly) on both engines. Against an independent method: where rays miss the surface the render is the
 front-to-back render. The GLSL twin against its CPU twin in a lit scene with surfaces and several kinds of light.
 GPU tests fail, never skip, without a context.
@@ -105,6 +106,38 @@ def test_the_isosurface_shadows_itself():
         assert np.abs(img.radiance[sel] - expected[sel]).max() <= 1e-5
 
 
+def test_the_isosurface_shadows_the_lit_medium():
+    """The exact sphere |p| = R in a homogeneous medium that scatters (albedo A, isotropic, no emission) under the
+    light along -z. A camera ray along +y at height z0 below the sphere misses it; its sample at (x, y, z0) scatters
+    S = E0 / (4 pi) e^{-sigma (1 - z0)} unless its shadow ray crosses the sphere (x^2 + y^2 < R^2: S = 0), so
+    L = A S0 [(1 - e^{-2 sigma}) - (e^{-sigma (y1 + 1)} - e^{-sigma (y2 + 1)})] with y1, y2 = -+sqrt(R^2 - x^2), the
+    shadow's ends. Error budget: the midpoint rule is exact on the intervals where S is constant (a homogeneous
+    medium); the two intervals holding a shadow's end take either value, at most sigma step A S0 each; the visibility
+    is sampled at the step, which misses only chords through the sphere shorter than the step, within
+    step^2 / (8 sqrt(R^2 - x^2)) (under 3e-4 here) of the shadow's ends, inside those same intervals."""
+    vol, _ = _box()
+    A, R, step = 0.8, 0.5, 0.02
+    tf = TransferFunction.from_points([-1, 2], [SIGMA, SIGMA], [[0, 0, 0]] * 2, albedo=[[A] * 3] * 2)
+    # two rows of eight pixels, at z0 = -0.875 and -0.625, x from -1 to 1
+    cam = Camera(eye=(0, -5, -0.75), target=(0, 0, -0.75), up=(0, 0, 1), projection="orthographic", ortho_height=0.5)
+    scene = Scene(vol, tf, cam, lights=(Lt.DirectionalLight((0, 0, -1), E0),))
+    img = volkit.render(scene, 8, 2, step=step, reconstruct=_exact_radius, threshold=0.0,
+                        march=isosurface_in_medium(R, material=S.Lambert(RHO)))
+    o, _ = cam.rays(8, 2)
+    x, z = o[..., 0], o[..., 2]
+    S0 = A * E0 / (4 * np.pi) * np.exp(-SIGMA * (1.0 - z))
+    half = np.sqrt(np.maximum(R * R - x * x, 0.0))
+    shadow = np.where(np.abs(x) < R, np.exp(-SIGMA * (1 - half)) - np.exp(-SIGMA * (1 + half)), 0.0)
+    expected = S0 * ((1 - np.exp(-2 * SIGMA)) - shadow)
+    below = (z < -R - 0.05) & ((np.abs(x) < R - 0.05) | (np.abs(x) > R + 0.05))
+    assert below.sum() >= 12 and (below & (np.abs(x) < R)).sum() >= 4
+    tol = 2 * SIGMA * step * S0 + 1e-12
+    err = np.abs(img.radiance - expected[..., None]).max(axis=-1)
+    assert np.all(err[below] <= tol[below]), (err[below].max(), tol[below].min())
+    shadowed = below & (np.abs(x) < R)
+    assert np.all(S0[shadowed] * shadow[shadowed] > 3 * tol[shadowed])  # the shadow is well above the tolerance
+
+
 @pytest.fixture(scope="module")
 def plane_renders(request):
     """The plane z = Z0 of the linear field v = z, seen from above (orthographic, rays along -z from z = 5), under a
@@ -163,10 +196,15 @@ def _lit_scene(lights=None, surfaces=()):
 
 
 def test_where_rays_miss_the_surface_the_render_is_the_front_to_back_render():
-    """An independent path for the medium: a ray that meets no crossing of the level marches the same samples of
-    the same (lit) field as march='front_to_back', to rounding; a ray that meets one is opaque, and the trace of
-    its pixel is the pixel."""
-    scene = _lit_scene()
+    """An independent path for the medium: in an emitting, absorbing medium (no albedo: nothing for the isosurface
+    to shadow) a ray that meets no crossing of the level marches the same samples of the same field as
+    march='front_to_back', to rounding; a ray that meets one is opaque. In the lit scene the trace of a hit pixel is
+    the pixel."""
+    lit = _lit_scene(lights=(Lt.PointLight((1.5, -1.5, 2.0), (30, 25, 20)),))
+    x = np.linspace(0, 1, 32)
+    unlit_tf = TransferFunction.from_points(x, lit.transfer.table(32)[:, 0], lit.transfer.table(32)[:, 1:] + 0.05)
+    scene = Scene(lit.volume, unlit_tf, lit.camera, background=lit.background, lights=lit.lights)
+    assert not scene.lit
     march = isosurface_in_medium(0.3)
     img = volkit.render(scene, 12, 12, march=march, seed=2)
     ref = volkit.render(scene, 12, 12, march="front_to_back", seed=2)
@@ -175,8 +213,9 @@ def test_where_rays_miss_the_surface_the_render_is_the_front_to_back_render():
     np.testing.assert_allclose(img.radiance[~hit], ref.radiance[~hit], rtol=1e-12, atol=1e-15)
     assert np.all(ref.transmittance[hit] > 0)  # the surface, not the medium, made them opaque
     y, x = np.argwhere(hit)[0]
-    rec = volkit.trace_pixel(scene, int(x), int(y), 12, 12, seed=2, march=march)
-    np.testing.assert_allclose(rec.L, img.radiance[y, x], rtol=1e-12)
+    pixel = volkit.render(lit, 12, 12, march=march, seed=2).radiance[y, x]
+    rec = volkit.trace_pixel(lit, int(x), int(y), 12, 12, seed=2, march=march)
+    np.testing.assert_allclose(rec.L, pixel, rtol=1e-12)
     assert rec.radiance[-1] == pytest.approx(rec.L, rel=1e-12)
 
 

@@ -37,9 +37,10 @@ A pixel whose ray hits the surface is opaque: ``T = 0``, terminated,
 ``Image.depth`` the hit (or where early termination stopped the ray in front of
 it); the other pixels are the front-to-back render with the background behind.
 
-Not modelled: the isosurface does not shadow the medium. The lit medium's own
-shadow rays see the scene's surfaces only, so fog between the isosurface and
-its light's shadow is lit as if the isosurface were absent.
+The isosurface shadows the lit medium too: it is one more occluder of the
+medium's shadow rays (:class:`volkit.light.LitField` ``occluders``, sampled at
+the render's step). Not modelled: it does not shadow the scene's surfaces
+(:mod:`volkit.surface` shades them before the marcher runs).
 
 GPU twin: ``glsl/march_iso_medium.glsl``.
 """
@@ -221,7 +222,11 @@ class IsoInMedium(MarchSpec):
             p = o[idx] + t_hit[idx, None] * d[idx]
             g = _iso._field_gradient(base, p, self.gradient_step or 2.0 * step)
             behind[idx] = self.shade(base, p, g, d[idx], step)
-        res = _march.front_to_back(field, o, d, te, np.where(found, t_hit, tx), step, np.zeros(3), threshold=threshold,
+        medium = field
+        if isinstance(field, _light.LitField):  # the isosurface shadows the lit medium: one more occluder
+            occluder = _IsoOccluder(base, self.level, field.lower, field.upper, step, self.material, field.clip)
+            medium = replace(field, occluders=tuple(field.occluders) + (occluder,))
+        res = _march.front_to_back(medium, o, d, te, np.where(found, t_hit, tx), step, np.zeros(3), threshold=threshold,
                                    jitter=jitter, record=record)
         seen = ~res.terminated  # the medium let the ray reach the surface (or the background)
         L = res.radiance + np.where(seen, res.transmittance, 0.0)[:, None] * behind

@@ -170,11 +170,14 @@ def _iso_medium_uniforms(renderer, scene, iso, step):  # march_iso_medium.glsl (
 
 def _iso_medium_budget(scene, step):
     """The camera chord twice (the search, the medium), 40 bisections, and per light source the shading's shadow ray
-    (unrolled four times, at the step) and the isosurface's visibility along it (sampled at the step)."""
+    (unrolled four times, at the step) and the isosurface's visibility along it (sampled at the step); in a lit
+    medium also that visibility along every sample's shadow ray (the medium's own shadow rays count in
+    Renderer.check_loop_budget)."""
     n = float(np.linalg.norm(scene.volume.extent)) / step + 2
     sources = sum(1 for l in scene.lights if getattr(l, "kind", "") != "ambient")
     surfaces = getattr(scene, "surfaces", ())  # each visibility test loops over the surfaces and the meshes' triangles
     worst = 2 * n + 40 + sources * (n / 4 + 1 + n + sum(len(getattr(s, "faces", (0,))) for s in surfaces))
+    worst += n * sources * n if getattr(scene, "lit", False) else 0
     if worst > LOOP_LIMIT:
         raise VolkitError(f"step {step:g} gives the isosurface in the medium up to {worst:.0f} loop iterations per pixel, "
                           f"more than llvmpipe's loop limit of {LOOP_LIMIT}; use a larger step or backend='cpu'")
@@ -245,7 +248,8 @@ MARCHERS = _rows(
     GPUMarcher("closed_form", "march_closed_form.glsl", "volkit.march.closed_form"),
     GPUMarcher("isosurface", "march_isosurface.glsl", "volkit.iso.raycast_isosurface", lights="ignored",
                uniforms=_isosurface_uniforms, check=_check_isosurface, named=False),
-    GPUMarcher("iso_medium", "march_iso_medium.glsl", "volkit.iso_medium.IsoInMedium", defines=("VOLKIT_LIGHT_SOURCES",),
+    GPUMarcher("iso_medium", "march_iso_medium.glsl", "volkit.iso_medium.IsoInMedium",
+               defines=("VOLKIT_LIGHT_SOURCES", "VOLKIT_ISO_OCCLUDES"),
                lights="medium", skip_empty=True, uniforms=_iso_medium_uniforms, check=_smooth_filters_only("iso_medium"),
                budget=_iso_medium_budget, named=False, light_sources=True),
     GPUMarcher("path_trace", "march_path.glsl", "volkit.montecarlo.path_trace", lights="own",

@@ -49,6 +49,9 @@ vec3 albedo_at(float value) {
 #ifdef VOLKIT_SURFACES
 float surface_visibility(vec3 p, vec3 w, float dist);  // surfaces.glsl: slide 38's V
 #endif
+#ifdef VOLKIT_ISO_OCCLUDES
+float iso_visibility(vec3 p, vec3 w, float dist);  // march_iso_medium.glsl: the isosurface's V
+#endif
 
 float phase_hg(float c) {
     float g = u_phase_g;
@@ -163,6 +166,9 @@ vec3 inscattered(vec3 p, vec3 d) {
         float T = shadow_transmittance(p, w, dist);
 #ifdef VOLKIT_SURFACES
         T *= surface_visibility(p, w, dist);
+#endif
+#ifdef VOLKIT_ISO_OCCLUDES
+        T *= iso_visibility(p, w, dist);  // an isosurface in the medium shadows it (march_iso_medium.glsl)
 #endif
         inscatter += phase_hg(dot(w, d)) * T * E;
     }

@@ -11,7 +11,8 @@
 // shadow ray through the medium (lights.glsl) and V = 0 where the isosurface itself
 // (a crossing along the shadow ray, iso_visibility) or a scene surface (surfaces.glsl)
 // lies between the point and the light; with no light sources a headlight (E = pi,
-// unshadowed). A hit pixel is opaque: T = 0, terminated.
+// unshadowed). A hit pixel is opaque: T = 0, terminated. The isosurface shadows the lit
+// medium too: VOLKIT_ISO_OCCLUDES puts iso_visibility into lights.glsl's shadow rays.
 // A marcher with its own loop: it defines VOLKIT_MARCH_RAY and march_ray, and
 // VOLKIT_MARCH_CHORD for the shared loop (raymarch.glsl).
 #define VOLKIT_MARCH_RAY 1
