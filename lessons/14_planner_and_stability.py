@@ -207,12 +207,15 @@ for name in ("step_vs_feature", "sharp_tf", "adaptive_sheet", "stored_steps_cap"
 #
 # **Floating point.** float32's `exp(-tau)` is subnormal past `tau = 87.3`
 # (zero on GPUs that flush subnormals) and rounds to zero past `150 ln 2 =
-# 104`: `-log T` has lost the optical depth. And a transmittance multiplied
-# `10^5` times drifts by up to `n (|delta_b| + u)`. The fix for both is to
-# carry the optical depth (summed pairwise) and exponentiate once.
+# 104`: `-log T` has lost the optical depth. The atlas measures it on the GPU
+# renderer itself (slabs of growing optical depth): llvmpipe flushes, so the
+# depth is gone just past 87.3; the GPU's DRR projection, which integrates the
+# data instead of multiplying transmittances, keeps it. And a transmittance
+# multiplied `10^5` times drifts by up to `n (|delta_b| + u)`. The fix for
+# both is to carry the optical depth (summed pairwise) and exponentiate once.
 
 # %%
-for name in ("float32_exp", "float32_products", "termination", "catmull_rom_overshoot"):
+for name in ("float32_exp", "float32_products", "termination", "catmull_rom_overshoot", "pre_bleeding"):
     b = S.ENTRIES[name](quick=lesson.quick)
     lesson.save(S.figure(b), f"atlas_{name}")
 
@@ -228,7 +231,11 @@ for name in ("float32_exp", "float32_products", "termination", "catmull_rom_over
 # `2/27` a third of a cell past the edge (its kernel's negative lobe,
 # `-t (1 - t)^2 / 2` at `t = 1/3`): a transfer function that is zero up to
 # the data's maximum lights a ghost shell that trilinear reconstruction never
-# shows.
+# shows. **Pre-classification bleeding**: classify the voxels, then
+# interpolate extinction and colour separately, and a sample between an opaque
+# blue voxel and a transparent red one is `t` red (its interpolation weight)
+# with the blue voxel's opacity -- a third of the blue cube's light is red;
+# weighting the colours by extinction (`classify="pre"`) leaves none.
 #
 # **Monte Carlo.** Delta tracking with a majorant below the true maximum
 # accepts every tentative collision and estimates `exp(-f tau)`: volkit
@@ -238,7 +245,7 @@ for name in ("float32_exp", "float32_products", "termination", "catmull_rom_over
 # `tau = c ln 2`.
 
 # %%
-for name in ("majorant", "ratio_tracking", "bulk_lit", "mlem", "fbp_angles"):
+for name in ("majorant", "ratio_tracking", "bulk_lit", "llvmpipe_loop_cap", "mlem", "fbp_angles"):
     b = S.ENTRIES[name](quick=lesson.quick)
     if b.refused:
         print(f"{name}: refused -- {b.refused[:110]}...")
@@ -251,7 +258,11 @@ for name in ("majorant", "ratio_tracking", "bulk_lit", "mlem", "fbp_angles"):
 # %% [markdown]
 # **Bulk integration** crosses a homogeneous brick in one interval; under a
 # shadowing light the in-scattered light varies inside it, so volkit refuses
-# it there and per-step stored steps converge instead. **MLEM** on noisy
+# it there and per-step stored steps converge instead. **The llvmpipe loop
+# cap**: Mesa's software GPU ends a fragment's loops after 65535 iterations
+# without an error, so a ray of more samples would simply stop; volkit's GPU
+# renderer refuses such a step ("more than llvmpipe's loop limit"), and the
+# path tracer runs its samples in passes below the cap. **MLEM** on noisy
 # counts improves, then fits the noise: stop at the minimum (or count more).
 # **FBP** streaks until the angular Nyquist rate, about `(pi / 2)` times the
 # detector bins across the object.

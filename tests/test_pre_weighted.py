@@ -4,25 +4,19 @@ import numpy as np
 import pytest
 
 import volkit
-from volkit import Camera, Scene, TransferFunction, Volume
+from volkit import TransferFunction, Volume
 from volkit import classify as C
 from volkit import reconstruct as R
-
-RED, BLUE = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
+from volkit.stability import bleeding_scene
 
 
 def _blue_cube():
     """A blue cube (value 1) in red surroundings (value 0) that the transfer function makes invisible (sigma_t 0).
 
     Every value with sigma_t > 0 (above 0.5) is pure blue, so no red light may reach the eye: red can come only
-    from the red, transparent voxels.
+    from the red, transparent voxels (the scene of the stability atlas's entry ``pre_bleeding``).
     """
-    n = 16
-    g = np.abs(np.linspace(-1, 1, n))
-    inside = (g[:, None, None] <= 0.45) & (g[None, :, None] <= 0.45) & (g[None, None, :] <= 0.45)
-    vol = Volume(inside.astype(float), spacing=2 / (n - 1), origin=(-1, -1, -1))
-    tf = TransferFunction.from_points([0.0, 0.5, 1.0], [0.0, 0.0, 8.0], [RED, BLUE, BLUE])
-    return Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=25), background=(0, 0, 0))
+    return bleeding_scene()
 
 
 @pytest.fixture(scope="module")

@@ -37,14 +37,51 @@ def test_a_sharp_transfer_function_aliases_past_its_width_and_pre_integration_do
     assert np.all(b.fixed < 1e-3)
 
 
-def test_float32_exp_loses_the_optical_depth_past_its_range():
+def test_the_gpu_loses_the_optical_depth_past_float32s_exp_range_and_its_drr_keeps_it(gpu_context):
     b = S.float32_exp()
+    assert "numpy" not in b.extra["engine"]  # the GPU renderer ran (llvmpipe in CI)
     normal = b.x < b.extra["subnormal"]  # 126 ln 2 = 87.3: exp(-tau) is a normal float32 below it
-    assert np.all(b.error[normal] < 2 * 2.0**-24 * 1.5)  # one rounding of exp, one of tau: relative <= 2u (+ slack)
-    assert np.all(b.error[b.x > 150 * math.log(2.0)] == 1.0)  # T rounds to 0 past 150 ln 2 = 104.0: -log T is inf
+    # 40 steps of 0.05, each a float32 exp (a few ulp in GLSL) and a product: |log(1 + eps)| <= 40 x 8 ulp = 2e-5
+    # absolute, relative to tau >= 1
+    assert np.all(b.error[normal] < 2e-5)
+    assert np.all(b.error[b.x > b.extra["underflow"]] == 1.0)  # T rounds to 0 past 150 ln 2 = 104.0: -log T is inf
     with np.errstate(divide="ignore"):
-        assert np.exp(np.float32(-103.9)) > 0 and np.exp(np.float32(-104.0)) == 0  # the edge, to 0.1
-    assert np.all(b.fixed < 2.0**-24 * 1.01)  # tau carried in float32: one rounding
+        assert np.exp(np.float32(-103.9)) > 0 and np.exp(np.float32(-104.0)) == 0  # the theory's edge, to 0.1
+    spacing = 2.0  # the sweep's resolution above 84
+    assert b.extra["subnormal"] <= b.observed <= b.extra["underflow"] + spacing
+    if "llvmpipe" in b.extra["engine"]:  # llvmpipe flushes subnormals: the depth is lost at 87.3
+        assert b.observed <= b.extra["subnormal"] + spacing
+    assert np.all(b.fixed < 1e-5)  # the DRR carries tau = k x (value 1 over the chord 2): float32 rounding only
+
+
+def test_the_gpu_loop_cap_cuts_loops_where_the_renderer_refuses_and_passes_run_them_whole(gpu_context):
+    from volkit import gpu
+    from volkit.gpu._marchers import LOOP_LIMIT
+
+    b = S.llvmpipe_loop_cap()
+    if "llvmpipe" in b.extra["renderer"]:
+        # the cap as documented: min(n, 65535) iterations run, silently
+        np.testing.assert_array_equal(b.extra["ran"], np.minimum(b.x, LOOP_LIMIT))
+        np.testing.assert_allclose(b.error, b.theory, atol=1e-12)
+        assert b.predicted == b.observed == LOOP_LIMIT
+        assert b.refused and f"loop limit of {LOOP_LIMIT}" in b.refused
+        scene = S._exp_slab(1.0)  # and the renderer itself: a step that would pass the cap is refused, not cut
+        with pytest.raises(volkit.VolkitError, match="loop limit"):
+            gpu.render(scene, 2, 2, step=float(np.linalg.norm(scene.volume.extent)) / (2 * LOOP_LIMIT))
+    else:  # no cap on this driver
+        np.testing.assert_array_equal(b.extra["ran"], b.x)
+    np.testing.assert_array_equal(b.extra["passes"], b.x)  # the fix: passes of loop_budget() iterations run all
+
+
+def test_plain_pre_classification_bleeds_by_the_interpolation_weight_and_opacity_weighting_does_not():
+    b = S.pre_bleeding()
+    # trilinear between a blue node (sigma_t 8) and a transparent red one: Lv = (1 - t) blue + t red, red share t
+    inside = b.x > 0
+    np.testing.assert_allclose(b.error[inside], b.x[inside], rtol=1e-12)
+    assert b.observed == pytest.approx(b.predicted, rel=1e-9)
+    assert np.all(b.fixed <= 1e-12)  # weighted by sigma_t: the red node weighs 0
+    # the rendered cube: a third of the light red (test_pre_weighted measured 34% at 32x32) against none
+    assert b.extra["image_red_share"] > 0.1 and b.extra["fixed_image_red_share"] <= 1e-12
 
 
 def test_float32_transmittance_products_drift_within_the_rounding_bound_and_the_sum_does_not():

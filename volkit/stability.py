@@ -14,9 +14,10 @@ The entries (:data:`ENTRIES`):
 ``sharp_tf``             a spike transfer function post-classified: the classified signal is a hat of half width
                          ``w / G``; Poisson gives ``2 sum_k sinc^2(k / x)`` at ``x = step G / w``: exact up to
                          ``x = 1``, 100 % at 2. Fix: pre-integration, or the default step ``w / G``.
-``float32_exp``          optical depth past float32's ``exp`` range: ``exp(-tau)`` is subnormal beyond
-                         ``tau = 126 ln 2 = 87.3`` (zero on GPUs that flush subnormals) and rounds to zero
-                         beyond ``150 ln 2 = 104.0``, so ``-log T`` loses the depth. Fix: carry ``tau``, not ``T``.
+``float32_exp``          optical depth past float32's ``exp`` range, on the GPU renderer: ``exp(-tau)`` is
+                         subnormal beyond ``tau = 126 ln 2 = 87.3`` (zero on GPUs that flush subnormals, as
+                         llvmpipe does) and rounds to zero beyond ``150 ln 2 = 104.0``, so ``-log T`` loses the
+                         depth. Fix: carry ``tau``, not ``T`` (the GPU's DRR projection).
 ``float32_products``     ``T *= b`` over ``n`` steps in float32: relative error up to ``n (|delta_b| + u)``
                          (``u = 2^-24``, ``delta_b`` the rounding of ``b``). Fix: sum the optical depth (pairwise)
                          and take one ``exp``.
@@ -25,6 +26,9 @@ The entries (:data:`ENTRIES`):
 ``catmull_rom_overshoot`` Catmull-Rom overshoots a unit step by ``2/27`` a third of a cell past the edge (and
                          undershoots symmetrically): a transfer function above the data's range lights a ghost
                          shell. Fix: trilinear (no overshoot).
+``pre_bleeding``         plain pre-classification interpolates ``Lv`` apart from ``sigma_t``: between an
+                         opaque blue voxel and a transparent red one the red share of the light is the
+                         interpolation weight ``t``. Fix: opacity weighting (``classify="pre"``): none.
 ``majorant``             delta tracking with an under-estimated majorant (x0.5, x0.9) is biased by
                          ``exp((1 - f) tau) - 1`` and refused; an over-estimated one (x10) is unbiased and costs
                          ``f`` times the tentative collisions.
@@ -36,6 +40,8 @@ The entries (:data:`ENTRIES`):
                          without the cap. Fix: the cap (``max_factor`` render steps).
 ``bulk_lit``             bulk integration under a shadowing light: refused (one sample stands for a varying
                          in-scattering); per-step stored steps are the fix.
+``llvmpipe_loop_cap``    llvmpipe ends a fragment's loops after 65535 iterations, silently. Fix: the renderer
+                         refuses chords of more samples; the path tracer runs passes of ``loop_budget()``.
 ``mlem``                 MLEM's semi-convergence: on noisy counts the error falls, then rises as MLEM fits the
                          noise. Fix: stop at the minimum (or more counts).
 ``fbp_angles``           FBP with few angles: streaks until the angular Nyquist rate ``(pi / 2) N_detector``.
@@ -69,7 +75,8 @@ from ._transfer import TransferFunction
 from ._volume import Volume
 from .acquire import ct, pet
 
-__all__ = ["Breakdown", "ENTRIES", "poisson_aliasing", "hat_aliasing", "run", "figure", "register"]
+__all__ = ["Breakdown", "ENTRIES", "poisson_aliasing", "hat_aliasing", "run", "figure", "register", "plain_pre",
+           "bleeding_scene"]
 
 U32 = 2.0**-24  # float32's unit roundoff
 
@@ -195,8 +202,30 @@ def step_vs_feature(quick: bool = True) -> Breakdown:
                      theory=poisson_aliasing(xs), logx=False)
 
 
+def _gpu():
+    """The GPU engine and its renderer's name, or ``(None, why)`` where no OpenGL context can be made."""
+    import volkit.gpu as gpu  # only here: the atlas's GPU entries (volkit.gpu loads moderngl)
+
+    ok, why = gpu.available()
+    return (gpu, why) if ok else (None, why)
+
+
+def _exp_slab(k):
+    """A unit-valued cube [-1, 1]^3 under ``sigma_t = k v``, seen orthographically along z: every chord is 2."""
+    vol = Volume(np.ones((4, 4, 4)), spacing=2 / 3, origin=(-1.0, -1.0, -1.0), name="slab")
+    tf = TransferFunction.from_points([0.0, 1.0], [0.0, k], [[0, 0, 0]] * 2, name="linear")
+    cam = Camera(eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=1.0)
+    return Scene(vol, tf, cam)
+
+
 def float32_exp(quick: bool = True) -> Breakdown:
-    """``-log(exp(-tau))`` with ``exp`` in float32 against ``tau`` itself carried in float32.
+    """The GPU renderer's transmittance ``T`` (float32) of slabs of optical depth ``tau``: ``-log T`` against ``tau``.
+
+    ``exp(-tau)`` in float32 is subnormal past ``tau = 126 ln 2 = 87.3`` and rounds to zero past ``150 ln 2 =
+    104.0``; a GPU that flushes subnormals to zero (llvmpipe does) loses the depth at 87.3. The fix carries the
+    optical depth, no ``exp``: the GPU's DRR projection (``march="drr"``) integrates the data along the ray, and
+    ``tau = k DRR`` for ``sigma_t = k v``. Without an OpenGL context the entry falls back to numpy's float32
+    ``exp`` (``extra["engine"]`` says which ran).
 
     Parameters
     ----------
@@ -206,18 +235,202 @@ def float32_exp(quick: bool = True) -> Breakdown:
     -------
     Breakdown
     """
-    taus = np.geomspace(1.0, 200.0, 40 if quick else 120)
-    with np.errstate(divide="ignore", over="ignore"):
-        t32 = np.exp(-taus.astype(np.float32))
-        back = -np.log(t32.astype(np.float64))
+    taus = np.concatenate([np.geomspace(1.0, 80.0, 6 if quick else 16), np.linspace(84.0, 112.0, 15 if quick else 57)])
+    gpu, engine = _gpu()
+    if gpu is None:
+        with np.errstate(divide="ignore", over="ignore", under="ignore"):
+            t32 = np.exp(-taus.astype(np.float32)).astype(np.float64)
+        depth = taus.astype(np.float32).astype(np.float64)
+        engine = f"numpy float32 (no GPU here: {engine})"
+    else:
+        t32, depth = [], []
+        for tau in taus:
+            scene = _exp_slab(tau / 2.0)
+            t32.append(float(gpu.render(scene, 2, 2, march="front_to_back", threshold=0.0, step=0.05).transmittance.max()))
+            depth.append(float(gpu.render(scene, 2, 2, march="drr").value.max()) * tau / 2.0)
+        t32, depth = np.array(t32), np.array(depth)
+    with np.errstate(divide="ignore"):
+        back = -np.log(t32)
     err = np.where(np.isfinite(back), np.abs(back - taus) / taus, 1.0)
-    fixed = np.abs(taus.astype(np.float32).astype(np.float64) - taus) / taus
+    fixed = np.abs(depth - taus) / taus
     level = 1e-3
-    return Breakdown("float32_exp", "optical depth past float32's exp range", "optical depth tau",
+    return Breakdown("float32_exp", "optical depth past float32's exp range (GPU)", "optical depth tau",
                      "relative error of -log T", taus, np.maximum(err, 1e-12), np.maximum(fixed, 1e-12),
-                     "carry the optical depth, exponentiate once", level, 150 * math.log(2.0),
-                     _crossing(taus, err, 1.0), extra=dict(subnormal=126 * math.log(2.0), underflow=150 * math.log(2.0),
-                                                            first_zero=float(taus[np.argmax(t32 == 0)]) if np.any(t32 == 0) else None))
+                     "carry the optical depth (the GPU's DRR: tau = k x integral of v), no exp", level,
+                     126 * math.log(2.0), _crossing(taus, err, 1.0),
+                     extra=dict(subnormal=126 * math.log(2.0), underflow=150 * math.log(2.0), engine=engine,
+                                transmittance=t32))
+
+
+LOOP_SHADER = """#version 330
+uniform int u_start;
+uniform int u_stop;
+out vec4 count;
+void main() {  // counts its own iterations; y's recurrence keeps the compiler from closing the loop into a formula
+    float c = 0.0, y = 0.3;
+    for (int i = u_start; i < u_stop; ++i) { c += 1.0; y = 0.5 * y + 0.25; }
+    count = vec4(c, y, 0.0, 1.0);
+}
+"""
+
+
+def llvmpipe_loop_cap(quick: bool = True) -> Breakdown:
+    """A fragment loop of ``n`` iterations on this GPU: the iterations that ran, against ``n``.
+
+    Mesa's llvmpipe ends a fragment's loops after :data:`volkit.gpu._marchers.LOOP_LIMIT` = 65535 iterations,
+    silently: a ray of more samples would stop part-way with its radiance short and ``T`` too high. So the
+    renderer refuses a render whose longest chord holds more samples (``chord_budget``: "use a larger step or
+    backend='cpu'"; the lit loop counts shadow-ray iterations too), and the path tracer splits its work into
+    passes of ``Renderer.loop_budget()`` iterations that resume where the last one stopped: the fix, measured
+    here with the same loop run in such passes. NVIDIA drivers have no cap (the theory is then no shortfall).
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    from .gpu._context import get_context  # the atlas's probe of the GPU itself
+    from .gpu._marchers import LOOP_LIMIT, chord_budget
+
+    ns = np.unique(np.geomspace(1000, 200000, 8 if quick else 24).astype(int))
+    gpu, why = _gpu()
+    if gpu is None:
+        return Breakdown("llvmpipe_loop_cap", "the GPU's loop cap", "loop iterations asked for",
+                         "share of the iterations not run", ns.astype(float), np.full(len(ns), 1e-12), None,
+                         "refuse longer chords; passes of loop_budget() (path tracer)", 1e-6, None, None,
+                         refused=f"not measured: no OpenGL context here ({why})", extra=dict(renderer=None))
+    ctx = get_context()
+    name = ctx.info.get("GL_RENDERER", "?")
+    cap = LOOP_LIMIT if "llvmpipe" in name else None
+    budget = LOOP_LIMIT - 512 if cap else 1 << 24  # Renderer.loop_budget()
+    import moderngl
+
+    with ctx:  # current on this thread (another EGL user, e.g. pyrender, may have made its own current)
+        prog = ctx.program(vertex_shader="#version 330\nin vec2 p;\nvoid main() { gl_Position = vec4(p, 0.0, 1.0); }",
+                           fragment_shader=LOOP_SHADER)
+        vbo = ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
+        vao = ctx.vertex_array(prog, [(vbo, "2f", "p")])
+        tex = ctx.texture((1, 1), 4, dtype="f4")
+        fbo = ctx.framebuffer(color_attachments=[tex])
+
+        def iterations(start, stop):
+            prog["u_start"].value, prog["u_stop"].value = int(start), int(stop)
+            fbo.use()
+            vao.render(moderngl.TRIANGLES)
+            return float(np.frombuffer(fbo.read(components=4, dtype="f4"), dtype="f4")[0])
+
+        try:
+            ran = np.array([iterations(0, n) for n in ns])
+            passes = np.array([sum(iterations(a, min(a + budget, n)) for a in range(0, int(n), budget)) for n in ns])
+        finally:
+            for obj in (vao, vbo, prog, fbo, tex):
+                obj.release()
+    refused = None
+    try:  # what the renderer does with a step whose longest chord would pass the cap
+        chord_budget(_exp_slab(1.0), float(np.linalg.norm(_exp_slab(1.0).volume.extent)) / (2 * LOOP_LIMIT))
+    except VolkitError as exc:
+        refused = str(exc)
+    err = (ns - ran) / ns
+    theory = np.maximum(0.0, 1.0 - cap / ns) if cap else np.zeros(len(ns))
+    return Breakdown("llvmpipe_loop_cap", f"the GPU's loop cap ({name})", "loop iterations asked for",
+                     "share of the iterations not run", ns.astype(float), np.maximum(err, 1e-12),
+                     np.maximum((ns - passes) / ns, 1e-12), "refuse longer chords; passes of loop_budget() (path tracer)",
+                     1e-6, float(cap) if cap else None, float(ran.max()) if np.any(ran < ns) else None,
+                     theory=np.maximum(theory, 1e-12), refused=refused if cap else None,
+                     extra=dict(renderer=name, ran=ran, passes=passes, cap=cap))
+
+
+def plain_pre(volume, transfer, points, reconstruct):
+    """Pre-classification without opacity weighting (the broken method of :func:`pre_bleeding`).
+
+    Interpolates ``sigma_t`` and ``Lv`` of the classified voxels separately, so a sample between a transparent
+    voxel and an opaque one takes the transparent voxel's colour in proportion to its interpolation weight,
+    with the opaque voxel's extinction. A classification stage: ``render(classify=plain_pre)``.
+
+    Parameters
+    ----------
+    volume : Volume
+    transfer : TransferFunction
+    points : (M, 3)
+    reconstruct : callable
+
+    Returns
+    -------
+    value, sigma_t, emission
+        As :func:`volkit.classify.pre`.
+    """
+    import volkit.classify as classify
+
+    optical = np.maximum(reconstruct(classify.classified_volume(volume, transfer), points), 0.0)
+    return reconstruct(volume, points), optical[..., 0], optical[..., 1:4]
+
+
+def bleeding_scene(n=16):
+    """A blue cube (value 1, ``sigma_t`` 8) in red surroundings (value 0) that the transfer function makes invisible.
+
+    Parameters
+    ----------
+    n : int
+        Nodes per axis.
+
+    Returns
+    -------
+    Scene
+        Every value with ``sigma_t > 0`` is pure blue: red light can only come from the transparent red voxels.
+    """
+    g = np.abs(np.linspace(-1, 1, n))
+    inside = (g[:, None, None] <= 0.45) & (g[None, :, None] <= 0.45) & (g[None, None, :] <= 0.45)
+    vol = Volume(inside.astype(float), spacing=2 / (n - 1), origin=(-1, -1, -1), name="blue_cube")
+    tf = TransferFunction.from_points([0.0, 0.5, 1.0], [0.0, 0.0, 8.0], [[1, 0, 0], [0, 0, 1], [0, 0, 1]], name="blue")
+    return Scene(vol, tf, Camera.orbit(distance=4.0, azimuth=30, elevation=25), background=(0, 0, 0))
+
+
+def _red_share(image):
+    return float(image.radiance[..., 0].sum() / max(image.radiance.sum(), 1e-300))
+
+
+def pre_bleeding(quick: bool = True) -> Breakdown:
+    """Plain pre-classification across the blue cube's face: the red share of the emitted light at a fraction
+    ``t`` of the cell from the blue node to its red (transparent) neighbour.
+
+    Trilinear interpolation of the classified nodes gives ``sigma_t = (1 - t) 8`` and ``Lv = (1 - t) blue + t red``:
+    the red share is ``t`` (the theory), half the light at mid-cell. Opacity weighting (``classify="pre"``,
+    Wittenbrink, Malzbender and Goss 1998) interpolates ``sigma_t Lv``: the red node weighs 0, no red at any ``t``.
+
+    Parameters
+    ----------
+    quick : bool
+
+    Returns
+    -------
+    Breakdown
+    """
+    import volkit.classify as classify
+    import volkit.reconstruct as rec
+
+    scene = bleeding_scene()
+    spacing = 2 / 15
+    ts = np.linspace(0.0, 0.95, 20 if quick else 96)
+    pts = np.stack([-1 + 5 * spacing - ts * spacing, np.full_like(ts, -1 + 7 * spacing),
+                    np.full_like(ts, -1 + 7 * spacing)], axis=1)  # node 5 (blue) towards node 4 (red) along x
+
+    def share(cls):
+        _, sigma, emission = cls(scene.volume, scene.transfer, pts, rec.trilinear)
+        return np.where(sigma > 0, emission[:, 0] / np.maximum(emission.sum(axis=1), 1e-300), 0.0)
+
+    size = 16 if quick else 48
+    broken = render(scene, size, size, classify=plain_pre, progress=False)
+    weighted = render(scene, size, size, classify="pre", progress=False)
+    level = 0.1
+    return Breakdown("pre_bleeding", "pre-classification bleeding", "t (cell fraction towards the red node)",
+                     "red share of the emitted light", ts, np.maximum(share(plain_pre), 1e-12),
+                     np.maximum(share(classify.pre), 1e-12), "opacity-weighted pre-classification (classify='pre')",
+                     level, level, _crossing(ts, share(plain_pre), level), theory=np.maximum(ts, 1e-12), logx=False,
+                     picture=None if quick else (broken.display, weighted.display),
+                     extra=dict(image_red_share=_red_share(broken), fixed_image_red_share=_red_share(weighted)))
 
 
 def float32_products(quick: bool = True) -> Breakdown:
@@ -674,7 +887,8 @@ def sharp_tf(quick: bool = True) -> Breakdown:
 
 #: Name -> entry, in the order the atlas shows them.
 ENTRIES = {f.__name__: f for f in (step_vs_feature, sharp_tf, float32_exp, float32_products, termination, catmull_rom_overshoot,
-                                    majorant, ratio_tracking, adaptive_sheet, stored_steps_cap, bulk_lit, mlem, fbp_angles)}
+                                    pre_bleeding, majorant, ratio_tracking, adaptive_sheet, stored_steps_cap, bulk_lit,
+                                    llvmpipe_loop_cap, mlem, fbp_angles)}
 
 
 def figure(b: Breakdown):
