@@ -99,6 +99,27 @@ def test_trace_records_one_transmittance_per_channel_and_ends_at_the_rendered_pi
     assert len(rec.to_json()["T"]) == 3
 
 
+def test_the_ray_figure_draws_sigma_t_and_t_per_channel():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from volkit.figures import ray_figure
+
+    scene = _blobs([[0, 0, 0], [0.2, 0.5, 1.0], [2.0, 4.0, 8.0]])
+    img = volkit.render(scene, 8, 8)
+    rec = volkit.trace_pixel(scene, 4, 3, 8, 8)
+    fig = ray_figure(img, rec, (4, 3))
+    try:
+        ax_t = next(ax for ax in fig.axes if ax.get_ylabel() == "T after sample")
+        steps = [ln for ln in ax_t.lines if len(ln.get_xdata()) == len(rec) + 1]
+        assert len(steps) == 3  # one step curve per channel, each ending at that channel's T
+        np.testing.assert_allclose([ln.get_ydata()[-1] for ln in steps], rec.T, rtol=1e-12)
+    finally:
+        plt.close(fig)
+
+
 def test_an_analytic_transfer_function_may_return_an_rgb_extinction():
     points = _slab()
     tf = TransferFunction(lambda v: (np.multiply.outer(np.ones_like(v), SIG), np.multiply.outer(np.ones_like(v), LV)),

@@ -81,13 +81,18 @@ def plot_ray(axes, record, highlight: int | None = None):
     for ax in axes:
         ax.clear()
         ax.grid(alpha=0.3)
-    ax_s.plot(t, record.sigma_t, ".-", color="k", ms=3, lw=1)
+    # an RGB extinction (volkit.march): sigma_t and T per channel, one curve each in the channel's colour
+    rgb = np.ndim(record.transmittance) == 2
+    channels = list(enumerate(COLOURS)) if rgb else [(None, "k")]
+    for c, colour in channels:
+        ax_s.plot(t, record.sigma_t if c is None else record.sigma_t[:, c], ".-", color=colour, ms=3, lw=1)
     ax_s.set_ylabel(r"$\sigma_t$ [1/unit]")
     # T(t) as a step function: value after each sample, starting at 1 at t_enter.
     tt = np.concatenate([[record.t_enter], t + 0.5 * record.dt])
-    TT = np.concatenate([[1.0], record.transmittance])
-    ax_t.step(tt, TT, where="post", color="tab:blue")
-    ax_t.plot(t, record.transmittance, ".", color="tab:blue", ms=3)
+    for c, colour in (channels if rgb else [(None, "tab:blue")]):
+        Tc = record.transmittance if c is None else record.transmittance[:, c]
+        ax_t.step(tt, np.concatenate([[1.0], Tc]), where="post", color=colour)
+        ax_t.plot(t, Tc, ".", color=colour, ms=3)
     ax_t.set_ylim(-0.02, 1.02)
     ax_t.set_ylabel("T after sample")
     for c in range(3):
@@ -169,7 +174,9 @@ def ray_figure(image, record, pixel, title: str | None = None, pixel_value=None,
     pv = image.radiance[y, x] if pixel_value is None else np.asarray(pixel_value)
     fmt = lambda v: "(" + ", ".join(f"{c:.5f}" for c in v) + ")"
     axes[0].set_title(
-        f"{len(record)} samples, step {record.step:.4g}, T = {record.T:.4f}" + (" (early termination)" if record.terminated else "")
+        f"{len(record)} samples, step {record.step:.4g}, "
+        + (f"T = {record.T:.4f}" if np.ndim(record.T) == 0 else f"T = {fmt(record.T)}")  # an RGB extinction: per channel
+        + (" (early termination)" if record.terminated else "")
         + f"\ntraced L = {fmt(record.L)}   pixel = {fmt(pv)}",
         fontsize=9,
     )
