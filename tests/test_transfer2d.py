@@ -319,3 +319,10 @@ def test_the_planner_and_the_path_tracer_refuse_a_2d_function_by_name():
         volkit.render(scene, 4, 4, classify="post2d", tolerance=1e-2)
     with pytest.raises(VolkitError, match="majorant .* 1D transfer"):
         volkit.montecarlo.path_trace(scene, 4, 4, spp=1, classify="post2d")
+
+
+def test_the_explorer_refuses_a_2d_function_by_name():
+    from volkit.gpu import explore
+
+    with pytest.raises(VolkitError, match="explorer edits 1D transfer functions"):
+        explore.Explorer(Scene(VOLUME, BOX2D, CAMERA))

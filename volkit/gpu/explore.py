@@ -194,6 +194,9 @@ class Explorer:
                  fig=None, preview_scale=4, idle_ms=300):
         if not isinstance(scene, Scene):
             raise VolkitError(f"explore expects a volkit.Scene, got {type(scene).__name__}")
+        if getattr(scene.transfer, "gradient_range", None) is not None:  # its presets and editor are 1D
+            raise VolkitError("the explorer edits 1D transfer functions; a 2D one (value x gradient magnitude) renders with "
+                              "volkit.render(scene, classify='post2d') or `volkit render` (lesson 04 draws its widgets)")
         if reconstruct not in FILTERS:
             raise VolkitError(registry.unknown("reconstruct", reconstruct, FILTERS))
         if classify not in CLASSIFIERS:
