@@ -326,3 +326,14 @@ def test_the_explorer_refuses_a_2d_function_by_name():
 
     with pytest.raises(VolkitError, match="explorer edits 1D transfer functions"):
         explore.Explorer(Scene(VOLUME, BOX2D, CAMERA))
+
+
+def test_the_default_step_reads_each_gradient_row_at_its_own_gradient():
+    """The box's edge jumps from 0 to 3 between two of the 256 value nodes: a feature w = 1/255 wide on the rows
+    it covers (g_j <= 0.5, rows 0..12 of 64 over [0, 2.5]). Those rows are read up to the next row's gradient,
+    g_13 = 2.5 * 13 / 63, so the step is w / g_13 = 0.0076, not w / G with the data's steepest gradient G (its 99th
+    percentile, 3.8 at the seam between the halves), which a 1D function of the same box would need (0.001)."""
+    from volkit._render import default_step, steepest_gradient
+
+    assert steepest_gradient(VOLUME) > 3.0
+    assert default_step(VOLUME, BOX2D, "post2d") == pytest.approx((1 / 255) / (2.5 * 13 / 63), rel=1e-9)
