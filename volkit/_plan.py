@@ -698,7 +698,8 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
         candidates[pick] = replace(c, reason=c.reason + "; chosen: the only candidate with multiple scattering",
                                    chosen=True)
         notes.append(f"multiple scattering adds {ms.estimate:.2g} (upper bound {ms.upper:.2g}; {ms.spp}-spp pilots "
-                     f"of {MS_BOUNCES} and 1 bounces)")
+                     f"of {MS_BOUNCES} and 1 bounces); scattering='single' plans the marchers' single-scattering "
+                     "model instead")
         return Plan(scene.name, width, height, tolerance, metric, units, backend, "path_trace", None, None, reconstruct,
                     classify, 0.0, None, c.spp, "none", c.seconds, c.error, dict(monte_carlo=c.error),
                     tuple(candidates), tuple(notes), time.perf_counter() - t_start, bounces=MS_BOUNCES)
