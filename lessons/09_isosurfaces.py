@@ -263,10 +263,10 @@ lesson.save(fig, "iso_in_fog")
 # fog between it and the light is thick, dark where the other blob shadows
 # it, and veiled by the glowing fog in front. A pixel that meets the surface
 # is opaque (`T = 0`); elsewhere the render is the front-to-back render of
-# the fog, darker in the surface's shadow. Not modelled: the isosurface does
-# not shadow the scene's own surfaces (planes, spheres, meshes).
-# `tests/test_iso_medium.py` checks a sphere, two spheres and a plane in a
-# homogeneous box against their closed forms, the sphere's shadow in the fog too.
+# the fog, darker in the surface's shadow (which falls on the scene's planes,
+# spheres and meshes too). `tests/test_iso_medium.py` checks a sphere, two
+# spheres and a plane in a homogeneous box against their closed forms, and the
+# sphere's shadow in the fog and on a floor.
 
 # %% [markdown]
 # ## Exercise

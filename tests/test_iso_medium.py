@@ -1,7 +1,8 @@
 """The isosurface inside the medium (volkit.iso_medium, march=isosurface_in_medium(level)) and its GLSL twin.
 
 Against closed forms: an exact sphere (an analytic reconstruction of |p|) in a homogeneous emitting, absorbing box
-under a directional light and under the headlight, shadowing itself and the lit medium; a plane (a linear field,
+under a directional light and under the headlight, shadowing itself, the lit medium and a floor; a plane (a linear
+field,
 which trilinear interpolation
 reproduces exactly) on both engines. Against an independent method: where rays miss the surface the render is the
 front-to-back render. The GLSL twin against its CPU twin in a lit scene with surfaces and several kinds of light.
@@ -138,6 +139,40 @@ def test_the_isosurface_shadows_the_lit_medium():
     assert np.all(S0[shadowed] * shadow[shadowed] > 3 * tol[shadowed])  # the shadow is well above the tolerance
 
 
+def test_the_isosurface_shadows_the_scenes_surfaces():
+    """A floor z = -0.9 (Lambert RHO) under the sphere |p| = 0.3 (the linear-interpolated |p| of a 21^3 grid on the
+    GPU's side too) in an absorbing medium, the light travelling along l = (0.6, 0, -0.8), seen from above: a floor
+    point p is in the sphere's shadow where the line p - s l (s > 0) passes within 0.3 of the centre, and then
+    reflects nothing (no ambient light); elsewhere RHO / pi E0 0.8 e^{-sigma s_out} with s_out its shadow ray's
+    chord to the box's top or side, all seen through e^{-1.9 sigma} of medium. Floor points within 0.05 of the
+    shadow's edge (in the distance of their line from the centre) are left out: the sphere's sampled surface is off
+    by at most 3 h^2 / (8 (R - h)) = 0.016 (tests/test_iso.py) and the visibility misses only chords shorter than
+    the step there. Elsewhere the closed form holds to float64 rounding. (The GPU's twin, surfaces.glsl with
+    VOLKIT_ISO_OCCLUDES, is held to the CPU by the parity test below, whose floor lies under the blobs.)"""
+    n = 21
+    g = np.linspace(-1, 1, n)
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    vol = Volume(np.sqrt(X**2 + Y**2 + Z**2), spacing=2 / (n - 1), origin=(-1, -1, -1))
+    tf = TransferFunction.from_points([0, 2], [SIGMA, SIGMA], [[0, 0, 0]] * 2)
+    cam = Camera(eye=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0), projection="orthographic", ortho_height=1.9)
+    l = np.array([0.6, 0.0, -0.8])
+    floor = S.Plane((0, 0, -0.9), (0, 0, 1), S.Lambert(RHO))
+    scene = Scene(vol, tf, cam, lights=(Lt.DirectionalLight(tuple(l), E0),), surfaces=(floor,))
+    w = 16
+    img = volkit.render(scene, w, w, step=0.02, threshold=0.0, march=isosurface_in_medium(0.3))
+    o, _ = cam.rays(w, w)
+    p = o.copy()
+    p[..., 2] = -0.9
+    miss = (o[..., 0] ** 2 + o[..., 1] ** 2) > 0.35 ** 2  # the camera ray passes the sphere and meets the floor
+    closest = np.linalg.norm(np.cross(-p, l), axis=-1)  # distance of the line p - s l from the centre
+    in_shadow, lit = closest < 0.25, closest > 0.35
+    s_out = np.minimum(1.9 / 0.8, (p[..., 0] + 1) / 0.6)
+    expected = np.exp(-1.9 * SIGMA) * np.where(in_shadow, 0.0, RHO / np.pi * E0 * 0.8 * np.exp(-SIGMA * s_out))
+    assert (miss & in_shadow).sum() >= 6 and (miss & lit).sum() >= 50
+    for sel in (miss & in_shadow, miss & lit):
+        np.testing.assert_allclose(img.radiance[sel], np.repeat(expected[sel][:, None], 3, axis=1), rtol=0, atol=1e-12)
+
+
 @pytest.fixture(scope="module")
 def plane_renders(request):
     """The plane z = Z0 of the linear field v = z, seen from above (orthographic, rays along -z from z = 5), under a
@@ -232,7 +267,8 @@ def test_bad_choices_are_refused():
 @pytest.mark.gpu
 def test_the_gpu_twin_matches_the_cpu_in_a_lit_scene_with_surfaces(gpu_context):
     """A lit medium (point, spot and ambient light), a Blinn-Phong isosurface, a sphere between the point light and
-    the blobs (it shadows the isosurface: V, changing hit pixels by 0.1) and a floor, jittered samples. Tolerances of
+    the blobs (it shadows the isosurface: V, changing hit pixels by 0.1) and a floor that the blobs shadow (45
+    pixels by up to 0.1: surfaces.glsl's VOLKIT_ISO_OCCLUDES), jittered samples. Tolerances of
     tests/test_gpu_iso.py: a hit found by one engine and not the other needs a sample within float32 rounding of the
     level, allowed on 0.5% of the pixels; elsewhere the parity tolerances of tests/test_gpu_light.py, max 2e-3 and
     mean 1e-4 (float32 rounding summed over a ray, a shadow or visibility decision flipped at an edge)."""

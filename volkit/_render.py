@@ -487,5 +487,7 @@ def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow
     homogeneous = isinstance(reconstruct, str) and isinstance(classify, str) and is_homogeneous(scene)
     if shadow is None:
         shadow = _light._closed_form_shadow if homogeneous else _light.shadow_transmittance
+    # a marcher that puts an opaque shape of its own into the medium (volkit.iso_medium): it shadows the surfaces too
+    occluders = tuple(march.occluders(field, step)) if callable(getattr(march, "occluders", None)) else ()
     return _surface.SurfaceShader(scene.surfaces, scene.lights, getattr(field, "base", field), *scene.volume.bounds,
-                                  shadow, float(shadow_step), float(threshold), shade or _surface.shade)
+                                  shadow, float(shadow_step), float(threshold), shade or _surface.shade, occluders)

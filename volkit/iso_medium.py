@@ -37,10 +37,10 @@ A pixel whose ray hits the surface is opaque: ``T = 0``, terminated,
 ``Image.depth`` the hit (or where early termination stopped the ray in front of
 it); the other pixels are the front-to-back render with the background behind.
 
-The isosurface shadows the lit medium too: it is one more occluder of the
-medium's shadow rays (:class:`volkit.light.LitField` ``occluders``, sampled at
-the render's step). Not modelled: it does not shadow the scene's surfaces
-(:mod:`volkit.surface` shades them before the marcher runs).
+The isosurface shadows the lit medium and the scene's surfaces too: it is one
+more occluder of the medium's shadow rays (:class:`volkit.light.LitField`
+``occluders``) and of the surfaces' (:meth:`IsoInMedium.occluders`, which
+:func:`volkit._render.surface_stage` reads), sampled at the render's step.
 
 GPU twin: ``glsl/march_iso_medium.glsl``.
 """
@@ -169,6 +169,27 @@ class IsoInMedium(MarchSpec):
             shadow = _light._closed_form_shadow if homogeneous else _light.shadow_transmittance
         return replace(self, shadows=(shadow, float(shadow_step), float(threshold), tuple(clip)))
 
+    def occluders(self, field, step):
+        """The isosurface as an occluder of shadow rays, for the render's field and step.
+
+        The engine's surfaces (:func:`volkit._render.surface_stage`) add it to their ``V``: the isosurface shadows
+        the scene's planes, spheres and meshes.
+
+        Parameters
+        ----------
+        field : callable
+            The render's field (its ``base``, if any, is what the crossing is sought in).
+        step : float
+
+        Returns
+        -------
+        tuple
+            One occluder with ``intersect(origins, directions) -> (t, normal)`` and the ``material``.
+        """
+        lower, upper = self.scene.volume.bounds if self.scene is not None else (np.full(3, -np.inf), np.full(3, np.inf))
+        clip = self.shadows[3] if self.shadows is not None else ()
+        return (_IsoOccluder(getattr(field, "base", field), self.level, lower, upper, step, self.material, clip),)
+
     def shade(self, base, points, normals, directions, step):
         """The surface's radiance towards the eye at ``points`` (module notes), ``(M, 3)``.
 
@@ -192,7 +213,7 @@ class IsoInMedium(MarchSpec):
         lower, upper = scene.volume.bounds if scene is not None else (np.full(3, -np.inf), np.full(3, np.inf))
         n = normals / np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-300)
         to_eye = -directions
-        occluder = _IsoOccluder(base, self.level, lower, upper, step, self.material, clip)
+        occluder, = self.occluders(base, step)
 
         def transmittance(p, w, dist):
             if clip:  # the removed medium casts no shadow (volkit.clip)
@@ -224,8 +245,7 @@ class IsoInMedium(MarchSpec):
             behind[idx] = self.shade(base, p, g, d[idx], step)
         medium = field
         if isinstance(field, _light.LitField):  # the isosurface shadows the lit medium: one more occluder
-            occluder = _IsoOccluder(base, self.level, field.lower, field.upper, step, self.material, field.clip)
-            medium = replace(field, occluders=tuple(field.occluders) + (occluder,))
+            medium = replace(field, occluders=tuple(field.occluders) + self.occluders(base, step))
         res = _march.front_to_back(medium, o, d, te, np.where(found, t_hit, tx), step, np.zeros(3), threshold=threshold,
                                    jitter=jitter, record=record)
         seen = ~res.terminated  # the medium let the ray reach the surface (or the background)

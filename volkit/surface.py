@@ -114,6 +114,9 @@ class SurfaceShader:
         As for the lit medium.
     shade : callable
         The shading stage, :func:`shade`'s signature (``render(..., surface_shade=)`` replaces it).
+    occluders : tuple
+        More shapes that block the surfaces' shadow rays (``V``) without being seen by the camera rays: the
+        marcher's own (:meth:`volkit.iso_medium.IsoInMedium.occluders`, an isosurface in the medium).
     """
 
     surfaces: tuple
@@ -125,6 +128,7 @@ class SurfaceShader:
     shadow_step: float
     threshold: float = 0.0
     shade: object = None
+    occluders: tuple = ()
 
     def transmittance(self, points, to_light, distance):
         """The shadow rays' transmittance through the medium, ``(M,)``.
@@ -172,7 +176,8 @@ class SurfaceShader:
         if hit.size:
             p = o[hit] + t[hit, None] * d[hit]
             stage = self.shade or shade
-            L[hit] = stage(self.surfaces, index[hit], p, normal[hit], -d[hit], self.lights, self.transmittance)
+            L[hit] = stage(self.surfaces + tuple(self.occluders), index[hit], p, normal[hit], -d[hit], self.lights,
+                           self.transmittance)
         te = np.asarray(t_enter, dtype=np.float64).reshape(-1)
         tx = np.maximum(np.minimum(np.asarray(t_exit, dtype=np.float64).reshape(-1), t), te)
         return tx, L, t

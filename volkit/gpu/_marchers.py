@@ -172,12 +172,13 @@ def _iso_medium_budget(scene, step):
     """The camera chord twice (the search, the medium), 40 bisections, and per light source the shading's shadow ray
     (unrolled four times, at the step) and the isosurface's visibility along it (sampled at the step); in a lit
     medium also that visibility along every sample's shadow ray (the medium's own shadow rays count in
-    Renderer.check_loop_budget)."""
+    Renderer.check_loop_budget), and with surfaces along the shadow rays of the surface a ray hits."""
     n = float(np.linalg.norm(scene.volume.extent)) / step + 2
     sources = sum(1 for l in scene.lights if getattr(l, "kind", "") != "ambient")
     surfaces = getattr(scene, "surfaces", ())  # each visibility test loops over the surfaces and the meshes' triangles
     worst = 2 * n + 40 + sources * (n / 4 + 1 + n + sum(len(getattr(s, "faces", (0,))) for s in surfaces))
     worst += n * sources * n if getattr(scene, "lit", False) else 0
+    worst += sources * n if surfaces else 0  # the visibility of the surface a ray hits (surfaces.glsl)
     if worst > LOOP_LIMIT:
         raise VolkitError(f"step {step:g} gives the isosurface in the medium up to {worst:.0f} loop iterations per pixel, "
                           f"more than llvmpipe's loop limit of {LOOP_LIMIT}; use a larger step or backend='cpu'")

@@ -138,6 +138,9 @@ vec3 surface_radiance(int i, vec3 p, vec3 n, vec3 wo) {
         float c = dot(n, w);
         if (!(c > 0.0 && max(max(E.r, E.g), E.b) > 0.0)) continue;
         float V = surface_visibility(p + SURFACE_EPS * n, w, dist);
+#ifdef VOLKIT_ISO_OCCLUDES
+        V *= iso_visibility(p + SURFACE_EPS * n, w, dist);  // an isosurface in the medium (march_iso_medium.glsl)
+#endif
         if (V == 0.0) continue;
         L += surface_brdf(i, n, w, wo) * E * (c * shadow_transmittance(p, w, dist) * V);
     }
