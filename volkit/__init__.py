@@ -18,6 +18,7 @@ The pipeline of the lecture, one swappable stage per module:
 * :mod:`volkit.montecarlo` -- delta tracking, ratio tracking, volumetric path tracing
 * :mod:`volkit.accel` -- 3D DDA, empty-space skipping, adaptive marching
 * :mod:`volkit.iso` -- isosurfaces: marching cubes, ray casting
+* :mod:`volkit.iso_medium` -- a ray-cast isosurface inside the medium, lit by the scene's lights
 * :mod:`volkit.physical` -- physical mapping: soot optics, blackbody emission
 * :mod:`volkit.post` -- exposure, tone mapping, sRGB
 * :mod:`volkit.gpu` -- the moderngl fragment-shader twin of the renderer
@@ -48,7 +49,8 @@ from .scenes import load_scene, scene_names
 __version__ = "0.1.0"
 
 #: Sub-modules imported on first attribute access (``volkit.gpu`` loads the GPU engine only then).
-LAZY_MODULES = ("accel", "montecarlo", "iso", "gpu", "physical", "splat", "multi", "preintegrate", "labels", "slices")
+LAZY_MODULES = ("accel", "montecarlo", "iso", "iso_medium", "gpu", "physical", "splat", "multi", "preintegrate", "labels",
+                "slices")
 
 __all__ = [
     "Volume",
