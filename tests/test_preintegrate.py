@@ -227,3 +227,20 @@ def test_gpu_parity_lit(gpu_context, spike_scene):
     assert np.abs(ref.radiance - unlit.radiance).max() > 0.05
     d = np.abs(img.radiance - ref.radiance)
     assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+
+
+def test_the_surfaces_shadow_rays_march_samples_under_pre_integration(spike_scene):
+    """A floor below the box, lit from above through the spike: the floor's shadow rays are marched samples of the
+    classified field under every classification (as on the GPU, whose shadow loop samples; the CPU marched the
+    pre-integrated segments before, 0.14 off the GPU twin on this scene). Where the camera sees the floor beside the
+    box (no medium on the camera ray), pre-integration and post-classification render the same floor, to rounding."""
+    floor = volkit.surface.Plane((0, 0, -1.5), (0, 0, 1), volkit.surface.Lambert(0.7))
+    scene = Scene(spike_scene.volume, spike_scene.transfer, Camera(eye=(0.5, -4.0, 1.5), target=(0, 0, -1.2)),
+                  lights=(volkit.light.DirectionalLight((0.2, 0.1, -1), 3.0),), surfaces=(floor,))
+    kw = dict(threshold=0, progress=False, shadow_step=0.05)
+    pre = volkit.render(scene, 12, 12, classify=Preintegrated(n=128), **kw)
+    post = volkit.render(scene, 12, 12, **kw)
+    beside = (pre.samples == 0) & (pre.radiance.max(axis=-1) > 0)  # the floor, seen past the box
+    shaded = beside & (pre.radiance.max(axis=-1) < 0.95 * pre.radiance.max())  # in the spike's shadow, partly
+    assert beside.sum() > 20 and shaded.sum() > 3
+    np.testing.assert_allclose(pre.radiance[beside], post.radiance[beside], rtol=1e-12, atol=1e-15)

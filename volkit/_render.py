@@ -489,5 +489,9 @@ def surface_stage(scene, field, step, reconstruct, classify, shadow=None, shadow
         shadow = _light._closed_form_shadow if homogeneous else _light.shadow_transmittance
     # a marcher that puts an opaque shape of its own into the medium (volkit.iso_medium): it shadows the surfaces too
     occluders = tuple(march.occluders(field, step)) if callable(getattr(march, "occluders", None)) else ()
-    return _surface.SurfaceShader(scene.surfaces, scene.lights, getattr(field, "base", field), *scene.volume.bounds,
+    medium = getattr(field, "base", field)
+    if getattr(medium, "needs_segment", False):  # shadow rays march samples, pre-integration or not (as on the GPU)
+        segments = medium
+        medium = lambda points: segments(points)  # noqa: E731 - the classified points alone
+    return _surface.SurfaceShader(scene.surfaces, scene.lights, medium, *scene.volume.bounds,
                                   shadow, float(shadow_step), float(threshold), shade or _surface.shade, occluders)
