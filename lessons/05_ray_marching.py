@@ -104,7 +104,7 @@ lesson.save(fig, "slices")
 # %% [markdown]
 # **Look for** on each plane the ray of one pixel from its entry into the head (dot) to its exit (arrow),
 # where it crosses the plane, and its samples near the plane: what the march sees, in the slices a clinician
-# reads.
+# reads. The window itself is **Exercise 24** (`exercises/ex24_window_level.py`).
 
 # %% [markdown]
 # ## A homogeneous medium: the closed form is exact
@@ -242,3 +242,6 @@ lesson.save(fig, "early_termination")
 #   zero direction components and to a camera inside the volume.
 # * **Exercise 4** (`exercises/ex04_march.py`): the loop above, for one ray.
 # * **Exercise 5** (`exercises/ex05_early_termination.py`): add early termination.
+# * **Exercise 24** (`exercises/ex24_window_level.py`): the window/level of a CT slice,
+#   `window_level(values, window, level)`: [L - W/2, L + W/2] linearly onto black..white, the ends
+#   included, the rest clipped; show the slices above through yours.
