@@ -213,3 +213,48 @@ def test_marcher_and_light_buttons_come_from_the_registry(ex, blobs):
     finally:
         ex.set_light("none")
     assert ex.render_scene.lights == ()
+
+
+def press_button(ex, button):
+    """A click on a matplotlib Button (it fires on the release inside its axes)."""
+    x, y = button.ax.bbox.get_points().mean(axis=0)
+    for name in ("button_press_event", "button_release_event"):
+        ex.fig.canvas.callbacks.process(name, MouseEvent(name, ex.fig.canvas, x, y, button=1))
+
+
+def test_the_planners_choice_and_the_images_estimated_error(ex, blobs):
+    """Issue 13: the 'plan' button runs volkit.plan on the scene as shown (GPU, the window's size and tolerance) and
+    estimates the current image's error against the converged image of its model by step halving; 'apply plan'
+    takes the plan's settings. The estimate is checked against an independent reference, the front-to-back render
+    at step / 32 without termination: by the triangle inequality |estimate - measured| <= RMSE(limit - reference),
+    and the extrapolated limit is nearer the converged image than the finest level F(step / 4) is, whose distance
+    to the limit is the estimate's ``residual``; the reference's own error is about the error at step / 32, 1/1024
+    of the error at the step for the midpoint rule's second order (2 voxels: the error is well above termination's)."""
+    ex.set_step(2.0 * ex.voxel)
+    ex.w_tolerance.set_val("abc")  # a typed tolerance is submitted; a bad one is a message
+    assert ex.tolerance == 1e-3 and "tolerance must be a number, got 'abc'" in ex.hint.get_text()
+    ex.w_tolerance.set_val("2e-3")
+    assert ex.tolerance == 2e-3
+    press_button(ex, ex.w_plan)
+    p, e = ex.plan_result, ex.estimate
+    assert isinstance(p, volkit.Plan) and p.tolerance == 2e-3 and p.backend == "gpu" and (p.width, p.height) == (W, H)
+    assert any(c.chosen and c.name == p.method for c in p.candidates)
+    text = ex.plan_text.get_text()
+    assert f"plan for RMSE <= 0.002: {p.method}" in text and f"estimated error {e['error']:.2g}" in text
+    w, h = e["size"]
+    assert (w, h) == (W, H)  # below ESTIMATE_SIDE: the image's own size
+    current = gpu.render(ex.render_scene, w, h, diagnostics=False, **ex.stages).radiance
+    reference = gpu.render(ex.render_scene, w, h, step=ex.step / 32, march="front_to_back", threshold=0.0,
+                           reconstruct=ex.reconstruct, classify=ex.classify, diagnostics=False).radiance
+    measured = float(np.sqrt(np.mean((current - reference) ** 2)))
+    assert abs(e["error"] - measured) <= e["residual"] + measured / 1024, (e, measured)
+    assert e["error"] > 5 * e["residual"]  # the check is not empty: the slack is a small part of the error
+    # a change marks the estimate as stale; 'apply plan' renders the plan's settings (the direct render, bitwise)
+    press_button(ex, ex.w_apply)
+    kw = p.render_kwargs()
+    kw.pop("backend")
+    assert ex.step == p.step and ex.threshold == p.threshold and ex.reconstruct == p.reconstruct
+    assert ex.w_march.value_selected == ex.march
+    assert np.array_equal(ex.image.radiance, gpu.render(ex.render_scene, W, H, diagnostics=False, seed=ex.ray_seed,
+                                                        **kw).radiance)
+    assert "before the last change" in ex.plan_text.get_text()

@@ -44,9 +44,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from matplotlib.widgets import TextBox
 
 from .. import Camera, TransferFunction, load_scene, registry, trace_pixel
-from .._errors import VolkitError
+from .. import plan as _plan
+from .._errors import VolkitError, check_positive
+from .._plan import image_error
 from .._render import Scene, default_step
 from .._transfer import PRESETS
 from ..figures import background_step, plot_ray, ray_xlim
@@ -55,7 +58,7 @@ from ._glyphs import GlyphText
 from ._tf_editor import TFEditor
 
 __all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES", "LIGHTS",
-           "orbit_camera"]
+           "orbit_camera", "estimate_error", "PLAN_TOLERANCE"]
 
 #: The explorer's buttons, from :mod:`volkit.registry`: the stages with a GPU twin.
 FILTERS = registry.names("reconstruct", gpu=True)
@@ -76,7 +79,14 @@ LAYOUT = dict(
     slider=(0.08, 0.305, 0.25, 0.022), filter=(0.02, 0.145, 0.075, 0.085), classify=(0.02, 0.01, 0.075, 0.105),
     hw=(0.105, 0.19, 0.10, 0.04), prev=(0.105, 0.13, 0.045, 0.04), next=(0.16, 0.13, 0.045, 0.04),
     preset=(0.215, 0.01, 0.085, 0.22), march=(0.31, 0.01, 0.085, 0.22), light=(0.405, 0.01, 0.075, 0.16),
+    plan=(0.50, 0.19, 0.05, 0.04), estimate=(0.555, 0.19, 0.085, 0.04), apply=(0.645, 0.19, 0.07, 0.04),
+    tolerance=(0.80, 0.19, 0.07, 0.04), plan_text=(0.50, 0.175),
 )
+#: The planner's tolerance in the window until one is typed (issue 13): RMSE of linear radiance against the
+#: converged image of the same model, as :func:`volkit.plan`'s default.
+PLAN_TOLERANCE = 1e-3
+#: The largest side :func:`estimate_error` renders at: its RMSE over a sampled view stands for the full image's.
+ESTIMATE_SIDE = 96
 
 
 #: The controls, on screen beside the marcher buttons.
@@ -144,6 +154,67 @@ def orbit_camera(camera: Camera, azimuth: float, elevation: float = 0.0) -> Came
     eye = camera.target + distance * (np.cos(el) * level + np.sin(el) * up)
     return Camera(eye=eye, target=camera.target, up=camera.up, fov=camera.fov, projection=camera.projection,
                   ortho_height=camera.ortho_height)
+
+
+def estimate_error(scene, width, height, *, step, reconstruct="trilinear", classify="post", march="front_to_back",
+                   threshold=1e-3, seed=None, hardware_filter=False) -> dict:
+    """The error of a GPU render against the converged image of its model, estimated a posteriori (issue 13).
+
+    The converged image is the planner's (:func:`volkit.plan`): the same reconstruction and classification,
+    front-to-back (a projection: the same projection), step to zero, no early termination. It is extrapolated
+    from renders at ``step``, ``step / 2`` and ``step / 4``: their differences give the observed order
+    ``p = log2(|D1| / |D2|)`` (clipped to [0.5, 2], the midpoint rule's order at most) and Richardson's limit
+    ``F(h/4) + (F(h/4) - F(h/2)) / (2^p - 1)``. The estimate is the RMSE of the render with the given settings
+    (its marcher, threshold and jitter) against that limit, in linear radiance, over the same view rendered at
+    most ``ESTIMATE_SIDE`` pixels across.
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    width, height : int
+        The image whose error is estimated (rendered smaller when larger than ``ESTIMATE_SIDE``).
+    step, reconstruct, classify, march, threshold, seed, hardware_filter
+        The render's settings, as for :func:`volkit.gpu.render`.
+
+    Returns
+    -------
+    dict
+        ``error`` (RMSE against the limit), ``order`` (observed), ``residual`` (the finest level's distance to the
+        limit: how far the extrapolation reached), ``size`` (the width and height rendered), ``reference`` (the
+        marcher of the converged model).
+
+    References
+    ----------
+    L. F. Richardson, "The deferred approach to the limit", Phil. Trans. R. Soc. A 226 (1927).
+    """
+    step = check_positive(step, "step")
+    scale = min(1.0, ESTIMATE_SIDE / max(width, height))
+    w, h = max(4, round(width * scale)), max(4, round(height * scale))
+    stage = registry.get("march", march) if isinstance(march, str) else march
+    reference = march if not getattr(stage, "composites", True) else "front_to_back"
+    common = dict(reconstruct=reconstruct, classify=classify, hardware_filter=hardware_filter, diagnostics=False)
+    current = render(scene, w, h, step=step, march=march, threshold=threshold, seed=seed, **common).radiance
+
+    def converging(s):
+        lit = dict(shadow_step=s) if scene.lit else {}
+        return render(scene, w, h, step=s, march=reference, threshold=0.0, **lit, **common).radiance
+
+    f1, f2, f4 = (converging(step / k) for k in (1, 2, 4))
+    d1, d2 = image_error(f1, f2), image_error(f2, f4)
+    order = float(np.clip(np.log2(d1 / d2), 0.5, 2.0)) if d1 > 0 and d2 > 0 else 2.0
+    limit = f4 + (f4 - f2) / (2.0**order - 1.0)
+    return dict(error=image_error(current, limit), order=order, residual=image_error(f4, limit), size=(w, h),
+                reference=reference)
+
+
+class _QuietTextBox(TextBox):
+    """matplotlib's TextBox, except that a click elsewhere while it is not being typed in is ignored: matplotlib's
+    draws the whole figure at every click anywhere (``stop_typing``), which would undo the blitting."""
+
+    def _click(self, event):
+        if event.inaxes is not self.ax and not self.capturekeystrokes:
+            return
+        super()._click(event)
 
 
 def _scattering(tf: TransferFunction) -> TransferFunction:
@@ -229,6 +300,8 @@ class Explorer:
         self.autodraw = True  # ask the canvas to redraw after each change (the benchmark times drawing apart)
         self._background, self._capturing = None, False  # the blitting of a sample step (_blit_step)
         self._press = None  # (x, y, camera, orbiting) while the mouse button is down on the image
+        #: The planner in the window (issue 13): its tolerance, its last plan and the last error estimate.
+        self.tolerance, self.plan_result, self.estimate = PLAN_TOLERANCE, None, None
         self._build(fig)
         self._idle = self.fig.canvas.new_timer(interval=int(idle_ms))  # no-op timers on Agg: the release settles
         self._idle.single_shot = True
@@ -288,6 +361,21 @@ class Explorer:
                 label.set_fontsize(8)
         self.w_hw = CheckButtons(f.add_axes(LAYOUT["hw"]), ["hardware filter"], [self.hardware_filter])
         self.w_hw.on_clicked(lambda label: self.set_hardware_filter(not self.hardware_filter))
+        self.w_plan = Button(f.add_axes(LAYOUT["plan"]), "plan")
+        self.w_plan.on_clicked(self._reported(lambda event: self.plan()))
+        self.w_estimate = Button(f.add_axes(LAYOUT["estimate"]), "estimate error")
+        self.w_estimate.on_clicked(self._reported(lambda event: self.estimate_error()))
+        self.w_apply = Button(f.add_axes(LAYOUT["apply"]), "apply plan")
+        self.w_apply.on_clicked(self._reported(lambda event: self.apply_plan()))
+        for b in (self.w_plan, self.w_estimate, self.w_apply):
+            b.label.set_fontsize(8)
+        self.w_tolerance = _QuietTextBox(f.add_axes(LAYOUT["tolerance"]), "tolerance (RMSE) ",
+                                         initial=f"{self.tolerance:g}", label_pad=0.02)
+        self.w_tolerance.label.set_fontsize(8)
+        self.w_tolerance.on_submit(self._reported(self.set_tolerance))
+        x, y = LAYOUT["plan_text"]
+        self.plan_text = f.text(x, y, "plan: the cheapest settings for the tolerance (a few seconds); estimate error: "
+                                "this image's, by step halving", fontsize=8, va="top", wrap=True)
         self.w_prev = Button(f.add_axes(LAYOUT["prev"]), "<")
         self.w_prev.on_clicked(lambda event: self.step_sample(-1))
         self.w_next = Button(f.add_axes(LAYOUT["next"]), ">")
@@ -312,6 +400,16 @@ class Explorer:
             except VolkitError as exc:
                 if label != before:
                     radio.set_active(choices.index(before))  # calls back with the old, valid value
+                self.hint.set_text(f"not available: {exc}")
+                self._redraw()
+        return callback
+
+    def _reported(self, action):
+        """A button's callback: a refusal (VolkitError) is reported above the plots instead of raised."""
+        def callback(arg):
+            try:
+                action(arg)
+            except VolkitError as exc:
                 self.hint.set_text(f"not available: {exc}")
                 self._redraw()
         return callback
@@ -471,7 +569,8 @@ class Explorer:
         old = {k: getattr(self, k) for k in changes}
         for k, v in changes.items():
             setattr(self, k, v)
-        self._marcher = None  # the stored steps bound the classified volume of the scene as it is now
+        if "_marcher" not in changes:
+            self._marcher = None  # the stored steps bound the classified volume of the scene as it is now
         try:
             return self.rerender(preview=preview)
         except VolkitError:
@@ -513,6 +612,8 @@ class Explorer:
             self._blit(self._preview_artists())
             return image
         self.image, self.preview, self.pending = image, None, False
+        if self.estimate is not None:
+            self._show_plan()  # marks the estimate as before the change
         self._twin = cpu_twin(scene)
         if self.pixel is not None:
             self._trace()
@@ -749,6 +850,108 @@ class Explorer:
     def _new_camera(self, preview):
         # a chosen light stays where its preset put it for the scene's own camera: orbiting shows the shadowed side
         return self.rerender(preview=preview)
+
+    # ---- the planner (issue 13) --------------------------------------------------------------------------------
+    def set_tolerance(self, text):
+        """The planner's tolerance (the text box's callback).
+
+        Parameters
+        ----------
+        text : str or float
+            A positive number, the RMSE of linear radiance allowed.
+
+        Returns
+        -------
+        float
+        """
+        self.tolerance = check_positive(text, "tolerance", "the largest RMSE allowed, e.g. 1e-3")
+        return self.tolerance
+
+    def _settings(self):
+        return (self.step, self.reconstruct, self.classify, self.march, self.threshold, self.hardware_filter,
+                self.ray_seed, id(self.transfer), tuple(self.camera.eye), self.light, self.width, self.height)
+
+    def plan(self, tolerance=None):
+        """Plan the scene as shown (:func:`volkit.plan` on the GPU at the window's size) and estimate the error of the
+        current image (:meth:`estimate_error`); both are shown under the controls.
+
+        Parameters
+        ----------
+        tolerance : float, optional
+            The RMSE allowed (default: the window's tolerance, ``PLAN_TOLERANCE`` until one is typed).
+
+        Returns
+        -------
+        volkit.Plan
+            Also in ``self.plan_result``; :meth:`apply_plan` takes its settings.
+        """
+        if tolerance is not None:
+            self.set_tolerance(tolerance)
+        if self.classify not in ("post", "pre"):
+            raise VolkitError(f"the planner plans post or pre classification, not {self.classify!r}")
+        self.plan_result = _plan(self.render_scene, self.width, self.height, self.tolerance, backend="gpu",
+                                 reconstruct=self.reconstruct, classify=self.classify)
+        self.estimate_error()
+        return self.plan_result
+
+    def estimate_error(self):
+        """Estimate the error of the current image against the converged image of its model (:func:`estimate_error`)
+        and show it with the last plan.
+
+        Returns
+        -------
+        dict
+            :func:`estimate_error`'s result (also in ``self.estimate``).
+        """
+        self.estimate = estimate_error(self.render_scene, self.width, self.height, hardware_filter=self.hardware_filter,
+                                       seed=self.ray_seed, **self.stages)
+        self._estimated = self._settings()
+        self._show_plan()
+        self._redraw()
+        return self.estimate
+
+    def _show_plan(self):
+        lines = []
+        p = self.plan_result
+        if p is not None:
+            how = f"{p.spp} spp path tracing" if p.spp is not None else (
+                f"{p.method}, step {p.step:.4g}, {p.reconstruct}, {p.classify}, threshold {p.threshold:g}")
+            lines.append(f"plan for RMSE <= {p.tolerance:g}: {how}; predicted {p.predicted_seconds:.2g} s, error "
+                         f"{p.predicted_error:.2g} (planned in {p.planning_seconds:.1f} s)")
+        e = self.estimate
+        if e is not None:
+            stale = "" if self._settings() == self._estimated else " (before the last change: estimate again)"
+            lines.append(f"this image: estimated error {e['error']:.2g} RMSE{stale} against {e['reference']} with step "
+                         f"-> 0, no termination (observed order {e['order']:.2g}, {e['size'][0]}x{e['size'][1]})")
+        self.plan_text.set_text("\n".join(lines))
+
+    def apply_plan(self):
+        """Take the last plan's settings (step, marcher, filter, classification, threshold) and render again.
+
+        Returns
+        -------
+        volkit.Image
+            The new GPU render.
+        """
+        p = self.plan_result
+        if p is None:
+            raise VolkitError("no plan yet: press 'plan' first")
+        if p.spp is not None:
+            raise VolkitError(f"the plan path traces ({p.spp} spp, volkit.montecarlo.path_trace): the explorer marches")
+        name = p.march if isinstance(p.march, str) else registry.kind_of(p.march)
+        image = self._apply(step=float(p.step), march=name, reconstruct=p.reconstruct, classify=p.classify,
+                            threshold=float(p.threshold), _marcher=None if isinstance(p.march, str) else p.march)
+        for radio, value in ((self.w_march, name), (self.w_filter, p.reconstruct), (self.w_classify, p.classify)):
+            labels = [t.get_text() for t in radio.labels]
+            if value in labels and radio.value_selected != value:
+                radio.eventson = False
+                radio.set_active(labels.index(value))
+                radio.eventson = True
+        self.w_step.eventson = False
+        self.w_step.set_val(min(max(self.step / self.voxel, self.w_step.valmin), self.w_step.valmax))
+        self.w_step.eventson = True
+        self._show_plan()
+        return image
 
     def set_hardware_filter(self, on: bool):
         """Filter with the GPU's texture unit or with the shader's exact interpolation, and render again.
