@@ -37,22 +37,24 @@ from volkit._plan import converged, image_error
 from volkit.plan_scenes import generated_scenes
 
 
-def timed(fn, repeat):
-    """The result and the medians of the wall-clock and the process CPU time over ``repeat`` calls."""
-    out, wall, cpu = None, [], []
+def timed(fns, repeat):
+    """Each function's result and the medians of its wall-clock and process CPU times over ``repeat`` calls, the
+    functions called in turn (a, b, a, b, ...) so that they share the machine's load."""
+    outs, wall, cpu = [None] * len(fns), [[] for _ in fns], [[] for _ in fns]
     for _ in range(repeat):
-        t, c = time.perf_counter(), time.process_time()
-        out = fn()
-        cpu.append(time.process_time() - c)
-        wall.append(time.perf_counter() - t)
-    return out, statistics.median(wall), statistics.median(cpu)
+        for i, fn in enumerate(fns):
+            t, c = time.perf_counter(), time.process_time()
+            outs[i] = fn()
+            cpu[i].append(time.process_time() - c)
+            wall[i].append(time.perf_counter() - t)
+    return [(o, statistics.median(w), statistics.median(c)) for o, w, c in zip(outs, wall, cpu)]
 
 
 def run_case(scene, size, tol, backend, repeat, scattering="single"):
     w = h = max(8, size // 2) if scene.lit else size
     p = volkit.plan(scene, w, h, tol, backend=backend, scattering=scattering, cache=False)
-    planned, t_plan, c_plan = timed(lambda: p.render(scene), repeat)
-    default, t_default, c_default = timed(lambda: volkit.render(scene, w, h, backend=backend), repeat)
+    (planned, t_plan, c_plan), (default, t_default, c_default) = timed(
+        [lambda: p.render(scene), lambda: volkit.render(scene, w, h, backend=backend)], repeat)
     ref, ref_bound = converged(scene, w, h, tol, backend)
     return dict(scene=scene.name, size=w, method=p.method, step=p.step, threshold=p.threshold,
                 error=image_error(planned.radiance, ref), predicted_error=p.predicted_error,
