@@ -1,28 +1,31 @@
-"""Speed at equal error of the two path tracers: RMSE against a converged reference versus time.
+"""Speed at equal error of the path tracers: RMSE against a converged reference versus time.
 
 Usage::
 
-    python benchmarks/bench_path.py --out out/bench [--size 32] [--spp 4 16 64 256] [--quick]
+    python benchmarks/bench_path.py --out out/bench [--size 24] [--spp 16 64 256] [--repeats 3] [--quick]
 
 (``make bench-path``). The scene is ``smoke_lit`` (three Gaussian puffs, a point light and ambient light)
 with albedo 0.95 and up to 64 bounces: multiple scattering dominates. For each spp of the series it renders
 with the GPU path tracer (:func:`volkit.montecarlo.path_trace`, ``backend="gpu"``: ``glsl/march_path.glsl``)
-and the numpy one (``backend="cpu"``), interleaved in one run so machine load affects both alike, and
-records wall time, CPU time of the process (llvmpipe renders in threads of this process, so it counts the
-GPU's work too; on a machine shared with other work it is the steadier measure) and the error.
+tracking against the global majorant and against local (per-brick) majorants, and with the numpy one
+(``backend="cpu"``, local majorants), interleaved in one run so machine load affects all alike, and records
+wall time, CPU time (``time.process_time`` of this process plus its children: llvmpipe renders in threads
+of this process, so it counts the GPU's work too; on a machine shared with other work it is the steadier
+measure) and the error. Each configuration runs ``--repeats`` times (other seeds); times are medians.
 
-The error is the relative RMSE against a reference render of ``--ref-spp`` samples (GPU, its own seed):
-``sqrt(mean((L - L_ref)^2) - mean(stderr_ref^2)) / mean(L_ref)`` over pixels and channels. The reference's
-own noise is subtracted (its per-pixel standard error is known), so the error is that of the render alone
-even where the reference is not far more converged.
+The error is the relative RMSE against a reference render of ``--ref-spp`` samples (GPU, local majorants,
+its own seed): ``sqrt(mean((L - L_ref)^2) - mean(stderr_ref^2)) / mean(L_ref)`` over pixels and channels.
+The reference's own noise is subtracted (its per-pixel standard error is known), so the error is that of
+the render alone even where the reference is not far more converged.
 
 The time to 2 % relative RMSE is extrapolated from the series: Monte Carlo error falls like
-``c / sqrt(spp)`` (``c`` fitted over the series), so ``spp_2% = (c / 0.02)^2``, and time grows in
-proportion to spp (from the largest spp measured): ``t_2% = t_last spp_2% / spp_last``. Prints a table and writes
-``path_speed_accuracy.png`` and ``bench_path.json`` into ``--out``.
+``c / sqrt(spp)`` (``c`` fitted over the series and repeats), so ``spp_2% = (c / 0.02)^2``, and time grows
+in proportion to spp (from the largest spp measured, its median time): ``t_2% = t_last spp_2% / spp_last``.
+Prints a table and writes ``path_speed_accuracy.png`` (error against CPU time) and ``bench_path.json``
+into ``--out``.
 
 There is no Mitsuba in this environment: the comparison with Mitsuba 3 in issue 15 cannot be re-measured
-here; only volkit's two engines are compared, side by side.
+here; only volkit's engines are compared, side by side.
 """
 
 from __future__ import annotations
@@ -59,25 +62,43 @@ def relative_rmse(img, ref, ref_se):
     return float(np.sqrt(max(mse, 0.0)) / np.mean(ref))
 
 
+def _cpu_seconds():
+    """CPU time of this process and of its waited-for children (llvmpipe's threads are this process's)."""
+    import resource
+
+    return time.process_time() + resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime
+
+
 def _timed(fn):
-    w, c = time.perf_counter(), time.process_time()
+    w, c = time.perf_counter(), _cpu_seconds()
     out = fn()
-    return out, time.perf_counter() - w, time.process_time() - c
+    return out, time.perf_counter() - w, _cpu_seconds() - c
 
 
 def time_to_target(rows, target=TARGET, key="seconds"):
     """``(spp, seconds)`` at which the fitted error reaches ``target``.
 
-    Error ``c / sqrt(spp)`` (``c`` fitted over the series in log space), time proportional to spp from
-    the largest spp of the series (where fixed costs weigh least). ``key``: ``"seconds"`` (wall) or
-    ``"cpu_seconds"``.
+    Error ``c / sqrt(spp)`` (``c`` fitted over the series and its repeats in log space), time proportional to
+    spp from the largest spp of the series (where fixed costs weigh least; the median over its repeats).
+    ``key``: ``"seconds"`` (wall) or ``"cpu_seconds"``.
     """
     spp = np.array([r["spp"] for r in rows], float)
     err = np.array([r["rel_rmse"] for r in rows])
     c = float(np.exp(np.mean(np.log(np.maximum(err, 1e-300) * np.sqrt(spp)))))
-    last = max(rows, key=lambda r: r["spp"])
+    last = max(r["spp"] for r in rows)
+    t_last = float(np.median([r[key] for r in rows if r["spp"] == last]))
     n = (c / target) ** 2
-    return n, float(last[key] * n / last["spp"])
+    return n, t_last * n / last
+
+
+def medians(rows):
+    """One row per (engine, spp): the median times and error over the repeats."""
+    out = []
+    for key in dict.fromkeys((r["engine"], r["spp"]) for r in rows):
+        rs = [r for r in rows if (r["engine"], r["spp"]) == key]
+        out.append({"engine": key[0], "spp": key[1], "repeats": len(rs),
+                    **{k: float(np.median([r[k] for r in rs])) for k in ("seconds", "cpu_seconds", "rel_rmse")}})
+    return out
 
 
 def chart(rows, ref_info, path):
@@ -89,11 +110,12 @@ def chart(rows, ref_info, path):
     fig, ax = plt.subplots(figsize=(7, 5))
     for engine in dict.fromkeys(r["engine"] for r in rows):
         rs = [r for r in rows if r["engine"] == engine]
-        ax.loglog([r["seconds"] for r in rs], [r["rel_rmse"] for r in rs], "o-", label=engine)
+        ax.loglog([r["cpu_seconds"] for r in rs], [r["rel_rmse"] for r in rs], "o-", label=engine)
         for r in rs:
-            ax.annotate(f"{r['spp']}", (r["seconds"], r["rel_rmse"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.annotate(f"{r['spp']}", (r["cpu_seconds"], r["rel_rmse"]), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
     ax.axhline(TARGET, color="grey", lw=0.8, ls="--", label="2 % relative RMSE")
-    ax.set_xlabel("render time [s] (wall)")
+    ax.set_xlabel("render time [CPU s] (median over repeats)")
     ax.set_ylabel("relative RMSE vs converged reference")
     ax.set_title(f"path tracing, {ref_info}: time against error (labels: spp)")
     ax.grid(alpha=0.3, which="both")
@@ -105,51 +127,64 @@ def chart(rows, ref_info, path):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="out/bench")
-    p.add_argument("--size", type=int, default=32)
-    p.add_argument("--bounces", type=int, default=64)
-    p.add_argument("--spp", type=int, nargs="+", default=[4, 16, 64, 256])
-    p.add_argument("--ref-spp", type=int, default=4096)
+    p.add_argument("--out", default="out/bench", help="folder for the chart and bench_path.json")
+    p.add_argument("--size", type=int, default=24, help="image width and height in pixels")
+    p.add_argument("--bounces", type=int, default=64, help="collisions per path")
+    p.add_argument("--spp", type=int, nargs="+", default=[16, 64, 256], help="the series of samples per pixel")
+    p.add_argument("--ref-spp", type=int, default=4096, help="samples per pixel of the reference")
+    p.add_argument("--repeats", type=int, default=3, help="renders per configuration (other seeds); times are medians")
     p.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run)")
     args = p.parse_args(argv)
     if args.quick:
-        args.size, args.spp, args.ref_spp, args.bounces = 6, [2, 8], 32, 8
+        args.size, args.spp, args.ref_spp, args.bounces, args.repeats = 6, [2, 8], 32, 8, 1
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     sc, w = scene(), args.size
     ref, t_ref, _ = _timed(lambda: MC.path_trace(sc, w, w, spp=args.ref_spp, max_bounces=args.bounces, seed=10**6,
                                                  backend="gpu"))
     L_ref, se_ref = ref.radiance, ref.info["stderr"]
-    twin = gpu.cpu_twin(sc)  # the GPU's tabulated transfer function: both estimate the same image
-    engines = {"GPU path tracer (llvmpipe)" if "llvmpipe" in gpu.default_renderer().ctx.info.get("GL_RENDERER", "")
-               else "GPU path tracer": lambda n, s: MC.path_trace(sc, w, w, spp=n, max_bounces=args.bounces, seed=s,
-                                                                   backend="gpu"),
-               "numpy path tracer": lambda n, s: MC.path_trace(twin, w, w, spp=n, max_bounces=args.bounces, seed=s)}
+    twin = gpu.cpu_twin(sc)  # the GPU's tabulated transfer function: all estimate the same image
+    label = "GPU (llvmpipe)" if "llvmpipe" in gpu.default_renderer().ctx.info.get("GL_RENDERER", "") else "GPU"
+    engines = {f"{label}, global majorant": lambda n, s: MC.path_trace(sc, w, w, spp=n, max_bounces=args.bounces,
+                                                                        seed=s, backend="gpu", majorants="global"),
+               f"{label}, local majorants": lambda n, s: MC.path_trace(sc, w, w, spp=n, max_bounces=args.bounces,
+                                                                        seed=s, backend="gpu"),
+               "numpy, local majorants": lambda n, s: MC.path_trace(twin, w, w, spp=n, max_bounces=args.bounces, seed=s)}
+    for fn in engines.values():  # compile the shaders, build the grids: not part of any timing
+        fn(1, 0)
     rows = []
-    for n in args.spp:
-        for name, fn in engines.items():  # interleaved: the same machine load for both
-            img, wall, cpu = _timed(lambda: fn(n, 1000 + n))
-            rows.append({"engine": name, "spp": n, "seconds": wall, "cpu_seconds": cpu,
-                         "rel_rmse": relative_rmse(img.radiance, L_ref, se_ref), "passes": img.info.get("passes", 1)})
+    for rep in range(args.repeats):
+        for n in args.spp:
+            for name, fn in engines.items():  # interleaved: the same machine load for all
+                img, wall, cpu = _timed(lambda: fn(n, 1000 + n + 7919 * rep))
+                rows.append({"engine": name, "spp": n, "repeat": rep, "seconds": wall, "cpu_seconds": cpu,
+                             "rel_rmse": relative_rmse(img.radiance, L_ref, se_ref), "passes": img.info.get("passes", 1)})
+    table = medians(rows)
     print(f"\n== path tracing {sc.name}, {w}x{w}, {args.bounces} bounces; reference {args.ref_spp} spp "
-          f"(its own relative error {np.sqrt(np.mean(se_ref ** 2)) / np.mean(L_ref):.2%}, {t_ref:.1f} s) ==")
-    print(f"{'engine':28s} {'spp':>5s} {'wall [s]':>9s} {'CPU [s]':>8s} {'passes':>6s} {'rel. RMSE':>10s}")
-    for r in rows:
-        print(f"{r['engine']:28s} {r['spp']:5d} {r['seconds']:9.2f} {r['cpu_seconds']:8.2f} {r['passes']:6d} {r['rel_rmse']:10.2%}")
+          f"(its own relative error {np.sqrt(np.mean(se_ref ** 2)) / np.mean(L_ref):.2%}, {t_ref:.1f} s); "
+          f"medians of {args.repeats} ==")
+    print(f"{'engine':34s} {'spp':>5s} {'wall [s]':>9s} {'CPU [s]':>8s} {'rel. RMSE':>10s}")
+    for r in table:
+        print(f"{r['engine']:34s} {r['spp']:5d} {r['seconds']:9.2f} {r['cpu_seconds']:8.2f} {r['rel_rmse']:10.2%}")
     summary = {}
+    print(f"\n{'engine':34s} {'spp to 2%':>10s} {'wall [s]':>9s} {'CPU [s]':>8s}")
     for name in engines:
         n, t = time_to_target([r for r in rows if r["engine"] == name])
         _, tc = time_to_target([r for r in rows if r["engine"] == name], key="cpu_seconds")
         summary[name] = {"spp_to_2pct": n, "seconds_to_2pct": t, "cpu_seconds_to_2pct": tc}
-        print(f"{name}: 2 % relative RMSE at ~{n:.0f} spp, ~{t:.1f} s wall, ~{tc:.1f} s CPU")
-    g, c = (summary[k]["seconds_to_2pct"] for k in engines)
-    gc, cc = (summary[k]["cpu_seconds_to_2pct"] for k in engines)
-    print(f"numpy / GPU time to 2 %: {c / g:.2f}x wall, {cc / gc:.2f}x CPU (same run)")
-    chart(rows, f"{sc.name}, {w}x{w}, {args.bounces} bounces", out / "path_speed_accuracy.png")
-    atomic_write_text(out / "bench_path.json", json.dumps({"rows": rows, "summary": summary, "ratio_numpy_over_gpu": c / g,
-                                                           "cpu_ratio_numpy_over_gpu": cc / gc,
-                                                           "reference_spp": args.ref_spp, "size": w,
-                                                           "bounces": args.bounces}, indent=1))
+        print(f"{name:34s} {n:10.0f} {t:9.1f} {tc:8.1f}")
+    glob, loc, cpu = (summary[k] for k in engines)
+    ratios = {"cpu_numpy_over_gpu_local": cpu["cpu_seconds_to_2pct"] / loc["cpu_seconds_to_2pct"],
+              "cpu_numpy_over_gpu_global": cpu["cpu_seconds_to_2pct"] / glob["cpu_seconds_to_2pct"],
+              "cpu_gpu_global_over_local": glob["cpu_seconds_to_2pct"] / loc["cpu_seconds_to_2pct"],
+              "wall_numpy_over_gpu_local": cpu["seconds_to_2pct"] / loc["seconds_to_2pct"]}
+    print(f"CPU time to 2 %: numpy / GPU local {ratios['cpu_numpy_over_gpu_local']:.2f}x, numpy / GPU global "
+          f"{ratios['cpu_numpy_over_gpu_global']:.2f}x, GPU global / GPU local {ratios['cpu_gpu_global_over_local']:.2f}x "
+          f"(wall: numpy / GPU local {ratios['wall_numpy_over_gpu_local']:.2f}x; same run)")
+    chart(table, f"{sc.name}, {w}x{w}, {args.bounces} bounces", out / "path_speed_accuracy.png")
+    atomic_write_text(out / "bench_path.json", json.dumps({"rows": rows, "medians": table, "summary": summary,
+                                                           **ratios, "reference_spp": args.ref_spp, "size": w,
+                                                           "bounces": args.bounces, "repeats": args.repeats}, indent=1))
     print(f"wrote {out / 'path_speed_accuracy.png'}\nwrote {out / 'bench_path.json'}")
     return 0
 

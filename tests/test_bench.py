@@ -51,7 +51,7 @@ def test_gpu_benchmark_smoke_run_writes_time_and_error(tmp_path, gpu_context):
 
 @pytest.mark.gpu
 def test_path_tracing_benchmark_smoke_run(tmp_path, gpu_context):
-    """benchmarks/bench_path.py end to end at a tiny size: both engines, errors falling with spp, a chart."""
+    """benchmarks/bench_path.py end to end at a tiny size: the three engines, finite errors, ratios, a chart."""
     import importlib.util
     from pathlib import Path
 
@@ -61,6 +61,7 @@ def test_path_tracing_benchmark_smoke_run(tmp_path, gpu_context):
     spec.loader.exec_module(bench)
     assert bench.main(["--quick", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "bench_path.json").read_text())
-    assert len({r["engine"] for r in data["rows"]}) == 2 and len(data["rows"]) == 4
-    assert all(r["seconds"] > 0 and np.isfinite(r["rel_rmse"]) for r in data["rows"])
-    assert data["ratio_numpy_over_gpu"] > 0 and (tmp_path / "path_speed_accuracy.png").stat().st_size > 0
+    assert len({r["engine"] for r in data["rows"]}) == 3 and len(data["rows"]) == 6 and len(data["medians"]) == 6
+    assert all(r["seconds"] > 0 and r["cpu_seconds"] >= 0 and np.isfinite(r["rel_rmse"]) for r in data["rows"])
+    assert data["cpu_numpy_over_gpu_local"] > 0 and data["cpu_gpu_global_over_local"] > 0
+    assert (tmp_path / "path_speed_accuracy.png").stat().st_size > 0

@@ -278,11 +278,11 @@ def test_the_brick_walk_cuts_rays_at_every_brick_face():
     d /= np.linalg.norm(d, axis=1)[:, None]
     te, tx = volkit.march.intersect_box(o, d, *scene.volume.bounds)
     te[:50] = tx[:50]  # empty segments
-    starts, ends, sigma = MC._brick_segments(grid, o, d, te, tx)
+    edges, sigma = MC._brick_segments(grid, o, d, te, tx)
+    starts, ends = edges[:, :-1], edges[:, 1:]
     np.testing.assert_array_equal(starts[:, 0], te)
-    np.testing.assert_array_equal(ends[:, 1:] >= starts[:, 1:], True)
-    np.testing.assert_array_equal(starts[:, 1:], ends[:, :-1])
-    np.testing.assert_allclose(ends.max(axis=1), tx, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(ends >= starts, True)
+    np.testing.assert_array_equal(ends[:, -1], tx)
     real = ends > starts + 1e-9
     mid = 0.5 * (starts + ends)
     at = grid.at(o[:, None, :] + mid[..., None] * d[:, None, :])

@@ -159,7 +159,7 @@ def _check_rng(rng):
     return np.random.default_rng(check_seed(rng, "seed"))
 
 
-_NO_CUT = 1e300  # a face the ray does not cross (finite: its bits must stay a number after tagging)
+_NO_CUT = np.int64(0x7FE0000000000003)  # the bits of a huge finite float tagged 3: a face the ray does not cross
 
 
 def _brick_segments(grid, o, d, t0, t1):
@@ -169,9 +169,9 @@ def _brick_segments(grid, o, d, t0, t1):
     axis ``a`` (brick coordinate ``j = 1 .. dims_a - 1``) at ``t = t0 + (j - q_a) / dq_a``, and
     each face it crosses moves it one brick along ``a`` (the flat brick index by ``+-`` that
     axis's stride). The crossings inside ``(t0, t1)``, sorted, cut the ray into pieces, each in
-    one brick. Returns ``(starts, ends, sigma)``, each ``(n, K)``: row ``r``'s segment ``k`` runs
-    from ``starts[r, k]`` to ``ends[r, k]`` with majorant ``sigma[r, k]``; rows with fewer pieces
-    are padded with empty ones at ``t1``.
+    one brick. Returns ``(edges, sigma)``, ``(n, K + 1)`` and ``(n, K)``: row ``r``'s segment ``k``
+    runs from ``edges[r, k]`` to ``edges[r, k + 1]`` with majorant ``sigma[r, k]``; rows with
+    fewer pieces are padded with empty ones at ``t1``.
 
     The sort carries each crossing's axis in the two lowest bits of its (positive) float64,
     whose bit patterns sort as integers in the same order as the numbers: one integer sort
@@ -184,30 +184,21 @@ def _brick_segments(grid, o, d, t0, t1):
     # the first brick: the one the ray moves into from t0 (a start on a face belongs to the brick ahead)
     b = np.clip(np.where(dq < 0, np.ceil(q) - 1, np.floor(q)), 0, dims - 1).astype(np.int64)
     flat = b @ strides
-    axes = [a for a in range(3) if dims[a] > 1]
-    if not axes:
-        return t0[:, None], t1[:, None], grid.sigma.ravel()[flat][:, None]
-    moving = dq != 0
-    inv = 1.0 / np.where(moving, dq, 1.0)
-    cuts, codes = [], []
-    for a in axes:
-        c = t0[:, None] + (np.arange(1, dims[a]) - q[:, a, None]) * inv[:, a, None]
-        cross = moving[:, a, None] & (c > t0[:, None]) & (c < t1[:, None])
-        cuts.append(np.where(cross, c, _NO_CUT))
-        codes.append(np.where(cross, a, 3))
-    bits = np.concatenate(cuts, axis=1).view(np.int64)
-    bits = (bits & ~np.int64(3)) | np.concatenate(codes, axis=1)
+    axis = np.concatenate([np.full(k - 1, a) for a, k in enumerate(dims)])  # every inner face: its axis ...
+    if not axis.size:
+        return np.stack([t0, t1], axis=1), grid.sigma.ravel()[flat][:, None]
+    face = np.concatenate([np.arange(1, k) for k in dims])  # ... and its brick coordinate
+    with np.errstate(divide="ignore", invalid="ignore"):  # an axis the ray does not move on: +-inf or nan, no cut
+        c = t0[:, None] + (face - q[:, axis]) * (1.0 / dq)[:, axis]
+        cross = (c > t0[:, None]) & (c < t1[:, None])
+    bits = np.where(cross, (c.view(np.int64) & ~np.int64(3)) | axis, _NO_CUT)
     bits.sort(axis=1)
-    keep = int(np.count_nonzero((bits & 3) != 3, axis=1).max())  # no ray crosses more faces than this
-    bits = bits[:, :keep]
-    code = bits & 3
-    c = np.minimum((bits & ~np.int64(3)).view(np.float64), t1[:, None])  # the padding: empty pieces at t1
+    bits = bits[:, :int(np.count_nonzero(cross, axis=1).max())]  # no ray crosses more faces than this
+    cut = np.minimum((bits & ~np.int64(3)).view(np.float64), t1[:, None])  # the padding: empty pieces at t1
     moves = np.concatenate([np.where(dq > 0, strides, -strides), np.zeros((len(o), 1), np.int64)], axis=1)
-    step = np.take_along_axis(moves, code, axis=1)
-    starts = np.concatenate([t0[:, None], c], axis=1)
-    ends = np.concatenate([c, t1[:, None]], axis=1)
-    flat = np.concatenate([flat[:, None], flat[:, None] + np.cumsum(step, axis=1)], axis=1)
-    return starts, ends, grid.sigma.ravel()[flat]
+    step = moves.ravel()[(4 * np.arange(len(o)))[:, None] + (bits & 3)]  # the flat brick index's change per cut
+    edges = np.concatenate([t0[:, None], cut, t1[:, None]], axis=1)
+    return edges, grid.sigma.ravel()[np.cumsum(np.concatenate([flat[:, None], step], axis=1), axis=1)]
 
 
 _GRID_CHUNK = 1 << 15  # rays tracked together through a majorant grid: (rays, bricks crossed) arrays stay small
@@ -248,10 +239,11 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
         if not go.size:
             continue
         if grid is None:
-            starts, ends, smaj = t0[go, None], tx[go, None], np.full((go.size, 1), majorant)
+            edges, smaj = np.stack([t0[go], tx[go]], axis=1), np.full((go.size, 1), majorant)
         else:
-            starts, ends, smaj = _brick_segments(grid, o[go], d[go], t0[go], tx[go])
-        cum = np.cumsum(smaj * (ends - starts), axis=1)  # the majorant's optical depth at each segment's end
+            edges, smaj = _brick_segments(grid, o[go], d[go], t0[go], tx[go])
+        tau = smaj * np.diff(edges, axis=1)
+        cum = np.cumsum(tau, axis=1)  # the majorant's optical depth at each segment's end
         total = cum[:, -1]
         # the rays in flight (rows of the segment arrays) and their compact state: u, the ratio-tracking
         # weight, and their current segment (its majorant, its optical depth at the end, and t = a + u / sigma)
@@ -277,7 +269,7 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
                 r = rows[moved]
                 k = np.count_nonzero(cum[r] < u[moved, None], axis=1)
                 sk[moved], endc[moved] = smaj[r, k], cum[r, k]
-                a[moved] = starts[r, k] - (cum[r, k] - smaj[r, k] * (ends[r, k] - starts[r, k])) / sk[moved]
+                a[moved] = edges[r, k] - (cum[r, k] - tau[r, k]) / sk[moved]
             t = a + u / sk
             v, s, e = field(o_a + t[:, None] * d_a)
             if np.any(s > sk * (1 + 1e-9)):
@@ -719,11 +711,12 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         beta = np.ones((len(ids), 3))  # path throughput
         alive = np.arange(len(ids))
         for bounce in range(max_bounces):
-            te, tx = _clip.clip_interval(o[alive], d[alive], *_march.intersect_box(o[alive], d[alive], lower, upper), planes)
-            ts, si, sn = _surfaces.first_hit(scene.surfaces, o[alive], d[alive])  # all inf without surfaces
+            o_a, d_a = o[alive], d[alive]
+            te, tx = _clip.clip_interval(o_a, d_a, *_march.intersect_box(o_a, d_a, lower, upper), planes)
+            ts, si, sn = _surfaces.first_hit(scene.surfaces, o_a, d_a)  # all inf without surfaces
             if scene.surfaces:
                 tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
-            hit, t, v, sig, emi = free_flight(tracked, o[alive], d[alive], te, tx, maj, rng)
+            hit, t, v, sig, emi = free_flight(tracked, o_a, d_a, te, tx, maj, rng)
             if emission_at is not None and hit.any():
                 emi[hit] = emission_at(v[hit])
             on_surface = ~hit & np.isfinite(ts)
@@ -740,14 +733,15 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
                 if not alive.size:
                     break
                 continue
-            x = o[alive] + t[:, None] * d[alive]
+            d_h = d_a[hit]
+            x = o_a[hit] + t[:, None] * d_h
             L[alive] += beta[alive] * emi
             albedo = tf.albedo(v)
             direct = np.broadcast_to(ambient, (len(alive), 3)).copy()
             for lt in sources:
                 to_light, dist, E = lt.incident(x)
                 T = transmit(x, to_light, dist) * _surfaces.visibility(scene.surfaces, x, to_light, dist)
-                direct += (phase(np.sum(to_light * d[alive], axis=1)) * T)[:, None] * E
+                direct += (phase(np.sum(to_light * d_h, axis=1)) * T)[:, None] * E
             L[alive] += beta[alive] * albedo * direct
             if bounce + 1 == max_bounces:
                 break
@@ -762,8 +756,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
             o[keep] = x[cont]
             d[keep] = sample_henyey_greenstein(d[keep], g, rng)
             alive = np.concatenate([keep, bounced])
-        np.add.at(acc, ids, L)
-        np.add.at(acc2, ids, L * L)
+        for c in range(3):  # per pixel sums of L and L^2 (a path -> pixel map with repeats: bincount, not +=)
+            acc[:, c] += np.bincount(ids, weights=L[:, c], minlength=npix)
+            acc2[:, c] += np.bincount(ids, weights=L[:, c] * L[:, c], minlength=npix)
         bar.update(min(s + batch, total))
     bar.close()
     mean = acc / spp
