@@ -19,7 +19,7 @@ The reference's own noise is subtracted (its per-pixel standard error is known),
 the render alone even where the reference is not far more converged.
 
 The time to 2 % relative RMSE is extrapolated from the series: Monte Carlo error falls like
-``c / sqrt(spp)`` (``c`` fitted over the series and repeats), so ``spp_2% = (c / 0.02)^2``, and time grows
+``c / sqrt(spp)`` (``c^2`` the mean of ``error^2 spp`` over the series and repeats), so ``spp_2% = (c / 0.02)^2``, and time grows
 in proportion to spp (from the largest spp measured, its median time): ``t_2% = t_last spp_2% / spp_last``.
 Prints a table and writes ``path_speed_accuracy.png`` (error against CPU time) and ``bench_path.json``
 into ``--out``.
@@ -78,13 +78,14 @@ def _timed(fn):
 def time_to_target(rows, target=TARGET, key="seconds"):
     """``(spp, seconds)`` at which the fitted error reaches ``target``.
 
-    Error ``c / sqrt(spp)`` (``c`` fitted over the series and its repeats in log space), time proportional to
-    spp from the largest spp of the series (where fixed costs weigh least; the median over its repeats).
-    ``key``: ``"seconds"`` (wall) or ``"cpu_seconds"``.
+    Error ``c / sqrt(spp)``, ``c^2`` the mean of ``rel_rmse^2 spp`` over the series and its repeats (each an
+    unbiased estimate of the variance per sample, up to the reference's; a mean of logarithms would be biased
+    low by the spread of the errors), time proportional to spp from the largest spp of the series (where
+    fixed costs weigh least; the median over its repeats). ``key``: ``"seconds"`` (wall) or ``"cpu_seconds"``.
     """
     spp = np.array([r["spp"] for r in rows], float)
     err = np.array([r["rel_rmse"] for r in rows])
-    c = float(np.exp(np.mean(np.log(np.maximum(err, 1e-300) * np.sqrt(spp)))))
+    c = float(np.sqrt(np.mean(err * err * spp)))
     last = max(r["spp"] for r in rows)
     t_last = float(np.median([r[key] for r in rows if r["spp"] == last]))
     n = (c / target) ** 2

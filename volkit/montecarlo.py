@@ -204,7 +204,7 @@ def _brick_segments(grid, o, d, t0, t1):
 _GRID_CHUNK = 1 << 15  # rays tracked together through a majorant grid: (rays, bricks crossed) arrays stay small
 
 
-def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
+def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, same=None):
     """Tentative collisions for all rays at once: delta tracking (``mode="delta"``) or ratio tracking ("ratio").
 
     ``majorant`` is a constant or a :class:`MajorantGrid` (local majorants). Along a ray the majorant is
@@ -217,7 +217,9 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
 
     The rays still in flight are kept as compact arrays (in their original order) and shrunk as rays leave
     or collide. ``field`` may return ``None`` for the emission (ratio tracking needs sigma_t only; the caller
-    then classifies the collisions itself).
+    then classifies the collisions itself). ``same`` (optional, ``(N,)`` ints): ray ``i`` is the same ray
+    (origin, direction, segment) as ray ``same[i]``, so the bricks are walked once per distinct ray (the
+    camera rays of a pixel's samples).
     """
     o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
     d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
@@ -233,40 +235,48 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
     n = len(o)
     weight, collided, t_hit = np.ones(n), np.zeros(n, dtype=bool), tx.copy()
     value, sigma, emission = np.zeros(n), np.zeros(n), np.zeros((n, 3))
-    chunk = _GRID_CHUNK if grid is not None else max(n, 1)
+    shared = grid is not None and same is not None
+    chunk = _GRID_CHUNK if grid is not None and not shared else max(n, 1)
     for c0 in range(0, n, chunk):
         go = np.flatnonzero(tx[c0:c0 + chunk] > t0[c0:c0 + chunk]) + c0
         if not go.size:
             continue
+        walk = np.unique(same[go]) if shared else go  # the rays whose bricks are walked
         if grid is None:
             edges, smaj = np.stack([t0[go], tx[go]], axis=1), np.full((go.size, 1), majorant)
         else:
-            edges, smaj = _brick_segments(grid, o[go], d[go], t0[go], tx[go])
+            edges, smaj = _brick_segments(grid, o[walk], d[walk], t0[walk], tx[walk])
         tau = smaj * np.diff(edges, axis=1)
         cum = np.cumsum(tau, axis=1)  # the majorant's optical depth at each segment's end
         total = cum[:, -1]
-        # the rays in flight (rows of the segment arrays) and their compact state: u, the ratio-tracking
-        # weight, and their current segment (its majorant, its optical depth at the end, and t = a + u / sigma)
-        rows, u, w = np.arange(go.size), np.zeros(go.size), np.ones(go.size)
-        o_a, d_a = o[go], d[go]
-        sk, endc, a = np.zeros(go.size), np.full(go.size, -1.0), np.zeros(go.size)
+        # the rays in flight (rows of go) and their compact state: their row of the segment arrays, u, the
+        # ratio-tracking weight, and their current segment (its majorant, its optical depth at the end, and
+        # t = a + u / sigma there)
+        rows = np.arange(go.size)
+        srow = np.searchsorted(walk, same[go]) if shared else rows
+        u = rng.exponential(1.0, size=go.size)  # the first tentative collision; past the end: no collision at all
+        first = np.flatnonzero(u < total[srow])  # (before the state is built: most camera rays leave here)
+        rows, srow, u = rows[first], srow[first], u[first]
+        o_a, d_a, w = o[go[rows]], d[go[rows]], np.ones(rows.size)
+        sk, endc, a = np.zeros(rows.size), np.full(rows.size, -1.0), np.zeros(rows.size)
         iters = 0
         while rows.size:
             iters += 1
             if iters > _MAX_ITER:
                 raise VolkitError("tracking did not finish; is sigma_max far too small for the chord length?")
-            u += rng.exponential(1.0, size=rows.size)
-            inside = u < total[rows]
-            if not inside.all():
-                if mode == "ratio":
-                    weight[go[rows[~inside]]] = w[~inside]
-                    w = w[inside]
-                rows, u, o_a, d_a, sk, endc, a = (x[inside] for x in (rows, u, o_a, d_a, sk, endc, a))
-                if not rows.size:
-                    break
+            if iters > 1:
+                u += rng.exponential(1.0, size=rows.size)
+                inside = u < total[srow]
+                if not inside.all():
+                    if mode == "ratio":
+                        weight[go[rows[~inside]]] = w[~inside]
+                        w = w[inside]
+                    rows, srow, u, o_a, d_a, sk, endc, a = (x[inside] for x in (rows, srow, u, o_a, d_a, sk, endc, a))
+                    if not rows.size:
+                        break
             moved = np.flatnonzero(u > endc)  # past the current segment: find the one where C reaches u
             if moved.size:
-                r = rows[moved]
+                r = srow[moved]
                 k = np.count_nonzero(cum[r] < u[moved, None], axis=1)
                 sk[moved], endc[moved] = smaj[r, k], cum[r, k]
                 a[moved] = edges[r, k] - (cum[r, k] - tau[r, k]) / sk[moved]
@@ -288,11 +298,11 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode):
                 if e is not None:
                     emission[hit] = e[real]
                 stay = ~real
-                rows, u, o_a, d_a, sk, endc, a = (x[stay] for x in (rows, u, o_a, d_a, sk, endc, a))
+                rows, srow, u, o_a, d_a, sk, endc, a = (x[stay] for x in (rows, srow, u, o_a, d_a, sk, endc, a))
     return collided, t_hit, value, sigma, emission, weight
 
 
-def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
+def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng, _same=None):
     """Sample each ray's first real collision by delta tracking.
 
     Parameters
@@ -316,7 +326,7 @@ def free_flight(field, origins, directions, t_enter, t_exit, sigma_max, rng):
     value, sigma_t, emission : the field at the collision (zeros where escaped)
     """
     rng = _check_rng(rng)
-    c, t, v, s, e, _ = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "delta")
+    c, t, v, s, e, _ = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "delta", _same)
     return c, t, v, s, e
 
 
@@ -468,7 +478,7 @@ class PathTracePass(registry.MarchSpec):
                           "volkit.montecarlo.path_trace(scene, ...) (backend='cpu')")
 
 
-GPU_BRICK = 4  # cells per brick of the GPU tracker's majorant grid
+GPU_BRICK = 8  # cells per brick of the GPU tracker's majorant grid (on llvmpipe, smoke_lit: 1.34x the global speed, 4: 1.16x)
 
 
 def gpu_majorant_grid(scene, twin, classify="post", reconstruct="trilinear", brick=None) -> MajorantGrid:
@@ -710,13 +720,15 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         L = np.zeros((len(ids), 3))
         beta = np.ones((len(ids), 3))  # path throughput
         alive = np.arange(len(ids))
+        first = (ids - s) % npix if len(ids) > npix else None  # path -> the batch's first path of its pixel
         for bounce in range(max_bounces):
             o_a, d_a = o[alive], d[alive]
             te, tx = _clip.clip_interval(o_a, d_a, *_march.intersect_box(o_a, d_a, lower, upper), planes)
             ts, si, sn = _surfaces.first_hit(scene.surfaces, o_a, d_a)  # all inf without surfaces
             if scene.surfaces:
                 tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
-            hit, t, v, sig, emi = free_flight(tracked, o_a, d_a, te, tx, maj, rng)
+            same = first if bounce == 0 else None  # the camera rays: one per pixel, its bricks walked once
+            hit, t, v, sig, emi = free_flight(tracked, o_a, d_a, te, tx, maj, rng, _same=same)
             if emission_at is not None and hit.any():
                 emi[hit] = emission_at(v[hit])
             on_surface = ~hit & np.isfinite(ts)
