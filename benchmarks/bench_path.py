@@ -21,7 +21,8 @@ the render alone even where the reference is not far more converged.
 The time to 2 % relative RMSE is extrapolated from the series: Monte Carlo error falls like
 ``c / sqrt(spp)`` (``c^2`` the mean of ``error^2 spp`` over the series and repeats), so ``spp_2% = (c / 0.02)^2``, and time grows
 in proportion to spp (from the largest spp measured, its median time): ``t_2% = t_last spp_2% / spp_last``.
-Prints a table and writes ``path_speed_accuracy.png`` (error against CPU time) and ``bench_path.json``
+Prints a table and writes ``path_speed_accuracy.png`` (error against CPU time, the extrapolations to 2 %
+dashed) and ``bench_path.json``
 into ``--out``.
 
 There is no Mitsuba in this environment: the comparison with Mitsuba 3 in issue 15 cannot be re-measured
@@ -102,19 +103,28 @@ def medians(rows):
     return out
 
 
-def chart(rows, ref_info, path):
+def chart(rows, ref_info, path, summary=None):
+    """Error against CPU time per engine (medians), with each engine's extrapolation to 2 % (``summary``) dashed."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for engine in dict.fromkeys(r["engine"] for r in rows):
         rs = [r for r in rows if r["engine"] == engine]
-        ax.loglog([r["cpu_seconds"] for r in rs], [r["rel_rmse"] for r in rs], "o-", label=engine)
+        line, = ax.loglog([r["cpu_seconds"] for r in rs], [r["rel_rmse"] for r in rs], "o-", label=engine)
         for r in rs:
             ax.annotate(f"{r['spp']}", (r["cpu_seconds"], r["rel_rmse"]), fontsize=7, xytext=(3, 3),
                         textcoords="offset points")
+        if summary and engine in summary:
+            last = max(rs, key=lambda r: r["spp"])
+            t2 = summary[engine]["cpu_seconds_to_2pct"]
+            ax.loglog([last["cpu_seconds"], t2], [last["rel_rmse"], TARGET], "--", color=line.get_color(), lw=0.8)
+            ax.annotate(f"{t2:.0f} s", (t2, TARGET), fontsize=7, xytext=(-10, -12), textcoords="offset points",
+                        color=line.get_color())
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.axhline(TARGET, color="grey", lw=0.8, ls="--", label="2 % relative RMSE")
     ax.set_xlabel("render time [CPU s] (median over repeats)")
     ax.set_ylabel("relative RMSE vs converged reference")
@@ -182,7 +192,7 @@ def main(argv=None):
     print(f"CPU time to 2 %: numpy / GPU local {ratios['cpu_numpy_over_gpu_local']:.2f}x, numpy / GPU global "
           f"{ratios['cpu_numpy_over_gpu_global']:.2f}x, GPU global / GPU local {ratios['cpu_gpu_global_over_local']:.2f}x "
           f"(wall: numpy / GPU local {ratios['wall_numpy_over_gpu_local']:.2f}x; same run)")
-    chart(table, f"{sc.name}, {w}x{w}, {args.bounces} bounces", out / "path_speed_accuracy.png")
+    chart(table, f"{sc.name}, {w}x{w}, {args.bounces} bounces", out / "path_speed_accuracy.png", summary)
     atomic_write_text(out / "bench_path.json", json.dumps({"rows": rows, "medians": table, "summary": summary,
                                                            **ratios, "reference_spp": args.ref_spp, "size": w,
                                                            "bounces": args.bounces, "repeats": args.repeats}, indent=1))
