@@ -258,3 +258,51 @@ def test_the_planners_choice_and_the_images_estimated_error(ex, blobs):
     assert np.array_equal(ex.image.radiance, gpu.render(ex.render_scene, W, H, diagnostics=False, seed=ex.ray_seed,
                                                         **kw).radiance)
     assert "before the last change" in ex.plan_text.get_text()
+
+
+def test_the_notebook_canvas(gpu_context, blobs):
+    """Item 9: the explorer on matplotlib's web canvas (FigureCanvasWebAggCore, which ipympl's ``%matplotlib widget``
+    canvas subclasses; it does not advertise blitting, so steps redraw in full) inside a running event loop, as in
+    a Jupyter kernel: a transfer-function point dragged without a release is rendered at full size by the idle
+    timer (asyncio; a 50 ms single shot, awaited 10 times over), an arrow key steps the march, a click on a radio
+    button changes the filter."""
+    import asyncio
+
+    from matplotlib.backends.backend_webagg_core import FigureCanvasWebAggCore, FigureManagerWebAgg
+
+    from volkit.gpu.explore import FILTERS, Explorer
+
+    async def session():
+        fig = Figure(figsize=(13, 7.4), dpi=40)
+        FigureManagerWebAgg(FigureCanvasWebAggCore(fig), 1)
+        ex = Explorer(blobs, W, H, fig=fig, idle_ms=50)
+        try:
+            ed = ex.tf_editor
+            mouse(ex, "button_press_event", ed.ax, ed.values[-1], ed.sigma_t[-1])
+            mouse(ex, "motion_notify_event", ed.ax, ed.values[-1], 0.5 * ed.sigma_t[-1])
+            assert ex.pending and ex.preview.radiance.shape == (10, 12, 3)
+            await asyncio.sleep(0.5)
+            assert not ex.pending and ex.image.radiance.shape == (H, W, 3) and ex.edited is not None
+            ex.select_pixel(24, 20)
+            canvas = ex.fig.canvas
+            canvas.callbacks.process("key_press_event", KeyEvent("key_press_event", canvas, "right"))
+            assert ex.sample == 1
+            label = ex.w_filter.labels[FILTERS.index("catmull_rom")]
+            x, y = label.get_window_extent(canvas.get_renderer()).get_points().mean(axis=0)
+            for name in ("button_press_event", "button_release_event"):
+                canvas.callbacks.process(name, MouseEvent(name, canvas, x, y, button=1))
+            assert ex.reconstruct == "catmull_rom" and ex.image.info["reconstruct"] == "catmull_rom"
+        finally:
+            ex.close()
+
+    asyncio.run(session())
+
+
+def test_explore_on_the_inline_backend_says_how_to_get_events(monkeypatch):
+    """In a notebook without ``%matplotlib widget`` the figure would be a still picture: explore() says so."""
+    import volkit.gpu.explore as explore_module
+
+    monkeypatch.setattr(matplotlib, "get_backend", lambda: "module://matplotlib_inline.backend_inline")
+    monkeypatch.setattr(explore_module, "Explorer", lambda scene, w, h, **kw: (scene, w, h))
+    with pytest.warns(UserWarning, match="%matplotlib widget"):
+        assert explore_module.explore("blobs", 8, 8)[1:] == (8, 8)

@@ -42,6 +42,7 @@ Every control is a plain method (:meth:`Explorer.select_pixel`, :meth:`Explorer.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 from matplotlib.widgets import TextBox
@@ -1100,10 +1101,17 @@ class Explorer:
         plt.close(self.fig)
 
 
+#: Said when the explorer opens on a notebook's inline backend, which shows a still picture without events.
+INLINE_HINT = ("the explorer needs an interactive matplotlib backend; in a notebook run `%matplotlib widget` "
+               "(ipympl, in the lessons extra) before explore(), else the figure is a still picture")
+
+
 def explore(scene, width: int = 384, height: int = 384, **kwargs) -> Explorer:
     """Open the explorer on ``scene`` (a :class:`volkit.Scene`, a preset name or a TOML path).
 
-    In a notebook, select an interactive matplotlib backend first (``%matplotlib widget``).
+    In a notebook, select an interactive matplotlib backend first: ``%matplotlib widget`` (ipympl, in the
+    ``lessons`` extra); the explorer uses matplotlib's widgets and events only, so it runs there as in a window.
+    On the inline backend (a still picture) it warns with that hint.
 
     Parameters
     ----------
@@ -1118,6 +1126,11 @@ def explore(scene, width: int = 384, height: int = 384, **kwargs) -> Explorer:
     """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    if kwargs.get("fig") is None:
+        import matplotlib
+
+        if "inline" in matplotlib.get_backend():
+            warnings.warn(INLINE_HINT, stacklevel=2)
     return Explorer(scene, width, height, **kwargs)
 
 
