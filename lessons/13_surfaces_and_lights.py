@@ -232,6 +232,7 @@ lesson.save(fig, "spot_cone")
 # %% [markdown]
 # **Look for** the cone of light in the fog and its falloff between the inner and the outer angle, the curve
 # on the right.
+# The cone and the inverse-square law are **Exercise 25** (`exercises/ex25_spot_light.py`).
 
 # %% [markdown]
 # ## A projective light (slide 39)
@@ -381,7 +382,7 @@ else:
 # titles.
 
 # %% [markdown]
-# ## Exercise
+# ## Exercises
 #
 # **Exercise 22** (`exercises/ex22_surface_shading.py`): write
 # `shade(surfaces, index, points, normals, to_eye, lights, transmittance)`, the
@@ -389,3 +390,8 @@ else:
 # irradiance, the cosine on the side the eye sees, the shadow ray's
 # transmittance and the visibility. Render with it:
 # `volkit.render(scene, w, h, surface_shade=shade)`.
+#
+# **Exercise 25** (`exercises/ex25_spot_light.py`): a spot light's `falloff(light, cos_alpha)`
+# (the smoothstep from the outer to the inner cone, a hard edge for equal angles) and
+# `incident(light, points)`, the irradiance `I(omega) / d^2` with the signature of
+# `SpotLight.incident`; `YourSpotLight` lights a scene with yours.

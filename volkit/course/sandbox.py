@@ -135,6 +135,7 @@ REIMPLEMENTED = {
     "22": ("volkit.surface.shade",),
     "23": ("volkit._transfer2d.lookup",),
     "24": ("volkit.slices.window_level", "volkit.filters.window_level"),
+    "25": ("volkit._lights.smoothstep",),
 }
 
 
