@@ -212,6 +212,17 @@ lesson.save(fig, "estimators")
 # the looser majorant sigma_max = 6 costs each of them.
 
 # %% [markdown]
+# ### Local majorants
+#
+# One constant sigma_max must bound the densest voxel, so a ray through thin smoke makes many null
+# collisions. `MC.majorant_grid(scene)` bounds sigma_t per brick of voxels instead (the filter's overshoot
+# included); the trackers walk the bricks a ray crosses (a 3-D DDA, as in lesson 10) and sample tentative
+# collisions at each brick's own rate, starting afresh at every brick face (the exponential is memoryless).
+# The estimate is the same, the null collisions are fewer. `path_trace` does this by default
+# (`majorants="local"`; `"global"` for one constant); `make bench-path` measures the time both take to the
+# same error.
+
+# %% [markdown]
 # ## Path tracing the lit smoke: single versus multiple scattering
 #
 # With one bounce, the path tracer estimates exactly what the lit ray marcher of
