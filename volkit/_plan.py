@@ -36,7 +36,14 @@ estimated a posteriori, never assumed, on a preview (the same camera at about
 * **Monte Carlo** (lit scenes): two pilot path tracings give the per-pixel
   variance, so ``spp = sigma^2 / error^2`` (RMSE) or with a ``sqrt(2 ln N)``
   quantile (max); the pilot's mean is checked against the marcher's answer,
-  and the path tracer is dropped where they differ.
+  and the path tracer is dropped where they differ;
+* **multiple scattering** (lit scenes, ``scattering="auto"``): pilots of 1 and
+  :data:`MS_BOUNCES` bounces measure what the further bounces add. Where that
+  exceeds half the tolerance every single-scattering candidate is dropped and
+  the plan path traces with multiple scattering (its spp from the pilot's own
+  per-pixel variance); otherwise the notes say "single scattering suffices:
+  multiple scattering adds < X" and the estimate is added to the marchers'
+  error. ``scattering="single"`` plans the marchers' model alone.
 
 A candidate meets the tolerance when its predicted error is at most half of it
 (the preview's pixels stand for the image's: a factor 2 of margin).
@@ -53,7 +60,12 @@ Richardson limit (its error measured, not modelled), its time is the
 reference's fit scaled by the samples it evaluated. Where it meets the
 tolerance, another candidate is chosen only when predicted at least
 :data:`DEFAULT_MARGIN` faster, so the time model's noise cannot make a plan
-slower than the default. The plan's numbers are estimates:
+slower than the default. Previews that cannot change the plan are not
+rendered: a candidate whose preview at its largest step (``2 h0``) already
+takes :data:`PRUNE` times the fastest kept candidate's predicted time is cut
+(branch and bound), and no step is halved once a candidate's model error must
+exceed its share. Plans are cached per equal scene and arguments
+(``cache=True``). The plan's numbers are estimates:
 ``benchmarks/bench_plan.py`` measures how often the rendered error is under
 the tolerance and the speed against the default render.
 
