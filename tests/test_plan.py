@@ -216,17 +216,26 @@ def lit_cube(sigma, albedo, n=8):
                         name="lit_cube")
 
 
+DENSE = lit_cube(4.0, 0.95)
+
+
+@functools.lru_cache(maxsize=None)
+def dense_reference():
+    """The dense cube's converged multiple-scattering image: 400 spp of up to MS_BOUNCES collisions (CPU)."""
+    import volkit.montecarlo as mc
+
+    return mc.path_trace(DENSE, 8, 8, spp=400, max_bounces=volkit._plan.MS_BOUNCES, seed=99)
+
+
 def test_a_dense_high_albedo_medium_is_path_traced_with_multiple_scattering():
     # albedo 0.95, optical depth 8 across: a path scatters ~1 / (1 - 0.95) = 20 times before it is absorbed, so
     # single scattering (the marchers' model) misses most of the light
-    import volkit.montecarlo as mc
-
-    scene, tol = lit_cube(4.0, 0.95), 0.02
+    scene, tol = DENSE, 0.02
     p = plan(scene, 8, 8, tol)
     assert p.method == "path_trace" and p.bounces == volkit._plan.MS_BOUNCES and p.spp >= 1, p.table()
     dropped = {c.name: c for c in p.candidates if not c.kept}
     assert "misses multiple scattering" in dropped["front_to_back"].reason
-    ref = mc.path_trace(scene, 8, 8, spp=400, max_bounces=volkit._plan.MS_BOUNCES, seed=99)
+    ref = dense_reference()
     single, single_error = reference(scene, 8, 8, tol=tol)
     # the break is real: the converged single-scattering image is off by more than the tolerance (the converged
     # path trace's own noise, rms stderr ~0.004 at 400 spp, cannot account for it)
@@ -253,3 +262,15 @@ def test_a_thin_medium_keeps_single_scattering_and_says_by_how_much():
     # the reference's noise at 256 spp is ~7e-4 rms)
     ref = mc.path_trace(scene, 8, 8, spp=256, max_bounces=volkit._plan.MS_BOUNCES, seed=99)
     assert image_error(p.render(scene).radiance, ref.radiance) <= tol, p.table()
+
+
+@pytest.mark.gpu
+def test_a_gpu_plan_of_the_dense_medium_path_traces_multiple_scattering_on_the_gpu(gpu_context):
+    # the GPU path tracer estimates the same transport with its own random numbers (a constant transfer function:
+    # its 256-entry table is exact), so the CPU's converged image is the reference; the tolerance as above
+    tol = 0.02
+    p = plan(DENSE, 8, 8, tol, backend="gpu")
+    assert p.method == "path_trace" and p.bounces == volkit._plan.MS_BOUNCES, p.table()
+    image = p.render(DENSE, seed=5)
+    assert image.info["backend"].startswith("gpu")
+    assert image_error(image.radiance, dense_reference().radiance) <= tol, p.table()
