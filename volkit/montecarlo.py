@@ -706,8 +706,16 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
         return ratio_tracking_transmittance(tracked, x, to_light, te2, np.minimum(tx2, dist), maj, rng)
 
+    def segment(o_a, d_a):  # each ray's medium: the box, the cut-aways, up to the first surface
+        te, tx = _clip.clip_interval(o_a, d_a, *_march.intersect_box(o_a, d_a, lower, upper), planes)
+        ts, si, sn = _surfaces.first_hit(scene.surfaces, o_a, d_a)  # all inf without surfaces
+        if scene.surfaces:
+            tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
+        return te, tx, ts, si, sn
+
     o_all, d_all = scene.camera.rays(width, height)
     o_all, d_all = o_all.reshape(-1, 3), d_all.reshape(-1, 3)
+    camera = segment(o_all, d_all)  # per pixel: every sample of a pixel starts on the same camera ray
     npix = width * height
     total = npix * spp
     acc = np.zeros((npix, 3))
@@ -723,10 +731,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         first = (ids - s) % npix if len(ids) > npix else None  # path -> the batch's first path of its pixel
         for bounce in range(max_bounces):
             o_a, d_a = o[alive], d[alive]
-            te, tx = _clip.clip_interval(o_a, d_a, *_march.intersect_box(o_a, d_a, lower, upper), planes)
-            ts, si, sn = _surfaces.first_hit(scene.surfaces, o_a, d_a)  # all inf without surfaces
-            if scene.surfaces:
-                tx = np.maximum(np.minimum(tx, ts), te)  # the medium ends at the first surface
+            te, tx, ts, si, sn = (x[ids] for x in camera) if bounce == 0 else segment(o_a, d_a)
             same = first if bounce == 0 else None  # the camera rays: one per pixel, its bricks walked once
             hit, t, v, sig, emi = free_flight(tracked, o_a, d_a, te, tx, maj, rng, _same=same)
             if emission_at is not None and hit.any():
