@@ -202,7 +202,7 @@ def test_a_gpu_plan_of_a_lit_scene_drops_the_marchers_the_gpu_does_not_light(gpu
     p = plan(LIT, 8, 8, TOL, backend="gpu", scattering="single")
     dropped = {c.name: c.reason for c in p.candidates if not c.kept}
     assert "GPU lighting supports front_to_back" in dropped["trapezoid"]
-    assert p.method in ("front_to_back", "shadow_2x", "skip_empty", "path_trace")
+    assert p.method in ("front_to_back", "default", "shadow_2x", "skip_empty", "path_trace")  # all front-to-back
 
 
 def lit_cube(sigma, albedo, n=8):
