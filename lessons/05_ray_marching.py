@@ -21,6 +21,7 @@
 # * how the error falls with the step size: midpoint against left Riemann sums
 # * what too large a step does to an image
 # * early ray termination (slide 42): the work it saves and the error it may cost
+# * the last stage of the pipeline (slide 8): tone mapping and gamma, from linear radiance to the screen
 #
 # **Slides:** 8-10, 30-31, 34-36, 42
 #
@@ -236,6 +237,40 @@ lesson.save(fig, "early_termination")
 # under its bound epsilon, and the share of samples saved at each epsilon.
 
 # %% [markdown]
+# ## From radiance to the screen: tone mapping and gamma (slide 8)
+#
+# The marcher returns *linear radiance* (`Image.radiance`): any value >= 0, twice the light is twice the
+# number. The last stage of the pipeline (slide 8, post-processing) turns it into display values in [0, 1].
+# A **tone map** squeezes the range: Reinhard's `L / (1 + L)` keeps the darks nearly linear and never clips
+# a highlight. Then the display's **gamma** curve (sRGB: a linear toe up to 0.0031308, then about
+# `x^(1/2.2)`) spends the 8 bits where the eye tells shades apart. `render(post=...)` picks the stage
+# (`volkit.post`; `Image.display`), and the radiance stays linear.
+
+# %%
+from volkit import post
+
+bright = 4.0 * full.radiance  # the dense fire above, four times brighter: highlights well above 1
+fig, axes = plt.subplots(1, 4, figsize=(15, 3.8), constrained_layout=True)
+for ax, (title, stage) in zip(axes, [("clamp (linear)", post.clamp), ("sRGB", post.srgb),
+                                     ("Reinhard, then sRGB", post.reinhard_srgb)]):
+    ax.imshow(stage(bright))
+    ax.set_title(title)
+    ax.set_axis_off()
+x = np.linspace(0.0, 4.0, 401)
+for stage, label in ((post.clamp, "clamp"), (post.srgb, "sRGB"), (post.reinhard, "Reinhard"),
+                     (post.reinhard_srgb, "Reinhard, then sRGB")):
+    axes[3].plot(x, stage(x), label=label)
+axes[3].set_xlabel("linear radiance")
+axes[3].set_ylabel("display value")
+axes[3].legend(fontsize=8)
+lesson.save(fig, "post")
+
+# %% [markdown]
+# **Look for** the hot cores: clamped or sRGB-encoded their channels saturate at 1 into flat discs, while
+# Reinhard keeps a gradient in them; and the dark background, lifted by the sRGB curve (on the right, its
+# steep start far above the linear line).
+
+# %% [markdown]
 # ## Exercises
 #
 # * **Exercise 3** (`exercises/ex03_raybox.py`): the ray-box intersection, robust to
@@ -245,3 +280,5 @@ lesson.save(fig, "early_termination")
 # * **Exercise 24** (`exercises/ex24_window_level.py`): the window/level of a CT slice,
 #   `window_level(values, window, level)`: [L - W/2, L + W/2] linearly onto black..white, the ends
 #   included, the rest clipped; show the slices above through yours.
+# * **Exercise 26** (`exercises/ex26_tone_mapping.py`): the post-processing stage, `reinhard`
+#   (with a white point) and `srgb`; `render(scene, w, h, post=post)` displays through yours.

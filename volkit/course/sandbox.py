@@ -136,6 +136,7 @@ REIMPLEMENTED = {
     "23": ("volkit._transfer2d.lookup",),
     "24": ("volkit.slices.window_level", "volkit.filters.window_level"),
     "25": ("volkit._lights.smoothstep",),
+    "26": ("volkit.post.reinhard", "volkit.post.srgb", "volkit.post.reinhard_srgb"),
 }
 
 
