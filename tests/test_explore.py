@@ -285,4 +285,5 @@ def test_a_sample_step_redraws_only_what_it_moves(explorer):
     edges = np.array([e for ax in ex.axes for e in (ax.bbox.y0, ax.bbox.y1)])
     near_spine = np.abs(y[:, None] - edges[None, :]).min(axis=1) <= 2.5  # spine width 0.8 pt plus antialiasing
     hx = ex.axes[0].transData.transform((ex.record.t[4], 0))[0]
-    assert near_spine.all() and (np.abs(cols - hx) <= 3).all(), list(zip(cols, y))[:10]
+    bad = ~(near_spine & (np.abs(cols - hx) <= 3))
+    assert near_spine.all() and (np.abs(cols - hx) <= 3).all(), list(zip(cols[bad], y[bad]))[:10]

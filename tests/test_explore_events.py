@@ -306,3 +306,33 @@ def test_explore_on_the_inline_backend_says_how_to_get_events(monkeypatch):
     monkeypatch.setattr(explore_module, "Explorer", lambda scene, w, h, **kw: (scene, w, h))
     with pytest.warns(UserWarning, match="%matplotlib widget"):
         assert explore_module.explore("blobs", 8, 8)[1:] == (8, 8)
+
+
+def test_the_slice_panel_shows_the_marched_ray(ex, blobs):
+    """Item 8's slice views: after a click the panel shows the axial slice through the middle of the ray's marched
+    part (volkit.slices.slice_plane at that node, window/level over the transfer function's domain), the marched
+    segment projected on it and the current sample, which an arrow key moves; a click on the panel shows the next
+    view (coronal). The expected values are volkit.slices' own functions on the same inputs."""
+    from volkit import slices
+
+    ex.select_pixel(24, 20)
+    panel, rec, vol = ex.slice_panel, ex.record, blobs.volume
+    mid = rec.origin + 0.5 * (rec.t_enter + rec.t_exit) * rec.direction
+    for view in ("axial", "coronal"):
+        k = slices.slice_index(vol, view, mid[slices.VIEWS[view].normal])
+        assert panel.view == view and panel.index == k
+        plane = slices.slice_plane(vol, view, k)
+        assert np.array_equal(panel.image.get_array(), slices.window_level(plane.image, 1.0, 0.5))
+        assert tuple(panel.image.get_extent()) == tuple(plane.extent)
+        where = vol.origin[slices.VIEWS[view].normal] + k * vol.spacing[slices.VIEWS[view].normal]
+        ray = slices.ray_on_slice(rec.origin, rec.direction, rec.t_enter, rec.t_exit, view, where, record=rec)
+        assert np.array_equal(np.column_stack(panel.segment.get_data()), ray.segment)
+        ex.fig.canvas.callbacks.process("key_press_event", KeyEvent("key_press_event", ex.fig.canvas, "right"))
+        assert np.array_equal(np.ravel(panel.marker.get_data()), ray.samples[ex.sample])
+        if view == "axial":  # a click on the panel: the next view
+            x, y = panel.ax.bbox.get_points().mean(axis=0)
+            ex.fig.canvas.callbacks.process("button_press_event", MouseEvent("button_press_event", ex.fig.canvas,
+                                                                             x, y, button=1))
+    panel.next_view(ex.record, ex.sample)
+    panel.next_view(ex.record, ex.sample)
+    assert panel.view == "axial"

@@ -56,6 +56,7 @@ from .._transfer import PRESETS
 from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
 from ._glyphs import GlyphText
+from ._slice_panel import SlicePanel
 from ._tf_editor import TFEditor
 
 __all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES", "LIGHTS",
@@ -81,7 +82,7 @@ LAYOUT = dict(
     hw=(0.105, 0.19, 0.10, 0.04), prev=(0.105, 0.13, 0.045, 0.04), next=(0.16, 0.13, 0.045, 0.04),
     preset=(0.215, 0.01, 0.085, 0.22), march=(0.31, 0.01, 0.085, 0.22), light=(0.405, 0.01, 0.075, 0.16),
     plan=(0.50, 0.19, 0.05, 0.04), estimate=(0.555, 0.19, 0.085, 0.04), apply=(0.645, 0.19, 0.07, 0.04),
-    tolerance=(0.80, 0.19, 0.07, 0.04), plan_text=(0.50, 0.175),
+    tolerance=(0.80, 0.19, 0.07, 0.04), plan_text=(0.50, 0.175), help=(0.50, 0.105), slice=(0.80, 0.27, 0.18, 0.18),
 )
 #: The planner's tolerance in the window until one is typed (issue 13): RMSE of linear radiance against the
 #: converged image of the same model, as :func:`volkit.plan`'s default.
@@ -91,12 +92,9 @@ ESTIMATE_SIDE = 96
 
 
 #: The controls, on screen beside the marcher buttons.
-HELP = ("click a pixel: trace its ray\n"
-        "drag on the image: orbit\n"
-        "drag the transfer function's points\n"
-        "\u2190 / \u2192 arrow keys (or < >):\n   one sample back / on\n"
-        "Home / End: first / last sample\n"
-        "samples count from 0")
+HELP = ("click a pixel: trace its ray;  drag on the image: orbit;  drag the transfer function's points\n"
+        "\u2190 / \u2192 arrow keys (or < >): one sample back / on;  Home / End: first / last sample\n"
+        "samples count from 0;  click the slice: next view")
 
 
 def _project(camera, point, width, height):
@@ -333,13 +331,16 @@ class Explorer:
         self.title = f.suptitle("", fontsize=11)
         # wrap=True: a long refusal breaks at the window's right edge instead of running off it
         self.hint = f.text(left, bottom + height + 0.005, "", fontsize=9, va="bottom", wrap=True)
-        self.help = f.text(0.80, 0.44, HELP, fontsize=8, va="top", linespacing=1.5)
+        self.help = f.text(*LAYOUT["help"], HELP, fontsize=8, va="top", linespacing=1.5)
 
         self.ax_tf = f.add_axes(LAYOUT["tf"])
         self.ax_tf.set_title("transfer function: drag the points", fontsize=8, loc="left", pad=2)
         data = self.scene.volume.data
         self.tf_editor = TFEditor(self.ax_tf, data if data.ndim == 3 else data[..., 0], self._tf_changed)
         self.tf_editor.load(self.base_transfer)
+        # the marched ray on an axial, coronal or sagittal slice (volkit.slices), window/level over the domain
+        lo, hi = self.base_transfer.domain
+        self.slice_panel = SlicePanel(f.add_axes(LAYOUT["slice"]), self.scene.volume, hi - lo, 0.5 * (lo + hi))
         self.w_step = Slider(f.add_axes(LAYOUT["slider"]), "step [voxels]", 0.1, 2.0, valinit=self.step / self.voxel,
                              valfmt="%.3f")
         self.w_step.drawon = False  # the explorer draws (a blitted preview while dragged), not the slider
@@ -430,6 +431,9 @@ class Explorer:
             return
         if event.inaxes is self.ax_img and event.xdata is not None:
             self._press = (event.x, event.y, event.xdata, event.ydata, self.camera, False)
+        elif event.inaxes is self.slice_panel.ax:
+            self.slice_panel.next_view(self.record, self.sample)
+            self._redraw()
         elif event.inaxes in self.tf_editor.artists:
             self.tf_editor.on_mouse(event)
 
@@ -995,6 +999,10 @@ class Explorer:
         fmt = lambda v: "(" + ", ".join(f"{c:.5f}" for c in v) + ")"
         self.hint.set_text(f"pixel ({x}, {y}): {len(rec)} samples" + (" (early termination)" if rec.terminated else "")
                            + f"\ntraced L = {fmt(rec.L)}   GPU pixel = {fmt(pv)}")
+        if fast:
+            self.slice_panel.mark(self.sample)
+        else:
+            self.slice_panel.show(rec, self.sample)
         if len(rec):
             i = self.sample
             p = rec.position[i]
@@ -1019,8 +1027,9 @@ class Explorer:
             self.fig.canvas.draw_idle()
 
     def _moving(self):
-        """The artists a sample step changes: each plot's highlight line, the sample's marker and its numbers."""
-        return [ax.lines[-1] for ax in self.axes] + [self.marker_sample, self.text]
+        """The artists a sample step changes: each plot's highlight line, the sample's markers (image, slice) and its
+        numbers."""
+        return [ax.lines[-1] for ax in self.axes] + [self.marker_sample, self.text, self.slice_panel.marker]
 
     def _preview_artists(self):
         """The artists a preview (a dragged control) changes: the image, its markers and the controls that can be
