@@ -274,3 +274,21 @@ def test_a_gpu_plan_of_the_dense_medium_path_traces_multiple_scattering_on_the_g
     image = p.render(DENSE, seed=5)
     assert image.info["backend"].startswith("gpu")
     assert image_error(image.radiance, dense_reference().radiance) <= tol, p.table()
+
+
+def test_a_plan_predicted_to_take_long_warns_before_it_renders_and_names_the_single_scattering_model():
+    # smoke_lit: multiple scattering adds about 0.19 to the lit marcher's image, far above a 1e-3 tolerance, so the
+    # "auto" plan path traces with hundreds of thousands of samples per pixel (predicted over an hour at 16 x 16).
+    # The warning comes before the render: turned into an error it stops volkit.render before any path is traced.
+    scene = load_scene("smoke_lit")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(UserWarning, match=r"predicted to take .* s; for less, ask for scattering='single'"):
+            volkit.render(scene, 16, 16, tolerance=1e-3)
+    plan = volkit.plan(scene, 16, 16, tolerance=1e-3, scattering="single")
+    assert plan.method != "path_trace" and plan.predicted_seconds < volkit._dispatch.LONG_PLAN_SECONDS
+
+
+def test_scattering_needs_a_tolerance():
+    with pytest.raises(VolkitError, match="needs tolerance="):
+        volkit.render(load_scene("constant"), 4, 4, scattering="single")

@@ -8,6 +8,7 @@ is imported only when a GPU render is asked for.
 from __future__ import annotations
 
 import difflib
+import warnings
 
 import volkit._oblique as _oblique
 import volkit.march as _march
@@ -23,6 +24,36 @@ __all__ = ["render", "trace", "trace_pixel", "BACKENDS", "GPU_OPTIONS"]
 BACKENDS = ("cpu", "gpu")
 #: Options only the GPU engine takes (see :func:`volkit.gpu.render`).
 GPU_OPTIONS = ("slots", "hardware_filter", "volume_format", "diagnostics", "skip_empty")
+
+
+#: A plan predicted to take longer than this many seconds warns before rendering (:func:`render` with ``tolerance``).
+LONG_PLAN_SECONDS = 120.0
+
+
+def _warn_long_plan(chosen_plan, scattering: str) -> None:
+    """Warn, before rendering, when the plan's predicted time exceeds :data:`LONG_PLAN_SECONDS`.
+
+    Parameters
+    ----------
+    chosen_plan : volkit.Plan
+        The planner's choice.
+    scattering : str
+        The ``scattering`` the plan was made with (the warning names ``"single"`` as a way out only when it
+        was not asked for).
+
+    Returns
+    -------
+    None
+    """
+    seconds = chosen_plan.predicted_seconds
+    if not (seconds > LONG_PLAN_SECONDS):
+        return
+    ways = ["a looser tolerance", "a smaller image"]
+    if chosen_plan.method == "path_trace" and scattering == "auto":
+        ways.insert(0, "scattering='single' (the lit marcher's single-scattering model)")
+    what = chosen_plan.method + (f", {chosen_plan.spp:,} samples per pixel" if chosen_plan.spp else "")
+    warnings.warn(f"render: the plan ({what}) is predicted to take {seconds:,.0f} s; for less, ask for "
+                  + " or ".join(ways), stacklevel=3)
 
 
 def render(
@@ -49,6 +80,7 @@ def render(
     tolerance: float | None = None,
     metric: str = "rmse",
     units: str = "linear",
+    scattering: str = "auto",
     **gpu_options,
 ) -> Image:
     """Render a scene with the chosen pipeline stages, on the CPU (numpy reference) or the GPU.
@@ -108,6 +140,11 @@ def render(
         ``image.info["plan"]`` holds the plan. Not together with ``step``, ``march``, ``threshold`` or ``shadow_step``.
     metric, units : str
         The planner's error: ``"rmse"`` or ``"max"``, in ``"linear"`` radiance or ``"display"`` units.
+    scattering : "auto", "single" or "multiple"
+        With ``tolerance``: the model the converged answer is of (:func:`volkit.plan`); ``"auto"`` path traces a
+        lit scene where multiple scattering adds more than half the tolerance, ``"single"`` plans the lit
+        marcher's single-scattering model. A plan predicted to take longer than :data:`LONG_PLAN_SECONDS` warns
+        before it renders, naming the cheaper choices.
     **gpu_options
         Only with ``backend="gpu"``: ``slots``, ``hardware_filter``,
         ``volume_format``, ``diagnostics``, ``skip_empty`` (see :func:`volkit.gpu.render`).
@@ -139,8 +176,11 @@ def render(
         import volkit._plan as _plan  # only now: planning renders previews
 
         chosen_plan = _plan.plan(scene, width, height, tolerance, metric=metric, units=units, backend=backend,
-                                 reconstruct=reconstruct, classify=classify)
+                                 reconstruct=reconstruct, classify=classify, scattering=scattering)
+        _warn_long_plan(chosen_plan, scattering)
         return chosen_plan.render(scene, post=post, progress=progress, seed=0 if seed is None else seed)
+    if scattering != "auto":
+        raise VolkitError(f"render: scattering={scattering!r} chooses the planner's model; it needs tolerance=")
     if isinstance(scene, Scene):
         march = resolve_march(scene, march, reconstruct, classify)
         post = scene.options.get("post") if post is None else post  # a scene file's [render] post

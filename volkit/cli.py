@@ -153,7 +153,9 @@ def cmd_render(args):
             raise VolkitError(f"--tolerance lets the planner choose the step, marcher and threshold; drop {', '.join(given)}")
         for k in ("step", "march", "threshold"):
             kw.pop(k, None)
-        kw.update(tolerance=args.tolerance, metric=args.metric, units=args.units)
+        kw.update(tolerance=args.tolerance, metric=args.metric, units=args.units, scattering=args.scattering)
+    elif args.scattering != "auto":
+        raise VolkitError("--scattering chooses the planner's model; it needs --tolerance")
     image = render(scene, w, h, backend=args.backend, progress=True if not args.quiet else False, **kw)
     if args.tolerance is not None:
         print(image.info["plan"].table())
@@ -300,6 +302,9 @@ def build_parser():
                    help="plan the cheapest render whose error stays under this (prints the planner's table)")
     p.add_argument("--metric", default="rmse", choices=("rmse", "max"), help="the planner's error measure")
     p.add_argument("--units", default="linear", choices=("linear", "display"), help="the planner's error units")
+    p.add_argument("--scattering", default="auto", choices=("auto", "single", "multiple"),
+                   help="the planner's model of a lit scene: auto path traces where multiple scattering exceeds "
+                        "half the tolerance; single plans the lit marcher's single scattering")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("trace", help="per-sample record of one pixel's ray: figure + CSV + JSON",
