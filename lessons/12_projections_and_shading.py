@@ -217,6 +217,10 @@ for name, (seconds, _) in timed.items():
 # %% [markdown]
 # **Look for** what gradient shading adds to plain emission-absorption at a fraction of the shadow rays' time
 # (in each title), and what only the shadow rays show: shadows.
+#
+# **Exercise 27** (`exercises/ex27_gradient_shading.py`): write `blinn_phong(Lv, normals, to_eye, points,
+# lights, ...)`, the formula above summed over the scene's lights (ambient ones add to `k_a`, none at all
+# gives a headlight); the given `YourPhong` shades with it: `volkit.render(scene, w, h, shading=YourPhong())`.
 
 # %% [markdown]
 # ## A cut-away
