@@ -321,7 +321,11 @@ else:
 # ## Try it
 #
 # * `volkit explore blobs`: click a pixel, step through its samples with the
-#   arrow keys, change the step, the filter and the classification.
+#   arrow keys, change the step, the filter, the classification, the marcher and the
+#   light; drag on the image to orbit, drag the transfer function's points over the
+#   histogram, press `plan` for the planner's choice and the image's estimated error.
+#   In this notebook: `%matplotlib widget`, then
+#   `from volkit.gpu.explore import explore; ex = explore("blobs", 256, 256)`.
 # * Write your own composite slot (the exercise): `gpu.render(scene, 256, 256,
 #   slots={"composite": open("my_composite.glsl").read()})`, and compare with the
 #   shipped one. A compiler error names the slot and the line.
