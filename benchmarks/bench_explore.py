@@ -7,7 +7,9 @@ process, so it counts the GPU render too) and the wall time of each interaction,
 * ``sample step``: one right-arrow key press (the highlight moves, blitted);
 * ``slider motion``: one mouse motion while the step slider is dragged (a preview render, blitted);
 * ``slider release``: the mouse release that ends the drag (the full-size render and the full drawing);
-* ``control change``: a radio button (the reconstruction filter): a full-size render and drawing.
+* ``control change``: a radio button (the reconstruction filter): a full-size render and drawing;
+* ``orbit motion`` and ``tf point motion``: one mouse motion while the image or a transfer-function point is
+  dragged (previews, as the slider's), where the explorer has them.
 
 Run it on two trees to compare them side by side (``PYTHONPATH=TREE python benchmarks/bench_explore.py``):
 it uses only events, so it measures any version of the explorer the same way.
@@ -30,11 +32,13 @@ def _timed(fn):
     return time.process_time() - c, time.perf_counter() - w
 
 
-def _mouse(ex, name, ax, fx, fy, button=1):
+def _mouse(ex, name, ax, fx, fy, button=1, data=True):
+    """A mouse event at data coordinates of ``ax`` (axes fractions with ``data=False``; a slider's data are its
+    values)."""
     from matplotlib.backend_bases import MouseEvent
 
-    x0, y0, x1, y1 = ax.bbox.extents
-    event = MouseEvent(name, ex.fig.canvas, x0 + fx * (x1 - x0), y0 + fy * (y1 - y0), button=button)
+    x, y = (ax.transData if data else ax.transAxes).transform((fx, fy))
+    event = MouseEvent(name, ex.fig.canvas, x, y, button=button)
     ex.fig.canvas.callbacks.process(name, event)
 
 
@@ -66,24 +70,38 @@ def run(scene="blobs", size=384, repeats=5):
     ex.select_pixel(size // 2, size // 2)
     ex.fig.canvas.draw()
     canvas = ex.fig.canvas
-    times = {k: [] for k in ("sample step", "slider motion", "slider release", "control change")}
+    times = {k: [] for k in ("sample step", "slider motion", "slider release", "control change", "orbit motion",
+                             "tf point motion")}
     key = lambda: canvas.callbacks.process("key_press_event", KeyEvent("key_press_event", canvas, "right"))
     for r in range(repeats + 1):  # the first round warms shaders and caches: dropped
         got = {"sample step": [_timed(key) for _ in range(4)][1:]}  # the first step after a drawing captures
         slider = ex.w_step.ax
-        _mouse(ex, "button_press_event", slider, 0.30, 0.5)
-        got["slider motion"] = [_timed(lambda f=f: _mouse(ex, "motion_notify_event", slider, f, 0.5))
+        _mouse(ex, "button_press_event", slider, 0.30, 0.5, data=False)
+        got["slider motion"] = [_timed(lambda f=f: _mouse(ex, "motion_notify_event", slider, f, 0.5, data=False))
                                 for f in (0.32, 0.34, 0.36, 0.38)]
-        got["slider release"] = [_timed(lambda: _mouse(ex, "button_release_event", slider, 0.38, 0.5))]
+        got["slider release"] = [_timed(lambda: _mouse(ex, "button_release_event", slider, 0.38, 0.5, data=False))]
         labels = [t.get_text() for t in ex.w_filter.labels]
         target = labels.index("catmull_rom" if ex.reconstruct == "trilinear" else "trilinear")
         got["control change"] = [_timed(lambda: ex.w_filter.set_active(target))]
+        if hasattr(ex, "orbit"):
+            img = ex.ax_img
+            _mouse(ex, "button_press_event", img, 0.5, 0.5, data=False)
+            got["orbit motion"] = [_timed(lambda f=f: _mouse(ex, "motion_notify_event", img, f, 0.5, data=False))
+                                   for f in (0.55, 0.6, 0.65, 0.7)]
+            _mouse(ex, "button_release_event", img, 0.7, 0.5, data=False)
+            ed = ex.tf_editor
+            i = len(ed.values) - 1
+            _mouse(ex, "button_press_event", ed.ax, ed.values[i], ed.sigma_t[i])
+            top = ed.sigma_t[i]
+            got["tf point motion"] = [_timed(lambda f=f: _mouse(ex, "motion_notify_event", ed.ax, ed.values[i], f * top))
+                                      for f in (0.9, 0.8, 0.7, 0.6)]
+            _mouse(ex, "button_release_event", ed.ax, ed.values[i], 0.6 * top)
         if r:
             for k, v in got.items():
                 times[k].extend(v)
     ex.close()
     return {k: {"cpu_ms": 1e3 * statistics.median(c for c, _ in v), "wall_ms": 1e3 * statistics.median(w for _, w in v),
-                "n": len(v)} for k, v in times.items()}
+                "n": len(v)} for k, v in times.items() if v}
 
 
 def main(argv=None):

@@ -85,6 +85,14 @@ def test_step_control_walks_the_march(explorer):
 def test_controls_rerender_and_retrace(explorer):
     ex = explorer
     click(ex, 24, 20)
+    ex.autodraw = False  # the state and the images are checked, not the drawing (a full one costs ~1 s of Agg text)
+    try:
+        _check_controls(ex)
+    finally:
+        ex.autodraw = True
+
+
+def _check_controls(ex):
     before = ex.renders
     n_before = len(ex.record)
     ex.w_step.set_val(1.0)  # one voxel: about half the samples
@@ -196,6 +204,7 @@ def test_marcher_control_switches_render_and_trace_together(gpu_context):
     from volkit.gpu.explore import Explorer
 
     ex = Explorer(volkit.load_scene("blobs"), W, H, seed=3)
+    ex.autodraw = False  # the renders and traces are checked, not the drawing
     try:
         ex.select_pixel(24, 20)
         uniform_dt = np.ptp(ex.record.dt[1:-1])
