@@ -81,7 +81,7 @@ class TFEditor:
 
     @property
     def artists(self):
-        """The axes a move redraws (both: the twin holds the colour)."""
+        """The editor's axes (both: the twin holds the colour); a move changes only :attr:`lines` in them."""
         return [self.ax, self.ax2]
 
     def load(self, tf: TransferFunction):
@@ -102,7 +102,8 @@ class TFEditor:
         top_s = 2.0 * max(float(self.sigma_t.max()), 1e-3)
         top_e = 2.0 * max(float(self.emission.max()), 1e-3)
         height = np.log1p(counts) / max(np.log1p(counts.max()), 1.0) * 0.9 * top_s
-        self._hist = ax.bar(edges[:-1], height, width=np.diff(edges), align="edge", color="0.85", zorder=0)
+        # one filled step patch (not 64 bars: a drag redraws this axes at every motion)
+        self._hist = ax.stairs(height, edges, fill=True, color="0.85", zorder=0)
         ax.set_xlim(lo, hi)
         ax.set_ylim(0.0, top_s)
         self.ax2.set_ylim(0.0, top_e)

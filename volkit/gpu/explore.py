@@ -1032,9 +1032,11 @@ class Explorer:
         return [ax.lines[-1] for ax in self.axes] + [self.marker_sample, self.text, self.slice_panel.marker]
 
     def _preview_artists(self):
-        """The artists a preview (a dragged control) changes: the image, its markers and the controls that can be
-        dragged (the title and the plots follow at the full-size render)."""
-        return [self.im, self.marker_pixel, self.marker_sample, self.w_step.ax] + self.tf_editor.artists
+        """The artists a preview changes: the image, its markers and the control being dragged (the slider, the
+        transfer-function editor; none for an orbit). The title and the plots follow at the full-size render."""
+        dragged = ([self.w_step.ax] if self.w_step.drag_active else []) + (
+            list(self.tf_editor.lines) if self.tf_editor.drag is not None else [])  # the curves (not their axes)
+        return [self.im, self.marker_pixel, self.marker_sample] + dragged
 
     def _on_draw(self, event):
         if not self._capturing:
