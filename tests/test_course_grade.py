@@ -504,3 +504,18 @@ def test_use_and_near_copies_of_the_reference_are_flagged_for_review():
     assert similarity(renamed, body) == 1.0
     notes = reference_notes(stub, copy, ["trilinear"])
     assert any("near-copy of the library's volkit.reconstruct.trilinear" in n for n in notes), notes
+
+
+def test_the_grader_reads_every_stubs_title_and_functions():
+    """The title and the functions the grader reads from each generated stub are the solution's (a title with
+    parentheses, like exercise 23's, was cut: the grader then listed no function to check)."""
+    from volkit.course import generate as gen
+    from volkit.course.grade import _stub_info
+
+    info = _stub_info(ROOT / "exercises")
+    for path in gen.exercise_files(SOLUTIONS):
+        ex = gen.parse(path)
+        if ex.lang != "py":
+            continue
+        name, title, funcs, _ = info[ex.number]
+        assert (title, funcs) == (ex.title, ex.functions), f"{path.name}: the grader read {title!r}, {funcs}"

@@ -52,7 +52,7 @@ from .impl import repo_root
 __all__ = ["grade", "GradeReport", "ExerciseResult", "TestResult", "discover"]
 
 _TEST = re.compile(r"^test_ex(\d\d)_([a-z0-9_]+?)(_hidden)?\.py$")
-_STUB = re.compile(r"Exercise (\d\d) \(([^)]*)\): (\w+)\(\) is not implemented")
+_STUB = re.compile(r"Exercise (\d\d) \((.*?)\): (\w+)\(\) is not implemented")  # the title may hold ( )
 
 
 @dataclass
