@@ -296,3 +296,16 @@ def test_a_sample_step_redraws_only_what_it_moves(explorer):
     hx = ex.axes[0].transData.transform((ex.record.t[4], 0))[0]
     bad = ~(near_spine & (np.abs(cols - hx) <= 3))
     assert near_spine.all() and (np.abs(cols - hx) <= 3).all(), list(zip(cols[bad], y[bad]))[:10]
+
+
+def test_an_rgb_extinction_scene_is_refused_by_name_not_by_a_traceback():
+    # The explorer's transfer-function editor, trace panel and T readout carry one transmittance; a scene whose
+    # sigma_t is per RGB channel failed with numpy's "shape mismatch" from matplotlib's line drawing.
+    import dataclasses
+
+    from volkit.gpu.explore import Explorer
+
+    tf = volkit.TransferFunction.from_points([0, 1], sigma_t=[[0, 0, 0], [2, 5, 9]], emission=[[0, 0, 0], [1, 1, 1]])
+    scene = dataclasses.replace(volkit.load_scene("blobs"), transfer=tf)
+    with pytest.raises(volkit.VolkitError, match=r"RGB.*volkit trace"):
+        Explorer(scene, 16, 16)

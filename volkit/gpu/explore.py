@@ -267,6 +267,10 @@ class Explorer:
         if getattr(scene.transfer, "gradient_range", None) is not None:  # its presets and editor are 1D
             raise VolkitError("the explorer edits 1D transfer functions; a 2D one (value x gradient magnitude) renders with "
                               "volkit.render(scene, classify='post2d') or `volkit render` (lesson 04 draws its widgets)")
+        if getattr(scene.transfer, "rgb_extinction", False):  # the editor, trace panel and T readout are scalar
+            raise VolkitError("the explorer edits and plots one extinction; this scene's sigma_t is per RGB channel: "
+                              "render it with volkit.render or `volkit render`, and follow a ray per channel with "
+                              "volkit.trace or `volkit trace` (its figure draws sigma_t and T per channel)")
         if reconstruct not in FILTERS:
             raise VolkitError(registry.unknown("reconstruct", reconstruct, FILTERS))
         if classify not in CLASSIFIERS:
