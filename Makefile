@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 JOBS ?= 2
 
-.PHONY: demo test install install-test lessons site exercises bench bench-gpu bench-batch bench-path bench-plan stability clean
+.PHONY: demo test install install-test lessons site exercises bench bench-gpu bench-batch bench-path bench-plan bench-mitsuba stability clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -55,6 +55,9 @@ bench-path: $(VENV)/.installed-test
 
 bench-plan: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/bench_plan.py --out $(OUT)/bench
+
+bench-mitsuba: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/bench_mitsuba.py --out $(OUT)/bench $(MITSUBA_FLAGS)
 
 stability: $(VENV)/.installed
 	$(BIN)/volkit stability --out $(OUT)/stability
