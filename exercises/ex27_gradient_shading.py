@@ -64,16 +64,15 @@ def blinn_phong(Lv, normals, to_eye, points, lights, ambient=0.3, diffuse=0.7, s
 
 
 class YourPhongField(PhongField):
-    """The shaded field of :class:`YourPhong` (given code): the library's normals, your :func:`blinn_phong`."""
+    """The shaded field of :class:`YourPhong` (given code): the library's normals, your :func:`blinn_phong`.
 
-    def __call__(self, points, directions):
-        value, sigma_t, Lv = self.base(points)
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        v = -np.asarray(directions, dtype=np.float64).reshape(-1, 3)
-        n, defined = self.normals(points, -v)
+    :class:`volkit.shade.PhongField` finds the normals and keeps ``Lv`` where there is none; it shades the
+    other samples with its method ``shade_samples``, replaced here by yours.
+    """
+
+    def shade_samples(self, Lv, normals, to_eye, points):
         k = self.phong
-        shaded = blinn_phong(Lv, n, v, points, self.lights, k.ambient, k.diffuse, k.specular, k.shininess)
-        return value, sigma_t, np.where(defined[:, None], shaded, Lv)
+        return blinn_phong(Lv, normals, to_eye, points, self.lights, k.ambient, k.diffuse, k.specular, k.shininess)
 
 
 class YourPhong(Phong):

@@ -82,6 +82,33 @@ def test_where_the_gradient_vanishes_the_sample_is_left_unshaded():
     assert np.array_equal(plain.radiance, shaded.radiance) and shaded.info["shading"] == "phong"
 
 
+def test_the_shading_formula_is_a_hook_a_subclass_replaces():
+    """PhongField's call shades through ``shade_samples`` (the method exercise 27's field overrides): a subclass
+    returning a marker gets it exactly where the normal is defined (the sphere's inner points) and the unshaded
+    ``Lv`` where it is not (a constant volume), with the normals, ``v = -d`` and the points handed over."""
+    vol, tf = _sphere_field(), _tf()
+    seen = {}
+
+    class Marked(S.PhongField):
+        def shade_samples(self, Lv, normals, to_eye, points):
+            seen.update(n=normals, v=to_eye, x=points)
+            return np.full_like(Lv, 7.0)
+
+    base = lambda p: volkit.classify.post(vol, tf, p, volkit.reconstruct.trilinear)
+    f = S.Phong()(base, volkit.Scene(vol, tf, volkit.Camera()), volkit.reconstruct.trilinear)
+    x = np.array([[0.3, 0.2, -0.1], [-0.4, 0.1, 0.5]])
+    d = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    marked = Marked(f.base, f.volume, f.reconstruct, f.lights, f.phong, f.floor)
+    assert np.array_equal(marked(x, d)[2], np.full((2, 3), 7.0))
+    assert np.array_equal(seen["v"], -d) and np.array_equal(seen["x"], x)
+    assert np.array_equal(seen["n"], f.normals(x, d)[0])
+    flat = constant(shape=(6, 6, 6), value=1.3)
+    g = S.Phong()(lambda p: volkit.classify.post(flat, tf, p, volkit.reconstruct.trilinear),
+                  volkit.Scene(flat, tf, volkit.Camera()), volkit.reconstruct.trilinear)
+    flat_marked = Marked(g.base, g.volume, g.reconstruct, g.lights, g.phong, g.floor)
+    assert np.array_equal(flat_marked(x, d)[2], g.base(x)[2])
+
+
 @pytest.mark.parametrize("march", ["front_to_back", "trapezoid", "left_riemann"])
 def test_a_linear_field_shades_every_sample_alike(march):
     """f = g . x has the one normal n = -g / |g| (faced to the viewer); with a directional light and an

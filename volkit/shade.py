@@ -154,12 +154,26 @@ class PhongField:
         n = np.where((np.sum(n * directions, axis=-1) > 0)[:, None], -n, n)  # face the viewer: n . v >= 0, v = -d
         return np.where(defined[:, None], n, 0.0), defined
 
-    def __call__(self, points, directions):
-        """Shaded ``(value, sigma_t, Lv')`` at ``points`` seen along unit ``directions`` (both ``(M, 3)``)."""
-        value, sigma_t, Lv = self.base(points)
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        v = -np.asarray(directions, dtype=np.float64).reshape(-1, 3)
-        n, defined = self.normals(points, -v)
+    def shade_samples(self, Lv, normals, to_eye, points):
+        """The Blinn-Phong formula (module notes) at samples with a defined normal: the hook a subclass replaces.
+
+        Parameters
+        ----------
+        Lv : (M, 3) ndarray
+            The samples' unshaded volume radiance.
+        normals : (M, 3) ndarray
+            Unit normals facing the viewer (``n . v >= 0``).
+        to_eye : (M, 3) ndarray
+            Unit directions ``v`` towards the eye.
+        points : (M, 3) ndarray
+            The samples' positions (where the lights' ``incident`` is evaluated).
+
+        Returns
+        -------
+        (M, 3) ndarray
+            The shaded radiance ``Lv'`` (with this field's lights and coefficients).
+        """
+        n, v = normals, to_eye
         k = self.phong
         ambient = sum((l.radiance for l in self.lights if isinstance(l, AmbientLight)), np.zeros(3))
         diffuse = np.zeros((len(points), 3))
@@ -170,8 +184,15 @@ class PhongField:
             h = h / np.maximum(np.linalg.norm(h, axis=-1), 1e-300)[:, None]
             diffuse += np.maximum(np.sum(n * l_dir, axis=-1), 0.0)[:, None] * E
             specular += (np.maximum(np.sum(n * h, axis=-1), 0.0) ** k.shininess)[:, None] * E
-        shaded = Lv * (k.ambient + ambient + k.diffuse * diffuse) + k.specular * specular
-        return value, sigma_t, np.where(defined[:, None], shaded, Lv)
+        return Lv * (k.ambient + ambient + k.diffuse * diffuse) + k.specular * specular
+
+    def __call__(self, points, directions):
+        """Shaded ``(value, sigma_t, Lv')`` at ``points`` seen along unit ``directions`` (both ``(M, 3)``)."""
+        value, sigma_t, Lv = self.base(points)
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        v = -np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+        n, defined = self.normals(points, -v)
+        return value, sigma_t, np.where(defined[:, None], self.shade_samples(Lv, n, v, points), Lv)
 
 
 def shade(shading, field, scene, reconstruct):

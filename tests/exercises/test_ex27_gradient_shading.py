@@ -64,14 +64,11 @@ def test_in_the_renderer(load_impl):
     render(shading=Phong(...)) with the same coefficients."""
     mod = load_impl(EX)
 
-    class Field(PhongField):  # the exercise's YourPhongField, calling your blinn_phong
-        def __call__(self, points, directions):
-            value, sigma_t, Lv = self.base(points)
-            points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-            n, defined = self.normals(points, directions)
+    class Field(PhongField):  # the exercise's YourPhongField: PhongField shading with your blinn_phong
+        def shade_samples(self, Lv, normals, to_eye, points):
             k = self.phong
-            shaded = mod.blinn_phong(Lv, n, -directions, points, self.lights, k.ambient, k.diffuse, k.specular, k.shininess)
-            return value, sigma_t, np.where(defined[:, None], shaded, Lv)
+            return mod.blinn_phong(Lv, normals, to_eye, points, self.lights, k.ambient, k.diffuse, k.specular,
+                                   k.shininess)
 
     class Yours(Phong):
         def __call__(self, field, scene, reconstruct):
