@@ -103,6 +103,25 @@ def test_window_level_closed_form():
         slices.preset_window("spine")
 
 
+def test_the_array_and_the_volume_window_are_one_formula():
+    """slices.window_level (arrays) and filters.window_level (volumes, counting what it clips) clip the one
+    formula, filters.window_fraction: on the same data, windows that are not dyadic, the ends included, the
+    displays agree bit for bit and the counts are the values beyond the ends (the map is increasing; the low end
+    ``level - window/2`` is the formula's own subtrahend, so it maps to 0 exactly, the high end to 1 only to
+    rounding)."""
+    from volkit import filters
+
+    rng = np.random.default_rng(11)
+    for window, level in ((0.37, 0.11), (1500.0, -600.0), (3e-4, 7.0)):
+        data = level + window * rng.uniform(-1.0, 2.0, (5, 4, 3))
+        data.flat[:2] = level - window / 2, level + window / 2
+        vol, rep = filters.window_level(Volume(data), window, level, return_report=True)
+        assert np.array_equal(vol.data, slices.window_level(data, window, level))
+        x = filters.window_fraction(data, window, level)
+        assert np.array_equal(vol.data, np.clip(x, 0, 1)) and x.flat[0] == 0
+        assert (rep.details["below"], rep.details["above"]) == (np.sum(x < 0), np.sum(x > 1))
+
+
 def test_a_ray_along_an_axis_is_a_point_on_the_perpendicular_slice_and_a_line_on_the_others():
     o, d = (1.5, 2.0, -10.0), (0.0, 0.0, 1.0)  # along z, entering at t = 10 (z = 0), leaving at t = 14 (z = 4)
     axial = slices.ray_on_slice(o, d, 10.0, 14.0, "axial", 2.0)

@@ -30,7 +30,7 @@ from .acquire.ct import WINDOWS
 from .reconstruct import get_filter
 
 __all__ = ["Report", "clean_nonfinite", "gaussian", "median", "bilateral", "window_level", "normalize",
-           "resample", "crop", "WINDOWS"]
+           "resample", "crop", "WINDOWS", "window_fraction"]
 
 
 @dataclasses.dataclass
@@ -216,6 +216,30 @@ def bilateral(volume: Volume, sigma_spatial=1.0, sigma_range=0.1):
     return volume.with_data(num / den, name=f"bilateral({volume.name})")
 
 
+def window_fraction(values, window: float, level: float):
+    """The radiology window's formula, unclipped: ``(values - (level - window/2)) / window``.
+
+    0 at the window's low end ``level - window/2``, 1 at its high end, below 0 and above 1 outside: the one
+    formula of :func:`window_level` (volumes, which also counts the clipped samples) and
+    :func:`volkit.slices.window_level` (arrays), which clip it to [0, 1] after checking their arguments.
+
+    Parameters
+    ----------
+    values : ndarray
+        Data values.
+    window : float
+        The window's width, > 0 (not checked here).
+    level : float
+        Its centre.
+
+    Returns
+    -------
+    ndarray
+        The position of each value in the window, in units of its width.
+    """
+    return (values - (level - window / 2)) / window
+
+
 def window_level(volume: Volume, window=None, level=None, preset=None, return_report=False):
     """Map ``[level - window/2, level + window/2]`` linearly to ``[0, 1]``, clipping outside.
 
@@ -240,8 +264,7 @@ def window_level(volume: Volume, window=None, level=None, preset=None, return_re
     if window is None or level is None:
         raise VolkitError("window_level needs window and level (data units, HU for CT) or preset=...")
     window = check_positive(window, "window", "the width of the displayed value range")
-    lo = float(level) - window / 2
-    x = (volume.data - lo) / window
+    x = window_fraction(volume.data, window, float(level))
     below, above = int(np.count_nonzero(x < 0)), int(np.count_nonzero(x > 1))
     res = volume.with_data(np.clip(x, 0.0, 1.0), name=f"window({volume.name}, W{window:g} L{float(level):g})")
     rep = Report("window_level", below + above, x.size, {"below": below, "above": above, "window": window, "level": float(level)})

@@ -78,6 +78,7 @@ from ._errors import VolkitError
 from ._scene import RayRecord, Scene
 from ._volume import Volume
 from .acquire.ct import MU_WATER, WINDOWS
+from .filters import window_fraction
 from .reconstruct import get_filter
 
 __all__ = ["View", "VIEWS", "Slice", "RayOnSlice", "slice_plane", "window_level", "preset_window", "ray_on_slice",
@@ -352,7 +353,7 @@ def window_level(values, window, level) -> np.ndarray:
         raise VolkitError(f"window_level: level must be a finite number (data units), got {level!r}")
     if not np.all(np.isfinite(x)):
         raise VolkitError("window_level: values contain NaN or inf; clean the data first (volkit.filters)")
-    return np.clip((x - (c - 0.5 * w)) / w, 0.0, 1.0)
+    return np.clip(window_fraction(x, w, c), 0.0, 1.0)
 
 
 def preset_window(name: str, units: str = "hu", mu_water: float = MU_WATER) -> tuple[float, float]:

@@ -134,7 +134,7 @@ REIMPLEMENTED = {
     "21": ("volkit.preintegrate.segment",),
     "22": ("volkit.surface.shade",),
     "23": ("volkit._transfer2d.lookup",),
-    "24": ("volkit.slices.window_level", "volkit.filters.window_level"),
+    "24": ("volkit.slices.window_level", "volkit.filters.window_level", "volkit.filters.window_fraction"),
     "25": ("volkit._lights.smoothstep",),
     "26": ("volkit.post.reinhard", "volkit.post.srgb", "volkit.post.reinhard_srgb"),
 }
