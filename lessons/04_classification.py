@@ -441,9 +441,9 @@ lesson.save(fig, "multi_volume")
 # channel (`front_to_back`, `left_riemann`, `trapezoid` and `closed_form`, on
 # the CPU and the GPU), `Image.transmittance` holds the three, and early
 # termination waits until every channel is below the threshold. The stages
-# that carry one transmittance (shadow rays of lights and surfaces, the
-# projections, pre-classification, the path tracer) refuse it by name
-# rather than average the channels.
+# that carry one transmittance (surfaces and their shadow rays, gradient
+# shading, the projections, pre-classification, the path tracer) refuse it by
+# name rather than average the channels.
 
 # %%
 tea = gaussian_blobs(shape=(24, 24, 24), sigmas=(0.35,))
@@ -468,6 +468,34 @@ lesson.save(fig, "tinted_medium")
 # %% [markdown]
 # **Look for** the white background turned orange behind the tinted medium and grey behind the grey one,
 # and the three transmittances apart wherever the medium is: red passes most, blue least.
+
+# %% [markdown]
+# Under a light the tint acts twice more. Each shadow ray has three
+# transmittances to the light, T_light,c, so the light scattered towards the
+# eye, albedo * phase * E_c * T_light,c, is coloured on its way in, and the
+# camera ray's T_c colours it again on its way out (`volkit.light`; the GPU
+# does the same in `lights.glsl`). And where the medium is thin, the channel
+# it stops most is the one it scatters most (a sample scatters
+# sigma_c * albedo of the light it receives).
+
+# %%
+lit_size = lesson.size(96, 24)
+sun = (volkit.light.DirectionalLight(tuple(cam.right), (10.0, 10.0, 10.0)),)  # white light, left to right on screen
+fig, axes = plt.subplots(1, 2, figsize=(8.6, 4.2))
+for ax, (title, sigma) in zip(axes, [("grey: sigma_t = 2.4", [0, 2.4]),
+                                     ("tinted: sigma_t = (0.8, 2.4, 5.0)", [[0, 0, 0], [0.8, 2.4, 5.0]])]):
+    lit_tf = TransferFunction.from_points([0, 1], sigma, dark, albedo=[[0.9] * 3] * 2)  # a white albedo
+    img = volkit.render(volkit.Scene(tea, lit_tf, cam, lights=sun), lit_size, lit_size, step=0.08, shadow_step=0.08,
+                        progress=False)
+    ax.imshow(img.display)
+    ax.set_title(title + ", lit from the left", fontsize=10)
+    ax.set_axis_off()
+lesson.save(fig, "tinted_medium_lit")
+
+# %% [markdown]
+# **Look for** the grey medium bright on its lit left side and dim on its right; the tinted one blue at its thin lit
+# rim (blue scatters most) and orange deeper in, where only red light is left after the way in and out: the blue
+# sky and the red low sun of the same air.
 
 # %% [markdown]
 # ## Exercise

@@ -412,8 +412,10 @@ def check_rgb_extinction(scene, march, classify, shading=None) -> None:
     """Refuse, by name, what cannot carry an RGB extinction (one transmittance per channel); both engines call it.
 
     The marchers of :data:`volkit.march.RGB_MARCHERS` under ``classify="post"`` (or a classifier function) carry
-    it; the other classifications (pre-classification, pre-integration, labels, 2D), lit media (scalar shadow
-    rays), gradient shading and surfaces (their shadow rays) are refused, never averaged.
+    it, unlit or lit (single scattering, :class:`volkit.light.LitField`: each light's shadow ray has one
+    transmittance per channel, for every light source and phase function); the other classifications
+    (pre-classification, pre-integration, labels, 2D), gradient shading and surfaces (their shadow rays and
+    BRDFs see one transmittance) are refused, never averaged.
 
     Parameters
     ----------
@@ -437,9 +439,6 @@ def check_rgb_extinction(scene, march, classify, shading=None) -> None:
     elif march not in carriers:
         reason = (f"march={march!r} carries one transmittance per ray: use march= one of "
                   f"{', '.join(repr(m) for m in carriers)}, or a scalar sigma_t")
-    elif scene.lit:
-        reason = ("a lit medium (lights and an albedo) marches shadow rays with one transmittance: render it unlit "
-                  "(no albedo) or give it a scalar sigma_t")
     elif shading is not None:
         reason = "gradient shading (shading=) is not carried with it: render without shading= or give it a scalar sigma_t"
     elif scene.surfaces:

@@ -37,6 +37,13 @@ with ``field(points) -> (value, sigma_t, emission)`` the classified volume,
 to the light (``inf`` for a directional light) and ``T`` of shape ``(M,)``.
 :func:`shadow_transmittance` is the reference; pass your own to
 :func:`volkit.render` as ``shadow=...``.
+
+A coloured medium (one extinction per RGB channel, ``sigma_t`` of shape
+``(M, 3)``, :attr:`volkit.TransferFunction.rgb_extinction`) is lit per
+channel: each shadow ray has three transmittances ``T_c = exp(-int sigma_c)``
+(``T`` of shape ``(M, 3)``, early termination once every channel is below the
+threshold), and ``Lv_c = Le_c + albedo_c (L_ambient,c + sum phase E_c T_c)``,
+composited with the camera ray's ``T_c`` (:mod:`volkit.march`).
 """
 
 from __future__ import annotations
@@ -163,7 +170,7 @@ def shadow_transmittance(field, points, to_light, distance, lower, upper, step, 
 
     Returns
     -------
-    (M,) transmittance towards each light
+    (M,) transmittance towards each light, or (M, 3) per channel for a field with an RGB extinction
     """
     points = np.asarray(points, dtype=np.float64)
     te, tx = _march.intersect_box(points, to_light, lower, upper)
@@ -186,7 +193,9 @@ class LitField:
     True, so the reference marchers pass each sample's ray direction (the phase
     function depends on it); ``base`` is the unlit field (for stages that need
     only values, e.g. isosurfaces). Only samples with a non-zero albedo and
-    extinction get shadow rays.
+    extinction (in any channel) get shadow rays; over a base with an RGB
+    extinction (``base.rgb_extinction``) the shadow rays have one
+    transmittance per channel (module notes).
 
     GPU twin: ``glsl/lights.glsl`` (``VOLKIT_LIGHTS``).
 
@@ -223,7 +232,8 @@ class LitField:
         """Lit ``(value, sigma_t, Lv)`` at ``points`` seen along ``directions`` (both ``(M, 3)``)."""
         value, sigma_t, emission = self.base(points)
         albedo = self.transfer.albedo(value)
-        scatters = (albedo.max(axis=-1) > 0) & (sigma_t > 0)
+        extinct = sigma_t.max(axis=-1) if np.ndim(sigma_t) == 2 else sigma_t  # RGB: any channel scatters
+        scatters = (albedo.max(axis=-1) > 0) & (extinct > 0)
         radiance = emission.copy()
         if not scatters.any():
             return value, sigma_t, radiance
@@ -253,12 +263,32 @@ class LitField:
             to_light, dist, E = light.incident(p)
             if self.clip:  # the removed medium casts no shadow (volkit.clip)
                 dist = np.minimum(dist, _clip.exit_distance(p, to_light, self.clip))
-            T = self.shadow(self.base, p, to_light, dist, self.lower, self.upper, self.shadow_step, self.threshold)
+            T = self._shadow_t(p, to_light, dist)
             if self.occluders:
-                T = T * _visibility(self.occluders, p, to_light, dist)
+                T = T * _visibility(self.occluders, p, to_light, dist)[:, None]
             cos = np.sum(to_light * w_o, axis=-1)  # light travels along -to_light, reaches the eye along -w_o
-            inscatter += (self.phase(cos) * T)[:, None] * E
+            inscatter += (self.phase(cos)[:, None] * T) * E
         return inscatter
+
+    def _shadow_t(self, p, to_light, dist):
+        """The shadow rays' transmittance as ``(M, 1)``, or ``(M, 3)`` per channel for an RGB extinction."""
+        T = np.asarray(self.shadow(self.base, p, to_light, dist, self.lower, self.upper, self.shadow_step,
+                                   self.threshold))
+        m = len(p)
+        if T.shape == (m,) and not self.rgb_extinction:
+            return T[:, None]
+        if T.shape == (m, 3):  # (a field with an RGB extinction that did not say so gets one too)
+            return T
+        name = getattr(self.shadow, "__name__", type(self.shadow).__name__)
+        want = f"({m}, 3), one per RGB channel of its extinction" if self.rgb_extinction else f"({m},)"
+        raise VolkitError(f"shadow={name!r} returned transmittances of shape {T.shape}; the shadow stage must return "
+                          f"shape {want} (volkit.light.shadow_transmittance marches the field per channel)")
+        return T
+
+    @property
+    def rgb_extinction(self) -> bool:
+        """Whether the medium has one extinction per RGB channel (then each light's shadow ray has three T)."""
+        return bool(getattr(self.base, "rgb_extinction", False))
 
     @property
     def ambient(self) -> np.ndarray:

@@ -8,7 +8,11 @@
 // Lv(x, w) = Le + albedo * (ambient + sum_lights phase(cos) E T_shadow), only
 // where albedo and sigma_t are > 0. Shadow rays march from the sample to the
 // box exit (or the light) with the camera rays' midpoint scheme and the same
-// early termination; a homogeneous volume uses the closed form.
+// early termination; a homogeneous volume uses the closed form. With
+// VOLKIT_RGB_EXTINCTION (extinction_rgb.glsl) sigma_t and T_shadow are vec3
+// (SPECTRUM): three transmittances to each light, the shadow ray stopping when
+// the largest is below the threshold (the surfaces' and an isosurface's
+// shading, which take one, are refused with it).
 #if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES) || defined(VOLKIT_PHONG)
 #ifndef VOLKIT_LIGHT_SOURCES
 #define VOLKIT_LIGHT_SOURCES 1
@@ -58,23 +62,29 @@ float phase_hg(float c) {
     return (1.0 - g * g) / (12.566370614359172 * pow(1.0 + g * g - 2.0 * g * c, 1.5));
 }
 
-float sigma_at(vec3 p) {
+// The extinction at world point p: SPECTRUM, per channel with VOLKIT_RGB_EXTINCTION (extinction_rgb.glsl).
+SPECTRUM sigma_at(vec3 p) {
     float value, sigma_t;
     vec3 Lv;
     classify((p - u_origin) * u_inv_spacing, value, sigma_t, Lv);
+#ifdef VOLKIT_RGB_EXTINCTION
+    return extinction_rgb(value);
+#else
     return sigma_t;
+#endif
 }
 
-// One interval j of a shadow ray; true when early termination stops the ray.
-bool shadow_interval(int j, int n, float len, vec3 p, vec3 w, float t0, inout float T) {
+// One interval j of a shadow ray; true when early termination stops the ray (every channel below the threshold).
+bool shadow_interval(int j, int n, float len, vec3 p, vec3 w, float t0, inout SPECTRUM T) {
     float s = float(j) * u_shadow_step;
     float e = (j + 1 == n) ? len : min(s + u_shadow_step, len);
     float dt = e - s;
     T *= exp(-sigma_at(p + (t0 + s + 0.5 * dt) * w) * dt);
-    return u_threshold > 0.0 && T < u_threshold;
+    return u_threshold > 0.0 && spectrum_max(T) < u_threshold;
 }
 
-float shadow_transmittance(vec3 p, vec3 w, float dist) {
+// The shadow ray's transmittance towards a light: SPECTRUM, one per channel with VOLKIT_RGB_EXTINCTION.
+SPECTRUM shadow_transmittance(vec3 p, vec3 w, float dist) {
     float t0, t1;
     intersect_box(p, w, t0, t1);
     t1 = min(t1, dist);
@@ -82,10 +92,10 @@ float shadow_transmittance(vec3 p, vec3 w, float dist) {
     t1 = min(t1, clip_exit(p, w));  // the removed medium casts no shadow
 #endif
     float len = t1 - t0;
-    if (!(len > 0.0)) return 1.0;
+    if (!(len > 0.0)) return SPECTRUM(1.0);
     if (u_homogeneous != 0) return exp(-sigma_at(p + (t0 + 0.5 * len) * w) * len);
     int n = max(int(ceil(len / u_shadow_step - 1e-9)), 1);
-    float T = 1.0;
+    SPECTRUM T = SPECTRUM(1.0);
     // Four intervals per iteration: llvmpipe stops any loop after 65535 iterations per
     // pixel, counted over all its entries (all samples of the camera ray), so this
     // quadruples what one pixel can march (Python refuses renders that would still hit it).
@@ -163,7 +173,7 @@ vec3 inscattered(vec3 p, vec3 d) {
         vec3 w, E;
         float dist;
         light_incident(i, p, w, dist, E);
-        float T = shadow_transmittance(p, w, dist);
+        SPECTRUM T = shadow_transmittance(p, w, dist);  // per channel for an RGB extinction
 #ifdef VOLKIT_SURFACES
         T *= surface_visibility(p, w, dist);
 #endif
@@ -175,9 +185,9 @@ vec3 inscattered(vec3 p, vec3 d) {
     return inscatter;
 }
 
-vec3 lit_radiance(vec3 g, float value, float sigma_t, vec3 Lv, vec3 d) {
+vec3 lit_radiance(vec3 g, float value, SPECTRUM sigma_t, vec3 Lv, vec3 d) {
     vec3 a = albedo_at(value);
-    if (!(max(max(a.r, a.g), a.b) > 0.0 && sigma_t > 0.0)) return Lv;
+    if (!(max(max(a.r, a.g), a.b) > 0.0 && spectrum_max(sigma_t) > 0.0)) return Lv;
     return Lv + a * inscattered(u_origin + g * u_spacing, d);
 }
 #endif
