@@ -440,10 +440,13 @@ def check_rgb_extinction(scene, march, classify, shading=None) -> None:
         reason = (f"march={march!r} carries one transmittance per ray: use march= one of "
                   f"{', '.join(repr(m) for m in carriers)}, or a scalar sigma_t")
     elif shading is not None:
-        reason = "gradient shading (shading=) is not carried with it: render without shading= or give it a scalar sigma_t"
+        reason = ("gradient shading (shading=) is not carried with it: light the medium with Scene.lights and an albedo "
+                  "instead (single scattering carries it, every light source, one shadow transmittance per channel), "
+                  "render without shading=, or give it a scalar sigma_t")
     elif scene.surfaces:
-        reason = ("surfaces (Scene.surfaces) are lit through shadow rays with one transmittance: render without "
-                  "surfaces or give the medium a scalar sigma_t")
+        reason = ("surfaces (Scene.surfaces) are lit through shadow rays with one transmittance and seen through one: "
+                  "render the medium without surfaces (unlit, or lit by Scene.lights: single scattering carries it) "
+                  "or give it a scalar sigma_t")
     else:
         return
     raise rgb_extinction_error(scene.transfer if _rgb_transfer(scene) else None, reason)
