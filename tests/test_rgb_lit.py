@@ -138,7 +138,7 @@ def test_an_rgb_extinction_s_s_s_under_lights_renders_as_the_scalar_s():
         np.testing.assert_allclose(b.transmittance, np.repeat(a.transmittance[..., None], 3, axis=-1), rtol=1e-12,
                                    atol=1e-15)
         np.testing.assert_array_equal(b.samples, a.samples)
-    # one traced pixel is the rendered one, its emission column the lit Lv per channel
+    # a traced lit pixel of a tinting medium is the rendered one, L and T per channel
     img = volkit.render(_lit_blobs(TINT, two), 8, 8, shadow_step=0.12)
     rec = volkit.trace_pixel(_lit_blobs(TINT, two), 4, 3, 8, 8, shadow_step=0.12)
     np.testing.assert_allclose(rec.L, img.radiance[3, 4], rtol=1e-12)
