@@ -5,7 +5,7 @@ an opaque surface *in* the medium the render classifies (slides 32, 36, 38, 40),
 not alone in the dark with a headlight as :func:`volkit.iso.raycast_isosurface`
 does::
 
-    L = L_medium(t_enter, t_hit) + T(t_enter, t_hit) * L_surface(x_hit, w_o)
+    L = L_medium(t_enter, t_hit) + T(t_enter, t_hit) * L_surface(x_hit, w_o)     (composite_hit)
 
 * ``t_hit`` is the first crossing of the level along the ray
   (:func:`volkit.iso.isosurface_hit`: samples at ``t_enter + k step``, the first
@@ -62,7 +62,7 @@ from ._lights import AmbientLight
 from ._surfaces import MATERIAL_TYPES, SURFACE_EPS, Lambert
 from .registry import MarchSpec
 
-__all__ = ["IsoInMedium", "isosurface_in_medium", "HEADLIGHT_IRRADIANCE"]
+__all__ = ["IsoInMedium", "isosurface_in_medium", "composite_hit", "HEADLIGHT_IRRADIANCE"]
 
 #: The headlight's irradiance: a Lambert surface of albedo ``rho`` facing the eye has radiance ``rho``.
 HEADLIGHT_IRRADIANCE = np.pi
@@ -228,6 +228,13 @@ class IsoInMedium(MarchSpec):
             L += self.material(nf, to_eye, to_eye) * (HEADLIGHT_IRRADIANCE * cos)[:, None]
         return L
 
+    def composite(self, radiance, transmittance, terminated, found, surface, background):
+        """The medium in front of the hit over what lies behind it: :func:`composite_hit`, the hook a subclass replaces.
+
+        Parameters and Returns: those of :func:`composite_hit`.
+        """
+        return composite_hit(radiance, transmittance, terminated, found, surface, background)
+
     def __call__(self, field, origins, directions, t_enter, t_exit, step, background, *, threshold=0.0, jitter=None,
                  record=False):
         base = getattr(field, "base", field)  # values and shadow rays: the unlit, unshaded field
@@ -237,30 +244,64 @@ class IsoInMedium(MarchSpec):
         tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
         bg = np.broadcast_to(np.asarray(background, dtype=np.float64), (3,))
         found, t_hit = _iso.isosurface_hit(base, o, d, te, tx, step, self.level)
-        behind = np.broadcast_to(bg, (len(o), 3)).copy()
+        surface = np.zeros((len(o), 3))
         idx = np.flatnonzero(found)
         if idx.size:
             p = o[idx] + t_hit[idx, None] * d[idx]
             g = _iso._field_gradient(base, p, self.gradient_step or 2.0 * step)
-            behind[idx] = self.shade(base, p, g, d[idx], step)
+            surface[idx] = self.shade(base, p, g, d[idx], step)
         medium = field
         if isinstance(field, _light.LitField):  # the isosurface shadows the lit medium: one more occluder
             medium = replace(field, occluders=tuple(field.occluders) + self.occluders(base, step))
         res = _march.front_to_back(medium, o, d, te, np.where(found, t_hit, tx), step, np.zeros(3), threshold=threshold,
                                    jitter=jitter, record=record)
-        seen = ~res.terminated  # the medium let the ray reach the surface (or the background)
-        L = res.radiance + np.where(seen, res.transmittance, 0.0)[:, None] * behind
-        result = _march.MarchResult(L, np.where(found, 0.0, res.transmittance), res.samples, res.terminated | found,
-                                    res.depth)
+        L, T = self.composite(res.radiance, res.transmittance, res.terminated, found, surface, bg)
+        result = _march.MarchResult(L, T, res.samples, res.terminated | found, res.depth)
         if record:
             r = dict(res.record)
-            if found[0] and seen[0]:  # the surface, one last entry: its radiance times the medium's T
+            if found[0] and not res.terminated[0]:  # the surface, one last entry: its radiance times the medium's T
                 extra = dict(t=[t_hit[0]], dt=[0.0], position=p[:1], value=base(p[:1])[0], sigma_t=[0.0],
-                             emission=behind[:1], transmittance=[0.0], contribution=res.transmittance[:1, None] * behind[:1])
+                             emission=surface[:1], transmittance=[0.0], contribution=res.transmittance[:1, None] * surface[:1])
                 r = {k: np.concatenate([np.asarray(r[k]), np.asarray(v, dtype=np.float64)]) for k, v in extra.items()}
             r["radiance"] = np.cumsum(r["contribution"], axis=0) if len(r["contribution"]) else np.zeros((0, 3))
             result.record = r
         return result
+
+
+def composite_hit(radiance, transmittance, terminated, found, surface, background):
+    """Slide 36's ``L = L_medium + T * L_behind`` at the end of each ray's chord: the medium over the hit.
+
+    ``L_behind`` is the shaded hit where the ray meets the isosurface (an opaque surface: the pixel's ``T``
+    becomes 0) and the background where it does not (``T`` stays the medium's). A ray that early termination
+    stopped in front of the hit, or of the background, sees nothing behind (as :func:`volkit.march.terminate`
+    drops the background).
+
+    Parameters
+    ----------
+    radiance : (N, 3) ndarray
+        ``L_medium``: the medium marched front to back over ``[t_enter, t_hit]`` (or the whole chord), on black.
+    transmittance : (N,) ndarray
+        ``T`` over the same interval.
+    terminated : (N,) bool ndarray
+        The rays early termination stopped in the medium.
+    found : (N,) bool ndarray
+        The rays that meet the isosurface.
+    surface : (N, 3) ndarray
+        The shaded hit's radiance towards the eye (``L_surface``; any value where not ``found``).
+    background : (3,) ndarray
+        The RGB background.
+
+    Returns
+    -------
+    L : (N, 3) ndarray
+        The pixels' radiance.
+    T : (N,) ndarray
+        Their transmittance: 0 where the surface was found.
+    """
+    behind = np.where(found[:, None], surface, background)
+    seen = ~terminated  # the medium let the ray reach the surface (or the background)
+    L = radiance + np.where(seen, transmittance, 0.0)[:, None] * behind
+    return L, np.where(found, 0.0, transmittance)
 
 
 def isosurface_in_medium(level: float, *, material=None, gradient_step=None) -> IsoInMedium:
