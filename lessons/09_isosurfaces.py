@@ -274,3 +274,9 @@ lesson.save(fig, "iso_in_fog")
 # **Exercise 12** (`exercises/ex12_isosurface.py`): write `isosurface_hit`, the
 # first-crossing search with bisection refinement, and render with
 # `volkit.render(scene, w, h, march=iso.raycast_isosurface(level, hit=isosurface_hit))`.
+#
+# **Exercise 28** (`exercises/ex28_iso_in_medium.py`): write `composite_hit`, the
+# last step of the isosurface inside the fog, `L = L_medium + T * L_surface` (an
+# opaque surface: `T = 0`; the background where the ray meets none; nothing
+# behind a ray that early termination stopped), and render with
+# `volkit.render(scene, w, h, march=YourIsoInMedium(level))`.
