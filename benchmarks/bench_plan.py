@@ -5,8 +5,10 @@ transfer functions, thin shells, lit smoke) it plans a render for ``--tolerance`
 the plan and the default render (``volkit.render`` with no settings), and measures both against a converged
 reference: the front-to-back marcher without termination, steps halved from h0/8 (h0/4 lit) until Richardson's
 error estimate of the extrapolation is under tolerance / 20 (h0/256 at most; cases whose reference does not get
-there are reported, not counted). Times are the median of ``--repeat`` renders, the plan and the default
-alternating in one run, so they share the machine's load.
+there are reported, not counted). Times are the best (min) of at least ``--repeat`` renders after one warm-up
+render each, the plan and the default alternating in one run so they share the machine's load, repeated until
+each took ``--min-seconds`` in all (renders of a few milliseconds: up to 30 rounds), the usual estimate of a
+short deterministic run's cost (the machine's noise only adds time); the medians are in the JSON too.
 
 Prints one row per scene, then the hit rate (planned error <= tolerance), the speed-ups over the default
 render, and the cases where the plan is slower than the default although the default's error is equal or
@@ -34,32 +36,48 @@ import numpy as np
 import volkit
 from volkit._io_util import atomic_path, atomic_write_text
 from volkit._plan import converged, image_error
+
+try:
+    from volkit._plan import MEASURE_SECONDS
+except ImportError:  # an older planner (benchmarked side by side with this one) does not time its candidates
+    MEASURE_SECONDS = 0.0
 from volkit.plan_scenes import generated_scenes
 
 
-def timed(fns, repeat):
-    """Each function's result and the medians of its wall-clock and process CPU times over ``repeat`` calls, the
-    functions called in turn (a, b, a, b, ...) so that they share the machine's load."""
-    outs, wall, cpu = [None] * len(fns), [[] for _ in fns], [[] for _ in fns]
-    for _ in range(repeat):
+MAX_ROUNDS = 30
+
+
+def timed(fns, repeat, min_seconds=0.3):
+    """Each function's result and the best (min) and median of its wall-clock and process CPU times: one untimed
+    warm-up call each (a first GPU render at a new size allocates its targets), then rounds of calls in turn
+    (a, b, a, b, ...) so that they share the machine's load, at least ``repeat`` rounds and more (up to
+    ``MAX_ROUNDS``) until every function took ``min_seconds`` of wall clock in all."""
+    outs = [fn() for fn in fns]
+    wall, cpu = [[] for _ in fns], [[] for _ in fns]
+    while len(wall[0]) < repeat or (min(sum(w) for w in wall) < min_seconds and len(wall[0]) < MAX_ROUNDS):
         for i, fn in enumerate(fns):
             t, c = time.perf_counter(), time.process_time()
             outs[i] = fn()
             cpu[i].append(time.process_time() - c)
             wall[i].append(time.perf_counter() - t)
-    return [(o, statistics.median(w), statistics.median(c)) for o, w, c in zip(outs, wall, cpu)]
+    return [dict(out=o, wall=min(w), cpu=min(c), wall_median=statistics.median(w), cpu_median=statistics.median(c),
+                 rounds=len(w)) for o, w, c in zip(outs, wall, cpu)]
 
 
-def run_case(scene, size, tol, backend, repeat, scattering="single"):
+def run_case(scene, size, tol, backend, repeat, scattering="single", min_seconds=0.3):
     w = h = max(8, size // 2) if scene.lit else size
     p = volkit.plan(scene, w, h, tol, backend=backend, scattering=scattering, cache=False)
-    (planned, t_plan, c_plan), (default, t_default, c_default) = timed(
-        [lambda: p.render(scene), lambda: volkit.render(scene, w, h, backend=backend)], repeat)
+    tp, td = timed([lambda: p.render(scene), lambda: volkit.render(scene, w, h, backend=backend)], repeat,
+               min_seconds)
     ref, ref_bound = converged(scene, w, h, tol, backend)
+    chosen = next((c for c in p.candidates if c.chosen), None)
     return dict(scene=scene.name, size=w, method=p.method, step=p.step, threshold=p.threshold,
-                error=image_error(planned.radiance, ref), predicted_error=p.predicted_error,
-                default_error=image_error(default.radiance, ref), seconds=t_plan, predicted_seconds=p.predicted_seconds,
-                default_seconds=t_default, cpu_seconds=c_plan, default_cpu_seconds=c_default, planning_seconds=p.planning_seconds, reference_bound=ref_bound)
+                error=image_error(tp["out"].radiance, ref), predicted_error=p.predicted_error,
+                default_error=image_error(td["out"].radiance, ref), seconds=tp["wall"],
+                predicted_seconds=p.predicted_seconds, default_seconds=td["wall"], cpu_seconds=tp["cpu"],
+                default_cpu_seconds=td["cpu"], seconds_median=tp["wall_median"], default_seconds_median=td["wall_median"],
+                rounds=tp["rounds"], planning_seconds=p.planning_seconds, reference_bound=ref_bound,
+                measured_by_planner=getattr(chosen, "measured_seconds", None) is not None)
 
 
 def chart(rows, tol, path):
@@ -83,7 +101,7 @@ def chart(rows, tol, path):
     ax.set_xscale("log")
     ax.set_yscale("log")
     readable_log_ticks(ax.xaxis)
-    ax.set_xlabel("render time (s, median)")
+    ax.set_xlabel("render time (s, best of the rounds)")
     ax.set_ylabel("RMSE against the converged image")
     ax.set_title("planner: each scene's default (grey) and planned (blue) render")
     ax.legend(loc="lower left", fontsize=8)
@@ -99,7 +117,9 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=40, help="generated scenes (default 40)")
     parser.add_argument("--size", type=int, default=48, help="image side (lit scenes: half)")
     parser.add_argument("--tolerance", type=float, default=1e-3)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=3, help="timed rounds at least (default 3)")
+    parser.add_argument("--min-seconds", type=float, default=0.3,
+                        help="more rounds (up to 30) until each render took this long in all (default 0.3)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--backend", default="cpu", choices=("cpu", "gpu"))
     parser.add_argument("--no-presets", action="store_true", help="generated scenes only")
@@ -118,7 +138,8 @@ def main(argv=None) -> int:
     print(head)
     for scene in scenes:
         try:
-            r = run_case(scene, args.size, args.tolerance, args.backend, args.repeat, args.scattering)
+            r = run_case(scene, args.size, args.tolerance, args.backend, args.repeat, args.scattering,
+                         args.min_seconds)
         except volkit.VolkitError as exc:
             print(f"{scene.name:16}refused: {exc}")
             rows.append(dict(scene=scene.name, refused=str(exc)))
@@ -138,6 +159,10 @@ def main(argv=None) -> int:
     slower_cpu = [r["scene"] for r in done
                   if r["default_error"] <= r["error"] and r["cpu_seconds"] > 1.1 * r["default_cpu_seconds"]]
     speed_cpu = [r["default_cpu_seconds"] / r["cpu_seconds"] for r in done if r["cpu_seconds"] > 0]
+    # the same on the medians of the rounds (what this bench reported before it took the best)
+    slower_median = [r["scene"] for r in done if r["default_error"] <= r["error"]
+                     and r["seconds_median"] > 1.1 * r["default_seconds_median"]]
+    measured = [r["scene"] for r in done if r.get("measured_by_planner")]
     planning = [r["planning_seconds"] for r in done]
     summary = dict(cases=len(done), hits=len(hits), hit_rate=len(hits) / max(1, len(done)), tolerance=args.tolerance,
                    backend=args.backend, speedup_median=statistics.median(speed) if speed else None,
@@ -147,6 +172,7 @@ def main(argv=None) -> int:
                    speedup_cpu_median=statistics.median(speed_cpu) if speed_cpu else None,
                    speedup_cpu_min=min(speed_cpu) if speed_cpu else None,
                    slower_at_equal_or_better_default_error=slower, slower_cpu=slower_cpu,
+                   slower_by_medians=slower_median, chosen_by_measurement=measured,
                    planning_seconds_median=statistics.median(planning) if planning else None,
                    planning_seconds_max=max(planning) if planning else None, unconverged_references=unconverged,
                    refused=[r["scene"] for r in rows if "refused" in r])
@@ -158,7 +184,9 @@ def main(argv=None) -> int:
               f"where the default already meets the tolerance: median {summary['speedup_where_default_met'] or 0:.2f}x; "
               f"in CPU time: median {summary['speedup_cpu_median'] or 0:.2f}x, min {summary['speedup_cpu_min'] or 0:.2f}x")
     print(f"slower than the default at equal or better default error (>10%): wall clock {slower or 'none'}, "
-          f"CPU time {slower_cpu or 'none'}")
+          f"CPU time {slower_cpu or 'none'} (best of the rounds); on the rounds' medians {slower_median or 'none'}")
+    print(f"the plan and the default timed by the planner (renders predicted under {MEASURE_SECONDS:g} s): "
+          f"{len(measured)}/{len(done)}")
     if planning:
         print(f"planning time: median {summary['planning_seconds_median']:.2f} s, max {summary['planning_seconds_max']:.2f} s")
     if unconverged:

@@ -126,8 +126,12 @@ lesson.save(fig, "plan_hits")
 # Two more rows of every table. The **default render** (`volkit.render`
 # with no settings) is always a candidate, its error measured on the preview
 # against the reference: where it meets the tolerance, another candidate
-# replaces it only when predicted at least 20% faster, so the plan is never
-# slower than asking for nothing. And candidates whose cheapest preview (the
+# replaces it only when clearly faster. Renders of a few milliseconds (small
+# images, the GPU), where a time fit to the previews is noise, are timed:
+# both full renders, the best of a few alternating runs ("measured: 9.6 ms vs
+# 11 ms (the default), best of 5"); longer ones must be predicted at least
+# 20% faster. So the plan is never slower than asking for nothing. And
+# candidates whose cheapest preview (the
 # largest step they may take) already takes longer than the fastest kept
 # plan are not measured further ("cannot be the fastest": branch and bound).
 #

@@ -8,6 +8,7 @@ there): what is tested is the planner's a-posteriori error estimate, not the pre
 """
 
 import functools
+import itertools
 import warnings
 
 import numpy as np
@@ -15,7 +16,8 @@ import pytest
 
 import volkit
 from volkit import VolkitError, load_scene
-from volkit._plan import DEFAULT_MARGIN, PRUNE, converged, image_error, plan
+from volkit._plan import (DEFAULT_MARGIN, MEASURE_REPEATS, MEASURE_ROUNDS, MEASURE_SECONDS, MEASURE_TOTAL,
+                          MEASURED_MARGIN, PRUNE, UNCERTAIN_RATIO, _versus_default, converged, image_error, plan)
 from volkit._render import resolve_step
 from volkit.cli import main
 from volkit.plan_scenes import generated_scenes
@@ -101,13 +103,89 @@ def test_the_default_render_is_a_candidate_and_gives_way_only_to_a_clearly_faste
         assert d.step == resolve_step(scene)  # the default render's own step
     assert d.kept == (d.error <= TOL / 2)  # measured on the preview (+ the reference's termination bias)
     chosen = next(c for c in p.candidates if c.chosen)
-    if d.kept:  # the plan is the default or predicted at least DEFAULT_MARGIN faster than it
-        assert chosen is d or chosen.seconds <= (1 - DEFAULT_MARGIN) * d.seconds, p.table()
+    if d.kept:  # the plan is the default, or measured faster than it, or predicted at least DEFAULT_MARGIN faster
+        assert (chosen is d or (chosen.measured_seconds is not None and d.measured_seconds is not None
+                                and chosen.measured_seconds < (1 - MEASURED_MARGIN) * d.measured_seconds)
+                or chosen.seconds <= (1 - DEFAULT_MARGIN) * d.seconds), p.table()
     if chosen is d:
         assert p.threshold == volkit.march.DEFAULT_THRESHOLD and p.step == d.step and p.method == "default"
         kw = p.render_kwargs()
         image = volkit.render(scene, p.width, p.height, **kw)
         np.testing.assert_array_equal(image.radiance, volkit.render(scene, p.width, p.height).radiance)
+
+
+class FakeRenders:
+    """Renders that only advance a fake clock by scripted seconds (no timing of this machine enters the test)."""
+
+    def __init__(self, pick, default):
+        self.now, self.calls = 0.0, []
+        self.script = dict(pick=itertools.cycle(pick), default=itertools.cycle(default))
+
+    def clock(self):
+        return self.now
+
+    def run(self, name):
+        def render():
+            self.calls.append(name)
+            self.now += next(self.script[name])
+        return render
+
+    def decide(self, pick_predicted, default_predicted):
+        return _versus_default(pick_predicted, default_predicted, self.run("pick"), self.run("default"), self.clock)
+
+
+def test_where_direct_measurement_says_the_default_is_faster_the_default_is_chosen():
+    # bench_plan --backend gpu: thin_shell-8's renders take ~5 ms, the time fit is noise there, and a pick predicted
+    # 20% faster (the margin's rule) was measured 0.87x the default. Both predicted under the bound: both are timed.
+    fake = FakeRenders(pick=[0.020, 0.011, 0.012], default=[0.015, 0.009, 0.010])  # a slow first (compile) each
+    v = fake.decide(0.7 * MEASURE_SECONDS * 0.1, MEASURE_SECONDS * 0.1)  # predicted 30% faster: past the margin
+    assert 0.7 < 1 - DEFAULT_MARGIN and 0.7 >= UNCERTAIN_RATIO  # (the case the margin alone got wrong)
+    # rounds of 35, 20, 22, 35, ... ms on the fake clock: at least MEASURE_REPEATS, then more until MEASURE_TOTAL
+    # (0.1 s: 4 rounds, 112 ms) has passed
+    n, elapsed = 0, 0.0
+    for pair in itertools.cycle([0.035, 0.020, 0.022]):
+        if n >= MEASURE_REPEATS and (n >= MEASURE_ROUNDS or elapsed >= MEASURE_TOTAL):
+            break
+        n, elapsed = n + 1, elapsed + pair
+    assert fake.calls == ["pick", "default"] * n  # alternating, so they share the machine's load
+    assert not v.use_pick and v.measured == pytest.approx((0.011, 0.009))  # the best of each, not the first one
+    assert f"measured: 11 ms vs 9 ms (the default), best of {n}" in v.reason
+    # renders so long that three rounds pass MEASURE_TOTAL: best of MEASURE_REPEATS
+    fake = FakeRenders(pick=[0.5 * MEASURE_SECONDS], default=[MEASURE_SECONDS])
+    assert fake.decide(0.9 * MEASURE_SECONDS, MEASURE_SECONDS).use_pick
+    assert len(fake.calls) == 2 * MEASURE_REPEATS and 3 * MEASURE_SECONDS > MEASURE_TOTAL
+    # and where the measurement says the pick is faster (by more than MEASURED_MARGIN), the pick is chosen
+    fake = FakeRenders(pick=[0.008, 0.007, 0.009], default=[0.010, 0.011, 0.010])
+    assert fake.decide(0.0095, 0.010).use_pick  # predicted only 5% faster: the margin alone kept the default
+    fake = FakeRenders(pick=[0.0099] * 3, default=[0.010] * 3)  # 1% faster: within the measurement's margin
+    assert not fake.decide(0.007, 0.010).use_pick and MEASURED_MARGIN > 0.01
+
+
+def test_the_renders_are_timed_only_where_measuring_is_cheap_and_the_choice_uncertain():
+    none = FakeRenders(pick=[], default=[])  # any render would fail: pop from an empty script
+    # past the bound (both renders predicted over MEASURE_SECONDS): the prediction decides, with the margin
+    assert none.decide(0.7 * 4 * MEASURE_SECONDS, 4 * MEASURE_SECONDS).use_pick
+    assert not none.decide(0.9 * 4 * MEASURE_SECONDS, 4 * MEASURE_SECONDS).use_pick
+    # a pick predicted more than 1 / UNCERTAIN_RATIO times faster, or a default predicted fastest: not uncertain
+    assert none.decide(0.5 * UNCERTAIN_RATIO * 0.01, 0.01).use_pick
+    assert not none.decide(0.02, 0.01).use_pick
+    assert none.calls == []
+
+
+@pytest.mark.parametrize("name", ["fog", "blobs", "random_blobs-0"])
+def test_a_measured_choice_follows_its_measurement_and_the_table_says_so(name):
+    # the 12x12 CPU renders are predicted well under MEASURE_SECONDS: the pick and the default are timed there
+    p = planned(name)
+    timed = [c for c in p.candidates if c.measured_seconds is not None]
+    assert len(timed) in (0, 2), p.table()
+    for c in timed:
+        assert c.seconds <= MEASURE_SECONDS and "best of" in c.reason, p.table()
+    if timed:
+        default = next(c for c in timed if c.name == "default")
+        other = next(c for c in timed if c.name != "default")
+        chosen = next(c for c in p.candidates if c.chosen)
+        assert chosen is (other if other.measured_seconds < (1 - MEASURED_MARGIN) * default.measured_seconds
+                          else default), p.table()
 
 
 def test_the_default_candidates_error_is_measured_not_assumed():

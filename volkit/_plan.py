@@ -52,15 +52,26 @@ Time is predicted from the sample counts (:func:`volkit._budget.ray_samples`
 over the full image's rays, times the shadow rays' share when lit) with the
 cost per sample and the fixed cost of a render fitted to the preview's measured
 times (process CPU time on the CPU backend, so other processes on a shared
-machine do not enter the fit; the wall clock on the GPU).
+machine do not enter the fit; the wall clock on the GPU, each preview timed as
+the best of :data:`GPU_PREVIEW_REPEATS` renders).
 
 The **default render** (``volkit.render``'s own step, threshold and marcher)
 is always a candidate: its preview is measured against the reference's
 Richardson limit (its error measured, not modelled), its time is the
 reference's fit scaled by the samples it evaluated. Where it meets the
-tolerance, another candidate is chosen only when predicted at least
-:data:`DEFAULT_MARGIN` faster, so the time model's noise cannot make a plan
-slower than the default. Previews that cannot change the plan are not
+tolerance and the cheapest candidate (the pick) is not clearly faster
+(predicted over :data:`UNCERTAIN_RATIO` of its time), the choice is made by
+measurement where measuring is cheap: both full renders predicted under
+:data:`MEASURE_SECONDS` are *timed*, the best (min) of at least
+:data:`MEASURE_REPEATS` renders each, pick and default alternating, and the
+pick is chosen only when measured :data:`MEASURED_MARGIN` faster (the table
+says "measured: x ms vs y ms (the default), best of n"). On renders of a few
+milliseconds (small images, the GPU) the time fit is noise; measuring costs
+at most ``2 MEASURE_REPEATS MEASURE_SECONDS``. Longer renders, whose fit is
+steadier and whose measurement would be costly, are chosen by prediction: the
+pick replaces the default only when predicted at least :data:`DEFAULT_MARGIN`
+faster. Either way the time model's noise cannot make a plan slower than the
+default (:func:`_versus_default`). Previews that cannot change the plan are not
 rendered: a candidate whose preview at its largest step (``2 h0``) already
 takes :data:`PRUNE` times the fastest kept candidate's predicted time is cut
 (branch and bound), and no step is halved once a candidate's model error must
@@ -112,7 +123,18 @@ THRESHOLDS = (0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 0.0)
 ORDERS = {"front_to_back": 2, "trapezoid": 2, "left_riemann": 1, "skip_empty": 2, "adaptive": 2,
           "stored_steps": 2, "nearest": 1, "shadow_2x": 2, "preintegrated": 2}
 PRUNE = 1.25  # a candidate whose cheapest preview takes PRUNE x the fastest kept plan is not measured further
-DEFAULT_MARGIN = 0.2  # another candidate replaces the default render only when predicted this much faster
+DEFAULT_MARGIN = 0.2  # unmeasured: another candidate replaces the default render only when predicted this much faster
+#: The pick and the default render are timed directly (not predicted) when both full renders are predicted under
+#: this many seconds and the pick is predicted less than 1 / UNCERTAIN_RATIO times faster: there the time model
+#: (fitted to a few preview timings of milliseconds each) is least reliable and measuring costs at most
+#: ``2 * MEASURE_REPEATS * MEASURE_SECONDS``.
+MEASURE_SECONDS = 0.15
+MEASURE_REPEATS = 3  # best (min) of at least this many full renders of each, the two alternating ...
+MEASURE_ROUNDS = 15  # ... and of more, up to this many, until the measurement took MEASURE_TOTAL seconds
+MEASURE_TOTAL = 0.1  # (renders of a few ms: one of 3 unlucky turns on a loaded machine is still likely)
+MEASURED_MARGIN = 0.05  # measured: the pick replaces the default only when at least this much faster
+UNCERTAIN_RATIO = 0.5  # a pick predicted under this share of the default's time is not measured (clearly faster)
+GPU_PREVIEW_REPEATS = 3  # GPU previews are timed as the best of this many renders (the first one compiles)
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
 TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
 _MIN_ORDER = 0.5
@@ -133,7 +155,8 @@ class Candidate:
 
     ``seconds`` and ``error`` are the predicted time of the full render and its error (NaN for a candidate
     dropped before it was measured); ``kept`` is True when it meets the tolerance; ``reason`` says why it was
-    kept or dropped.
+    kept or dropped; ``measured_seconds`` the full render's time where the planner timed it against the
+    default render (best of :data:`MEASURE_REPEATS`), else None.
     """
 
     name: str
@@ -144,6 +167,7 @@ class Candidate:
     reason: str
     chosen: bool = False
     spp: int | None = None
+    measured_seconds: float | None = None  # the full render timed (best of MEASURE_REPEATS), where it was
 
 
 @dataclass(frozen=True)
@@ -436,11 +460,15 @@ class _Context:
             kw["shadow_step"] = shadow_factor * h
         if self.backend == "cpu":
             kw["max_samples"] = float("inf")
+        seconds = math.inf
+        # GPU: the best of a few renders (the image is deterministic; the first one compiles, and a draw of a few
+        # milliseconds on a shared machine is noisy); CPU: one (process CPU time, previews of tens of ms)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the thick-step warning at 2 h0: the estimate measures that error
-            t = self.clock()
-            image = _engine_render(self.backend, self.scene, self.pw, self.ph, progress=False, **kw)
-            seconds = self.clock() - t
+            for _ in range(GPU_PREVIEW_REPEATS if self.backend == "gpu" else 1):
+                t = self.clock()
+                image = _engine_render(self.backend, self.scene, self.pw, self.ph, progress=False, **kw)
+                seconds = min(seconds, self.clock() - t)
         if samples is not None:
             samples.append(float(image.info.get("samples", 0)))
         return self.convert(image.radiance), seconds
@@ -534,6 +562,75 @@ def _fit_time(ctx, m: _Measured):
 def _predict_time(ctx, m: _Measured, h):
     a, b = _fit_time(ctx, m)
     return a + b * ctx.work(h, ctx.full_samples, m.shadow_factor)
+
+
+@dataclass(frozen=True)
+class _Verdict:
+    """Whether the cheapest candidate replaces the default render, why, and the measured times (or None)."""
+
+    use_pick: bool
+    reason: str
+    measured: tuple | None = None  # (pick, default): best of MEASURE_REPEATS full renders each, in seconds
+
+
+def _versus_default(pick_seconds, default_seconds, run_pick, run_default, clock, *, bound=MEASURE_SECONDS,
+                    repeats=MEASURE_REPEATS, rounds=MEASURE_ROUNDS, total=MEASURE_TOTAL) -> _Verdict:
+    """Decide between the cheapest candidate (the pick) and the default render, both meeting the tolerance.
+
+    Predicted times come from a fit to a few preview timings; on renders of a few milliseconds (a small image on
+    the GPU, where the fixed cost of a draw and a read-back dominates) that fit is noise, and a pick predicted
+    20% faster was measured 0.87x the default. So:
+
+    * the pick predicted no faster than the default: the default;
+    * the pick predicted under ``UNCERTAIN_RATIO`` of the default's time: the pick (clearly faster);
+    * otherwise, where both full renders are predicted under ``bound`` seconds (measuring is cheap), both are
+      *timed*: at least ``repeats`` renders of each, alternating pick and default so they share the machine's
+      load, more (up to ``rounds``) until the measurement took ``total`` seconds, the best (min) of each kept
+      (the usual estimate of a short run's cost: noise only adds time), and the pick replaces the default only
+      when measured at least ``MEASURED_MARGIN`` faster. It costs at most ``2 * repeats * bound`` seconds,
+      or ``total`` plus two renders;
+    * else (measuring would be costly, the renders long enough for the fit to be steady) the pick replaces the
+      default only when predicted at least ``DEFAULT_MARGIN`` faster.
+
+    Parameters
+    ----------
+    pick_seconds, default_seconds : float
+        The predicted times of the two full renders.
+    run_pick, run_default : callable
+        Render the pick / the default once (what is timed).
+    clock : callable
+        Seconds (the planner's clock: process CPU time on the CPU, the wall clock on the GPU).
+    bound : float
+        Measure only where both predictions are under it.
+    repeats, rounds : int
+        Renders of each when measuring: at least ``repeats``, at most ``rounds``.
+    total : float
+        Seconds the measurement takes at least (if ``rounds`` allow).
+
+    Returns
+    -------
+    _Verdict
+    """
+    if not pick_seconds < default_seconds:
+        return _Verdict(False, "no candidate is predicted faster than the default")
+    if pick_seconds < UNCERTAIN_RATIO * default_seconds:
+        return _Verdict(True, f"predicted {default_seconds / pick_seconds:.2g}x faster than the default")
+    if default_seconds <= bound:  # (the pick is predicted faster still)
+        best, n, start = [math.inf, math.inf], 0, clock()
+        while n < repeats or (n < rounds and clock() - start < total):
+            for k, run in enumerate((run_pick, run_default)):
+                t = clock()
+                run()
+                best[k] = min(best[k], clock() - t)
+            n += 1
+        use = best[0] < (1.0 - MEASURED_MARGIN) * best[1]
+        said = (f"measured: {1e3 * best[0]:.3g} ms vs {1e3 * best[1]:.3g} ms (the default), best of {n}"
+                + ("" if use else f"; not {100 * MEASURED_MARGIN:.0f}% faster"))
+        return _Verdict(use, said, (best[0], best[1]))
+    if pick_seconds <= (1.0 - DEFAULT_MARGIN) * default_seconds:
+        return _Verdict(True, f"predicted {100 * (1 - pick_seconds / default_seconds):.0f}% faster than the default")
+    return _Verdict(False, f"no candidate is predicted {100 * DEFAULT_MARGIN:.0f}% faster than the default "
+                           f"(renders over {bound:g} s are not timed)")
 
 
 def _best_step(ctx, m: _Measured, budget):
@@ -860,27 +957,35 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
     # the closed form takes one sample per ray, fewer than any marcher: where it is exact it is the cheapest,
     # whatever the preview's timings (a few milliseconds each, noisy) say
     pick = exact_cf[0] if exact_cf else min(kept, key=lambda i: candidates[i].seconds)
-    # the default render, where it meets the tolerance, gives way only to a candidate predicted clearly faster:
-    # the time model's own noise (a fit to a few preview timings) must not make the plan slower than the default
-    keep_default = (not exact_cf and default is not None and default in kept and pick != default
-                     and candidates[pick].seconds > (1.0 - DEFAULT_MARGIN) * candidates[default].seconds)
-    if keep_default:
-        pick = default
+    # the default render, where it meets the tolerance, gives way only to a candidate clearly faster, measured
+    # where the renders are short (the time model's noise must not make the plan slower than the default)
+    verdict = None
+    if not exact_cf and default is not None and default in kept and pick != default:
+        verdict = _versus_default(candidates[pick].seconds, candidates[default].seconds,
+                                  _full_render(ctx, chosen_cfg.get(pick), candidates[pick].spp),
+                                  _full_render(ctx, chosen_cfg[default]), ctx.clock)
+        if verdict.measured is not None:
+            for i, sec in zip((pick, default), verdict.measured):
+                candidates[i] = replace(candidates[i], measured_seconds=sec)
+        if not verdict.use_pick:
+            pick = default
     fastest = candidates[pick].seconds
     for i in kept:
         c = candidates[i]
-        why_default = (f"; chosen: no candidate is predicted {100 * DEFAULT_MARGIN:.0f}% faster than the default"
-                       if keep_default else "; chosen: the cheapest that meets the tolerance")
-        reason = c.reason + (("; chosen: one sample per ray, no marcher is cheaper" if i in exact_cf else
-                              why_default if i == default else
-                              "; chosen: the cheapest that meets the tolerance") if i == pick else
-                             f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time" if fastest > 0 else
-                             "; meets the tolerance")
-        candidates[i] = Candidate(c.name, c.step, c.seconds, c.error, c.kept, reason, chosen=i == pick, spp=c.spp)
+        if i == pick:
+            why = ("one sample per ray, no marcher is cheaper" if i in exact_cf else
+                   "the cheapest that meets the tolerance" if verdict is None else
+                   f"the cheapest that meets the tolerance, {verdict.reason}" if verdict.use_pick else verdict.reason)
+            reason = c.reason + "; chosen: " + why
+        elif verdict is not None and verdict.measured is not None and i in (default, pick):
+            reason = c.reason + f"; meets the tolerance, not chosen: {verdict.reason}"
+        else:
+            reason = c.reason + (f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time" if fastest > 0
+                                 else "; meets the tolerance")
+        candidates[i] = replace(c, reason=reason, chosen=i == pick)
     for i, c in enumerate(candidates):
         if not c.kept and np.isfinite(c.error) and c.error > target and "exceeds" not in c.reason and i not in kept:
-            candidates[i] = Candidate(c.name, c.step, c.seconds, c.error, False,
-                                      c.reason + f"; {c.error:.2g} > {target:.2g} (half the tolerance)", spp=c.spp)
+            candidates[i] = replace(c, reason=c.reason + f"; {c.error:.2g} > {target:.2g} (half the tolerance)")
     if grid is not None and empty > 0:
         skip = next((c for c in candidates if c.name == "skip_empty" and c.kept), None)
         plain = next((c for c in candidates if c.name == "front_to_back" and c.kept), None)
@@ -901,6 +1006,27 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
                 cfg["step"] * cfg["shadow_factor"] if scene.lit else None,
                 None, accel_name, chosen.seconds, chosen.error, cfg["terms"], tuple(candidates), tuple(notes),
                 time.perf_counter() - t_start)
+
+
+def _full_render(ctx, cfg, spp=None):
+    """A function rendering the full image once with a candidate's settings (what :func:`_versus_default` times)."""
+    if cfg is None:  # the path tracer's rows carry no marcher settings
+        import volkit.montecarlo as montecarlo  # a stage, loaded only for lit scenes
+
+        return lambda: montecarlo.path_trace(ctx.scene, ctx.width, ctx.height, spp=spp, max_bounces=1, seed=0,
+                                             reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
+                                             progress=False)
+    kw = dict(step=cfg["step"], reconstruct=cfg["reconstruct"], classify=cfg.get("classify", ctx.classify),
+              march=cfg["march"], threshold=cfg.get("threshold", ctx.threshold), post=ctx.scene.options.get("post"))
+    if ctx.lit:
+        kw["shadow_step"] = cfg["step"] * cfg["shadow_factor"]
+
+    def run():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the default's thick-step warning: its error is measured
+            return _engine_render(ctx.backend, ctx.scene, ctx.width, ctx.height, progress=False, **kw)
+
+    return run
 
 
 def _consider_default(ctx, ref: _Measured, target, term, add):
