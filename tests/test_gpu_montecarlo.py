@@ -198,3 +198,41 @@ def test_a_dense_scene_at_64_bounces_is_rendered_and_matches_the_cpu():
     se = np.sqrt(g.info["stderr"].mean(axis=-1) ** 2 + c.info["stderr"].mean(axis=-1) ** 2)
     z = (g.radiance.mean(axis=-1) - c.radiance.mean(axis=-1)) / se
     assert stats.chi2.sf(np.sum(z * z), df=z.size) > ALPHA
+
+
+def test_residual_ratio_tracking_on_the_gpu_agrees_with_numpy():
+    # Residual ratio-tracked shadow rays (march_path.glsl, u_residual) against the numpy twin
+    # (residual_ratio_tracking_transmittance) on test_residual_tracking's thick smoke, 4 bounces, 6 seeds
+    # each (Welch per tile, pooled_pvalue); and against the GPU's ratio-tracked image (only the shadow rays'
+    # estimator differs, so the expectations are equal).
+    from test_residual_tracking import thick_smoke
+
+    scene = thick_smoke()
+    twin = gpu.cpu_twin(scene)
+    g = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=24, max_bounces=4, seed=s, backend="gpu",
+                                               transmittance="residual"), range(5, 11))
+    c = seeded_renders(lambda s: MC.path_trace(twin, 6, 6, spp=24, max_bounces=4, seed=s, transmittance="residual"),
+                       range(105, 111))
+    assert pooled_pvalue(g, c) > ALPHA
+    r = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=24, max_bounces=4, seed=s, backend="gpu"), range(15, 21))
+    assert pooled_pvalue(g, r) > ALPHA
+    img = MC.path_trace(scene, 2, 2, spp=1, seed=1, backend="gpu", transmittance="residual", majorants="global")
+    assert img.info["transmittance"] == "residual" and "residual_ratio" not in img.info
+
+
+def test_the_gpu_refuses_a_residual_majorant_below_the_deviation():
+    # The shader reports the largest |sigma_t - sigma_c| / sigma_r of its shadow rays where it exceeds 1. With the
+    # GPU's own residuals (gpu_tracking_residuals: minorants, float32 margins) nothing is refused; with half of
+    # each residual the deviation exceeds it at some collision and the image is refused by name.
+    from test_residual_tracking import thick_smoke
+
+    scene = thick_smoke()
+    twin = gpu.cpu_twin(scene)
+    grid = MC.gpu_majorant_grid(scene, twin)
+    control, residual = MC.gpu_tracking_residuals(scene, twin, grid)
+    assert np.all(control.sigma > 0) and np.all(residual.sigma < 0.5 * grid.sigma)  # thick, little variation
+    img = MC._gpu_path_trace(scene, 6, 6, 8, 2, 1, "trilinear", "post", grid, residuals=(control, residual))
+    assert np.all(np.isfinite(img.radiance)) and img.info["transmittance"] == "residual"
+    low = MC.MajorantGrid(0.5 * residual.sigma, residual.brick, residual.volume)
+    with pytest.raises(VolkitError, match="times the residual majorant of its brick"):
+        MC._gpu_path_trace(scene, 6, 6, 8, 2, 1, "trilinear", "post", grid, residuals=(control, low))

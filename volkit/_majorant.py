@@ -21,7 +21,8 @@ import numpy as np
 from .classify import classified_volume, pre
 from ._errors import VolkitError
 
-__all__ = ["majorant", "reconstructed_range", "MajorantGrid", "majorant_grid", "brick_value_ranges", "BRICK"]
+__all__ = ["majorant", "reconstructed_range", "MajorantGrid", "majorant_grid", "residual_grid", "minorant_grid",
+           "brick_value_ranges", "BRICK"]
 
 BRICK = 4  # cells per brick edge of the default majorant grid (smoke_lit: mean majorant 0.63 vs 5.98 global)
 
@@ -275,10 +276,10 @@ def brick_value_ranges(data, reconstruct="trilinear", brick=BRICK, apron=0):
             _brick_reduce(hi, brick, nbricks, apron, apron - 1, np.max))
 
 
-def _transfer_max(tf, lo, hi):
-    """The largest ``sigma_t`` the transfer function takes over each value range ``[lo, hi]``.
+def _transfer_extreme(tf, lo, hi, upper=True):
+    """The largest (``upper``) or smallest ``sigma_t`` the transfer function takes over each value range ``[lo, hi]``.
 
-    Exact for piecewise-linear functions (the maximum is at an end or a control point
+    Exact for piecewise-linear functions (the extreme is at an end or a control point
     inside); analytic ones are sampled densely (4097 values over the whole range, as
     :func:`majorant` does).
     """
@@ -287,9 +288,10 @@ def _transfer_max(tf, lo, hi):
     else:
         knots = np.linspace(lo.min(), hi.max(), 4097)
         sig = tf(knots)[0]
-    out = np.maximum(tf(lo.ravel())[0], tf(hi.ravel())[0]).reshape(lo.shape)
+    pick = np.maximum if upper else np.minimum
+    out = pick(tf(lo.ravel())[0], tf(hi.ravel())[0]).reshape(lo.shape)
     for x, s in zip(knots, sig):
-        out = np.where((lo < x) & (x < hi) & (s > out), s, out)
+        out = np.where((lo < x) & (x < hi), pick(out, s), out)
     return out
 
 
@@ -323,12 +325,64 @@ def majorant_grid(scene, classify="post", reconstruct="trilinear", brick=BRICK, 
     participating media", ACM TOG 33(6), 2014; M. Pharr, W. Jakob, G. Humphreys, "Physically
     Based Rendering", 4th ed., 2023, section 11.4 (majorant grids, DDA).
     """
+    return _brick_bound(scene, classify, reconstruct, brick, apron, slack, upper=True)
+
+
+def _brick_bound(scene, classify, reconstruct, brick, apron, slack, upper):
+    """Per brick the largest (``upper``) or smallest extinction the reconstruction reaches, >= 0, as a grid."""
     brick = int(brick)
     if brick < 1:
         raise VolkitError(f"brick must be >= 1 cells, got {brick}")
     tf, vol = scene.transfer, scene.volume
     if classify in ("pre", pre):
         lo, hi = brick_value_ranges(classified_volume(vol, tf).data[..., 0], reconstruct, brick, apron)
-        return MajorantGrid(np.maximum(hi, 0.0), brick, vol)
+        return MajorantGrid(np.maximum(hi if upper else lo, 0.0), brick, vol)
     lo, hi = brick_value_ranges(vol.data, reconstruct, brick, apron)
-    return MajorantGrid(_transfer_max(tf, lo - slack, hi + slack), brick, vol)
+    return MajorantGrid(np.maximum(_transfer_extreme(tf, lo - slack, hi + slack, upper), 0.0), brick, vol)
+
+
+def residual_grid(scene, classify="post", reconstruct="trilinear", brick=BRICK, apron=0, slack=0.0):
+    """Per brick a control extinction and a residual majorant, for residual ratio tracking.
+
+    The control ``sigma_c`` of a brick is the smallest extinction the reconstruction reaches there
+    (a minorant: the per-brick minimum, as :func:`majorant_grid` is the maximum), the residual majorant
+    ``sigma_r = sigma_max - sigma_c`` bounds ``|sigma_t - sigma_c|`` in the brick. Residual ratio tracking
+    (:func:`volkit.montecarlo.residual_ratio_tracking_transmittance`) takes ``exp(-sigma_c d)`` in closed
+    form and tracks only the residual ``sigma_t - sigma_c`` in ``[0, sigma_r]``: every weight
+    ``1 - (sigma_t - sigma_c) / sigma_r`` lies in ``[0, 1]``, and a brick of constant extinction costs
+    nothing and adds no variance.
+
+    Parameters
+    ----------
+    scene, classify, reconstruct, brick, apron, slack :
+        As for :func:`majorant_grid` (its bricks, filter bounds and margins).
+
+    Returns
+    -------
+    control, residual : MajorantGrid
+        The same bricks; ``residual.sigma >= 0`` (0 where the extinction is constant over the brick).
+
+    References
+    ----------
+    J. Novak, A. Selle, W. Jarosz, "Residual ratio tracking for estimating attenuation in participating
+    media", ACM TOG 33(6), 2014.
+    """
+    low = minorant_grid(scene, classify, reconstruct, brick, apron, slack)
+    high = majorant_grid(scene, classify, reconstruct, brick, apron, slack)
+    return low, MajorantGrid(np.maximum(high.sigma - low.sigma, 0.0), low.brick, low.volume)
+
+
+def minorant_grid(scene, classify="post", reconstruct="trilinear", brick=BRICK, apron=0, slack=0.0) -> MajorantGrid:
+    """Per brick the smallest extinction the reconstruction reaches there (>= 0): :func:`majorant_grid`'s lower twin.
+
+    Parameters
+    ----------
+    scene, classify, reconstruct, brick, apron, slack :
+        As for :func:`majorant_grid`.
+
+    Returns
+    -------
+    MajorantGrid
+        Per-brick minorants (stored as a grid of the same bricks).
+    """
+    return _brick_bound(scene, classify, reconstruct, brick, apron, slack, upper=False)

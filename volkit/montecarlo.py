@@ -60,7 +60,7 @@ import volkit._surfaces as _surfaces
 from ._budget import Progress as _Progress
 from ._camera import check_image_size
 from ._errors import VolkitError, check_seed
-from ._majorant import MajorantGrid, majorant, majorant_grid, reconstructed_range
+from ._majorant import MajorantGrid, majorant, majorant_grid, minorant_grid, reconstructed_range, residual_grid
 from ._scene import Image, Scene
 from ._transfer import rgb_extinction_error
 
@@ -73,6 +73,11 @@ __all__ = [
     "free_flight",
     "delta_tracking_transmittance",
     "ratio_tracking_transmittance",
+    "residual_ratio_tracking_transmittance",
+    "residual_grid",
+    "minorant_grid",
+    "tracking_residuals",
+    "gpu_tracking_residuals",
     "sample_henyey_greenstein",
     "sample_cosine",
     "PathTracePass",
@@ -151,6 +156,21 @@ def check_majorant_ratio(ratio: float, grid: "MajorantGrid", where: str = "the G
                           "volkit.montecarlo.majorant_grid, or pass a constant sigma_max (volkit.montecarlo.majorant)")
 
 
+def check_residual_ratio(ratio: float, where: str = "the GPU path tracer"):
+    """Raise when residual ratio tracking met ``|sigma_t - sigma_c|`` above its brick's residual majorant.
+
+    Parameters
+    ----------
+    ratio : the largest ``|sigma_t - sigma_c| / sigma_r`` the shadow rays reported (0 when none exceeded 1)
+    where : who met it (for the message)
+    """
+    if ratio > 1.0 + 1e-5:  # float32 rounding: the GPU's residuals carry a margin of 1e-5 sigma_max
+        raise VolkitError(f"{where} met |sigma_t - sigma_c| = {ratio:.4g} times the residual majorant of its brick: "
+                          "the residual grid does not bound the deviation from the control and residual ratio tracking "
+                          "would be biased; build it with volkit.montecarlo.gpu_tracking_residuals, or use "
+                          "transmittance='ratio'")
+
+
 def _check_rng(rng):
     if isinstance(rng, np.random.Generator):
         return rng
@@ -162,7 +182,7 @@ def _check_rng(rng):
 _NO_CUT = np.int64(0x7FE0000000000003)  # the bits of a huge finite float tagged 3: a face the ray does not cross
 
 
-def _brick_segments(grid, o, d, t0, t1):
+def _brick_segments(grid, o, d, t0, t1, also=None):
     """The bricks of ``grid`` each ray crosses on ``[t0, t1]``, as segments of constant majorant.
 
     A 3-D DDA (Amanatides and Woo 1987) in closed form: the ray meets the inner brick faces of
@@ -176,6 +196,9 @@ def _brick_segments(grid, o, d, t0, t1):
     The sort carries each crossing's axis in the two lowest bits of its (positive) float64,
     whose bit patterns sort as integers in the same order as the numbers: one integer sort
     instead of an argsort and gathers, for a change of the crossing times below 4 ulp.
+
+    ``also`` (optional): a grid of the same bricks whose values per segment are returned too, as a
+    third array (residual ratio tracking's controls).
     """
     dims = np.asarray(grid.sigma.shape)
     strides = np.array([dims[1] * dims[2], dims[2], 1])
@@ -186,7 +209,8 @@ def _brick_segments(grid, o, d, t0, t1):
     flat = b @ strides
     axis = np.concatenate([np.full(k - 1, a) for a, k in enumerate(dims)])  # every inner face: its axis ...
     if not axis.size:
-        return np.stack([t0, t1], axis=1), grid.sigma.ravel()[flat][:, None]
+        flat = flat[:, None]
+        return (np.stack([t0, t1], axis=1), grid.sigma.ravel()[flat]) + (() if also is None else (also.sigma.ravel()[flat],))
     face = np.concatenate([np.arange(1, k) for k in dims])  # ... and its brick coordinate
     with np.errstate(divide="ignore", invalid="ignore"):  # an axis the ray does not move on: +-inf or nan, no cut
         c = t0[:, None] + (face - q[:, axis]) * (1.0 / dq)[:, axis]
@@ -198,14 +222,16 @@ def _brick_segments(grid, o, d, t0, t1):
     moves = np.concatenate([np.where(dq > 0, strides, -strides), np.zeros((len(o), 1), np.int64)], axis=1)
     step = moves.ravel()[(4 * np.arange(len(o)))[:, None] + (bits & 3)]  # the flat brick index's change per cut
     edges = np.concatenate([t0[:, None], cut, t1[:, None]], axis=1)
-    return edges, grid.sigma.ravel()[np.cumsum(np.concatenate([flat[:, None], step], axis=1), axis=1)]
+    flat = np.cumsum(np.concatenate([flat[:, None], step], axis=1), axis=1)
+    return (edges, grid.sigma.ravel()[flat]) + (() if also is None else (also.sigma.ravel()[flat],))
 
 
 _GRID_CHUNK = 1 << 15  # rays tracked together through a majorant grid: (rays, bricks crossed) arrays stay small
 
 
-def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, same=None):
-    """Tentative collisions for all rays at once: delta tracking (``mode="delta"``) or ratio tracking ("ratio").
+def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, same=None, control=None):
+    """Tentative collisions for all rays at once: delta tracking (``mode="delta"``), ratio tracking ("ratio")
+    or residual ratio tracking ("residual").
 
     ``majorant`` is a constant or a :class:`MajorantGrid` (local majorants). Along a ray the majorant is
     then piecewise constant (one value per brick, :func:`_brick_segments`; one segment for a constant), so
@@ -214,6 +240,11 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
     mean 1), in segment ``k`` (where ``C(start_k) < u <= C(end_k)``) at ``t = start_k + (u - C(start_k)) /
     sigma_k``. Bricks of majorant 0 get none. Each collision is real with probability ``sigma_t / sigma_k``
     (delta tracking) or weighs the estimate by ``1 - sigma_t / sigma_k`` (ratio tracking).
+
+    Residual ratio tracking: ``majorant`` is the residual majorant and ``control`` the control extinction
+    (both constants, or both grids of the same bricks, :func:`_residual_pair`); each collision weighs by
+    ``1 - (sigma_t - c_k) / sigma_k`` and each ray's estimate by ``exp(-sum_k c_k len_k)`` over its segments.
+    A residual majorant of 0 is allowed (no collisions: the control is exact there).
 
     The rays still in flight are kept as compact arrays (in their original order) and shrunk as rays leave
     or collide. ``field`` may return ``None`` for the emission (ratio tracking needs sigma_t only; the caller
@@ -225,12 +256,17 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
     d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
     t0 = np.asarray(t_enter, dtype=np.float64).reshape(-1)
     tx = np.asarray(t_exit, dtype=np.float64).reshape(-1)
+    residual = mode == "residual"
     grid = majorant if isinstance(majorant, MajorantGrid) else None
-    if grid is not None and grid.sigma.min() == grid.maximum:  # one value everywhere: no bricks to walk
-        grid, majorant = None, max(grid.maximum, 1e-300)
+    cgrid = control if residual and isinstance(control, MajorantGrid) else None
+    if grid is not None and grid.sigma.min() == grid.maximum and (
+            cgrid is None or cgrid.sigma.min() == cgrid.maximum):  # one value everywhere: no bricks to walk
+        grid, majorant = None, (grid.maximum if residual else max(grid.maximum, 1e-300))
+        if cgrid is not None:
+            cgrid, control = None, cgrid.maximum
     if grid is None:
         majorant = float(majorant)
-        if not (np.isfinite(majorant) and majorant > 0):
+        if not (np.isfinite(majorant) and (majorant > 0 or residual and majorant == 0)):
             raise VolkitError(f"sigma_max must be a positive finite majorant, got {majorant!r}")
     n = len(o)
     weight, collided, t_hit = np.ones(n), np.zeros(n, dtype=bool), tx.copy()
@@ -244,8 +280,10 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
         walk = np.unique(same[go]) if shared else go  # the rays whose bricks are walked
         if grid is None:
             edges, smaj = np.stack([t0[go], tx[go]], axis=1), np.full((go.size, 1), majorant)
+            cseg = np.full((go.size, 1), control) if residual else None
         else:
-            edges, smaj = _brick_segments(grid, o[walk], d[walk], t0[walk], tx[walk])
+            edges, smaj, *cseg = _brick_segments(grid, o[walk], d[walk], t0[walk], tx[walk], also=cgrid)
+            cseg = cseg[0] if cseg else None
         tau = smaj * np.diff(edges, axis=1)
         cum = np.cumsum(tau, axis=1)  # the majorant's optical depth at each segment's end
         total = cum[:, -1]
@@ -259,6 +297,7 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
         rows, srow, u = rows[first], srow[first], u[first]
         o_a, d_a, w = o[go[rows]], d[go[rows]], np.ones(rows.size)
         sk, endc, a = np.zeros(rows.size), np.full(rows.size, -1.0), np.zeros(rows.size)
+        ck = np.zeros(rows.size)  # the control of the current segment (residual ratio tracking)
         iters = 0
         while rows.size:
             iters += 1
@@ -268,9 +307,11 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
                 u += rng.exponential(1.0, size=rows.size)
                 inside = u < total[srow]
                 if not inside.all():
-                    if mode == "ratio":
+                    if mode != "delta":
                         weight[go[rows[~inside]]] = w[~inside]
                         w = w[inside]
+                    if residual:
+                        ck = ck[inside]
                     rows, srow, u, o_a, d_a, sk, endc, a = (x[inside] for x in (rows, srow, u, o_a, d_a, sk, endc, a))
                     if not rows.size:
                         break
@@ -280,8 +321,21 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
                 k = np.count_nonzero(cum[r] < u[moved, None], axis=1)
                 sk[moved], endc[moved] = smaj[r, k], cum[r, k]
                 a[moved] = edges[r, k] - (cum[r, k] - tau[r, k]) / sk[moved]
+                if residual:
+                    ck[moved] = cseg[r, k]
             t = a + u / sk
             v, s, e = field(o_a + t[:, None] * d_a)
+            if residual:
+                dev = np.abs(s - ck)
+                if np.any(dev > sk * (1 + 1e-9) + 1e-12 * ck):
+                    i = int(np.argmax(dev / sk))
+                    where = "sigma_r" if grid is None else "of its brick"
+                    raise VolkitError(f"|sigma_t - sigma_c| = {dev[i]:.4g} exceeds the residual majorant {where} = "
+                                      f"{sk[i]:.4g} (sigma_t = {s[i]:.4g}, control sigma_c = {ck[i]:.4g}); residual "
+                                      f"ratio tracking is biased then: raise the residual majorant to at least "
+                                      f"{dev.max():.4g} (see volkit.montecarlo.residual_grid)")
+                w *= 1.0 - (s - ck) / sk
+                continue
             if np.any(s > sk * (1 + 1e-9)):
                 i = int(np.argmax(s / sk))
                 where = "sigma_max" if grid is None else "of its brick"
@@ -299,6 +353,8 @@ def _track(field, origins, directions, t_enter, t_exit, majorant, rng, mode, sam
                     emission[hit] = e[real]
                 stay = ~real
                 rows, srow, u, o_a, d_a, sk, endc, a = (x[stay] for x in (rows, srow, u, o_a, d_a, sk, endc, a))
+        if residual:  # the control's optical depth, in closed form over each ray's segments
+            weight[go] *= np.exp(-np.sum(cseg * np.diff(edges, axis=1), axis=1))
     return collided, t_hit, value, sigma, emission, weight
 
 
@@ -363,6 +419,72 @@ def ratio_tracking_transmittance(field, origins, directions, t_enter, t_exit, si
     """
     rng = _check_rng(rng)
     *_, w = _track(field, origins, directions, t_enter, t_exit, sigma_max, rng, "ratio")
+    return w
+
+
+def _residual_pair(control, residual):
+    """``(control, residual)`` checked: two finite constants >= 0, or two :class:`MajorantGrid` of the same bricks
+    (a constant beside a grid becomes a grid of its bricks)."""
+    grids = [g for g in (control, residual) if isinstance(g, MajorantGrid)]
+    out = []
+    for name, g in (("control", control), ("residual", residual)):
+        if isinstance(g, MajorantGrid):
+            out.append(g)
+            continue
+        try:
+            g = float(g)
+        except (TypeError, ValueError):
+            raise VolkitError(f"{name} must be a number or a volkit.montecarlo.MajorantGrid, got {type(g).__name__}") from None
+        if not (np.isfinite(g) and g >= 0):
+            raise VolkitError(f"the {name} extinction must be finite and >= 0, got {g!r}")
+        out.append(MajorantGrid(np.full(grids[0].sigma.shape, g), grids[0].brick, grids[0].volume) if grids else g)
+    c, r = out
+    if isinstance(c, MajorantGrid) and (c.sigma.shape != r.sigma.shape or c.brick != r.brick or c.volume is not r.volume):
+        raise VolkitError("the control and residual grids must share their bricks (build both with "
+                          "volkit.montecarlo.residual_grid)")
+    return c, r
+
+
+def residual_ratio_tracking_transmittance(field, origins, directions, t_enter, t_exit, control, residual, rng):
+    """Residual ratio tracking (Novak et al. 2014): ``exp(-tau_c) prod (1 - (sigma_t - sigma_c) / sigma_r)``.
+
+    Split the extinction into a control ``sigma_c``, whose optical depth ``tau_c`` along the segment is
+    known in closed form, and the residual ``sigma_t - sigma_c``; then ``T = exp(-tau_c) T_r`` with
+    ``T_r`` the transmittance of the residual, estimated by ratio tracking against a residual majorant
+    ``sigma_r >= |sigma_t - sigma_c|``: tentative collisions at rate ``sigma_r``, each weighing
+    ``1 - (sigma_t - sigma_c) / sigma_r``. Unbiased for any control; the relative variance is
+    ``exp(int (sigma_t - sigma_c)^2 / sigma_r dt) - 1`` (a Poisson process of rate ``sigma_r``), against
+    ratio tracking's ``exp(int sigma_t^2 / sigma_max dt) - 1``: in a thick medium with a small variation
+    about the control it stays small where ratio tracking's explodes, and it costs ``tau_r = int sigma_r``
+    field evaluations instead of ``int sigma_max``. Where ``sigma_t = sigma_c`` exactly (``sigma_r = 0``)
+    the estimate is exact, with no field evaluation at all.
+
+    Parameters
+    ----------
+    field, origins, directions, t_enter, t_exit, rng :
+        As in :func:`free_flight`: the medium, the rays' segments and the random numbers.
+    control : float or MajorantGrid
+        The control extinction ``sigma_c >= 0``: a constant, or one per brick (:func:`residual_grid`:
+        each brick's minimum of ``sigma_t``).
+    residual : float or MajorantGrid
+        The residual majorant ``sigma_r >= |sigma_t - sigma_c|`` everywhere on the segments, >= 0; per
+        brick, the same bricks as ``control``. A tentative collision that meets a larger deviation is
+        refused (the estimate would be biased).
+
+    Returns
+    -------
+    ndarray of float64, shape (N,)
+        One estimate per ray, unbiased for the transmittance of the segment (in ``[0, exp(-tau_c)]`` when
+        the control is a minorant, as :func:`residual_grid`'s is).
+
+    References
+    ----------
+    J. Novak, A. Selle, W. Jarosz, "Residual ratio tracking for estimating attenuation in participating
+    media", ACM Transactions on Graphics 33(6) (SIGGRAPH Asia), 179:1-179:11, 2014.
+    """
+    rng = _check_rng(rng)
+    control, residual = _residual_pair(control, residual)
+    *_, w = _track(field, origins, directions, t_enter, t_exit, residual, rng, "residual", control=control)
     return w
 
 
@@ -438,6 +560,9 @@ class PathTracePass(registry.MarchSpec):
     majorants : MajorantGrid or None
         Local majorants (:func:`majorant_grid`), uploaded as a 3-D texture; None: ``sigma_max``
         everywhere (a grid of one brick).
+    residuals : (MajorantGrid, MajorantGrid) or None
+        The shadow rays' controls and residual majorants (:func:`gpu_tracking_residuals`) on the bricks
+        of ``majorants``: the shadow rays use residual ratio tracking; None: ratio tracking.
     """
 
     spp: int
@@ -447,6 +572,7 @@ class PathTracePass(registry.MarchSpec):
     budget: int
     first: np.ndarray = _field(compare=False, repr=False)
     majorants: MajorantGrid | None = _field(default=None, compare=False, repr=False)
+    residuals: tuple | None = _field(default=None, compare=False, repr=False)
     kind: ClassVar[str] = "path_trace"
     jitters: ClassVar[bool] = False
 
@@ -468,6 +594,13 @@ class PathTracePass(registry.MarchSpec):
         if self.majorants is not None and not isinstance(self.majorants, MajorantGrid):
             raise VolkitError(f"PathTracePass: majorants must be a volkit.montecarlo.MajorantGrid or None, "
                               f"got {type(self.majorants).__name__}")
+        if self.residuals is not None:
+            pair = tuple(self.residuals) if isinstance(self.residuals, (tuple, list)) else ()
+            shape = (1, 1, 1) if self.majorants is None else self.majorants.sigma.shape
+            if len(pair) != 2 or not all(isinstance(g, MajorantGrid) and g.sigma.shape == shape for g in pair):
+                raise VolkitError("PathTracePass: residuals must be (control, residual) MajorantGrids on the bricks of "
+                                  "the majorants (volkit.montecarlo.gpu_tracking_residuals), or None")
+            object.__setattr__(self, "residuals", pair)
 
     def _label(self) -> dict:
         return {"spp": self.spp, "max_bounces": self.max_bounces}
@@ -509,7 +642,40 @@ def gpu_majorant_grid(scene, twin, classify="post", reconstruct="trilinear", bri
     return grid
 
 
-def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None, clip=None):
+def gpu_tracking_residuals(scene, twin, majorants, classify="post", reconstruct="trilinear"):
+    """The controls and residual majorants of the GPU's residual ratio tracking, with float32 margins.
+
+    :func:`tracking_residuals` on the bricks of ``majorants`` (the GPU's grid, :func:`gpu_majorant_grid`,
+    or one brick), with the same one-voxel apron and value slack, the minimum over what the twin and the
+    scene classify (pre-classification), and each residual widened by ``1e-5`` of its brick's majorant:
+    the GPU's float32 ``sigma_t`` lies within a few ulp (``6e-8`` each) of the values bounded here, so
+    ``|sigma_t - sigma_c| <= sigma_r`` holds on the GPU too, also where a brick is constant (a residual of
+    ``1e-5 sigma_max`` there: almost no collisions).
+
+    Parameters
+    ----------
+    scene, twin : volkit.Scene (the scene and its CPU twin, :func:`volkit.gpu.cpu_twin`)
+    majorants : MajorantGrid
+    classify, reconstruct : str
+
+    Returns
+    -------
+    control, residual : MajorantGrid
+    """
+    lo, hi = twin.volume.range
+    slack = 1e-5 * max(hi - lo, 1e-300)
+    control, residual = tracking_residuals(twin, majorants, classify, reconstruct, apron=1, slack=slack, margin=1e-5)
+    if classify == "pre":
+        own, _ = tracking_residuals(Scene(twin.volume, scene.transfer, scene.camera), majorants, classify, reconstruct,
+                                    apron=1)
+        c = np.minimum(control.sigma, own.sigma) * (1 - 1e-6)
+        control = MajorantGrid(c, control.brick, control.volume)
+        residual = MajorantGrid(majorants.sigma * (1 + 1e-5) - c, control.brick, control.volume)
+    return control, residual
+
+
+def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, budget=None, clip=None,
+                    residuals=None):
     """The GPU path tracer's passes (see :func:`path_trace`); ``smax`` is the checked majorant.
 
     ``smax``: a constant (the global majorant) or a :class:`MajorantGrid` (local majorants).
@@ -520,7 +686,8 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     default, below llvmpipe's cap of 65535 iterations per pixel there); the sample in
     flight then is dropped and redone in the next pass. Every sample index
     ``0 .. spp - 1`` is computed exactly once, whatever the passes: the estimate is
-    the same as in one pass.
+    the same as in one pass. ``residuals``: the shadow rays' (control, residual) grids
+    (:func:`gpu_tracking_residuals`), None for ratio tracking.
     """
     gpu = registry.engine("gpu")  # by name: a stage module imports no engine
     t0 = time.perf_counter()
@@ -531,9 +698,10 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
     passes, seen = 0, 0.0
     while np.any(first < spp):
         spec = PathTracePass(spp=spp, max_bounces=max_bounces, seed=int(seed), sigma_max=max(grid.maximum, 1e-12),
-                             budget=budget, first=first, majorants=grid)
+                             budget=budget, first=first, majorants=grid, residuals=residuals)
         img = gpu.render(scene, width, height, reconstruct=reconstruct, classify=classify, march=spec, clip=clip)
         info = img.info
+        check_residual_ratio(info["residual_ratio"])
         check_majorant_ratio(info["majorant_ratio"], grid)
         seen = max(seen, info["majorant_ratio"])
         if np.any((info["done"] == 0) & (first < spp)):
@@ -547,7 +715,9 @@ def _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, c
         del img.info[key]
     local = grid.sigma.size > 1
     img.info.update(spp=spp, seed=seed, passes=passes, seconds=time.perf_counter() - t0, stderr=np.sqrt(var / spp),
-                    majorant_ratio=seen, majorants="local" if local else "global", sigma_max=grid.maximum)
+                    majorant_ratio=seen, majorants="local" if local else "global", sigma_max=grid.maximum,
+                    transmittance="ratio" if residuals is None else "residual")
+    del img.info["residual_ratio"]
     if not local:
         img.info["sigma_seen"] = seen * grid.maximum  # the largest sigma_t met
     return img
@@ -612,11 +782,50 @@ def _cpu_brick(volume) -> int:
     return int(np.clip((max(volume.shape) - 1) // 4, 1, CPU_BRICK))
 
 MAJORANTS = ("local", "global")  # path_trace(majorants=...): one majorant per brick, or one for the volume
+TRANSMITTANCE = ("ratio", "residual")  # path_trace(transmittance=...): the shadow rays' estimator
+
+
+def _check_transmittance(transmittance):
+    if transmittance not in TRANSMITTANCE:
+        raise VolkitError(f"transmittance must be one of {', '.join(map(repr, TRANSMITTANCE))} (the shadow rays' "
+                          f"estimator: ratio tracking, or residual ratio tracking), got {transmittance!r}")
+
+
+def tracking_residuals(scene, majorants, classify="post", reconstruct="trilinear", apron=0, slack=0.0, margin=0.0):
+    """The control and residual grids for residual ratio tracking on the bricks of ``majorants``.
+
+    Per brick of ``majorants`` (a :class:`MajorantGrid`: local bricks, or one brick for a global
+    majorant) the control is the minorant (:func:`minorant_grid`) and the residual majorant
+    ``sigma_max - sigma_c`` with ``sigma_max`` the brick's majorant in ``majorants`` (so a larger
+    user majorant widens the residual too), plus ``margin`` times ``sigma_max`` (the GPU's float32
+    rounding of ``sigma_t``).
+
+    Parameters
+    ----------
+    scene : volkit.Scene
+    majorants : MajorantGrid
+        The free-flight majorants whose bricks the shadow rays walk.
+    classify, reconstruct, apron, slack : as for :func:`residual_grid`
+    margin : float
+        Added to each residual, relative to its brick's majorant.
+
+    Returns
+    -------
+    control, residual : MajorantGrid
+        Of the same bricks as ``majorants``.
+    """
+    control = minorant_grid(scene, classify, reconstruct, majorants.brick, apron, slack)
+    if control.sigma.shape != majorants.sigma.shape:  # one brick (a global majorant): the volume's minorant
+        control = MajorantGrid(np.full(majorants.sigma.shape, control.sigma.min()), majorants.brick, majorants.volume)
+    c = np.minimum(control.sigma, majorants.sigma)
+    r = np.maximum(majorants.sigma - c, 0.0) + margin * majorants.sigma
+    return MajorantGrid(c, majorants.brick, majorants.volume), MajorantGrid(r, majorants.brick, majorants.volume)
+
 
 
 def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, reconstruct="trilinear",
                classify="post", sigma_max=None, majorants="local", batch=1 << 18, progress=None, backend="cpu",
-               clip=None):
+               clip=None, transmittance="ratio"):
     """Render a scene by volumetric path tracing (see the module notes).
 
     Parameters
@@ -632,6 +841,12 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         Without ``sigma_max``: "local" tracks with one majorant per brick (:func:`majorant_grid`,
         fewer null collisions where the medium is thin), "global" with :func:`majorant` everywhere.
         The estimate's mean is the same; the time per sample is not.
+    transmittance : "ratio" or "residual"
+        The shadow rays' estimator: ratio tracking against the majorants (the default), or residual
+        ratio tracking (:func:`residual_ratio_tracking_transmittance`) with each brick's minimum
+        extinction as the control and the rest of its majorant as the residual majorant
+        (:func:`tracking_residuals`): the same mean, less variance and fewer field evaluations where
+        the extinction varies little within a brick (thick smoke).
     backend : "cpu" (numpy) or "gpu" (the fragment-shader twin: the same estimator
         with its own random numbers, so the two agree statistically, not bitwise)
     clip : list of planes ``(normal, offset)``, optional
@@ -660,6 +875,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
                                    "render it with volkit.render(march='front_to_back') or give it a scalar sigma_t")
     if majorants not in MAJORANTS:
         raise VolkitError(f"majorants must be one of {', '.join(map(repr, MAJORANTS))}, got {majorants!r}")
+    _check_transmittance(transmittance)
     local = sigma_max is None and majorants == "local"
     if backend == "gpu":
         gpu = registry.engine("gpu")  # by name: a stage module imports no engine
@@ -670,7 +886,12 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
         smax = checked_majorant(twin, sigma_max, classify, reconstruct)
         if local:
             smax = gpu_majorant_grid(scene, twin, classify, reconstruct)
-        return _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, clip=clip)
+        residuals = None
+        if transmittance == "residual":
+            grid = smax if isinstance(smax, MajorantGrid) else MajorantGrid.constant(scene.volume, smax)
+            residuals = gpu_tracking_residuals(scene, twin, grid, classify, reconstruct)
+        return _gpu_path_trace(scene, width, height, spp, max_bounces, seed, reconstruct, classify, smax, clip=clip,
+                               residuals=residuals)
     if backend != "cpu":
         raise VolkitError(f"unknown backend {backend!r}; choose 'cpu' or 'gpu'")
     rng = np.random.default_rng(int(seed))
@@ -679,6 +900,9 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     vol, tf = scene.volume, scene.transfer
     sigma_max = checked_majorant(scene, sigma_max, classify, reconstruct)  # 1e-12 for an empty medium
     maj = majorant_grid(scene, classify, reconstruct, _cpu_brick(vol)) if local else sigma_max  # what the trackers use
+    if transmittance == "residual":  # the shadow rays' controls and residual majorants, on the trackers' bricks
+        control, resid = tracking_residuals(scene, maj if local else MajorantGrid.constant(vol, sigma_max), classify,
+                                            reconstruct)
 
     def field(p):
         return cls(vol, tf, p, recon)
@@ -702,8 +926,11 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     ambient = sum((l.radiance for l in scene.lights if isinstance(l, _light.AmbientLight)), np.zeros(3)) if scene.lit else np.zeros(3)
     bg = np.asarray(scene.background)
 
-    def transmit(x, to_light, dist):  # ratio-tracked shadow rays through the (clipped) medium
+    def transmit(x, to_light, dist):  # ratio-tracked (or residual ratio-tracked) shadow rays through the (clipped) medium
         te2, tx2 = _clip.clip_interval(x, to_light, *_march.intersect_box(x, to_light, lower, upper), planes)
+        if transmittance == "residual":
+            return residual_ratio_tracking_transmittance(tracked, x, to_light, te2, np.minimum(tx2, dist), control,
+                                                         resid, rng)
         return ratio_tracking_transmittance(tracked, x, to_light, te2, np.minimum(tx2, dist), maj, rng)
 
     def segment(o_a, d_a):  # each ray's medium: the box, the cut-aways, up to the first surface
@@ -781,7 +1008,7 @@ def path_trace(scene, width=64, height=64, *, spp=16, max_bounces=8, seed=0, rec
     mean = acc / spp
     var = np.maximum(acc2 / spp - mean * mean, 0.0) * spp / max(spp - 1, 1)
     info = dict(spp=spp, max_bounces=max_bounces, seed=seed, sigma_max=sigma_max, seconds=time.perf_counter() - t0,
-                majorants="local" if local else "global",
+                majorants="local" if local else "global", transmittance=transmittance,
                 backend="cpu-montecarlo", stderr=np.sqrt(var / spp).reshape(height, width, 3))
     zeros = np.zeros((height, width))
     return Image(mean.reshape(height, width, 3), zeros, zeros.astype(np.int64), zeros, post=_post.default, info=info)

@@ -189,10 +189,14 @@ def _path_uniforms(renderer, scene, path, step):  # one pass of volkit.montecarl
     if grid is None:  # the global majorant: a grid of one brick
         grid = MajorantGrid.constant(scene.volume, float(param(path, "sigma_max")))
     scale = 1.0 / (grid.volume.spacing * grid.brick)  # world -> brick coordinates (axis-aligned on the GPU)
+    residuals = param(path, "residuals")  # the shadow rays' (control, residual) grids: residual ratio tracking
+    majorant = renderer.majorant_texture(grid)
     return ({"u_spp": int(param(path, "spp")), "u_max_bounces": int(param(path, "max_bounces")),
              "u_seed": int(param(path, "seed")) % 2**32, "u_iter_budget": int(param(path, "budget")),
-             "u_maj_bricks": tuple(int(b) for b in grid.sigma.shape), "u_maj_scale": tuple(float(x) for x in scale)},
-            {"u_first": renderer.first_sample_texture(param(path, "first")), "u_majorant": renderer.majorant_texture(grid)})
+             "u_maj_bricks": tuple(int(b) for b in grid.sigma.shape), "u_maj_scale": tuple(float(x) for x in scale),
+             "u_residual": int(residuals is not None)},
+            {"u_first": renderer.first_sample_texture(param(path, "first")), "u_majorant": majorant,
+             "u_control": majorant if residuals is None else renderer.control_texture(*residuals)})
 
 
 def _adaptive_uniforms(renderer, scene, adaptive, step):

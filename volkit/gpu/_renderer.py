@@ -362,6 +362,18 @@ class Renderer:
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return self.step_grids.put(("majorants", id(grid)), tex, (grid,))
 
+    def control_texture(self, control, residual):
+        """Residual ratio tracking's per-brick (control, residual majorant) as a two-channel float texture (march_path.glsl)."""
+        hit = self.step_grids.get(("controls", id(control), id(residual)), (control, residual))
+        if hit is not None:
+            return hit
+        cr = np.stack([control.sigma, residual.sigma], axis=-1).astype(np.float32)
+        tex = self._texture3d(np.ascontiguousarray(cr.transpose(2, 1, 0, 3)), 2, "f4")
+        import moderngl
+
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return self.step_grids.put(("controls", id(control), id(residual)), tex, (control, residual))
+
     def preintegration_texture(self, transfer, step, n=TABLE_SIZE, lit=False):
         """The pre-integration table of ``transfer`` at ``step`` as an n x 2n float texture (classify_preintegrated.glsl).
 
@@ -1148,7 +1160,9 @@ def _path_info(L, diag, path):
     return dict(spp=int(param(path, "spp")), max_bounces=int(param(path, "max_bounces")), seed=int(param(path, "seed")),
                 sigma_max=float(param(path, "sigma_max")), sums=L, sums2=diag[..., :3].astype(np.float64),
                 budget=int(param(path, "budget")),
-                majorant_ratio=float(diag[..., 3].max()))  # the largest sigma_t / majorant met
+                majorant_ratio=float(max(diag[..., 3].max(), 0.0)),  # the largest sigma_t / majorant met
+                # march_path.glsl writes minus the largest |sigma_t - sigma_c| / sigma_r where it exceeds 1
+                residual_ratio=float(max(-diag[..., 3].min(), 0.0)))
 
 
 def _explain(log: str, origins: dict, max_lines: int = 12) -> str:

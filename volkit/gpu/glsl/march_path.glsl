@@ -24,6 +24,13 @@
 // thin brick costs few null collisions and an empty one none. CPU twin of the
 // walk: volkit.montecarlo._brick_segments.
 //
+// Shadow rays: ratio tracking against the majorants, or (u_residual = 1) residual ratio
+// tracking (Novak, Selle, Jarosz 2014; CPU twin
+// volkit.montecarlo.residual_ratio_tracking_transmittance): per brick a control sigma_c
+// and a residual majorant sigma_r (u_control, volkit.montecarlo.gpu_tracking_residuals);
+// T = exp(-sum sigma_c len) prod (1 - (sigma_t - sigma_c) / sigma_r), tentative
+// collisions at rate sigma_r. Ratio tracking is the same loop with sigma_c = 0.
+//
 // Passes: llvmpipe ends every loop of a fragment once all its loops together
 // have iterated 65535 times (one counter per shader, measured), silently. So each
 // loop iteration here counts against u_iter_budget (below that cap on llvmpipe,
@@ -39,8 +46,11 @@ uniform ivec3 u_maj_bricks;    // bricks per axis
 uniform vec3 u_maj_scale;      // world -> brick coordinates: (p - u_origin) * u_maj_scale
 uniform int u_iter_budget;  // loop iterations this pixel may take in this pass
 uniform isampler2D u_first; // per pixel (row 0 at the top): the first sample index of this pass
+uniform int u_residual;     // 1: shadow rays by residual ratio tracking (u_control), 0: ratio tracking
+uniform sampler3D u_control; // per brick texel (control sigma_c, residual majorant sigma_r), when u_residual
 uvec4 rng_state;            // (pixel, sample, seed, counter)
 float g_ratio_seen = 0.0;   // the largest sigma_t / majorant met at a tentative collision (Python refuses > 1)
+float g_residual_seen = 0.0; // the largest |sigma_t - sigma_c| / sigma_r met by residual tracking (refused > 1)
 int g_iters = 0;            // loop iterations so far in this pixel
 bool g_cut = false;         // the budget ran out (or a loop ended without finishing): drop the sample in flight
 
@@ -81,21 +91,35 @@ void field_at(vec3 p, out float value, out float sigma_t, out vec3 Le) {
 // A ray's walk through the majorant bricks: where it is (t), the brick it is in and its majorant.
 struct Walk {
     float t, t_exit;  // the current distance and the end of the segment
-    float sigma;      // the majorant of the current brick
+    float sigma;      // the majorant of the current brick (residual walks: its residual majorant sigma_r)
+    float control;    // residual walks: the current brick's control sigma_c (0 otherwise)
+    float tau_c;      // residual walks: the control's optical depth over the bricks left so far
+    float t_brick;    // where the ray entered the current brick
+    bool residual;    // a residual walk (u_control) or a majorant walk (u_majorant)
     float t_end;      // where the ray leaves the current brick (or the segment)
     ivec3 b, step;    // the current brick, the brick step per axis
     vec3 t_next, t_delta;  // the distance to the next face per axis, and between faces
 };
 
 void walk_brick(inout Walk w) {
-    w.sigma = texelFetch(u_majorant, w.b, 0).r;
+    if (w.residual) {
+        vec2 cr = texelFetch(u_control, w.b, 0).rg;
+        w.control = cr.r;
+        w.sigma = cr.g;
+    } else {
+        w.sigma = texelFetch(u_majorant, w.b, 0).r;
+    }
     w.t_end = min(min(min(w.t_next.x, w.t_next.y), w.t_next.z), w.t_exit);
 }
 
-Walk walk_begin(vec3 o, vec3 d, float t_enter, float t_exit) {
+Walk walk_begin(vec3 o, vec3 d, float t_enter, float t_exit, bool residual) {
     Walk w;
     w.t = t_enter;
     w.t_exit = t_exit;
+    w.residual = residual;
+    w.control = 0.0;
+    w.tau_c = 0.0;
+    w.t_brick = t_enter;
     vec3 q = (o + t_enter * d - u_origin) * u_maj_scale, dq = d * u_maj_scale;
     for (int a = 0; a < 3; ++a) {  // the brick the ray moves into from t_enter (a start on a face: the one ahead)
         float c = dq[a] < 0.0 ? ceil(q[a]) - 1.0 : floor(q[a]);
@@ -110,8 +134,10 @@ Walk walk_begin(vec3 o, vec3 d, float t_enter, float t_exit) {
 
 // Into the next brick; false once the ray has left the segment.
 bool walk_next(inout Walk w) {
+    w.tau_c += w.control * (w.t_end - w.t_brick);  // the brick just left (the last one too)
     if (w.t_end >= w.t_exit) return false;
     w.t = w.t_end;
+    w.t_brick = w.t_end;
     int a = w.t_next.x <= w.t_next.y ? (w.t_next.x <= w.t_next.z ? 0 : 2) : (w.t_next.y <= w.t_next.z ? 1 : 2);
     w.b[a] += w.step[a];
     w.t_next[a] += w.t_delta[a];
@@ -145,7 +171,7 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
     t = t_enter;
     value = 0.0;
     Le = vec3(0.0);
-    Walk w = walk_begin(o, d, t_enter, t_exit);
+    Walk w = walk_begin(o, d, t_enter, t_exit, false);
     for (int i = 0; i < 1000000000; ++i) {
         if (!tentative(w)) return false;
         float sigma_t;
@@ -161,17 +187,20 @@ bool free_flight(vec3 o, vec3 d, float t_enter, float t_exit, out float t, out f
 }
 
 #if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES)
+// The shadow ray's transmittance: ratio tracking, or residual ratio tracking when u_residual.
 float ratio_tracking(vec3 o, vec3 d, float t_enter, float t_exit) {
     float T = 1.0;
     if (!(t_exit > t_enter)) return T;
-    Walk w = walk_begin(o, d, t_enter, t_exit);
+    Walk w = walk_begin(o, d, t_enter, t_exit, u_residual != 0);
     for (int i = 0; i < 1000000000; ++i) {
-        if (!tentative(w)) return g_cut ? 0.0 : T;
+        if (!tentative(w)) return g_cut ? 0.0 : T * exp(-w.tau_c);
         float value, sigma_t;
         vec3 Le;
         field_at(o + w.t * d, value, sigma_t, Le);
-        g_ratio_seen = max(g_ratio_seen, sigma_t / w.sigma);
-        T *= 1.0 - sigma_t / w.sigma;
+        float r = (sigma_t - w.control) / w.sigma;  // ratio tracking: control 0, sigma the majorant
+        if (w.residual) g_residual_seen = max(g_residual_seen, abs(r));
+        else g_ratio_seen = max(g_ratio_seen, r);
+        T *= 1.0 - r;
     }
     g_cut = true;  // ended by the driver, not by the medium
     return 0.0;
@@ -340,5 +369,7 @@ void march_ray(int px, int py, vec3 o, vec3 d, float t_enter, float t_exit, out 
     vec3 sum, sum2;
     int done = path_trace(o, d, uint(py * u_size.x + px), texelFetch(u_first, ivec2(px, py), 0).r, sum, sum2);
     radiance = vec4(sum, float(done));
-    diag = vec4(sum2, g_ratio_seen);  // the sums of L^2 (standard error), the largest sigma_t / majorant met
+    // the sums of L^2 (standard error), the largest sigma_t / majorant met; minus the largest residual
+    // ratio where it exceeds 1 (volkit.montecarlo.check_residual_ratio refuses it by name)
+    diag = vec4(sum2, g_residual_seen > 1.0 + 1e-5 ? -g_residual_seen : g_ratio_seen);
 }
