@@ -145,7 +145,17 @@ def test_ratio_tracking_variance_grows_as_exp_tau_over_c():
     m4 = np.exp(-c * tau * (1 - q**4))
     assert np.all(np.abs(b.extra["second_moment"] - m2) < 5 * np.sqrt((m4 - m2**2) / n))
     assert b.observed == pytest.approx(b.predicted, rel=0.15)  # relative variance 1 at tau = c ln 2
-    assert np.all(b.fixed < np.exp(tau / 8.0) - 1 + 0.15)  # the x8 majorant: exp(tau / 8) - 1, ~4% noise at tau = 4
+    # the fix, residual ratio tracking with control f sigma and residual majorant c (1 - f) sigma: T = exp(-f tau) T_r,
+    # T_r ratio tracking of the residual optical depth (1 - f) tau, so E[T^2] = exp(-2 f tau) exp(-c (1 - f) tau (1 - q^2))
+    f = b.extra["f"]
+    m2 = np.exp(-2 * f * tau - c * (1 - f) * tau * (1 - q**2))
+    m4 = np.exp(-4 * f * tau - c * (1 - f) * tau * (1 - q**4))
+    assert np.all(np.abs(b.extra["fixed_second_moment"] - m2) < 5 * np.sqrt((m4 - m2**2) / n))
+    np.testing.assert_allclose(b.extra["fixed_theory"], np.exp((1 - f) * tau / c) - 1, rtol=1e-12)
+    assert np.all(b.fixed < 0.4)  # exp(0.1 tau / 1.5) - 1 <= 0.31 at tau = 4, where ratio tracking's is 13
+    # the tentative collisions in a slab are Poisson counts of mean c tau per ray (ratio tracking: 4000 x 1.5 x 12.25
+    # = 7.4e4 over the sweep) and c (1 - f) tau for the residual (7.4e3, noise 1.2%): ratio 1 - f, 5% is 4 sigma
+    assert b.extra["fixed_collisions"] / b.extra["collisions"] == pytest.approx(1 - f, rel=0.05)
 
 
 def test_adaptive_steps_alias_a_thin_sheet_as_the_grown_step_says():

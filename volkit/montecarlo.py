@@ -17,7 +17,13 @@ first real collision is distributed exactly with density
 * :func:`free_flight` samples collision distances (used by the path tracer);
 * :func:`delta_tracking_transmittance` estimates T by whether a ray escapes (0 or 1);
 * :func:`ratio_tracking_transmittance` multiplies ``1 - sigma_t / sigma_max`` over
-  the tentative collisions instead: the same mean, a lower variance.
+  the tentative collisions instead: the same mean, a lower variance;
+* :func:`residual_ratio_tracking_transmittance` (Novak et al. 2014) takes a control
+  extinction ``sigma_c`` in closed form, ``exp(-tau_c)``, and ratio-tracks only the
+  residual ``sigma_t - sigma_c`` against a residual majorant: in a thick medium that
+  varies little about the control, far less variance and fewer field evaluations.
+  The path tracer's shadow rays use it with ``transmittance="residual"`` (controls:
+  each brick's minimum extinction, :func:`tracking_residuals`).
 
 **Path tracing** (:func:`path_trace`): from the camera, sample a collision;
 score the emission there and the light arriving directly from the lights

@@ -33,7 +33,9 @@ The entries (:data:`ENTRIES`):
                          ``exp((1 - f) tau) - 1`` and refused; an over-estimated one (x10) is unbiased and costs
                          ``f`` times the tentative collisions.
 ``ratio_tracking``       ratio tracking's relative variance ``exp(tau / c) - 1`` (majorant ``c sigma``): past one
-                         at ``tau = c ln 2``. Fix: a larger majorant (cost ``c``) or the deterministic marcher.
+                         at ``tau = c ln 2``. Fix: residual ratio tracking (Novak et al. 2014): a control
+                         ``sigma_c = f sigma`` taken in closed form leaves ``exp((1 - f) tau / c) - 1``, at
+                         ``1 - f`` of the collisions; or a larger majorant (cost ``c``), or the marcher.
 ``adaptive_sheet``       adaptive steps behind a veil grow to ``h / T``, aliasing a thin glowing sheet as in
                          ``step_vs_feature`` with ``h / T`` for ``h``. Fix: cap the growth below the sheet's width.
 ``stored_steps_cap``     stored steps ``tau_max / sigma_max`` in a thin, bright brick cross it in one sample
@@ -613,6 +615,11 @@ def majorant(quick: bool = True) -> Breakdown:
 def ratio_tracking(quick: bool = True) -> Breakdown:
     """Ratio tracking's relative variance through homogeneous slabs of optical depth tau, majorant ``c sigma``.
 
+    The fix, residual ratio tracking (:func:`volkit.montecarlo.residual_ratio_tracking_transmittance`),
+    with a control ``f sigma`` (``f = 0.9``: a minorant 10 % low, as a brick's minimum is below most of
+    the brick) and a residual majorant ``c`` times the residual ``(1 - f) sigma``: it tracks the residual
+    optical depth ``(1 - f) tau`` only, so its relative variance is ``exp((1 - f) tau / c) - 1``.
+
     Parameters
     ----------
     quick : bool
@@ -623,24 +630,39 @@ def ratio_tracking(quick: bool = True) -> Breakdown:
     """
     n = 4000 if quick else 40000
     taus = np.array([0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0] if quick else np.linspace(0.25, 6.0, 24))
+    c, f = 1.5, 0.9
 
-    def rel_var(c, seed):
-        out, m2 = [], []
+    def rel_var(seed, residual):
+        out, m2, calls = [], [], 0
         for i, tau in enumerate(taus):
             fld, o, d, te, tx = _homogeneous_rays(n, tau, 1.0)
-            est = montecarlo.ratio_tracking_transmittance(fld, o, d, te, tx, c * tau, np.random.default_rng(seed + i))
+            evaluated = [0]
+
+            def counted(points, fld=fld, evaluated=evaluated):
+                evaluated[0] += len(points)
+                return fld(points)
+
+            rng = np.random.default_rng(seed + i)
+            if residual:
+                est = montecarlo.residual_ratio_tracking_transmittance(counted, o, d, te, tx, f * tau,
+                                                                       c * (1 - f) * tau, rng)
+            else:
+                est = montecarlo.ratio_tracking_transmittance(counted, o, d, te, tx, c * tau, rng)
             out.append(np.mean(est**2) / math.exp(-2 * tau) - 1.0)
             m2.append(np.mean(est**2))
-        return np.array(out), np.array(m2)
+            calls += evaluated[0]
+        return np.array(out), np.array(m2), calls / (n * len(taus))
 
-    c, c_fix = 1.5, 8.0
-    measured, m2 = rel_var(c, 200)
-    fixed, _ = rel_var(c_fix, 300)
+    measured, m2, calls = rel_var(200, False)
+    fixed, m2_fixed, calls_fixed = rel_var(300, True)
     return Breakdown("ratio_tracking", "ratio tracking in thick media", "optical depth tau", "relative variance of T",
                      taus, np.maximum(measured, 1e-6), np.maximum(fixed, 1e-6),
-                     f"a larger majorant (x{c_fix:g}: exp(tau / {c_fix:g}) - 1, at {c_fix / c:.2g}x the cost) or the marcher",
+                     f"residual ratio tracking (control {f:g} sigma: exp({1 - f:.1f} tau / {c:g}) - 1, "
+                     f"{calls_fixed / calls:.2f}x the collisions), a larger majorant or the marcher",
                      1.0, c * math.log(2.0), _crossing(taus, measured, 1.0), theory=np.exp(taus / c) - 1.0, logx=False,
-                     extra=dict(c=c, n=n, second_moment=m2))
+                     extra=dict(c=c, f=f, n=n, second_moment=m2, fixed_second_moment=m2_fixed,
+                                fixed_theory=np.exp((1 - f) * taus / c) - 1.0, collisions=calls,
+                                fixed_collisions=calls_fixed))
 
 
 def adaptive_sheet(quick: bool = True) -> Breakdown:
