@@ -68,7 +68,7 @@ from ._transfer import TransferFunction
 from .classify import post
 
 __all__ = ["PreintegrationTable", "preintegration_table", "albedo_table", "lookup", "span_integrals", "segment", "Preintegrated",
-           "PreintegratedField", "LitPreintegratedField", "preintegrated"]
+           "PreintegratedField", "LitPreintegratedField", "lit_emission", "preintegrated"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -479,6 +479,32 @@ def albedo_table(transfer: TransferFunction, step: float, n: int = 256, substeps
     return preintegration_table(scattering, step, n, substeps)
 
 
+def lit_emission(emission, albedo, S_front, S_back):
+    """A lit segment's radiance per opacity: ``Lv_eff = Le_eff + a_eff (S(front) + S(back)) / 2``.
+
+    The segment scatters ``int T sigma_t a S ds`` of the in-scattered light ``S``; with ``S`` taken as the mean of
+    its values at the segment's two ends (their shadow rays) that is ``(1 - exp(-tau)) a_eff (S_f + S_b) / 2``,
+    ``a_eff`` the pre-integrated albedo (:func:`albedo_table`), added to the emission's ``Le_eff`` per opacity
+    (:class:`LitPreintegratedField` gives the error of the mean).
+
+    Parameters
+    ----------
+    emission : (M, 3) ndarray
+        ``Le_eff``, the segments' emitted radiance per opacity (the table's).
+    albedo : (M, 3) ndarray
+        ``a_eff``, their pre-integrated albedo.
+    S_front, S_back : (M, 3) ndarray
+        The light scattered per unit albedo at each segment's front and back end
+        (:meth:`volkit.light.LitField.inscattered`).
+
+    Returns
+    -------
+    (M, 3) ndarray
+        ``Lv_eff``.
+    """
+    return emission + albedo * 0.5 * (S_front + S_back)
+
+
 @dataclass(frozen=True, eq=False)
 class LitPreintegratedField:
     """A pre-integrated field in a lit scene: segments with their in-scattered light (slides 37-40).
@@ -490,7 +516,7 @@ class LitPreintegratedField:
     table's (:class:`PreintegratedField`), the scattering part is taken with
     ``S`` evaluated at the segment's two ends (its shadow rays) and averaged::
 
-        Lv_eff = Le_eff + a_eff (S(front) + S(back)) / 2
+        Lv_eff = Le_eff + a_eff (S(front) + S(back)) / 2     (lit_emission)
 
     with ``a_eff`` from :func:`albedo_table`. Exact where ``S`` is constant over the
     segment; where ``S`` changes by ``dS`` along it, the error is the difference
@@ -555,8 +581,16 @@ class LitPreintegratedField:
             unique, where = np.unique(ends, axis=0, return_inverse=True)  # an edge shared by two segments: once
             S = self.lit.inscattered(unique[:, :3], unique[:, 3:])[where.reshape(-1)]
             emission = emission.copy()
-            emission[idx] += a_eff[idx] * 0.5 * (S[:idx.size] + S[idx.size:])
+            emission[idx] = self.scatter(emission[idx], a_eff[idx], S[:idx.size], S[idx.size:])
         return 0.5 * (sf + sb), sigma, emission
+
+    def scatter(self, emission, albedo, S_front, S_back):
+        """The segments' radiance per opacity with their in-scattered light: :func:`lit_emission`, the hook a
+        subclass replaces.
+
+        Parameters and Returns: those of :func:`lit_emission`.
+        """
+        return lit_emission(emission, albedo, S_front, S_back)
 
 
 #: The marchers a pre-integrated field works with (the midpoint rule's intervals; the closed form of a constant volume).
