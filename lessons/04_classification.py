@@ -514,3 +514,8 @@ lesson.save(fig, "tinted_medium_lit")
 # transfer function's table, `lookup(table, domain, gradient_range, value,
 # gradient)`, clamped at the edges; wrap it in a `TransferFunction2D` and render
 # the scene above with `classify="post2d"`.
+#
+# **Exercise 29** (`exercises/ex29_lit_preintegration.py`): the light a lit
+# segment scatters, `lit_emission(emission, albedo, S_front, S_back)`, the
+# formula `Lv = Le + albedo * (S_front + S_back) / 2` of the section on lights
+# above; render the lit spike with `classify=YourPreintegrated()`.

@@ -138,6 +138,7 @@ REIMPLEMENTED = {
     "25": ("volkit._lights.smoothstep",),
     "26": ("volkit.post.reinhard", "volkit.post.srgb", "volkit.post.reinhard_srgb"),
     "28": ("volkit.iso_medium.composite_hit",),
+    "29": ("volkit.preintegrate.lit_emission",),
 }
 
 
