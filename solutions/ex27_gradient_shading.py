@@ -14,9 +14,10 @@ it brings (``to_light, distance, E = light.incident(points)``) and
 ``radiance`` (they have no direction). A scene with no light but ambient ones
 gets a *headlight*: one light at the eye, ``l = v`` and ``E = 1``.
 
-Write :func:`blinn_phong`. ``YourPhong`` below (given) is a
-:class:`volkit.shade.Phong` whose samples are shaded by yours (the normals from
-the gradient are the library's), so it drops into the renderer::
+Write :func:`blinn_phong`, with the signature of :func:`volkit.shade.blinn_phong`.
+``YourPhong`` below (given) is a :class:`volkit.shade.Phong` whose samples are
+shaded by yours (the normals from the gradient are the library's), so it drops
+into the renderer::
 
     volkit.render(scene, 32, 32, shading=YourPhong(specular=0.5, shininess=16))
 """

@@ -42,7 +42,7 @@ import volkit.reconstruct as _reconstruct
 from ._errors import VolkitError
 from ._lights import AmbientLight
 
-__all__ = ["Phong", "PhongField", "phong", "shade"]
+__all__ = ["Phong", "PhongField", "blinn_phong", "phong", "shade"]
 
 
 @dataclass(frozen=True)
@@ -155,36 +155,21 @@ class PhongField:
         return np.where(defined[:, None], n, 0.0), defined
 
     def shade_samples(self, Lv, normals, to_eye, points):
-        """The Blinn-Phong formula (module notes) at samples with a defined normal: the hook a subclass replaces.
+        """:func:`blinn_phong` with this field's lights and coefficients at samples with a defined normal: the hook a
+        subclass replaces.
 
         Parameters
         ----------
-        Lv : (M, 3) ndarray
-            The samples' unshaded volume radiance.
-        normals : (M, 3) ndarray
-            Unit normals facing the viewer (``n . v >= 0``).
-        to_eye : (M, 3) ndarray
-            Unit directions ``v`` towards the eye.
-        points : (M, 3) ndarray
-            The samples' positions (where the lights' ``incident`` is evaluated).
+        Lv, normals, to_eye, points : (M, 3) ndarray
+            As for :func:`blinn_phong`.
 
         Returns
         -------
         (M, 3) ndarray
-            The shaded radiance ``Lv'`` (with this field's lights and coefficients).
+            The shaded radiance ``Lv'``.
         """
-        n, v = normals, to_eye
         k = self.phong
-        ambient = sum((l.radiance for l in self.lights if isinstance(l, AmbientLight)), np.zeros(3))
-        diffuse = np.zeros((len(points), 3))
-        specular = np.zeros((len(points), 3))
-        sources = [l for l in self.lights if not isinstance(l, AmbientLight)]
-        for l_dir, E in ([light.incident(points)[0::2] for light in sources] or [(v, np.ones((len(points), 3)))]):
-            h = l_dir + v
-            h = h / np.maximum(np.linalg.norm(h, axis=-1), 1e-300)[:, None]
-            diffuse += np.maximum(np.sum(n * l_dir, axis=-1), 0.0)[:, None] * E
-            specular += (np.maximum(np.sum(n * h, axis=-1), 0.0) ** k.shininess)[:, None] * E
-        return Lv * (k.ambient + ambient + k.diffuse * diffuse) + k.specular * specular
+        return blinn_phong(Lv, normals, to_eye, points, self.lights, k.ambient, k.diffuse, k.specular, k.shininess)
 
     def __call__(self, points, directions):
         """Shaded ``(value, sigma_t, Lv')`` at ``points`` seen along unit ``directions`` (both ``(M, 3)``)."""
@@ -193,6 +178,42 @@ class PhongField:
         v = -np.asarray(directions, dtype=np.float64).reshape(-1, 3)
         n, defined = self.normals(points, -v)
         return value, sigma_t, np.where(defined[:, None], self.shade_samples(Lv, n, v, points), Lv)
+
+
+def blinn_phong(Lv, normals, to_eye, points, lights, ambient=0.3, diffuse=0.7, specular=0.3, shininess=24.0):
+    """The Blinn-Phong formula of the module notes at samples with a defined normal.
+
+    Parameters
+    ----------
+    Lv : (M, 3) ndarray
+        The samples' unshaded volume radiance.
+    normals : (M, 3) ndarray
+        Unit normals facing the viewer (``n . v >= 0``).
+    to_eye : (M, 3) ndarray
+        Unit directions ``v`` towards the eye.
+    points : (M, 3) ndarray
+        The samples' positions (where the lights' ``incident`` is evaluated).
+    lights : sequence
+        The scene's lights: ambient ones add to ``k_a``; none but those gives a headlight.
+    ambient, diffuse, specular, shininess : float
+        ``k_a``, ``k_d``, ``k_s`` and ``p``.
+
+    Returns
+    -------
+    (M, 3) ndarray
+        The shaded radiance ``Lv'``.
+    """
+    n, v = normals, to_eye
+    A = sum((l.radiance for l in lights if isinstance(l, AmbientLight)), np.zeros(3))
+    diffuse_E = np.zeros((len(points), 3))
+    specular_E = np.zeros((len(points), 3))
+    sources = [l for l in lights if not isinstance(l, AmbientLight)]
+    for l_dir, E in ([light.incident(points)[0::2] for light in sources] or [(v, np.ones((len(points), 3)))]):
+        h = l_dir + v
+        h = h / np.maximum(np.linalg.norm(h, axis=-1), 1e-300)[:, None]
+        diffuse_E += np.maximum(np.sum(n * l_dir, axis=-1), 0.0)[:, None] * E
+        specular_E += (np.maximum(np.sum(n * h, axis=-1), 0.0) ** shininess)[:, None] * E
+    return Lv * (ambient + A + diffuse * diffuse_E) + specular * specular_E
 
 
 def shade(shading, field, scene, reconstruct):

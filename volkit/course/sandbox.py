@@ -137,6 +137,7 @@ REIMPLEMENTED = {
     "24": ("volkit.slices.window_level", "volkit.filters.window_level", "volkit.filters.window_fraction"),
     "25": ("volkit._lights.smoothstep",),
     "26": ("volkit.post.reinhard", "volkit.post.srgb", "volkit.post.reinhard_srgb"),
+    "27": ("volkit.shade.blinn_phong",),
     "28": ("volkit.iso_medium.composite_hit",),
     "29": ("volkit.preintegrate.lit_emission",),
 }
