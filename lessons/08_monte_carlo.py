@@ -212,6 +212,37 @@ lesson.save(fig, "estimators")
 # the looser majorant sigma_max = 6 costs each of them.
 
 # %% [markdown]
+# ### Residual ratio tracking: a control in closed form
+#
+# In a thick medium ratio tracking's variance grows like `exp(int sigma_t^2 / sigma_max) - 1` (lesson 14's
+# stability atlas). Residual ratio tracking (Novak, Selle, Jarosz 2014) splits `sigma_t` into a control
+# `sigma_c`, whose transmittance `exp(-tau_c)` is known in closed form, and a residual tracked against a
+# residual majorant `sigma_r >= |sigma_t - sigma_c|`:
+# `T = exp(-tau_c) E[prod (1 - (sigma_t - sigma_c) / sigma_r)]`. Below, a slab of optical depth about 6
+# whose extinction varies by +-10 % (`path_trace(transmittance="residual")` does this per brick, with each
+# brick's minimum as the control).
+
+# %%
+def slab(p):
+    return p[:, 0], 6.0 * (1.0 + 0.1 * np.sin(7.0 * p[:, 0])), None
+
+
+m = lesson.size(20000, 4000)
+Os, Ds, t0s, t1s = np.zeros((m, 3)), np.tile([1.0, 0.0, 0.0], (m, 1)), np.zeros(m), np.ones(m)
+for label, est in (
+        ("ratio tracking, sigma_max = 6.6", MC.ratio_tracking_transmittance(slab, Os, Ds, t0s, t1s, 6.6,
+                                                                           np.random.default_rng(1))),
+        ("residual, sigma_c = 5.4, sigma_r = 1.2", MC.residual_ratio_tracking_transmittance(
+            slab, Os, Ds, t0s, t1s, 5.4, 1.2, np.random.default_rng(2)))):
+    print(f"{label:40s} mean {est.mean():.5f} +- {est.std() / np.sqrt(m):.5f} (standard error), "
+          f"relative standard deviation {est.std() / est.mean():.2f}")
+print(f"{'exact':40s} T = {np.exp(-6.0 * (1 + 0.1 * (1 - np.cos(7.0)) / 7.0)):.5f}")
+
+# %% [markdown]
+# **Look for** both means agreeing with the exact T within their noise, and the residual estimator's far
+# smaller spread: it evaluates the field about 1.2 times per ray instead of 6.6.
+
+# %% [markdown]
 # ### Local majorants
 #
 # One constant sigma_max must bound the densest voxel, so a ray through thin smoke makes many null

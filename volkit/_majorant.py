@@ -288,11 +288,16 @@ def _transfer_extreme(tf, lo, hi, upper=True):
     else:
         knots = np.linspace(lo.min(), hi.max(), 4097)
         sig = tf(knots)[0]
-    pick = np.maximum if upper else np.minimum
-    out = pick(tf(lo.ravel())[0], tf(hi.ravel())[0]).reshape(lo.shape)
-    for x, s in zip(knots, sig):
-        out = np.where((lo < x) & (x < hi), pick(out, s), out)
-    return out
+    pick, reduce, none = (np.maximum, np.max, -np.inf) if upper else (np.minimum, np.min, np.inf)
+    shape = np.shape(lo)
+    out = pick(tf(lo.ravel())[0], tf(hi.ravel())[0])
+    lo, hi, knots, sig = lo.ravel(), hi.ravel(), np.asarray(knots, dtype=np.float64), np.asarray(sig, dtype=np.float64)
+    chunk = max(1, (1 << 21) // max(len(knots), 1))  # ranges x knots per block: 2M entries
+    for c0 in range(0, len(out), chunk):  # the knots strictly inside each range, all at once
+        r = slice(c0, c0 + chunk)
+        inside = (lo[r, None] < knots) & (knots < hi[r, None])
+        out[r] = pick(out[r], reduce(np.where(inside, sig, none), axis=1))
+    return out.reshape(shape)
 
 
 def majorant_grid(scene, classify="post", reconstruct="trilinear", brick=BRICK, apron=0, slack=0.0) -> MajorantGrid:
