@@ -65,3 +65,23 @@ def test_path_tracing_benchmark_smoke_run(tmp_path, gpu_context):
     assert all(r["seconds"] > 0 and r["cpu_seconds"] >= 0 and np.isfinite(r["rel_rmse"]) for r in data["rows"])
     assert data["cpu_numpy_over_gpu_local"] > 0 and data["cpu_gpu_global_over_local"] > 0
     assert (tmp_path / "path_speed_accuracy.png").stat().st_size > 0
+
+
+def test_residual_tracking_benchmark_smoke_run(tmp_path):
+    """benchmarks/bench_residual.py end to end at a tiny size (numpy only): both scenes and levels, positive ratios."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_residual.py"
+    spec = importlib.util.spec_from_file_location("bench_residual", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    bench.main(["--quick", "--no-gpu", "--repeats", "1", "--out", str(tmp_path)])
+    data = json.loads((tmp_path / "bench_residual.json").read_text())
+    assert [(r["scene"], r["level"]) for r in data["results"]] == [
+        (s, lv) for s in ("thick smoke", "smoke_lit") for lv in ("shadow rays", "path_trace cpu")]
+    for r in data["results"]:
+        assert all(np.isfinite(r[k]) and r[k] > 0 for k in ("variance_ratio", "cost_ratio", "time_to_equal_variance_ratio"))
+    # the shadow rays' field evaluations: residual tracking's rate sigma_max - sigma_c never exceeds the majorant
+    shadow = data["results"][0]["medians"]
+    assert shadow["residual"]["evals_per_ray"] < shadow["ratio"]["evals_per_ray"]
