@@ -12,7 +12,9 @@ with ``f`` the surface's BRDF (``surfaces[i].material(normal, to_light, to_eye)`
 direction towards it (``light.incident(points)``), ``theta_i`` the angle
 between ``w_i`` and the normal turned towards the eye (a surface has two
 sides), ``T`` the shadow ray's transmittance through the fog
-(``transmittance(points, to_light, distance)``) and ``V`` the visibility
+(``transmittance(points, to_light, distance)``: one number per point, or
+one per RGB channel, shape ``(M, 3)``, when the fog tints, its extinction
+given per channel: multiply each channel by its own) and ``V`` the visibility
 (:func:`visibility`, 0 when a surface lies between the point and the light;
 start its ray ``SURFACE_EPS`` off the surface along the normal, or the
 surface shadows itself). A light behind the surface adds nothing. Ambient
@@ -42,7 +44,7 @@ def shade(surfaces, index, points, normals, to_eye, lights, transmittance=None):
     lights : sequence of lights; ``light.incident(points) -> (to_light, distance, E)``, except
         :class:`AmbientLight` (``light.radiance``, RGB)
     transmittance : callable ``transmittance(points, to_light, distance) -> (M,)`` through the
-        medium, or None (no medium: 1)
+        medium, ``(M, 3)`` (one per RGB channel) through a coloured medium, or None (no medium: 1)
 
     Returns
     -------

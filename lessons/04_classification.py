@@ -440,10 +440,12 @@ lesson.save(fig, "multi_volume")
 # white light orange, as tea or stained glass do. The marchers keep T per
 # channel (`front_to_back`, `left_riemann`, `trapezoid` and `closed_form`, on
 # the CPU and the GPU), `Image.transmittance` holds the three, and early
-# termination waits until every channel is below the threshold. The stages
-# that carry one transmittance (surfaces and their shadow rays, gradient
-# shading, the projections, pre-classification, the path tracer) refuse it by
-# name rather than average the channels.
+# termination waits until every channel is below the threshold. Surfaces in
+# the medium are seen through T_c and lit through shadow rays with one
+# transmittance per channel too (lesson 13). The stages that carry one
+# transmittance (gradient shading, the projections, pre-classification, the
+# isosurface in the medium, the path tracer) refuse it by name rather than
+# average the channels.
 
 # %%
 tea = gaussian_blobs(shape=(24, 24, 24), sigmas=(0.35,))

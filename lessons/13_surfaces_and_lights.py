@@ -388,8 +388,8 @@ else:
 # `shade(surfaces, index, points, normals, to_eye, lights, transmittance)`, the
 # radiance of surface points behind fog: the BRDF times the light's
 # irradiance, the cosine on the side the eye sees, the shadow ray's
-# transmittance and the visibility. Render with it:
-# `volkit.render(scene, w, h, surface_shade=shade)`.
+# transmittance (one per RGB channel, shape `(M, 3)`, in a tinting fog) and the
+# visibility. Render with it: `volkit.render(scene, w, h, surface_shade=shade)`.
 #
 # **Exercise 25** (`exercises/ex25_spot_light.py`): a spot light's `falloff(light, cos_alpha)`
 # (the smoothstep from the outer to the inner cone, a hard edge for equal angles) and

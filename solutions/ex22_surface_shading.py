@@ -11,7 +11,9 @@ with ``f`` the surface's BRDF (``surfaces[i].material(normal, to_light, to_eye)`
 direction towards it (``light.incident(points)``), ``theta_i`` the angle
 between ``w_i`` and the normal turned towards the eye (a surface has two
 sides), ``T`` the shadow ray's transmittance through the fog
-(``transmittance(points, to_light, distance)``) and ``V`` the visibility
+(``transmittance(points, to_light, distance)``: one number per point, or
+one per RGB channel, shape ``(M, 3)``, when the fog tints, its extinction
+given per channel: multiply each channel by its own) and ``V`` the visibility
 (:func:`visibility`, 0 when a surface lies between the point and the light;
 start its ray ``SURFACE_EPS`` off the surface along the normal, or the
 surface shadows itself). A light behind the surface adds nothing. Ambient
@@ -41,7 +43,7 @@ def shade(surfaces, index, points, normals, to_eye, lights, transmittance=None):
     lights : sequence of lights; ``light.incident(points) -> (to_light, distance, E)``, except
         :class:`AmbientLight` (``light.radiance``, RGB)
     transmittance : callable ``transmittance(points, to_light, distance) -> (M,)`` through the
-        medium, or None (no medium: 1)
+        medium, ``(M, 3)`` (one per RGB channel) through a coloured medium, or None (no medium: 1)
 
     Returns
     -------
@@ -66,8 +68,10 @@ def shade(surfaces, index, points, normals, to_eye, lights, transmittance=None):
             to_light, dist, E = light.incident(points[on])
             cos = np.maximum(np.sum(n[on] * to_light, axis=1), 0.0)
             T = np.ones(len(cos)) if transmittance is None else transmittance(points[on], to_light, dist)
+            if T.ndim == 1:  # one per point: a column; a coloured medium gives one per channel, (M, 3)
+                T = T[:, None]
             V = visibility(surfaces, points[on] + SURFACE_EPS * n[on], to_light, dist)
             f = surface.material(n[on], to_light, to_eye[on])
-            L[on] += f * E * (cos * T * V)[:, None]
+            L[on] += f * E * (cos[:, None] * T * V[:, None])
     return L
     # END SOLUTION

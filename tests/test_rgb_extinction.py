@@ -13,7 +13,6 @@ import pytest
 
 import volkit
 from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
-from volkit import surface as S
 from volkit.acquire import constant, gaussian_blobs
 from volkit.march import RGB_MARCHERS
 
@@ -158,14 +157,12 @@ def test_a_scene_file_gives_an_rgb_extinction_as_rgb_control_points(tmp_path):
 def test_what_cannot_carry_an_rgb_extinction_refuses_it_by_name():
     scene = _slab()
     blob = _blobs([[0, 0, 0], [0.2, 0.5, 1.0], [2.0, 4.0, 8.0]])
-    floor = Scene(scene.volume, scene.transfer, scene.camera, surfaces=(S.Plane((0, 0, -1), (0, 0, 1)),))
     cases = [
         (lambda: volkit.render(scene, 4, 4, march="mip"), r"march='mip' carries one transmittance per ray"),
         (lambda: volkit.render(blob, 4, 4, march=volkit.accel.adaptive()), r"march='adaptive' carries one"),
         (lambda: volkit.render(blob, 4, 4, march=volkit.iso.raycast_isosurface(0.5)), r"march='isosurface'"),
         (lambda: volkit.render(scene, 4, 4, classify="pre"), r"classify='pre' classifies with one extinction per voxel"),
         (lambda: volkit.render(blob, 4, 4, classify="preintegrated"), r"classify='preintegrated' classifies with one"),
-        (lambda: volkit.render(floor, 4, 4), r"surfaces \(Scene.surfaces\) are lit through shadow rays"),
         (lambda: volkit.render(blob, 4, 4, shading="phong"), r"gradient shading \(shading=\)"),
         (lambda: volkit.montecarlo.path_trace(scene, 2, 2, spp=1), r"the path tracer samples free flights"),
         (lambda: volkit.splat.render(scene, 4, 4), r"splatting composites one opacity per splat"),

@@ -29,7 +29,6 @@ import pytest
 import volkit
 from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit import light as Lt
-from volkit import surface as S
 from volkit.acquire import constant, gaussian_blobs
 
 SIG = np.array([0.3, 1.1, 2.5])
@@ -158,9 +157,7 @@ def test_what_a_lit_coloured_medium_cannot_carry_is_refused_by_name():
     from volkit.gpu.explore import Explorer
 
     lit = _lit_blobs(TINT, lights=LIGHTS[:2])
-    floor = _lit_blobs(TINT, lights=LIGHTS[:2], surfaces=(S.Plane((0, 0, -1), (0, 0, 1)),))
     cases = [
-        (lambda: volkit.render(floor, 4, 4), r"surfaces \(Scene.surfaces\) are lit through shadow rays"),
         (lambda: volkit.render(lit, 4, 4, shading="phong"), r"gradient shading \(shading=\)"),
         (lambda: volkit.render(lit, 4, 4, classify="preintegrated"), r"classify='preintegrated' classifies with one"),
         (lambda: volkit.render(lit, 4, 4, march=volkit.iso_medium.isosurface_in_medium(0.5)),
@@ -196,9 +193,6 @@ def test_the_gpu_lights_a_coloured_medium_like_the_closed_form_and_its_cpu_twin(
         d = np.abs(got - cpu)
         assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
     assert ref.radiance.max() > 0.05 and (ref.transmittance[..., 0] - ref.transmittance[..., 2]).max() > 0.1
-    # what the GPU does not light refuses by name: its other rules, and the surfaces with a coloured medium
+    # what the GPU does not light refuses by name: its other rules (surfaces in it: tests/test_rgb_surfaces.py)
     with pytest.raises(VolkitError, match=r"GPU lighting supports front_to_back marching .* march='trapezoid'"):
         volkit.render(rgb, 4, 4, march="trapezoid", backend="gpu")
-    floor = _lit_blobs(TINT, lights=LIGHTS[:2], surfaces=(S.Plane((0, 0, -1), (0, 0, 1)),))
-    with pytest.raises(VolkitError, match=r"gives one extinction per RGB channel .*surfaces \(Scene.surfaces\)"):
-        volkit.render(floor, 4, 4, backend="gpu")

@@ -140,9 +140,13 @@ def _behind(surfaces, origins, directions, t_enter, t_exit, background):
 
 
 def _add_behind(res, behind):
-    """``L += T * behind`` for the rays that did not terminate (the marcher ran with a black background)."""
+    """``L += T * behind`` for the rays that did not terminate (the marcher ran with a black background).
+
+    ``T`` is ``(N,)``, or ``(N, 3)`` per channel through a coloured medium (an RGB extinction).
+    """
     if behind is not None:
-        res.radiance = res.radiance + np.where(res.terminated, 0.0, res.transmittance)[:, None] * behind
+        T = res.transmittance[:, None] if res.transmittance.ndim == 1 else res.transmittance  # (N, 1) or (N, 3)
+        res.radiance = res.radiance + np.where(np.reshape(res.terminated, (-1, 1)), 0.0, T) * behind
 
 
 def trace(

@@ -413,9 +413,10 @@ def check_rgb_extinction(scene, march, classify, shading=None) -> None:
 
     The marchers of :data:`volkit.march.RGB_MARCHERS` under ``classify="post"`` (or a classifier function) carry
     it, unlit or lit (single scattering, :class:`volkit.light.LitField`: each light's shadow ray has one
-    transmittance per channel, for every light source and phase function); the other classifications
-    (pre-classification, pre-integration, labels, 2D), gradient shading and surfaces (their shadow rays and
-    BRDFs see one transmittance) are refused, never averaged.
+    transmittance per channel, for every light source and phase function), with surfaces too
+    (:class:`volkit.surface.SurfaceShader`: the camera ray's ``T`` per channel over the surface, whose shadow rays
+    carry one transmittance per channel); the other classifications (pre-classification, pre-integration, labels,
+    2D) and gradient shading are refused, never averaged.
 
     Parameters
     ----------
@@ -443,10 +444,6 @@ def check_rgb_extinction(scene, march, classify, shading=None) -> None:
         reason = ("gradient shading (shading=) is not carried with it: light the medium with Scene.lights and an albedo "
                   "instead (single scattering carries it, every light source, one shadow transmittance per channel), "
                   "render without shading=, or give it a scalar sigma_t")
-    elif scene.surfaces:
-        reason = ("surfaces (Scene.surfaces) are lit through shadow rays with one transmittance and seen through one: "
-                  "render the medium without surfaces (unlit, or lit by Scene.lights: single scattering carries it) "
-                  "or give it a scalar sigma_t")
     else:
         return
     raise rgb_extinction_error(scene.transfer if _rgb_transfer(scene) else None, reason)

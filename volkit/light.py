@@ -73,6 +73,7 @@ __all__ = [
     "HenyeyGreenstein",
     "shadow_transmittance",
     "lit_field",
+    "checked_shadow",
     "LitField",
     "parse_light",
     "warn_thick_steps",
@@ -185,6 +186,43 @@ def _closed_form_shadow(f, p, w, d, lo, hi, step, thr):
     return _march.closed_form(f, p, w, te, np.minimum(tx, d), step, np.zeros(3)).transmittance
 
 
+def checked_shadow(shadow, T, m, rgb):
+    """A shadow stage's result checked against its contract: ``(M,)``, or ``(M, 3)`` for an RGB extinction.
+
+    The lit medium (:class:`LitField`) and the surfaces (:class:`volkit.surface.SurfaceShader`) call it on what
+    their ``shadow=`` stage returned.
+
+    Parameters
+    ----------
+    shadow : callable
+        The shadow stage (named in the error).
+    T : array_like
+        What it returned for ``m`` shadow rays.
+    m : int
+        The number of shadow rays.
+    rgb : bool
+        Whether the medium has one extinction per RGB channel.
+
+    Returns
+    -------
+    ndarray, shape (m,) or (m, 3)
+        ``T`` as an array (``(m, 3)`` is accepted for a scalar medium too: a field with an RGB extinction that did
+        not say so).
+
+    Raises
+    ------
+    VolkitError
+        Naming the stage, the shape it returned and the shape it must return.
+    """
+    T = np.asarray(T)
+    if T.shape == (m, 3) or (T.shape == (m,) and not rgb):
+        return T
+    name = getattr(shadow, "__name__", type(shadow).__name__)
+    want = f"({m}, 3), one per RGB channel of its extinction" if rgb else f"({m},)"
+    raise VolkitError(f"shadow={name!r} returned transmittances of shape {T.shape}; the shadow stage must return "
+                      f"shape {want} (volkit.light.shadow_transmittance marches the field per channel)")
+
+
 @dataclass(frozen=True, eq=False)
 class LitField:
     """A classified field whose emission is the lit volume radiance (module notes): a callable value.
@@ -272,18 +310,9 @@ class LitField:
 
     def _shadow_t(self, p, to_light, dist):
         """The shadow rays' transmittance as ``(M, 1)``, or ``(M, 3)`` per channel for an RGB extinction."""
-        T = np.asarray(self.shadow(self.base, p, to_light, dist, self.lower, self.upper, self.shadow_step,
-                                   self.threshold))
-        m = len(p)
-        if T.shape == (m,) and not self.rgb_extinction:
-            return T[:, None]
-        if T.shape == (m, 3):  # (a field with an RGB extinction that did not say so gets one too)
-            return T
-        name = getattr(self.shadow, "__name__", type(self.shadow).__name__)
-        want = f"({m}, 3), one per RGB channel of its extinction" if self.rgb_extinction else f"({m},)"
-        raise VolkitError(f"shadow={name!r} returned transmittances of shape {T.shape}; the shadow stage must return "
-                          f"shape {want} (volkit.light.shadow_transmittance marches the field per channel)")
-        return T
+        T = checked_shadow(self.shadow, self.shadow(self.base, p, to_light, dist, self.lower, self.upper,
+                                                    self.shadow_step, self.threshold), len(p), self.rgb_extinction)
+        return T[:, None] if T.ndim == 1 else T
 
     @property
     def rgb_extinction(self) -> bool:

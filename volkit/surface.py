@@ -16,7 +16,9 @@ radiance instead of the background::
   for point, spot and projective lights);
 * ``T`` is the shadow ray's transmittance through the medium, the same
   shadow stage as the lit medium's (slide 40), closed form in a homogeneous
-  medium;
+  medium; in a coloured medium (one extinction per RGB channel,
+  :attr:`volkit.TransferFunction.rgb_extinction`) one per channel,
+  ``T_c = exp(-int sigma_c)``, and ``T_view`` too (the camera ray's, ``(N, 3)``);
 * ``V`` is the visibility of slide 38: 0 when another surface (or this one)
   lies between ``x`` and the light (:func:`volkit._surfaces.visibility`);
 * ambient light reaches a surface unshadowed and is reflected diffusely
@@ -37,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import volkit.iso as _iso
+import volkit.light as _light
 import volkit.registry as registry
 from ._errors import VolkitError
 from ._lights import AmbientLight
@@ -60,7 +63,8 @@ def shade(surfaces, index, points, normals, to_eye, lights, transmittance=None):
         Hit points, geometric normals, unit directions towards the eye.
     lights : sequence of light sources
     transmittance : callable, optional
-        ``transmittance(points, to_light, distance) -> (M,)`` through the medium; None: 1 (no medium).
+        ``transmittance(points, to_light, distance) -> (M,)`` through the medium, or ``(M, 3)`` (one per RGB
+        channel) through a coloured medium; None: 1 (no medium).
 
     Returns
     -------
@@ -85,12 +89,13 @@ def shade(surfaces, index, points, normals, to_eye, lights, transmittance=None):
         p, w, d = points[on], to_light[on], dist[on]
         V = visibility(surfaces, p + SURFACE_EPS * n[on], w, d)
         T = np.ones(len(on)) if transmittance is None else np.asarray(transmittance(p, w, d), dtype=np.float64)
+        T = T[:, None] if T.ndim == 1 else T  # (M, 1), or (M, 3): one per channel through a coloured medium
         f = np.zeros((len(on), 3))
         for i, s in enumerate(surfaces):
             sel = index[on] == i
             if sel.any():
                 f[sel] = s.material(n[on][sel], w[sel], to_eye[on][sel])
-        L[on] += f * E[on] * (cos[on] * T * V)[:, None]
+        L[on] += f * E[on] * (cos[on, None] * T * V[:, None])
     return L
 
 
@@ -131,7 +136,7 @@ class SurfaceShader:
     occluders: tuple = ()
 
     def transmittance(self, points, to_light, distance):
-        """The shadow rays' transmittance through the medium, ``(M,)``.
+        """The shadow rays' transmittance through the medium, ``(M,)``, or ``(M, 3)`` through a coloured medium.
 
         Parameters
         ----------
@@ -144,11 +149,18 @@ class SurfaceShader:
 
         Returns
         -------
-        ndarray, shape (M,)
-            Transmittance of the medium between each point and its light, from the ``shadow`` stage.
+        ndarray, shape (M,) or (M, 3)
+            Transmittance of the medium between each point and its light, from the ``shadow`` stage: one per RGB
+            channel where the medium has an RGB extinction (:attr:`rgb_extinction`).
         """
-        return self.shadow(self.field, points, to_light, distance, self.lower, self.upper, self.shadow_step,
-                           self.threshold)
+        T = self.shadow(self.field, points, to_light, distance, self.lower, self.upper, self.shadow_step,
+                        self.threshold)
+        return _light.checked_shadow(self.shadow, T, len(points), self.rgb_extinction)
+
+    @property
+    def rgb_extinction(self) -> bool:
+        """Whether the medium has one extinction per RGB channel (the shadow rays then carry three T)."""
+        return bool(getattr(self.field, "rgb_extinction", False))
 
     def behind(self, origins, directions, t_enter, t_exit, background):
         """Clip each ray's chord at its first surface and say what lies behind the marched medium.
@@ -175,12 +187,32 @@ class SurfaceShader:
         L = np.broadcast_to(np.asarray(background, dtype=np.float64), (len(o), 3)).copy()
         if hit.size:
             p = o[hit] + t[hit, None] * d[hit]
-            stage = self.shade or shade
-            L[hit] = stage(self.surfaces + tuple(self.occluders), index[hit], p, normal[hit], -d[hit], self.lights,
-                           self.transmittance)
+            L[hit] = self._shaded(index[hit], p, normal[hit], -d[hit])
         te = np.asarray(t_enter, dtype=np.float64).reshape(-1)
         tx = np.maximum(np.minimum(np.asarray(t_exit, dtype=np.float64).reshape(-1), t), te)
         return tx, L, t
+
+
+    def _shaded(self, index, points, normals, to_eye):
+        """The shading stage on the hits, its result checked: ``(M, 3)`` finite radiance."""
+        stage = self.shade or shade
+        name = getattr(stage, "__name__", type(stage).__name__)
+        try:
+            L = stage(self.surfaces + tuple(self.occluders), index, points, normals, to_eye, self.lights,
+                      self.transmittance)
+        except ValueError as exc:  # numpy's broadcasting: a stage written for one transmittance per shadow ray
+            if stage is shade or not self.rgb_extinction:
+                raise
+            raise VolkitError(f"surface_shade={name!r} failed on a coloured medium ({exc}): there "
+                              "transmittance(points, to_light, distance) returns shape (M, 3), one per RGB channel; "
+                              "multiply it into the radiance per channel (as volkit.surface.shade does, exercise 22) "
+                              "or give the medium a scalar sigma_t") from None
+        L = np.asarray(L, dtype=np.float64)
+        if L.shape != (len(points), 3) or not np.all(np.isfinite(L)):
+            what = f"shape {L.shape}" if L.shape != (len(points), 3) else "non-finite values"
+            raise VolkitError(f"surface_shade={name!r} returned radiance of {what}; a surface-shading stage returns "
+                              f"finite RGB radiance of shape ({len(points)}, 3), one row per hit point")
+        return L
 
 
 def isosurface_mesh(volume, level, material=None, step_size=1) -> Mesh:

@@ -1,4 +1,5 @@
-"""Exercise 22, hidden tests (never shipped to students): visibility, other lights and BRDFs, several surfaces."""
+"""Exercise 22, hidden tests (never shipped to students): visibility, other lights and BRDFs, several surfaces, a
+tinting fog (one transmittance per RGB channel)."""
 
 import numpy as np
 import pytest
@@ -73,3 +74,38 @@ def test_points_on_several_surfaces_with_their_own_materials(load_impl):
     want = np.array([[0.9, 0.1, 0.1], [0.1, 0.9, 0.1], [0.9, 0.1, 0.1]]) * (1 / np.pi + 0.1)
     assert_close(L, want, rtol=1e-12, name="each point shaded with its own surface's material", inputs=pts,
                  input_names=["point"])
+
+
+@pytest.mark.points(1)
+def test_a_tinting_fog_under_several_lights_against_the_reference(load_impl):
+    mod = load_impl(EX)
+    surfaces = (S.Plane((0, 0, 0), (0, 0.2, 1), S.BlinnPhong((0.5, 0.4, 0.3), 0.3, 12)), S.Sphere((0.5, 0, 0.5), 0.3))
+    lights = (Lt.PointLight((0.3, 0.4, 1.5), (3.0, 2.0, 1.0)), Lt.DirectionalLight((0.2, -0.3, -1.0), 1.5),
+              Lt.AmbientLight((0.02, 0.03, 0.04)))
+    rng = np.random.default_rng(5)
+    xy = rng.uniform(-1, 1, (30, 2))
+    pts = np.column_stack([xy, -0.2 * xy[:, 1]])  # on the tilted plane n . x = 0
+    eye = np.array([-0.3, -2.0, 1.5]) - pts
+    eye /= np.linalg.norm(eye, axis=1, keepdims=True)
+    idx = np.zeros(30, dtype=int)
+    normals = np.tile(np.asarray(surfaces[0].normal), (30, 1))
+    sigma = np.array([0.2, 0.9, 2.1])
+
+    def tinting_fog(points, to_light, distance):  # (M, 3): one transmittance per RGB channel
+        return np.exp(-sigma * np.minimum(distance, 2.0 + points[:, 0])[:, None])
+
+    want = S.shade(surfaces, idx, pts, normals, eye, lights, tinting_fog)
+    L = mod.shade(surfaces, idx, pts, normals, eye, lights, tinting_fog)
+    assert_close(L, want, rtol=1e-12, atol=1e-15, name="glossy plane behind a tinting fog", inputs=pts,
+                 input_names=["point"])
+
+    # a fog whose three channels are equal shades as the grey fog of one transmittance
+    def grey(points, to_light, distance):
+        return np.exp(-0.7 * np.minimum(distance, 2.0 + points[:, 0]))
+
+    def equal_channels(points, to_light, distance):
+        return np.repeat(grey(points, to_light, distance)[:, None], 3, axis=1)
+
+    assert_close(mod.shade(surfaces, idx, pts, normals, eye, lights, equal_channels),
+                 mod.shade(surfaces, idx, pts, normals, eye, lights, grey), rtol=1e-12, atol=1e-15,
+                 name="equal channels against one transmittance", inputs=pts, input_names=["point"])

@@ -224,8 +224,9 @@ def render(scene, width: int = 256, height: int = 256, *, step=None, reconstruct
     A coloured medium (sigma_t per RGB channel, :attr:`volkit.TransferFunction.rgb_extinction`)
     is marched as on the CPU with one transmittance per channel (``glsl/extinction_rgb.glsl``)
     by ``front_to_back``, ``left_riemann``, ``trapezoid`` and ``closed_form`` under post-classification, and lit
-    (``front_to_back``, every light source) with one shadow transmittance per channel; ``transmittance`` is then
-    (H, W, 3). What cannot carry it (surfaces, gradient shading, ...) refuses it by name.
+    (``front_to_back``, every light source) with one shadow transmittance per channel, surfaces included (seen
+    through ``T`` per channel, lit through shadow rays with one transmittance per channel); ``transmittance`` is
+    then (H, W, 3). What cannot carry it (gradient shading, an isosurface, ...) refuses it by name.
 
     Returns
     -------

@@ -11,8 +11,9 @@
 // early termination; a homogeneous volume uses the closed form. With
 // VOLKIT_RGB_EXTINCTION (extinction_rgb.glsl) sigma_t and T_shadow are vec3
 // (SPECTRUM): three transmittances to each light, the shadow ray stopping when
-// the largest is below the threshold (the surfaces' and an isosurface's
-// shading, which take one, are refused with it).
+// the largest is below the threshold; the surfaces' shading multiplies them in
+// per channel too (surfaces.glsl; an isosurface's shading, which takes one, is
+// refused with it).
 #if defined(VOLKIT_LIGHTS) || defined(VOLKIT_SURFACES) || defined(VOLKIT_PHONG)
 #ifndef VOLKIT_LIGHT_SOURCES
 #define VOLKIT_LIGHT_SOURCES 1

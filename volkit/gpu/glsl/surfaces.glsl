@@ -7,7 +7,9 @@
 // and g_background (what finish() composites behind the medium) becomes that surface's radiance:
 //   albedo * ambient + sum_lights brdf * E * cos theta_i * T_shadow * V
 // with the normal turned towards the eye (two-sided), T_shadow the medium's shadow ray
-// (lights.glsl) and V = 0 where a surface lies between the point and the light.
+// (lights.glsl) and V = 0 where a surface lies between the point and the light. In a
+// coloured medium (VOLKIT_RGB_EXTINCTION, extinction_rgb.glsl) T_shadow is a SPECTRUM (vec3,
+// one per channel) and so is the camera ray's T that finish() composites g_background with.
 //@include brdf.glsl
 
 #ifdef VOLKIT_SURFACES
@@ -142,7 +144,7 @@ vec3 surface_radiance(int i, vec3 p, vec3 n, vec3 wo) {
         V *= iso_visibility(p + SURFACE_EPS * n, w, dist);  // an isosurface in the medium (march_iso_medium.glsl)
 #endif
         if (V == 0.0) continue;
-        L += surface_brdf(i, n, w, wo) * E * (c * shadow_transmittance(p, w, dist) * V);
+        L += surface_brdf(i, n, w, wo) * E * (c * shadow_transmittance(p, w, dist) * V);  // T per channel if RGB
     }
     return L;
 }
