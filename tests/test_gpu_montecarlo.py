@@ -224,15 +224,17 @@ def test_the_gpu_refuses_a_residual_majorant_below_the_deviation():
     # The shader reports the largest |sigma_t - sigma_c| / sigma_r of its shadow rays where it exceeds 1. With the
     # GPU's own residuals (gpu_tracking_residuals: minorants, float32 margins) nothing is refused; with half of
     # each residual the deviation exceeds it at some collision and the image is refused by name.
+    # (Pre-classification and Catmull-Rom bounds: test_residual_tracking, on the CPU.)
     from test_residual_tracking import thick_smoke
 
+    classify, recon = "post", "trilinear"
     scene = thick_smoke()
     twin = gpu.cpu_twin(scene)
-    grid = MC.gpu_majorant_grid(scene, twin)
-    control, residual = MC.gpu_tracking_residuals(scene, twin, grid)
+    grid = MC.gpu_majorant_grid(scene, twin, classify, recon)
+    control, residual = MC.gpu_tracking_residuals(scene, twin, grid, classify, recon)
     assert np.all(control.sigma > 0) and np.all(residual.sigma < 0.5 * grid.sigma)  # thick, little variation
-    img = MC._gpu_path_trace(scene, 6, 6, 8, 2, 1, "trilinear", "post", grid, residuals=(control, residual))
+    img = MC._gpu_path_trace(scene, 6, 6, 8, 2, 1, recon, classify, grid, residuals=(control, residual))
     assert np.all(np.isfinite(img.radiance)) and img.info["transmittance"] == "residual"
     low = MC.MajorantGrid(0.5 * residual.sigma, residual.brick, residual.volume)
     with pytest.raises(VolkitError, match="times the residual majorant of its brick"):
-        MC._gpu_path_trace(scene, 6, 6, 8, 2, 1, "trilinear", "post", grid, residuals=(control, low))
+        MC._gpu_path_trace(scene, 6, 6, 8, 2, 1, recon, classify, grid, residuals=(control, low))

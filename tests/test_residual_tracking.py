@@ -197,3 +197,29 @@ def test_residual_and_ratio_tracked_shadow_rays_give_the_same_image():
     assert pooled_pvalue(glo, rat) > ALPHA
     img = MC.path_trace(scene, 2, 2, spp=1, seed=1, transmittance="residual")
     assert img.info["transmittance"] == "residual"
+
+
+@pytest.mark.parametrize("classify, recon", [("post", "trilinear"), ("pre", "trilinear"), ("post", "catmull_rom")])
+def test_the_gpu_residuals_bound_the_deviation_from_the_control(classify, recon):
+    # What the GPU's shadow rays need of gpu_tracking_residuals (the twin's tabulated classification, a
+    # one-voxel apron): at random points, on brick faces and nudged across them, sigma_c <= sigma_t and
+    # sigma_t - sigma_c <= sigma_r in the point's brick, for the twin's classification and (pre) the scene's
+    # own one on the twin's volume; the float32 margin of 1e-5 sigma_max covers the GPU's rounding on top.
+    from test_montecarlo import _brick_face_points
+    from volkit import gpu
+
+    scene = thick_smoke()
+    twin = gpu.cpu_twin(scene)
+    grid = MC.gpu_majorant_grid(scene, twin, classify, recon)
+    control, residual = MC.gpu_tracking_residuals(scene, twin, grid, classify, recon)
+    f = volkit.reconstruct.get_filter(recon)
+    cls = volkit.classify.get_classifier(classify)
+    pts = _brick_face_points(grid, np.random.default_rng(1), 4000)
+    nudged = np.clip(pts + np.random.default_rng(2).normal(0, 1e-4, pts.shape) * scene.volume.spacing,
+                     *scene.volume.bounds)  # the medium ends at the box (sigma_t = 0 outside, never tracked)
+    c, r = control.at(pts), residual.at(pts)
+    for tf in (twin.transfer, scene.transfer) if classify == "pre" else (twin.transfer,):
+        for p in (pts, nudged):
+            s = cls(twin.volume, tf, p, f)[1]
+            assert np.all(c <= s * (1 + 1e-12)) and np.all(s - c <= r)
+    assert np.all(residual.sigma < 0.5 * grid.sigma)  # the thick smoke: the controls carry most of the extinction
