@@ -9,7 +9,10 @@ there): what is tested is the planner's a-posteriori error estimate, not the pre
 
 import functools
 import itertools
+import math
+import types
 import warnings
+from statistics import NormalDist
 
 import numpy as np
 import pytest
@@ -17,7 +20,8 @@ import pytest
 import volkit
 from volkit import VolkitError, load_scene
 from volkit._plan import (DEFAULT_MARGIN, MEASURE_REPEATS, MEASURE_ROUNDS, MEASURE_SECONDS, MEASURE_TOTAL,
-                          MEASURED_MARGIN, PRUNE, UNCERTAIN_RATIO, _versus_default, converged, image_error, plan)
+                          MAX_MISS, MEASURED_MARGIN, PRUNE, _spp_for, _versus_default, converged,
+                          image_error, plan)
 from volkit._render import resolve_step
 from volkit.cli import main
 from volkit.plan_scenes import generated_scenes
@@ -139,9 +143,9 @@ def test_where_direct_measurement_says_the_default_is_faster_the_default_is_chos
     # 20% faster (the margin's rule) was measured 0.87x the default. Both predicted under the bound: both are timed.
     fake = FakeRenders(pick=[0.020, 0.011, 0.012], default=[0.015, 0.009, 0.010])  # a slow first (compile) each
     v = fake.decide(0.7 * MEASURE_SECONDS * 0.1, MEASURE_SECONDS * 0.1)  # predicted 30% faster: past the margin
-    assert 0.7 < 1 - DEFAULT_MARGIN and 0.7 >= UNCERTAIN_RATIO  # (the case the margin alone got wrong)
+    assert 0.7 < 1 - DEFAULT_MARGIN  # (the case the margin alone got wrong)
     # rounds of 35, 20, 22, 35, ... ms on the fake clock: at least MEASURE_REPEATS, then more until MEASURE_TOTAL
-    # (0.1 s: 4 rounds, 112 ms) has passed
+    # has passed
     n, elapsed = 0, 0.0
     for pair in itertools.cycle([0.035, 0.020, 0.022]):
         if n >= MEASURE_REPEATS and (n >= MEASURE_ROUNDS or elapsed >= MEASURE_TOTAL):
@@ -161,14 +165,16 @@ def test_where_direct_measurement_says_the_default_is_faster_the_default_is_chos
     assert not fake.decide(0.007, 0.010).use_pick and MEASURED_MARGIN > 0.01
 
 
-def test_the_renders_are_timed_only_where_measuring_is_cheap_and_the_choice_uncertain():
+def test_the_renders_are_timed_only_where_measuring_is_cheap():
     none = FakeRenders(pick=[], default=[])  # any render would fail: pop from an empty script
     # past the bound (both renders predicted over MEASURE_SECONDS): the prediction decides, with the margin
     assert none.decide(0.7 * 4 * MEASURE_SECONDS, 4 * MEASURE_SECONDS).use_pick
     assert not none.decide(0.9 * 4 * MEASURE_SECONDS, 4 * MEASURE_SECONDS).use_pick
-    # a pick predicted more than 1 / UNCERTAIN_RATIO times faster, or a default predicted fastest: not uncertain
-    assert none.decide(0.5 * UNCERTAIN_RATIO * 0.01, 0.01).use_pick
+    # a default predicted fastest: nothing to decide
     assert not none.decide(0.02, 0.01).use_pick
+    # a pick predicted 10x faster is timed all the same under the bound (the fit is noise there, whatever it says)
+    fake = FakeRenders(pick=[0.012], default=[0.010])
+    assert not fake.decide(0.001, 0.010).use_pick and fake.calls
     assert none.calls == []
 
 
@@ -186,6 +192,21 @@ def test_a_measured_choice_follows_its_measurement_and_the_table_says_so(name):
         chosen = next(c for c in p.candidates if c.chosen)
         assert chosen is (other if other.measured_seconds < (1 - MEASURED_MARGIN) * default.measured_seconds
                           else default), p.table()
+
+
+def test_where_the_measurement_keeps_the_default_both_timed_rows_say_so(monkeypatch):
+    # the decision injected (its timing is tested above): the pick measured slower, so the default is chosen and
+    # the pick's row gives the measurement as its reason (it said "0.82x the chosen time", the prediction)
+    said = "measured: 2 ms vs 1 ms (the default), best of 3; not 5% faster"
+    monkeypatch.setattr(volkit._plan, "_versus_default",
+                        lambda *a, **k: volkit._plan._Verdict(False, said, (0.002, 0.001)))
+    p = plan(BY_NAME["fog"], 4, 4, TOL, cache=False)
+    timed = [c for c in p.candidates if c.measured_seconds is not None]
+    assert [c.name == "default" for c in timed].count(True) == 1 and len(timed) == 2, p.table()
+    chosen = next(c for c in p.candidates if c.chosen)
+    assert chosen.name == "default" and chosen.measured_seconds == 0.001 and chosen.reason.endswith(said)
+    other = next(c for c in timed if c.name != "default")
+    assert other.measured_seconds == 0.002 and other.reason.endswith("not chosen: " + said), p.table()
 
 
 def test_the_default_candidates_error_is_measured_not_assumed():
@@ -370,3 +391,75 @@ def test_a_plan_predicted_to_take_long_warns_before_it_renders_and_names_the_sin
 def test_scattering_needs_a_tolerance():
     with pytest.raises(VolkitError, match="needs tolerance="):
         volkit.render(load_scene("constant"), 4, 4, scattering="single")
+
+
+SIDE = 20  # 20x20 pixels, 1200 channels: one bright channel is under 0.1% of them
+
+
+def _max_trials(dist, trials, seed):
+    """Monte Carlo of metric='max' sample counts (volkit._plan._spp_for, no rendering): an image of 1200 pixel
+    channels, one bright one of per-sample sd 1 among dim ones of sd 0.1; each trial draws a 16-spp pilot
+    pair's variance estimates, plans spp for a max error of 0.01 and draws the render's errors. Returns the
+    failures (max |error| > 0.01) and the planned spp of each trial."""
+    rng = np.random.default_rng(seed)
+    n, pilot_spp, target = SIDE * SIDE * 3, 16, 0.01
+    ctx = types.SimpleNamespace(metric="max", units="linear", width=SIDE, height=SIDE)
+    runs = (np.zeros((SIDE, SIDE, 3)),) * 2
+    sd = np.full(n, 0.1)
+    sd[0] = 1.0
+    failures, spps = 0, []
+    for _ in range(trials):
+        if dist == "normal":  # the sample variance of normal samples: sd^2 chi2(dof) / dof, dof = 2 (spp - 1)
+            dof = 2 * (pilot_spp - 1)
+            var = sd**2 * rng.chisquare(dof, n) / dof
+            spp, _ = _spp_for(ctx, runs, pilot_spp, target, var.reshape(SIDE, SIDE, 3))
+            err = rng.normal(0.0, sd / np.sqrt(spp))
+        else:  # a path tracer's samples: mostly zero, an exponential contribution with probability q
+            q = 0.2
+            theta = sd / math.sqrt(2 * q - q * q)  # E[x^2] - E[x]^2 = 2 q theta^2 - q^2 theta^2 = sd^2
+            x = np.where(rng.random((2 * pilot_spp, n)) < q, rng.exponential(1.0, (2 * pilot_spp, n)) * theta, 0.0)
+            var = 0.5 * (np.var(x[:pilot_spp], axis=0, ddof=1) + np.var(x[pilot_spp:], axis=0, ddof=1))
+            spp, _ = _spp_for(ctx, runs, pilot_spp, target, var.reshape(SIDE, SIDE, 3))
+            k = rng.binomial(spp, q, n)  # the render's mean: k exponentials among spp samples (a gamma sum)
+            err = np.where(k > 0, rng.gamma(np.maximum(k, 1), 1.0), 0.0) * theta / spp - q * theta
+        failures += bool(np.max(np.abs(err)) > target)
+        spps.append(spp)
+    return failures, spps
+
+
+@pytest.mark.parametrize("dist", ["normal", "zero_inflated_exponential"])
+def test_the_max_metrics_sample_count_holds_its_stated_confidence(dist):
+    # _spp_for claims P(max error > target) <= 2 MAX_MISS (the variance under-estimated, or a pixel off by more
+    # than the union bound allows). Before, spp used the 99.9th percentile of the variance: the one bright channel
+    # (0.08%) fell outside it and was planned at the dim ones' spp (its error's sd 1.3 x the target): 96 (normal)
+    # and 28 (exponential) of these 200 trials failed.
+    trials = 200
+    failures, spps = _max_trials(dist, trials, seed=11)
+    # if the true failure rate is p <= 2 MAX_MISS = 0.02, the count is binomial(200, p): mean <= 4, sd <= 2;
+    # 4 + 3 sd = 10 is exceeded with probability < 0.3% (the union bound makes p far smaller still)
+    assert failures <= 2 * MAX_MISS * trials + 3 * math.sqrt(2 * MAX_MISS * trials), (failures, np.median(spps))
+    if dist == "normal":  # and not vacuous: spp is the bound's (z sd_max / t)^2 x dof / chi2_0.01(dof), no more
+        z = NormalDist().inv_cdf(1 - MAX_MISS / (2 * SIDE * SIDE * 3))
+        # the bright channel's variance estimate has median 0.978 (chi2(30) / 30), its median over 200 trials a
+        # standard error of ~0.023; times 30 / chi2_0.01(30) = 2.01: the median spp is 1.83-2.10 (z / t)^2 (3 s.e.)
+        assert 1.8 <= np.median(spps) / (z / 0.01) ** 2 <= 2.15, np.median(spps) / (z / 0.01) ** 2
+
+
+def test_a_max_error_plan_with_multiple_scattering_meets_it_against_a_converged_path_trace():
+    import volkit.montecarlo as mc
+
+    # a homogeneous cube of optical depth 2 across, albedo 0.5, at 4x4 (the preview is the image): multiple
+    # scattering forced; the plan promises max error <= tol / 2 with probability >= 98% (_max_spp)
+    scene, tol = lit_cube(1.0, 0.5), 0.01
+    p = plan(scene, 4, 4, tol, metric="max", scattering="multiple", cache=False)
+    assert p.method == "path_trace" and p.bounces == volkit._plan.MS_BOUNCES, p.table()
+    assert "union bound" in next(c for c in p.candidates if c.chosen).reason
+    ref = mc.path_trace(scene, 4, 4, spp=4000, max_bounces=volkit._plan.MS_BOUNCES, seed=99)
+    # the reference's own max error, by the same union bound over its 48 values at 99% (its stderr from 4000
+    # samples: the chi-square factor is ~1.05, taken as 1.1)
+    z = NormalDist().inv_cdf(1 - 0.01 / (2 * 48))
+    ref_bound = z * float(np.max(ref.info["stderr"])) * math.sqrt(1.1)
+    assert ref_bound < tol / 4  # the reference is converged enough to check a promise of tol / 2
+    for seed in (1, 2, 3):  # each render within the promise, up to the reference's own error (triangle inequality)
+        err = image_error(p.render(scene, seed=seed).radiance, ref.radiance, "max")
+        assert err <= tol / 2 + ref_bound, (seed, err, p.table())

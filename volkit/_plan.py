@@ -34,9 +34,17 @@ estimated a posteriori, never assumed, on a preview (the same camera at about
   background and mapped through the steepest slope of the post-processing for
   display units, stays under a tenth of the tolerance;
 * **Monte Carlo** (lit scenes): two pilot path tracings give the per-pixel
-  variance, so ``spp = sigma^2 / error^2`` (RMSE) or with a ``sqrt(2 ln N)``
-  quantile (max); the pilot's mean is checked against the marcher's answer,
-  and the path tracer is dropped where they differ;
+  variance, so ``spp = sigma^2 / error^2`` (RMSE); for the max a bound with a
+  stated confidence (:func:`_max_spp`): the error is under the target with
+  probability at least ``1 - 2 MAX_MISS`` (98%), from the central limit
+  theorem per pixel channel, the union bound over the image's ``N`` of them
+  (``z = Phi^-1(1 - MAX_MISS / 2N)``) and the largest per-pixel variance of
+  the pilot raised to its chi-square upper bound (in display units times the
+  post-processing's steepest slope squared). Its assumptions: normal pixel
+  errors at the planned spp, and the preview's pixels standing for the
+  image's (the preview is the image up to 16 pixels across when lit). The
+  pilot's mean is checked against the marcher's answer, and the path tracer
+  is dropped where they differ;
 * **multiple scattering** (lit scenes, ``scattering="auto"``): pilots of 1 and
   :data:`MS_BOUNCES` bounces measure what the further bounces add. Where that
   exceeds half the tolerance every single-scattering candidate is dropped and
@@ -59,9 +67,8 @@ The **default render** (``volkit.render``'s own step, threshold and marcher)
 is always a candidate: its preview is measured against the reference's
 Richardson limit (its error measured, not modelled), its time is the
 reference's fit scaled by the samples it evaluated. Where it meets the
-tolerance and the cheapest candidate (the pick) is not clearly faster
-(predicted over :data:`UNCERTAIN_RATIO` of its time), the choice is made by
-measurement where measuring is cheap: both full renders predicted under
+tolerance and the cheapest candidate (the pick) is another, the choice is
+made by measurement where measuring is cheap: both full renders predicted under
 :data:`MEASURE_SECONDS` are *timed*, the best (min) of at least
 :data:`MEASURE_REPEATS` renders each, pick and default alternating, and the
 pick is chosen only when measured :data:`MEASURED_MARGIN` faster (the table
@@ -95,6 +102,7 @@ import types
 import warnings
 import weakref
 from collections import OrderedDict
+from statistics import NormalDist
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -125,15 +133,13 @@ ORDERS = {"front_to_back": 2, "trapezoid": 2, "left_riemann": 1, "skip_empty": 2
 PRUNE = 1.25  # a candidate whose cheapest preview takes PRUNE x the fastest kept plan is not measured further
 DEFAULT_MARGIN = 0.2  # unmeasured: another candidate replaces the default render only when predicted this much faster
 #: The pick and the default render are timed directly (not predicted) when both full renders are predicted under
-#: this many seconds and the pick is predicted less than 1 / UNCERTAIN_RATIO times faster: there the time model
-#: (fitted to a few preview timings of milliseconds each) is least reliable and measuring costs at most
-#: ``2 * MEASURE_REPEATS * MEASURE_SECONDS``.
+#: this many seconds: there the time model (fitted to a few preview timings of milliseconds each) is least
+#: reliable, and measuring costs at most ``2 * MEASURE_REPEATS * MEASURE_SECONDS``.
 MEASURE_SECONDS = 0.15
 MEASURE_REPEATS = 3  # best (min) of at least this many full renders of each, the two alternating ...
-MEASURE_ROUNDS = 15  # ... and of more, up to this many, until the measurement took MEASURE_TOTAL seconds
-MEASURE_TOTAL = 0.1  # (renders of a few ms: one of 3 unlucky turns on a loaded machine is still likely)
+MEASURE_ROUNDS = 20  # ... and of more, up to this many, until the measurement took MEASURE_TOTAL seconds
+MEASURE_TOTAL = 0.2  # (renders of a few ms: one of 3 unlucky turns on a loaded machine is still likely)
 MEASURED_MARGIN = 0.05  # measured: the pick replaces the default only when at least this much faster
-UNCERTAIN_RATIO = 0.5  # a pick predicted under this share of the default's time is not measured (clearly faster)
 GPU_PREVIEW_REPEATS = 3  # GPU previews are timed as the best of this many renders (the first one compiles)
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
 TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
@@ -143,6 +149,9 @@ SINGLE_SCATTERING = ("front_to_back", "default", "closed_form", "trapezoid", "le
                      "stored_steps", "nearest", "preintegrated", "shadow_2x", "path_trace")
 MS_BOUNCES = 64  # the multiple-scattering model: paths of up to this many collisions (Russian roulette ends most sooner)
 SCATTERING = ("auto", "single", "multiple")
+#: metric="max" with Monte Carlo: the probability allowed to each of the bound's two failures (the pilot's
+#: variance under-estimated; a pixel off by more than the target), so the bound holds with 1 - 2 MAX_MISS
+MAX_MISS = 0.01
 CACHE_SIZE = 16  # plans kept for reuse (plan(..., cache=True))
 _CACHE: OrderedDict = OrderedDict()
 _VOLUME_DIGESTS: dict = {}  # id(volume) -> (weak reference, content digest)
@@ -400,13 +409,22 @@ def _radiance_bound(scene, post_fn, units):
         bound = float(np.max(emission, initial=0.0)) + albedo * inscatter
         bound = max(bound, max(scene.background))
     if units == "display" and np.isfinite(bound):
-        xs = np.linspace(0.0, bound, 2049)
-        grey = np.repeat(xs[:, None], 3, axis=1)
-        eps = max(1e-7, 1e-6 * bound)
-        with np.errstate(all="ignore"):
-            slope = np.max(np.abs(post_fn(grey + eps) - post_fn(grey)) / eps)
-        bound = bound * float(slope) if np.isfinite(slope) else np.inf
+        slope = _post_slope(post_fn, bound)
+        bound = bound * slope if np.isfinite(slope) else np.inf
     return bound
+
+
+def _post_slope(post_fn, bound):
+    """The post-processing's steepest slope over grey radiance in ``[0, bound]`` (finite differences on 2049
+    points): a Lipschitz constant mapping a linear error to display units (inf for an infinite bound)."""
+    if not np.isfinite(bound):
+        return np.inf
+    xs = np.linspace(0.0, bound, 2049)
+    grey = np.repeat(xs[:, None], 3, axis=1)
+    eps = max(1e-7, 1e-6 * bound)
+    with np.errstate(all="ignore"):
+        slope = float(np.max(np.abs(post_fn(grey + eps) - post_fn(grey)) / eps))
+    return slope if np.isfinite(slope) else np.inf
 
 
 def _threshold(bound, tolerance):
@@ -578,12 +596,14 @@ def _versus_default(pick_seconds, default_seconds, run_pick, run_default, clock,
     """Decide between the cheapest candidate (the pick) and the default render, both meeting the tolerance.
 
     Predicted times come from a fit to a few preview timings; on renders of a few milliseconds (a small image on
-    the GPU, where the fixed cost of a draw and a read-back dominates) that fit is noise, and a pick predicted
-    20% faster was measured 0.87x the default. So:
+    the GPU, where the fixed cost of a draw and a read-back dominates) that fit is noise: a pick predicted 20%
+    faster was measured 0.87x the default (thin_shell-8 at 48x48 on llvmpipe), and one candidate's prediction
+    went from 18 to 36 ms between two plans of that scene. So every choice under the bound counts as uncertain,
+    whatever the predicted ratio:
 
     * the pick predicted no faster than the default: the default;
-    * the pick predicted under ``UNCERTAIN_RATIO`` of the default's time: the pick (clearly faster);
-    * otherwise, where both full renders are predicted under ``bound`` seconds (measuring is cheap), both are
+    * where the default's full render is predicted under ``bound`` seconds (the pick's is less: measuring is
+      cheap), both are
       *timed*: at least ``repeats`` renders of each, alternating pick and default so they share the machine's
       load, more (up to ``rounds``) until the measurement took ``total`` seconds, the best (min) of each kept
       (the usual estimate of a short run's cost: noise only adds time), and the pick replaces the default only
@@ -613,8 +633,6 @@ def _versus_default(pick_seconds, default_seconds, run_pick, run_default, clock,
     """
     if not pick_seconds < default_seconds:
         return _Verdict(False, "no candidate is predicted faster than the default")
-    if pick_seconds < UNCERTAIN_RATIO * default_seconds:
-        return _Verdict(True, f"predicted {default_seconds / pick_seconds:.2g}x faster than the default")
     if default_seconds <= bound:  # (the pick is predicted faster still)
         best, n, start = [math.inf, math.inf], 0, clock()
         while n < repeats or (n < rounds and clock() - start < total):
@@ -959,13 +977,14 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
     pick = exact_cf[0] if exact_cf else min(kept, key=lambda i: candidates[i].seconds)
     # the default render, where it meets the tolerance, gives way only to a candidate clearly faster, measured
     # where the renders are short (the time model's noise must not make the plan slower than the default)
-    verdict = None
+    verdict, timed = None, ()
     if not exact_cf and default is not None and default in kept and pick != default:
         verdict = _versus_default(candidates[pick].seconds, candidates[default].seconds,
                                   _full_render(ctx, chosen_cfg.get(pick), candidates[pick].spp),
                                   _full_render(ctx, chosen_cfg[default]), ctx.clock)
         if verdict.measured is not None:
-            for i, sec in zip((pick, default), verdict.measured):
+            timed = (pick, default)
+            for i, sec in zip(timed, verdict.measured):
                 candidates[i] = replace(candidates[i], measured_seconds=sec)
         if not verdict.use_pick:
             pick = default
@@ -977,7 +996,7 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
                    "the cheapest that meets the tolerance" if verdict is None else
                    f"the cheapest that meets the tolerance, {verdict.reason}" if verdict.use_pick else verdict.reason)
             reason = c.reason + "; chosen: " + why
-        elif verdict is not None and verdict.measured is not None and i in (default, pick):
+        elif i in timed:
             reason = c.reason + f"; meets the tolerance, not chosen: {verdict.reason}"
         else:
             reason = c.reason + (f"; meets the tolerance, {c.seconds / fastest:.2g}x the chosen time" if fastest > 0
@@ -1066,7 +1085,8 @@ def _consider_default(ctx, ref: _Measured, target, term, add):
 
 def _pilot(ctx, bounces, spp, seeds=(1, 2)):
     """Two path-traced previews of ``spp`` samples (independent seeds) in the error's units, their time, and the
-    per-sample variance per pixel from the samples themselves (linear units; None otherwise)."""
+    per-sample variance per pixel from the samples themselves (linear units, averaged over the two: ``2 (spp - 1)``
+    degrees of freedom), None where the path tracer gives none."""
     import volkit.montecarlo as montecarlo  # a stage module, loaded only for lit scenes
 
     runs, seconds, variance = [], 0.0, []
@@ -1078,27 +1098,86 @@ def _pilot(ctx, bounces, spp, seeds=(1, 2)):
         seconds += ctx.clock() - t
         runs.append(ctx.convert(img.radiance))
         stderr = img.info.get("stderr")
-        variance.append(None if stderr is None or ctx.units != "linear" else spp * np.asarray(stderr) ** 2)
+        variance.append(None if stderr is None else spp * np.asarray(stderr) ** 2)
     return runs, seconds, (None if any(v is None for v in variance) else 0.5 * (variance[0] + variance[1]))
+
+
+def _chi2_quantile(dof, p):
+    """The ``p``-quantile of the chi-square distribution with ``dof`` degrees of freedom: exact for 1 and 2,
+    Wilson and Hilferty's cube-root normal approximation above (about 6% under the exact value at dof 6,
+    p = 0.01, and closer as dof grows: on the safe side for :func:`_max_spp`'s variance bound)."""
+    z = NormalDist().inv_cdf(p)
+    if dof <= 1:
+        return NormalDist().inv_cdf(0.5 + 0.5 * p) ** 2
+    if dof <= 2:
+        return -2.0 * math.log1p(-p)
+    c = 2.0 / (9.0 * dof)
+    return dof * max(0.0, 1.0 - c + z * math.sqrt(c)) ** 3
+
+
+def _max_spp(var_max, dof, n_values, target, miss=MAX_MISS):
+    """Samples per pixel for a max error under ``target`` with probability at least ``1 - 2 miss``.
+
+    Each of the image's ``n_values`` pixel channels is a mean of ``spp`` independent samples of variance
+    ``sigma_i^2``; by the central limit theorem its error is normal, ``N(0, sigma_i^2 / spp)``, and by the union
+    bound ``P(max_i |e_i| > t) <= 2 N Phi(-t sqrt(spp) / sigma_max)``, at most ``miss`` for
+    ``spp = (z sigma_max / t)^2``, ``z = Phi^-1(1 - miss / (2 N))``. ``sigma_max^2`` is not known: the pilot's
+    per-pixel variance estimates (``dof`` degrees of freedom each) have the largest ``var_max``; the pixel with
+    the largest true variance has an estimate under ``sigma_max^2 chi2_miss(dof) / dof`` with probability
+    ``miss`` only (normal samples), and ``var_max`` is at least that estimate, so
+    ``sigma_max^2 <= var_max dof / chi2_miss(dof)`` with probability ``1 - miss``.
+
+    Parameters
+    ----------
+    var_max : float
+        The largest per-sample variance estimate over the pilot's pixel channels.
+    dof : int
+        Its degrees of freedom.
+    n_values : int
+        Pixel channels of the image (width x height x 3).
+    target : float
+        The max error to stay under.
+    miss : float
+        The probability allowed to each of the two failures (the variance under-estimated, a pixel off by more).
+
+    Returns
+    -------
+    float
+        The samples per pixel (not rounded).
+    """
+    z = NormalDist().inv_cdf(1.0 - miss / (2.0 * max(1, n_values)))
+    sigma2 = var_max * dof / _chi2_quantile(dof, miss)
+    return (z / target) ** 2 * sigma2
 
 
 def _spp_for(ctx, runs, pilot_spp, target, var_sample=None):
     """Samples per pixel for an error ``target`` from two pilot means, and the noise of their mean (the check's).
 
-    The per-sample variance is the samples' own per pixel (``Image.info["stderr"]``, linear units), else
-    ``pilot_spp (a - b)^2 / 2`` (two independent means of ``pilot_spp`` samples); RMSE: ``spp = mean(var) / target^2``; max: with the ``sqrt(2 ln N)`` quantile of the largest of
-    ``N`` normal errors, on the 99.9th percentile of the variance, doubled."""
+    ``var_sample`` is the samples' own per-pixel variance (``Image.info["stderr"]``, linear units, from both
+    pilots: ``2 (pilot_spp - 1)`` degrees of freedom), else ``pilot_spp (a - b)^2 / 2`` (two independent means of
+    ``pilot_spp`` samples: one degree of freedom). RMSE: ``spp = mean(var) / target^2`` (in display units from
+    the pilots' difference in those units). Max: :func:`_max_spp`, a bound with a stated confidence (the max
+    error under ``target`` with probability at least 98%, under the central limit theorem per pixel and the
+    preview's pixels standing for the image's); in display units the linear variance is scaled by the square
+    of the post-processing's steepest slope (a Lipschitz bound: ``|post(x) - post(y)| <= L |x - y|``)."""
     a, b = runs
-    if var_sample is None:
-        var_sample = pilot_spp * 0.5 * (a - b) ** 2
     n_pix = ctx.width * ctx.height * 3
     if ctx.metric == "rmse":
-        spp = float(np.mean(var_sample)) / target**2
-        noise = math.sqrt(float(np.mean(var_sample)) / (2 * pilot_spp))
+        var = var_sample if var_sample is not None and ctx.units == "linear" else pilot_spp * 0.5 * (a - b) ** 2
+        spp = float(np.mean(var)) / target**2
+        noise = math.sqrt(float(np.mean(var)) / (2 * pilot_spp))
+        return max(1, int(math.ceil(spp))), noise
+    dof = 2 * (pilot_spp - 1) if var_sample is not None else 1
+    if var_sample is None:
+        var_sample, scale = pilot_spp * 0.5 * (a - b) ** 2, 1.0  # in the error's units already
     else:
-        z = math.sqrt(2.0 * math.log(max(n_pix, 2)))
-        spp = (z / target) ** 2 * float(np.quantile(var_sample, 0.999)) * 2.0
-        noise = z * math.sqrt(float(np.max(var_sample)) / (2 * pilot_spp))
+        scale = 1.0 if ctx.units == "linear" else _post_slope(ctx.post, max(ctx.bound, 2.0 * float(np.max(runs))))
+        if not np.isfinite(scale):
+            raise VolkitError("plan: metric='max' in display units needs a bound of the radiance (a point light "
+                              "inside the volume has none); use units='linear' or metric='rmse'")
+    var_max = float(np.max(var_sample)) * scale**2
+    spp = _max_spp(var_max, dof, n_pix, target)
+    noise = NormalDist().inv_cdf(1.0 - MAX_MISS / (2.0 * n_pix)) * math.sqrt(var_max / (2 * pilot_spp))
     return max(1, int(math.ceil(spp))), noise
 
 
@@ -1125,7 +1204,8 @@ def _scattering(ctx, target):
     (the estimate); less two standard errors over the pixels (channels averaged per pixel: a grey medium's are
     one measurement) it is the lower bound, and ``sqrt(mean(d^2))``, which also holds the pilots' noise, the upper
     one (no variance estimate enters it, so a heavy-tailed pilot cannot make it too small); max:
-    ``max(|d| -+ 3 sqrt(v))``. While ``target`` lies between the bounds the pilots double, to 256 samples per
+    ``max(|d| -+ z sd)`` with ``z`` the union bound's over the preview's values and ``sd`` from the path tracer's
+    own per-pixel variances where it gives them. While ``target`` lies between the bounds the pilots double, to 256 samples per
     pixel; then the estimate decides."""
     spp = 16
     while True:
@@ -1140,9 +1220,18 @@ def _scattering(ctx, target):
             estimate = math.sqrt(max(0.0, ms2))
             lower, upper = math.sqrt(max(0.0, ms2 - band)), math.sqrt(float(np.mean(d * d)))
         else:
+            # |d_i| is within z sd_i of the contribution at every pixel channel at once (normal noise, the union
+            # bound over the preview's values, probability 1 - MAX_MISS); sd_i from the path tracer's own
+            # per-sample variances (2 (spp - 1) degrees of freedom each, raised to their chi-square bound; display
+            # units: times the post-processing's steepest slope), else from the pilots' pairs
+            z = NormalDist().inv_cdf(1.0 - MAX_MISS / (2.0 * d.size))
+            if var_multi is not None and var_single is not None:
+                dof = 2 * (spp - 1)
+                scale = 1.0 if ctx.units == "linear" else _post_slope(ctx.post, max(ctx.bound, 2.0 * float(np.max(multi))))
+                v = (var_multi + var_single) / (2.0 * spp) * scale**2 * dof / _chi2_quantile(dof, MAX_MISS)
             estimate = float(np.max(np.abs(d)))
-            lower = max(0.0, float(np.max(np.abs(d) - 3.0 * np.sqrt(v))))
-            upper = float(np.max(np.abs(d) + 3.0 * np.sqrt(v)))
+            lower = max(0.0, float(np.max(np.abs(d) - z * np.sqrt(v))))
+            upper = float(np.max(np.abs(d) + z * np.sqrt(v)))
         if lower > target or upper <= target or spp >= 256:
             paths = 2 * spp * ctx.pw * ctx.ph
             return _Scattering(estimate, upper, spp, multi, single, t_multi / paths, t_single / paths, var_multi,
@@ -1154,9 +1243,11 @@ def _consider_multiple_scattering(ctx, ms: _Scattering, target, add):
     """The path tracer with multiple scattering (up to ``MS_BOUNCES`` collisions): spp from its pilot's variance."""
     spp, _ = _spp_for(ctx, ms.runs, ms.spp, target, ms.var_multi)
     predicted = ms.per_path * spp * ctx.width * ctx.height
+    bound = ("" if ctx.metric == "rmse" else
+             f" (max error <= {target:.2g} with probability >= {100 * (1 - 2 * MAX_MISS):.0f}%: normal pixels, union bound)")
     return add("path_trace_multiple", None, predicted, target, True,
                f"multiple scattering adds {ms.estimate:.2g}: paths of up to {MS_BOUNCES} collisions, variance from a "
-               f"{ms.spp}-spp pilot", spp=spp)
+               f"{ms.spp}-spp pilot{bound}", spp=spp)
 
 
 def _consider_path_tracing(ctx, ref: _Measured, target, add, pilot=None, ms_term=0.0):
