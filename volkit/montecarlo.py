@@ -475,7 +475,8 @@ def residual_ratio_tracking_transmittance(field, origins, directions, t_enter, t
     residual : float or MajorantGrid
         The residual majorant ``sigma_r >= |sigma_t - sigma_c|`` everywhere on the segments, >= 0; per
         brick, the same bricks as ``control``. A tentative collision that meets a larger deviation is
-        refused (the estimate would be biased).
+        refused (the estimate would be biased); where ``sigma_r = 0`` there are no collisions, so no
+        deviation can be seen there: build both with :func:`residual_grid` (or :func:`tracking_residuals`).
 
     Returns
     -------

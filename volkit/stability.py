@@ -657,8 +657,7 @@ def ratio_tracking(quick: bool = True) -> Breakdown:
     fixed, m2_fixed, calls_fixed = rel_var(300, True)
     return Breakdown("ratio_tracking", "ratio tracking in thick media", "optical depth tau", "relative variance of T",
                      taus, np.maximum(measured, 1e-6), np.maximum(fixed, 1e-6),
-                     f"residual ratio tracking (control {f:g} sigma: exp({1 - f:.1f} tau / {c:g}) - 1, "
-                     f"{calls_fixed / calls:.2f}x the collisions), a larger majorant or the marcher",
+                     f"residual ratio tracking (control {f:g} sigma): exp({1 - f:.1f} tau / {c:g}) - 1",
                      1.0, c * math.log(2.0), _crossing(taus, measured, 1.0), theory=np.exp(taus / c) - 1.0, logx=False,
                      extra=dict(c=c, f=f, n=n, second_moment=m2, fixed_second_moment=m2_fixed,
                                 fixed_theory=np.exp((1 - f) * taus / c) - 1.0, collisions=calls,
