@@ -231,7 +231,27 @@ class IsoInMedium(MarchSpec):
     def composite(self, radiance, transmittance, terminated, found, surface, background):
         """The medium in front of the hit over what lies behind it: :func:`composite_hit`, the hook a subclass replaces.
 
-        Parameters and Returns: those of :func:`composite_hit`.
+        Parameters
+        ----------
+        radiance : (N, 3) ndarray
+            The medium in front of the hit (or over the whole chord), composited on black.
+        transmittance : (N,) ndarray
+            Its transmittance.
+        terminated : (N,) bool ndarray
+            The rays early termination stopped in the medium.
+        found : (N,) bool ndarray
+            The rays that meet the isosurface.
+        surface : (N, 3) ndarray
+            The shaded hit's radiance (any value where not ``found``).
+        background : (3,) ndarray
+            The RGB background.
+
+        Returns
+        -------
+        L : (N, 3) ndarray
+            The pixels' radiance (:func:`composite_hit`'s).
+        T : (N,) ndarray
+            Their transmittance, 0 on a hit.
         """
         return composite_hit(radiance, transmittance, terminated, found, surface, background)
 

@@ -588,7 +588,19 @@ class LitPreintegratedField:
         """The segments' radiance per opacity with their in-scattered light: :func:`lit_emission`, the hook a
         subclass replaces.
 
-        Parameters and Returns: those of :func:`lit_emission`.
+        Parameters
+        ----------
+        emission : (M, 3) ndarray
+            The segments' emitted radiance per opacity, ``Le_eff``.
+        albedo : (M, 3) ndarray
+            Their pre-integrated albedo, ``a_eff``.
+        S_front, S_back : (M, 3) ndarray
+            The light scattered per unit albedo at each segment's two ends.
+
+        Returns
+        -------
+        (M, 3) ndarray
+            ``Lv_eff`` (:func:`lit_emission`'s).
         """
         return lit_emission(emission, albedo, S_front, S_back)
 
