@@ -203,8 +203,7 @@ def test_a_dense_scene_at_64_bounces_is_rendered_and_matches_the_cpu():
 def test_residual_ratio_tracking_on_the_gpu_agrees_with_numpy():
     # Residual ratio-tracked shadow rays (march_path.glsl, u_residual) against the numpy twin
     # (residual_ratio_tracking_transmittance) on test_residual_tracking's thick smoke, 4 bounces, 6 seeds
-    # each (Welch per tile, pooled_pvalue); and against the GPU's ratio-tracked image (only the shadow rays'
-    # estimator differs, so the expectations are equal).
+    # each (Welch per tile, pooled_pvalue). (Residual = ratio tracking's image: test_residual_tracking, numpy.)
     from test_residual_tracking import thick_smoke
 
     scene = thick_smoke()
@@ -214,8 +213,6 @@ def test_residual_ratio_tracking_on_the_gpu_agrees_with_numpy():
     c = seeded_renders(lambda s: MC.path_trace(twin, 6, 6, spp=24, max_bounces=4, seed=s, transmittance="residual"),
                        range(105, 111))
     assert pooled_pvalue(g, c) > ALPHA
-    r = seeded_renders(lambda s: MC.path_trace(scene, 6, 6, spp=24, max_bounces=4, seed=s, backend="gpu"), range(15, 21))
-    assert pooled_pvalue(g, r) > ALPHA
     img = MC.path_trace(scene, 2, 2, spp=1, seed=1, backend="gpu", transmittance="residual", majorants="global")
     assert img.info["transmittance"] == "residual" and "residual_ratio" not in img.info
 
