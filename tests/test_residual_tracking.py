@@ -223,3 +223,32 @@ def test_the_gpu_residuals_bound_the_deviation_from_the_control(classify, recon)
             s = cls(twin.volume, tf, p, f)[1]
             assert np.all(c <= s * (1 + 1e-12)) and np.all(s - c <= r)
     assert np.all(residual.sigma < 0.5 * grid.sigma)  # the thick smoke: the controls carry most of the extinction
+
+
+def test_residual_shadow_rays_over_a_surface_meet_the_closed_form_with_less_noise():
+    # test_surfaces_montecarlo's lit slab over a Lambert plane (one bounce: single scattering plus the plane's
+    # direct light through the slab, in closed form). The slab is homogeneous, so every brick's control is
+    # sigma_t and its residual 0: the shadow rays (the medium's and the surface's)
+    # are exact, where ratio tracking at the majorant sigma_t scores 0 or 1. The pooled mean of the 16
+    # pixels meets the closed form within 4.5 standard errors (as there) and its standard error is smaller.
+    from test_surfaces_montecarlo import RHO, _slab, _top
+    from volkit import surface as Sf
+
+    sigma, a, E, th = 1.5, 0.8, 2.0, np.radians(30.0)
+    vol, tf = _slab(sigma, a)
+    scene = Scene(vol, tf, _top(), lights=(Lt.DirectionalLight((np.sin(th), 0, -np.cos(th)), E),),
+                  surfaces=(Sf.Plane((0, 0, 0), (0, 0, 1), Sf.Lambert(RHO)),))
+    h, c = 0.4, np.cos(th)
+    k = sigma / c
+    want = (a * E / (4 * np.pi) * (1 - np.exp(-(sigma + k) * h)) * sigma / (sigma + k)
+            + np.exp(-sigma * h) * RHO / np.pi * E * c * np.exp(-k * h))
+    se = {}
+    for tr in ("residual", "ratio"):
+        img = MC.path_trace(scene, 4, 4, spp=1000, max_bounces=1, seed=3, transmittance=tr)
+        se[tr] = np.sqrt(np.sum(img.info["stderr"][..., 0] ** 2)) / 16
+        assert abs(img.radiance[..., 0].mean() - want) < 4.5 * se[tr], (tr, img.radiance[..., 0].mean(), want)
+    # the surface's direct light carries most of the variance of ratio tracking's 0-or-1 shadow rays: with them
+    # exact the standard error falls by more than half (measured 0.28x here, and 0.28x on the GPU twin, whose
+    # surface variant costs a ~4 s llvmpipe compile, so it is not rendered here); 0.7 leaves room for the noise
+    # of the standard errors themselves (16000 paths: a few per cent)
+    assert se["residual"] < 0.7 * se["ratio"]
