@@ -336,3 +336,27 @@ def test_the_slice_panel_shows_the_marched_ray(ex, blobs):
     panel.next_view(ex.record, ex.sample)
     panel.next_view(ex.record, ex.sample)
     assert panel.view == "axial"
+
+
+def test_the_window_draws_its_text_from_the_cache_pixel_for_pixel(ex):
+    """Item 6: the window's strings are drawn from the glyph images recorded at their first drawing
+    (volkit.gpu._text_cache), not rendered anew by FreeType at each drawing. The reference is matplotlib's own
+    drawing of the same state with the cache switched off: the cached drawings (the one that records and the one
+    that replays) are the same pixels, bit for bit (the replay makes matplotlib's own compositing calls), and the
+    replay renders no string anew."""
+    canvas, cache = ex.fig.canvas, ex.text_cache
+    ex.select_pixel(24, 20)
+    cache.clear()
+    cache.enabled = False
+    try:
+        canvas.draw()
+    finally:
+        cache.enabled = True
+    plain = np.asarray(canvas.buffer_rgba()).copy()
+    canvas.draw()
+    recorded, misses, hits = np.asarray(canvas.buffer_rgba()).copy(), cache.misses, cache.hits
+    assert len(cache) > 50  # the tick labels, the controls' labels, the help, the titles
+    canvas.draw()
+    assert np.array_equal(recorded, plain) and np.array_equal(np.asarray(canvas.buffer_rgba()), plain)
+    assert cache.misses == misses and cache.hits - hits >= len(cache)
+

@@ -57,6 +57,7 @@ from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
 from ._glyphs import GlyphText
 from ._slice_panel import SlicePanel
+from ._text_cache import TextCache
 from ._tf_editor import TFEditor
 
 __all__ = ["Explorer", "explore", "explorer", "FILTERS", "CLASSIFIERS", "MARCHERS", "MARCH_CHOICES", "LIGHTS",
@@ -318,6 +319,16 @@ class Explorer:
 
         self.fig = fig if fig is not None else plt.figure(figsize=(15, 9.5))
         f = self.fig
+        # the window's strings are drawn from rendered glyphs kept between drawings (matplotlib renders each glyph of
+        # each string anew at every drawing: most of a full drawing's cost); installed on each renderer drawn with
+        self.text_cache = TextCache()
+        figure_draw = f.draw
+
+        def draw(renderer):
+            self.text_cache.install(renderer)
+            return figure_draw(renderer)
+
+        f.draw = draw
         self.ax_img = f.add_axes(LAYOUT["image"])
         self.ax_img.set_axis_off()
         self.ax_img.set_navigate(False)  # a drag orbits the camera (no pan or zoom of the toolbar)
@@ -1113,6 +1124,7 @@ class Explorer:
 
         for cid in self.cids:
             self.fig.canvas.mpl_disconnect(cid)
+        self.fig.__dict__.pop("draw", None)  # the text cache's hook
         plt.close(self.fig)
 
 
