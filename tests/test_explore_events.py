@@ -51,8 +51,8 @@ def blobs():
 
 
 def test_a_dragged_slider_previews_small_and_settles_at_full_size(gpu_context, blobs):
-    """Item 6: while the step slider is dragged each change renders at a quarter of the size on each side and blits
-    the image and the slider (one full drawing, to capture the background, for the whole drag); the release
+    """Item 6: while the step slider is dragged each change renders at a quarter of the size on each side and draws
+    only the image, the title and the slider again (no full drawing for the whole drag); the release
     renders at full size. Both renders are the GPU's render of the same settings, bit for bit (same inputs, same
     shader), and the ray is re-traced at the new step."""
     from volkit.gpu.explore import Explorer
@@ -72,7 +72,13 @@ def test_a_dragged_slider_previews_small_and_settles_at_full_size(gpu_context, b
         finally:
             stop()
             ex.autodraw = False
-        assert len(draws) == 1  # the capture of the background; the three previews are blitted
+        # no full drawing: the explorer's first drawing kept the frame, and each preview draws the image, the title and
+        # the slider again on it (volkit.gpu._redraw), not the plots
+        assert len(draws) == 0 and ex.redrawer.captures == 1
+        redrawn = ex.redrawer.redrawn
+        assert ex.ax_img in redrawn and ex.w_step.ax in redrawn and ex.title in redrawn
+        assert ex.axes[0] not in redrawn and ex.tf_editor.ax not in redrawn and ex.w_march.ax not in redrawn
+        assert len(redrawn) <= len(ex.fig.get_children()) // 3
         assert ex.pending and ex.image is before and ex.preview.radiance.shape == (10, 12, 3)
         assert ex.step == pytest.approx(ex.voxel * 1.0)
         small = gpu.render(ex.render_scene, 12, 10, seed=3, diagnostics=False, **ex.stages)
@@ -360,3 +366,47 @@ def test_the_window_draws_its_text_from_the_cache_pixel_for_pixel(ex):
     assert np.array_equal(recorded, plain) and np.array_equal(np.asarray(canvas.buffer_rgba()), plain)
     assert cache.misses == misses and cache.hits - hits >= len(cache)
 
+
+def test_a_control_change_updates_the_artists_in_place_and_redraws_only_what_changed(ex, blobs):
+    """Item 6: a control change (here the classification's radio button, clicked through the canvas) gives the same
+    Line2D and AxesImage objects new data, the new ray's samples and the new render, and brings the window up to
+    date without a full drawing: only the top-level artists that changed are drawn again on the kept frame
+    (volkit.gpu._redraw). The reference for the pixels is a full drawing of the same state (the frame captured
+    anew): the same pixels, bit for bit. The sample step after it draws nothing in full either (it used to
+    capture its background with one)."""
+    canvas = ex.fig.canvas
+    ex.select_pixel(24, 20)
+    ex.autodraw = True
+    try:
+        ex.redrawer.invalidate()
+        ex._redraw()  # a frame, from one full drawing
+        lines = [list(ax.lines) for ax in ex.axes]
+        im, slice_image, before = ex.im, ex.slice_panel.image, np.asarray(canvas.buffer_rgba()).copy()
+        label = ex.w_classify.labels[[t.get_text() for t in ex.w_classify.labels].index("pre")]
+        x, y = label.get_window_extent(canvas.get_renderer()).get_points().mean(axis=0)
+        draws, stop = count_draws(canvas)
+        try:
+            for name in ("button_press_event", "button_release_event"):
+                canvas.callbacks.process(name, MouseEvent(name, canvas, x, y, button=1))
+            assert ex.classify == "pre" and ex.image.info["classify"] == "pre"
+            ex.step_sample(+1)
+        finally:
+            stop()
+        assert len(draws) == 0 and ex.sample == 1
+        assert [list(ax.lines) for ax in ex.axes] == lines and list(ex.ax_img.images) == [im]
+        assert ex.slice_panel.image is slice_image
+        expected = volkit.trace_pixel(gpu.cpu_twin(ex.render_scene), 24, 20, W, H, seed=ex.ray_seed, **ex.stages)
+        assert np.array_equal(lines[0][0].get_xdata(), expected.t)
+        assert np.array_equal(lines[0][0].get_ydata(), expected.sigma_t)
+        assert np.array_equal(lines[3][0].get_ydata(), expected.radiance[:, 0])
+        assert np.array_equal(lines[1][-1].get_xdata(), [expected.t[1]] * 2)  # the highlight, at sample 1
+        # the image shows the new render: its display values as 8-bit RGB, rounded
+        assert np.array_equal(im.get_array(), np.round(np.clip(ex.image.display, 0, 1) * 255).astype(np.uint8))
+        partial = np.asarray(canvas.buffer_rgba()).copy()
+        assert np.abs(partial.astype(int) - before).max() > 20  # the window did change
+        ex.redrawer.invalidate()
+        ex._redraw()
+        assert np.array_equal(np.asarray(canvas.buffer_rgba()), partial)
+    finally:
+        ex.set_classify("post")
+        ex.autodraw = False

@@ -27,12 +27,17 @@ Controls
       marked in the image, and its numbers are shown below the image. Samples count from 0, as in
       :class:`volkit.RayRecord`, :meth:`Explorer.set_sample` and ``volkit explore --sample``: the screen's
       ``sample 40 of 0..101`` is ``record.t[40]`` of a 102-sample ray. A step redraws only what it moves
-      (blitting onto the figure kept without them), not the whole figure; its numbers are drawn from cached
-      glyphs (:mod:`volkit.gpu._glyphs`);
+      (blitted over the kept frame), not the whole figure; its numbers are drawn from cached glyphs
+      (:mod:`volkit.gpu._glyphs`);
     * while a control is dragged (the step slider, a transfer-function point, the orbit) the image is rendered
-      ``preview_scale`` times smaller on each side and blitted with the control; the full-size render, the
-      re-traced ray and the plots follow on the mouse release or after an idle moment (:meth:`Explorer.settle`).
-      ``benchmarks/bench_explore.py`` measures each interaction.
+      ``preview_scale`` times smaller on each side; the full-size render, the re-traced ray and the plots follow
+      on the mouse release or after an idle moment (:meth:`Explorer.settle`).
+
+Every update, a control change included, gives the existing artists new data (no axes is cleared and plotted
+again) and draws again only the axes and texts that changed, on a kept frame of the window
+(:mod:`volkit.gpu._redraw`: the window is drawn in full only at its first drawing, a resize or a
+``canvas.draw()``); the window's strings are drawn from glyph images recorded at their first drawing
+(:mod:`volkit.gpu._text_cache`). ``benchmarks/bench_explore.py`` measures each interaction.
 
 Every control is a plain method (:meth:`Explorer.select_pixel`, :meth:`Explorer.set_step`,
 :meth:`Explorer.orbit`, :meth:`Explorer.set_tf_point`, :meth:`Explorer.set_light`, :meth:`Explorer.step_sample`,
@@ -41,6 +46,7 @@ Every control is a plain method (:meth:`Explorer.select_pixel`, :meth:`Explorer.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import warnings
 
@@ -56,6 +62,7 @@ from .._transfer import PRESETS
 from ..figures import background_step, plot_ray, ray_xlim
 from . import cpu_twin, render
 from ._glyphs import GlyphText
+from ._redraw import Redrawer
 from ._slice_panel import SlicePanel
 from ._text_cache import TextCache
 from ._tf_editor import TFEditor
@@ -302,7 +309,7 @@ class Explorer:
         #: preview Image is kept here, ``image`` stays the last full-size render until the drag ends.
         self.preview_scale, self.preview, self.pending = max(1, int(preview_scale)), None, False
         self.autodraw = True  # ask the canvas to redraw after each change (the benchmark times drawing apart)
-        self._background, self._capturing = None, False  # the blitting of a sample step (_blit_step)
+        self._batching, self._redraw_pending = 0, False  # redraws inside a _batch() are one at its end
         self._press = None  # (x, y, camera, orbiting) while the mouse button is down on the image
         #: The planner in the window (issue 13): its tolerance, its last plan and the last error estimate.
         self.tolerance, self.plan_result, self.estimate = PLAN_TOLERANCE, None, None
@@ -329,6 +336,9 @@ class Explorer:
             return figure_draw(renderer)
 
         f.draw = draw
+        # the window's updates draw only what changed (volkit.gpu._redraw); made before the widgets, so that its
+        # handler of the draw event runs before theirs
+        self.redrawer = Redrawer(f)
         self.ax_img = f.add_axes(LAYOUT["image"])
         self.ax_img.set_axis_off()
         self.ax_img.set_navigate(False)  # a drag orbits the camera (no pan or zoom of the toolbar)
@@ -405,30 +415,31 @@ class Explorer:
         self.cids = [f.canvas.mpl_connect("button_press_event", self.on_press),
                      f.canvas.mpl_connect("motion_notify_event", self.on_motion),
                      f.canvas.mpl_connect("button_release_event", self.on_release),
-                     f.canvas.mpl_connect("key_press_event", self.on_key),
-                     f.canvas.mpl_connect("draw_event", self._on_draw)]
+                     f.canvas.mpl_connect("key_press_event", self.on_key)]
 
     def _widget(self, setter, radio, current, choices):
         """A radio-button callback: a refused choice is reported above the plots and the button set back."""
         def callback(label):
             before = current()
-            try:
-                setter(label)
-            except VolkitError as exc:
-                if label != before:
-                    radio.set_active(choices.index(before))  # calls back with the old, valid value
-                self.hint.set_text(f"not available: {exc}")
-                self._redraw()
+            with self._batch():
+                try:
+                    setter(label)
+                except VolkitError as exc:
+                    if label != before:
+                        radio.set_active(choices.index(before))  # calls back with the old, valid value
+                    self.hint.set_text(f"not available: {exc}")
+                    self._redraw()
         return callback
 
     def _reported(self, action):
         """A button's callback: a refusal (VolkitError) is reported above the plots instead of raised."""
         def callback(arg):
-            try:
-                action(arg)
-            except VolkitError as exc:
-                self.hint.set_text(f"not available: {exc}")
-                self._redraw()
+            with self._batch():
+                try:
+                    action(arg)
+                except VolkitError as exc:
+                    self.hint.set_text(f"not available: {exc}")
+                    self._redraw()
         return callback
 
     # ---- events ------------------------------------------------------------------------------------------------
@@ -484,14 +495,15 @@ class Explorer:
         event : matplotlib.backend_bases.MouseEvent
         """
         press, self._press = self._press, None
-        self.tf_editor.on_mouse(event)
-        if press is not None and not press[5]:
-            x, y = int(np.floor(press[2] + 0.5)), int(np.floor(press[3] + 0.5))
-            if 0 <= x < self.width and 0 <= y < self.height:
-                self.settle()
-                self.select_pixel(x, y)
-                return
-        self.settle()
+        with self._batch():
+            self.tf_editor.on_mouse(event)
+            if press is not None and not press[5]:
+                x, y = int(np.floor(press[2] + 0.5)), int(np.floor(press[3] + 0.5))
+                if 0 <= x < self.width and 0 <= y < self.height:
+                    self.settle()
+                    self.select_pixel(x, y)
+                    return
+            self.settle()
 
     def settle(self):
         """Render at full size if the image on screen is a preview (a drag's end, or an idle moment).
@@ -629,7 +641,7 @@ class Explorer:
             self.preview, self.pending = image, True
             self._idle.stop()
             self._idle.start()
-            self._blit(self._preview_artists())
+            self._redraw()
             return image
         self.image, self.preview, self.pending = image, None, False
         if self.estimate is not None:
@@ -778,8 +790,10 @@ class Explorer:
                 raise VolkitError(f"unknown transfer-function preset {name!r}; choose scene or one of "
                                   f"{', '.join(sorted(PRESETS))}")
             self._preset_tf = TransferFunction.preset(name, domain=self.base_transfer.domain, density=self.density)
-        image = self._apply(preset=name, edited=None)
-        self.tf_editor.load(self.transfer)
+        with self._batch():
+            image = self._apply(preset=name, edited=None)
+            self.tf_editor.load(self.transfer)
+            self._redraw()
         return image
 
     def set_tf_point(self, i: int, *, value=None, sigma_t=None, emission=None, preview=False):
@@ -959,19 +973,20 @@ class Explorer:
         if p.spp is not None:
             raise VolkitError(f"the plan path traces ({p.spp} spp, volkit.montecarlo.path_trace): the explorer marches")
         name = p.march if isinstance(p.march, str) else registry.kind_of(p.march)
-        image = self._apply(step=float(p.step), march=name, reconstruct=p.reconstruct, classify=p.classify,
-                            threshold=float(p.threshold), _marcher=None if isinstance(p.march, str) else p.march)
-        for radio, value in ((self.w_march, name), (self.w_filter, p.reconstruct), (self.w_classify, p.classify)):
-            labels = [t.get_text() for t in radio.labels]
-            if value in labels and radio.value_selected != value:
-                radio.eventson = False
-                radio.set_active(labels.index(value))
-                radio.eventson = True
-        self.w_step.eventson = False
-        self.w_step.set_val(min(max(self.step / self.voxel, self.w_step.valmin), self.w_step.valmax))
-        self.w_step.eventson = True
-        self._show_plan()
-        return image
+        with self._batch():  # the render, the radio buttons, the slider and the planner's line: one redraw
+            image = self._apply(step=float(p.step), march=name, reconstruct=p.reconstruct, classify=p.classify,
+                                threshold=float(p.threshold), _marcher=None if isinstance(p.march, str) else p.march)
+            for radio, value in ((self.w_march, name), (self.w_filter, p.reconstruct), (self.w_classify, p.classify)):
+                labels = [t.get_text() for t in radio.labels]
+                if value in labels and radio.value_selected != value:
+                    radio.eventson = False
+                    radio.set_active(labels.index(value))
+                    radio.eventson = True
+            self.w_step.eventson = False
+            self.w_step.set_val(min(max(self.step / self.voxel, self.w_step.valmin), self.w_step.valmax))
+            self.w_step.eventson = True
+            self._show_plan()
+            return image
 
     def set_hardware_filter(self, on: bool):
         """Filter with the GPU's texture unit or with the shader's exact interpolation, and render again.
@@ -1031,65 +1046,35 @@ class Explorer:
         else:
             self.marker_sample.set_data([], [])
             self.text.set_text(f"pixel ({x}, {y}): the ray misses the volume")
-        if fast:
-            self._blit_step()
-        else:
-            self._redraw()
+        self._redraw()
 
     def _redraw(self):
-        self._background = None  # the figure changes beyond a step's artists
-        if self.autodraw:
-            self.fig.canvas.draw_idle()
+        """Bring the window up to date: only what changed is drawn again (:class:`volkit.gpu._redraw.Redrawer`: the
+        top-level artists marked stale, on the kept frame), then the artists a sample step moves, over it."""
+        if self._batching:
+            self._redraw_pending = True
+        elif self.autodraw:
+            self.redrawer.update(self._moving())
+
+    @contextlib.contextmanager
+    def _batch(self):
+        """The redraws asked for inside are one, at the end (an event's handler that changes several things)."""
+        self._batching += 1
+        try:
+            yield
+        finally:
+            self._batching -= 1
+            if not self._batching and self._redraw_pending:
+                self._redraw_pending = False
+                self._redraw()
 
     def _moving(self):
-        """The artists a sample step changes: each plot's highlight line, the sample's markers (image, slice) and its
-        numbers."""
-        return [ax.lines[-1] for ax in self.axes] + [self.marker_sample, self.text, self.slice_panel.marker]
-
-    def _preview_artists(self):
-        """The artists a preview changes: the image, its markers and the control being dragged (the slider, the
-        transfer-function editor; none for an orbit). The title and the plots follow at the full-size render."""
-        dragged = ([self.w_step.ax] if self.w_step.drag_active else []) + (
-            list(self.tf_editor.lines) if self.tf_editor.drag is not None else [])  # the curves (not their axes)
-        return [self.im, self.marker_pixel, self.marker_sample] + dragged
-
-    def _on_draw(self, event):
-        if not self._capturing:
-            self._background = None  # a full drawing (a resize, a re-render): capture the background again
-
-    def _blit_step(self):
-        """Redraw a sample step by blitting only :meth:`_moving` (:meth:`_blit`)."""
-        self._blit(self._moving())
-
-    def _blit(self, moving):
-        """Redraw only ``moving`` by blitting: the figure without them is kept as a background (captured at the
-        first such redraw after a full drawing, once per set of artists), restored, and only they are drawn on
-        it. Canvases that cannot blit redraw the whole figure."""
-        if not self.autodraw:
-            return
-        canvas = self.fig.canvas
-        if not (getattr(canvas, "supports_blit", False) and hasattr(canvas, "copy_from_bbox")):
-            canvas.draw_idle()
-            return
-        key = tuple(id(a) for a in moving)
-        if self._background is None or self._background[0] != key:
-            shown = [a.get_visible() for a in moving]
-            for artist in moving:
-                artist.set_visible(False)
-            self._capturing = True
-            try:
-                canvas.draw()
-                self._background = (key, canvas.copy_from_bbox(self.fig.bbox))
-            finally:
-                self._capturing = False
-                for artist, v in zip(moving, shown):
-                    artist.set_visible(v)
-        else:
-            canvas.restore_region(self._background[1])
-        for artist in moving:
-            if artist.get_visible():
-                self.fig.draw_artist(artist)
-        canvas.blit(self.fig.bbox)
+        """The artists a sample step changes, drawn over the kept frame at every update: each plot's highlight line,
+        the pixel's and the sample's markers (image, slice) and the sample's numbers; while a transfer-function
+        point is dragged, the editor's curves too (so that a motion does not redraw its axes)."""
+        plots = [ax.lines[-1] for ax in self.axes if len(ax.lines) >= 2]  # plot_ray draws the highlight last
+        dragged = list(self.tf_editor.lines) if self.tf_editor.drag is not None else []
+        return plots + [self.marker_pixel, self.marker_sample, self.text, self.slice_panel.marker] + dragged
 
     def _update_plots(self, rec) -> bool:
         """Give the lines :func:`volkit.figures.plot_ray` drew new data (much faster than re-plotting).
@@ -1124,6 +1109,7 @@ class Explorer:
 
         for cid in self.cids:
             self.fig.canvas.mpl_disconnect(cid)
+        self.redrawer.disconnect()
         self.fig.__dict__.pop("draw", None)  # the text cache's hook
         plt.close(self.fig)
 
