@@ -8,7 +8,10 @@ error estimate of the extrapolation is under tolerance / 20 (h0/256 at most; cas
 there are reported, not counted). Times are the best (min) of at least ``--repeat`` renders after one warm-up
 render each, the plan and the default alternating in one run so they share the machine's load, repeated until
 each took ``--min-seconds`` in all (renders of a few milliseconds: up to 30 rounds), the usual estimate of a
-short deterministic run's cost (the machine's noise only adds time); the medians are in the JSON too.
+short deterministic run's cost (the machine's noise only adds time); the medians are in the JSON too. A
+control, the default render timed a second time in the same rounds, gives each scene's noise floor: the
+ratio of two identical renders (on a loaded 2-core machine, renders of a few milliseconds on llvmpipe differ
+by up to ~2x); a plan counts as slower "beyond the noise" only where its ratio also exceeds the control's.
 
 Prints one row per scene, then the hit rate (planned error <= tolerance), the speed-ups over the default
 render, and the cases where the plan is slower than the default although the default's error is equal or
@@ -67,8 +70,8 @@ def timed(fns, repeat, min_seconds=0.3):
 def run_case(scene, size, tol, backend, repeat, scattering="single", min_seconds=0.3):
     w = h = max(8, size // 2) if scene.lit else size
     p = volkit.plan(scene, w, h, tol, backend=backend, scattering=scattering, cache=False)
-    tp, td = timed([lambda: p.render(scene), lambda: volkit.render(scene, w, h, backend=backend)], repeat,
-               min_seconds)
+    default = lambda: volkit.render(scene, w, h, backend=backend)  # noqa: E731
+    tp, td, tc = timed([lambda: p.render(scene), default, default], repeat, min_seconds)
     ref, ref_bound = converged(scene, w, h, tol, backend)
     chosen = next((c for c in p.candidates if c.chosen), None)
     return dict(scene=scene.name, size=w, method=p.method, step=p.step, threshold=p.threshold,
@@ -77,6 +80,7 @@ def run_case(scene, size, tol, backend, repeat, scattering="single", min_seconds
                 predicted_seconds=p.predicted_seconds, default_seconds=td["wall"], cpu_seconds=tp["cpu"],
                 default_cpu_seconds=td["cpu"], seconds_median=tp["wall_median"], default_seconds_median=td["wall_median"],
                 rounds=tp["rounds"], planning_seconds=p.planning_seconds, reference_bound=ref_bound,
+                control=td["wall"] / tc["wall"],
                 measured_by_planner=getattr(chosen, "measured_seconds", None) is not None)
 
 
@@ -134,7 +138,7 @@ def main(argv=None) -> int:
     if args.only:
         scenes = [s for s in scenes if s.name in args.only]
     rows = []
-    head = f"{'scene':16}{'method':15}{'error':>9}{'pred':>9}{'default':>9}{'t plan':>9}{'t def':>9}{'speed-up':>9}{'cpu x':>7}{'planning':>9}"
+    head = f"{'scene':16}{'method':15}{'error':>9}{'pred':>9}{'default':>9}{'t plan':>9}{'t def':>9}{'speed-up':>9}{'cpu x':>7}{'planning':>9}{'ctrl':>6}"
     print(head)
     for scene in scenes:
         try:
@@ -148,7 +152,7 @@ def main(argv=None) -> int:
         print(f"{r['scene']:16}{r['method']:15}{r['error']:9.2g}{r['predicted_error']:9.2g}{r['default_error']:9.2g}"
               f"{r['seconds']:9.3g}{r['default_seconds']:9.3g}{r['default_seconds'] / r['seconds']:9.2f}"
               f"{r['default_cpu_seconds'] / max(r['cpu_seconds'], 1e-9):7.2f}"
-              f"{r['planning_seconds']:9.2f}", flush=True)
+              f"{r['planning_seconds']:9.2f}{max(r['control'], 1 / r['control']):6.2f}", flush=True)
     done = [r for r in rows if "error" in r and r["reference_bound"] < args.tolerance / 20]
     unconverged = [r["scene"] for r in rows if "error" in r and r["reference_bound"] >= args.tolerance / 20]
     hits = [r for r in done if r["error"] <= args.tolerance]
@@ -163,6 +167,10 @@ def main(argv=None) -> int:
     slower_median = [r["scene"] for r in done if r["default_error"] <= r["error"]
                      and r["seconds_median"] > 1.1 * r["default_seconds_median"]]
     measured = [r["scene"] for r in done if r.get("measured_by_planner")]
+    # slower beyond the noise: the plan's ratio exceeds 1.1 and the control's (the default against itself) either way
+    beyond = [r["scene"] for r in done if r["scene"] in slower
+              and r["seconds"] / r["default_seconds"] > 1.1 * max(r["control"], 1.0 / r["control"])]
+    controls = [max(r["control"], 1.0 / r["control"]) for r in done]
     planning = [r["planning_seconds"] for r in done]
     summary = dict(cases=len(done), hits=len(hits), hit_rate=len(hits) / max(1, len(done)), tolerance=args.tolerance,
                    backend=args.backend, speedup_median=statistics.median(speed) if speed else None,
@@ -172,7 +180,9 @@ def main(argv=None) -> int:
                    speedup_cpu_median=statistics.median(speed_cpu) if speed_cpu else None,
                    speedup_cpu_min=min(speed_cpu) if speed_cpu else None,
                    slower_at_equal_or_better_default_error=slower, slower_cpu=slower_cpu,
-                   slower_by_medians=slower_median, chosen_by_measurement=measured,
+                   slower_by_medians=slower_median, chosen_by_measurement=measured, slower_beyond_noise=beyond,
+                   control_spread_median=statistics.median(controls) if controls else None,
+                   control_spread_max=max(controls) if controls else None,
                    planning_seconds_median=statistics.median(planning) if planning else None,
                    planning_seconds_max=max(planning) if planning else None, unconverged_references=unconverged,
                    refused=[r["scene"] for r in rows if "refused" in r])
@@ -185,6 +195,9 @@ def main(argv=None) -> int:
               f"in CPU time: median {summary['speedup_cpu_median'] or 0:.2f}x, min {summary['speedup_cpu_min'] or 0:.2f}x")
     print(f"slower than the default at equal or better default error (>10%): wall clock {slower or 'none'}, "
           f"CPU time {slower_cpu or 'none'} (best of the rounds); on the rounds' medians {slower_median or 'none'}")
+    if controls:
+        print(f"noise floor (the default timed against itself, max(r, 1/r)): median {statistics.median(controls):.2f}, "
+              f"max {max(controls):.2f}; slower beyond it: {beyond or 'none'}")
     print(f"the plan and the default timed by the planner (renders predicted under {MEASURE_SECONDS:g} s): "
           f"{len(measured)}/{len(done)}")
     if planning:
