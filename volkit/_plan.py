@@ -102,8 +102,8 @@ import types
 import warnings
 import weakref
 from collections import OrderedDict
-from statistics import NormalDist
 from dataclasses import dataclass, field, replace
+from statistics import NormalDist
 
 import numpy as np
 
@@ -165,7 +165,7 @@ class Candidate:
     ``seconds`` and ``error`` are the predicted time of the full render and its error (NaN for a candidate
     dropped before it was measured); ``kept`` is True when it meets the tolerance; ``reason`` says why it was
     kept or dropped; ``measured_seconds`` the full render's time where the planner timed it against the
-    default render (best of :data:`MEASURE_REPEATS`), else None.
+    default render (the best of at least :data:`MEASURE_REPEATS` renders), else None.
     """
 
     name: str
@@ -176,7 +176,7 @@ class Candidate:
     reason: str
     chosen: bool = False
     spp: int | None = None
-    measured_seconds: float | None = None  # the full render timed (best of MEASURE_REPEATS), where it was
+    measured_seconds: float | None = None  # the full render timed (best of >= MEASURE_REPEATS), where it was
 
 
 @dataclass(frozen=True)
@@ -453,6 +453,7 @@ class _Context:
         o, d = scene.camera.rays(self.pw, self.ph)
         self.preview_samples = float(np.sum(ray_samples(o.reshape(-1, 3), d.reshape(-1, 3), lower, upper, self.h0)))
         self.bound = _radiance_bound(scene, self.post, units)
+        self.linear_bound = self.bound if units == "linear" else _radiance_bound(scene, self.post, "linear")
         self.threshold = _threshold(self.bound, tolerance)
         self.levels = (2.0 * self.h0, self.h0, 0.5 * self.h0)
 
@@ -588,7 +589,7 @@ class _Verdict:
 
     use_pick: bool
     reason: str
-    measured: tuple | None = None  # (pick, default): best of MEASURE_REPEATS full renders each, in seconds
+    measured: tuple | None = None  # (pick, default): the best of their full renders' times, in seconds
 
 
 def _versus_default(pick_seconds, default_seconds, run_pick, run_default, clock, *, bound=MEASURE_SECONDS,
@@ -603,8 +604,7 @@ def _versus_default(pick_seconds, default_seconds, run_pick, run_default, clock,
 
     * the pick predicted no faster than the default: the default;
     * where the default's full render is predicted under ``bound`` seconds (the pick's is less: measuring is
-      cheap), both are
-      *timed*: at least ``repeats`` renders of each, alternating pick and default so they share the machine's
+      cheap), both are *timed*: at least ``repeats`` renders of each, alternating pick and default so they share the machine's
       load, more (up to ``rounds``) until the measurement took ``total`` seconds, the best (min) of each kept
       (the usual estimate of a short run's cost: noise only adds time), and the pick replaces the default only
       when measured at least ``MEASURED_MARGIN`` faster. It costs at most ``2 * repeats * bound`` seconds,
@@ -1159,7 +1159,9 @@ def _spp_for(ctx, runs, pilot_spp, target, var_sample=None):
     the pilots' difference in those units). Max: :func:`_max_spp`, a bound with a stated confidence (the max
     error under ``target`` with probability at least 98%, under the central limit theorem per pixel and the
     preview's pixels standing for the image's); in display units the linear variance is scaled by the square
-    of the post-processing's steepest slope (a Lipschitz bound: ``|post(x) - post(y)| <= L |x - y|``)."""
+    of the post-processing's steepest slope over ``[0, 2 L_max]`` (a Lipschitz bound: ``|post(x) - post(y)| <=
+    L |x - y|``; the built-in post-processings are steepest at 0, where multiple scattering's brighter pixels
+    cannot move it)."""
     a, b = runs
     n_pix = ctx.width * ctx.height * 3
     if ctx.metric == "rmse":
@@ -1171,7 +1173,7 @@ def _spp_for(ctx, runs, pilot_spp, target, var_sample=None):
     if var_sample is None:
         var_sample, scale = pilot_spp * 0.5 * (a - b) ** 2, 1.0  # in the error's units already
     else:
-        scale = 1.0 if ctx.units == "linear" else _post_slope(ctx.post, max(ctx.bound, 2.0 * float(np.max(runs))))
+        scale = 1.0 if ctx.units == "linear" else _post_slope(ctx.post, 2.0 * ctx.linear_bound)
         if not np.isfinite(scale):
             raise VolkitError("plan: metric='max' in display units needs a bound of the radiance (a point light "
                               "inside the volume has none); use units='linear' or metric='rmse'")
@@ -1227,7 +1229,7 @@ def _scattering(ctx, target):
             z = NormalDist().inv_cdf(1.0 - MAX_MISS / (2.0 * d.size))
             if var_multi is not None and var_single is not None:
                 dof = 2 * (spp - 1)
-                scale = 1.0 if ctx.units == "linear" else _post_slope(ctx.post, max(ctx.bound, 2.0 * float(np.max(multi))))
+                scale = 1.0 if ctx.units == "linear" else _post_slope(ctx.post, 2.0 * ctx.linear_bound)
                 v = (var_multi + var_single) / (2.0 * spp) * scale**2 * dof / _chi2_quantile(dof, MAX_MISS)
             estimate = float(np.max(np.abs(d)))
             lower = max(0.0, float(np.max(np.abs(d) - z * np.sqrt(v))))
