@@ -10,6 +10,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from volkit.course.grade import grade, summary
@@ -278,6 +279,42 @@ def test_landlock_confines_student_code(tmp_path):
     finally:
         pool.close()
     assert not (sub / "note.txt").exists()  # the submission itself is untouched
+
+
+def test_the_bytecode_warm_up_compiles_volkit_from_its_sources(tmp_path):
+    """The workers' bytecode (``_warm.py``): the installation's own copied, volkit's compiled from the course's
+    sources, never taken from the course's ``__pycache__`` (which the course hashing does not cover)."""
+    import importlib.util
+    import subprocess
+    import sys
+    from importlib._bootstrap_external import _code_to_timestamp_pyc
+
+    course = tmp_path / "course"
+    shutil.copytree(ROOT / "volkit", course / "volkit", ignore=shutil.ignore_patterns("__pycache__"))
+    # A planted volkit/_errors pyc whose header matches the source: a reader of __pycache__ would run it.
+    source = course / "volkit" / "_errors.py"
+    st = source.stat()
+    poison = compile(source.read_text() + "\nPLANTED = True\n", str(source), "exec")
+    (course / "volkit" / "__pycache__").mkdir()
+    planted = course / "volkit" / "__pycache__" / f"_errors.{sys.implementation.cache_tag}.pyc"
+    planted.write_bytes(_code_to_timestamp_pyc(poison, int(st.st_mtime), st.st_size))
+    probe = "import sys; sys.path.insert(0, sys.argv[1]); import volkit._errors as e; print(hasattr(e, 'PLANTED'))"
+    run = lambda *args: subprocess.run([sys.executable, "-I", *args], capture_output=True, text=True, timeout=120)
+    assert run("-B", "-c", probe, str(course)).stdout.split() == ["True"]  # the plant works without a prefix
+    prefix = tmp_path / "prefix"
+    prefix.mkdir()
+    warm = run("-B", str(ROOT / "volkit" / "course" / "_warm.py"), str(course), str(prefix))
+    assert warm.returncode == 0, warm.stderr
+    assert run("-X", f"pycache_prefix={prefix}", "-c", probe, str(course)).stdout.split() == ["False"]
+    sys_prefix = sys.pycache_prefix
+    try:
+        sys.pycache_prefix = str(prefix)
+        cached = [Path(importlib.util.cache_from_source(str(p))) for p in
+                  (course / "volkit" / "__init__.py", course / "volkit" / "course" / "_worker.py", Path(np.__file__))]
+    finally:
+        sys.pycache_prefix = sys_prefix
+    assert all(p.is_file() for p in cached), cached  # volkit, the worker and numpy are there ahead
+    assert sorted(p.name for p in (course / "volkit" / "__pycache__").iterdir()) == [planted.name]  # nothing written there
 
 
 def test_the_report_says_how_student_code_was_confined(graded_solutions):

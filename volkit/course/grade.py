@@ -418,9 +418,9 @@ class _Grading:
                 _warm_pycache(g.worker_pycache)
             return g
         g = cls(folder, folder / "runner-pycache", folder / "worker-pycache", policy)
-        g.runner_pycache.mkdir(mode=0o700)
         g.worker_pycache.mkdir(mode=0o755)
         _warm_pycache(g.worker_pycache)
+        _seed_runner_pycache(g.worker_pycache, g.runner_pycache)
         return g
 
     def close(self):
@@ -451,6 +451,7 @@ def make_shared_pycache(folder: Path) -> Path:
     (folder / "runner").mkdir(mode=0o700)
     (folder / "worker").mkdir(mode=0o755)
     _warm_pycache(folder / "worker")
+    _seed_runner_pycache(folder / "worker", folder / "runner")
     (folder / "worker" / ".warm").touch()
     return folder
 
@@ -478,16 +479,30 @@ def shared_pycache():
 
 
 def _warm_pycache(folder: Path):
-    """Compile what every worker imports into ``folder``, once per grading, before any student code runs."""
+    """Fill ``folder`` with the bytecode every worker imports, once per grading, before any student code runs
+    (:mod:`volkit.course._warm`: the installation's own bytecode copied, volkit compiled from its sources)."""
     from .sandbox import volkit_parent, worker_python
 
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import numpy, volkit, volkit.course._worker, "
-            "volkit.course._landlock, volkit.course.stages\ntry:\n import scipy.special, scipy.ndimage\n"
-            "except ImportError:\n pass")
     try:
-        subprocess.run([worker_python(), "-I", "-X", f"pycache_prefix={folder}", "-c", code, volkit_parent()],
+        subprocess.run([worker_python(), "-I", "-B", str(Path(__file__).with_name("_warm.py")), volkit_parent(), str(folder)],
                        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300)
     except (OSError, subprocess.TimeoutExpired):  # only slower: each worker then compiles for itself
+        pass
+
+
+def _seed_runner_pycache(worker: Path, runner: Path):
+    """Start the runners' cache (mode 0700) as a copy of the workers' one, just compiled by the trusted warm-up.
+
+    Both are this grading's own and no student code has run yet: the first runner then compiles only what the
+    workers do not import (pytest, the tests), not the standard library, numpy and volkit a second time.
+    """
+    import shutil
+
+    runner.mkdir(mode=0o700, exist_ok=True)
+    runner.chmod(0o700)
+    try:
+        shutil.copytree(worker, runner, dirs_exist_ok=True)
+    except (OSError, shutil.Error):  # only slower: the first runner compiles what is missing
         pass
 
 
@@ -684,9 +699,15 @@ def _run_runner(ex, submission, root, out, time_limit, memory_mb, runner_limit, 
         os.write(w, key)
         os.close(w)
         env = dict(os.environ)
-        for k in ("VOLKIT_IMPL", "VOLKIT_SANDBOX", "VOLKIT_SANDBOX_REQUIRE"):
+        # PYTHONDONTWRITEBYTECODE: the runner's bytecode cache is the grading's own private folder, written by trusted
+        # runners only; not writing it made every exercise's runner compile the standard library, pytest, numpy and
+        # volkit again (about 4 s of CPU each).
+        for k in ("VOLKIT_IMPL", "VOLKIT_SANDBOX", "VOLKIT_SANDBOX_REQUIRE", "PYTHONDONTWRITEBYTECODE"):
             env.pop(k, None)
         env.update(grading.policy)
+        # Only the plugins named on the command line run in the trusted runner, none of the environment's own
+        # (pytest-xdist, anyio, ...): nothing the course's tests use, and their imports cost each exercise.
+        env["PYTEST_DISABLE_PLUGIN_AUTOLOAD"] = "1"
         env.update(VOLKIT_GRADE_KEY_FD=str(r), VOLKIT_GRADE_RESULTS=str(results), VOLKIT_COURSE_ROOT=str(root),
                    VOLKIT_FEEDBACK_DIR=str(out / "feedback" / ex.name), MPLBACKEND="Agg", TMPDIR=str(private),
                    PYTHONPYCACHEPREFIX=str(grading.runner_pycache), VOLKIT_SANDBOX_PYCACHE=str(grading.worker_pycache),
