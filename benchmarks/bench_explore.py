@@ -149,9 +149,9 @@ def run(scene="blobs", size=384, repeats=5):
             for k, v in times.items() if v}
 
 
-def _child(tree, args, out):
+def _child(tree, args, out, script):
     env = dict(os.environ, PYTHONPATH=str(tree))
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--scene", args.scene, "--size", str(args.size),
+    cmd = [sys.executable, str(script), "--scene", args.scene, "--size", str(args.size),
            "--repeats", str(args.repeats), "--json", str(out), "--quiet"]
     subprocess.run(cmd, env=env, check=True, cwd=tree)
     return json.loads(Path(out).read_text())
@@ -210,6 +210,9 @@ def main(argv=None):
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--before", default=None, metavar="REF",
                    help="also measure the explorer of this git revision, side by side (e.g. main, HEAD~3)")
+    p.add_argument("--after", default=None, metavar="REF",
+                   help="with --before: measure this git revision instead of the working tree (both exported, so "
+                        "edits during the run change neither)")
     p.add_argument("--rounds", type=int, default=2, help="with --before: rounds, alternating the two trees")
     p.add_argument("--json", default=None, help="write the medians to this file")
     p.add_argument("--quiet", action="store_true", help=argparse.SUPPRESS)
@@ -222,15 +225,19 @@ def main(argv=None):
             _table({"now": [res]})
         columns = res
     else:
-        columns = {args.before: [], "this tree": []}
+        after = args.after or "this tree"
+        columns = {args.before: [], after: []}
         with tempfile.TemporaryDirectory() as tmp:
             old = _export(args.before, Path(tmp) / "before")
+            new = _export(args.after, Path(tmp) / "after") if args.after else ROOT
+            script = Path(tmp) / "bench_explore.py"  # this file as it is now, for both trees
+            script.write_text(Path(__file__).read_text())
             for r in range(args.rounds):
-                for name, tree in ((args.before, old), ("this tree", ROOT)):
-                    columns[name].append(_child(tree, args, Path(tmp) / f"{r}.json"))
+                for name, tree in ((args.before, old), (after, new)):
+                    columns[name].append(_child(tree, args, Path(tmp) / f"{r}.json", script))
         print(f"explorer {args.scene} {args.size}x{args.size}: medians of {args.rounds} alternating rounds of "
               f"{args.repeats} repeats, ms (CPU: all threads; render: the GPU render's part of it); "
-              f"ratio = {args.before} / this tree")
+              f"ratio = {args.before} / {after}")
         _table(columns)
     if args.json:
         Path(args.json).write_text(json.dumps(columns, indent=1))

@@ -400,8 +400,10 @@ def test_a_control_change_updates_the_artists_in_place_and_redraws_only_what_cha
         assert np.array_equal(lines[0][0].get_ydata(), expected.sigma_t)
         assert np.array_equal(lines[3][0].get_ydata(), expected.radiance[:, 0])
         assert np.array_equal(lines[1][-1].get_xdata(), [expected.t[1]] * 2)  # the highlight, at sample 1
-        # the image shows the new render: its display values as 8-bit RGB, rounded
-        assert np.array_equal(im.get_array(), np.round(np.clip(ex.image.display, 0, 1) * 255).astype(np.uint8))
+        # the image shows the new render: its display values as 8-bit RGB, rounded, opaque
+        shown = np.asarray(im.get_array())
+        assert np.array_equal(shown[..., :3], np.round(np.clip(ex.image.display, 0, 1) * 255).astype(np.uint8))
+        assert np.all(shown[..., 3] == 255)
         partial = np.asarray(canvas.buffer_rgba()).copy()
         assert np.abs(partial.astype(int) - before).max() > 20  # the window did change
         ex.redrawer.invalidate()

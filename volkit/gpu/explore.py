@@ -121,9 +121,11 @@ def _project(camera, point, width, height):
 
 
 def _rgb8(display):
-    """Display values in [0, 1] as 8-bit RGB: what the screen shows, and matplotlib resamples it far faster than
-    float data (no colour-map pass)."""
-    return np.round(np.clip(np.nan_to_num(display), 0.0, 1.0) * 255.0).astype(np.uint8)
+    """Display values in [0, 1] as opaque 8-bit RGBA: what the screen shows, and matplotlib resamples it far faster
+    than float data (no colour-map pass) and twice as fast as 8-bit RGB (no conversion to RGBA at each drawing)."""
+    rgba = np.full(np.shape(display)[:2] + (4,), 255, dtype=np.uint8)
+    rgba[..., :3] = np.round(np.clip(np.nan_to_num(display), 0.0, 1.0) * 255.0)
+    return rgba
 
 
 #: The elevation an orbit stops at, short of the poles (where the up vector would be the viewing direction).
@@ -347,7 +349,7 @@ class Explorer:
         self.axes = [f.add_axes([left, bottom + (3 - i) * h + 0.012, width, h - 0.012]) for i in range(4)]
         for ax in self.axes:
             ax.set_visible(False)
-        self.im = self.ax_img.imshow(np.zeros((self.height, self.width, 3), dtype=np.uint8), interpolation="nearest")
+        self.im = self.ax_img.imshow(_rgb8(np.zeros((self.height, self.width, 3))), interpolation="nearest")
         self.marker_pixel = self.ax_img.plot([], [], "+", ms=14, mew=2, color="cyan")[0]
         self.marker_sample = self.ax_img.plot([], [], "o", ms=8, mfc="none", mew=1.8, color="orange")[0]
         # the sample's numbers change at every step: drawn from cached glyphs (Agg renders each glyph anew, ~0.3 ms)
