@@ -52,7 +52,7 @@ def blobs():
 
 def test_a_dragged_slider_previews_small_and_settles_at_full_size(gpu_context, blobs):
     """Item 6: while the step slider is dragged each change renders at a quarter of the size on each side and draws
-    only the image, the title and the slider again (no full drawing for the whole drag); the release
+    only the image and the slider again (no full drawing for the whole drag); the release
     renders at full size. Both renders are the GPU's render of the same settings, bit for bit (same inputs, same
     shader), and the ray is re-traced at the new step."""
     from volkit.gpu.explore import Explorer
@@ -72,11 +72,11 @@ def test_a_dragged_slider_previews_small_and_settles_at_full_size(gpu_context, b
         finally:
             stop()
             ex.autodraw = False
-        # no full drawing: the explorer's first drawing kept the frame, and each preview draws the image, the title and
+        # no full drawing: the explorer's first drawing kept the frame, and each preview draws the image and
         # the slider again on it (volkit.gpu._redraw), not the plots
         assert len(draws) == 0 and ex.redrawer.captures == 1
         redrawn = ex.redrawer.redrawn
-        assert ex.ax_img in redrawn and ex.w_step.ax in redrawn and ex.title in redrawn
+        assert ex.ax_img in redrawn and ex.w_step.ax in redrawn and ex.title not in redrawn
         assert ex.axes[0] not in redrawn and ex.tf_editor.ax not in redrawn and ex.w_march.ax not in redrawn
         assert len(redrawn) <= len(ex.fig.get_children()) // 3
         assert ex.pending and ex.image is before and ex.preview.radiance.shape == (10, 12, 3)
@@ -409,6 +409,34 @@ def test_a_control_change_updates_the_artists_in_place_and_redraws_only_what_cha
         ex.redrawer.invalidate()
         ex._redraw()
         assert np.array_equal(np.asarray(canvas.buffer_rgba()), partial)
+    finally:
+        ex.set_classify("post")
+        ex.autodraw = False
+
+
+def test_a_buttons_hover_colour_stays_through_the_updates(ex):
+    """The explorer's buttons show their hover colour through its updates: the kept frame gets it (a button that
+    drew it on the canvas itself lost it at the next update, which restores the frame). Pixels inside the 'plan'
+    button, away from its label, are matplotlib's colours of the button: hovercolor 0.95 and color 0.85 grey."""
+    from matplotlib.colors import to_rgba
+
+    canvas, button = ex.fig.canvas, ex.w_plan
+    box = button.ax.bbox
+    x, y = box.x0 + 0.1 * box.width, box.y0 + 0.5 * box.height
+    row, col = int(canvas.get_width_height()[1] - y), int(x)
+    grey = lambda c: round(255 * to_rgba(c)[0])  # Agg's 8 bits: within a level of it (the two are 25 levels apart)
+    shown = lambda: int(np.asarray(canvas.buffer_rgba())[row, col, 0])
+    ex.autodraw = True
+    try:
+        ex._redraw()
+        assert abs(shown() - grey(button.color)) <= 1
+        canvas.callbacks.process("motion_notify_event", MouseEvent("motion_notify_event", canvas, x, y))
+        assert abs(shown() - grey(button.hovercolor)) <= 1
+        ex.set_sample(ex.sample)  # an update (a sample step's): the frame holds the hover colour
+        ex.set_classify("pre")  # and a control change's
+        assert abs(shown() - grey(button.hovercolor)) <= 1
+        canvas.callbacks.process("motion_notify_event", MouseEvent("motion_notify_event", canvas, 1, 1))
+        assert abs(shown() - grey(button.color)) <= 1
     finally:
         ex.set_classify("post")
         ex.autodraw = False

@@ -43,6 +43,16 @@ def _changed_box(before, after):
     return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
 
 
+def _looks(artist):
+    """What an animated collection (a radio or check button's marks) shows, to compare; None for other artists."""
+    from matplotlib.collections import Collection
+
+    if not isinstance(artist, Collection):
+        return None
+    return (artist.get_visible(), artist.axes.get_visible(), *(np.asarray(f()).tobytes() for f in (
+        artist.get_facecolor, artist.get_edgecolor, artist.get_offsets, artist.get_sizes)))
+
+
 def _union(a, b):
     if a is None:
         return b
@@ -76,6 +86,7 @@ class Redrawer:
         self.fig, self.pad = fig, int(pad)
         self._frame = None  # (renderer, the figure without the moving and animated artists as an array)
         self._background = None  # the figure's patch alone (what a full drawing starts from)
+        self._decorated = None  # (what the animated artists show, the frame with them drawn on it)
         self._ink = {}  # id(top-level artist) -> (artist, the box its drawing changed or None)
         self._cut = {}  # id(moving artist) -> (artist, its stale callback, kept while it moves)
         self._capturing = False
@@ -187,8 +198,9 @@ class Redrawer:
         self._background = state.get("background")
         if frame is None:  # nothing but the patch
             frame = buf.copy()
-            self._background = frame
+            self._background = frame.copy()
         self._frame = (renderer, frame)
+        self._decorated = None
         for a in children:
             a.stale = False  # drawn (an empty text or a hidden axes returns before saying so)
         self.captures += 1
@@ -203,12 +215,12 @@ class Redrawer:
         children = self._children()
         moving_ids = {id(a) for a in moving}  # a top-level moving artist is drawn over the frame, never in it
         stale = [a for a in children if a.stale and id(a) not in moving_ids]
-        buf[...] = frame
         if not stale:
             self.redrawn = []
             return True
         if any(id(a) not in self._ink or self._ink[id(a)][0] is not a for a in children):
             return False  # an artist added since the frame: where it draws is not known
+        buf[...] = frame
         boxes = [self._ink[id(a)][1] for a in stale if self._ink[id(a)][1] is not None]
         stale_ids = {id(a) for a in stale}
         h, w = buf.shape[:2]
@@ -216,7 +228,11 @@ class Redrawer:
             rects = [(max(0, r0 - self.pad), min(h, r1 + self.pad), max(0, c0 - self.pad), min(w, c1 + self.pad))
                      for r0, r1, c0, c1 in boxes]
             drawn = [a for a in children if id(a) in stale_ids or _meets(self._ink[id(a)][1], rects)]
-            kept = buf.copy()
+            # nothing is drawn outside the boxes of what is drawn (a stale artist's new pixels are checked below)
+            u0, u1, v0, v1 = None, None, None, None
+            for box in rects + [self._ink[id(a)][1] for a in drawn if self._ink[id(a)][1] is not None]:
+                u0, u1, v0, v1 = _union((u0, u1, v0, v1) if u0 is not None else None, box)
+            kept = buf[u0:u1, v0:v1].copy()
             fresh = [a for a in children if not a.stale]
             for r0, r1, c0, c1 in rects:
                 buf[r0:r1, c0:c1] = self._background[r0:r1, c0:c1]
@@ -231,15 +247,16 @@ class Redrawer:
             grown = [b for b in new.values() if not _inside(b, rects)]
             if not grown:
                 inside = [buf[r0:r1, c0:c1].copy() for r0, r1, c0, c1 in rects]
-                buf[...] = kept
+                buf[u0:u1, v0:v1] = kept
                 for (r0, r1, c0, c1), pixels in zip(rects, inside):
                     buf[r0:r1, c0:c1] = pixels
-                for a in stale:
-                    self._ink[id(a)] = (a, new[id(a)])
+                for a in stale:  # where it may draw: where it drew before or now (fewer regrowths next time)
+                    self._ink[id(a)] = (a, _union(self._ink[id(a)][1], new[id(a)]))
                 # drawn; or marked by this drawing itself (an axes' drawing updates its twin's ticks, unchanged)
                 for a in drawn + fresh:
                     a.stale = False
-                self._frame = (renderer, buf.copy())
+                frame[u0:u1, v0:v1] = buf[u0:u1, v0:v1]
+                self._decorated = None
                 self.updates += 1
                 self.redrawn = drawn
                 return True
@@ -248,11 +265,21 @@ class Redrawer:
         return False
 
     def _present(self, renderer, moving):
-        """The frame, the animated artists (the widgets' buttons) and the moving artists over it, blitted."""
+        """The frame with the animated artists (the widgets' buttons, drawn on a copy kept until they change) and the
+        moving artists over it, blitted."""
         buf = self._buffer(renderer)
-        buf[...] = self._frame[1]
         animated = [c for ax in self.fig.axes for c in ax.get_children() if c.get_animated()]
-        for a in animated + list(moving):
+        # the widgets draw their animated artists themselves (which leaves them not stale): compare what they show
+        looks = [_looks(a) for a in animated]
+        if self._decorated is None or self._decorated[0] != looks or None in looks:
+            buf[...] = self._frame[1]
+            for a in animated:
+                if a.get_visible() and a.axes.get_visible():
+                    a.draw(renderer)
+            self._decorated = (looks, buf.copy())
+        else:
+            buf[...] = self._decorated[1]
+        for a in moving:
             if a.get_visible() and (a.axes is None or a.axes.get_visible()):
                 a.draw(renderer)
         self.fig.canvas.blit(self.fig.bbox)

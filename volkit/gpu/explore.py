@@ -409,6 +409,12 @@ class Explorer:
         self.w_prev.on_clicked(lambda event: self.step_sample(-1))
         self.w_next = Button(f.add_axes(LAYOUT["next"]), ">")
         self.w_next.on_clicked(lambda event: self.step_sample(+1))
+        # a button's hover colour is drawn by the explorer's update (on_motion), not by the button on the canvas
+        # behind the kept frame's back (the next update would restore the frame without it); the text box drew the
+        # whole figure at each hover change
+        self._hovering = (self.w_plan, self.w_estimate, self.w_apply, self.w_prev, self.w_next, self.w_tolerance)
+        for widget in self._hovering:
+            widget.drawon = False
         #: The radio groups' names on screen (label -> matplotlib Text above the group).
         self.group_labels = {label: radio.ax.set_title(label, fontsize=8, loc="left", pad=2) for radio, label in
                              ((self.w_filter, "filter"), (self.w_classify, "classification"),
@@ -475,6 +481,8 @@ class Explorer:
         ----------
         event : matplotlib.backend_bases.MouseEvent
         """
+        if any(widget.ax.stale for widget in self._hovering):  # a button's hover colour changed
+            self._redraw()
         if self.tf_editor.on_mouse(event):
             return
         if self._press is None or event.x is None:
@@ -634,11 +642,12 @@ class Explorer:
                        **self.stages)
         self.renders += 1
         self.im.set_data(_rgb8(image.display))
-        info = image.info
-        light = "" if not scene.lit else f", lit ({self.light})"
-        self.title.set_text(f"{scene.name}: GPU {w}x{h}{' preview' if preview else ''}, {self.reconstruct}, "
-                            f"{self.classify}-classification, {self.march}, step {self.step:.4g}{light}"
-                            f"{' (hardware filter)' if self.hardware_filter else ''}, {1e3 * info['seconds']:.0f} ms")
+        if not preview:  # the title names the full-size render (a preview's would be drawn anew at each motion)
+            light = "" if not scene.lit else f", lit ({self.light})"
+            self.title.set_text(f"{scene.name}: GPU {w}x{h}, {self.reconstruct}, {self.classify}-classification, "
+                                f"{self.march}, step {self.step:.4g}{light}"
+                                f"{' (hardware filter)' if self.hardware_filter else ''}, "
+                                f"{1e3 * image.info['seconds']:.0f} ms")
         if preview:
             self.preview, self.pending = image, True
             self._idle.stop()
