@@ -138,7 +138,8 @@ DEFAULT_MARGIN = 0.2  # unmeasured: another candidate replaces the default rende
 MEASURE_SECONDS = 0.15
 MEASURE_REPEATS = 3  # best (min) of at least this many full renders of each, the two alternating ...
 MEASURE_ROUNDS = 20  # ... and of more, up to this many, until the measurement took MEASURE_TOTAL seconds
-MEASURE_TOTAL = 0.2  # (renders of a few ms: one of 3 unlucky turns on a loaded machine is still likely)
+MEASURE_TOTAL = 0.2  # GPU (wall clock; renders of a few ms: 3 unlucky turns on a loaded machine are likely). The
+# CPU's clock, process CPU time, does not count other processes' turns: MEASURE_REPEATS rounds there
 MEASURED_MARGIN = 0.05  # measured: the pick replaces the default only when at least this much faster
 GPU_PREVIEW_REPEATS = 3  # GPU previews are timed as the best of this many renders (the first one compiles)
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
@@ -981,7 +982,8 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
     if not exact_cf and default is not None and default in kept and pick != default:
         verdict = _versus_default(candidates[pick].seconds, candidates[default].seconds,
                                   _full_render(ctx, chosen_cfg.get(pick), candidates[pick].spp),
-                                  _full_render(ctx, chosen_cfg[default]), ctx.clock)
+                                  _full_render(ctx, chosen_cfg[default]), ctx.clock,
+                                  total=0.0 if backend == "cpu" else MEASURE_TOTAL)
         if verdict.measured is not None:
             timed = (pick, default)
             for i, sec in zip(timed, verdict.measured):
