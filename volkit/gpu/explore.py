@@ -628,8 +628,9 @@ class Explorer:
         ----------
         preview : bool
             A change while a control is dragged: render at :attr:`preview_size`, stretched over the image, and
-            redraw only the image and the dragged control (blitted); the ray is not re-traced. The full-size
-            render follows at :meth:`settle` (the mouse release, or ``idle_ms`` without a change).
+            redraw only the image and the dragged control; the ray is not re-traced and the title still names the
+            last full-size render, which follows at :meth:`settle` (the mouse release, or ``idle_ms`` without a
+            change).
 
         Returns
         -------
