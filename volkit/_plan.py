@@ -141,7 +141,10 @@ MEASURE_ROUNDS = 20  # ... and of more, up to this many, until the measurement t
 MEASURE_TOTAL = 0.2  # GPU (wall clock; renders of a few ms: 3 unlucky turns on a loaded machine are likely). The
 # CPU's clock, process CPU time, does not count other processes' turns: MEASURE_REPEATS rounds there
 MEASURED_MARGIN = 0.05  # measured: the pick replaces the default only when at least this much faster
-GPU_PREVIEW_REPEATS = 3  # GPU previews are timed as the best of this many renders (the first one compiles)
+#: GPU previews are timed as the best of this many renders (the first one compiles). Side by side on six 48x48
+#: scenes (llvmpipe, load ~10) the fit's prediction was off the measured full render by a median factor 2.6 with
+#: one render, 1.7 with the best of 2, 1.7 with 3; each repeat adds about half of a warm GPU plan's time.
+GPU_PREVIEW_REPEATS = 2
 SAFETY = 0.5  # a candidate meets the tolerance when its predicted error is at most SAFETY * tolerance
 TERMINATION_SHARE = 0.1  # the share of the tolerance left to early termination's bias
 _MIN_ORDER = 0.5
