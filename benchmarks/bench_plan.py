@@ -7,7 +7,7 @@ reference: the front-to-back marcher without termination, steps halved from h0/8
 error estimate of the extrapolation is under tolerance / 20 (h0/256 at most; cases whose reference does not get
 there are reported, not counted). Times are the best (min) of at least ``--repeat`` renders after one warm-up
 render each, the plan and the default alternating in one run so they share the machine's load, repeated until
-each took ``--min-seconds`` in all (renders of a few milliseconds: up to 30 rounds), the usual estimate of a
+each took ``--min-seconds`` in all (renders of a few milliseconds: up to 200 rounds), the usual estimate of a
 short deterministic run's cost (the machine's noise only adds time); the medians are in the JSON too. A
 control, the default render timed a second time in the same rounds, gives each scene's noise floor: the
 ratio of two identical renders (on a loaded 2-core machine, renders of a few milliseconds on llvmpipe differ
@@ -47,10 +47,10 @@ except ImportError:  # an older planner (benchmarked side by side with this one)
 from volkit.plan_scenes import generated_scenes
 
 
-MAX_ROUNDS = 30
+MAX_ROUNDS = 200
 
 
-def timed(fns, repeat, min_seconds=0.3):
+def timed(fns, repeat, min_seconds=1.0):
     """Each function's result and the best (min) and median of its wall-clock and process CPU times: one untimed
     warm-up call each (a first GPU render at a new size allocates its targets), then rounds of calls in turn
     (a, b, a, b, ...) so that they share the machine's load, at least ``repeat`` rounds and more (up to
@@ -67,7 +67,7 @@ def timed(fns, repeat, min_seconds=0.3):
                  rounds=len(w)) for o, w, c in zip(outs, wall, cpu)]
 
 
-def run_case(scene, size, tol, backend, repeat, scattering="single", min_seconds=0.3):
+def run_case(scene, size, tol, backend, repeat, scattering="single", min_seconds=1.0):
     w = h = max(8, size // 2) if scene.lit else size
     p = volkit.plan(scene, w, h, tol, backend=backend, scattering=scattering, cache=False)
     default = lambda: volkit.render(scene, w, h, backend=backend)  # noqa: E731
@@ -122,8 +122,9 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=int, default=48, help="image side (lit scenes: half)")
     parser.add_argument("--tolerance", type=float, default=1e-3)
     parser.add_argument("--repeat", type=int, default=3, help="timed rounds at least (default 3)")
-    parser.add_argument("--min-seconds", type=float, default=0.3,
-                        help="more rounds (up to 30) until each render took this long in all (default 0.3)")
+    parser.add_argument("--min-seconds", type=float, default=1.0,
+                        help="more rounds (up to 200) until each render took this long in all (default 1; at 0.3 "
+                             "two identical ~5 ms GPU renders differed up to 3x on a loaded 2-core machine)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--backend", default="cpu", choices=("cpu", "gpu"))
     parser.add_argument("--no-presets", action="store_true", help="generated scenes only")
