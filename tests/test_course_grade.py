@@ -317,6 +317,47 @@ def test_the_bytecode_warm_up_compiles_volkit_from_its_sources(tmp_path):
     assert sorted(p.name for p in (course / "volkit" / "__pycache__").iterdir()) == [planted.name]  # nothing written there
 
 
+def test_overlapping_gradings_of_a_course_do_not_wait_for_each_other(tmp_path):
+    """course_kept_private (the grader as root): a second grading of the same course closes the folders and goes on
+    while the first is in progress (a batch's -j 2; it waited for the first to end), and only the last to end
+    restores the modes."""
+    import threading
+
+    from volkit.course.grade import course_kept_private
+
+    root = tmp_path / "course"
+    for sub in ("tests", "solutions", ".git"):
+        (root / sub).mkdir(parents=True)
+        (root / sub).chmod(0o755)
+    outs = [tmp_path / "out1", tmp_path / "out2"]
+    for o in outs:
+        o.mkdir()
+        o.chmod(0o755)
+    modes = lambda: {p.name: p.stat().st_mode & 0o777 for p in [root / "tests", root / "solutions", root / ".git", *outs]}
+    first = course_kept_private(root, outs[0], True)
+    first.__enter__()
+    entered, leave, done = threading.Event(), threading.Event(), threading.Event()
+
+    def second():
+        with course_kept_private(root, outs[1], True):
+            entered.set()
+            leave.wait(60)
+        done.set()
+
+    thread = threading.Thread(target=second, daemon=True)
+    thread.start()
+    try:
+        assert entered.wait(30), "the second grading waited for the first to end"
+        assert modes() == {"tests": 0o700, "solutions": 0o700, ".git": 0o700, "out1": 0o700, "out2": 0o700}
+    finally:
+        first.__exit__(None, None, None)
+    assert modes()["tests"] == 0o700 and modes()["out2"] == 0o700  # the second is still grading: kept closed
+    leave.set()
+    assert done.wait(30)
+    thread.join(30)
+    assert modes() == {"tests": 0o755, "solutions": 0o755, ".git": 0o755, "out1": 0o755, "out2": 0o755}
+
+
 def test_the_report_says_how_student_code_was_confined(graded_solutions):
     from volkit.course import _landlock
 

@@ -657,34 +657,58 @@ def course_kept_private(root: Path, out: Path, active: bool):
         yield []
         return
     tag = hashlib.sha256(str(root).encode()).hexdigest()[:16]
-    fd = os.open(os.path.join(tempfile.gettempdir(), f"volkit-course-{tag}.lock"), os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
-    try:
+
+    def lock_file(suffix):
+        fd = os.open(os.path.join(tempfile.gettempdir(), f"volkit-course-{tag}.{suffix}"),
+                     os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
         if os.fstat(fd).st_uid != os.geteuid():
+            os.close(fd)
             raise VolkitError(f"the lock file of this course in {tempfile.gettempdir()} belongs to another user; remove it")
+        return fd
+
+    # Two locks: ``.lock`` (exclusive, held only while the saved modes are read and written) and ``.count`` (shared,
+    # held by every grading in progress). One lock for both made a grading wait for the exclusive lock until every
+    # overlapping grading of the course had ended: gradings of one course (a batch's -j N) ran one at a time.
+    fd = lock_file("lock")
+    try:
+        count = lock_file("count")
+    except BaseException:
+        os.close(fd)
+        raise
+    try:
         fcntl.flock(fd, fcntl.LOCK_EX)
-        saved = json.loads(os.pread(fd, 1 << 20, 0) or b"{}")  # the modes before the first overlapping grading
-        for p in folders:
-            saved.setdefault(str(p), os.stat(p).st_mode & 0o7777)
-            p.chmod(os.stat(p).st_mode & 0o7700)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, json.dumps(saved).encode(), 0)
-        fcntl.flock(fd, fcntl.LOCK_SH)
+        try:
+            saved = json.loads(os.pread(fd, 1 << 20, 0) or b"{}")  # the modes before the first overlapping grading
+            for p in folders:
+                saved.setdefault(str(p), os.stat(p).st_mode & 0o7777)
+                p.chmod(os.stat(p).st_mode & 0o7700)
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, json.dumps(saved).encode(), 0)
+            fcntl.flock(count, fcntl.LOCK_SH)  # never waits: the exclusive holder of .count holds .lock too
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
         try:
             yield folders
         finally:
-            fcntl.flock(fd, fcntl.LOCK_UN)
+            fcntl.flock(fd, fcntl.LOCK_EX)
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # only when no other grading holds it
-            except BlockingIOError:
-                pass
-            else:
-                for path, mode in json.loads(os.pread(fd, 1 << 20, 0) or b"{}").items():
-                    try:
-                        os.chmod(path, mode)
-                    except OSError:
-                        pass
-                os.ftruncate(fd, 0)
+                fcntl.flock(count, fcntl.LOCK_UN)
+                try:
+                    fcntl.flock(count, fcntl.LOCK_EX | fcntl.LOCK_NB)  # only when no other grading is in progress
+                except BlockingIOError:
+                    pass
+                else:
+                    for path, mode in json.loads(os.pread(fd, 1 << 20, 0) or b"{}").items():
+                        try:
+                            os.chmod(path, mode)
+                        except OSError:
+                            pass
+                    os.ftruncate(fd, 0)
+                    fcntl.flock(count, fcntl.LOCK_UN)
+            finally:
+                fcntl.flock(fd, fcntl.LOCK_UN)
     finally:
+        os.close(count)
         os.close(fd)
 
 
