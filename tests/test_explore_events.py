@@ -368,8 +368,8 @@ def test_the_window_draws_its_text_from_the_cache_pixel_for_pixel(ex):
 
 
 def test_a_control_change_updates_the_artists_in_place_and_redraws_only_what_changed(ex, blobs):
-    """Item 6: a control change (here the classification's radio button, clicked through the canvas) gives the same
-    Line2D and AxesImage objects new data, the new ray's samples and the new render, and brings the window up to
+    """Item 6: a control change (here the transfer-function preset's radio button, clicked through the canvas) gives
+    the same Line2D and AxesImage objects new data, the new ray's samples and the new render, and brings the window up to
     date without a full drawing: only the top-level artists that changed are drawn again on the kept frame
     (volkit.gpu._redraw). The reference for the pixels is a full drawing of the same state (the frame captured
     anew): the same pixels, bit for bit. The sample step after it draws nothing in full either (it used to
@@ -382,13 +382,13 @@ def test_a_control_change_updates_the_artists_in_place_and_redraws_only_what_cha
         ex._redraw()  # a frame, from one full drawing
         lines = [list(ax.lines) for ax in ex.axes]
         im, slice_image, before = ex.im, ex.slice_panel.image, np.asarray(canvas.buffer_rgba()).copy()
-        label = ex.w_classify.labels[[t.get_text() for t in ex.w_classify.labels].index("pre")]
+        label = ex.w_preset.labels[[t.get_text() for t in ex.w_preset.labels].index("coolwarm")]
         x, y = label.get_window_extent(canvas.get_renderer()).get_points().mean(axis=0)
         draws, stop = count_draws(canvas)
         try:
             for name in ("button_press_event", "button_release_event"):
                 canvas.callbacks.process(name, MouseEvent(name, canvas, x, y, button=1))
-            assert ex.classify == "pre" and ex.image.info["classify"] == "pre"
+            assert ex.preset == "coolwarm" and ex.render_scene.transfer.name == "coolwarm"
             ex.step_sample(+1)
         finally:
             stop()
@@ -404,14 +404,28 @@ def test_a_control_change_updates_the_artists_in_place_and_redraws_only_what_cha
         shown = np.asarray(im.get_array())
         assert np.array_equal(shown[..., :3], np.round(np.clip(ex.image.display, 0, 1) * 255).astype(np.uint8))
         assert np.all(shown[..., 3] == 255)
+        assert np.abs(np.asarray(canvas.buffer_rgba()).astype(int) - before).max() > 20  # the window did change
+        # more kinds of update on the same kept frame (it is updated in place, so an error would stay in it): a click
+        # on another pixel (new plot limits and tick labels) and on the slice panel (its next view)
+        draws, stop = count_draws(canvas)
+        updates = ex.redrawer.updates
+        try:
+            ex.select_pixel(10, 30)
+            x, y = ex.slice_panel.ax.bbox.get_points().mean(axis=0)
+            canvas.callbacks.process("button_press_event", MouseEvent("button_press_event", canvas, x, y, button=1))
+        finally:
+            stop()
+        assert ex.slice_panel.view == "coronal" and len(draws) == 0 and ex.redrawer.updates == updates + 2
         partial = np.asarray(canvas.buffer_rgba()).copy()
-        assert np.abs(partial.astype(int) - before).max() > 20  # the window did change
         ex.redrawer.invalidate()
         ex._redraw()
         assert np.array_equal(np.asarray(canvas.buffer_rgba()), partial)
     finally:
-        ex.set_classify("post")
         ex.autodraw = False
+        ex.set_preset("scene")
+        if ex.slice_panel.view != "axial":
+            ex.slice_panel.next_view(ex.record, ex.sample)
+            ex.slice_panel.next_view(ex.record, ex.sample)
 
 
 def test_a_buttons_hover_colour_stays_through_the_updates(ex):
@@ -433,10 +447,10 @@ def test_a_buttons_hover_colour_stays_through_the_updates(ex):
         canvas.callbacks.process("motion_notify_event", MouseEvent("motion_notify_event", canvas, x, y))
         assert abs(shown() - grey(button.hovercolor)) <= 1
         ex.set_sample(ex.sample)  # an update (a sample step's): the frame holds the hover colour
-        ex.set_classify("pre")  # and a control change's
+        ex.set_preset("coolwarm")  # and a control change's
         assert abs(shown() - grey(button.hovercolor)) <= 1
         canvas.callbacks.process("motion_notify_event", MouseEvent("motion_notify_event", canvas, 1, 1))
         assert abs(shown() - grey(button.color)) <= 1
     finally:
-        ex.set_classify("post")
         ex.autodraw = False
+        ex.set_preset("scene")
