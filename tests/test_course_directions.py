@@ -12,6 +12,8 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import pytest
+
 from volkit.course.generate import exercise_files
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,6 +29,7 @@ def _run(tmp_path, impl):
     return proc, list(cases)
 
 
+@pytest.mark.slow  # every exercise's public and hidden tests in a subprocess: ~14 s of CPU
 def test_every_exercise_test_fails_on_the_stubs(tmp_path):
     proc, cases = _run(tmp_path, "exercises")
     assert cases, proc.stdout[-2000:]

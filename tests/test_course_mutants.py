@@ -50,6 +50,7 @@ def test_runner_kills_a_wrong_mutant_and_keeps_the_solution():
     assert "ex14_planck" in table and "50.0%" in table and "ex14_planck | unchanged" in table
 
 
+@pytest.mark.slow  # generates the mutants of every exercise named in the list: ~14 s of CPU
 def test_equivalent_mutants_are_listed_with_a_reason():
     listed = mut.load_equivalent(ROOT)
     named = {k.split(" | ")[0] for k in listed}
