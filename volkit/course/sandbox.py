@@ -19,7 +19,10 @@ Before any student code runs
     variables, no user site, neither the script's nor the working folder on
     ``sys.path``); volkit comes from the folder the grader names
     (:func:`worker_command`), bytecode from a cache outside the course
-    (``-X pycache_prefix``). Its working folder is fresh and private and holds
+    (``-X pycache_prefix``; filled before any student code runs by
+    :mod:`volkit.course._warm`: the installation's own bytecode, volkit compiled
+    from its sources, never the course's ``__pycache__``; the workers only read
+    it). Its working folder is fresh and private and holds
     only the exercise's file, so a ``volkit/`` package, ``sitecustomize.py``,
     ``conftest.py``, ``pytest.ini`` or ``.pth`` file in the submission is never
     seen. Its environment is built from scratch (:func:`worker_env`): no grader
