@@ -129,7 +129,7 @@ def run(scene="blobs", size=384, repeats=5):
                                for f in (0.55, 0.6, 0.65, 0.7)]
         _mouse(ex, "button_release_event", img, 0.7, 0.5, data=False)
         ed = ex.tf_editor
-        i = len(ed.values) - 1
+        i = int(max(range(len(ed.values)), key=lambda k: ed.sigma_t[k]))  # the highest point: the drag moves it
         _mouse(ex, "button_press_event", ed.ax, ed.values[i], ed.sigma_t[i])
         top = ed.sigma_t[i]
         got["tf point motion"] = [clock(lambda f=f: _mouse(ex, "motion_notify_event", ed.ax, ed.values[i], f * top))
