@@ -209,6 +209,17 @@ def test_where_the_measurement_keeps_the_default_both_timed_rows_say_so(monkeypa
     assert other.measured_seconds == 0.002 and other.reason.endswith("not chosen: " + said), p.table()
 
 
+def test_a_timed_path_tracer_traces_the_bounces_its_plan_will(monkeypatch):
+    # what _versus_default times must be the render the plan makes: a multiple-scattering row's plan traces
+    # MS_BOUNCES collisions per path (Plan.bounces), so its timed render must too (it traced one)
+    calls = []
+    monkeypatch.setattr(volkit.montecarlo, "path_trace", lambda *a, **k: calls.append(k["max_bounces"]))
+    ctx = types.SimpleNamespace(scene=None, width=4, height=4, reconstruct="trilinear", classify="post", backend="cpu")
+    volkit._plan._full_render(ctx, None, 8, volkit._plan.MS_BOUNCES)()
+    volkit._plan._full_render(ctx, None, 8)()
+    assert calls == [volkit._plan.MS_BOUNCES, 1]
+
+
 def test_the_default_candidates_error_is_measured_not_assumed():
     scene = BY_NAME["fog"]
     d = next(c for c in planned("fog").candidates if c.name == "default")

@@ -984,7 +984,8 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
     verdict, timed = None, ()
     if not exact_cf and default is not None and default in kept and pick != default:
         verdict = _versus_default(candidates[pick].seconds, candidates[default].seconds,
-                                  _full_render(ctx, chosen_cfg.get(pick), candidates[pick].spp),
+                                  _full_render(ctx, chosen_cfg.get(pick), candidates[pick].spp,
+                                               MS_BOUNCES if candidates[pick].name == "path_trace_multiple" else 1),
                                   _full_render(ctx, chosen_cfg[default]), ctx.clock,
                                   total=0.0 if backend == "cpu" else MEASURE_TOTAL)
         if verdict.measured is not None:
@@ -1032,12 +1033,13 @@ def _plan_fresh(scene, width, height, tolerance, metric, units, backend, reconst
                 time.perf_counter() - t_start)
 
 
-def _full_render(ctx, cfg, spp=None):
-    """A function rendering the full image once with a candidate's settings (what :func:`_versus_default` times)."""
+def _full_render(ctx, cfg, spp=None, bounces=1):
+    """A function rendering the full image once with a candidate's settings (what :func:`_versus_default` times);
+    a path tracer's row traces ``bounces`` collisions per path, as its plan does (:attr:`Plan.bounces`)."""
     if cfg is None:  # the path tracer's rows carry no marcher settings
         import volkit.montecarlo as montecarlo  # a stage, loaded only for lit scenes
 
-        return lambda: montecarlo.path_trace(ctx.scene, ctx.width, ctx.height, spp=spp, max_bounces=1, seed=0,
+        return lambda: montecarlo.path_trace(ctx.scene, ctx.width, ctx.height, spp=spp, max_bounces=bounces, seed=0,
                                              reconstruct=ctx.reconstruct, classify=ctx.classify, backend=ctx.backend,
                                              progress=False)
     kw = dict(step=cfg["step"], reconstruct=cfg["reconstruct"], classify=cfg.get("classify", ctx.classify),
