@@ -14,6 +14,8 @@ from volkit import gpu
 from volkit import light as Lt
 from volkit.acquire import constant, gaussian_blobs
 
+from gpu_parity import assert_gpu_parity
+
 SIGMA, LV, BG = 1.7, np.array([0.8, 0.5, 0.2]), np.array([0.1, 0.2, 0.4])
 W = H = 16
 SQ2 = np.sqrt(2.0)
@@ -112,8 +114,7 @@ def test_gpu_clipping_matches_the_cpu(gpu_context, march):
     img = gpu.render(scene, W, H, march=march, seed=2, clip=planes)
     uncut = volkit.render(gpu.cpu_twin(scene), W, H, march=march, seed=2)
     assert np.abs(ref.radiance - uncut.radiance).max() > 0.1  # the cut shows
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
     assert img.info["clip"] == ref.info["clip"]
 
 
@@ -125,8 +126,7 @@ def test_gpu_clipping_of_a_lit_scene_and_refusals(gpu_context):
     planes = [((1.0, 0.0, 0.0), -0.2)]
     ref = volkit.render(gpu.cpu_twin(scene), W, H, step=0.05, threshold=0.0, clip=planes)
     img = gpu.render(scene, W, H, step=0.05, threshold=0.0, clip=planes)
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
     with pytest.raises(volkit.VolkitError, match="nearest"):
         gpu.render(scene, 4, 4, reconstruct="nearest", clip=planes)
 

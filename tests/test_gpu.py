@@ -8,7 +8,7 @@ The CPU reference is rendered from :func:`volkit.gpu.cpu_twin` (the scene
 with ``transfer.tabulate(256)``, what the GPU's lookup table computes), so
 the two renderers compute the same function of the same samples and differ
 only by float32 rounding and by the early-termination decision, see
-``MAX_TOL`` and ``MEAN_TOL``.
+``MAX_TOL`` and ``MEAN_TOL`` (tests/gpu_parity.py, with their derivation).
 """
 
 import os
@@ -22,21 +22,12 @@ import volkit
 from volkit import gpu
 from volkit.march import intersect_box
 
+from gpu_parity import MAX_TOL, MEAN_TOL
+
 pytestmark = pytest.mark.gpu
 
 W = H = 64
 
-# Tolerances on radiance in [0, 1] (the issue's parity targets), with why they hold:
-# * float32 rounding: each sample's contribution T (1 - b) Lv is computed with
-#   relative error of a few float32 ulps (~1e-6), and the ~130 samples of a
-#   ray sum to at most 1, so rounding alone stays below ~1e-5 per pixel;
-# * early termination: where T lands within rounding of the threshold, one
-#   renderer may stop a sample earlier than the other. What the other then
-#   adds is at most T * max(Lv, background) <= threshold * 1 = 1e-3.
-# Hence max <= 2e-3 per pixel. Such ties touch a handful of pixels at most,
-# so the mean over the image stays far below 1e-4.
-MAX_TOL = 2e-3
-MEAN_TOL = 1e-4
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,8 @@ import volkit
 from volkit import VolkitError, gpu
 from volkit import accel as A
 
+from gpu_parity import assert_gpu_parity
+
 pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
 
 
@@ -27,8 +29,7 @@ def test_adaptive_parity(name, kw, threshold):
     march = A.adaptive(**kw)
     g = volkit.render(scene, 40, 40, backend="gpu", march=march, threshold=threshold)
     c = volkit.render(gpu.cpu_twin(scene), 40, 40, march=march, threshold=threshold)
-    d = np.abs(g.radiance - c.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(g.radiance, c.radiance)
     # the same samples are taken, except where termination ties round differently
     assert np.mean(g.samples != c.samples) <= 0.01
 
@@ -57,8 +58,7 @@ def test_stored_steps_parity(sparse, classify, tau, threshold):
     march = A.stored_steps(A.StepGrid(sparse, tau_max=tau, brick=6, classify=classify), max_factor=4.0)
     g = volkit.render(sparse, 48, 48, backend="gpu", march=march, threshold=threshold, step=0.02, classify=classify)
     c = volkit.render(gpu.cpu_twin(sparse), 48, 48, march=march, threshold=threshold, step=0.02, classify=classify)
-    d = np.abs(g.radiance - c.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(g.radiance, c.radiance)
     assert np.mean(g.samples != c.samples) <= 0.01
     plain = volkit.render(sparse, 48, 48, backend="gpu", threshold=threshold, step=0.02, classify=classify, skip_empty=False)
     assert g.samples.sum() < plain.samples.sum()  # no samples in empty bricks, long steps in thin ones
@@ -83,8 +83,7 @@ def test_stored_steps_bulk_parity():
     march = A.stored_steps(A.StepGrid(gpu.cpu_twin(cube), tau_max=0.05, brick=4, bulk=True))
     gimg = volkit.render(cube, 40, 40, backend="gpu", march=march, threshold=0.0, step=0.02)
     cimg = volkit.render(gpu.cpu_twin(cube), 40, 40, march=march, threshold=0.0, step=0.02)
-    d = np.abs(gimg.radiance - cimg.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(gimg.radiance, cimg.radiance)
     assert np.mean(gimg.samples != cimg.samples) <= 0.01
     plain = volkit.render(cube, 40, 40, backend="gpu", march=A.stored_steps(A.StepGrid(gpu.cpu_twin(cube), tau_max=0.05, brick=4)),
                           threshold=0.0, step=0.02)

@@ -8,7 +8,6 @@ radiance up to ~1.2 here, 2e-3 per pixel; such ties are rare, so the mean
 stays below 1e-4.
 """
 
-import numpy as np
 import pytest
 
 import volkit
@@ -16,16 +15,16 @@ from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit import light as Lt
 from volkit.acquire import constant, gaussian_blobs
 
+from gpu_parity import assert_gpu_parity
+
 pytestmark = [pytest.mark.gpu, pytest.mark.usefixtures("gpu_context")]
-MAX_TOL, MEAN_TOL = 2e-3, 1e-4
 
 
 
 def _compare(scene, w=40, h=40, **kw):
     img = volkit.render(scene, w, h, backend="gpu", **kw)
     ref = volkit.render(gpu.cpu_twin(scene), w, h, **kw)
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= MAX_TOL and d.mean() <= MEAN_TOL, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
     return img, ref
 
 

@@ -20,6 +20,8 @@ from volkit.gpu import _marchers
 from volkit.gpu._marchers import MARCHERS, GPUMarcher
 from volkit.march import intersect_box, interval_edges
 
+from gpu_parity import assert_gpu_parity
+
 # A ray marcher with its own loop (raymarch.glsl's contract: VOLKIT_MARCH_RAY and march_ray):
 # the largest reconstructed value at the unjittered interval midpoints of volkit.march.
 MIP = """// test-only: maximum intensity projection of the reconstructed value.
@@ -202,8 +204,7 @@ def test_the_skip_empty_marcher_skips_on_the_gpu(gpu_context):
     assert img.info["evaluated"] < 0.8 * img.info["samples"]
     plain = gpu.render(scene, 24, 24, seed=2, skip_empty=False)
     assert np.array_equal(img.radiance, plain.radiance) and np.array_equal(img.samples, plain.samples)
-    d = np.abs(img.radiance - ref.radiance)  # tolerances of test_gpu.py (float32 rounding, termination ties)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)  # tolerances of test_gpu.py (float32 rounding, termination ties)
 
 
 @pytest.mark.gpu

@@ -19,6 +19,8 @@ from volkit import surface as S
 from volkit.acquire import gaussian_blobs
 from volkit.iso_medium import HEADLIGHT_IRRADIANCE, isosurface_in_medium
 
+from gpu_parity import assert_gpu_parity
+
 SIGMA, RHO, E0 = 1.0, 0.8, 2.0
 LE = np.array([0.2, 0.1, 0.05])
 BG = np.array([0.1, 0.2, 0.3])
@@ -282,8 +284,7 @@ def test_the_gpu_twin_matches_the_cpu_in_a_lit_scene_with_surfaces(gpu_context):
     c = volkit.render(gpu.cpu_twin(scene), 20, 20, **kw)
     hg, hc = g.transmittance == 0, c.transmittance == 0
     assert hc.sum() > 40 and np.mean(hg != hc) <= 0.005
-    d = np.abs(g.radiance - c.radiance)[hg == hc]
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(g.radiance[hg == hc], c.radiance[hg == hc])
     assert c.radiance[hc].max() > 0.3  # the lights reach the surface
     with pytest.raises(VolkitError, match="nearest"):
         volkit.render(scene, 4, 4, backend="gpu", march=march, reconstruct="nearest")

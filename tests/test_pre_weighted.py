@@ -9,6 +9,8 @@ from volkit import classify as C
 from volkit import reconstruct as R
 from volkit.stability import bleeding_scene
 
+from gpu_parity import assert_gpu_parity
+
 
 def _blue_cube():
     """A blue cube (value 1) in red surroundings (value 0) that the transfer function makes invisible (sigma_t 0).
@@ -62,5 +64,4 @@ def test_gpu_pre_classification_does_not_bleed(gpu_context, blue_cube):
     img = gpu.render(blue_cube, 32, 32, classify="pre")
     assert red_fraction(img) <= 1e-6  # float32 division: at most rounding of the blue channel into red, none here
     ref = volkit.render(gpu.cpu_twin(blue_cube), 32, 32, classify="pre", progress=False)
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)

@@ -9,6 +9,8 @@ import volkit
 from volkit import Camera, Scene, TransferFunction, Volume, VolkitError
 from volkit.preintegrate import Preintegrated, preintegration_table
 
+from gpu_parity import assert_gpu_parity
+
 BLUE, YELLOW = [0.2, 0.5, 1.0], [1.0, 0.8, 0.3]
 
 
@@ -199,8 +201,7 @@ def test_gpu_parity(gpu_context, spike_scene, kw):
     img = gpu.render(spike_scene, 16, 16, classify="preintegrated", **kw)
     ref = volkit.render(gpu.cpu_twin(spike_scene), 16, 16, classify="preintegrated", progress=False, **kw)
     assert img.info["march"] == "preintegrated" and img.info["classify"] == "preintegrated"
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
     assert np.array_equal(img.samples, ref.samples)
     with pytest.raises(VolkitError, match="march='front_to_back'"):
         gpu.render(spike_scene, 4, 4, classify="preintegrated", march="trapezoid")
@@ -225,8 +226,7 @@ def test_gpu_parity_lit(gpu_context, spike_scene):
     unlit = volkit.render(gpu.cpu_twin(Scene(vol, lit_tf, scene.camera, background=scene.background)), 16, 16,
                           classify="preintegrated", progress=False, seed=3)
     assert np.abs(ref.radiance - unlit.radiance).max() > 0.05
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
 
 
 def test_the_surfaces_shadow_rays_march_samples_under_pre_integration(spike_scene):

@@ -16,6 +16,8 @@ from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit.acquire import constant, gaussian_blobs
 from volkit.march import RGB_MARCHERS
 
+from gpu_parity import assert_gpu_parity
+
 SIG = np.array([0.3, 1.1, 2.5])
 LV = np.array([0.2, 0.5, 0.9])
 D = 0.8  # the slab's thickness along the camera rays
@@ -192,8 +194,7 @@ def test_the_gpu_tints_like_the_closed_form_and_like_its_cpu_twin():
     img = volkit.render(rgb, 16, 16, backend="gpu", skip_empty=True)
     assert img.info["skip_empty"]
     for got, cpu in ((img.radiance, ref.radiance), (img.transmittance, ref.transmittance)):
-        d = np.abs(got - cpu)
-        assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+        assert_gpu_parity(got, cpu)
     assert (ref.transmittance[..., 0] - ref.transmittance[..., 2]).max() > 0.1  # the medium tints
     s = [0.0, 0.5, 6.0]
     a = volkit.render(_blobs(s), 16, 16, backend="gpu", skip_empty=True)

@@ -31,6 +31,8 @@ from volkit import Camera, Scene, TransferFunction, VolkitError, gpu
 from volkit import light as Lt
 from volkit.acquire import constant, gaussian_blobs
 
+from gpu_parity import assert_gpu_parity
+
 SIG = np.array([0.3, 1.1, 2.5])
 ALBEDO = np.array([0.9, 0.6, 0.3])
 LE = np.array([0.01, 0.02, 0.03])
@@ -190,8 +192,7 @@ def test_the_gpu_lights_a_coloured_medium_like_the_closed_form_and_its_cpu_twin(
     ref = volkit.render(gpu.cpu_twin(rgb), 16, 16)
     img = volkit.render(rgb, 16, 16, backend="gpu")
     for got, cpu in ((img.radiance, ref.radiance), (img.transmittance, ref.transmittance)):
-        d = np.abs(got - cpu)
-        assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+        assert_gpu_parity(got, cpu)
     assert ref.radiance.max() > 0.05 and (ref.transmittance[..., 0] - ref.transmittance[..., 2]).max() > 0.1
     # what the GPU does not light refuses by name: its other rules (surfaces in it: tests/test_rgb_surfaces.py)
     with pytest.raises(VolkitError, match=r"GPU lighting supports front_to_back marching .* march='trapezoid'"):

@@ -32,6 +32,8 @@ from volkit import light as Lt
 from volkit import surface as S
 from volkit.acquire import constant, gaussian_blobs
 
+from gpu_parity import assert_gpu_parity
+
 SIG = np.array([0.3, 1.1, 2.5])
 LE = np.array([0.01, 0.02, 0.03])
 E = np.array([8.0, 7.0, 6.0])
@@ -211,8 +213,7 @@ def test_the_gpu_sees_surfaces_through_a_coloured_medium_like_the_closed_form_an
     ref = volkit.render(gpu.cpu_twin(rgb), 12, 12)
     img = volkit.render(rgb, 12, 12, backend="gpu")
     for got, cpu in ((img.radiance, ref.radiance), (img.transmittance, ref.transmittance)):
-        d = np.abs(got - cpu)
-        assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+        assert_gpu_parity(got, cpu)
     assert (ref.transmittance[..., 0] - ref.transmittance[..., 2]).max() > 0.1
     # a custom surface-shading stage is a Python function: refused on the GPU as for a scalar medium
     with pytest.raises(VolkitError, match=r"a custom surface_shade stage is a Python function"):

@@ -16,6 +16,8 @@ from volkit import shade as S
 from volkit.acquire import constant, linear_ramp
 from volkit.acquire.procedural import grid
 
+from gpu_parity import assert_gpu_parity
+
 C = np.array([0.1, -0.05, 0.0])
 
 
@@ -166,8 +168,7 @@ def test_gpu_gradient_shading_matches_the_cpu(gpu_context, lit):
     ref = volkit.render(gpu.cpu_twin(scene), 20, 16, shading="phong", seed=1)
     plain = volkit.render(gpu.cpu_twin(scene), 20, 16, seed=1)
     assert np.abs(ref.radiance - plain.radiance).max() > 0.1 and img.info["shading"] == "phong"
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
     with pytest.raises(volkit.VolkitError, match="does not shade"):
         gpu.render(scene, 4, 4, shading="phong", march="mip")
 
@@ -189,5 +190,4 @@ def test_gpu_gradient_shading_with_spot_and_projective_lights_matches_the_cpu(gp
         other = volkit.render(gpu.cpu_twin(volkit.Scene(base.volume, base.transfer, base.camera, lights=alone)), 20, 16,
                               shading="phong", seed=1)
         assert np.abs(ref.radiance - other.radiance).max() > 0.05
-    d = np.abs(img.radiance - ref.radiance)
-    assert d.max() <= 2e-3 and d.mean() <= 1e-4, (d.max(), d.mean())
+    assert_gpu_parity(img.radiance, ref.radiance)
